@@ -1,0 +1,1 @@
+"""Closed forms of the paper's theorems, stability conditions, Lyapunov functions, metrics."""

@@ -1,0 +1,1 @@
+"""Causal state estimators (human velocity from handle positions)."""

@@ -1,0 +1,1 @@
+"""Scenario files, command-line overrides and result files."""

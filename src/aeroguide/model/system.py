@@ -1,0 +1,135 @@
+"""The coupled human–cable–robot dynamics (``eqn:closedLoopSystemDyn``).
+
+``x_dot = f(x, u)`` with ``x = [p_H, v_H, p_R, v_R]`` and ``u = [u_A, u_H, δ]``
+(:mod:`aeroguide.state`), i.e. the robustness form ``eqn:closedLoopSystemDynPassivity``;
+the nominal ``eqn:closedLoopSystemDyn`` is ``u_H = δ = 0``.
+
+The compiled kernel :func:`plant_rhs_into` reads the plant parameters from a flat vector
+``theta`` built once by :func:`pack_plant`, laid out as :mod:`aeroguide.model.layout` names.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aeroguide._jit import inner, kernel
+from aeroguide.model.cable import cable_force_into
+from aeroguide.model.human import ground_reaction_value, human_accel_into
+from aeroguide.model.layout import N_THETA, TH_B_A, TH_B_H, TH_G, TH_K_C, TH_L_C, TH_M_A_INV, TH_M_H
+from aeroguide.model.robot import robot_accel_into
+from aeroguide.params import G, Scenario
+from aeroguide.state import I_PH, I_PR, I_VH, I_VR, NU, NX
+
+
+def pack_plant(scenario: Scenario) -> np.ndarray:
+    """Flat plant parameter vector ``theta`` of shape (31,) for the compiled kernels.
+
+    Examples
+    --------
+    >>> theta = pack_plant(Scenario())
+    >>> float(theta[TH_K_C]), float(theta[TH_L_C]), theta.shape
+    (500.0, 1.5, (31,))
+    """
+    theta = np.empty(N_THETA)
+    theta[TH_M_H] = scenario.human.m_h
+    theta[TH_G] = G
+    theta[TH_K_C] = scenario.cable.k_c
+    theta[TH_L_C] = scenario.cable.l_c
+    theta[TH_B_H] = scenario.human.B_H.ravel()
+    theta[TH_M_A_INV] = np.linalg.inv(scenario.robot.M_A).ravel()
+    theta[TH_B_A] = scenario.robot.B_A.ravel()
+    return theta
+
+
+def pack_input(u_a, scenario: Scenario) -> np.ndarray:
+    """Plant input ``u = [u_A, u_H, δ]`` of shape (9,) with the scenario's u_H and δ."""
+    return np.concatenate([np.asarray(u_a, float), scenario.human.u_h, scenario.robot.delta])
+
+
+@inner
+def plant_rhs_into(x, u, theta, f_c, out):
+    """Write ``x_dot = f(x, u)`` into ``out`` (``eqn:closedLoopSystemDynPassivity``).
+
+    Parameters
+    ----------
+    x : array, shape (12,)
+    u : array, shape (9,)
+        ``[u_A, u_H, δ]`` [N].
+    theta : array, shape (31,)
+        From :func:`pack_plant`.
+    f_c : array, shape (3,)
+        Scratch; holds the cable force on the human [N] on return.
+    out : array, shape (12,)
+
+    Returns
+    -------
+    float
+        Cable tension [N].
+    """
+    t = cable_force_into(x, theta[TH_K_C], theta[TH_L_C], f_c)
+    for i in range(3):
+        out[I_PH + i] = x[I_VH + i]
+        out[I_PR + i] = x[I_VR + i]
+    human_accel_into(x, f_c, u, theta, out)
+    robot_accel_into(x, f_c, u, theta, out)
+    return t
+
+
+def rhs(t: float, x: np.ndarray, u: np.ndarray, params: Scenario) -> np.ndarray:
+    """Plant dynamics ``x_dot = f(x, u)`` (``eqn:closedLoopSystemDynPassivity``).
+
+    Parameters
+    ----------
+    t : float
+        Time [s] (the plant is time-invariant; kept for the common calling convention).
+    x : numpy.ndarray, shape (12,)
+        State, see :mod:`aeroguide.state`.
+    u : numpy.ndarray, shape (3,) or (9,)
+        ``u_A`` [N], or ``[u_A, u_H, δ]``; with only u_A the scenario's u_H and δ are used.
+    params : Scenario
+
+    Returns
+    -------
+    numpy.ndarray, shape (12,)
+
+    Examples
+    --------
+    >>> s = Scenario()
+    >>> xd = rhs(0.0, s.initial_state(), [0.0, 0.0, 5.0], s)
+    >>> bool(np.allclose(xd, 0.0))  # at rest, cable holding f_z = 5 N: an equilibrium
+    True
+    """
+    u = np.asarray(u, dtype=float)
+    if u.shape == (3,):
+        u = pack_input(u, params)
+    if u.shape != (NU,) or np.shape(x) != (NX,):
+        raise ValueError(f"rhs needs x of shape (12,) and u of shape (3,) or (9,), got "
+                         f"{np.shape(x)} and {u.shape}")
+    out = np.empty(NX)
+    plant_rhs_into(np.asarray(x, dtype=float), u, pack_plant(params), np.empty(3), out)
+    return out
+
+
+@kernel
+def _ground_rows(x, u, theta, out):
+    f = np.empty(3)
+    for i in range(x.shape[0]):
+        cable_force_into(x[i], theta[TH_K_C], theta[TH_L_C], f)
+        out[i] = ground_reaction_value(x[i], f, u, theta)
+
+
+def ground_reaction(x: np.ndarray, params: Scenario) -> np.ndarray:
+    """Vertical ground reaction ``f_g·z_W`` [N] along states of shape (n, 12) or (12,).
+
+    Negative values mean the model's ground constraint is violated (the human is lifted).
+
+    Examples
+    --------
+    >>> s = Scenario()
+    >>> round(float(ground_reaction(s.initial_state(), s)), 6)  # m_H g - f_z
+    681.7
+    """
+    xs = np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
+    out = np.empty(xs.shape[0])
+    _ground_rows(xs, pack_input(np.zeros(3), params), pack_plant(params), out)
+    return out[0] if np.ndim(x) == 1 else out

@@ -1,0 +1,312 @@
+"""Frozen, validated parameter objects of a scenario, in SI units with the paper's symbols.
+
+Every section is a pydantic model with ``extra="forbid"`` and ``frozen=True``: a misspelt key,
+a NaN, a negative mass or a wrong shape is rejected with the field's dotted path, the value
+and the rule. Matrix-valued gains (``b_h``, ``M_a``, ``b_a``) accept a scalar ``s`` (meaning
+``s·I``), a diagonal ``[a, b, c]`` or a full symmetric 3×3 matrix, and must be positive
+definite, as the paper requires.
+
+Defaults are the paper's values where it gives them (section EXPERIMENTAL VALIDATION: rest
+length 1.5 m, M_A = 5 kg, ‖γ_xy‖ = 3 N, b_A = 13 kg/s for Γ) and documented assumptions where
+it does not (human mass, cable stiffness, k_H, f_z).
+
+Examples
+--------
+>>> s = Scenario()
+>>> s.robot.M_a, s.controller.gamma_max, s.cable.l_c
+(5.0, 3.0, 1.5)
+>>> s.human.B_H[0, 0]
+30.0
+>>> Scenario.model_validate({"human": {"m_h": -1}})
+Traceback (most recent call last):
+...
+pydantic_core._pydantic_core.ValidationError: 1 validation error for Scenario
+human.m_h
+  Input should be greater than 0 ...
+"""
+
+from __future__ import annotations
+
+import math
+from functools import cached_property
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+G = 9.81
+"""Gravitational acceleration g [m/s^2] (``eqn:humanModel``)."""
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Vec3 = Annotated[tuple[Finite, Finite, Finite], Field()]
+GainMatrix = (
+    Annotated[float, Field(allow_inf_nan=False)]
+    | tuple[Finite, Finite, Finite]
+    | tuple[Vec3, Vec3, Vec3]
+)
+
+
+def as_matrix(value: GainMatrix) -> np.ndarray:
+    """Return a scalar, diagonal or full gain as a 3×3 float array.
+
+    Examples
+    --------
+    >>> as_matrix(2.0).diagonal()
+    array([2., 2., 2.])
+    >>> as_matrix((1.0, 2.0, 3.0))[2, 2]
+    3.0
+    """
+    a = np.asarray(value, dtype=float)
+    if a.ndim == 0:
+        return float(a) * np.eye(3)
+    if a.ndim == 1:
+        return np.diag(a)
+    return a
+
+
+def _check_spd(value: GainMatrix) -> GainMatrix:
+    m = as_matrix(value)
+    if not np.allclose(m, m.T, rtol=1e-12, atol=1e-12):
+        raise ValueError(f"must be a symmetric matrix, got {m.tolist()}")
+    eig = np.linalg.eigvalsh(m)
+    if eig.min() <= 0:
+        raise ValueError(f"must be positive definite, got eigenvalues {eig.round(6).tolist()}")
+    return value
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, ignored_types=(cached_property,))
+
+
+class HumanParams(_Section):
+    """Human mass–damper on the ground (``eqn:humanModel``).
+
+    ``m_H a_H = -g_H - B_H v_H + f_c + f_g + u_H`` with ``v_H·z_W = 0``.
+    """
+
+    m_h: Positive = Field(70.0, description="apparent human mass m_H [kg] (assumption: adult)")
+    b_h: GainMatrix = Field(
+        30.0,
+        description="apparent human damping B_H [kg/s], scalar, diagonal or SPD 3x3. "
+        "Default 30 kg/s ≈ 3 N / 0.1 m/s, Table tab:damping_summary",
+    )
+    u_h: Vec3 = Field((0.0, 0.0, 0.0), description="constant human intent force u_H [N]")
+
+    _spd = field_validator("b_h")(_check_spd)
+
+    @cached_property
+    def B_H(self) -> np.ndarray:
+        """Damping matrix B_H, shape (3, 3) [kg/s]."""
+        return as_matrix(self.b_h)
+
+
+class CableParams(_Section):
+    """Unilateral-spring cable (``eqn:cableForce``)."""
+
+    k_c: Positive = Field(500.0, description="elastic coefficient k_c [N/m] (assumption)")
+    l_c: Positive = Field(1.5, description="rest length l̄_c [m] (paper: 1.5 m)")
+
+
+class RobotParams(_Section):
+    """Admittance-controlled robot (``eqn:admittance``)."""
+
+    M_a: GainMatrix = Field(5.0, description="virtual inertia M_A [kg] (paper: 5 kg)")
+    b_a: GainMatrix = Field(13.0, description="virtual damping B_A [kg/s] (paper: 13 for Γ)")
+    delta: Vec3 = Field((0.0, 0.0, 0.0), description="constant model error δ [N]")
+
+    _spd = field_validator("M_a", "b_a")(_check_spd)
+
+    @cached_property
+    def M_A(self) -> np.ndarray:
+        """Virtual inertia matrix M_A, shape (3, 3) [kg]."""
+        return as_matrix(self.M_a)
+
+    @cached_property
+    def B_A(self) -> np.ndarray:
+        """Virtual damping matrix B_A, shape (3, 3) [kg/s]."""
+        return as_matrix(self.b_a)
+
+
+class ControllerParams(_Section):
+    """Guidance law Γ (``eqn:controller``) or Γ_H (``eqn:controllerVelFeedback``)."""
+
+    law: Literal["gamma", "gamma_h"] = Field(
+        "gamma", description='"gamma" (robot-state law Γ) or "gamma_h" (Γ_H = Γ + B_A v_H)'
+    )
+    k_h: Positive = Field(1.5, description="planar position gain k_H of K_H [N/m] (assumption)")
+    f_z: Finite = Field(5.0, description="vertical force reference f_z [N], 0 < f_z < m_H g")
+    gamma_max: Positive = Field(
+        3.0, description="bound on the planar guidance force ‖γ_xy‖ [N] (paper: 3 N)"
+    )
+
+
+class ReferenceParams(_Section):
+    """Goal of the human, p_H^r (``eqn:regulation:pRRef``), optionally through waypoints."""
+
+    p_h: Vec3 = Field((10.0, 0.0, 0.0), description="final goal p_H^r [m], on the ground (z = 0)")
+    waypoints: tuple[Vec3, ...] = Field(
+        (), description="goals visited in order before p_h [m], each on the ground"
+    )
+    arrival_radius: Positive = Field(
+        0.25, description="planar distance to a waypoint at which the next one is taken [m]"
+    )
+
+    @field_validator("p_h")
+    @classmethod
+    def _on_ground(cls, v):
+        if v[2] != 0.0:
+            raise ValueError(f"must lie on the ground (z = 0), got z = {v[2]}")
+        return v
+
+    @field_validator("waypoints")
+    @classmethod
+    def _waypoints_on_ground(cls, v):
+        bad = [i for i, w in enumerate(v) if w[2] != 0.0]
+        if bad:
+            raise ValueError(f"waypoints {bad} must lie on the ground (z = 0)")
+        return v
+
+    @property
+    def goals(self) -> np.ndarray:
+        """All goals in visiting order, the final goal last, shape (n, 3) [m]."""
+        return np.array([*self.waypoints, self.p_h], dtype=float)
+
+
+class InitialParams(_Section):
+    """Initial state. ``p_r = None`` puts the robot above the human at the taut rest height."""
+
+    p_h: Vec3 = Field((0.0, 0.0, 0.0), description="initial human position [m], z = 0")
+    v_h: Vec3 = Field((0.0, 0.0, 0.0), description="initial human velocity [m/s], z = 0")
+    p_r: Vec3 | None = Field(None, description="initial robot position [m]")
+    v_r: Vec3 = Field((0.0, 0.0, 0.0), description="initial robot velocity [m/s]")
+
+    @field_validator("p_h", "v_h")
+    @classmethod
+    def _planar(cls, v):
+        if v[2] != 0.0:
+            raise ValueError(f"human is on the ground: z component must be 0, got {v[2]}")
+        return v
+
+
+class SimParams(_Section):
+    """Time grid and integrator."""
+
+    duration: Positive = Field(60.0, description="simulated time T [s]")
+    dt: Positive = Field(1e-3, description="physics (integrator) step [s]")
+    control_dt: Positive | None = Field(
+        None, description="control period [s], an integer multiple of dt (default: dt)"
+    )
+    method: Literal["rk4", "rk2", "euler"] = Field("rk4", description="fixed-step integrator")
+    control_mode: Literal["zoh", "continuous"] = Field(
+        "zoh",
+        description='"zoh": law sampled every control period and held; '
+        '"continuous": law evaluated inside every integrator stage (the paper\'s ODE)',
+    )
+    metrics_window: Positive | None = Field(
+        None, description="final window for steady-state metrics [s] (default: last half)"
+    )
+    record_every: Annotated[int, Field(ge=1)] = Field(
+        1, description="store every n-th physics step in the trajectory"
+    )
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="seed of numpy.random.Generator")
+
+    @model_validator(mode="after")
+    def _grid(self):
+        ratio = self.control_period / self.dt
+        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+            raise ValueError(
+                f"control_dt = {self.control_dt} must be an integer multiple (≥ 1) of "
+                f"dt = {self.dt}; the ratio is {ratio:.9g}"
+            )
+        if self.dt > self.duration:
+            raise ValueError(f"dt = {self.dt} must not exceed duration = {self.duration}")
+        if self.metrics_window is not None and self.metrics_window > self.duration:
+            raise ValueError(
+                f"metrics_window = {self.metrics_window} must not exceed "
+                f"duration = {self.duration}"
+            )
+        return self
+
+    @property
+    def control_period(self) -> float:
+        """Control period [s] (``control_dt`` or ``dt``)."""
+        return self.dt if self.control_dt is None else self.control_dt
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return round(self.control_period / self.dt)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of physics steps, ``ceil(duration / dt)`` rounded to whole control periods."""
+        n_ctrl = math.ceil(self.duration / self.control_period - 1e-9)
+        return n_ctrl * self.substeps
+
+    @property
+    def window(self) -> float:
+        """Final window of the steady-state metrics [s]."""
+        return 0.5 * self.duration if self.metrics_window is None else self.metrics_window
+
+
+class Scenario(_Section):
+    """A whole scenario: the system's parameters, the goal, the initial state and the grid."""
+
+    name: str = Field("default", description="free-form label")
+    human: HumanParams = HumanParams()
+    cable: CableParams = CableParams()
+    robot: RobotParams = RobotParams()
+    controller: ControllerParams = ControllerParams()
+    reference: ReferenceParams = ReferenceParams()
+    initial: InitialParams = InitialParams()
+    sim: SimParams = SimParams()
+
+    @model_validator(mode="after")
+    def _theorem1_fz(self):
+        # Theorem thm:stability: 0 < f_z < m_H g (cable taut, human not lifted off the ground).
+        f_z, lim = self.controller.f_z, self.human.m_h * G
+        if not 0.0 < f_z < lim:
+            raise ValueError(
+                f"controller.f_z = {f_z} must satisfy 0 < f_z < human.m_h * g = {lim:.6g} N "
+                "(Theorem thm:stability)"
+            )
+        return self
+
+    def initial_state(self) -> np.ndarray:
+        """Initial state ``x0`` of shape (12,); see :mod:`aeroguide.state`.
+
+        Without ``initial.p_r`` the robot starts straight above the human at the height where
+        the cable holds the vertical force f_z: ``l̄_c + f_z / k_c`` (``eqn:regulation:pRRef``).
+
+        Examples
+        --------
+        >>> Scenario().initial_state()[8]
+        1.51
+        """
+        ini = self.initial
+        p_r = ini.p_r
+        if p_r is None:
+            h = self.cable.l_c + self.controller.f_z / self.cable.k_c
+            p_r = (ini.p_h[0], ini.p_h[1], ini.p_h[2] + h)
+        return np.array([*ini.p_h, *ini.v_h, *p_r, *ini.v_r], dtype=float)
+
+    def with_updates(self, updates: dict[str, object]) -> Scenario:
+        """Return a new validated scenario with dotted-path updates, e.g. ``{"human.b_h": 15}``.
+
+        Examples
+        --------
+        >>> Scenario().with_updates({"human.b_h": 15.0}).human.b_h
+        15.0
+        """
+        data = self.model_dump(mode="python")
+        for path, value in updates.items():
+            node = data
+            *parents, leaf = path.split(".")
+            for key in parents:
+                node = node.setdefault(key, {})
+                if not isinstance(node, dict):
+                    raise ValueError(f"{path}: {key!r} is a value, not a section")
+            node[leaf] = value
+        return Scenario.model_validate(data)
