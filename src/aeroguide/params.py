@@ -15,7 +15,7 @@ Examples
 >>> s = Scenario()
 >>> s.robot.M_a, s.controller.gamma_max, s.cable.l_c
 (5.0, 3.0, 1.5)
->>> s.human.B_H[0, 0]
+>>> float(s.human.B_H[0, 0])
 30.0
 >>> Scenario.model_validate({"human": {"m_h": -1}})
 Traceback (most recent call last):
@@ -55,7 +55,7 @@ def as_matrix(value: GainMatrix) -> np.ndarray:
     --------
     >>> as_matrix(2.0).diagonal()
     array([2., 2., 2.])
-    >>> as_matrix((1.0, 2.0, 3.0))[2, 2]
+    >>> as_matrix((1.0, 2.0, 3.0))[2, 2].item()
     3.0
     """
     a = np.asarray(value, dtype=float)
@@ -224,8 +224,7 @@ class SimParams(_Section):
             raise ValueError(f"dt = {self.dt} must not exceed duration = {self.duration}")
         if self.metrics_window is not None and self.metrics_window > self.duration:
             raise ValueError(
-                f"metrics_window = {self.metrics_window} must not exceed "
-                f"duration = {self.duration}"
+                f"metrics_window = {self.metrics_window} must not exceed duration = {self.duration}"
             )
         return self
 
@@ -282,7 +281,7 @@ class Scenario(_Section):
 
         Examples
         --------
-        >>> Scenario().initial_state()[8]
+        >>> float(Scenario().initial_state()[8])
         1.51
         """
         ini = self.initial

@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, kernel
 from aeroguide.params import Scenario
 from aeroguide.state import I_Y_PR, I_Y_VH, P_R, V_H
 
@@ -39,6 +39,7 @@ CT_GAMMA_MAX = 3  # bound on ‖γ_xy‖ [N]
 CT_B_A0 = 4  # B_A, row-major in 9 entries [kg/s]
 CT_B_A = slice(CT_B_A0, CT_B_A0 + 9)
 N_CTHETA = 13
+_TINY = 1e-300  # guards the saturation ratio at zero error
 
 
 def pack_controller(scenario: Scenario) -> np.ndarray:
@@ -60,53 +61,65 @@ def pack_controller(scenario: Scenario) -> np.ndarray:
 
 
 @inner
-def guidance_into(y, goals, gi, ctheta, gamma, u):
-    """Evaluate the guidance law; write γ into ``gamma`` and u_A into ``u[0:3]``.
+def guidance_law(y, goal_x, goal_y, ctheta):
+    """The guidance law on scalars: ``(γ, u_A)``, two 3-tuples [N].
 
     Parameters
     ----------
-    y : array, shape (6,)
+    y : array or tuple, shape (6,)
         What the law reads, ``[p_R, v_H]`` (:data:`aeroguide.state.Y_P_R`, ``Y_V_H``): the
         robot position [m] and, for Γ_H, the human velocity [m/s].
-    goals : array, shape (n, 3)
-        Human goals [m]; ``goals[gi]`` is tracked.
-    gi : int
-        Index of the current goal.
+    goal_x, goal_y : float
+        Planar human goal p_H^r [m] (its z is 0 and ``K_H`` has no z gain).
     ctheta : array, shape (13,)
         From :func:`pack_controller`.
-    gamma : array, shape (3,)
-        Output: the saturated robot-state law γ = Γ [N].
-    u : array, shape (≥ 3,)
-        Output: the admittance input u_A in ``u[0:3]`` [N]; other entries are left alone.
 
     Returns
     -------
-    bool
-        Whether the planar error is saturated.
+    gamma : tuple of 3 floats
+        The saturated robot-state law γ = Γ [N].
+    u_a : tuple of 3 floats
+        The admittance input: Γ, or Γ_H = Γ + B_A v_H [N].
+
+    Notes
+    -----
+    Branch-free and array-free (see :func:`aeroguide.model.cable.cable_force_of`): the law
+    code (0 for Γ, 1 for Γ_H) weights the velocity feedback term.
     """
     k_h = ctheta[CT_K_H]
-    gx = k_h * (goals[gi, 0] - y[I_Y_PR])
-    gy = k_h * (goals[gi, 1] - y[I_Y_PR + 1])
-    norm = math.sqrt(gx * gx + gy * gy)
+    gx = k_h * (goal_x - y[I_Y_PR])
+    gy = k_h * (goal_y - y[I_Y_PR + 1])
     gmax = ctheta[CT_GAMMA_MAX]
-    saturated = norm > gmax
-    if saturated:
-        s = gmax / norm
-        gx *= s
-        gy *= s
-    gamma[0] = gx
-    gamma[1] = gy
-    gamma[2] = ctheta[CT_F_Z]
-    u[0] = gx
-    u[1] = gy
-    u[2] = gamma[2]
-    if ctheta[CT_LAW] == LAW_GAMMA_H:
-        b, v = CT_B_A0, I_Y_VH
-        vx, vy, vz = y[v], y[v + 1], y[v + 2]
-        u[0] += ctheta[b] * vx + ctheta[b + 1] * vy + ctheta[b + 2] * vz
-        u[1] += ctheta[b + 3] * vx + ctheta[b + 4] * vy + ctheta[b + 5] * vz
-        u[2] += ctheta[b + 6] * vx + ctheta[b + 7] * vy + ctheta[b + 8] * vz
-    return saturated
+    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
+    gx *= scale
+    gy *= scale
+    gz = ctheta[CT_F_Z]
+    w = ctheta[CT_LAW]
+    b, v = CT_B_A0, I_Y_VH
+    vx, vy, vz = y[v], y[v + 1], y[v + 2]
+    u_a = (
+        gx + w * (ctheta[b] * vx + ctheta[b + 1] * vy + ctheta[b + 2] * vz),
+        gy + w * (ctheta[b + 3] * vx + ctheta[b + 4] * vy + ctheta[b + 5] * vz),
+        gz + w * (ctheta[b + 6] * vx + ctheta[b + 7] * vy + ctheta[b + 8] * vz),
+    )
+    return (gx, gy, gz), u_a
+
+
+@kernel
+def guidance_into(y, goals, gi, ctheta, gamma, u):
+    """Array form of :func:`guidance_law`: γ into ``gamma`` (3,), u_A into ``u[0:3]``.
+
+    ``goals`` has shape (n, 3) and ``goals[gi]`` is tracked; other entries of ``u`` are
+    left alone. Returns whether the planar error is saturated.
+    """
+    g, u_a = guidance_law(y, goals[gi, 0], goals[gi, 1], ctheta)
+    for i in range(3):
+        gamma[i] = g[i]
+        u[i] = u_a[i]
+    k_h = ctheta[CT_K_H]
+    ex = goals[gi, 0] - y[I_Y_PR]
+    ey = goals[gi, 1] - y[I_Y_PR + 1]
+    return k_h * math.sqrt(ex * ex + ey * ey) > ctheta[CT_GAMMA_MAX]
 
 
 def guidance(x: np.ndarray, goal, params: Scenario) -> tuple[np.ndarray, np.ndarray]:

@@ -13,39 +13,37 @@ from aeroguide._jit import inner
 
 
 @inner
-def advance_goal(x, goals, index, radius):
-    """Index of the goal to track after checking arrival at ``goals[index]``.
+def advance_goal(p_x, p_y, goal_x, goal_y, index, last, radius):
+    """Index of the goal to track after checking arrival at goal ``index``.
 
     Parameters
     ----------
-    x : array, shape (≥ 2,)
-        State or human position; ``x[0:2]`` is the planar human position [m].
-    goals : array, shape (n, 3)
-        Goals in visiting order [m].
-    index : int
-        Current goal index.
+    p_x, p_y : float
+        Planar human position [m].
+    goal_x, goal_y : float
+        Planar position of the current goal [m].
+    index, last : int
+        Current goal index and index of the final goal.
     radius : float
         Arrival radius [m].
 
     Returns
     -------
     int
+        ``index + 1`` if the human is within ``radius`` of a goal that is not the last one,
+        else ``index``.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> goals = np.array([[1.0, 0, 0], [2.0, 0, 0]])
-    >>> advance_goal(np.array([0.9, 0.0, 0.0]), goals, 0, 0.25)
+    >>> advance_goal(0.9, 0.0, 1.0, 0.0, 0, 1, 0.25)
     1
-    >>> advance_goal(np.array([0.0, 0.0, 0.0]), goals, 0, 0.25)
-    0
+    >>> advance_goal(0.0, 0.0, 1.0, 0.0, 0, 1, 0.25), advance_goal(0.9, 0.0, 1.0, 0.0, 1, 1, 0.25)
+    (0, 1)
     """
-    if index + 1 < goals.shape[0]:
-        dx = x[0] - goals[index, 0]
-        dy = x[1] - goals[index, 1]
-        if dx * dx + dy * dy < radius * radius:
-            return index + 1
-    return index
+    dx = p_x - goal_x
+    dy = p_y - goal_y
+    arrived = (dx * dx + dy * dy < radius * radius) & (index < last)
+    return index + int(arrived)
 
 
 def goals_array(goals) -> np.ndarray:

@@ -13,6 +13,7 @@ import numpy as np
 
 from aeroguide._jit import inner, kernel
 from aeroguide.params import CableParams
+from aeroguide.state import I_PH, I_PR
 
 
 @inner
@@ -33,33 +34,34 @@ def tension(length: float, k_c: float, l_c: float) -> float:
     >>> tension(1.6, 500.0, 1.5), tension(1.4, 500.0, 1.5)
     (50.0..., 0.0)
     """
-    stretch = length - l_c
-    return k_c * stretch if stretch > 0.0 else 0.0
+    return k_c * max(length - l_c, 0.0)
 
 
 @inner
-def cable_force_into(x, k_c, l_c, out):
-    """Write the force on the human ``f_c`` into ``out[0:3]`` and return the tension [N].
+def cable_force_of(x, k_c, l_c):
+    """Cable force on the human and tension, ``(f_x, f_y, f_z, t_c)`` [N].
 
-    ``x`` is a state of shape (12,) (:mod:`aeroguide.state`). A cable of zero length carries
-    no force (its direction is undefined and ``t_c = 0`` there since ``l̄_c > 0``).
+    ``x`` is a state (array or 12-tuple, :mod:`aeroguide.state`). A cable of zero length
+    carries no force (its direction is undefined, and ``t_c = 0`` there since ``l̄_c > 0``).
+
+    Notes
+    -----
+    Branch-free (``max`` instead of ``if``) and array-free (scalars in, a tuple out), so that
+    it compiles to straight-line code inside the simulation loop.
     """
-    lx = x[6] - x[0]
-    ly = x[7] - x[1]
-    lz = x[8] - x[2]
+    lx = x[I_PR] - x[I_PH]
+    ly = x[I_PR + 1] - x[I_PH + 1]
+    lz = x[I_PR + 2] - x[I_PH + 2]
     length = math.sqrt(lx * lx + ly * ly + lz * lz)
     t = tension(length, k_c, l_c)
-    s = t / length if t > 0.0 else 0.0
-    out[0] = s * lx
-    out[1] = s * ly
-    out[2] = s * lz
-    return t
+    s = t / max(length, l_c)  # t = 0 whenever length <= l_c, so this never divides by 0
+    return s * lx, s * ly, s * lz, t
 
 
 @kernel
 def _cable_force_rows(x, k_c, l_c, f, t):
     for i in range(x.shape[0]):
-        t[i] = cable_force_into(x[i], k_c, l_c, f[i])
+        f[i, 0], f[i, 1], f[i, 2], t[i] = cable_force_of(x[i], k_c, l_c)
 
 
 def cable_force(x: np.ndarray, cable: CableParams) -> tuple[np.ndarray, np.ndarray]:
@@ -86,10 +88,10 @@ def cable_force(x: np.ndarray, cable: CableParams) -> tuple[np.ndarray, np.ndarr
     >>> f.round(6).tolist(), round(float(t), 6)
     ([0.0, 0.0, 50.0], 50.0)
     """
-    xs = np.atleast_2d(np.asarray(x, dtype=float))
+    xs = np.ascontiguousarray(np.atleast_2d(np.asarray(x, dtype=float)))
     f = np.empty((xs.shape[0], 3))
     t = np.empty(xs.shape[0])
-    _cable_force_rows(np.ascontiguousarray(xs), cable.k_c, cable.l_c, f, t)
+    _cable_force_rows(xs, cable.k_c, cable.l_c, f, t)
     if np.ndim(x) == 1:
         return f[0], t[0]
     return f, t
@@ -104,8 +106,8 @@ def cable_potential(length, cable: CableParams):
 
     Examples
     --------
-    >>> cable_potential(1.7, CableParams(k_c=100.0, l_c=1.5))
-    2.0...
+    >>> round(float(cable_potential(1.7, CableParams(k_c=100.0, l_c=1.5))), 9)
+    2.0
     """
     stretch = np.maximum(np.asarray(length, dtype=float) - cable.l_c, 0.0)
     return 0.5 * cable.k_c * stretch**2

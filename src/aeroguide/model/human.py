@@ -14,39 +14,30 @@ from aeroguide.state import I_UH, I_VH
 
 
 @inner
-def human_accel_into(x, f_c, u, theta, out):
-    """Write the human acceleration ``a_H`` [m/s^2] into ``out[3:6]`` (``eqn:humanModel``).
+def human_accel(x, f, u, theta):
+    """Human acceleration ``a_H = (a_x, a_y, 0)`` [m/s^2] (``eqn:humanModel``).
 
     Parameters
     ----------
-    x : array, shape (12,)
+    x : array or tuple, shape (12,)
         State (:mod:`aeroguide.state`); the human velocity is ``x[3:6]``.
-    f_c : array, shape (3,)
+    f : tuple of 3 floats
         Cable force on the human [N].
-    u : array, shape (9,)
+    u : array or tuple, shape (9,)
         Plant input; the human intent force u_H is ``u[3:6]`` [N].
     theta : array, shape (31,)
         Plant parameters (:func:`aeroguide.model.system.pack_plant`).
-    out : array, shape (12,)
-        State derivative; only ``out[3:6]`` is written.
-
-    Notes
-    -----
-    Arrays are indexed element-wise through the named offsets instead of being sliced: in
-    compiled code a slice is a reference-counted view, which costs more than the arithmetic.
     """
     vx, vy, vz = x[I_VH], x[I_VH + 1], x[I_VH + 2]
     b = TH_B_H0
     inv_m = 1.0 / theta[TH_M_H]
-    fx = f_c[0] + u[I_UH] - (theta[b] * vx + theta[b + 1] * vy + theta[b + 2] * vz)
-    fy = f_c[1] + u[I_UH + 1] - (theta[b + 3] * vx + theta[b + 4] * vy + theta[b + 5] * vz)
-    out[I_VH] = inv_m * fx
-    out[I_VH + 1] = inv_m * fy
-    out[I_VH + 2] = 0.0  # ground constraint: f_g cancels the vertical balance
+    fx = f[0] + u[I_UH] - (theta[b] * vx + theta[b + 1] * vy + theta[b + 2] * vz)
+    fy = f[1] + u[I_UH + 1] - (theta[b + 3] * vx + theta[b + 4] * vy + theta[b + 5] * vz)
+    return inv_m * fx, inv_m * fy, 0.0  # ground constraint: f_g cancels the vertical balance
 
 
 @inner
-def ground_reaction_value(x, f_c, u, theta):
+def ground_reaction_of(x, f, u, theta):
     """Ground reaction ``f_g·z_W`` [N] that keeps the human on the ground (``eqn:humanModel``).
 
     A negative value means the constraint would need the ground to pull: the human is lifted.
@@ -54,4 +45,4 @@ def ground_reaction_value(x, f_c, u, theta):
     vx, vy, vz = x[I_VH], x[I_VH + 1], x[I_VH + 2]
     b = TH_B_H0
     damping_z = theta[b + 6] * vx + theta[b + 7] * vy + theta[b + 8] * vz
-    return theta[TH_M_H] * theta[TH_G] - (f_c[2] + u[I_UH + 2] - damping_z)
+    return theta[TH_M_H] * theta[TH_G] - (f[2] + u[I_UH + 2] - damping_z)

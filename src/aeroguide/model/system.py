@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 
 from aeroguide._jit import inner, kernel
-from aeroguide.model.cable import cable_force_into
-from aeroguide.model.human import ground_reaction_value, human_accel_into
+from aeroguide.model.cable import cable_force_of
+from aeroguide.model.human import ground_reaction_of, human_accel
 from aeroguide.model.layout import N_THETA, TH_B_A, TH_B_H, TH_G, TH_K_C, TH_L_C, TH_M_A_INV, TH_M_H
-from aeroguide.model.robot import robot_accel_into
+from aeroguide.model.robot import robot_accel
 from aeroguide.params import G, Scenario
-from aeroguide.state import I_PH, I_PR, I_VH, I_VR, NU, NX
+from aeroguide.state import I_VH, I_VR, NU, NX
 
 
 def pack_plant(scenario: Scenario) -> np.ndarray:
@@ -47,31 +47,61 @@ def pack_input(u_a, scenario: Scenario) -> np.ndarray:
 
 
 @inner
-def plant_rhs_into(x, u, theta, f_c, out):
-    """Write ``x_dot = f(x, u)`` into ``out`` (``eqn:closedLoopSystemDynPassivity``).
+def plant_rhs(x, u, theta):
+    """``x_dot = f(x, u)`` as a 12-tuple, and the cable tension [N].
 
     Parameters
     ----------
-    x : array, shape (12,)
-    u : array, shape (9,)
+    x : array or tuple, shape (12,)
+    u : array or tuple, shape (9,)
         ``[u_A, u_H, δ]`` [N].
     theta : array, shape (31,)
         From :func:`pack_plant`.
-    f_c : array, shape (3,)
-        Scratch; holds the cable force on the human [N] on return.
-    out : array, shape (12,)
 
     Returns
     -------
-    float
-        Cable tension [N].
+    x_dot : tuple of 12 floats
+    t_c : float
+    f_c : tuple of 3 floats
+        Cable force on the human [N].
+
+    Notes
+    -----
+    Written on scalars and tuples, without arrays: compiled into the simulation loop it
+    becomes straight-line code whose values stay in registers.
     """
-    t = cable_force_into(x, theta[TH_K_C], theta[TH_L_C], f_c)
+    fx, fy, fz, t = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    f = (fx, fy, fz)
+    ah = human_accel(x, f, u, theta)
+    ar = robot_accel(x, f, u, theta)
+    x_dot = (
+        x[I_VH],
+        x[I_VH + 1],
+        x[I_VH + 2],
+        ah[0],
+        ah[1],
+        ah[2],
+        x[I_VR],
+        x[I_VR + 1],
+        x[I_VR + 2],
+        ar[0],
+        ar[1],
+        ar[2],
+    )
+    return x_dot, t, f
+
+
+@kernel
+def plant_rhs_into(x, u, theta, f_c, out):
+    """Array form of :func:`plant_rhs`: write ``x_dot`` into ``out`` (12,), ``f_c`` (3,).
+
+    Returns the tension [N]. For callers that hold arrays (the reference solver, runtimes).
+    """
+    x_dot, t, f = plant_rhs(x, u, theta)
+    for i in range(NX):
+        out[i] = x_dot[i]
     for i in range(3):
-        out[I_PH + i] = x[I_VH + i]
-        out[I_PR + i] = x[I_VR + i]
-    human_accel_into(x, f_c, u, theta, out)
-    robot_accel_into(x, f_c, u, theta, out)
+        f_c[i] = f[i]
     return t
 
 
@@ -103,8 +133,10 @@ def rhs(t: float, x: np.ndarray, u: np.ndarray, params: Scenario) -> np.ndarray:
     if u.shape == (3,):
         u = pack_input(u, params)
     if u.shape != (NU,) or np.shape(x) != (NX,):
-        raise ValueError(f"rhs needs x of shape (12,) and u of shape (3,) or (9,), got "
-                         f"{np.shape(x)} and {u.shape}")
+        raise ValueError(
+            f"rhs needs x of shape (12,) and u of shape (3,) or (9,), got "
+            f"{np.shape(x)} and {u.shape}"
+        )
     out = np.empty(NX)
     plant_rhs_into(np.asarray(x, dtype=float), u, pack_plant(params), np.empty(3), out)
     return out
@@ -112,10 +144,9 @@ def rhs(t: float, x: np.ndarray, u: np.ndarray, params: Scenario) -> np.ndarray:
 
 @kernel
 def _ground_rows(x, u, theta, out):
-    f = np.empty(3)
     for i in range(x.shape[0]):
-        cable_force_into(x[i], theta[TH_K_C], theta[TH_L_C], f)
-        out[i] = ground_reaction_value(x[i], f, u, theta)
+        fx, fy, fz, _ = cable_force_of(x[i], theta[TH_K_C], theta[TH_L_C])
+        out[i] = ground_reaction_of(x[i], (fx, fy, fz), u, theta)
 
 
 def ground_reaction(x: np.ndarray, params: Scenario) -> np.ndarray:

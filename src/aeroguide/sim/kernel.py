@@ -1,8 +1,10 @@
 """The compiled closed loop: plant, cable, guidance law and saturation in one numba loop.
 
-Nothing here calls back into Python per step: the state, the held input and every scratch
-buffer live in preallocated arrays, so the cost per step is that of the arithmetic. The loop
-is shared by the single-run and the batch simulators.
+Nothing here calls back into Python per step, and nothing inside a step touches an array
+but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
+of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
+guidance_law`), so the values stay in registers and the cost per step is that of the
+arithmetic. The loop is shared by the single-run and the batch simulators.
 
 Time grid: physics step ``dt``; the law is sampled every ``substeps`` steps and held
 (zero-order hold), or, in continuous mode, evaluated inside every integrator stage. Goals
@@ -12,19 +14,19 @@ the step from ``t_k``; the last one is the final state.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel
-from aeroguide.control.guidance import guidance_into
+from aeroguide.control.guidance import guidance_law
 from aeroguide.control.waypoints import advance_goal
-from aeroguide.model.cable import cable_force_into
+from aeroguide.model.cable import cable_force_of
 from aeroguide.model.layout import TH_K_C, TH_L_C
-from aeroguide.model.system import plant_rhs_into
-from aeroguide.state import I_DELTA, I_PR, I_UH, I_VH, I_Y_PR, I_Y_VH, NU, NX, NY
+from aeroguide.model.system import plant_rhs
+from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, NU, NX
 
-EULER, RK2, RK4 = 0, 1, 2
-METHOD_CODES = {"euler": EULER, "rk2": RK2, "rk4": RK4}
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
 # Columns of a recorded sample row: first column of each block, then the blocks as slices.
@@ -41,7 +43,7 @@ REC_U_A = slice(REC_U0, REC_U0 + 3)
 REC_GAMMA = slice(REC_G0, REC_G0 + 3)
 REC_F_C = slice(REC_F0, REC_F0 + 3)
 
-# Running sums over the metrics window (see aeroguide.analysis.metrics for definitions).
+# Running sums over the metrics window (definitions: aeroguide.sim.result.METRIC_NAMES).
 ACC_N = 0  # samples in the window
 ACC_SPEED = 1  # Σ ‖v_H,xy‖
 ACC_SPEED2 = 2  # Σ ‖v_H,xy‖²
@@ -52,171 +54,314 @@ ACC_SLACK = 6  # samples with zero tension
 N_ACC = 7
 
 
-@inner
-def _measure_ideal(x, y):
-    """Ideal sensing: the law reads the true robot position and human velocity."""
-    for i in range(3):
-        y[I_Y_PR + i] = x[I_PR + i]
-        y[I_Y_VH + i] = x[I_VH + i]
+def tableau(method: str) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients ``(a, b)`` of a fixed-step explicit Runge–Kutta method of the form
+    ``k_1 = f(x)``, ``k_s = f(x + a_s dt k_{s-1})``, ``x⁺ = x + dt Σ b_s k_s``.
 
+    Euler, the explicit midpoint rule (RK2) and the classical RK4 all have this form, so one
+    stage loop serves all three (and the equations are compiled into it once).
 
-@inner
-def _stage(x, u, continuous, goals, gi, ctheta, theta, y, f_c, gamma, out):
-    if continuous:
-        _measure_ideal(x, y)
-        guidance_into(y, goals, gi, ctheta, gamma, u)
-    plant_rhs_into(x, u, theta, f_c, out)
-
-
-@inner
-def step_into(
-    x, u, dt, method, continuous, goals, gi, ctheta, theta, k1, k2, k3, k4, xt, y, f_c, gamma,
-    x_next,
-):
-    """One fixed step of ``x_dot = f(x, u)`` into ``x_next`` (Euler, midpoint RK2 or RK4).
-
-    ``k1..k4``, ``xt`` (shape (12,)), ``y`` (6,), ``f_c`` and ``gamma`` (3,) are scratch;
-    ``u`` (shape (9,)) is held over the step unless ``continuous``, in which case its u_A
-    part is re-evaluated at every stage. (The body is straight-line code on purpose: in a
-    compiled loop, early returns from inlined functions keep array reference counting alive.)
+    Examples
+    --------
+    >>> a, b = tableau("rk4")
+    >>> a.tolist(), float(b.sum())
+    ([0.0, 0.5, 0.5, 1.0], 1.0)
     """
-    n = x.shape[0]
-    h = 0.5 * dt
-    _stage(x, u, continuous, goals, gi, ctheta, theta, y, f_c, gamma, k1)
-    if method == EULER:
-        for i in range(n):
-            x_next[i] = x[i] + dt * k1[i]
-    else:
-        for i in range(n):
-            xt[i] = x[i] + h * k1[i]
-        _stage(xt, u, continuous, goals, gi, ctheta, theta, y, f_c, gamma, k2)
-        if method == RK2:
-            for i in range(n):
-                x_next[i] = x[i] + dt * k2[i]
-        else:
-            for i in range(n):
-                xt[i] = x[i] + h * k2[i]
-            _stage(xt, u, continuous, goals, gi, ctheta, theta, y, f_c, gamma, k3)
-            for i in range(n):
-                xt[i] = x[i] + dt * k3[i]
-            _stage(xt, u, continuous, goals, gi, ctheta, theta, y, f_c, gamma, k4)
-            c = dt / 6.0
-            for i in range(n):
-                x_next[i] = x[i] + c * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+    a, b = {
+        "euler": ([0.0], [1.0]),
+        "rk2": ([0.0, 0.5], [0.0, 1.0]),
+        "rk4": ([0.0, 0.5, 0.5, 1.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]),
+    }[method]
+    return np.array(a), np.array(b)
 
 
 @inner
-def _sample(k, dt, x, u, gamma, f_c, tension, gi, record_every, n_steps, rec, win_start, acc):
-    if rec.shape[0] > 0 and (k % record_every == 0 or k == n_steps):
-        r = k // record_every if k % record_every == 0 else rec.shape[0] - 1
-        row = rec[r]
-        row[REC_T] = k * dt
-        for i in range(12):
-            row[REC_X0 + i] = x[i]
-        for i in range(3):
-            row[REC_U0 + i] = u[i]
-            row[REC_G0 + i] = gamma[i]
-            row[REC_F0 + i] = f_c[i]
-        row[REC_TENSION] = tension
-        row[REC_GOAL] = gi
-    if k >= win_start:
-        speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
-        ex = gamma[0] - f_c[0]
-        ey = gamma[1] - f_c[1]
-        err2 = ex * ex + ey * ey
-        acc[ACC_N] += 1.0
-        acc[ACC_SPEED] += np.sqrt(speed2)
-        acc[ACC_SPEED2] += speed2
-        acc[ACC_FORCE] += np.sqrt(f_c[0] * f_c[0] + f_c[1] * f_c[1])
-        acc[ACC_ERR] += np.sqrt(err2)
-        acc[ACC_ERR2] += err2
-        if tension == 0.0:
-            acc[ACC_SLACK] += 1.0
+def _axpy(x, h, k):
+    """``x + h·k`` for 12-tuples."""
+    return (
+        x[0] + h * k[0],
+        x[1] + h * k[1],
+        x[2] + h * k[2],
+        x[3] + h * k[3],
+        x[4] + h * k[4],
+        x[5] + h * k[5],
+        x[6] + h * k[6],
+        x[7] + h * k[7],
+        x[8] + h * k[8],
+        x[9] + h * k[9],
+        x[10] + h * k[10],
+        x[11] + h * k[11],
+    )
+
+
+@inner
+def _ideal_measurement(x):
+    """Ideal sensing: the law reads the true ``y = [p_R, v_H]`` (:data:`aeroguide.state.NY`)."""
+    return (x[I_PR], x[I_PR + 1], x[I_PR + 2], x[I_VH], x[I_VH + 1], x[I_VH + 2])
+
+
+@inner
+def _stage_input(x, u_held, c, goal_x, goal_y, ctheta):
+    """Input applied in a stage: ``u_held + c·(law(x) − u_held)`` on the u_A part.
+
+    ``c = 0`` holds the sampled input (zero-order hold); ``c = 1`` evaluates the law at the
+    stage state (continuous mode). The blend keeps the stage branch-free.
+    """
+    _, ua = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta)
+    return (
+        u_held[0] + c * (ua[0] - u_held[0]),
+        u_held[1] + c * (ua[1] - u_held[1]),
+        u_held[2] + c * (ua[2] - u_held[2]),
+        u_held[3],
+        u_held[4],
+        u_held[5],
+        u_held[6],
+        u_held[7],
+        u_held[8],
+    )
+
+
+@inner
+def rk_step(x, dt, rk_a, rk_b, u_held, c, goal_x, goal_y, ctheta, theta):
+    """One explicit Runge–Kutta step (coefficients of :func:`tableau`); returns ``x⁺``.
+
+    ``x`` is a 12-tuple; ``u_held`` the 9-tuple held input. With ``rk_a[0] = 0`` the first
+    stage is evaluated at ``x + 0·k = x`` exactly, so the stage loop needs no branch.
+    """
+    x_next = x
+    k = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    for st in range(rk_b.shape[0]):
+        xt = _axpy(x, rk_a[st] * dt, k)
+        u = _stage_input(xt, u_held, c, goal_x, goal_y, ctheta)
+        k, _, _ = plant_rhs(xt, u, theta)
+        x_next = _axpy(x_next, rk_b[st] * dt, k)
+    return x_next
+
+
+@inner
+def _row12(a, j):
+    """Row ``j`` of an (m, 12) array as a 12-tuple."""
+    return (
+        a[j, 0],
+        a[j, 1],
+        a[j, 2],
+        a[j, 3],
+        a[j, 4],
+        a[j, 5],
+        a[j, 6],
+        a[j, 7],
+        a[j, 8],
+        a[j, 9],
+        a[j, 10],
+        a[j, 11],
+    )
 
 
 @kernel
-def run_loop(
-    x0, theta, ctheta, goals, radius, u_h, delta, dt, substeps, n_ctrl, method, continuous,
-    record_every, win_start, rec, acc,
+def run_block(
+    j0,
+    j1,
+    x0,
+    theta,
+    ctheta,
+    goals,
+    n_goals,
+    radius,
+    u_h,
+    delta,
+    win_start,
+    dt,
+    substeps,
+    n_ctrl,
+    rk_a,
+    rk_b,
+    continuous,
+    record_every,
+    x_final,
+    acc,
+    rec,
 ):
-    """Simulate one scenario; fill ``rec`` (may have zero rows) and ``acc``; return x(T).
+    """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, in lock-step.
+
+    Each physics step advances every scenario of the block before the next step, so the
+    independent scenarios' arithmetic overlaps in the processor (the dependency chain of one
+    scenario alone leaves most of it idle). A single run is a block of one.
 
     Parameters
     ----------
-    x0 : array, shape (12,)
-    theta, ctheta : array
+    j0, j1 : int
+        Scenario range.
+    x0 : array, shape (m, 12)
+        Initial states.
+    theta, ctheta : array, shape (m, 31), (m, 13)
         Plant and controller parameter vectors (``pack_plant``, ``pack_controller``).
-    goals : array, shape (n, 3)
-    radius : float
+    goals : array, shape (m, g, 3)
+        Goals per scenario; ``n_goals[j]`` rows are valid.
+    n_goals : int array, shape (m,)
+    radius : array, shape (m,)
         Arrival radius [m].
-    u_h, delta : array, shape (3,)
-        Human intent force and robot model error [N], constant.
+    u_h, delta : array, shape (m, 3)
+        Constant human intent force and robot model error [N].
+    win_start : int array, shape (m,)
+        First sample index of each metrics window.
     dt : float
         Physics step [s].
     substeps, n_ctrl : int
         Physics steps per control period; number of control periods.
-    method : int
-        ``EULER``, ``RK2`` or ``RK4``.
+    rk_a, rk_b : array
+        Integrator coefficients from :func:`tableau`.
     continuous : bool
         Evaluate the law in every stage instead of sample-and-hold.
     record_every : int
         Store every n-th sample (and the last) in ``rec``.
-    win_start : int
-        First sample index of the metrics window.
-    rec : array, shape (n_rec, N_REC)
-    acc : array, shape (N_ACC,)
-        Zeroed running sums, filled on return.
+    x_final : array, shape (m, 12)
+        Output: final states.
+    acc : array, shape (m, N_ACC)
+        Output: running sums over the metrics window (zeroed by the caller).
+    rec : array, shape (m_rec, n_rec, N_REC)
+        Output: recorded samples; ``m_rec = 0`` records nothing.
     """
     n_steps = n_ctrl * substeps
-    x = x0.copy()
-    x_next = np.empty(NX)
-    u = np.zeros(NU)
-    for i in range(3):
-        u[I_UH + i] = u_h[i]
-        u[I_DELTA + i] = delta[i]
-    y = np.empty(NY)
-    gamma = np.empty(3)
-    f_c = np.empty(3)
-    k1, k2, k3, k4, xt = np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX), np.empty(NX)
-    k_c, l_c = theta[TH_K_C], theta[TH_L_C]
-    gi = 0
+    c = 1.0 if continuous else 0.0
+    m = j1 - j0
+    X = np.empty((m, NX))
+    U = np.zeros((m, NU))  # held input [u_A, u_H, δ] per scenario
+    GAM = np.zeros((m, 3))  # γ at the last sample
+    GI = np.zeros(m, dtype=np.int64)  # goal index
+    for jj in range(m):
+        for i in range(NX):
+            X[jj, i] = x0[j0 + jj, i]
+        for i in range(3):
+            U[jj, I_UH + i] = u_h[j0 + jj, i]
+            U[jj, I_DELTA + i] = delta[j0 + jj, i]
+    record = rec.shape[0] > 0
+    row = next_rec = 0  # next row of rec, and the sample index it is for
     k = 0
-    for _ in range(n_ctrl):
-        gi = advance_goal(x, goals, gi, radius)
+    for _ in range(n_ctrl + 1):
         for s in range(substeps):
-            if s == 0 or continuous:
-                _measure_ideal(x, y)
-                guidance_into(y, goals, gi, ctheta, gamma, u)
-            tension = cable_force_into(x, k_c, l_c, f_c)
-            _sample(k, dt, x, u, gamma, f_c, tension, gi, record_every, n_steps, rec,
-                    win_start, acc)
-            step_into(x, u, dt, method, continuous, goals, gi, ctheta, theta,
-                      k1, k2, k3, k4, xt, y, f_c, gamma, x_next)
-            for i in range(NX):
-                x[i] = x_next[i]
+            rec_now = record and (k == next_rec or k == n_steps)
+            for jj in range(m):
+                j = j0 + jj
+                x = _row12(X, jj)
+                if s == 0:
+                    gi = GI[jj]
+                    GI[jj] = advance_goal(
+                        x[I_PH],
+                        x[I_PH + 1],
+                        goals[j, gi, 0],
+                        goals[j, gi, 1],
+                        gi,
+                        n_goals[j] - 1,
+                        radius[j],
+                    )
+                goal_x, goal_y = goals[j, GI[jj], 0], goals[j, GI[jj], 1]
+                # The law at the sample: sampled at s == 0 and held in zoh mode; re-evaluated
+                # at every sample (and inside every stage) in continuous mode.
+                if s == 0 or continuous:
+                    g, u_a = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta[j])
+                    for i in range(3):
+                        GAM[jj, i] = g[i]
+                        U[jj, I_UA + i] = u_a[i]
+                fx, fy, fz, tension = cable_force_of(x, theta[j, TH_K_C], theta[j, TH_L_C])
+                if rec_now:
+                    rec[jj, row, REC_T] = k * dt
+                    for i in range(NX):
+                        rec[jj, row, REC_X0 + i] = x[i]
+                    for i in range(3):
+                        rec[jj, row, REC_U0 + i] = U[jj, I_UA + i]
+                        rec[jj, row, REC_G0 + i] = GAM[jj, i]
+                    rec[jj, row, REC_F0] = fx
+                    rec[jj, row, REC_F0 + 1] = fy
+                    rec[jj, row, REC_F0 + 2] = fz
+                    rec[jj, row, REC_TENSION] = tension
+                    rec[jj, row, REC_GOAL] = GI[jj]
+                if k >= win_start[j]:
+                    speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
+                    ex = GAM[jj, 0] - fx
+                    ey = GAM[jj, 1] - fy
+                    err2 = ex * ex + ey * ey
+                    acc[j, ACC_N] += 1.0
+                    acc[j, ACC_SPEED] += math.sqrt(speed2)
+                    acc[j, ACC_SPEED2] += speed2
+                    acc[j, ACC_FORCE] += math.sqrt(fx * fx + fy * fy)
+                    acc[j, ACC_ERR] += math.sqrt(err2)
+                    acc[j, ACC_ERR2] += err2
+                    acc[j, ACC_SLACK] += tension == 0.0
+                if k < n_steps:
+                    u_held = (
+                        U[jj, 0],
+                        U[jj, 1],
+                        U[jj, 2],
+                        U[jj, 3],
+                        U[jj, 4],
+                        U[jj, 5],
+                        U[jj, 6],
+                        U[jj, 7],
+                        U[jj, 8],
+                    )
+                    # (row views are taken where they are used: a view that lives across
+                    # branches is reference-counted at every step)
+                    x = rk_step(x, dt, rk_a, rk_b, u_held, c, goal_x, goal_y, ctheta[j], theta[j])
+                    for i in range(NX):
+                        X[jj, i] = x[i]
+            if rec_now:
+                row += 1
+                next_rec += record_every
+            if k == n_steps:
+                break
             k += 1
-    gi = advance_goal(x, goals, gi, radius)
-    _measure_ideal(x, y)
-    guidance_into(y, goals, gi, ctheta, gamma, u)
-    tension = cable_force_into(x, k_c, l_c, f_c)
-    _sample(k, dt, x, u, gamma, f_c, tension, gi, record_every, n_steps, rec, win_start, acc)
-    return x
+    for jj in range(m):
+        for i in range(NX):
+            x_final[j0 + jj, i] = X[jj, i]
 
 
 @parallel_kernel
 def run_batch(
-    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, dt, substeps, n_ctrl, method,
-    continuous, win_start, x_final, acc,
+    x0,
+    theta,
+    ctheta,
+    goals,
+    n_goals,
+    radius,
+    u_h,
+    delta,
+    win_start,
+    dt,
+    substeps,
+    n_ctrl,
+    rk_a,
+    rk_b,
+    continuous,
+    block,
+    x_final,
+    acc,
 ):
-    """Simulate many scenarios in parallel (one thread per scenario chunk), no trajectories.
-
-    Arrays carry a leading scenario axis; ``goals`` has shape (m, g_max, 3) with ``n_goals``
-    valid rows per scenario. Fills ``x_final`` (m, 12) and ``acc`` (m, N_ACC).
-    """
-    no_rec = np.empty((0, N_REC))
-    for j in prange(x0.shape[0]):
-        x_final[j] = run_loop(
-            x0[j], theta[j], ctheta[j], goals[j, : n_goals[j]], radius[j], u_h[j], delta[j],
-            dt[j], substeps[j], n_ctrl[j], method[j], continuous[j], 1, win_start[j], no_rec,
-            acc[j],
+    """Simulate a group of scenarios sharing one time grid: blocks of ``block`` scenarios
+    in parallel threads, each block in lock-step (:func:`run_block`), no trajectories."""
+    m = x0.shape[0]
+    n_blocks = (m + block - 1) // block
+    no_rec = np.empty((0, 0, N_REC))
+    for b in prange(n_blocks):
+        run_block(
+            b * block,
+            min(m, (b + 1) * block),
+            x0,
+            theta,
+            ctheta,
+            goals,
+            n_goals,
+            radius,
+            u_h,
+            delta,
+            win_start,
+            dt,
+            substeps,
+            n_ctrl,
+            rk_a,
+            rk_b,
+            continuous,
+            1,
+            x_final,
+            acc,
+            no_rec,
         )

@@ -4,16 +4,18 @@ Examples
 --------
 >>> from aeroguide import Scenario
 >>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}))
->>> res.t[-1], res.x.shape
+>>> float(res.t[-1]), res.x.shape
 (1.0, (1001, 12))
 """
 
 from __future__ import annotations
 
 import itertools
+from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from aeroguide.control.guidance import pack_controller
@@ -25,46 +27,58 @@ from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult, metrics_f
 
 
 @dataclass(frozen=True)
-class KernelArgs:
-    """A scenario turned into the compiled loop's arguments (see ``kernel.run_loop``)."""
+class Grid:
+    """The time grid and integrator of a scenario; scenarios with equal grids run together."""
 
-    x0: np.ndarray
-    theta: np.ndarray
-    ctheta: np.ndarray
-    goals: np.ndarray
-    radius: float
-    u_h: np.ndarray
-    delta: np.ndarray
     dt: float
     substeps: int
     n_ctrl: int
-    method: int
+    method: str
     continuous: bool
-    win_start: int
 
     @classmethod
-    def from_scenario(cls, s: Scenario, x0: np.ndarray | None = None) -> KernelArgs:
+    def of(cls, s: Scenario) -> Grid:
         sim = s.sim
-        n_steps = sim.n_steps
         return cls(
-            x0=s.initial_state() if x0 is None else np.asarray(x0, dtype=float),
-            theta=pack_plant(s),
-            ctheta=pack_controller(s),
-            goals=goals_array(s.reference.goals),
-            radius=s.reference.arrival_radius,
-            u_h=np.asarray(s.human.u_h, dtype=float),
-            delta=np.asarray(s.robot.delta, dtype=float),
-            dt=sim.dt,
-            substeps=sim.substeps,
-            n_ctrl=n_steps // sim.substeps,
-            method=K.METHOD_CODES[sim.method],
-            continuous=sim.control_mode == "continuous",
-            win_start=max(n_steps - round(sim.window / sim.dt), 0),
+            sim.dt,
+            sim.substeps,
+            sim.n_steps // sim.substeps,
+            sim.method,
+            sim.control_mode == "continuous",
         )
 
     @property
     def n_steps(self) -> int:
         return self.n_ctrl * self.substeps
+
+    def run_args(self) -> tuple:
+        """The grid arguments of ``kernel.run_block`` / ``kernel.run_batch``, in order."""
+        rk_a, rk_b = K.tableau(self.method)
+        return self.dt, self.substeps, self.n_ctrl, rk_a, rk_b, self.continuous
+
+
+def _scenario_arrays(scenarios: Sequence[Scenario], x0s) -> tuple:
+    """The per-scenario arguments of the kernels, stacked along a leading axis, in order."""
+    g_max = max(len(s.reference.goals) for s in scenarios)
+    m = len(scenarios)
+    goals = np.zeros((m, g_max, 3))
+    for j, s in enumerate(scenarios):
+        gj = goals_array(s.reference.goals)
+        goals[j, : gj.shape[0]] = gj
+    win = [max(s.sim.n_steps - round(s.sim.window / s.sim.dt), 0) for s in scenarios]
+    return (
+        np.array(
+            [s.initial_state() if x0 is None else x0 for s, x0 in zip(scenarios, x0s, strict=True)]
+        ),
+        np.array([pack_plant(s) for s in scenarios]),
+        np.array([pack_controller(s) for s in scenarios]),
+        goals,
+        np.array([len(s.reference.goals) for s in scenarios], dtype=np.int64),
+        np.array([s.reference.arrival_radius for s in scenarios]),
+        np.array([s.human.u_h for s in scenarios], dtype=float),
+        np.array([s.robot.delta for s in scenarios], dtype=float),
+        np.array(win, dtype=np.int64),
+    )
 
 
 def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
@@ -81,29 +95,40 @@ def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
     SimResult
         Samples every ``sim.record_every`` physics steps and the final one.
     """
-    a = KernelArgs.from_scenario(scenario, x0)
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (12,) or not np.all(np.isfinite(x0)):
+            raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
+    grid = Grid.of(scenario)
     every = scenario.sim.record_every
-    n_rec = a.n_steps // every + 1 + (1 if a.n_steps % every else 0)
-    rec = np.empty((n_rec, K.N_REC))
-    acc = np.zeros(K.N_ACC)
-    x_final = K.run_loop(
-        a.x0, a.theta, a.ctheta, a.goals, a.radius, a.u_h, a.delta, a.dt, a.substeps,
-        a.n_ctrl, a.method, a.continuous, every, a.win_start, rec, acc,
+    n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
+    rec = np.empty((1, n_rec, K.N_REC))
+    acc = np.zeros((1, K.N_ACC))
+    x_final = np.empty((1, 12))
+    K.run_block(
+        0, 1, *_scenario_arrays([scenario], [x0]), *grid.run_args(), every, x_final, acc, rec
     )
-    return SimResult.from_record(scenario, rec, x_final, acc)
+    return SimResult.from_record(scenario, rec[0], x_final[0], acc[0])
 
 
-def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
+def simulate_batch(scenarios: Sequence[Scenario], block: int = 64) -> BatchResult:
     """Simulate many scenarios in parallel threads; keep final states and metrics only.
+
+    Scenarios that share a time grid (``dt``, control period, duration, method, control
+    mode) run together, in blocks of ``block`` scenarios advanced in lock-step, one block
+    per thread at a time (``numba.set_num_threads`` sets the threads).
 
     Parameters
     ----------
     scenarios : sequence of Scenario
         Any mix of parameters, laws, goals and time grids.
+    block : int
+        Scenarios per lock-step block.
 
     Returns
     -------
     BatchResult
+        In the order of ``scenarios``.
 
     Examples
     --------
@@ -115,25 +140,23 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
-    args = [KernelArgs.from_scenario(s) for s in scenarios]
-    m = len(args)
-    g_max = max(a.goals.shape[0] for a in args)
-    goals = np.zeros((m, g_max, 3))
-    for j, a in enumerate(args):
-        goals[j, : a.goals.shape[0]] = a.goals
-
-    def col(name, dtype=float):
-        return np.ascontiguousarray(np.array([getattr(a, name) for a in args], dtype=dtype))
-
+    if block < 1:
+        raise ValueError(f"block must be a positive integer, got {block}")
+    m = len(scenarios)
     x_final = np.empty((m, 12))
     acc = np.zeros((m, K.N_ACC))
-    K.run_batch(
-        col("x0"), col("theta"), col("ctheta"), goals,
-        np.array([a.goals.shape[0] for a in args], dtype=np.int64), col("radius"),
-        col("u_h"), col("delta"), col("dt"), col("substeps", np.int64),
-        col("n_ctrl", np.int64), col("method", np.int64), col("continuous", np.bool_),
-        col("win_start", np.int64), x_final, acc,
-    )
+    groups: dict[Grid, list[int]] = defaultdict(list)
+    for j, s in enumerate(scenarios):
+        groups[Grid.of(s)].append(j)
+    for grid, idx in groups.items():
+        members = [scenarios[j] for j in idx]
+        xf = np.empty((len(idx), 12))
+        ac = np.zeros((len(idx), K.N_ACC))
+        # Keep at least one block per thread when the group is small.
+        size = max(1, min(block, -(-len(idx) // numba.get_num_threads())))
+        K.run_batch(*_scenario_arrays(members, [None] * len(idx)), *grid.run_args(), size, xf, ac)
+        x_final[idx] = xf
+        acc[idx] = ac
     per_run = [metrics_from_sums(acc[j]) for j in range(m)]
     metrics = {k: np.array([r[k] for r in per_run]) for k in METRIC_NAMES}
     return BatchResult(scenarios=scenarios, final_state=x_final, metrics=metrics)

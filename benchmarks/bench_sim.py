@@ -1,0 +1,372 @@
+"""Throughput and accuracy of the compiled simulator against solve_ivp baselines.
+
+Run from the repository root (not a pytest test)::
+
+    python benchmarks/bench_sim.py            # full: 60 s scenario, 10,000-scenario batch
+    python benchmarks/bench_sim.py --quick    # a few seconds: 10 s scenario, 1,000 scenarios
+
+Everything runs in one process, in this order:
+
+(e) tight reference: ``simulate_reference`` (DOP853, rtol = atol = 1e-12, exact slack/taut and
+    saturation events) on the default scenario in continuous mode (the paper's ODE);
+(a) baseline: ``solve_ivp(closed_loop_rhs, method="RK45", max_step=dt)``;
+(b) ``solve_ivp(closed_loop_rhs, method="RK45")`` at its default tolerances;
+(c) compiled ``simulate()`` (RK4, dt, full trajectory stored), warm: the first call (compile
+    or cache load) is timed and reported separately;
+(d) ``simulate_batch`` over a grid of b_h × b_a × law (shorter duration), warm;
+CLI: ``aeroguide simulate --set sim.duration=1 --json`` with an empty numba cache (cold) and
+    again (warm), in fresh processes.
+
+Throughput is physics steps of the ``dt`` grid per second (T/dt divided by the wall time), for
+the batch scenario-steps per second; ratios are against (a). Errors are the max-abs difference
+of the final state from (e). Results go to ``benchmarks/results.md`` and ``results.json``.
+The script only reports; the targets are printed next to the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from aeroguide import Scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+TARGETS = {
+    "single_ratio": 1000.0,  # (c) vs (a), steps/s
+    "single_error": 1e-6,  # (c) final-state error
+    "batch_ratio": 3000.0,  # (d) scenario-steps/s vs (a) steps/s
+    "cli_cold_s": 5.0,
+    "cli_warm_s": 1.0,
+}
+
+
+def machine() -> dict:
+    """CPU model, core counts and library versions."""
+    import numba
+    import scipy
+
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except AttributeError:
+        usable = os.cpu_count()
+    return {
+        "cpu": cpu,
+        "nproc": usable,
+        "cpu_count": os.cpu_count(),
+        "numba_threads": numba.config.NUMBA_NUM_THREADS,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "platform": platform.platform(),
+    }
+
+
+def timed(fn, repeat: int = 1):
+    """Best wall time of ``repeat`` calls [s] and the last result."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def bench_solvers(quick: bool) -> tuple[dict, object]:
+    from scipy.integrate import solve_ivp
+
+    from aeroguide import Scenario, simulate
+    from aeroguide.sim.reference import closed_loop_rhs, simulate_reference
+
+    duration = 10.0 if quick else 60.0
+    s = Scenario().with_updates({"sim.control_mode": "continuous", "sim.duration": duration})
+    dt, n = s.sim.dt, s.sim.n_steps
+    t_end, x0 = n * dt, s.initial_state()
+    rows: dict[str, dict] = {}
+
+    wall, ref = timed(lambda: simulate_reference(s, rtol=1e-12, atol=1e-12, method="DOP853"))
+    x_ref = ref.final_state
+    rows["e"] = {
+        "case": "(e) reference: simulate_reference DOP853 rtol=atol=1e-12, events",
+        "wall_s": wall,
+        "error": 0.0,
+    }
+
+    f = closed_loop_rhs(s)
+    f(0.0, x0)  # load the compiled functions once
+    wall, sol = timed(lambda: solve_ivp(f, (0.0, t_end), x0, method="RK45", max_step=dt))
+    rows["a"] = {
+        "case": f"(a) baseline: solve_ivp RK45 max_step=dt={dt:g}",
+        "wall_s": wall,
+        "solver_steps": int(sol.t.size - 1),
+        "nfev": int(sol.nfev),
+        "error": float(np.abs(sol.y[:, -1] - x_ref).max()),
+    }
+
+    wall, sol = timed(lambda: solve_ivp(f, (0.0, t_end), x0, method="RK45"))
+    rows["b"] = {
+        "case": "(b) solve_ivp RK45, default rtol=1e-3 atol=1e-6",
+        "wall_s": wall,
+        "solver_steps": int(sol.t.size - 1),
+        "nfev": int(sol.nfev),
+        "error": float(np.abs(sol.y[:, -1] - x_ref).max()),
+    }
+
+    first, _ = timed(lambda: simulate(s))
+    wall, res = timed(lambda: simulate(s), repeat=5)
+    rows["c"] = {
+        "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, full trajectory",
+        "wall_s": wall,
+        "first_call_s": first,
+        "solver_steps": n,
+        "stored_samples": int(res.t.size),
+        "error": float(np.abs(res.final_state - x_ref).max()),
+    }
+    for r in rows.values():
+        r["steps"] = n
+        r["steps_per_s"] = n / r["wall_s"]
+    info = {"duration_s": t_end, "dt_s": dt, "n_steps": n, "scenario": "default, continuous"}
+    return {"scenario": info, "rows": rows}, s
+
+
+def bench_batch(quick: bool, single: Scenario) -> dict:
+    from aeroguide import simulate_batch
+    from aeroguide.sim import scenario_grid
+    from aeroguide.sim.reference import simulate_reference
+
+    duration = 1.0 if quick else 2.0
+    n_bh, n_ba = (10, 50) if quick else (50, 100)
+    base = single.with_updates({"sim.duration": duration})
+    axes = {
+        "human.b_h": np.linspace(10.0, 60.0, n_bh).tolist(),
+        "robot.b_a": np.linspace(5.0, 40.0, n_ba).tolist(),
+        "controller.law": ["gamma", "gamma_h"],
+    }
+    build, grid = timed(lambda: scenario_grid(base, axes))
+    first, _ = timed(lambda: simulate_batch(grid[:8]))
+    wall, out = timed(lambda: simulate_batch(grid))
+    steps = sum(s.sim.n_steps for s in grid)
+    rng = np.random.default_rng(0)
+    picks = rng.choice(len(grid), size=4, replace=False)
+    err = max(
+        float(
+            np.abs(
+                out.final_state[j] - simulate_reference(grid[j], rtol=1e-12, atol=1e-12).final_state
+            ).max()
+        )
+        for j in picks
+    )
+    return {
+        "case": f"(d) simulate_batch: {len(grid)} scenarios (b_h {n_bh} × b_a {n_ba} × "
+        f"law 2), {duration:g} s each",
+        "n_scenarios": len(grid),
+        "duration_s": duration,
+        "steps": steps,
+        "wall_s": wall,
+        "first_call_s": first,
+        "grid_build_s": build,
+        "steps_per_s": steps / wall,
+        "error": err,
+        "error_note": f"max over {picks.size} sampled scenarios",
+    }
+
+
+def clear_numba_cache() -> int:
+    """Delete the numba cache files under src/aeroguide; return how many were removed."""
+    files = [
+        p
+        for ext in ("*.nbi", "*.nbc")
+        for p in (ROOT / "src" / "aeroguide").rglob(f"__pycache__/{ext}")
+    ]
+    for p in files:
+        p.unlink()
+    return len(files)
+
+
+def bench_cli(clear_cache: bool) -> dict:
+    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or shutil.which(
+        "aeroguide"
+    )
+    if exe is None:
+        return {"error": "aeroguide executable not found"}
+    cmd = [exe, "simulate", "--set", "sim.duration=1", "--json"]
+    env = dict(os.environ)
+    tmp = None
+    if clear_cache:
+        removed = clear_numba_cache()
+        how = f"deleted {removed} cache files under src/aeroguide/**/__pycache__"
+    else:
+        tmp = tempfile.mkdtemp(prefix="aeroguide-numba-")
+        env["NUMBA_CACHE_DIR"] = tmp
+        how = "empty NUMBA_CACHE_DIR (the in-tree cache is left alone)"
+
+    def run():
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, check=False)
+        return time.perf_counter() - t0, p
+
+    out = {"command": " ".join(["aeroguide", *cmd[1:]]), "cold_cache": how}
+    try:
+        for key in ("cold", "warm"):
+            wall, p = run()
+            out[f"{key}_s"] = wall
+            if p.returncode != 0:
+                out[f"{key}_error"] = f"exit {p.returncode}: {p.stderr.strip()[-300:]}"
+            else:
+                try:
+                    json.loads(p.stdout)
+                except json.JSONDecodeError:
+                    out[f"{key}_error"] = "stdout is not one JSON object"
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
+def _fmt(v, spec):
+    return "–" if v is None else format(v, spec)
+
+
+def table(report: dict) -> str:
+    rows = report["single"]["rows"]
+    base = rows["a"]["steps_per_s"]
+    batch = report["batch"]
+    lines = [
+        "| case | wall [s] | steps | throughput [steps/s] | × baseline (a) | "
+        "final-state error vs (e) | target |",
+        "|---|---:|---:|---:|---:|---:|---|",
+    ]
+    targets = {
+        "a": "–",
+        "b": "(c) faster",
+        "c": f"≥ {TARGETS['single_ratio']:.0f}×, error < {TARGETS['single_error']:g}",
+        "e": "–",
+    }
+    for key in ("a", "b", "c", "e"):
+        r = rows[key]
+        solver = f" ({r['solver_steps']} solver steps)" if key in "ab" else ""
+        lines.append(
+            f"| {r['case']}{solver} | {r['wall_s']:.4g} | {r['steps']} | "
+            f"{r['steps_per_s']:.4g} | {r['steps_per_s'] / base:.4g} | "
+            f"{r['error']:.2e} | {targets[key]} |"
+        )
+    lines.append(
+        f"| {batch['case']} | {batch['wall_s']:.4g} | {batch['steps']} | "
+        f"{batch['steps_per_s']:.4g} (scenario-steps/s) | {batch['steps_per_s'] / base:.4g} | "
+        f"{batch['error']:.2e} ({batch['error_note']}) | ≥ {TARGETS['batch_ratio']:.0f}× |"
+    )
+    cli = report["cli"]
+    lines += [
+        "",
+        "| startup | wall [s] | target |",
+        "|---|---:|---|",
+        f"| compiled simulate(), first call in the process | {rows['c']['first_call_s']:.3g} | – |",
+        f"| simulate_batch, first call (8 scenarios) | {batch['first_call_s']:.3g} | – |",
+        f"| building the batch grid ({batch['n_scenarios']} Scenario objects) | "
+        f"{batch['grid_build_s']:.3g} | – |",
+        f"| CLI cold: `{cli.get('command', '?')}`, {cli.get('cold_cache', '')} | "
+        f"{_fmt(cli.get('cold_s'), '.3g')} {cli.get('cold_error', '')} | "
+        f"≤ {TARGETS['cli_cold_s']:g} s |",
+        f"| CLI warm (second run) | {_fmt(cli.get('warm_s'), '.3g')} "
+        f"{cli.get('warm_error', '')} | ≤ {TARGETS['cli_warm_s']:g} s |",
+    ]
+    return "\n".join(lines)
+
+
+def verdicts(report: dict) -> list[str]:
+    rows, batch, cli = report["single"]["rows"], report["batch"], report["cli"]
+    base = rows["a"]["steps_per_s"]
+    checks = [
+        ("single ≥ 1000× baseline", rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"]),
+        ("single error < 1e-6", rows["c"]["error"] < TARGETS["single_error"]),
+        ("single faster than adaptive RK45 (b)", rows["c"]["wall_s"] < rows["b"]["wall_s"]),
+        ("batch ≥ 3000× baseline", batch["steps_per_s"] / base >= TARGETS["batch_ratio"]),
+        (
+            "CLI cold ≤ 5 s",
+            cli.get("cold_s", np.inf) <= TARGETS["cli_cold_s"] and "cold_error" not in cli,
+        ),
+        (
+            "CLI warm ≤ 1 s",
+            cli.get("warm_s", np.inf) <= TARGETS["cli_warm_s"] and "warm_error" not in cli,
+        ),
+    ]
+    return [f"- {'met' if ok else 'NOT met'}: {name}" for name, ok in checks]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="10 s scenario, 1,000-scenario batch")
+    ap.add_argument(
+        "--clear-cache",
+        action="store_true",
+        help="for the cold CLI run, delete the in-tree numba cache instead of "
+        "pointing NUMBA_CACHE_DIR at an empty directory",
+    )
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=ROOT / "benchmarks",
+        help="directory for results.md and results.json",
+    )
+    args = ap.parse_args(argv)
+
+    report = {
+        "machine": machine(),
+        "quick": args.quick,
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
+    single, scenario = bench_solvers(args.quick)
+    report["single"] = single
+    report["batch"] = bench_batch(args.quick, scenario)
+    report["cli"] = bench_cli(args.clear_cache)
+    report["targets"] = TARGETS
+
+    m = report["machine"]
+    sc = single["scenario"]
+    md = "\n".join(
+        [
+            "# Simulator benchmark results",
+            "",
+            f"`python benchmarks/bench_sim.py{' --quick' if args.quick else ''}` on "
+            f"{report['date']}: {m['cpu']}, nproc {m['nproc']} (numba threads "
+            f"{m['numba_threads']}), Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, "
+            f"numba {m['numba']}.",
+            "",
+            f"Single scenario: {sc['scenario']}, T = {sc['duration_s']:g} s, dt = {sc['dt_s']:g} s "
+            f"({sc['n_steps']} steps).",
+            "",
+            table(report),
+            "",
+            *verdicts(report),
+            "",
+        ]
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.md").write_text(md)
+    (args.out / "results.json").write_text(json.dumps(report, indent=2, default=float) + "\n")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,513 @@
+"""Kalman filter for the human velocity from time-stamped handle positions.
+
+Per axis, a kinematic chain driven by continuous white noise of spectral density ``q``:
+
+- ``model="cv"`` (constant velocity): state ``[p, v]``, white *acceleration*, q in m²/s³;
+- ``model="ca"`` (constant acceleration): state ``[p, v, a]``, white *jerk*, q in m²/s⁵.
+
+Over an interval ``dt`` (taken from the time stamps, so irregular sampling is handled)
+the exact discretisation is ``F_ij = dt^(j−i)/(j−i)!`` (j ≥ i) and
+``Q_ij = q dt^(e)/(e · (n−1−i)! (n−1−j)!)``, ``e = 2n − 1 − i − j``; e.g. for CV
+``F = [[1, dt], [0, 1]]``, ``Q = q [[dt³/3, dt²/2], [dt²/2, dt]]``. The measurement is the
+position, ``H = [1, 0, (0)]``, with noise variance ``R = r`` [m²]. The three axes share
+F, Q, H, R and the time stamps, hence one covariance ``P``; the state is held as ``x`` of
+shape (n, 3), one column per axis (filterpy notation otherwise: x, P, F, Q, H, R, K).
+
+The first sample initialises ``x = [z, 0, (0)]``, ``P = diag(r, v0_std², a0_std²)``
+(status ``NOT_READY``, NaN output: one position says nothing about velocity). Each later one
+is a predict to its time stamp followed by an update (Joseph form, symmetric ``P``). A
+measurement with a non-finite entry is rejected as a whole: state unchanged, status
+``REJECTED``. With ``steady_state=True`` the gain is the steady-state gain for the nominal
+``dt`` (discrete algebraic Riccati equation, :func:`kalman_steady_state`), and ``P`` is not
+propagated: cheaper, but optimal only for uniform sampling at ``dt``.
+
+At the steady state the filter is linear time-invariant; its gain and delay from position to
+velocity are in :meth:`KalmanVelocity.frequency_response` (CV: exact on ramps, lags on
+accelerations; CA: exact on quadratics, zero delay at f = 0).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.signal
+
+from aeroguide._jit import inner, kernel
+from aeroguide.estimation.base import (
+    BAD_TIME,
+    NOT_READY,
+    OK,
+    REJECTED,
+    FrequencyResponse,
+    VelocityEstimator,
+    check_positive,
+    derivative_response,
+    finite3,
+)
+
+MODEL_CODES = {"cv": 2, "ca": 3}
+"""State dimension per axis of each model."""
+
+# Layout of the parameter vector; 3x3 blocks are row-major with stride 3.
+KF_N = 0  # state dimension per axis, 2 (CV) or 3 (CA)
+KF_Q = 1  # white-noise spectral density q [m²/s³ (CV), m²/s⁵ (CA)]
+KF_R = 2  # measurement noise variance r [m²]
+KF_V0 = 3  # prior velocity variance [m²/s²]
+KF_A0 = 4  # prior acceleration variance [m²/s⁴] (CA)
+KF_STEADY = 5  # 1 to use the steady-state gain
+KF_DT = 6  # nominal sampling period [s] (NaN if none)
+KF_K0 = 7  # steady-state gain, 3 entries
+KF_PP0 = 10  # steady-state prior covariance, 3x3
+KF_PS0 = 19  # steady-state posterior covariance, 3x3
+N_KF_PAR = 28
+
+# Layout of the state vector; x blocks are (n, 3) with x[i, axis] at X0 + 3 i + axis.
+KS_COUNT = 0  # accepted samples, saturating at 2
+KS_T = 1  # time stamp of the last accepted sample [s]
+KS_X0 = 2  # posterior state x
+KS_P0 = 11  # posterior covariance P
+KS_XP0 = 20  # prior state x⁻ (after the last predict)
+KS_PP0 = 29  # prior covariance P⁻
+KS_F0 = 38  # last transition matrix F
+KS_Q0 = 47  # last process noise Q
+KS_K0 = 56  # last gain K, 3 entries
+KS_TMP0 = 59  # scratch, 3x3
+N_KS = 68
+
+
+@inner
+def _factorial(k):
+    f = 1.0
+    for i in range(2, k + 1):
+        f *= i
+    return f
+
+
+@inner
+def transition_entry(i, j, dt):
+    """``F[i, j]`` of the kinematic chain over ``dt`` [s]."""
+    return dt ** (j - i) / _factorial(j - i) if j >= i else 0.0
+
+
+@inner
+def noise_entry(i, j, n, dt, q):
+    """``Q[i, j]`` for white noise of density ``q`` on the n-th derivative over ``dt`` [s]."""
+    a = n - 1 - i
+    b = n - 1 - j
+    e = a + b + 1
+    return q * dt**e / (e * _factorial(a) * _factorial(b))
+
+
+def kf_transition(model: str, dt: float, q: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, Q)`` of one axis over ``dt`` [s] for white-noise density ``q``.
+
+    Examples
+    --------
+    >>> F, Q = kf_transition("cv", 0.1, 2.0)
+    >>> F.tolist(), Q.round(6).tolist()
+    ([[1.0, 0.1], [0.0, 1.0]], [[0.000667, 0.01], [0.01, 0.2]])
+    """
+    n = _model_dim(model)
+    dt = check_positive("dt", dt)
+    F = np.array([[transition_entry(i, j, dt) for j in range(n)] for i in range(n)])
+    Q = np.array([[noise_entry(i, j, n, dt, float(q)) for j in range(n)] for i in range(n)])
+    return F, Q
+
+
+def kf_predict(x, P, F, Q) -> tuple[np.ndarray, np.ndarray]:
+    """Textbook predict ``x⁻ = F x``, ``P⁻ = F P Fᵀ + Q`` (NumPy reference, filterpy names).
+
+    ``x`` has shape (n,) or (n, m) (one column per independent axis sharing ``P``).
+    """
+    F = np.asarray(F, dtype=float)
+    return F @ np.asarray(x, dtype=float), F @ np.asarray(P, dtype=float) @ F.T + Q
+
+
+def kf_update(x, P, z, H, R) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Textbook update (Joseph form); returns ``(x⁺, P⁺, K)`` (NumPy reference).
+
+    ``S = H P Hᵀ + R``, ``K = P Hᵀ S⁻¹``, ``x⁺ = x + K (z − H x)``,
+    ``P⁺ = (I − K H) P (I − K H)ᵀ + K R Kᵀ``. ``z`` has shape (k,) or (k, m) like ``x``.
+    """
+    x, P = np.asarray(x, dtype=float), np.asarray(P, dtype=float)
+    H, R = np.atleast_2d(np.asarray(H, dtype=float)), np.atleast_2d(np.asarray(R, dtype=float))
+    S = H @ P @ H.T + R
+    K = np.linalg.solve(S.T, (P @ H.T).T).T
+    L = np.eye(P.shape[0]) - K @ H
+    return x + K @ (np.asarray(z, dtype=float) - H @ x), L @ P @ L.T + K @ R @ K.T, K
+
+
+@dataclass(frozen=True, eq=False)
+class SteadyState:
+    """Steady-state Kalman filter of one axis at a nominal period ``dt``.
+
+    Attributes
+    ----------
+    F, Q : numpy.ndarray, shape (n, n)
+    H : numpy.ndarray, shape (1, n)
+    R : numpy.ndarray, shape (1, 1)
+    P_prior : numpy.ndarray, shape (n, n)
+        Solution of the discrete algebraic Riccati equation (the predicted covariance).
+    P_post : numpy.ndarray, shape (n, n)
+        ``(I − K H) P_prior``, the covariance after an update.
+    K : numpy.ndarray, shape (n, 1)
+        Steady-state gain ``P_prior Hᵀ (H P_prior Hᵀ + R)⁻¹``.
+    """
+
+    F: np.ndarray
+    Q: np.ndarray
+    H: np.ndarray
+    R: np.ndarray
+    P_prior: np.ndarray
+    P_post: np.ndarray
+    K: np.ndarray
+
+
+def kalman_steady_state(model: str, q: float, r: float, dt: float) -> SteadyState:
+    """Steady-state covariance and gain by :func:`scipy.linalg.solve_discrete_are`.
+
+    Examples
+    --------
+    >>> ss = kalman_steady_state("cv", q=1.0, r=1e-6, dt=0.01)
+    >>> ss.K.ravel().round(3).tolist()
+    [0.757, 49.322]
+    """
+    n = _model_dim(model)
+    q = check_positive("q", q)
+    r = check_positive("r", r)
+    F, Q = kf_transition(model, dt, q)
+    H = np.zeros((1, n))
+    H[0, 0] = 1.0
+    R = np.array([[r]])
+    P_prior = scipy.linalg.solve_discrete_are(F.T, H.T, Q, R)
+    P_prior = 0.5 * (P_prior + P_prior.T)
+    K = P_prior @ H.T / (P_prior[0, 0] + r)
+    P_post = (np.eye(n) - K @ H) @ P_prior
+    return SteadyState(F, Q, H, R, P_prior, 0.5 * (P_post + P_post.T), K)
+
+
+def _model_dim(model: str) -> int:
+    if model not in MODEL_CODES:
+        raise ValueError(f"model must be one of {sorted(MODEL_CODES)}, got {model!r}")
+    return MODEL_CODES[model]
+
+
+def kalman_params(
+    q: float,
+    r: float,
+    *,
+    model: str = "cv",
+    v0_std: float = 2.0,
+    a0_std: float = 2.0,
+    steady_state: bool = False,
+    dt: float | None = None,
+) -> np.ndarray:
+    """Validated parameter vector for :func:`kalman_update`.
+
+    Parameters
+    ----------
+    q : float
+        White-noise spectral density > 0: acceleration [m²/s³] (CV) or jerk [m²/s⁵] (CA).
+    r : float
+        Position measurement noise variance > 0 [m²].
+    model : {"cv", "ca"}
+    v0_std, a0_std : float
+        Prior standard deviations of velocity [m/s] and acceleration [m/s²] at the first
+        sample (defaults generous for a walking human).
+    steady_state : bool
+        Use the steady-state gain for ``dt`` instead of propagating ``P``.
+    dt : float, optional
+        Nominal sampling period [s]; required with ``steady_state``.
+
+    Examples
+    --------
+    >>> kalman_params(1.0, 1e-6)[:3].tolist()
+    [2.0, 1.0, 1e-06]
+    """
+    n = _model_dim(model)
+    par = np.zeros(N_KF_PAR)
+    par[KF_N] = n
+    par[KF_Q] = check_positive("q", q)
+    par[KF_R] = check_positive("r", r)
+    par[KF_V0] = check_positive("v0_std", v0_std) ** 2
+    par[KF_A0] = check_positive("a0_std", a0_std) ** 2
+    par[KF_DT] = np.nan if dt is None else check_positive("dt", dt)
+    if not isinstance(steady_state, (bool, np.bool_)):
+        raise TypeError(f"steady_state must be a bool, got {steady_state!r}")
+    if steady_state:
+        if dt is None:
+            raise ValueError("steady_state=True needs the nominal sampling period dt, got None")
+        ss = kalman_steady_state(model, q, r, dt)
+        par[KF_STEADY] = 1.0
+        par[KF_K0 : KF_K0 + n] = ss.K[:, 0]
+        for i in range(n):
+            par[KF_PP0 + 3 * i : KF_PP0 + 3 * i + n] = ss.P_prior[i]
+            par[KF_PS0 + 3 * i : KF_PS0 + 3 * i + n] = ss.P_post[i]
+    return par
+
+
+@inner
+def kalman_init(par):
+    """A fresh state vector (allocates; call before a loop)."""
+    state = np.empty(N_KS)
+    kalman_reset(state)
+    return state
+
+
+@inner
+def kalman_reset(state):
+    """Forget all samples, in place."""
+    for i in range(state.shape[0]):
+        state[i] = 0.0
+    state[KS_T] = np.nan
+
+
+@inner
+def kalman_update(state, par, z, t, v_out):
+    """Predict to ``t`` [s] and update with position ``z[0:3]`` [m]; velocity into ``v_out``.
+
+    Same conventions as :func:`aeroguide.estimation.savgol.savgol_update`: ``state`` is
+    untouched on ``REJECTED`` (any non-finite entry of ``z``) and ``BAD_TIME``; the first
+    sample initialises the filter (``NOT_READY``, NaN). ``v_out[0:3]`` receives the
+    posterior velocity ``x[1, :]`` [m/s].
+    """
+    n = int(par[KF_N])
+    r = par[KF_R]
+    count = int(state[KS_COUNT])
+    status = OK
+    if not finite3(z):
+        status = REJECTED
+    elif not math.isfinite(t) or (count > 0 and not t > state[KS_T]):
+        status = BAD_TIME
+    elif count == 0:
+        for i in range(9):
+            state[KS_X0 + i] = 0.0
+            state[KS_P0 + i] = 0.0
+        for a in range(3):
+            state[KS_X0 + a] = z[a]
+        state[KS_P0] = r
+        state[KS_P0 + 4] = par[KF_V0]
+        if n == 3:
+            state[KS_P0 + 8] = par[KF_A0]
+        for i in range(9):
+            state[KS_XP0 + i] = state[KS_X0 + i]
+            state[KS_PP0 + i] = state[KS_P0 + i]
+        state[KS_COUNT] = 1.0
+        state[KS_T] = t
+        status = NOT_READY
+    else:
+        h = t - state[KS_T]
+        q = par[KF_Q]
+        for i in range(n):
+            for j in range(n):
+                state[KS_F0 + 3 * i + j] = transition_entry(i, j, h)
+                state[KS_Q0 + 3 * i + j] = noise_entry(i, j, n, h, q)
+        # predict: x⁻ = F x
+        for i in range(n):
+            for a in range(3):
+                s = 0.0
+                for k in range(n):
+                    s += state[KS_F0 + 3 * i + k] * state[KS_X0 + 3 * k + a]
+                state[KS_XP0 + 3 * i + a] = s
+        if par[KF_STEADY] != 0.0:
+            for i in range(9):
+                state[KS_PP0 + i] = par[KF_PP0 + i]
+                state[KS_P0 + i] = par[KF_PS0 + i]
+            for i in range(3):
+                state[KS_K0 + i] = par[KF_K0 + i]
+        else:
+            # P⁻ = F P Fᵀ + Q, via tmp = F P
+            for i in range(n):
+                for j in range(n):
+                    s = 0.0
+                    for k in range(n):
+                        s += state[KS_F0 + 3 * i + k] * state[KS_P0 + 3 * k + j]
+                    state[KS_TMP0 + 3 * i + j] = s
+            for i in range(n):
+                for j in range(i, n):
+                    s = state[KS_Q0 + 3 * i + j]
+                    for k in range(n):
+                        s += state[KS_TMP0 + 3 * i + k] * state[KS_F0 + 3 * j + k]
+                    state[KS_PP0 + 3 * i + j] = s
+                    state[KS_PP0 + 3 * j + i] = s
+            # K = P⁻ Hᵀ / (H P⁻ Hᵀ + r), H = e_0
+            S = state[KS_PP0] + r
+            for i in range(n):
+                state[KS_K0 + i] = state[KS_PP0 + 3 * i] / S
+            # Joseph form with L = I − K H: tmp = L P⁻, P = tmp Lᵀ + r K Kᵀ
+            for i in range(n):
+                for j in range(n):
+                    state[KS_TMP0 + 3 * i + j] = (
+                        state[KS_PP0 + 3 * i + j] - state[KS_K0 + i] * state[KS_PP0 + j]
+                    )
+            for i in range(n):
+                for j in range(i, n):
+                    s = (
+                        state[KS_TMP0 + 3 * i + j]
+                        - state[KS_TMP0 + 3 * i] * state[KS_K0 + j]
+                        + r * state[KS_K0 + i] * state[KS_K0 + j]
+                    )
+                    state[KS_P0 + 3 * i + j] = s
+                    state[KS_P0 + 3 * j + i] = s
+        # x = x⁻ + K (z − H x⁻)
+        for a in range(3):
+            innovation = z[a] - state[KS_XP0 + a]
+            for i in range(n):
+                state[KS_X0 + 3 * i + a] = state[KS_XP0 + 3 * i + a] + state[KS_K0 + i] * innovation
+        state[KS_COUNT] = 2.0
+        state[KS_T] = t
+    ready = state[KS_COUNT] > 1.0
+    for a in range(3):
+        v_out[a] = state[KS_X0 + 3 + a] if ready else np.nan
+    return status
+
+
+@kernel
+def kalman_run(state, par, zs, ts, vs, status):
+    """:func:`kalman_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``."""
+    z = np.empty(3)
+    v = np.empty(3)
+    for k in range(ts.shape[0]):  # element copies, no row views in the loop
+        for a in range(3):
+            z[a] = zs[k, a]
+        status[k] = kalman_update(state, par, z, ts[k], v)
+        for a in range(3):
+            vs[k, a] = v[a]
+
+
+class KalmanVelocity(VelocityEstimator):
+    """Kalman velocity estimator (see the module docstring for the model).
+
+    Parameters
+    ----------
+    q : float
+        White-noise spectral density: acceleration [m²/s³] (CV) or jerk [m²/s⁵] (CA).
+    r : float
+        Position measurement noise variance [m²].
+    model : {"cv", "ca"}
+    v0_std, a0_std : float
+        Prior standard deviations at the first sample [m/s], [m/s²].
+    steady_state : bool
+        Use the steady-state gain for ``dt``.
+    dt : float, optional
+        Nominal sampling period [s]; needed for ``steady_state``, :meth:`delay` and
+        :meth:`frequency_response`.
+
+    Attributes
+    ----------
+    x, P, x_prior, P_prior, F, Q, K, H, R : numpy.ndarray
+        filterpy-named copies of the filter's matrices (``x`` of shape (n, 3)).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> kf = KalmanVelocity(q=0.5, r=1e-6, dt=0.01)
+    >>> t = np.arange(300) * 0.01
+    >>> trace = kf.batch_filter(np.outer(t, [0.1, -0.2, 0.0]), t)
+    >>> np.allclose(kf.v, [0.1, -0.2, 0.0], atol=1e-9)
+    True
+    """
+
+    def __init__(
+        self,
+        q: float,
+        r: float,
+        *,
+        model: str = "cv",
+        v0_std: float = 2.0,
+        a0_std: float = 2.0,
+        steady_state: bool = False,
+        dt: float | None = None,
+    ) -> None:
+        self.params = kalman_params(
+            q, r, model=model, v0_std=v0_std, a0_std=a0_std, steady_state=steady_state, dt=dt
+        )
+        self.model, self.q, self.r = model, float(q), float(r)
+        self.dim_x = MODEL_CODES[model]
+        self.steady_state = bool(steady_state)
+        self.dt = None if dt is None else float(dt)
+        super().__init__()
+
+    _init = staticmethod(kalman_init)
+    _run = staticmethod(kalman_run)
+
+    def _block(self, offset: int, cols: int) -> np.ndarray:
+        n = self.dim_x
+        return self.state[offset : offset + 9].reshape(3, 3)[:n, :cols].copy()
+
+    @property
+    def x(self) -> np.ndarray:
+        """Posterior state, shape (n, 3): rows p [m], v [m/s] (, a [m/s²]); columns axes."""
+        return self._block(KS_X0, 3)
+
+    @property
+    def P(self) -> np.ndarray:
+        """Posterior covariance, shape (n, n), shared by the three axes."""
+        return self._block(KS_P0, self.dim_x)
+
+    @property
+    def x_prior(self) -> np.ndarray:
+        """State after the last predict, shape (n, 3)."""
+        return self._block(KS_XP0, 3)
+
+    @property
+    def P_prior(self) -> np.ndarray:
+        """Covariance after the last predict, shape (n, n)."""
+        return self._block(KS_PP0, self.dim_x)
+
+    @property
+    def F(self) -> np.ndarray:
+        """Transition matrix of the last predict, shape (n, n)."""
+        return self._block(KS_F0, self.dim_x)
+
+    @property
+    def Q(self) -> np.ndarray:
+        """Process noise of the last predict, shape (n, n)."""
+        return self._block(KS_Q0, self.dim_x)
+
+    @property
+    def K(self) -> np.ndarray:
+        """Gain of the last update, shape (n, 1)."""
+        return self.state[KS_K0 : KS_K0 + self.dim_x].reshape(-1, 1).copy()
+
+    @property
+    def H(self) -> np.ndarray:
+        """Measurement matrix, shape (1, n)."""
+        H = np.zeros((1, self.dim_x))
+        H[0, 0] = 1.0
+        return H
+
+    @property
+    def R(self) -> np.ndarray:
+        """Measurement noise covariance, shape (1, 1) [m²]."""
+        return np.array([[self.r]])
+
+    def steady(self) -> SteadyState:
+        """Steady-state filter at the nominal ``dt``."""
+        if self.dt is None:
+            raise ValueError("dt is None: give the nominal sampling period for a steady state")
+        return kalman_steady_state(self.model, self.q, self.r, self.dt)
+
+    def transfer_function(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` in powers of ``z^-1`` from position to velocity, at the steady state.
+
+        ``x_n = A x_{n−1} + K z_n`` with ``A = (I − K H) F``; the velocity is ``e_1ᵀ x_n``.
+        """
+        ss = self.steady()
+        A = (np.eye(self.dim_x) - ss.K @ ss.H) @ ss.F
+        c = np.zeros((1, self.dim_x))
+        c[0, 1] = 1.0
+        b, a = scipy.signal.ss2tf(A, ss.K, c @ A, c @ ss.K)
+        return b[0], a
+
+    def frequency_response(self, freqs) -> FrequencyResponse:
+        """Gain, phase and group delay at ``freqs`` [Hz] of the steady-state filter."""
+        b, a = self.transfer_function()
+        return derivative_response(b, a, self.dt, freqs)
+
+    def delay(self, freq: float = 0.0) -> float:
+        """Group delay [s] of the steady-state filter at ``freq`` [Hz] (default 0)."""
+        return float(self.frequency_response([freq]).group_delay[0])

@@ -1,0 +1,245 @@
+"""Result files of one run: ``trajectory.npz``, ``run.json`` and ``trajectory.png``.
+
+- ``trajectory.npz``: the named arrays of :class:`~aeroguide.sim.result.SimResult`
+  (``t``, ``x``, ``u_a``, ``gamma``, ``f_c``, ``tension``, ``goal_index``), the column names
+  ``state_names`` of ``x`` (:data:`aeroguide.state.STATE_NAMES`) and the ``goals`` array.
+  No pickled objects: ``numpy.load(path)`` reads it with the default ``allow_pickle=False``.
+- ``run.json``: strict JSON (no NaN/inf; a non-finite number is written as ``null`` and its
+  name listed under ``"non_finite"``) with the scenario, metrics, window, seed, versions and
+  the list of files.
+- ``trajectory.png``: :func:`aeroguide.plots.plot_run`.
+
+Writing is atomic per file and all-or-nothing for the run: every file is first written to a
+temporary file in the output directory and only moved into place (:func:`os.replace`) once all
+of them were written, ``run.json`` last. On any error the temporary files are removed, so no
+half-written file is ever left behind.
+
+Examples
+--------
+>>> import tempfile
+>>> from aeroguide import Scenario, simulate
+>>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}))
+>>> with tempfile.TemporaryDirectory() as d:
+...     paths = write_run(res, d, figure=False)
+...     back = read_run(d)
+>>> sorted(paths), back.x.shape, back.metrics == res.metrics
+(['run', 'trajectory'], (1001, 12), True)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from aeroguide import __version__
+from aeroguide.params import Scenario
+from aeroguide.sim.result import SimResult
+from aeroguide.state import STATE_NAMES
+
+__all__ = ["FILES", "FORMAT", "read_run", "run_metadata", "to_json_safe", "write_run"]
+
+FORMAT = "aeroguide.run/1"
+"""Identifier and version of the ``run.json`` layout."""
+
+FILES = {"trajectory": "trajectory.npz", "figure": "trajectory.png", "run": "run.json"}
+"""Keys returned by :func:`write_run` and the file names they stand for."""
+
+ARRAYS = ("t", "x", "u_a", "gamma", "f_c", "tension", "goal_index")
+"""Arrays of :class:`SimResult` stored in ``trajectory.npz``."""
+
+
+def to_json_safe(obj: Any, path: str = "", non_finite: list[str] | None = None) -> Any:
+    """Convert numpy scalars/arrays and tuples to JSON types; NaN and ±inf become ``None``.
+
+    Parameters
+    ----------
+    obj : object
+    path : str
+        Dotted name of ``obj``, for the record of non-finite values.
+    non_finite : list of str, optional
+        Receives the dotted names of the values that were not finite.
+
+    Examples
+    --------
+    >>> bad = []
+    >>> to_json_safe({"a": np.float64("nan"), "b": np.arange(2)}, non_finite=bad), bad
+    ({'a': None, 'b': [0, 1]}, ['a'])
+    """
+    if isinstance(obj, dict):
+        return {
+            str(k): to_json_safe(v, f"{path}.{k}" if path else str(k), non_finite)
+            for k, v in obj.items()
+        }
+    if isinstance(obj, np.ndarray):
+        obj = obj.tolist()
+    if isinstance(obj, list | tuple):
+        return [to_json_safe(v, f"{path}[{i}]", non_finite) for i, v in enumerate(obj)]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        if non_finite is not None:
+            non_finite.append(path)
+        return None
+    return obj
+
+
+def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict[str, Any]:
+    """The content of ``run.json`` for a result (strict-JSON-safe).
+
+    Examples
+    --------
+    >>> from aeroguide import Scenario, simulate
+    >>> meta = run_metadata(simulate(Scenario().with_updates({"sim.duration": 1.0})))
+    >>> meta["format"], meta["window"], meta["scenario"]["cable"]
+    ('aeroguide.run/1', 0.5, {'k_c': 500.0, 'l_c': 1.5})
+    """
+    import numba
+
+    non_finite: list[str] = []
+    meta = {
+        "format": FORMAT,
+        "aeroguide_version": __version__,
+        "scenario": result.scenario.model_dump(mode="json"),
+        "seed": int(result.seed),
+        "window": float(result.window),
+        "metrics": to_json_safe(dict(result.metrics), "metrics", non_finite),
+        "final_state": to_json_safe(
+            dict(zip(STATE_NAMES, result.final_state.tolist(), strict=True)),
+            "final_state",
+            non_finite,
+        ),
+        "n_samples": int(result.t.size),
+        "arrays": {name: list(getattr(result, name).shape) for name in ARRAYS},
+        "files": dict(files or {}),
+        "environment": {
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "numba": numba.__version__,
+        },
+    }
+    meta["non_finite"] = non_finite
+    return meta
+
+
+def _write_npz(result: SimResult, f: IO[bytes]) -> None:
+    arrays = {name: np.asarray(getattr(result, name)) for name in ARRAYS}
+    np.savez_compressed(
+        f,
+        **arrays,
+        state_names=np.array(STATE_NAMES),
+        goals=np.asarray(result.scenario.reference.goals, dtype=float),
+    )
+
+
+def _write_png(result: SimResult, f: IO[bytes], steady_state: Any = None) -> None:
+    from aeroguide.plots import plot_run
+
+    plot_run(result, steady_state=steady_state).savefig(f, format="png", dpi=120)
+
+
+def write_run(
+    result: SimResult,
+    out_dir: str | os.PathLike,
+    *,
+    figure: bool = True,
+    steady_state: Any | None = None,
+) -> dict:
+    """Write the result files of one run into ``out_dir`` (created if needed), atomically.
+
+    Parameters
+    ----------
+    result : SimResult
+    out_dir : str or path-like
+        Output directory; existing files of the same names are replaced.
+    figure : bool
+        Whether to render ``trajectory.png`` (the slowest part).
+    steady_state : object, optional
+        Predicted steady state drawn in the figure (see :func:`aeroguide.plots.plot_run`).
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        ``{"trajectory": .../trajectory.npz, "figure": .../trajectory.png,
+        "run": .../run.json}`` (without ``"figure"`` when ``figure=False``).
+
+    Raises
+    ------
+    OSError
+        If the directory cannot be created or written; nothing is left half-written.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    writers: dict[str, Callable[[SimResult, IO[bytes]], None]] = {"trajectory": _write_npz}
+    if figure:
+        writers["figure"] = lambda r, f: _write_png(r, f, steady_state)
+    names = {key: FILES[key] for key in [*writers, "run"]}
+    temps: dict[str, Path] = {}
+    try:
+        for key, write in writers.items():
+            temps[key] = _write_temp(out, names[key], lambda f, w=write: w(result, f))
+        text = json.dumps(run_metadata(result, names), indent=2, allow_nan=False) + "\n"
+        temps["run"] = _write_temp(out, names["run"], lambda f: f.write(text.encode()))
+        for key in names:  # run.json last: its presence means the others are complete
+            os.replace(temps[key], out / names[key])
+            del temps[key]
+    finally:
+        for tmp in temps.values():
+            tmp.unlink(missing_ok=True)
+    return {key: out / name for key, name in names.items()}
+
+
+def _write_temp(out: Path, name: str, write: Callable[[IO[bytes]], object]) -> Path:
+    """Write to a new hidden temporary file next to ``out/name``; return its path."""
+    fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".tmp")
+    path = Path(tmp)
+    try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _umask() -> int:
+    """The process umask, read without changing it where the OS allows."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    return 0o022
+
+
+def read_run(out_dir: str | os.PathLike) -> SimResult:
+    """Read the files of :func:`write_run` back into a :class:`SimResult`.
+
+    The scenario is re-validated from ``run.json``; metrics written as ``null`` (non-finite)
+    come back as NaN.
+    """
+    out = Path(out_dir)
+    meta = json.loads((out / FILES["run"]).read_text("utf-8"))
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{out / FILES['run']}: format {meta.get('format')!r} != {FORMAT!r}")
+    with np.load(out / FILES["trajectory"]) as z:
+        arrays = {name: z[name] for name in ARRAYS}
+    x = arrays["x"]
+    return SimResult(
+        scenario=Scenario.model_validate(meta["scenario"]),
+        **arrays,
+        final_state=x[-1].copy(),
+        metrics={k: (math.nan if v is None else float(v)) for k, v in meta["metrics"].items()},
+        seed=int(meta["seed"]),
+    )

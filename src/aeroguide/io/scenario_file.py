@@ -1,0 +1,463 @@
+"""Scenario files (TOML) and ``--set KEY=VALUE`` overrides, with every fault reported at once.
+
+A scenario file is the TOML form of :class:`aeroguide.params.Scenario`: top-level ``name`` and
+one table per section (``[human]``, ``[cable]``, ``[robot]``, ``[controller]``, ``[reference]``,
+``[initial]``, ``[sim]``). Missing keys take their defaults, so an empty file is the default
+scenario. The packaged ``scenarios/default.toml`` lists every parameter with a comment saying
+where its value comes from (the paper or an assumption).
+
+An override ``KEY=VALUE`` sets the dotted path ``KEY`` to ``VALUE`` parsed as a TOML value
+(``reference.p_h=[10.0, 0.0, 0.0]``, ``human.b_h=15``, ``human.m_h=nan``); a ``VALUE`` that is
+not valid TOML is taken as a string (``controller.law=gamma_h``).
+
+Every fault (malformed overrides, unknown keys, out-of-range values, NaN, the paper's
+conditions checked by :mod:`aeroguide.params`) is collected into one :class:`ScenarioError`
+whose lines read ``dotted.path: value=<v>: <rule>``.
+
+Examples
+--------
+>>> s = load_scenario(None, ["human.b_h=15", "controller.law=gamma_h"])
+>>> s.human.b_h, s.controller.law
+(15.0, 'gamma_h')
+>>> try:
+...     load_scenario(None, ["human.m_h=-1", "human.mass=70", "sim.dt=nan"])
+... except ScenarioError as e:
+...     print("\\n".join(e.errors))
+human.m_h: value=-1: must be > 0
+human.mass: value=70: unknown key
+sim.dt: value=nan: must be a finite number (not NaN or inf)
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any, get_args, get_origin
+
+import tomli_w
+from pydantic import BaseModel, ValidationError
+
+from aeroguide import __version__
+from aeroguide.params import Scenario
+
+__all__ = [
+    "DEFAULT_SCENARIO_RESOURCE",
+    "ScenarioError",
+    "default_scenario_text",
+    "dump_scenario",
+    "format_validation_error",
+    "load_scenario",
+    "parse_override",
+]
+
+DEFAULT_SCENARIO_RESOURCE = "scenarios/default.toml"
+"""Location of the commented default scenario inside the ``aeroguide`` package."""
+
+_KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+_TOML_POS = re.compile(r"^(?P<msg>.*?)\s*\(at line (?P<line>\d+), column (?P<col>\d+)\)$")
+_MODEL_MSG = re.compile(r"^(?P<name>[A-Za-z_][\w.]*) = (?P<value>\S+) (?P<rule>.*)$", re.S)
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario input: a list of messages, one per fault, all found in one pass.
+
+    Parameters
+    ----------
+    errors : sequence of str
+        One line per fault, ``dotted.path: value=<v>: <rule>`` for parameter faults, or a
+        message naming the file (and line) or the malformed ``--set`` argument.
+    source : str
+        What was being read, for the first line of ``str(err)``.
+
+    Examples
+    --------
+    >>> err = ScenarioError(["human.m_h: value=-1: must be > 0"], "my.toml")
+    >>> print(err)
+    invalid scenario (my.toml), 1 error:
+      human.m_h: value=-1: must be > 0
+    >>> isinstance(err, ValueError), err.errors
+    (True, ['human.m_h: value=-1: must be > 0'])
+    """
+
+    def __init__(self, errors: Sequence[str], source: str = "scenario") -> None:
+        self.errors: list[str] = list(errors)
+        self.source = source
+        super().__init__(self.errors)
+
+    def __str__(self) -> str:
+        n = len(self.errors)
+        head = f"invalid scenario ({self.source}), {n} error{'s' if n != 1 else ''}:"
+        return "\n  ".join([head, *self.errors])
+
+
+# --------------------------------------------------------------------------- overrides
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Split ``KEY=VALUE`` into a dotted key and a TOML-parsed value.
+
+    Parameters
+    ----------
+    text : str
+        ``KEY=VALUE``; ``KEY`` is a dotted path of identifiers, ``VALUE`` a TOML value
+        (number, ``nan``, ``inf``, boolean, ``"string"``, ``[array]``, ``{inline = table}``)
+        or, when it is not valid TOML, a bare string.
+
+    Returns
+    -------
+    key : str
+    value : object
+
+    Raises
+    ------
+    ValueError
+        Without ``=``, with an empty or malformed key, or an empty value.
+
+    Examples
+    --------
+    >>> parse_override("reference.p_h=[10.0, 0.0, 0.0]")
+    ('reference.p_h', [10.0, 0.0, 0.0])
+    >>> parse_override("human.b_h = 15"), parse_override("controller.law=gamma_h")
+    (('human.b_h', 15), ('controller.law', 'gamma_h'))
+    >>> parse_override("human.m_h")
+    Traceback (most recent call last):
+    ...
+    ValueError: --set 'human.m_h': expected KEY=VALUE (e.g. --set human.b_h=15)
+    """
+    if "=" not in text:
+        raise ValueError(f"--set {text!r}: expected KEY=VALUE (e.g. --set human.b_h=15)")
+    key, raw = (part.strip() for part in text.split("=", 1))
+    if not _KEY.fullmatch(key):
+        raise ValueError(
+            f"--set {text!r}: key {key!r} must be a dotted path of names (e.g. human.b_h)"
+        )
+    if not raw:
+        raise ValueError(f"--set {text!r}: empty value")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw  # a bare word such as gamma_h
+    return key, value
+
+
+def _apply(data: dict[str, Any], key: str, value: Any) -> None:
+    node = data
+    *parents, leaf = key.split(".")
+    for i, name in enumerate(parents):
+        child = node.setdefault(name, {})
+        if not isinstance(child, dict):
+            where = ".".join(parents[: i + 1])
+            raise ValueError(f"--set {key}: {where} is a value ({_fmt(child)}), not a section")
+        node = child
+    node[leaf] = value
+
+
+# ------------------------------------------------------------------------- formatting
+
+
+def _fmt(v: Any, limit: int = 80) -> str:
+    """Short, TOML-like rendering of an input value for messages."""
+    if isinstance(v, str):
+        s = repr(v)
+    elif isinstance(v, bool):
+        s = str(v).lower()
+    elif isinstance(v, float):
+        s = "nan" if math.isnan(v) else ("inf" if v == math.inf else repr(v))
+        s = "-inf" if v == -math.inf else s
+    elif isinstance(v, list | tuple):
+        s = "[" + ", ".join(_fmt(x, limit) for x in v) + "]"
+    elif isinstance(v, dict):
+        s = "{" + ", ".join(f"{k} = {_fmt(x, limit)}" for k, x in v.items()) + "}"
+    else:
+        s = str(v)
+    return s if len(s) <= limit else s[: limit - 3] + "..."
+
+
+def _field_model(annotation: Any) -> type[BaseModel] | None:
+    """The pydantic model class behind a field annotation, if any (``X`` or ``X | None``)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    if get_origin(annotation) is not None:
+        models = [m for a in get_args(annotation) if (m := _field_model(a)) is not None]
+        if len(models) == 1:
+            return models[0]
+    return None
+
+
+def _split_loc(loc: tuple[Any, ...]) -> tuple[str, bool, tuple[Any, ...]]:
+    """Split a pydantic ``loc`` into (dotted path, whether a union branch is named, rest).
+
+    Model field names and tuple indices make the path; a string that is neither (a union
+    member tag such as ``'float'``) marks a union branch, and everything after it is dropped.
+    """
+    model: type[BaseModel] | None = Scenario
+    path = ""
+    for i, part in enumerate(loc):
+        if isinstance(part, int):
+            path += f"[{part}]"
+            continue
+        if model is not None and part not in model.model_fields and i == len(loc) - 1:
+            path += ("." if path else "") + part  # an unknown key
+            return path, False, ()
+        if model is not None and part in model.model_fields:
+            path += ("." if path else "") + part
+            model = _field_model(model.model_fields[part].annotation)
+            continue
+        return path, True, loc[i:]
+    return path, False, ()
+
+
+_UNION_TAGS = {
+    "float": "a number",
+    "int": "an integer",
+    "str": "a string",
+    "tuple[float, float, float]": "a list of 3 numbers",
+    "tuple[tuple[float, float, float], tuple[float, float, float], "
+    "tuple[float, float, float]]": "a 3×3 matrix (3 lists of 3 numbers)",
+}
+
+
+def _rule(err: dict[str, Any]) -> str:
+    """Human-readable rule for one pydantic error."""
+    kind, ctx = err["type"], err.get("ctx") or {}
+    bounds = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge")}
+    bounds |= {"less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
+    if kind in bounds:
+        op, name = bounds[kind]
+        return f"must be {op} {ctx[name]:g}"
+    if kind == "finite_number":
+        return "must be a finite number (not NaN or inf)"
+    if kind == "extra_forbidden":
+        return "unknown key"
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected', '?')}"
+    if kind in ("float_type", "float_parsing"):
+        return "must be a number"
+    if kind in ("int_type", "int_parsing", "int_from_float"):
+        return "must be an integer"
+    if kind in ("string_type",):
+        return "must be a string"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return "must be a table (a section of keys)"
+    if kind in ("tuple_type", "list_type"):
+        return "must be a list"
+    if kind == "too_long":
+        return f"must have at most {ctx.get('max_length', '?')} entries"
+    if kind == "too_short":
+        return f"must have at least {ctx.get('min_length', '?')} entries"
+    if kind == "missing":
+        return "required"
+    msg = str(err["msg"])
+    for prefix in ("Value error, ", "Assertion failed, "):
+        msg = msg.removeprefix(prefix)
+    return msg
+
+
+def format_validation_error(exc: ValidationError) -> list[str]:
+    """One line ``dotted.path: value=<v>: <rule>`` per fault of a scenario validation.
+
+    Errors of the alternatives of a union field (a gain given as scalar, diagonal or matrix)
+    are merged into one line per field; errors of the model-level checks of
+    :mod:`aeroguide.params` (``0 < f_z < m_H g``, ``control_dt`` a multiple of ``dt``) are
+    attributed to the field they name.
+
+    Examples
+    --------
+    >>> try:
+    ...     Scenario.model_validate({"human": {"b_h": "soft"}, "sim": {"control_dt": 0.0015}})
+    ... except ValidationError as e:
+    ...     print("\\n".join(format_validation_error(e)))
+    human.b_h: value='soft': must be a number, a list of 3 numbers or a 3×3 matrix (3 lists of 3 numbers)
+    sim.control_dt: value=0.0015: must be an integer multiple (≥ 1) of dt = 0.001; the ratio is 1.5
+    """  # noqa: E501
+    lines: list[str] = []
+    unions: dict[str, list[tuple[str, dict[str, Any]]]] = {}
+    order: list[tuple[str, str]] = []  # ("line", text) or ("union", path)
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        path, in_union, rest = _split_loc(loc)
+        if in_union:
+            if path not in unions:
+                unions[path] = []
+                order.append(("union", path))
+            unions[path].append((str(rest[0]), err))
+            continue
+        value = err.get("input")
+        if err["type"] in ("value_error", "assertion_error") and isinstance(value, dict):
+            # a model-level check: its message names the field and value itself
+            m = _MODEL_MSG.match(_rule(err))
+            if m:
+                name = m["name"]
+                full = name if "." in name or not path else f"{path}.{name}"
+                order.append(("line", f"{full}: value={m['value']}: {m['rule']}"))
+            else:
+                order.append(("line", f"{path or 'scenario'}: {_rule(err)}"))
+            continue
+        if err["type"] == "missing" and loc and isinstance(loc[-1], int):
+            # a too-short vector: report the vector, not the missing entry
+            path = path[: path.rfind("[")]
+            text = f"{path}: value={_fmt(value)}: must have 3 entries"
+        else:
+            text = f"{path or 'scenario'}: value={_fmt(value)}: {_rule(err)}"
+        order.append(("line", text))
+    for kind, item in order:
+        if kind == "line":
+            text = item
+        else:
+            branches = unions[item]
+            value = branches[0][1].get("input")
+            if any(e["type"] == "finite_number" for _, e in branches):
+                rule = "must be a finite number (not NaN or inf)"
+            else:
+                names = list(dict.fromkeys(_UNION_TAGS.get(tag, tag) for tag, _ in branches))
+                rule = "must be " + (
+                    names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+                )
+            text = f"{item}: value={_fmt(value)}: {rule}"
+        if text not in lines:
+            lines.append(text)
+    return lines
+
+
+# ------------------------------------------------------------------------- load / dump
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError([f"{path}: no such file"], str(path)) from None
+    except IsADirectoryError:
+        raise ScenarioError([f"{path}: is a directory, not a scenario file"], str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError([f"{path}: not UTF-8 text ({exc.reason})"], str(path)) from None
+    except OSError as exc:
+        raise ScenarioError([f"{path}: cannot read: {exc.strerror or exc}"], str(path)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = _TOML_POS.match(str(exc))
+        if m:
+            where, msg = f"{path}:{m['line']}:{m['col']}", m["msg"]
+        elif str(exc).endswith("(at end of document)"):
+            where, msg = f"{path}:{len(text.splitlines()) or 1}", str(exc)
+        else:
+            where, msg = str(path), str(exc)
+        raise ScenarioError([f"{where}: invalid TOML: {msg}"], str(path)) from None
+
+
+def load_scenario(path: str | Path | None = None, overrides: Iterable[str] = ()) -> Scenario:
+    """Read and validate a scenario from a TOML file and ``KEY=VALUE`` overrides.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path, optional
+        TOML scenario file; ``None`` starts from the defaults of
+        :class:`~aeroguide.params.Scenario` (equal to the packaged ``default.toml``).
+    overrides : iterable of str
+        ``KEY=VALUE`` items applied in order over the file (see :func:`parse_override`).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        With every fault found: malformed overrides, a missing or unreadable file, a TOML
+        syntax error (file and line), unknown keys and invalid values (path, value, rule).
+
+    Examples
+    --------
+    >>> load_scenario(None, ["sim.duration=2", "reference.p_h=[3.0, 4.0, 0.0]"]).reference.p_h
+    (3.0, 4.0, 0.0)
+    """
+    overrides = list(overrides)
+    source = "built-in default scenario" if path is None else str(path)
+    if overrides:
+        source += " with --set overrides"
+    errors: list[str] = []
+    parsed: list[tuple[str, Any]] = []
+    for text in overrides:
+        try:
+            parsed.append(parse_override(text))
+        except ValueError as exc:
+            errors.append(str(exc))
+    data: dict[str, Any] = {}
+    if path is not None:
+        try:
+            data = _read_toml(Path(path))
+        except ScenarioError as exc:
+            raise ScenarioError([*exc.errors, *errors], source) from None
+    for key, value in parsed:
+        try:
+            _apply(data, key, value)
+        except ValueError as exc:
+            errors.append(str(exc))
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        errors.extend(format_validation_error(exc))
+    if errors:
+        raise ScenarioError(errors, source)
+    return scenario
+
+
+def _toml_literal(value: Any) -> str:
+    """One TOML value; arrays inline on one line, scalars formatted by tomli-w."""
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_literal(v) for v in value) + "]"
+    return tomli_w.dumps({"v": value})[len("v = ") : -1]
+
+
+def _toml_table(data: dict[str, Any], name: str = "") -> list[str]:
+    lines = [f"[{name}]"] if name else []
+    tables = []
+    for key, value in data.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        else:
+            lines.append(f"{key} = {_toml_literal(value)}")
+    for key, value in tables:
+        lines += ["", *_toml_table(value, f"{name}.{key}" if name else key)]
+    return lines
+
+
+def dump_scenario(scenario: Scenario) -> str:
+    """The full scenario as TOML text (``None`` values omitted) that :func:`load_scenario` reads
+    back to an equal scenario.
+
+    Examples
+    --------
+    >>> text = dump_scenario(Scenario().with_updates({"human.b_h": [10.0, 20.0, 30.0]}))
+    >>> print(text[text.index("[human]"):text.index("[cable]")])
+    [human]
+    m_h = 70.0
+    b_h = [10.0, 20.0, 30.0]
+    u_h = [0.0, 0.0, 0.0]
+    <BLANKLINE>
+    >>> tomllib.loads(text)["cable"]
+    {'k_c': 500.0, 'l_c': 1.5}
+    """
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    head = [
+        f"# aeroguide {__version__} scenario; run it with `aeroguide simulate FILE`.",
+        "# SI units; the packaged scenarios/default.toml explains every key.",
+        "",
+    ]
+    return "\n".join([*head, *_toml_table(data)]) + "\n"
+
+
+def default_scenario_text() -> str:
+    """Text of the packaged, commented ``scenarios/default.toml`` (equal to ``Scenario()``).
+
+    Examples
+    --------
+    >>> "[controller]" in default_scenario_text()
+    True
+    """
+    return resources.files("aeroguide").joinpath(DEFAULT_SCENARIO_RESOURCE).read_text("utf-8")

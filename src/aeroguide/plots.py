@@ -1,0 +1,148 @@
+"""Figures of simulation results. Functions return a :class:`matplotlib.figure.Figure` built
+without :mod:`matplotlib.pyplot` (no global state, no window, Agg rendering); the library never
+calls ``show()``. Save with ``fig.savefig("run.png")``.
+
+Examples
+--------
+>>> from aeroguide import Scenario, simulate
+>>> fig = plot_run(simulate(Scenario().with_updates({"sim.duration": 2.0})))
+>>> [ax.get_title() for ax in fig.axes]
+['top view', 'planar guidance force', 'human speed', 'cable tension']
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:
+    from aeroguide.sim.result import SimResult
+
+__all__ = ["LAW_LABELS", "plot_run"]
+
+LAW_LABELS = {"gamma": r"$\Gamma$", "gamma_h": r"$\Gamma_H$"}
+"""Mathtext names of the guidance laws (``eqn:controller``, ``eqn:controllerVelFeedback``)."""
+
+_MAX_POINTS = 5000
+
+
+def _decimate(n: int) -> np.ndarray:
+    """Indices of at most about ``_MAX_POINTS`` evenly spaced samples, the last included."""
+    idx = np.arange(0, n, max(1, -(-n // _MAX_POINTS)))
+    return idx if idx.size == 0 or idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
+def _spans(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Start and end indices (inclusive) of the runs of ``True`` in ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    d = np.diff(m.astype(np.int8))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def plot_run(
+    result: SimResult, *, steady_state: Any | None = None, title: str | None = None
+) -> Figure:
+    """Overview of one run: paths, planar force felt vs desired, human speed, tension.
+
+    Panels:
+
+    1. top view (x–y) of the human and robot paths, start points and goals;
+    2. planar force felt by the human ``‖f_c,xy‖`` and the desired saturated guidance force
+       ``‖γ_xy‖`` (their gap is the force error of ``eqn:cableForce_posCtrlSat``);
+    3. human speed ``‖v_H,xy‖``;
+    4. cable tension (``eqn:cableForce``) with the slack intervals shaded.
+
+    The final window of the steady-state metrics is shaded grey in the time plots.
+
+    Parameters
+    ----------
+    result : SimResult
+    steady_state : object, optional
+        A predicted steady state with attributes ``felt_force_planar`` [N], ``human_speed``
+        [m/s] and ``theorem`` (e.g. :func:`aeroguide.analysis.theory.saturated_steady_state`),
+        drawn as dotted lines in panels 2 and 3.
+    title : str, optional
+        Figure title; default: scenario name, guidance law and dampings.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    s = result.scenario
+    t = result.t
+    sl = _decimate(t.size)
+    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    ax_top, ax_f, ax_v, ax_t = fig.subplots(2, 2).ravel()
+    law = LAW_LABELS.get(s.controller.law, s.controller.law)
+    fig.suptitle(
+        title
+        or f"{s.name}: law {law}, $b_A$ = {s.robot.B_A[0, 0]:g} kg/s, "
+        f"$b_H$ = {s.human.B_H[0, 0]:g} kg/s"
+    )
+
+    # 1. top view
+    p_h, p_r = result.p_h, result.p_r
+    ax_top.plot(p_h[sl, 0], p_h[sl, 1], color="C0", label=r"human $\mathbf{p}_H$")
+    ax_top.plot(p_r[sl, 0], p_r[sl, 1], color="C1", ls="--", label=r"robot $\mathbf{p}_R$")
+    ax_top.plot(p_h[0, 0], p_h[0, 1], "o", color="C0", ms=5, label="start")
+    ax_top.plot(p_h[-1, 0], p_h[-1, 1], "s", color="C0", ms=5, label="end")
+    goals = s.reference.goals
+    ax_top.plot(
+        goals[:, 0], goals[:, 1], "x", color="C3", ms=9, mew=2, label=r"goals $\mathbf{p}_H^r$"
+    )
+    ax_top.set_aspect("equal", adjustable="datalim")
+    ax_top.set(xlabel=r"$x$ [m]", ylabel=r"$y$ [m]", title="top view")
+    ax_top.legend(loc="best", fontsize="small")
+
+    # 2. planar force felt vs desired
+    f_xy = np.hypot(result.f_c[:, 0], result.f_c[:, 1])
+    g_xy = np.hypot(result.gamma[:, 0], result.gamma[:, 1])
+    ax_f.plot(t[sl], g_xy[sl], color="C3", ls="--", label=r"desired $\Vert\gamma_{xy}\Vert$")
+    ax_f.plot(t[sl], f_xy[sl], color="C0", label=r"felt $\Vert\mathbf{f}_{c,xy}\Vert$")
+    ax_f.set(xlabel=r"$t$ [s]", ylabel="force [N]", title="planar guidance force")
+
+    # 3. human speed
+    speed = np.hypot(result.v_h[:, 0], result.v_h[:, 1])
+    ax_v.plot(t[sl], speed[sl], color="C0", label=r"$\Vert\mathbf{v}_{H,xy}\Vert$")
+    ax_v.set(xlabel=r"$t$ [s]", ylabel=r"speed [m/s]", title="human speed")
+
+    if steady_state is not None:
+        label = f"predicted ({steady_state.theorem})"
+        ax_f.axhline(steady_state.felt_force_planar, color="k", ls=":", lw=1.2, label=label)
+        ax_v.axhline(steady_state.human_speed, color="k", ls=":", lw=1.2, label=label)
+
+    # 4. tension and slack
+    ax_t.plot(t[sl], result.tension[sl], color="C2", label=r"tension $t_c$")
+    slack_label = "slack"
+    for i, j in _spans(result.slack):
+        ax_t.axvspan(
+            t[i],
+            t[j] if j > i else t[i] + (t[1] - t[0] if t.size > 1 else 0.0),
+            color="C3",
+            alpha=0.25,
+            lw=0,
+            label=slack_label,
+        )
+        slack_label = None
+    ax_t.set(xlabel=r"$t$ [s]", ylabel=r"tension [N]", title="cable tension")
+
+    t_win = t[-1] - result.window
+    for ax in (ax_f, ax_v, ax_t):
+        ax.axvspan(
+            t_win,
+            t[-1],
+            color="0.85",
+            alpha=0.5,
+            lw=0,
+            zorder=0,
+            label="metrics window" if ax is ax_f else None,
+        )
+        ax.set_xlim(t[0], t[-1])
+        ax.set_ylim(bottom=0.0)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    ax_top.grid(True, alpha=0.3)
+    return fig
