@@ -22,8 +22,6 @@ from numba import prange
 from aeroguide._jit import inner, kernel, parallel_kernel
 from aeroguide.control.guidance import guidance_law
 from aeroguide.control.waypoints import advance_goal
-from aeroguide.model.cable import cable_force_of
-from aeroguide.model.layout import TH_K_C, TH_L_C
 from aeroguide.model.system import plant_rhs
 from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, NU, NX
 
@@ -101,17 +99,16 @@ def _ideal_measurement(x):
 
 
 @inner
-def _stage_input(x, u_held, c, goal_x, goal_y, ctheta):
-    """Input applied in a stage: ``u_held + c·(law(x) − u_held)`` on the u_A part.
+def _blend(u_held, c, u_a):
+    """The input ``u_held + c·(u_A − u_held)`` on its u_A part (9-tuple).
 
-    ``c = 0`` holds the sampled input (zero-order hold); ``c = 1`` evaluates the law at the
-    stage state (continuous mode). The blend keeps the stage branch-free.
+    ``c = 0`` keeps the held (sampled) input, ``c = 1`` takes the law's ``u_a``: the blend
+    selects without a branch.
     """
-    _, ua = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta)
     return (
-        u_held[0] + c * (ua[0] - u_held[0]),
-        u_held[1] + c * (ua[1] - u_held[1]),
-        u_held[2] + c * (ua[2] - u_held[2]),
+        u_held[0] + c * (u_a[0] - u_held[0]),
+        u_held[1] + c * (u_a[1] - u_held[1]),
+        u_held[2] + c * (u_a[2] - u_held[2]),
         u_held[3],
         u_held[4],
         u_held[5],
@@ -122,20 +119,48 @@ def _stage_input(x, u_held, c, goal_x, goal_y, ctheta):
 
 
 @inner
-def rk_step(x, dt, rk_a, rk_b, u_held, c, goal_x, goal_y, ctheta, theta):
-    """One explicit Runge–Kutta step (coefficients of :func:`tableau`); returns ``x⁺``.
+def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta, theta):
+    """One explicit Runge–Kutta step (coefficients of :func:`tableau`) from the sample ``x``.
 
-    ``x`` is a 12-tuple; ``u_held`` the 9-tuple held input. With ``rk_a[0] = 0`` the first
-    stage is evaluated at ``x + 0·k = x`` exactly, so the stage loop needs no branch.
+    Parameters
+    ----------
+    x : tuple of 12 floats
+        The state at the sample.
+    u_held : tuple of 9 floats
+        The input held so far, ``[u_A, u_H, δ]``.
+    c_first : float
+        1 if the law is sampled at ``x`` (a control tick, or continuous mode), else 0.
+    c : float
+        1 in continuous mode (the law is evaluated inside every stage), 0 for zero-order hold.
+
+    Returns
+    -------
+    x_next : tuple of 12 floats
+    u_held : tuple of 9 floats
+        The input applied from the sample on (the new held input).
+    gamma : tuple of 3 floats
+        γ = Γ(x), the saturated robot-state law at the sample [N].
+    f_c : tuple of 3 floats
+        The cable force on the human at the sample [N].
+    tension : float
+        The cable tension at the sample [N].
+
+    Notes
+    -----
+    The first stage is evaluated at the sample itself, so the law, the cable force and the
+    tension it computes are the sample's: the loop records them instead of evaluating them
+    twice.
     """
-    x_next = x
-    k = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    for st in range(rk_b.shape[0]):
+    gamma, u_a = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta)
+    u_held = _blend(u_held, c_first, u_a)
+    k, tension, f_c = plant_rhs(x, u_held, theta)
+    x_next = _axpy(x, rk_b[0] * dt, k)
+    for st in range(1, rk_b.shape[0]):
         xt = _axpy(x, rk_a[st] * dt, k)
-        u = _stage_input(xt, u_held, c, goal_x, goal_y, ctheta)
-        k, _, _ = plant_rhs(xt, u, theta)
+        _, u_a = guidance_law(_ideal_measurement(xt), goal_x, goal_y, ctheta)
+        k, _, _ = plant_rhs(xt, _blend(u_held, c, u_a), theta)
         x_next = _axpy(x_next, rk_b[st] * dt, k)
-    return x_next
+    return x_next, u_held, gamma, f_c, tension
 
 
 @inner
@@ -240,42 +265,42 @@ def run_block(
     for _ in range(n_ctrl + 1):
         for s in range(substeps):
             rec_now = record and (k == next_rec or k == n_steps)
+            c_first = 1.0 if (s == 0 or continuous) else 0.0
             for jj in range(m):
                 j = j0 + jj
                 x = _row12(X, jj)
                 if s == 0:
                     gi = GI[jj]
                     GI[jj] = advance_goal(
-                        x[I_PH],
-                        x[I_PH + 1],
-                        goals[j, gi, 0],
-                        goals[j, gi, 1],
-                        gi,
-                        n_goals[j] - 1,
-                        radius[j],
-                    )
+                        x[I_PH], x[I_PH + 1], goals[j, gi, 0], goals[j, gi, 1], gi,
+                        n_goals[j] - 1, radius[j],
+                    )  # fmt: skip
                 goal_x, goal_y = goals[j, GI[jj], 0], goals[j, GI[jj], 1]
-                # The law at the sample: sampled at s == 0 and held in zoh mode; re-evaluated
-                # at every sample (and inside every stage) in continuous mode.
-                if s == 0 or continuous:
-                    g, u_a = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta[j])
-                    for i in range(3):
-                        GAM[jj, i] = g[i]
-                        U[jj, I_UA + i] = u_a[i]
-                fx, fy, fz, tension = cable_force_of(x, theta[j, TH_K_C], theta[j, TH_L_C])
+                u_held = (U[jj, 0], U[jj, 1], U[jj, 2], U[jj, 3], U[jj, 4], U[jj, 5],
+                          U[jj, 6], U[jj, 7], U[jj, 8])  # fmt: skip
+                # The step also returns what holds at the sample x: the law sampled at a
+                # control tick (held in zoh mode until the next one), f_c and the tension.
+                # At k == n_steps it is taken only for those; its x_next is dropped.
+                # (Row views of theta/ctheta are taken where they are used: a view that
+                # lives across branches would be reference-counted at every step.)
+                x_next, u_held, g, f, tension = rk_step(
+                    x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta[j], theta[j]
+                )
+                for i in range(3):
+                    U[jj, I_UA + i] = u_held[I_UA + i]
+                    GAM[jj, i] += c_first * (g[i] - GAM[jj, i])
                 if rec_now:
                     rec[jj, row, REC_T] = k * dt
                     for i in range(NX):
                         rec[jj, row, REC_X0 + i] = x[i]
                     for i in range(3):
-                        rec[jj, row, REC_U0 + i] = U[jj, I_UA + i]
+                        rec[jj, row, REC_U0 + i] = u_held[I_UA + i]
                         rec[jj, row, REC_G0 + i] = GAM[jj, i]
-                    rec[jj, row, REC_F0] = fx
-                    rec[jj, row, REC_F0 + 1] = fy
-                    rec[jj, row, REC_F0 + 2] = fz
+                        rec[jj, row, REC_F0 + i] = f[i]
                     rec[jj, row, REC_TENSION] = tension
                     rec[jj, row, REC_GOAL] = GI[jj]
                 if k >= win_start[j]:
+                    fx, fy = f[0], f[1]
                     speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
                     ex = GAM[jj, 0] - fx
                     ey = GAM[jj, 1] - fy
@@ -288,22 +313,8 @@ def run_block(
                     acc[j, ACC_ERR2] += err2
                     acc[j, ACC_SLACK] += tension == 0.0
                 if k < n_steps:
-                    u_held = (
-                        U[jj, 0],
-                        U[jj, 1],
-                        U[jj, 2],
-                        U[jj, 3],
-                        U[jj, 4],
-                        U[jj, 5],
-                        U[jj, 6],
-                        U[jj, 7],
-                        U[jj, 8],
-                    )
-                    # (row views are taken where they are used: a view that lives across
-                    # branches is reference-counted at every step)
-                    x = rk_step(x, dt, rk_a, rk_b, u_held, c, goal_x, goal_y, ctheta[j], theta[j])
                     for i in range(NX):
-                        X[jj, i] = x[i]
+                        X[jj, i] = x_next[i]
             if rec_now:
                 row += 1
                 next_rec += record_every

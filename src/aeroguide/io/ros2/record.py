@@ -1,0 +1,234 @@
+"""A simulated run as a ROS 2 bag: sensor, controller and ground-truth topics.
+
+:func:`write_bag` turns a :class:`~aeroguide.sim.result.SimResult` into the streams a real
+flight would record (the topics of :class:`~aeroguide.io.ros2.topics.TopicMap`), stamped at the
+simulation times (plus ``start_ns``), so that ``aeroguide evaluate`` computes the same metrics
+from it as from a real bag:
+
+===================== ================ ====================================================
+role                  frame            content (``eqn:`` labels of the paper)
+===================== ================ ====================================================
+``wrench``            ``sensor_frame`` ``-f_c``: force of the cable on the robot
+                                       (``eqn:cableForce``), zero torque
+``handle_pose``       ``world_frame``  p_H, identity orientation
+``robot_odometry``    ``odom_frame``   p_R, v_R; child ``base_frame``
+``velocity_estimate`` ``world_frame``  v_H as the law reads it (ideal sensing: the true v_H)
+``setpoint``          ``odom_frame``   admittance reference p_R, v_R and
+                                       a_R = M_A⁻¹(−B_A v_R − f_c + u_A + δ)
+                                       (``eqn:admittance``), joint ``base_frame``
+``guidance_force``    ``world_frame``  γ, the saturated law (``eqn:controller``)
+``admittance_input``  ``world_frame``  u_A (Γ or Γ_H, ``eqn:controllerVelFeedback``)
+``goal``              ``world_frame``  goal tracked p_H^r
+``gt_*``              world / odom     true p_H, v_H, (p_R, v_R), and f_c on the human
+``tf``                odom → base      robot pose, at the odometry samples
+``tf_static``         —                world → odom and base → sensor, identity, latched
+===================== ================ ====================================================
+
+The simulated robot is a point mass (no attitude), so every frame is world-aligned. The bag's
+``custom_data`` holds ``aeroguide.scenario`` (JSON), ``aeroguide.metrics_window`` [s] (used by
+:func:`~aeroguide.io.ros2.evaluate.evaluate_bag` as its default window) and
+``aeroguide.wrench_convention``.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import aeroguide
+from aeroguide.io.ros2.bag import BagError, Stream, write_streams
+from aeroguide.io.ros2.messages import Transform, seconds_to_ns, tf_message
+from aeroguide.io.ros2.series import TopicSeries
+from aeroguide.io.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
+from aeroguide.sim.result import SimResult
+
+GROUND_TRUTH_ROLES = ("gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench")
+RATE_ROLES = tuple(r for r in ROLE_TYPES if r != "tf_static")
+"""Roles whose publishing rate :func:`write_bag` can lower (``tf`` follows its own rate)."""
+
+
+def robot_acceleration(result: SimResult) -> np.ndarray:
+    """Admittance acceleration a_R at each sample, shape (n, 3) [m/s²] (``eqn:admittance``).
+
+    ``M_A a_R = −B_A v_R − f_c + u_A + δ``, with the input u_A applied from the sample on.
+    """
+    robot = result.scenario.robot
+    force = -result.v_r @ robot.B_A.T - result.f_c + result.u_a + np.asarray(robot.delta)
+    return np.linalg.solve(robot.M_A, force.T).T
+
+
+def _decimation(result: SimResult, rates: Mapping[str, float] | None) -> dict[str, np.ndarray]:
+    n = result.t.shape[0]
+    every = np.arange(n)
+    out = {role: every for role in RATE_ROLES}
+    if not rates:
+        return out
+    if unknown := sorted(set(rates) - set(RATE_ROLES)):
+        raise BagError(f"rates: unknown roles {unknown}; valid: {', '.join(RATE_ROLES)}")
+    dt_rec = float(np.median(np.diff(result.t))) if n > 1 else math.inf
+    f_rec = 1.0 / dt_rec
+    for role, rate in rates.items():
+        if isinstance(rate, bool) or not (
+            isinstance(rate, numbers.Real) and math.isfinite(rate) and rate > 0
+        ):
+            raise BagError(f"rates[{role!r}] = {rate!r}: must be a finite rate > 0 Hz")
+        if rate > f_rec * (1 + 1e-9):
+            raise BagError(
+                f"rates[{role!r}] = {rate} Hz exceeds the recorded rate "
+                f"{f_rec:.6g} Hz (sim.dt · sim.record_every); lower record_every"
+            )
+        k = f_rec / rate
+        if abs(k - round(k)) > 1e-6 * k:
+            lo, hi = f_rec / math.ceil(k), f_rec / math.floor(k)
+            raise BagError(
+                f"rates[{role!r}] = {rate} Hz does not divide the recorded rate {f_rec:.6g} Hz;"
+                f" the nearest available rates are {lo:.6g} and {hi:.6g} Hz"
+            )
+        out[role] = every[:: round(k)]
+    if "tf" not in rates:
+        out["tf"] = out["robot_odometry"]
+    return out
+
+
+def sim_streams(
+    result: SimResult,
+    topics: TopicMap | None = None,
+    rates: Mapping[str, float] | None = None,
+    *,
+    start_ns: int = 0,
+    ground_truth: bool = True,
+) -> list[Stream]:
+    """The streams :func:`write_bag` writes (see the module table)."""
+    tm = TopicMap() if topics is None else topics
+    idx = _decimation(result, rates)
+    stamps = seconds_to_ns(result.t, start_ns)
+    goals = result.scenario.reference.goals[result.goal_index]
+    world, odom, base, sensor = tm.world_frame, tm.odom_frame, tm.base_frame, tm.sensor_frame
+    p_h, v_h, p_r, v_r = result.p_h, result.v_h, result.p_r, result.v_r
+
+    def series(role: str, frame: str, child: str | None = None, **fields: np.ndarray):
+        i = idx[role]
+        return TopicSeries.build(
+            ROLE_TYPES[role], stamps[i], frame, child, **{k: v[i] for k, v in fields.items()}
+        )
+
+    built = {
+        "wrench": series("wrench", sensor, force=-result.f_c),
+        "handle_pose": series("handle_pose", world, position=p_h),
+        "robot_odometry": series("robot_odometry", odom, base, position=p_r, linear=v_r),
+        "velocity_estimate": series("velocity_estimate", world, linear=v_h),
+        "setpoint": series(
+            "setpoint",
+            odom,
+            base,
+            position=p_r,
+            linear=v_r,
+            linear_acceleration=robot_acceleration(result),
+        ),
+        "guidance_force": series("guidance_force", world, force=result.gamma),
+        "admittance_input": series("admittance_input", world, force=result.u_a),
+        "goal": series("goal", world, position=goals),
+    }
+    if ground_truth:
+        built |= {
+            "gt_human_pose": series("gt_human_pose", world, position=p_h),
+            "gt_human_twist": series("gt_human_twist", world, linear=v_h),
+            "gt_robot_odometry": series("gt_robot_odometry", odom, base, position=p_r, linear=v_r),
+            "gt_cable_wrench": series("gt_cable_wrench", world, force=result.f_c),
+        }
+    streams = [Stream.of_series(getattr(tm, role), s) for role, s in built.items()]
+
+    i_tf = idx["tf"]
+
+    def tf_at(k: int) -> Any:  # built lazily while writing
+        i = int(i_tf[k])
+        return tf_message([Transform(odom, base, tuple(p_r[i].tolist()), stamp_ns=int(stamps[i]))])
+
+    streams.append(Stream(tm.tf, TF_MESSAGE, stamps[i_tf], tf_at))
+    static = [
+        Transform(a, b, stamp_ns=int(stamps[0]))
+        for a, b in ((world, odom), (base, sensor))
+        if a != b
+    ]
+    if static:
+        streams.append(
+            Stream.of_messages(
+                tm.tf_static, TF_MESSAGE, stamps[:1], [tf_message(static)], latched=True
+            )
+        )
+    return streams
+
+
+def write_bag(
+    result: SimResult,
+    path: str | os.PathLike[str],
+    topics: TopicMap | None = None,
+    rates: Mapping[str, float] | None = None,
+    *,
+    start_ns: int = 0,
+    ground_truth: bool = True,
+    overwrite: bool = False,
+    version: int = 9,
+) -> Path:
+    """Write a simulated run as a ROS 2 bag directory in MCAP storage (atomically).
+
+    Parameters
+    ----------
+    result : SimResult
+        A run of :func:`aeroguide.simulate`; its recorded samples (``sim.record_every``) are
+        the messages.
+    path : path-like
+        Bag directory to create (not ending in ``.mcap``).
+    topics : TopicMap, optional
+        Topic names and frame ids; default :class:`TopicMap()`.
+    rates : mapping of role to float, optional
+        Publishing rate [Hz] per role (e.g. ``{"handle_pose": 100, "robot_odometry": 100}``):
+        the role publishes every k-th recorded sample, ``k = f_rec / rate``, which must be an
+        integer (``f_rec = 1 / (sim.dt · sim.record_every)``). Default: every recorded sample
+        on every topic; ``tf`` follows ``robot_odometry`` unless given.
+    start_ns : int
+        Stamp of ``t = 0`` [ns] (e.g. a wall-clock epoch); default 0.
+    ground_truth : bool
+        Also write the ``gt_*`` topics.
+    overwrite : bool
+        Replace an existing bag at ``path``.
+    version : {9, 8}
+        rosbag2 format version.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    BagError
+        Existing target, an unknown role or an impossible rate in ``rates``.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from aeroguide import Scenario, simulate
+    >>> res = simulate(Scenario().with_updates({"sim.duration": 0.5, "sim.record_every": 10}))
+    >>> bag = write_bag(res, pathlib.Path(tempfile.mkdtemp()) / "run")
+    >>> sorted(p.name for p in bag.iterdir())
+    ['metadata.yaml', 'run.mcap']
+    """
+    if isinstance(start_ns, bool) or not isinstance(start_ns, int | np.integer) or start_ns < 0:
+        raise BagError(f"start_ns = {start_ns!r}: must be an integer >= 0 [ns]")
+    streams = sim_streams(result, topics, rates, start_ns=int(start_ns), ground_truth=ground_truth)
+    custom = {
+        "aeroguide.version": aeroguide.__version__,
+        "aeroguide.scenario": result.scenario.model_dump_json(),
+        "aeroguide.metrics_window": repr(float(result.window)),
+        "aeroguide.wrench_convention": "force the cable applies to the robot, -f_c",
+    }
+    return write_streams(path, streams, custom_data=custom, overwrite=overwrite, version=version)
+
+
+__all__ = ["GROUND_TRUTH_ROLES", "robot_acceleration", "sim_streams", "write_bag"]
