@@ -9,7 +9,11 @@ Everything runs in one process, in this order:
 
 (e) tight reference: ``simulate_reference`` (DOP853, rtol = atol = 1e-12, exact slack/taut and
     saturation events) on the default scenario in continuous mode (the paper's ODE);
-(a) baseline: ``solve_ivp(closed_loop_rhs, method="RK45", max_step=dt)``;
+(a) baseline: ``solve_ivp(f, method="RK45", max_step=dt)`` with ``f`` a plain NumPy
+    transcription of the closed loop (``benchmarks/numpy_baseline.py``): what one writes
+    with SciPy alone;
+(a') the same solver on aeroguide's own ``closed_loop_rhs`` (the compiled equations called
+    from Python): the hardest baseline, whose cost is almost all solve_ivp's own overhead;
 (b) ``solve_ivp(closed_loop_rhs, method="RK45")`` at its default tolerances;
 (c) compiled ``simulate()`` (RK4, dt, full trajectory stored), warm: the first call (compile
     or cache load) is timed and reported separately;
@@ -18,8 +22,9 @@ CLI: ``aeroguide simulate --set sim.duration=1 --json`` with an empty numba cach
     again (warm), in fresh processes.
 
 Throughput is physics steps of the ``dt`` grid per second (T/dt divided by the wall time), for
-the batch scenario-steps per second; ratios are against (a). Errors are the max-abs difference
-of the final state from (e). Results go to ``benchmarks/results.md`` and ``results.json``.
+the batch scenario-steps per second; ratios are against (a), and also given against (a').
+Errors are the max-abs difference of the final state from (e). Results go to
+``benchmarks/results.md`` and ``results.json``.
 The script only reports; the targets are printed next to the numbers.
 """
 
@@ -98,6 +103,9 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     from aeroguide import Scenario, simulate
     from aeroguide.sim.reference import closed_loop_rhs, simulate_reference
 
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from numpy_baseline import numpy_closed_loop_rhs
+
     duration = 10.0 if quick else 60.0
     s = Scenario().with_updates({"sim.control_mode": "continuous", "sim.duration": duration})
     dt, n = s.sim.dt, s.sim.n_steps
@@ -112,11 +120,21 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
         "error": 0.0,
     }
 
+    f_np = numpy_closed_loop_rhs(s)
+    wall, sol = timed(lambda: solve_ivp(f_np, (0.0, t_end), x0, method="RK45", max_step=dt))
+    rows["a"] = {
+        "case": f"(a) baseline: solve_ivp RK45 max_step=dt={dt:g}, NumPy right-hand side",
+        "wall_s": wall,
+        "solver_steps": int(sol.t.size - 1),
+        "nfev": int(sol.nfev),
+        "error": float(np.abs(sol.y[:, -1] - x_ref).max()),
+    }
+
     f = closed_loop_rhs(s)
     f(0.0, x0)  # load the compiled functions once
     wall, sol = timed(lambda: solve_ivp(f, (0.0, t_end), x0, method="RK45", max_step=dt))
-    rows["a"] = {
-        "case": f"(a) baseline: solve_ivp RK45 max_step=dt={dt:g}",
+    rows["a2"] = {
+        "case": f"(a') solve_ivp RK45 max_step=dt={dt:g}, aeroguide's compiled right-hand side",
         "wall_s": wall,
         "solver_steps": int(sol.t.size - 1),
         "nfev": int(sol.nfev),
@@ -154,7 +172,7 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
     from aeroguide.sim import scenario_grid
     from aeroguide.sim.reference import simulate_reference
 
-    duration = 1.0 if quick else 2.0
+    duration = 1.0 if quick else 10.0
     n_bh, n_ba = (10, 50) if quick else (50, 100)
     base = single.with_updates({"sim.duration": duration})
     axes = {
@@ -252,28 +270,33 @@ def table(report: dict) -> str:
     base = rows["a"]["steps_per_s"]
     batch = report["batch"]
     lines = [
-        "| case | wall [s] | steps | throughput [steps/s] | × baseline (a) | "
+        "| case | wall [s] | steps | throughput [steps/s] | × baseline (a) | × (a') | "
         "final-state error vs (e) | target |",
-        "|---|---:|---:|---:|---:|---:|---|",
+        "|---|---:|---:|---:|---:|---:|---:|---|",
     ]
+    base2 = rows["a2"]["steps_per_s"]
     targets = {
         "a": "–",
+        "a2": "–",
         "b": "(c) faster",
         "c": f"≥ {TARGETS['single_ratio']:.0f}×, error < {TARGETS['single_error']:g}",
         "e": "–",
     }
-    for key in ("a", "b", "c", "e"):
+    for key in ("a", "a2", "b", "c", "e"):
         r = rows[key]
-        solver = f" ({r['solver_steps']} solver steps)" if key in "ab" else ""
+        solver = (
+            f" ({r['solver_steps']} solver steps)" if "solver_steps" in r and key != "c" else ""
+        )
         lines.append(
             f"| {r['case']}{solver} | {r['wall_s']:.4g} | {r['steps']} | "
             f"{r['steps_per_s']:.4g} | {r['steps_per_s'] / base:.4g} | "
-            f"{r['error']:.2e} | {targets[key]} |"
+            f"{r['steps_per_s'] / base2:.4g} | {r['error']:.2e} | {targets[key]} |"
         )
     lines.append(
         f"| {batch['case']} | {batch['wall_s']:.4g} | {batch['steps']} | "
         f"{batch['steps_per_s']:.4g} (scenario-steps/s) | {batch['steps_per_s'] / base:.4g} | "
-        f"{batch['error']:.2e} ({batch['error_note']}) | ≥ {TARGETS['batch_ratio']:.0f}× |"
+        f"{batch['steps_per_s'] / base2:.4g} | {batch['error']:.2e} ({batch['error_note']}) | "
+        f"≥ {TARGETS['batch_ratio']:.0f}× |"
     )
     cli = report["cli"]
     lines += [

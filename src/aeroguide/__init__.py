@@ -15,20 +15,33 @@ Examples
 (2001, 12)
 """
 
-from aeroguide.params import (
-    CableParams,
-    ControllerParams,
-    HumanParams,
-    InitialParams,
-    ReferenceParams,
-    RobotParams,
-    Scenario,
-    SimParams,
-)
-from aeroguide.sim.result import SimResult
-from aeroguide.sim.simulate import simulate, simulate_batch
+from __future__ import annotations
 
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+__version__ = "0.1.0"
+
+# Public names and the module each lives in. They are imported on first use, so that
+# ``import aeroguide`` (and ``aeroguide --help``) does not pay for numba and SciPy.
+_EXPORTS = {
+    "CableParams": "aeroguide.params",
+    "ControllerParams": "aeroguide.params",
+    "HumanParams": "aeroguide.params",
+    "InitialParams": "aeroguide.params",
+    "ReferenceParams": "aeroguide.params",
+    "RobotParams": "aeroguide.params",
+    "Scenario": "aeroguide.params",
+    "SimParams": "aeroguide.params",
+    "SimResult": "aeroguide.sim.result",
+    "BatchResult": "aeroguide.sim.result",
+    "simulate": "aeroguide.sim.simulate",
+    "simulate_batch": "aeroguide.sim.simulate",
+    "scenario_grid": "aeroguide.sim.simulate",
+    "simulate_reference": "aeroguide.sim.reference",
+}
 __all__ = [
+    "BatchResult",
     "CableParams",
     "ControllerParams",
     "HumanParams",
@@ -38,7 +51,37 @@ __all__ = [
     "Scenario",
     "SimParams",
     "SimResult",
+    "scenario_grid",
     "simulate",
     "simulate_batch",
+    "simulate_reference",
 ]
-__version__ = "0.1.0"
+
+if TYPE_CHECKING:
+    from aeroguide.params import (
+        CableParams,
+        ControllerParams,
+        HumanParams,
+        InitialParams,
+        ReferenceParams,
+        RobotParams,
+        Scenario,
+        SimParams,
+    )
+    from aeroguide.sim.reference import simulate_reference
+    from aeroguide.sim.result import BatchResult, SimResult
+    from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch
+
+
+def __getattr__(name: str):
+    try:
+        module = _EXPORTS[name]
+    except KeyError:
+        raise AttributeError(f"module 'aeroguide' has no attribute {name!r}") from None
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS])
