@@ -10,6 +10,8 @@ The compiled kernel :func:`plant_rhs_into` reads the plant parameters from a fla
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from aeroguide._jit import inner, kernel
@@ -30,14 +32,21 @@ def pack_plant(scenario: Scenario) -> np.ndarray:
     >>> float(theta[TH_K_C]), float(theta[TH_L_C]), theta.shape
     (500.0, 1.5, (31,))
     """
-    theta = np.empty(N_THETA)
-    theta[TH_M_H] = scenario.human.m_h
-    theta[TH_G] = G
-    theta[TH_K_C] = scenario.cable.k_c
-    theta[TH_L_C] = scenario.cable.l_c
-    theta[TH_B_H] = scenario.human.B_H.ravel()
-    theta[TH_M_A_INV] = np.linalg.inv(scenario.robot.M_A).ravel()
-    theta[TH_B_A] = scenario.robot.B_A.ravel()
+    return pack_plants([scenario])[0]
+
+
+def pack_plants(scenarios: Sequence[Scenario]) -> np.ndarray:
+    """:func:`pack_plant` for many scenarios at once, shape (m, 31) (one batched inverse)."""
+    m = len(scenarios)
+    theta = np.empty((m, N_THETA))
+    theta[:, TH_G] = G
+    for j, s in enumerate(scenarios):
+        theta[j, TH_M_H] = s.human.m_h
+        theta[j, TH_K_C] = s.cable.k_c
+        theta[j, TH_L_C] = s.cable.l_c
+    theta[:, TH_B_H] = np.array([s.human.B_H for s in scenarios]).reshape(m, 9)
+    theta[:, TH_M_A_INV] = np.linalg.inv(np.array([s.robot.M_A for s in scenarios])).reshape(m, 9)
+    theta[:, TH_B_A] = np.array([s.robot.B_A for s in scenarios]).reshape(m, 9)
     return theta
 
 

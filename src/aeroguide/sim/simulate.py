@@ -20,7 +20,7 @@ import numpy as np
 
 from aeroguide.control.guidance import pack_controller
 from aeroguide.control.waypoints import goals_array
-from aeroguide.model.system import pack_plant
+from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult, metrics_from_sums
@@ -70,7 +70,7 @@ def _scenario_arrays(scenarios: Sequence[Scenario], x0s) -> tuple:
         np.array(
             [s.initial_state() if x0 is None else x0 for s, x0 in zip(scenarios, x0s, strict=True)]
         ),
-        np.array([pack_plant(s) for s in scenarios]),
+        pack_plants(scenarios),
         np.array([pack_controller(s) for s in scenarios]),
         goals,
         np.array([len(s.reference.goals) for s in scenarios], dtype=np.int64),
