@@ -68,6 +68,19 @@ STATE_NAMES: tuple[str, ...] = tuple(
 """Names of the 12 state components, in order (``p_h_x``, ..., ``v_r_z``)."""
 
 
+METRIC_NAMES: tuple[str, ...] = (
+    "human_speed_mean",
+    "human_speed_std",
+    "cable_force_planar_mean",
+    "force_error_mean",
+    "force_error_std",
+    "slack_fraction",
+)
+"""Names of the steady-state metrics, shared by the simulator (:mod:`aeroguide.sim.result`,
+where they are defined), :func:`aeroguide.analysis.metrics.steady_metrics`, the bag evaluator
+and the CLI."""
+
+
 def pack_state(p_h, v_h, p_r, v_r) -> np.ndarray:
     """Stack the four 3-vectors into a state ``x`` of shape ``(12,)``.
 

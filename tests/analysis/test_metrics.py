@@ -9,10 +9,6 @@ from aeroguide.sim import simulate
 from aeroguide.sim.result import METRIC_NAMES
 
 
-def test_names_match_the_simulator():
-    assert M.METRIC_NAMES == METRIC_NAMES
-
-
 @pytest.mark.parametrize("law", ["gamma", "gamma_h"])
 def test_steady_metrics_equal_simresult_metrics(law):
     """Same definitions as the compiled loop's running sums (record_every = 1). The run has

@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aeroguide.state import METRIC_NAMES
+
 __all__ = [
     "GO_ABOVE",
     "METRIC_NAMES",
@@ -25,16 +27,6 @@ __all__ = [
     "stop_intervals",
 ]
 
-METRIC_NAMES = (
-    "human_speed_mean",
-    "human_speed_std",
-    "cable_force_planar_mean",
-    "force_error_mean",
-    "force_error_std",
-    "slack_fraction",
-)
-"""Names returned by :func:`steady_metrics`, equal to ``aeroguide.sim.result.METRIC_NAMES``
-(kept here so that analysis does not import the simulator)."""
 
 STOP_BELOW = 0.02
 """Default speed below which the human counts as stopped [m/s]."""

@@ -9,16 +9,10 @@ import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
+from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
 from aeroguide.state import P_H, P_R, V_H, V_R
 
-METRIC_NAMES = (
-    "human_speed_mean",
-    "human_speed_std",
-    "cable_force_planar_mean",
-    "force_error_mean",
-    "force_error_std",
-    "slack_fraction",
-)
+METRIC_NAMES = _METRIC_NAMES
 """Steady-state metrics, each over the final window ``sim.window`` [s]:
 
 - ``human_speed_mean`` / ``human_speed_std``: mean / std of ‖v_H,xy‖ [m/s];
