@@ -34,13 +34,15 @@ from aeroguide.estimation.finite_difference import (
 )
 from aeroguide.estimation.kalman import (
     KalmanVelocity,
-    SteadyState,
     kalman_init,
     kalman_params,
     kalman_reset,
     kalman_run,
-    kalman_steady_state,
     kalman_update,
+)
+from aeroguide.estimation.kalman_model import (
+    SteadyState,
+    kalman_steady_state,
     kf_predict,
     kf_transition,
     kf_update,
