@@ -30,18 +30,19 @@ sim.dt: value=nan: must be a finite number (not NaN or inf)
 
 from __future__ import annotations
 
-import math
 import re
 import tomllib
 from collections.abc import Iterable, Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any, get_args, get_origin
+from typing import Any
 
 import tomli_w
-from pydantic import BaseModel, ValidationError
+from pydantic import ValidationError
 
 from aeroguide import __version__
+from aeroguide.io.validation_errors import fmt_value as _fmt
+from aeroguide.io.validation_errors import format_validation_error
 from aeroguide.params import Scenario
 
 __all__ = [
@@ -59,7 +60,6 @@ DEFAULT_SCENARIO_RESOURCE = "scenarios/default.toml"
 
 _KEY = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
 _TOML_POS = re.compile(r"^(?P<msg>.*?)\s*\(at line (?P<line>\d+), column (?P<col>\d+)\)$")
-_MODEL_MSG = re.compile(r"^(?P<name>[A-Za-z_][\w.]*) = (?P<value>\S+) (?P<rule>.*)$", re.S)
 
 
 class ScenarioError(ValueError):
@@ -157,173 +157,6 @@ def _apply(data: dict[str, Any], key: str, value: Any) -> None:
 
 
 # ------------------------------------------------------------------------- formatting
-
-
-def _fmt(v: Any, limit: int = 80) -> str:
-    """Short, TOML-like rendering of an input value for messages."""
-    if isinstance(v, str):
-        s = repr(v)
-    elif isinstance(v, bool):
-        s = str(v).lower()
-    elif isinstance(v, float):
-        s = "nan" if math.isnan(v) else ("inf" if v == math.inf else repr(v))
-        s = "-inf" if v == -math.inf else s
-    elif isinstance(v, list | tuple):
-        s = "[" + ", ".join(_fmt(x, limit) for x in v) + "]"
-    elif isinstance(v, dict):
-        s = "{" + ", ".join(f"{k} = {_fmt(x, limit)}" for k, x in v.items()) + "}"
-    else:
-        s = str(v)
-    return s if len(s) <= limit else s[: limit - 3] + "..."
-
-
-def _field_model(annotation: Any) -> type[BaseModel] | None:
-    """The pydantic model class behind a field annotation, if any (``X`` or ``X | None``)."""
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    if get_origin(annotation) is not None:
-        models = [m for a in get_args(annotation) if (m := _field_model(a)) is not None]
-        if len(models) == 1:
-            return models[0]
-    return None
-
-
-def _split_loc(loc: tuple[Any, ...]) -> tuple[str, bool, tuple[Any, ...]]:
-    """Split a pydantic ``loc`` into (dotted path, whether a union branch is named, rest).
-
-    Model field names and tuple indices make the path; a string that is neither (a union
-    member tag such as ``'float'``) marks a union branch, and everything after it is dropped.
-    """
-    model: type[BaseModel] | None = Scenario
-    path = ""
-    for i, part in enumerate(loc):
-        if isinstance(part, int):
-            path += f"[{part}]"
-            continue
-        if model is not None and part not in model.model_fields and i == len(loc) - 1:
-            path += ("." if path else "") + part  # an unknown key
-            return path, False, ()
-        if model is not None and part in model.model_fields:
-            path += ("." if path else "") + part
-            model = _field_model(model.model_fields[part].annotation)
-            continue
-        return path, True, loc[i:]
-    return path, False, ()
-
-
-_UNION_TAGS = {
-    "float": "a number",
-    "int": "an integer",
-    "str": "a string",
-    "tuple[float, float, float]": "a list of 3 numbers",
-    "tuple[tuple[float, float, float], tuple[float, float, float], "
-    "tuple[float, float, float]]": "a 3×3 matrix (3 lists of 3 numbers)",
-}
-
-
-def _rule(err: dict[str, Any]) -> str:
-    """Human-readable rule for one pydantic error."""
-    kind, ctx = err["type"], err.get("ctx") or {}
-    bounds = {"greater_than": (">", "gt"), "greater_than_equal": (">=", "ge")}
-    bounds |= {"less_than": ("<", "lt"), "less_than_equal": ("<=", "le")}
-    if kind in bounds:
-        op, name = bounds[kind]
-        return f"must be {op} {ctx[name]:g}"
-    if kind == "finite_number":
-        return "must be a finite number (not NaN or inf)"
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "literal_error":
-        return f"must be one of {ctx.get('expected', '?')}"
-    if kind in ("float_type", "float_parsing"):
-        return "must be a number"
-    if kind in ("int_type", "int_parsing", "int_from_float"):
-        return "must be an integer"
-    if kind in ("string_type",):
-        return "must be a string"
-    if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return "must be a table (a section of keys)"
-    if kind in ("tuple_type", "list_type"):
-        return "must be a list"
-    if kind == "too_long":
-        return f"must have at most {ctx.get('max_length', '?')} entries"
-    if kind == "too_short":
-        return f"must have at least {ctx.get('min_length', '?')} entries"
-    if kind == "missing":
-        return "required"
-    msg = str(err["msg"])
-    for prefix in ("Value error, ", "Assertion failed, "):
-        msg = msg.removeprefix(prefix)
-    return msg
-
-
-def format_validation_error(exc: ValidationError) -> list[str]:
-    """One line ``dotted.path: value=<v>: <rule>`` per fault of a scenario validation.
-
-    Errors of the alternatives of a union field (a gain given as scalar, diagonal or matrix)
-    are merged into one line per field; errors of the model-level checks of
-    :mod:`aeroguide.params` (``0 < f_z < m_H g``, ``control_dt`` a multiple of ``dt``) are
-    attributed to the field they name.
-
-    Examples
-    --------
-    >>> try:
-    ...     Scenario.model_validate({"human": {"b_h": "soft"}, "sim": {"control_dt": 0.0015}})
-    ... except ValidationError as e:
-    ...     print("\\n".join(format_validation_error(e)))
-    human.b_h: value='soft': must be a number, a list of 3 numbers or a 3×3 matrix (3 lists of 3 numbers)
-    sim.control_dt: value=0.0015: must be an integer multiple (≥ 1) of dt = 0.001; the ratio is 1.5
-    """  # noqa: E501
-    lines: list[str] = []
-    unions: dict[str, list[tuple[str, dict[str, Any]]]] = {}
-    order: list[tuple[str, str]] = []  # ("line", text) or ("union", path)
-    for err in exc.errors():
-        loc = tuple(err["loc"])
-        path, in_union, rest = _split_loc(loc)
-        if in_union:
-            if path not in unions:
-                unions[path] = []
-                order.append(("union", path))
-            unions[path].append((str(rest[0]), err))
-            continue
-        value = err.get("input")
-        if err["type"] in ("value_error", "assertion_error") and isinstance(value, dict):
-            # a model-level check: its message names the field and value itself
-            m = _MODEL_MSG.match(_rule(err))
-            if m:
-                name = m["name"]
-                full = name if "." in name or not path else f"{path}.{name}"
-                order.append(("line", f"{full}: value={m['value']}: {m['rule']}"))
-            else:
-                order.append(("line", f"{path or 'scenario'}: {_rule(err)}"))
-            continue
-        if err["type"] == "missing" and loc and isinstance(loc[-1], int):
-            # a too-short vector: report the vector, not the missing entry
-            path = path[: path.rfind("[")]
-            text = f"{path}: value={_fmt(value)}: must have 3 entries"
-        else:
-            text = f"{path or 'scenario'}: value={_fmt(value)}: {_rule(err)}"
-        order.append(("line", text))
-    for kind, item in order:
-        if kind == "line":
-            text = item
-        else:
-            branches = unions[item]
-            value = branches[0][1].get("input")
-            if any(e["type"] == "finite_number" for _, e in branches):
-                rule = "must be a finite number (not NaN or inf)"
-            else:
-                names = list(dict.fromkeys(_UNION_TAGS.get(tag, tag) for tag, _ in branches))
-                rule = "must be " + (
-                    names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
-                )
-            text = f"{item}: value={_fmt(value)}: {rule}"
-        if text not in lines:
-            lines.append(text)
-    return lines
-
-
-# ------------------------------------------------------------------------- load / dump
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
