@@ -23,7 +23,7 @@ from aeroguide._jit import inner, kernel, parallel_kernel
 from aeroguide.control.guidance import guidance_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.model.system import plant_rhs
-from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, NU, NX
+from aeroguide.state import I_PH, I_PR, I_UA, I_VH, NX
 
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
@@ -206,11 +206,9 @@ def run_block(
     acc,
     rec,
 ):
-    """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, in lock-step.
+    """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, one after another.
 
-    Each physics step advances every scenario of the block before the next step, so the
-    independent scenarios' arithmetic overlaps in the processor (the dependency chain of one
-    scenario alone leaves most of it idle). A single run is a block of one.
+    A single run is a block of one; a batch gives each thread blocks (:func:`run_batch`).
 
     Parameters
     ----------
@@ -242,88 +240,82 @@ def run_block(
     x_final : array, shape (m, 12)
         Output: final states.
     acc : array, shape (m, N_ACC)
-        Output: running sums over the metrics window (zeroed by the caller).
-    rec : array, shape (m_rec, n_rec, N_REC)
-        Output: recorded samples; ``m_rec = 0`` records nothing.
+        Output: running sums over the metrics window.
+    rec : array, shape (j1 - j0, n_rec, N_REC) or (0, 0, N_REC)
+        Output: recorded samples of the block's scenarios; zero rows record nothing.
     """
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
-    m = j1 - j0
-    X = np.empty((m, NX))
-    U = np.zeros((m, NU))  # held input [u_A, u_H, δ] per scenario
-    GAM = np.zeros((m, 3))  # γ at the last sample
-    GI = np.zeros(m, dtype=np.int64)  # goal index
-    for jj in range(m):
-        for i in range(NX):
-            X[jj, i] = x0[j0 + jj, i]
-        for i in range(3):
-            U[jj, I_UH + i] = u_h[j0 + jj, i]
-            U[jj, I_DELTA + i] = delta[j0 + jj, i]
     record = rec.shape[0] > 0
-    row = next_rec = 0  # next row of rec, and the sample index it is for
-    k = 0
-    for _ in range(n_ctrl + 1):
-        for s in range(substeps):
-            rec_now = record and (k == next_rec or k == n_steps)
-            c_first = 1.0 if (s == 0 or continuous) else 0.0
-            for jj in range(m):
-                j = j0 + jj
-                x = _row12(X, jj)
-                if s == 0:
-                    gi = GI[jj]
-                    GI[jj] = advance_goal(
-                        x[I_PH], x[I_PH + 1], goals[j, gi, 0], goals[j, gi, 1], gi,
-                        n_goals[j] - 1, radius[j],
-                    )  # fmt: skip
-                goal_x, goal_y = goals[j, GI[jj], 0], goals[j, GI[jj], 1]
-                u_held = (U[jj, 0], U[jj, 1], U[jj, 2], U[jj, 3], U[jj, 4], U[jj, 5],
-                          U[jj, 6], U[jj, 7], U[jj, 8])  # fmt: skip
+    for j in range(j0, j1):
+        # Everything a step carries over lives in local scalars and tuples (registers).
+        x = _row12(x0, j)
+        u_held = (0.0, 0.0, 0.0, u_h[j, 0], u_h[j, 1], u_h[j, 2],
+                  delta[j, 0], delta[j, 1], delta[j, 2])  # fmt: skip
+        g_held = (0.0, 0.0, 0.0)  # γ sampled at the last control tick
+        gi = 0  # goal index
+        last_goal = n_goals[j] - 1
+        n_win = s_speed = s_speed2 = s_force = s_err = s_err2 = n_slack = 0.0
+        row = next_rec = 0  # next row of rec, and the sample index it is for
+        k = 0
+        for _ in range(n_ctrl + 1):
+            gi = advance_goal(
+                x[I_PH], x[I_PH + 1], goals[j, gi, 0], goals[j, gi, 1], gi, last_goal, radius[j]
+            )
+            goal_x, goal_y = goals[j, gi, 0], goals[j, gi, 1]
+            for s in range(substeps):
                 # The step also returns what holds at the sample x: the law sampled at a
                 # control tick (held in zoh mode until the next one), f_c and the tension.
-                # At k == n_steps it is taken only for those; its x_next is dropped.
-                # (Row views of theta/ctheta are taken where they are used: a view that
-                # lives across branches would be reference-counted at every step.)
+                # At k == n_steps it is taken only for those. (Row views of theta/ctheta are
+                # taken where they are used: a view that lives across branches would be
+                # reference-counted at every step.)
+                c_first = 1.0 if (s == 0 or continuous) else 0.0
                 x_next, u_held, g, f, tension = rk_step(
                     x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta[j], theta[j]
                 )
-                for i in range(3):
-                    U[jj, I_UA + i] = u_held[I_UA + i]
-                    GAM[jj, i] += c_first * (g[i] - GAM[jj, i])
-                if rec_now:
-                    rec[jj, row, REC_T] = k * dt
+                g_held = (
+                    g_held[0] + c_first * (g[0] - g_held[0]),
+                    g_held[1] + c_first * (g[1] - g_held[1]),
+                    g_held[2] + c_first * (g[2] - g_held[2]),
+                )
+                if record and (k == next_rec or k == n_steps):
+                    r = row
+                    row += 1
+                    next_rec += record_every
+                    rec[j - j0, r, REC_T] = k * dt
                     for i in range(NX):
-                        rec[jj, row, REC_X0 + i] = x[i]
+                        rec[j - j0, r, REC_X0 + i] = x[i]
                     for i in range(3):
-                        rec[jj, row, REC_U0 + i] = u_held[I_UA + i]
-                        rec[jj, row, REC_G0 + i] = GAM[jj, i]
-                        rec[jj, row, REC_F0 + i] = f[i]
-                    rec[jj, row, REC_TENSION] = tension
-                    rec[jj, row, REC_GOAL] = GI[jj]
+                        rec[j - j0, r, REC_U0 + i] = u_held[I_UA + i]
+                        rec[j - j0, r, REC_G0 + i] = g_held[i]
+                        rec[j - j0, r, REC_F0 + i] = f[i]
+                    rec[j - j0, r, REC_TENSION] = tension
+                    rec[j - j0, r, REC_GOAL] = gi
                 if k >= win_start[j]:
-                    fx, fy = f[0], f[1]
                     speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
-                    ex = GAM[jj, 0] - fx
-                    ey = GAM[jj, 1] - fy
+                    ex = g_held[0] - f[0]
+                    ey = g_held[1] - f[1]
                     err2 = ex * ex + ey * ey
-                    acc[j, ACC_N] += 1.0
-                    acc[j, ACC_SPEED] += math.sqrt(speed2)
-                    acc[j, ACC_SPEED2] += speed2
-                    acc[j, ACC_FORCE] += math.sqrt(fx * fx + fy * fy)
-                    acc[j, ACC_ERR] += math.sqrt(err2)
-                    acc[j, ACC_ERR2] += err2
-                    acc[j, ACC_SLACK] += tension == 0.0
-                if k < n_steps:
-                    for i in range(NX):
-                        X[jj, i] = x_next[i]
-            if rec_now:
-                row += 1
-                next_rec += record_every
-            if k == n_steps:
-                break
-            k += 1
-    for jj in range(m):
+                    n_win += 1.0
+                    s_speed += math.sqrt(speed2)
+                    s_speed2 += speed2
+                    s_force += math.sqrt(f[0] * f[0] + f[1] * f[1])
+                    s_err += math.sqrt(err2)
+                    s_err2 += err2
+                    n_slack += tension == 0.0
+                if k == n_steps:
+                    break
+                x = x_next
+                k += 1
         for i in range(NX):
-            x_final[j0 + jj, i] = X[jj, i]
+            x_final[j, i] = x[i]
+        acc[j, ACC_N] = n_win
+        acc[j, ACC_SPEED] = s_speed
+        acc[j, ACC_SPEED2] = s_speed2
+        acc[j, ACC_FORCE] = s_force
+        acc[j, ACC_ERR] = s_err
+        acc[j, ACC_ERR2] = s_err2
+        acc[j, ACC_SLACK] = n_slack
 
 
 @parallel_kernel
@@ -348,7 +340,7 @@ def run_batch(
     acc,
 ):
     """Simulate a group of scenarios sharing one time grid: blocks of ``block`` scenarios
-    in parallel threads, each block in lock-step (:func:`run_block`), no trajectories."""
+    in parallel threads (:func:`run_block`), no trajectories."""
     m = x0.shape[0]
     n_blocks = (m + block - 1) // block
     no_rec = np.empty((0, 0, N_REC))
