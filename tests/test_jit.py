@@ -1,0 +1,43 @@
+"""The numba cache of the package is dropped when any of its sources changes."""
+
+import os
+
+from aeroguide._jit import drop_stale_cache
+
+
+def _tree(tmp_path):
+    pkg = tmp_path / "pkg"
+    (pkg / "sub" / "__pycache__").mkdir(parents=True)
+    (pkg / "__pycache__").mkdir()
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    cached = [pkg / "__pycache__" / "a.f-1.py311.nbi", pkg / "sub" / "__pycache__" / "b.g.nbc"]
+    for c in cached:
+        c.write_bytes(b"machine code")
+    return pkg, cached
+
+
+def test_cache_is_kept_while_sources_are_unchanged(tmp_path):
+    pkg, cached = _tree(tmp_path)
+    stamp = pkg / "__pycache__" / "stamp"
+    assert drop_stale_cache(pkg, stamp)  # no stamp yet: the cache cannot be trusted
+    for c in cached:
+        c.write_bytes(b"recompiled")
+    assert not drop_stale_cache(pkg, stamp)
+    assert all(c.exists() for c in cached)
+
+
+def test_editing_any_source_drops_every_cache_file(tmp_path):
+    pkg, cached = _tree(tmp_path)
+    stamp = pkg / "__pycache__" / "stamp"
+    drop_stale_cache(pkg, stamp)
+    for c in cached:
+        c.write_bytes(b"recompiled")
+    b = pkg / "sub" / "b.py"
+    st = b.stat()
+    b.write_text("y = 3\n")  # an equation another file's kernel inlines
+    os.utime(b, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert drop_stale_cache(pkg, stamp)
+    assert not any(c.exists() for c in cached)
+    (pkg / "__pycache__" / "other.pyc").write_bytes(b"")  # bytecode is not numba's
+    assert not drop_stale_cache(pkg, stamp)
