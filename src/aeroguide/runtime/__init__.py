@@ -1,0 +1,39 @@
+"""The guidance controller as a real-time runtime, independent of any transport.
+
+:class:`GuidanceNode` takes time-stamped measurements (wrench, handle pose, odometry,
+optionally handle velocity) as they arrive and returns admittance set-points at a fixed rate,
+with the simulator's own law and admittance code, a state (:class:`NodeState`), fault handling
+and :class:`~aeroguide.runtime.diagnostics.Diagnostics`. Semantics: :mod:`aeroguide.runtime.node`
+(overview), :mod:`~aeroguide.runtime.streams` (message checks), :mod:`~aeroguide.runtime.step`
+(state machine, safe outputs), :mod:`~aeroguide.runtime.admittance` (reference, limits),
+:mod:`~aeroguide.runtime.config` (settings).
+"""
+
+from aeroguide.runtime.config import (
+    EstimatorConfig,
+    InputLimits,
+    NodeConfig,
+    OutputLimits,
+    Timeouts,
+)
+from aeroguide.runtime.diagnostics import Diagnostics, StreamStats, TimingStats, Transition
+from aeroguide.runtime.layout import REASON_NAMES, STREAM_NAMES
+from aeroguide.runtime.node import GuidanceNode, Setpoint
+from aeroguide.runtime.step import NodeState
+
+__all__ = [
+    "REASON_NAMES",
+    "STREAM_NAMES",
+    "Diagnostics",
+    "EstimatorConfig",
+    "GuidanceNode",
+    "InputLimits",
+    "NodeConfig",
+    "NodeState",
+    "OutputLimits",
+    "Setpoint",
+    "StreamStats",
+    "Timeouts",
+    "TimingStats",
+    "Transition",
+]

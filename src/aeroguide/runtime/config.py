@@ -1,0 +1,225 @@
+"""Configuration of the controller runtime: rates, timeouts, velocity estimate, limits.
+
+:class:`NodeConfig` is a frozen pydantic model with ``extra="forbid"`` like
+:class:`aeroguide.params.Scenario`: a misspelt key, a NaN, a negative timeout or an empty
+workspace box is rejected with the field's dotted path, the value and the rule. The physics
+and the law (masses, gains, goals) come from the :class:`~aeroguide.params.Scenario` the node
+is built with; the config only says how the node runs them.
+
+Defaults follow the paper's experiment (section ``sec:experimental_validation``): set-points at
+the 800 Hz rate of the force sensor, the handle pose from motion capture at 100 Hz
+differentiated by a Savitzky–Golay filter, robot state estimates at 100 Hz. The paper gives no
+window or order; 11 samples of order 2 at 100 Hz are this project's choice (exact on
+quadratics, zero delay at f = 0, see :mod:`aeroguide.estimation.savgol`).
+
+Examples
+--------
+>>> c = NodeConfig()
+>>> c.rate_hz, c.timeouts.wrench, c.velocity_source, c.estimator.window
+(800.0, 0.05, 'savgol', 11)
+>>> NodeConfig(velocity_source="kalman").with_updates({"limits.max_speed": 1.0}).limits.max_speed
+1.0
+>>> NodeConfig.model_validate({"timeouts": {"wrench": -1}})
+Traceback (most recent call last):
+...
+pydantic_core._pydantic_core.ValidationError: 1 validation error for NodeConfig
+timeouts.wrench
+  Input should be greater than 0 ...
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from aeroguide.control.waypoints import goals_array
+from aeroguide.estimation import fd_params, kalman_params, savgol_params
+from aeroguide.params import Scenario
+from aeroguide.runtime import layout as L
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Vec3 = tuple[Finite, Finite, Finite]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Timeouts(_Section):
+    """Per-stream timeout [s]: a stream whose newest accepted stamp is older than this at a
+    step is *stale* (``stale:<stream>``, node DEGRADED)."""
+
+    wrench: Positive = Field(0.05, description="force sensor (800 Hz nominal) [s]")
+    handle_pose: Positive = Field(0.1, description="handle pose (100 Hz motion capture) [s]")
+    odometry: Positive = Field(0.1, description="robot state estimate (100 Hz EKF) [s]")
+    handle_velocity: Positive = Field(
+        0.1, description='measured handle velocity, used with velocity_source="measured" [s]'
+    )
+
+
+class EstimatorConfig(_Section):
+    """Settings of the human-velocity estimators (:mod:`aeroguide.estimation`)."""
+
+    handle_rate_hz: Positive = Field(
+        100.0, description="nominal handle-pose rate [Hz]; Savitzky–Golay assumes this grid"
+    )
+    window: Annotated[int, Field(ge=2)] = Field(11, description="Savitzky–Golay window w")
+    order: Annotated[int, Field(ge=1)] = Field(2, description="Savitzky–Golay order p < w")
+    gap_tol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.5, description="Savitzky–Golay: interval deviation from 1/handle_rate_hz that restarts"
+    )
+    fd_tau: NonNegative = Field(0.05, description="finite difference low-pass τ [s] (0: none)")
+    kalman_q: Positive = Field(1.0, description="Kalman white-acceleration density q [m²/s³]")
+    kalman_r: Positive = Field(1e-6, description="Kalman position noise variance r [m²]")
+    kalman_model: Literal["cv", "ca"] = Field("cv", description="Kalman motion model")
+
+    @model_validator(mode="after")
+    def _order_below_window(self):
+        if self.order >= self.window:
+            raise ValueError(
+                f"estimator.order = {self.order} must be < estimator.window = {self.window}"
+            )
+        return self
+
+
+class OutputLimits(_Section):
+    """Limits on what the node outputs; each action is counted and reported (``limit:*``)."""
+
+    max_force: Positive = Field(100.0, description="bound on ‖u_A‖ [N] (scaled, eqn:admittance)")
+    max_speed: Positive = Field(2.0, description="bound on the set-point speed [m/s]")
+    max_accel: Positive = Field(
+        5.0, description="bound on the set-point acceleration [m/s²]; also the braking rate"
+    )
+
+
+class InputLimits(_Section):
+    """Ranges outside of which a message is rejected and counted (never fed to the law)."""
+
+    max_force: Positive = Field(200.0, description="bound on ‖force‖ of a wrench [N]")
+    max_speed: Positive = Field(10.0, description="bound on ‖v_R‖ and ‖v_H‖ of a message [m/s]")
+    workspace_min: Vec3 = Field((-100.0, -100.0, -5.0), description="box lower corner [m]")
+    workspace_max: Vec3 = Field((100.0, 100.0, 50.0), description="box upper corner [m]")
+
+    @model_validator(mode="after")
+    def _box(self):
+        pairs = zip("xyz", self.workspace_min, self.workspace_max, strict=True)
+        bad = [a for a, lo, hi in pairs if lo >= hi]
+        if bad:
+            raise ValueError(
+                f"workspace_min must be below workspace_max on every axis; not on {bad}: "
+                f"{self.workspace_min} vs {self.workspace_max}"
+            )
+        return self
+
+
+class NodeConfig(_Section):
+    """How :class:`~aeroguide.runtime.node.GuidanceNode` runs (semantics in its module)."""
+
+    rate_hz: Positive = Field(800.0, description="set-point rate [Hz] (paper: force at 800 Hz)")
+    timeouts: Timeouts = Timeouts()
+    velocity_source: Literal["savgol", "finite_difference", "kalman", "measured"] = Field(
+        "savgol",
+        description="v_H for Γ_H: an estimator on the handle pose, or on_handle_velocity",
+    )
+    estimator: EstimatorConfig = EstimatorConfig()
+    planar_velocity: bool = Field(
+        True, description="zero the vertical v_H before the law (ground constraint, eqn:humanModel)"
+    )
+    law_position: Literal["odometry", "reference"] = Field(
+        "odometry", description="p_R read by the law: the robot state estimate or the reference"
+    )
+    recovery_time: NonNegative = Field(
+        0.2, description="every input usable this long before DEGRADED → GUIDING [s]"
+    )
+    max_clock_skew: Positive = Field(
+        0.5, description="messages stamped later than the node clock + this are rejected [s]"
+    )
+    limits: OutputLimits = OutputLimits()
+    input_limits: InputLimits = InputLimits()
+
+    @property
+    def period(self) -> float:
+        """Set-point period ``1 / rate_hz`` [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def required_streams(self) -> tuple[str, ...]:
+        """Streams that gate guidance: wrench, handle pose, odometry (+ handle velocity when
+        ``velocity_source == "measured"``)."""
+        base = ("wrench", "handle_pose", "odometry")
+        return (*base, "handle_velocity") if self.velocity_source == "measured" else base
+
+    def with_updates(self, updates: dict[str, object]) -> NodeConfig:
+        """A new validated config with dotted-path updates, e.g. ``{"timeouts.wrench": 0.1}``."""
+        data = self.model_dump(mode="python")
+        for path, value in updates.items():
+            node = data
+            *parents, leaf = path.split(".")
+            for key in parents:
+                node = node.setdefault(key, {})
+                if not isinstance(node, dict):
+                    raise ValueError(f"{path}: {key!r} is a value, not a section")
+            node[leaf] = value
+        return NodeConfig.model_validate(data)
+
+
+def pack_node(config: NodeConfig, scenario: Scenario) -> np.ndarray:
+    """Flat node parameter vector of shape (:data:`~aeroguide.runtime.layout.N_PAR`,).
+
+    Examples
+    --------
+    >>> par = pack_node(NodeConfig(), Scenario())
+    >>> float(par[L.PAR_PERIOD]), par[L.PAR_REQUIRED0 : L.PAR_REQUIRED0 + 4].tolist()
+    (0.00125, [1.0, 1.0, 1.0, 0.0])
+    """
+    par = np.zeros(L.N_PAR)
+    par[L.PAR_PERIOD] = config.period
+    required = config.required_streams
+    for i, name in enumerate(L.STREAM_NAMES):
+        par[L.PAR_TIMEOUT0 + i] = getattr(config.timeouts, name)
+        par[L.PAR_REQUIRED0 + i] = float(name in required)
+    par[L.PAR_SOURCE] = L.SOURCE_CODES[config.velocity_source]
+    par[L.PAR_LAW_POSITION] = float(config.law_position == "reference")
+    par[L.PAR_PLANAR] = float(config.planar_velocity)
+    par[L.PAR_RECOVERY] = config.recovery_time
+    par[L.PAR_SKEW] = config.max_clock_skew
+    par[L.PAR_MAX_U] = config.limits.max_force
+    par[L.PAR_MAX_SPEED] = config.limits.max_speed
+    par[L.PAR_MAX_ACCEL] = config.limits.max_accel
+    par[L.PAR_IN_MAX_FORCE] = config.input_limits.max_force
+    par[L.PAR_IN_MAX_SPEED] = config.input_limits.max_speed
+    par[L.PAR_WS_MIN0 : L.PAR_WS_MIN0 + 3] = config.input_limits.workspace_min
+    par[L.PAR_WS_MAX0 : L.PAR_WS_MAX0 + 3] = config.input_limits.workspace_max
+    par[L.PAR_RADIUS] = scenario.reference.arrival_radius
+    par[L.PAR_N_GOALS] = len(scenario.reference.goals)
+    return par
+
+
+def pack_goals(scenario: Scenario) -> np.ndarray:
+    """The scenario's goals, visited in order, as a C-contiguous (n, 3) array [m]."""
+    return goals_array(scenario.reference.goals)
+
+
+def estimator_params(config: NodeConfig) -> np.ndarray:
+    """Parameter vector of the configured estimator (:mod:`aeroguide.estimation`).
+
+    ``"measured"`` uses none: a one-element placeholder (the compiled code never reads it).
+
+    Examples
+    --------
+    >>> estimator_params(NodeConfig()).shape  # Savitzky–Golay, w = 11: 5 + w²
+    (126,)
+    """
+    e = config.estimator
+    dt = 1.0 / e.handle_rate_hz
+    if config.velocity_source == "savgol":
+        return savgol_params(e.window, e.order, dt, gap_tol=e.gap_tol, warmup="reduced")
+    if config.velocity_source == "finite_difference":
+        return fd_params(e.fd_tau)
+    if config.velocity_source == "kalman":
+        return kalman_params(e.kalman_q, e.kalman_r, model=e.kalman_model, dt=dt)
+    return np.zeros(1)

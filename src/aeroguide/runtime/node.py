@@ -1,0 +1,368 @@
+"""The transport-free guidance controller: measurements in, admittance set-points out.
+
+:class:`GuidanceNode` is what runs on the robot's onboard computer in the paper's experiment
+(section ``sec:experimental_validation``): it takes the force-sensor wrench (800 Hz), the
+human handle pose (motion capture, ~100 Hz) and the robot odometry (~100 Hz) as they arrive,
+estimates the human velocity, evaluates the guidance law and integrates the admittance filter,
+and returns the set-point of the position controller (an MPC) at a fixed rate. It knows no
+transport: ``aeroguide node`` wires it to DDS topics, tests feed it directly.
+
+**Same code as the simulator.** The law is :func:`aeroguide.control.guidance.guidance_law`
+(Γ, ``eqn:controller``, or Γ_H, ``eqn:controllerVelFeedback``, with the planar saturation),
+goals switch by :func:`aeroguide.control.waypoints.advance_goal` on the measured handle
+position, the admittance is :func:`aeroguide.model.robot.robot_accel` (``eqn:admittance``),
+the velocity estimators are the compiled ``*_update`` of :mod:`aeroguide.estimation`. Nothing
+is re-implemented; fed the simulator's own measurements at its control ticks the node returns
+the simulator's γ and u_A (``tests/runtime/test_node.py``).
+
+**Timing.** All times ``t`` are seconds on one clock shared by the messages and ``step``.
+Each ``on_*`` call checks and stores one message (one compiled call,
+:func:`aeroguide.runtime.streams.ingest`); ``step(t)``, called at ``config.rate_hz``, computes
+one set-point (one compiled call, :func:`aeroguide.runtime.step.node_step`). The law is
+sampled at steps and held in between (zero-order hold, as the simulator's ``"zoh"`` mode).
+
+**What the law reads.** ``y = [p_R, v_H]``: p_R from the newest odometry (the paper's EKF
+state estimate; ``law_position="reference"`` takes the admittance reference instead); v_H from
+the estimator on the handle pose (``velocity_source`` ``"savgol"``, ``"finite_difference"``,
+``"kalman"``) or from ``on_handle_velocity`` (``"measured"``), with its vertical component
+zeroed by default (the human stays on the ground, ``eqn:humanModel``).
+
+**Admittance reference.** ``M_A a = −B_A v − f_c + u_A`` with ``f_c = −(force on the robot)``,
+RK4 with the force and u_A held between steps, initialised from the newest odometry when the
+node leaves IDLE (:mod:`aeroguide.runtime.admittance`). The set-point is
+``(p_ref, v_ref, a_ref)``.
+
+**Faults.** Non-finite, out-of-range, future-stamped, out-of-order and duplicate messages are
+dropped and counted, never fed to the law (:mod:`aeroguide.runtime.streams`). A required stream
+with no message for longer than its timeout makes the node DEGRADED: no guidance force
+(u_A = ``f_z z_W``), the reference brakes to rest at ``max_accel`` and holds; GUIDING resumes
+by itself after every input has been usable for ``recovery_time``. States, the safe outputs and
+the limits are specified in :mod:`aeroguide.runtime.step`; reasons are strings such as
+``"stale:wrench"``, ``"limit:u_a"``, ``"braking"`` (:data:`~aeroguide.runtime.layout.
+REASON_NAMES`).
+
+**For a transport.** The node is not thread-safe: call all its methods from one thread (or
+serialise them with a lock), e.g. queue DDS callbacks into the set-point loop. Do not publish
+a set-point whose :attr:`Setpoint.valid` is False (IDLE before any odometry). Take
+:attr:`GuidanceNode.diagnostics` at a low rate (it sorts the timing windows, ~0.1 ms). Forces
+and velocities are in the world frame: rotate a sensor-frame wrench before ``on_wrench``.
+
+Examples
+--------
+>>> from aeroguide import Scenario
+>>> node = GuidanceNode(Scenario())
+>>> node.start(0.0)
+>>> for ok in (node.on_odometry(0.0, [0, 0, 1.51], [0, 0, 0]), node.on_handle_pose(0.0, [0, 0, 0]),
+...            node.on_wrench(0.0, [0, 0, -5.0])):
+...     assert ok
+>>> sp = node.step(0.0)
+>>> sp.state, sp.gamma.tolist(), sp.p.tolist()  # far goal: saturated 3 N along +x
+(<NodeState.GUIDING: 1>, [3.0, 0.0, 5.0], [0.0, 0.0, 1.51])
+>>> node.on_wrench(0.001, [float("nan"), 0, 0]), node.diagnostics.streams["wrench"].rejected
+(False, 1)
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import time
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from aeroguide.control.guidance import pack_controller
+from aeroguide.estimation import STATUS_NAMES
+from aeroguide.model.system import pack_plant
+from aeroguide.params import Scenario
+from aeroguide.runtime import layout as L
+from aeroguide.runtime.config import NodeConfig, estimator_params, pack_goals, pack_node
+from aeroguide.runtime.diagnostics import (
+    Diagnostics,
+    StreamStats,
+    TimingBuffer,
+    Transition,
+)
+from aeroguide.runtime.step import NodeState, node_step
+from aeroguide.runtime.streams import estimator_state, ingest, new_streams
+
+_perf = time.perf_counter
+_STATES = tuple(NodeState)
+_N_TRANSITIONS = 256
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Setpoint:
+    """One output of :meth:`GuidanceNode.step` (world frame F_W, REP 103, SI).
+
+    Attributes
+    ----------
+    t : float
+        Time of the set-point [s] (the node clock).
+    p, v, a : numpy.ndarray, shape (3,)
+        Reference position [m], velocity [m/s], acceleration [m/s²] for the position
+        controller. NaN position only in IDLE before any odometry (see :attr:`valid`).
+    u_a : numpy.ndarray, shape (3,)
+        Admittance input u_A fed to the reference [N] (``f_z z_W`` when not guiding).
+    gamma : numpy.ndarray, shape (3,)
+        Guidance force γ, the saturated Γ [N] (``f_z z_W`` when not guiding).
+    v_h_estimate : numpy.ndarray, shape (3,)
+        Human velocity as the law reads it [m/s], NaN when unavailable.
+    state : NodeState
+    reasons : tuple of str
+        Why the node is not guiding, and which limits acted (``REASON_NAMES``).
+    goal : numpy.ndarray, shape (3,)
+        Goal tracked, p_H^r [m].
+    goal_index : int
+        Its index in ``scenario.reference.goals``.
+    """
+
+    t: float
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    u_a: np.ndarray
+    gamma: np.ndarray
+    v_h_estimate: np.ndarray
+    state: NodeState
+    reasons: tuple[str, ...]
+    goal: np.ndarray
+    goal_index: int
+
+    @property
+    def valid(self) -> bool:
+        """Whether the set-point can be sent (finite position, velocity and acceleration)."""
+        return bool(np.isfinite(self.p).all() and np.isfinite(self.v).all())
+
+
+def _vec3(value: ArrayLike, name: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = value
+        return float(x), float(y), float(z)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must have 3 real components, got {value!r}") from None
+
+
+class GuidanceNode:
+    """The guidance controller runtime (semantics in the module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Physics and law: ``controller`` (law, k_H, f_z, gamma_max), ``robot`` (M_A, B_A of the
+        admittance filter) and ``reference`` (goals, arrival radius). Its ``sim`` and
+        ``initial`` sections are not used.
+    config : NodeConfig
+        Rates, timeouts, velocity source and limits.
+    """
+
+    def __init__(self, scenario: Scenario, config: NodeConfig | None = None) -> None:
+        self.scenario = scenario
+        self.config = NodeConfig() if config is None else config
+        self._par = pack_node(self.config, scenario)
+        self._ctheta = pack_controller(scenario)
+        self._theta = pack_plant(scenario)
+        self._goals = pack_goals(scenario)
+        self._est_par = estimator_params(self.config)
+        self._period = self.config.period
+        self._reason_cache: dict[int, tuple[str, ...]] = {}
+        self.latency = TimingBuffer()
+        self.step_time = TimingBuffer()
+        self.message_time = TimingBuffer()
+        self.reset()
+        self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Run each compiled function once on scratch copies (loads or compiles the machine
+        code now rather than at the first message); the node's state is untouched."""
+        streams, ns, est = self._streams.copy(), self._ns.copy(), self._est_state.copy()
+        ingest(streams, ns, self._par, est, self._est_par, L.WRENCH, 0.0, *(0.0,) * 6)
+        node_step(streams, ns, self._par, self._goals, self._ctheta, self._theta, 0.0,
+                  self._out.copy())  # fmt: skip
+
+    # -- lifecycle -----------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget everything: state IDLE (not started), no messages, counters and timing zero."""
+        self._streams = new_streams()
+        self._ns = np.zeros(L.N_NS)
+        for i in (L.NS_CLOCK, L.NS_FRESH_SINCE, L.NS_START_T, *range(L.NS_P0, L.NS_P0 + 6)):
+            self._ns[i] = math.nan
+        self._ns[L.NS_VH0 : L.NS_VH0 + 3] = math.nan
+        self._ns[L.NS_EST_STATUS] = -1.0
+        self._est_state = estimator_state(self.config.velocity_source, self._est_par)
+        self._out = np.full(L.N_OUT, math.nan)
+        self._overruns = 0
+        self._newest_arrival = math.nan
+        self._pending = False
+        self._transitions: collections.deque[Transition] = collections.deque(maxlen=_N_TRANSITIONS)
+        for b in (self.latency, self.step_time, self.message_time):
+            b.clear()
+
+    def start(self, t: float) -> None:
+        """Arm the node at time ``t`` [s]: it guides from the first step at which every required
+        stream has delivered (IDLE until then). Also restarts after :meth:`stop`; the reference
+        is then re-initialised from the newest odometry."""
+        ns = self._ns
+        previous = self.state
+        ns[L.NS_ARMED] = 1.0
+        ns[L.NS_STOPPED] = 0.0
+        ns[L.NS_REF_INIT] = 0.0
+        ns[L.NS_MODE] = L.MODE_HOLD
+        ns[L.NS_FRESH_SINCE] = math.nan
+        ns[L.NS_START_T] = float(t)
+        ns[L.NS_STATE] = NodeState.IDLE
+        self._log(float(t), previous, ("started",))
+
+    def stop(self, t: float) -> None:
+        """Stop guiding at time ``t`` [s]: state STOPPED at once; set-points hold the position
+        of the last set-point (the newest odometry position if the node never guided) with
+        zero velocity and acceleration, until :meth:`start`."""
+        ns = self._ns
+        previous = self.state
+        if ns[L.NS_REF_INIT] == 0.0:
+            ns[L.NS_P0 : L.NS_P0 + 3] = self._streams[L.ODOMETRY, L.SC_VAL0 : L.SC_VAL0 + 3]
+        ns[L.NS_V0 : L.NS_V0 + 6] = 0.0  # velocity and acceleration
+        ns[L.NS_STOPPED] = 1.0
+        ns[L.NS_MODE] = L.MODE_HOLD
+        ns[L.NS_STATE] = NodeState.STOPPED
+        self._log(float(t), previous, ("stopped",))
+
+    @property
+    def state(self) -> NodeState:
+        """Current state."""
+        return _STATES[int(self._ns[L.NS_STATE])]
+
+    # -- inputs --------------------------------------------------------------------------------
+    def _take(self, stream: int, t: float, a, b=(0.0, 0.0, 0.0), now: float | None = None):
+        c0 = _perf()
+        code = ingest(
+            self._streams, self._ns, self._par, self._est_state, self._est_par, stream,
+            float(t), a[0], a[1], a[2], b[0], b[1], b[2],
+        )  # fmt: skip
+        if code == L.ACCEPTED:
+            self._newest_arrival = c0 if now is None else now
+            self._pending = True
+        self.message_time.add(_perf() - c0)
+        return code == L.ACCEPTED
+
+    def on_wrench(self, t: float, force: ArrayLike, now: float | None = None) -> bool:
+        """Force the cable applies to the robot, ``−f_c`` [N], world frame, stamped ``t`` [s].
+
+        ``now``: arrival time for the latency statistics (default ``time.perf_counter()``).
+        Returns whether the message was accepted.
+        """
+        return self._take(L.WRENCH, t, _vec3(force, "force"), now=now)
+
+    def on_handle_pose(self, t: float, p: ArrayLike, now: float | None = None) -> bool:
+        """Handle position p_H [m] stamped ``t`` [s]; also feeds the velocity estimator."""
+        return self._take(L.HANDLE_POSE, t, _vec3(p, "p"), now=now)
+
+    def on_odometry(
+        self, t: float, p_r: ArrayLike, v_r: ArrayLike, now: float | None = None
+    ) -> bool:
+        """Robot position p_R [m] and velocity v_R [m/s] (world frame) stamped ``t`` [s]."""
+        return self._take(L.ODOMETRY, t, _vec3(p_r, "p_r"), _vec3(v_r, "v_r"), now=now)
+
+    def on_handle_velocity(self, t: float, v: ArrayLike, now: float | None = None) -> bool:
+        """Measured handle velocity v_H [m/s]; the law's v_H when ``velocity_source`` is
+        ``"measured"`` (otherwise only counted)."""
+        return self._take(L.HANDLE_VELOCITY, t, _vec3(v, "v"), now=now)
+
+    # -- output --------------------------------------------------------------------------------
+    def _reasons(self, mask: int) -> tuple[str, ...]:
+        r = self._reason_cache.get(mask)
+        if r is None:
+            r = tuple(name for i, name in enumerate(L.REASON_NAMES) if mask >> i & 1)
+            self._reason_cache[mask] = r
+        return r
+
+    def step(self, t: float, now: float | None = None) -> Setpoint:
+        """Compute the set-point at time ``t`` [s]; call at ``config.rate_hz``.
+
+        ``now``: the output time for the latency statistics (default ``time.perf_counter()``
+        at the end of the call), on the clock of the ``now`` given to the ``on_*`` methods.
+        """
+        c0 = _perf()
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"step: t must be a finite time [s], got {t!r}")
+        previous = self._ns[L.NS_STATE]
+        mask = node_step(
+            self._streams, self._ns, self._par, self._goals, self._ctheta, self._theta, t,
+            self._out,
+        )  # fmt: skip
+        o = self._out.copy()
+        o.flags.writeable = False
+        state = _STATES[int(o[L.O_STATE])]
+        reasons = self._reasons(mask)
+        sp = Setpoint(
+            float(o[L.O_T]), o[L.O_P0 : L.O_P0 + 3], o[L.O_V0 : L.O_V0 + 3],
+            o[L.O_A0 : L.O_A0 + 3], o[L.O_U0 : L.O_U0 + 3], o[L.O_G0 : L.O_G0 + 3],
+            o[L.O_VH0 : L.O_VH0 + 3], state, reasons, o[L.O_GOAL0 : L.O_GOAL0 + 3],
+            int(o[L.O_GOAL_INDEX]),
+        )  # fmt: skip
+        if state != previous:
+            self._log(sp.t, _STATES[int(previous)], reasons)
+        c1 = _perf()
+        elapsed = c1 - c0
+        self.step_time.add(elapsed)
+        if elapsed > self._period:
+            self._overruns += 1
+        if self._pending:
+            self.latency.add((c1 if now is None else now) - self._newest_arrival)
+            self._pending = False
+        return sp
+
+    # -- reporting -----------------------------------------------------------------------------
+    def _log(self, t: float, previous: NodeState, reasons: tuple[str, ...]) -> None:
+        if self.state != previous:
+            self._transitions.append(Transition(t, previous, self.state, reasons))
+
+    @property
+    def transitions(self) -> tuple[Transition, ...]:
+        """The most recent state changes, oldest first."""
+        return tuple(self._transitions)
+
+    @property
+    def diagnostics(self) -> Diagnostics:
+        """A frozen snapshot of the counters, the state and the timing statistics."""
+        s, ns = self._streams, self._ns
+        streams = {}
+        for i, name in enumerate(L.STREAM_NAMES):
+            row = s[i]
+            streams[name] = StreamStats(
+                name=name,
+                required=bool(self._par[L.PAR_REQUIRED0 + i]),
+                accepted=int(row[L.SC_ACCEPTED]),
+                rejected_nonfinite=int(row[L.SC_NONFINITE]),
+                rejected_range=int(row[L.SC_RANGE]),
+                rejected_future=int(row[L.SC_FUTURE]),
+                out_of_order=int(row[L.SC_OLD]),
+                duplicate=int(row[L.SC_DUPLICATE]),
+                stale_events=int(row[L.SC_STALE_EVENTS]),
+                stale=bool(row[L.SC_STALE]),
+                last_stamp=float(row[L.SC_STAMP]),
+            )
+        status = int(ns[L.NS_EST_STATUS])
+        return Diagnostics(
+            t=float(ns[L.NS_CLOCK]),
+            state=self.state,
+            streams=MappingProxyType(streams),
+            steps=int(ns[L.NS_STEPS]),
+            deadline_misses=int(ns[L.NS_MISSES]),
+            overruns=self._overruns,
+            clock_errors=int(ns[L.NS_CLOCK_ERRORS]),
+            u_a_limited=int(ns[L.NS_LIM_U]),
+            speed_limited=int(ns[L.NS_LIM_SPEED]),
+            accel_limited=int(ns[L.NS_LIM_ACCEL]),
+            velocity_source=self.config.velocity_source,
+            estimator_status=STATUS_NAMES.get(status, "none"),
+            gap_resets=int(ns[L.NS_GAP_RESETS]),
+            goal_index=int(ns[L.NS_GOAL]),
+            latency=self.latency.stats(),
+            step_time=self.step_time.stats(),
+            message_time=self.message_time.stats(),
+            transitions=self.transitions,
+        )
