@@ -1,0 +1,99 @@
+"""Wall time of the whole 18-run reproduction (``aeroguide reproduce``), sensors, estimators,
+admittance filter, tracking and subjects inside the compiled loop.
+
+Run from the repository root (not a pytest test)::
+
+    python benchmarks/bench_reproduce.py            # best of 5 warm runs, 1 and all threads
+    python benchmarks/bench_reproduce.py --json out.json
+
+Reported: the first call in the process (numba cache load, or compilation when the cache is
+empty), the best of ``--repeat`` warm calls of :func:`aeroguide.experiments.reproduce.
+run_reproduction` with all numba threads and with one thread, the default sensitivity variants
+(6 × 18 runs) and writing the outputs (figures, GIF, report). Target: the 18 runs in < 10 s on
+2 cores once compiled.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import tempfile
+import time
+
+TARGET_S = 10.0
+
+
+def best(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--json", metavar="PATH", help="also write the numbers as JSON")
+    args = ap.parse_args()
+
+    import numba
+
+    from aeroguide.experiments.report import run_sensitivity, write_outputs
+    from aeroguide.experiments.reproduce import ReproduceConfig, build_runs, run_reproduction
+
+    cfg = ReproduceConfig()
+    n_runs = len(build_runs(cfg)[1])
+    steps = n_runs * round(cfg.duration / cfg.dt)
+    t0 = time.perf_counter()
+    rep = run_reproduction(cfg)
+    first = time.perf_counter() - t0
+    threads = numba.get_num_threads()
+    warm = best(lambda: run_reproduction(cfg), args.repeat)
+    numba.set_num_threads(1)
+    warm_1 = best(lambda: run_reproduction(cfg), args.repeat)
+    numba.set_num_threads(threads)
+    t0 = time.perf_counter()
+    sens = run_sensitivity(cfg)
+    t_sens = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        write_outputs(rep, os.path.join(d, "out"), sens)
+        t_write = time.perf_counter() - t0
+    out = {
+        "runs": n_runs,
+        "physics_steps": steps,
+        "first_call_s": first,
+        "warm_s": warm,
+        "warm_threads": threads,
+        "warm_1_thread_s": warm_1,
+        "steps_per_s": steps / warm,
+        "sensitivity_s": t_sens,
+        "write_outputs_s": t_write,
+        "target_s": TARGET_S,
+        "meets_target": warm < TARGET_S,
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+    }
+    print(f"{n_runs} runs × {cfg.duration:g} s at dt = {cfg.dt:g} s ({steps:,} physics steps)")
+    print(f"first call (cache load or compile): {first:.2f} s")
+    verdict = "met" if warm < TARGET_S else "MISSED"
+    print(
+        f"warm, {threads} threads: {warm:.3f} s ({steps / warm:,.0f} steps/s); "
+        f"1 thread: {warm_1:.3f} s; target < {TARGET_S:g} s: {verdict}"
+    )
+    print(
+        f"sensitivity variants (6 × {n_runs} runs): {t_sens:.2f} s; "
+        f"writing outputs: {t_write:.2f} s"
+    )
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,308 @@
+"""Output of ``aeroguide reproduce``: results, Table I, figures, animation and ``report.md``.
+
+:func:`write_outputs` writes into a temporary directory next to the target and renames it into
+place only when everything was written (an existing directory is replaced as a whole), so a
+failed run never leaves a half-written result. Files:
+
+- ``results.json``: list of runs (``controller``, ``speed``, ``subject``, gains, seed and the
+  metrics of :data:`aeroguide.sim.realistic.REALISTIC_METRIC_NAMES`);
+- ``summary.json``: the summary also printed by ``--json`` (claims, aggregates, sensitivity);
+- ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
+- ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,
+  ``figures/top_view.gif`` (:mod:`~.figures`);
+- ``report.md``: everything side by side with the paper's claims and a verdict per claim.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from aeroguide.experiments import figures as F
+from aeroguide.experiments.claims import aggregate, evaluate_claims
+from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
+from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
+
+__all__ = ["SENSITIVITY_CASES", "render_report", "run_sensitivity", "summarize", "write_outputs"]
+
+SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    (
+        "paper_model",
+        "ideal sensing, estimator and tracking, passive mass–damper subjects b_H = ‖γ‖/v̄ "
+        "(the paper's model: Theorems 2 and 5)",
+        {
+            "subjects": "passive",
+            "realism.sensing.mode": "ideal",
+            "realism.estimator.method": "ideal",
+            "realism.tracking.mode": "ideal",
+        },
+    ),
+    ("tracking_1hz", "vehicle tracking bandwidth 1 Hz instead of 4 Hz",
+     {"realism.tracking.omega_n": 2.0 * math.pi}),
+    ("strict_speed_keeping", "subjects keep the instructed speed 5× more strictly "
+     "(τ_keep = 0.3 s)", {"population.tau_keep": 0.3}),
+    ("hesitant_subjects", "subjects stop below 1.0 N of felt force and walk again above "
+     "1.5 N (instead of 0.3 / 0.8 N)",
+     {"population.f_perceive": 1.0, "population.f_follow": 1.5}),
+    ("no_gait_ripple", "no gait ripple of the handle velocity (α = 0)",
+     {"population.gait_ratio": 0.0}),
+    ("estimator_fd", "finite-difference velocity estimate (τ = 50 ms) instead of SG",
+     {"realism.estimator.method": "fd"}),
+    ("estimator_kalman", "constant-velocity Kalman filter instead of SG",
+     {"realism.estimator.method": "kalman"}),
+)  # fmt: skip
+"""Variants run by default next to the reproduction: ``(name, description, updates)``."""
+
+
+def _b_a_limits(config: ReproduceConfig) -> dict:
+    return {r["v_mean"]: (r["b_a"], r["four_b_h"]) for r in table1_rows(config)}
+
+
+def _claims(rep: Reproduction) -> list[dict]:
+    return evaluate_claims(rep.runs, rep.config.gamma_xy, _b_a_limits(rep.config))
+
+
+def run_sensitivity(config: ReproduceConfig, cases=SENSITIVITY_CASES) -> list[dict]:
+    """Run each variant of ``cases`` and return its aggregates and claim verdicts."""
+    out = []
+    for name, description, updates in cases:
+        rep = run_reproduction(config.with_updates(updates))
+        agg = aggregate(rep.runs)
+        out.append(
+            {
+                "name": name,
+                "description": description,
+                "updates": updates,
+                "aggregate": [{"controller": k[0], "speed": k[1], **v} for k, v in agg.items()],
+                "verdicts": {c["id"]: c["verdict"] for c in _claims(rep)},
+                "elapsed": rep.elapsed,
+            }
+        )
+    return out
+
+
+def summarize(rep: Reproduction, sensitivity: list[dict] | None = None) -> dict:
+    """The summary of ``summary.json`` and ``--json``."""
+    from aeroguide import __version__
+
+    agg = aggregate(rep.runs)
+    return {
+        "aeroguide_version": __version__,
+        "seed": rep.config.seed,
+        "n_runs": len(rep.runs),
+        "elapsed_s": rep.elapsed,
+        "estimator_delay_s": rep.estimator_delay,
+        "claims": _claims(rep),
+        "aggregate": [{"controller": k[0], "speed": k[1], **v} for k, v in agg.items()],
+        "table1": table1_rows(rep.config),
+        "sensitivity": sensitivity or [],
+        "config": rep.config.model_dump(mode="json"),
+    }
+
+
+def _row(a: dict) -> str:
+    return (
+        f"{a['force_error_mean']:.3f} ± {a['force_error_std']:.3f} | "
+        f"{a['cable_force_planar_mean']:.3f} | {a['human_speed_mean']:.3f} ± "
+        f"{a['human_speed_std']:.3f} | {a['slack_fraction']:.3f} | "
+        f"{a['near_zero_force_fraction']:.3f} | {a['stop_and_go_cycles']:.1f}"
+    )
+
+
+def _errs(rows: list[dict]) -> str:
+    return ", ".join(f"{a['force_error_mean']:.3f}" for a in rows)
+
+
+def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> str:
+    """``report.md``: setup, Table I, figures, claims with verdicts, aggregates, sensitivity."""
+    c = rep.config
+    rz = c.realism
+    lines = [
+        "# Reproduction of the experimental validation (Allenspach et al., RA-L 2022)",
+        "",
+        f"{len(rep.runs)} simulated runs: {c.n_subjects} subjects × {len(c.speeds)} instructed "
+        f"speeds ({', '.join(f'{v:g}' for v in c.speeds)} m/s) × laws Γ and Γ_H; "
+        f"‖γ_xy‖ = {c.gamma_xy:g} N, M_A = {c.M_a:g} kg, b_A = {c.b_a_gamma:g} kg/s for Γ and "
+        f"{' / '.join(f'{b:g}' for b in c.b_a_gamma_h)} kg/s for Γ_H, rest length {c.l_c:g} m, "
+        f"k_c = {c.scenario.cable.k_c:g} N/m. Each run lasts {c.duration:g} s; the metrics "
+        f"are over the last {c.window:g} s (steady-state window). Seed {c.seed}; simulated in "
+        f"{rep.elapsed:.2f} s (wall time, including any first-run compilation).",
+        "",
+        f"Sensing: {rz.sensing.mode}; force {rz.sensing.force.rate:g} Hz, handle "
+        f"{rz.sensing.handle.rate:g} Hz, robot pose {rz.sensing.robot.rate:g} Hz. Human "
+        f"velocity: {rz.estimator.method} (window {rz.estimator.window}, order "
+        f"{rz.estimator.order}); delay of the estimate behind the true velocity "
+        f"{1000 * rep.estimator_delay:.1f} ms (estimator group delay at 0 Hz plus handle "
+        f"latency). Tracking: {rz.tracking.mode}, ω_n = {rz.tracking.omega_n / (2 * math.pi):g} "
+        f"Hz, ζ = {rz.tracking.zeta:g}. Subjects: {c.subjects} (aeroguide.realism.subject).",
+        "",
+        "## Table I (tab:damping_summary)",
+        "",
+        table1_markdown(table1_rows(c)),
+        "## Figures",
+        "",
+    ]
+    for key, title in (
+        ("damping", "Admittance damping against the limit 4 b_H (fig:damping)"),
+        ("time_force_vel", "Force error and human speed in the window, mean ± std over "
+         "subjects (fig:time_force_vel)"),
+        ("all_force_vel", "Per-run means with 0.125 × std bars and linear fits "
+         "(fig:all_force_vel)"),
+        ("animation", "Top view of one run"),
+    ):  # fmt: skip
+        if key in files:
+            lines += [f"![{title}]({files[key]})", "", f"*{title}.*", ""]
+    lines += [
+        "## The paper's claims against the simulation",
+        "",
+        "| claim | source | criterion | measured | verdict | why |",
+        "|---|---|---|---|---|---|",
+    ]
+    for cl in summary["claims"]:
+        lines.append(
+            f"| {cl['claim']} | {cl['source']} | {cl['criterion']} | {cl['measured']} | "
+            f"**{cl['verdict']}** | {cl['reason']} |"
+        )
+    lines += [
+        "",
+        "## Steady-state metrics (mean over subjects)",
+        "",
+        "| law | v̄_H [m/s] | force error [N] | felt ‖f_c,xy‖ [N] | speed [m/s] | slack share "
+        "| near-zero share | stop-and-go cycles |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for a in summary["aggregate"]:
+        lines.append(f"| {a['controller']} | {a['speed']:g} | {_row(a)} |")
+    if summary["sensitivity"]:
+        lines += [
+            "",
+            "## Sensitivity to the assumptions",
+            "",
+            "Each variant reruns all runs with one assumption changed (`--set` can change any).",
+            "",
+            "| variant | change | Γ force error per speed [N] | Γ_H force error per speed [N] "
+            "| Γ at top speed: slack share, speed std [m/s], stop-and-go cycles "
+            "| claims not confirmed |",
+            "|---|---|---|---|---|---|",
+        ]
+        for case in summary["sensitivity"]:
+            ag = case["aggregate"]
+            eg = [a for a in ag if a["controller"] == "gamma"]
+            eh = [a for a in ag if a["controller"] == "gamma_h"]
+            failed = [k for k, v in case["verdicts"].items() if v != "confirmed"]
+            lines.append(
+                f"| {case['name']} | {case['description']} | "
+                f"{_errs(eg)} | {_errs(eh)} | "
+                f"{eg[-1]['slack_fraction']:.3f}, {eg[-1]['human_speed_std']:.3f}, "
+                f"{eg[-1]['stop_and_go_cycles']:.1f} | {', '.join(failed) or '—'} |"
+            )
+    lines += [
+        "",
+        "## Assumptions and limits",
+        "",
+        "- The paper gives the sensor rates, ‖γ_xy‖, M_A, the b_A values and the rest length; "
+        "sensor noise, biases and latencies, the estimator window and order, the tracking "
+        "bandwidth and limits, the cable stiffness and every subject trait are assumptions "
+        "documented in `aeroguide.realism` and `aeroguide.params`.",
+        "- The MPC is replaced by a second-order tracking model with velocity feed-forward; "
+        "with a tracking bandwidth below the cable–admittance mode √(k_c/M_A) the Γ loop "
+        "bounces (see variant `tracking_1hz`).",
+        "- The subject model is built from the paper's description (mass–damper, gait ripple, "
+        "speed keeping along the felt force, reaction delay, stiffening and slowing when the "
+        "force oscillates, a stop/go decision with hysteresis). It was not tuned to reproduce "
+        "the claims.",
+        "- Under Γ the steady felt force is γ − b_A v (eqn:cableForce_posCtrlSat): it reaches "
+        "zero only above γ/b_A = 0.23 m/s. Stop-and-go therefore needs subjects that stop at a "
+        "felt force above γ − b_A v̄ (variant `hesitant_subjects` shows the resulting "
+        "slow-and-go), or speed oscillations large enough to slacken the cable.",
+        "- Human speed and force error are computed on the true handle velocity and the true "
+        "cable force; the controller only sees measurements and estimates.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_outputs(
+    rep: Reproduction,
+    out_dir: str | Path,
+    sensitivity: list[dict] | None = None,
+    animation: bool = True,
+) -> tuple[dict[str, Path], dict]:
+    """Write every output file into ``out_dir`` atomically; return the paths and the summary.
+
+    Raises
+    ------
+    OSError
+        If ``out_dir`` exists and is not a directory, or on any write error (then nothing is
+        left behind).
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"{out} exists and is not a directory")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; give it a normal directory's mode
+        (tmp / "figures").mkdir()
+        rel = {
+            "damping": "figures/damping.png",
+            "time_force_vel": "figures/time_force_vel.png",
+            "all_force_vel": "figures/all_force_vel.png",
+        }
+        F.fig_damping(rep.config).savefig(tmp / rel["damping"], dpi=110)
+        F.fig_time_force_vel(rep).savefig(tmp / rel["time_force_vel"], dpi=110)
+        F.fig_all_force_vel(rep).savefig(tmp / rel["all_force_vel"], dpi=110)
+        if animation:
+            idx = _animation_index(rep)
+            rel["animation"] = "figures/top_view.gif"
+            F.write_animation(rep, idx, tmp / rel["animation"])
+        summary = summarize(rep, sensitivity)
+        rows = table1_rows(rep.config)
+        (tmp / "table1.csv").write_text(table1_csv(rows), encoding="utf-8")
+        (tmp / "table1.md").write_text(table1_markdown(rows), encoding="utf-8")
+        (tmp / "results.json").write_text(_dumps(rep.runs), encoding="utf-8")
+        names = {
+            **rel,
+            "results": "results.json",
+            "summary": "summary.json",
+            "table1_csv": "table1.csv",
+            "table1_md": "table1.md",
+            "report": "report.md",
+        }
+        summary["outputs"] = names
+        (tmp / "summary.json").write_text(_dumps(summary), encoding="utf-8")
+        (tmp / "report.md").write_text(render_report(rep, summary, rel), encoding="utf-8")
+        backup = None
+        if out.exists():
+            backup = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            backup.rmdir()
+            out.rename(backup)
+        tmp.rename(out)
+        if backup is not None:
+            shutil.rmtree(backup, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return {k: out / v for k, v in names.items()}, summary
+
+
+def _animation_index(rep: Reproduction) -> int:
+    """The Γ run at the highest speed, first subject (the paper's problem case)."""
+    top = max(rep.config.speeds)
+    for i, r in enumerate(rep.runs):
+        if r["controller"] == "gamma" and r["speed"] == top:
+            return i
+    return 0
+
+
+def _dumps(obj: Any) -> str:
+    from aeroguide.io.output import to_json_safe
+
+    return json.dumps(to_json_safe(obj), indent=2, allow_nan=False, ensure_ascii=False) + "\n"

@@ -1,0 +1,273 @@
+"""The paper's experimental validation (``sec:experimental_validation``) in simulation.
+
+Three subjects × three instructed average walking speeds (0.075, 0.1, 0.2 m/s) × the two laws
+Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``), with the paper's settings:
+‖γ_xy‖ = 3 N, M_A = 5 kg, b_A = 13 kg/s for Γ and 180 / 100 / 60 kg/s for Γ_H
+(Table ``tab:damping_summary``), rest length 1.5 m. The goal is far ahead (100 m) so that the
+guidance stays saturated, the regime of Theorems ``thm:stability:posCtrlSat`` and
+``thm:stability:posCtrlSat:Hvel``. Each run lasts 80 s; the metrics are over the last 60 s
+(the *steady-state window*: the slowest transient, the speed keeping of a subject with
+τ_keep ≈ 1.5 s and the oscillation detector with τ_osc = 2 s, has decayed by t = 20 s).
+
+Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
+run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
+so the laws are compared on common random numbers. Runs go to parallel threads of the compiled
+loop (:func:`aeroguide.sim.realistic.simulate_realistic_batch`); results do not depend on the
+number of threads.
+
+Examples
+--------
+>>> cfg = ReproduceConfig().with_updates(
+...     {"duration": 4.0, "window": 2.0, "speeds": [0.2], "b_a_gamma_h": [60.0], "n_subjects": 1}
+... )
+>>> rep = run_reproduction(cfg)
+>>> [(r["controller"], r["speed"], r["subject"]) for r in rep.runs]
+[('gamma', 0.2, 1), ('gamma_h', 0.2, 1)]
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from aeroguide.analysis.theory import damping_from_speed
+from aeroguide.params import Scenario
+from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
+from aeroguide.sim.realistic import RealisticRun, simulate_realistic_batch
+
+__all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
+
+LAWS = ("gamma", "gamma_h")
+"""Guidance laws compared: Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``)."""
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class ReproduceConfig(BaseModel):
+    """Settings of the reproduction (defaults: the paper's, or documented assumptions)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    speeds: tuple[Positive, ...] = Field(
+        (0.075, 0.1, 0.2), description="instructed average walking speeds v̄_H [m/s] (paper)"
+    )
+    b_a_gamma: Positive = Field(13.0, description="b_A for Γ [kg/s] (paper)")
+    b_a_gamma_h: tuple[Positive, ...] = Field(
+        (180.0, 100.0, 60.0), description="b_A for Γ_H per speed [kg/s] (tab:damping_summary)"
+    )
+    gamma_xy: Positive = Field(3.0, description="‖γ_xy‖ [N] (paper)")
+    M_a: Positive = Field(5.0, description="admittance inertia M_A [kg] (paper)")
+    l_c: Positive = Field(1.5, description="cable rest length [m] (paper)")
+    n_subjects: Annotated[int, Field(ge=1)] = Field(3, description="subjects (paper: 3)")
+    subjects: Literal["reactive", "passive"] = Field(
+        "reactive",
+        description='"reactive": realism.subject model; "passive": mass–damper b_H = ‖γ‖/v̄',
+    )
+    duration: Positive = Field(80.0, description="run length [s] (assumption)")
+    window: Positive = Field(60.0, description="steady-state window at the end [s]")
+    dt: Positive = Field(0.00125, description="physics step [s] (= 1/800 s, the force rate)")
+    control_dt: Positive = Field(0.01, description="guidance-law period [s] (100 Hz)")
+    goal_distance: Positive = Field(100.0, description="distance to the goal along x [m]")
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="master seed")
+    f_near: Positive = Field(0.3, description="near-zero felt planar force threshold [N]")
+    record_every: Annotated[int, Field(ge=1)] = Field(8, description="record every n steps")
+    realism: Realism = Field(default_factory=Realism)
+    population: SubjectPopulation = Field(default_factory=SubjectPopulation)
+    scenario: Scenario = Field(
+        default_factory=Scenario, description="base scenario (cable k_c, m_h, k_h, f_z, ...)"
+    )
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if len(self.b_a_gamma_h) != len(self.speeds):
+            raise ValueError(
+                f"b_a_gamma_h = {_compact(self.b_a_gamma_h)} must have one entry per speed "
+                f"(speeds = {_compact(self.speeds)})"
+            )
+        if self.window > self.duration:
+            raise ValueError(f"window = {self.window} must not exceed duration = {self.duration}")
+        return self
+
+    def with_updates(self, updates: dict[str, Any]) -> ReproduceConfig:
+        """A new validated config with dotted-path updates.
+
+        Examples
+        --------
+        >>> ReproduceConfig().with_updates({"realism.tracking.mode": "ideal"}).realism.tracking.mode
+        'ideal'
+        """
+        data = self.model_dump(mode="python")
+        for path, value in updates.items():
+            node = data
+            *parents, leaf = path.split(".")
+            for key in parents:
+                node = node.setdefault(key, {})
+                if not isinstance(node, dict):
+                    raise ValueError(f"{path}: {key!r} is a value, not a section")
+            node[leaf] = value
+        return ReproduceConfig.model_validate(data)
+
+    def base_scenario(self) -> Scenario:
+        """The scenario shared by all runs (law, b_A and seed are set per run).
+
+        Initial state: the human stands at the origin and the robot is placed where the taut
+        cable gives the human the desired force, ``f_c = γ = [‖γ_xy‖, 0, f_z]``
+        (``eqn:cableForce_posCtrlHVelSat``), the same for both laws. Starting straight above
+        the human instead makes the start-up of Γ_H very slow: with a near-vertical cable the
+        planar restoring stiffness is only ``t_c / ‖l_c‖`` ≈ 3.5 N/m, and against b_A = 180 kg/s
+        the cable inclines with a time constant of about 50 s.
+        """
+        s = self.scenario.with_updates(
+            {
+                "cable.l_c": self.l_c,
+                "robot.M_a": self.M_a,
+                "controller.gamma_max": self.gamma_xy,
+                "reference.p_h": (self.goal_distance, 0.0, 0.0),
+                "reference.waypoints": (),
+                "sim.duration": self.duration,
+                "sim.metrics_window": self.window,
+                "sim.dt": self.dt,
+                "sim.control_dt": self.control_dt,
+                "initial.p_h": (0.0, 0.0, 0.0),
+                "initial.v_h": (0.0, 0.0, 0.0),
+                "initial.v_r": (0.0, 0.0, 0.0),
+            }
+        )
+        f = np.array([self.gamma_xy, 0.0, s.controller.f_z])
+        length = s.cable.l_c + float(np.linalg.norm(f)) / s.cable.k_c
+        p_r = f / np.linalg.norm(f) * length
+        return s.with_updates({"initial.p_r": tuple(float(v) for v in p_r)})
+
+
+def _compact(values) -> str:
+    return "[" + ",".join(f"{v:g}" for v in values) + "]"
+
+
+def _run_seed(seed: int, i_speed: int, i_subject: int) -> int:
+    return int(np.random.SeedSequence([seed, 1, i_speed, i_subject]).generate_state(1)[0])
+
+
+def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]:
+    """The run descriptions (controller, speed, subject, gains) and the runs, in order
+    speed → subject → law."""
+    base = config.base_scenario()
+    traits = draw_traits(
+        config.population,
+        config.n_subjects,
+        np.random.default_rng(np.random.SeedSequence([config.seed, 0])),
+    )
+    info, runs = [], []
+    for i, v in enumerate(config.speeds):
+        b_h_nominal = float(damping_from_speed(config.gamma_xy, v))
+        for k, tr in enumerate(traits):
+            if config.subjects == "passive":
+                sub = Subject.passive(b_h_nominal, m_h=base.human.m_h)
+            else:
+                sub = make_subject(tr, config.population, v, config.gamma_xy)
+            for law in LAWS:
+                b_a = config.b_a_gamma if law == "gamma" else config.b_a_gamma_h[i]
+                s = base.with_updates(
+                    {
+                        "name": f"{law}-v{v:g}-s{k + 1}",
+                        "controller.law": law,
+                        "robot.b_a": b_a,
+                        "sim.seed": _run_seed(config.seed, i, k),
+                    }
+                )
+                runs.append(RealisticRun(s, sub, config.realism))
+                info.append(
+                    {
+                        "controller": law,
+                        "speed": float(v),
+                        "subject": k + 1,
+                        "b_a": float(b_a),
+                        "b_h_nominal": b_h_nominal,
+                        "b_h_subject": float(sub.b_h),
+                        "seed": s.sim.seed,
+                    }
+                )
+    return info, runs
+
+
+@dataclass(frozen=True, eq=False)
+class Reproduction:
+    """Outcome of :func:`run_reproduction`.
+
+    Attributes
+    ----------
+    config : ReproduceConfig
+    runs : list of dict
+        One per run: ``controller``, ``speed``, ``subject``, gains and the metrics of
+        :data:`aeroguide.sim.realistic.REALISTIC_METRIC_NAMES`.
+    series : list of dict
+        Per run, window time series: ``t`` [s] (from the window start), ``force_error`` [N],
+        ``speed`` [m/s], ``felt_force`` [N]; and full ``p_h``, ``p_v`` [m] for animation.
+    estimator_delay : float
+        Group delay at 0 Hz of the velocity estimator plus the handle latency [s].
+    elapsed : float
+        Wall time of the simulations [s].
+    results : list of RealisticResult
+        The recorded runs, in the order of ``runs`` (e.g. for ROS 2 bags).
+    """
+
+    config: ReproduceConfig
+    runs: list[dict]
+    series: list[dict] = field(repr=False)
+    estimator_delay: float
+    elapsed: float
+    results: list = field(default_factory=list, repr=False)
+
+
+def run_reproduction(
+    config: ReproduceConfig | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    chunk: int | None = None,
+) -> Reproduction:
+    """Run the whole reproduction.
+
+    Parameters
+    ----------
+    config : ReproduceConfig, optional
+    progress : callable ``(done, total)``, optional
+        Called after each chunk of runs.
+    chunk : int, optional
+        Runs per parallel call (default: all at once without ``progress``, else the number of
+        numba threads); results do not depend on it.
+    """
+    import numba
+
+    config = config or ReproduceConfig()
+    info, runs = build_runs(config)
+    size = len(runs) if chunk is None and progress is None else (chunk or numba.get_num_threads())
+    results = []
+    t0 = time.perf_counter()
+    for a in range(0, len(runs), size):
+        results += simulate_realistic_batch(
+            runs[a : a + size], record_every=config.record_every, f_near=config.f_near
+        )
+        if progress is not None:
+            progress(len(results), len(runs))
+    elapsed = time.perf_counter() - t0
+    out, series = [], []
+    for d, res in zip(info, results, strict=True):
+        out.append({**d, **res.metrics})
+        sel = res.t >= res.t[-1] - res.window - 1e-9
+        series.append(
+            {
+                "t": res.t[sel] - res.t[sel][0],
+                "force_error": res.force_error[sel],
+                "speed": res.speed[sel],
+                "felt_force": np.hypot(res.f_c[sel, 0], res.f_c[sel, 1]),
+                "tension": res.tension[sel],
+                "p_h": res.p_h,
+                "p_v": res.p_v,
+                "t_full": res.t,
+            }
+        )
+    delay = results[0].effective["estimator_delay"] + results[0].effective["handle_latency"]
+    return Reproduction(config, out, series, float(delay), float(elapsed), results)

@@ -1,0 +1,65 @@
+"""Realistic sensing, vehicle tracking and human subjects for the experiment of the paper.
+
+- :mod:`~aeroguide.realism.sensing`: sensors (rate, noise, bias, latency) and the human
+  velocity estimator;
+- :mod:`~aeroguide.realism.tracking`: how the vehicle follows the admittance reference;
+- :mod:`~aeroguide.realism.subject`: the walking subjects.
+
+:class:`Realism` bundles sensing, estimator and tracking; the subject is given per run. All
+models are frozen pydantic models that reject unknown keys (``extra="forbid"``).
+
+Examples
+--------
+>>> r = Realism()
+>>> r.sensing.force.rate, r.estimator.method, r.tracking.mode
+(800.0, 'savgol', 'model')
+>>> Realism.ideal().sensing.is_ideal, Realism.ideal().tracking.is_ideal
+(True, True)
+"""
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from aeroguide.realism.sensing import ESTIMATOR_CODES, PoseSensor, Sensing, Sensor, VelocityEstimate
+from aeroguide.realism.subject import (
+    Subject,
+    SubjectPopulation,
+    SubjectTraits,
+    draw_traits,
+    make_subject,
+)
+from aeroguide.realism.tracking import Tracking
+
+
+class Realism(BaseModel):
+    """Sensing, velocity estimator and tracking of the realistic loop."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    sensing: Sensing = Field(default_factory=Sensing)
+    estimator: VelocityEstimate = Field(default_factory=VelocityEstimate)
+    tracking: Tracking = Field(default_factory=Tracking)
+
+    @classmethod
+    def ideal(cls) -> "Realism":
+        """True-state sensing, ideal estimator, vehicle = reference: the paper's model."""
+        return cls(
+            sensing=Sensing(mode="ideal"),
+            estimator=VelocityEstimate(method="ideal"),
+            tracking=Tracking(mode="ideal"),
+        )
+
+
+__all__ = [
+    "ESTIMATOR_CODES",
+    "PoseSensor",
+    "Realism",
+    "Sensing",
+    "Sensor",
+    "Subject",
+    "SubjectPopulation",
+    "SubjectTraits",
+    "Tracking",
+    "VelocityEstimate",
+    "draw_traits",
+    "make_subject",
+]

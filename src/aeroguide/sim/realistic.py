@@ -1,0 +1,432 @@
+"""Simulation with realistic sensing, estimation, vehicle tracking and human subjects.
+
+:func:`simulate_realistic` runs one scenario (:class:`~aeroguide.params.Scenario`: cable, robot
+admittance, controller, goal, time grid) with a subject (:mod:`aeroguide.realism.subject`) and
+a :class:`~aeroguide.realism.Realism` (sensors, estimator, tracking) in the compiled loop of
+:mod:`aeroguide.sim.realistic_kernel`; :func:`simulate_realistic_batch` runs many in parallel
+threads. The ideal simulator (:func:`aeroguide.sim.simulate`) is untouched.
+
+Randomness: the sensor noise of a run is drawn up front from three generators spawned from
+``numpy.random.SeedSequence(scenario.sim.seed)`` (force, handle, pose), so a run is a
+deterministic function of its inputs; threads do not change it.
+
+Time grid: ``sim.dt`` is the physics step; every sensor period and latency must be a whole
+number of steps (checked); the guidance law runs every ``sim.control_dt``; the subject's
+reaction delay is rounded to the nearest step (reported in ``RealisticResult.effective``).
+
+Examples
+--------
+>>> from aeroguide import Scenario
+>>> from aeroguide.realism import Realism, Subject
+>>> s = Scenario().with_updates({"sim.duration": 2.0, "sim.dt": 0.00125, "sim.control_dt": 0.01})
+>>> res = simulate_realistic(s, Subject.passive(30.0), Realism())
+>>> res.t.shape, res.f_meas.shape, sorted(res.metrics)[:2]
+((1601,), (1601, 3), ['cable_force_planar_mean', 'force_error_mean'])
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aeroguide.analysis.metrics import stop_and_go_cycles
+from aeroguide.control.guidance import pack_controller
+from aeroguide.control.waypoints import goals_array
+from aeroguide.estimation.finite_difference import fd_params
+from aeroguide.estimation.kalman import kalman_params
+from aeroguide.estimation.savgol import savgol_params
+from aeroguide.model.system import pack_plant
+from aeroguide.params import Scenario
+from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
+from aeroguide.sim import kernel as K
+from aeroguide.sim import realistic_kernel as RK
+
+__all__ = [
+    "REALISTIC_METRIC_NAMES",
+    "RealisticResult",
+    "RealisticRun",
+    "simulate_realistic",
+    "simulate_realistic_batch",
+]
+
+F_NEAR_DEFAULT = 0.3
+"""Default threshold of "near-zero" felt planar force [N]: one tenth of ‖γ_xy‖ = 3 N."""
+
+REALISTIC_METRIC_NAMES = (
+    "human_speed_mean",
+    "human_speed_std",
+    "cable_force_planar_mean",
+    "force_error_mean",
+    "force_error_std",
+    "slack_fraction",
+    "near_zero_force_fraction",
+    "stop_and_go_cycles",
+    "tracking_error_mean",
+    "velocity_estimate_rmse",
+)
+"""Metrics over the final window ``sim.window`` (the first six as in
+:data:`aeroguide.sim.result.METRIC_NAMES`, on the true handle velocity and true cable force):
+``near_zero_force_fraction`` share of physics steps with ``‖f_c,xy‖ < f_near``;
+``stop_and_go_cycles`` (:func:`aeroguide.analysis.metrics.stop_and_go_cycles` on the recorded
+handle speed); ``tracking_error_mean`` mean ‖p_V − p_ref‖ [m]; ``velocity_estimate_rmse`` RMS of
+the planar error of the v_H read by the law [m/s]."""
+
+
+@dataclass(frozen=True)
+class RealisticRun:
+    """One run: scenario, subject (``None``: the scenario's human, passive) and realism."""
+
+    scenario: Scenario
+    subject: Subject | None = None
+    realism: Realism = field(default_factory=Realism)
+
+
+@dataclass(frozen=True, eq=False)
+class RealisticResult:
+    """One realistic trajectory (arrays of shape (n,) or (n, 3), sampled every
+    ``record_every`` physics steps and at the end).
+
+    Attributes
+    ----------
+    t : sample times [s]
+    p_h, v_h : true handle position [m] and velocity [m/s]
+    p_v, v_v : vehicle position [m] and velocity [m/s]
+    p_ref, v_ref : admittance reference (``eqn:admittance``) [m], [m/s]
+    u_a, gamma : admittance input and saturated law γ held at the sample [N]
+    f_c, tension : true cable force on the human [N] and tension [N]
+    f_meas : force on the robot as available to the controller (``-f_c`` + error) [N]
+    p_h_meas, p_r_meas, v_r_meas : handle / robot measurements as available [m], [m/s]
+    v_h_est : human velocity read by the law [m/s]
+    u_h : subject force [N]; extra_damping [kg/s]; target_speed [m/s]; cue_gate: 1 walking,
+        0 stopped;
+    force_rms : perceived force oscillation [N]
+    est_status : last estimator status code; goal_index
+    metrics : :data:`REALISTIC_METRIC_NAMES`
+    effective : the integer step counts and delays actually used
+    """
+
+    scenario: Scenario
+    subject: Subject
+    realism: Realism
+    t: np.ndarray
+    p_h: np.ndarray
+    v_h: np.ndarray
+    p_v: np.ndarray
+    v_v: np.ndarray
+    p_ref: np.ndarray
+    v_ref: np.ndarray
+    u_a: np.ndarray
+    gamma: np.ndarray
+    f_c: np.ndarray
+    tension: np.ndarray
+    f_meas: np.ndarray
+    p_h_meas: np.ndarray
+    p_r_meas: np.ndarray
+    v_r_meas: np.ndarray
+    v_h_est: np.ndarray
+    u_h: np.ndarray
+    extra_damping: np.ndarray
+    target_speed: np.ndarray
+    cue_gate: np.ndarray
+    force_rms: np.ndarray
+    est_status: np.ndarray
+    goal_index: np.ndarray
+    final_state: np.ndarray
+    metrics: dict[str, float] = field(repr=False)
+    effective: dict[str, float] = field(repr=False)
+    seed: int = 0
+
+    @property
+    def window(self) -> float:
+        """Length of the metrics window [s]."""
+        return self.scenario.sim.window
+
+    @property
+    def speed(self) -> np.ndarray:
+        """Planar handle speed ‖v_H,xy‖ [m/s]."""
+        return np.hypot(self.v_h[:, 0], self.v_h[:, 1])
+
+    @property
+    def force_error(self) -> np.ndarray:
+        """‖γ_xy − f_c,xy‖ [N]."""
+        return np.hypot(self.gamma[:, 0] - self.f_c[:, 0], self.gamma[:, 1] - self.f_c[:, 1])
+
+
+def _steps(name: str, seconds: float, dt: float, minimum: int) -> int:
+    n = seconds / dt
+    if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < minimum:
+        raise ValueError(
+            f"{name} = {seconds!r} s must be a whole number (>= {minimum}) of physics steps "
+            f"sim.dt = {dt!r} s; it is {n:.6g} steps (the paper's 800 Hz and 100 Hz sensors "
+            "need e.g. sim.dt = 0.00125)"
+        )
+    return round(n)
+
+
+def _pack_run(run: RealisticRun, f_near: float) -> dict:
+    s, rz = run.scenario, run.realism
+    sub = run.subject or Subject.passive(float(s.human.B_H[0, 0]), s.human.m_h, tuple(s.human.u_h))
+    if run.subject is None and not np.allclose(s.human.B_H, s.human.B_H[0, 0] * np.eye(3)):
+        raise ValueError("human.b_h must be a scalar for the realistic simulator (passive subject)")
+    s = s.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
+    dt = s.sim.dt
+    sen = rz.sensing
+    if sen.is_ideal:
+        per = {"force": 1, "handle": 1, "robot": 1}
+        lat = {"force": 0, "handle": 0, "robot": 0}
+    else:
+        per = {
+            "force": _steps("sensing.force 1/rate", 1.0 / sen.force.rate, dt, 1),
+            "handle": _steps("sensing.handle 1/rate", 1.0 / sen.handle.rate, dt, 1),
+            "robot": _steps("sensing.robot 1/rate", 1.0 / sen.robot.rate, dt, 1),
+        }
+        lat = {
+            "force": _steps("sensing.force.latency", sen.force.latency, dt, 0),
+            "handle": _steps("sensing.handle.latency", sen.handle.latency, dt, 0),
+            "robot": _steps("sensing.robot.latency", sen.robot.latency, dt, 0),
+        }
+    n = s.sim.n_steps
+    ss = np.random.SeedSequence(s.sim.seed).spawn(3)
+    rng_f, rng_m, rng_p = (np.random.default_rng(q) for q in ss)
+    counts = {k: n // p + 1 for k, p in per.items()}
+    if sen.is_ideal:
+        nf = np.zeros((counts["force"], 3))
+        nm = np.zeros((counts["handle"], 3))
+        npose = np.zeros((counts["robot"], 6))
+    else:
+        nf = np.asarray(sen.force.bias) + sen.force.noise_std * rng_f.standard_normal(
+            (counts["force"], 3)
+        )
+        nm = np.asarray(sen.handle.bias) + sen.handle.noise_std * rng_m.standard_normal(
+            (counts["handle"], 3)
+        )
+        rb = sen.robot
+        scale = np.array([rb.position_noise_std] * 3 + [rb.velocity_noise_std] * 3)
+        bias = np.array([*rb.position_bias, *rb.velocity_bias])
+        npose = bias + scale * rng_p.standard_normal((counts["robot"], 6))
+    est = rz.estimator
+    dt_m = per["handle"] * dt
+    r_var = max((0.0 if sen.is_ideal else sen.handle.noise_std) ** 2, 1e-10)
+    if est.method == "savgol":
+        epar = savgol_params(est.window, est.order, dt_m)
+    elif est.method == "kalman":
+        epar = kalman_params(est.q, est.r if est.r is not None else r_var, dt=dt_m)
+    else:
+        epar = fd_params(est.tau if est.method == "fd" else 0.0)
+    trk = rz.tracking
+    react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
+    rp = np.zeros(RK.N_RP)
+    rp[RK.RP_F_PER], rp[RK.RP_F_LAT] = per["force"], lat["force"]
+    rp[RK.RP_M_PER], rp[RK.RP_M_LAT] = per["handle"], lat["handle"]
+    rp[RK.RP_P_PER], rp[RK.RP_P_LAT] = per["robot"], lat["robot"]
+    rp[RK.RP_EST] = ESTIMATOR_CODES[est.method]
+    rp[RK.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
+    rp[RK.RP_KP], rp[RK.RP_KV] = trk.k_p, trk.k_v
+    rp[RK.RP_AMAX], rp[RK.RP_VMAX] = trk.a_max, trk.v_max
+    rp[RK.RP_REACTIVE] = 1.0 if sub.is_reactive else 0.0
+    rp[RK.RP_KKEEP] = sub.k_keep
+    rp[RK.RP_VT] = sub.v_target or 0.0
+    rp[RK.RP_REACT] = react
+    rp[RK.RP_FPER], rp[RK.RP_FFOL] = sub.f_perceive, sub.f_follow
+    rp[RK.RP_KSTOP] = sub.k_stop
+    rp[RK.RP_DBMAX] = sub.stiffening * sub.b_h if sub.is_reactive else 0.0
+    rp[RK.RP_SLOW] = sub.slowing if sub.is_reactive else 0.0
+    rp[RK.RP_OSCREF] = sub.osc_ref
+    rp[RK.RP_OSCBETA] = 1.0 - math.exp(-dt / sub.osc_tau)
+    rp[RK.RP_ALPHA] = sub.gait_ratio
+    rp[RK.RP_OMEGA] = 2.0 * math.pi * sub.step_frequency
+    rp[RK.RP_PHASE] = sub.gait_phase
+    rp[RK.RP_LEAK] = 1.0 / sub.gait_leak
+    rp[RK.RP_UI0 : RK.RP_UI0 + 3] = sub.u_intent
+    rp[RK.RP_FNEAR] = f_near
+    rp[RK.RP_M_DT] = dt_m
+    rp[RK.RP_ORAL] = dt / sub.tau_oral if (sub.is_reactive and sub.tau_oral) else 0.0
+    effective = {
+        "force_period_steps": per["force"],
+        "force_latency_steps": lat["force"],
+        "handle_period_steps": per["handle"],
+        "handle_latency_steps": lat["handle"],
+        "robot_period_steps": per["robot"],
+        "robot_latency_steps": lat["robot"],
+        "reaction_delay": react * dt,
+        "estimator_delay": est.delay(dt_m, r_var),
+        "handle_latency": lat["handle"] * dt,
+    }
+    return {
+        "scenario": s,
+        "subject": sub,
+        "rp": rp,
+        "epar": epar,
+        "noise": (nf, nm, npose),
+        "effective": effective,
+    }
+
+
+def _grid_key(s: Scenario) -> tuple:
+    return (s.sim.dt, s.sim.substeps, s.sim.n_steps, s.sim.method)
+
+
+def simulate_realistic_batch(
+    runs: Sequence[RealisticRun], *, record_every: int = 1, f_near: float = F_NEAR_DEFAULT
+) -> list[RealisticResult]:
+    """Simulate runs sharing one time grid in parallel threads (``numba.set_num_threads``).
+
+    Parameters
+    ----------
+    runs : sequence of RealisticRun
+        Same ``sim.dt``, control period, duration and method (checked).
+    record_every : int
+        Store every n-th physics step (and the last); metrics use every step.
+    f_near : float
+        Threshold of ``near_zero_force_fraction`` [N], > 0.
+
+    Returns
+    -------
+    list of RealisticResult
+        In the order of ``runs``.
+    """
+    runs = list(runs)
+    if not runs:
+        raise ValueError("simulate_realistic_batch needs at least one run")
+    if not (isinstance(record_every, int) and record_every >= 1):
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    if not (math.isfinite(f_near) and f_near > 0):
+        raise ValueError(f"f_near must be finite and > 0 [N], got {f_near!r}")
+    keys = {_grid_key(r.scenario) for r in runs}
+    if len(keys) != 1:
+        raise ValueError(f"runs must share one time grid (dt, substeps, steps, method); got {keys}")
+    packed = [_pack_run(r, f_near) for r in runs]
+    m = len(runs)
+    s0 = packed[0]["scenario"]
+    n_steps, dt = s0.sim.n_steps, s0.sim.dt
+    g_max = max(len(p["scenario"].reference.goals) for p in packed)
+    goals = np.zeros((m, g_max, 3))
+    for j, p in enumerate(packed):
+        gj = goals_array(p["scenario"].reference.goals)
+        goals[j, : gj.shape[0]] = gj
+
+    def stack(arrs, width):
+        n = max(a.shape[0] for a in arrs)
+        out = np.zeros((m, n, width))
+        for j, a in enumerate(arrs):
+            out[j, : a.shape[0]] = a
+        return out
+
+    e_len = np.array([p["epar"].size for p in packed], dtype=np.int64)
+    epar = np.zeros((m, int(e_len.max())))
+    for j, p in enumerate(packed):
+        epar[j, : e_len[j]] = p["epar"]
+    n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
+    rec = np.zeros((m, n_rec, RK.N_RR))
+    acc = np.zeros((m, RK.N_RA))
+    s_final = np.empty((m, RK.N_S))
+    rk_a, rk_b = K.tableau(s0.sim.method)
+    win = np.array([max(n_steps - round(p["scenario"].sim.window / dt), 0) for p in packed])
+    RK.run_realistic(
+        np.array([p["scenario"].initial_state() for p in packed]),
+        np.array([pack_plant(p["scenario"]) for p in packed]),
+        np.array([pack_controller(p["scenario"]) for p in packed]),
+        goals,
+        np.array([len(p["scenario"].reference.goals) for p in packed], dtype=np.int64),
+        np.array([p["scenario"].reference.arrival_radius for p in packed]),
+        np.array([p["scenario"].robot.delta for p in packed], dtype=float),
+        np.array([p["rp"] for p in packed]),
+        epar,
+        e_len,
+        stack([p["noise"][0] for p in packed], 3),
+        stack([p["noise"][1] for p in packed], 3),
+        stack([p["noise"][2] for p in packed], 6),
+        win.astype(np.int64),
+        dt,
+        s0.sim.substeps,
+        n_steps,
+        rk_a,
+        rk_b,
+        record_every,
+        s_final,
+        acc,
+        rec,
+    )
+    return [_result(runs[j], packed[j], rec[j], s_final[j], acc[j]) for j in range(m)]
+
+
+def simulate_realistic(
+    scenario: Scenario,
+    subject: Subject | None = None,
+    realism: Realism | None = None,
+    *,
+    record_every: int = 1,
+    f_near: float = F_NEAR_DEFAULT,
+) -> RealisticResult:
+    """Simulate one scenario with a subject and a realism model (module docstring).
+
+    ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
+    default :class:`~aeroguide.realism.Realism` (the paper's sensor rates, SG estimator,
+    tracking model).
+    """
+    run = RealisticRun(scenario, subject, realism if realism is not None else Realism())
+    return simulate_realistic_batch([run], record_every=record_every, f_near=f_near)[0]
+
+
+def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> RealisticResult:
+    s = p["scenario"]
+    rec.flags.writeable = False
+
+    def cols(c, w=3):
+        return rec[:, c : c + w] if w > 1 else rec[:, c]
+
+    t = cols(RK.RR_T, 1)
+    n = acc[RK.RA_N]
+    speed = acc[RK.RA_SPEED] / n
+    err = acc[RK.RA_ERR] / n
+    v_h = cols(RK.RR_VH)
+    sel = t >= t[-1] - s.sim.window - 1e-9
+    cycles = stop_and_go_cycles(t[sel], np.hypot(v_h[sel, 0], v_h[sel, 1])) if sel.sum() else 0
+    metrics = {
+        "human_speed_mean": float(speed),
+        "human_speed_std": float(np.sqrt(max(acc[RK.RA_SPEED2] / n - speed**2, 0.0))),
+        "cable_force_planar_mean": float(acc[RK.RA_FORCE] / n),
+        "force_error_mean": float(err),
+        "force_error_std": float(np.sqrt(max(acc[RK.RA_ERR2] / n - err**2, 0.0))),
+        "slack_fraction": float(acc[RK.RA_SLACK] / n),
+        "near_zero_force_fraction": float(acc[RK.RA_NEAR] / n),
+        "stop_and_go_cycles": int(cycles),
+        "tracking_error_mean": float(acc[RK.RA_TRACK] / n),
+        "velocity_estimate_rmse": float(np.sqrt(acc[RK.RA_VERR2] / n)),
+    }
+    s_final.flags.writeable = False
+    return RealisticResult(
+        scenario=s,
+        subject=p["subject"],
+        realism=run.realism,
+        t=t,
+        p_h=cols(RK.RR_PH),
+        v_h=v_h,
+        p_v=cols(RK.RR_PV),
+        v_v=cols(RK.RR_VV),
+        p_ref=cols(RK.RR_PREF),
+        v_ref=cols(RK.RR_VREF),
+        u_a=cols(RK.RR_UA),
+        gamma=cols(RK.RR_G),
+        f_c=cols(RK.RR_F),
+        tension=cols(RK.RR_TEN, 1),
+        f_meas=cols(RK.RR_FM),
+        p_h_meas=cols(RK.RR_MH),
+        p_r_meas=cols(RK.RR_MP),
+        v_r_meas=cols(RK.RR_MV),
+        v_h_est=cols(RK.RR_VE),
+        u_h=cols(RK.RR_UH),
+        extra_damping=cols(RK.RR_DB, 1),
+        target_speed=cols(RK.RR_VT, 1),
+        cue_gate=cols(RK.RR_GATE, 1),
+        force_rms=cols(RK.RR_OSC, 1),
+        est_status=cols(RK.RR_EST, 1).astype(np.int64),
+        goal_index=cols(RK.RR_GOAL, 1).astype(np.int64),
+        final_state=s_final,
+        metrics=metrics,
+        effective=p["effective"],
+        seed=s.sim.seed,
+    )

@@ -1,0 +1,173 @@
+"""The realistic loop: reduction to the paper's model, the delay of the velocity estimate in
+the loop, determinism, and the subject model."""
+
+import numpy as np
+import pytest
+
+from aeroguide import Scenario, simulate
+from aeroguide.analysis.theory import saturated_steady_state
+from aeroguide.estimation import FiniteDifferenceVelocity, SavitzkyGolayVelocity
+from aeroguide.experiments.reproduce import ReproduceConfig, build_runs
+from aeroguide.realism import Realism, Sensing, Sensor, Subject, Tracking, VelocityEstimate
+from aeroguide.sim.realistic import (
+    REALISTIC_METRIC_NAMES,
+    RealisticRun,
+    simulate_realistic,
+    simulate_realistic_batch,
+)
+
+DT = 0.00125
+PAPER_MODEL = {
+    "subjects": "passive",
+    "realism.sensing.mode": "ideal",
+    "realism.estimator.method": "ideal",
+    "realism.tracking.mode": "ideal",
+    "duration": 40.0,
+    "window": 10.0,
+    "n_subjects": 1,
+}
+
+
+def test_paper_model_steady_states_equal_theorems_2_and_5():
+    """Ideal sensing, ideal tracking, passive subject: the experiment's steady states are those
+    of Theorems thm:stability:posCtrlSat (eqn:cableForce_posCtrlSat) and
+    thm:stability:posCtrlSat:Hvel (eqn:cableForce_posCtrlHVelSat) within 1%."""
+    cfg = ReproduceConfig().with_updates(PAPER_MODEL)
+    info, runs = build_runs(cfg)
+    results = simulate_realistic_batch(runs, record_every=80)
+    for d, run, res in zip(info, runs, results, strict=True):
+        s = run.scenario.with_updates({"human.b_h": d["b_h_subject"], "human.m_h": 70.0})
+        ss = saturated_steady_state(s)
+        m = res.metrics
+        assert m["human_speed_mean"] == pytest.approx(ss.human_speed, rel=0.01), d
+        assert m["cable_force_planar_mean"] == pytest.approx(ss.felt_force_planar, rel=0.01), d
+        assert m["force_error_mean"] == pytest.approx(ss.force_error, abs=0.01 * 3.0), d
+        assert m["slack_fraction"] == 0.0
+
+
+def test_ideal_realism_matches_the_ideal_simulator():
+    s = Scenario().with_updates(
+        {"sim.duration": 20.0, "sim.dt": DT, "controller.law": "gamma_h", "robot.b_a": 60.0,
+         "human.b_h": 25.0}
+    )  # fmt: skip
+    ideal = simulate(s).metrics
+    real = simulate_realistic(s, None, Realism.ideal(), record_every=100).metrics
+    for k in ideal:
+        assert real[k] == pytest.approx(ideal[k], rel=2e-3, abs=1e-4), k
+
+
+GAIT = Subject(m_h=70.0, b_h=15.0, gait_ratio=0.3, step_frequency=0.5)  # passive walker, ripple
+WALK = Scenario().with_updates(
+    {"sim.duration": 30.0, "sim.dt": DT, "sim.control_dt": 0.01, "controller.law": "gamma_h",
+     "robot.b_a": 40.0, "reference.p_h": (60.0, 0.0, 0.0)}
+)  # fmt: skip
+CLEAN = Sensing(
+    force=Sensor(rate=800.0, noise_std=0.0),
+    handle=Sensor(rate=100.0, noise_std=0.0, latency=0.02),
+)
+
+
+def _measured_delay(res, period, latency_steps):
+    """Delay [s] of the law's v_H behind the true handle velocity, at the update instants."""
+    k = np.arange(latency_steps + 40 * period, res.t.size, period)
+    est = res.v_h_est[k, 0]
+    t = res.t
+    taus = np.arange(0.0, 0.2, DT / 4)
+    err = [np.mean((est - np.interp(t[k] - tau, t, res.v_h[:, 0])) ** 2) for tau in taus]
+    return taus[int(np.argmin(err))]
+
+
+@pytest.mark.parametrize(
+    ("estimate", "theory"),
+    [
+        (VelocityEstimate(method="savgol", window=15, order=1),
+         SavitzkyGolayVelocity(15, 1, 0.01).delay()),
+        (VelocityEstimate(method="savgol", window=9, order=1),
+         SavitzkyGolayVelocity(9, 1, 0.01).delay()),
+        (VelocityEstimate(method="fd", tau=0.0), FiniteDifferenceVelocity(0.0, 0.01).delay()),
+    ],
+)  # fmt: skip
+def test_estimator_in_loop_delay(estimate, theory):
+    """In the loop, v_H reaches the law with the estimator's group delay (linear phase for
+    SG order 1 and the raw difference) plus the handle latency."""
+    res = simulate_realistic(WALK, GAIT, Realism(sensing=CLEAN, estimator=estimate))
+    expected = theory + 0.02
+    assert res.effective["estimator_delay"] == pytest.approx(theory)
+    assert _measured_delay(res, 8, 16) == pytest.approx(expected, abs=DT)
+
+
+def test_kalman_in_loop_tracks_the_velocity():
+    res = simulate_realistic(WALK, GAIT, Realism(estimator=VelocityEstimate(method="kalman")))
+    assert np.all(np.isfinite(res.v_h_est))
+    assert res.metrics["velocity_estimate_rmse"] < 0.05
+
+
+def test_determinism_and_seed():
+    runs = [RealisticRun(WALK.with_updates({"sim.duration": 5.0, "sim.seed": s}), GAIT)
+            for s in (1, 1, 2)]  # fmt: skip
+    a, b, c = simulate_realistic_batch(runs)
+    np.testing.assert_array_equal(a.f_meas, b.f_meas)
+    np.testing.assert_array_equal(a.p_h, b.p_h)
+    assert not np.array_equal(a.f_meas, c.f_meas)
+    single = simulate_realistic(runs[0].scenario, GAIT)
+    np.testing.assert_array_equal(single.v_h_est, a.v_h_est)
+    assert set(a.metrics) == set(REALISTIC_METRIC_NAMES)
+
+
+def test_slack_cable_makes_a_reactive_subject_stop():
+    """Without a perceived cue (cable slack) a reactive subject brakes; a passive one coasts
+    with its time constant m_H / b_H."""
+    s = WALK.with_updates(
+        {"sim.duration": 2.0, "controller.law": "gamma", "controller.gamma_max": 0.01,
+         "initial.v_h": (0.3, 0.0, 0.0), "initial.p_r": (-0.3, 0.0, 0.5)}
+    )  # fmt: skip
+    sub = Subject(m_h=70.0, b_h=15.0, v_target=0.3, tau_stop=0.5, reaction_delay=0.1)
+    r = simulate_realistic(s, sub, Realism.ideal())
+    p = simulate_realistic(s, Subject.passive(15.0, m_h=70.0), Realism.ideal())
+    early = r.t <= 1.0
+    assert r.tension[early].max() == 0.0 and p.tension[early].max() == 0.0
+    k = np.searchsorted(r.t, 1.0)
+    assert r.speed[k] < 0.06  # braked within about 2 tau_stop
+    assert p.speed[k] == pytest.approx(0.3 * np.exp(-15.0 / 70.0), rel=1e-3)
+    assert r.cue_gate[k] == 0.0
+
+
+def test_tracking_model_follows_a_constant_velocity_reference():
+    """The second-order tracking model has no steady error on a constant-velocity reference."""
+    s = WALK.with_updates({"sim.duration": 30.0})
+    r = simulate_realistic(s, GAIT.model_copy(update={"gait_ratio": 0.0}),
+                           Realism(sensing=Sensing(mode="ideal"), tracking=Tracking()))  # fmt: skip
+    tail = r.t > 25.0
+    assert np.abs(r.p_v[tail] - r.p_ref[tail]).max() < 1e-3
+
+
+def test_model_error_delta_shifts_the_steady_force():
+    """With a constant model error δ (eqn:closedLoopSystemDynPassivity) Γ_H renders
+    f_c = γ + δ (analysis.theory.saturated_steady_state)."""
+    s = Scenario().with_updates(
+        {"sim.duration": 40.0, "sim.dt": DT, "controller.law": "gamma_h", "robot.b_a": 60.0,
+         "human.b_h": 30.0, "robot.delta": (0.4, 0.0, 0.0), "reference.p_h": (100.0, 0, 0),
+         "sim.metrics_window": 5.0}
+    )  # fmt: skip
+    ss = saturated_steady_state(s)
+    s = s.with_updates({"initial.p_r": tuple(ss.cable_vector.tolist())})  # start inclined
+    m = simulate_realistic(s, None, Realism.ideal(), record_every=400).metrics
+    assert ss.felt_force_planar == pytest.approx(3.4)
+    assert m["cable_force_planar_mean"] == pytest.approx(ss.felt_force_planar, rel=0.01)
+    assert m["human_speed_mean"] == pytest.approx(ss.human_speed, rel=0.01)
+
+
+def test_metric_definitions_match_the_analysis_functions():
+    """The loop's sums use the definitions of aeroguide.analysis.metrics."""
+    from aeroguide.analysis.metrics import near_zero_force_fraction, steady_metrics
+
+    s = WALK.with_updates({"sim.duration": 10.0, "sim.metrics_window": 4.0,
+                           "controller.law": "gamma", "robot.b_a": 13.0})  # fmt: skip
+    sub = Subject(m_h=70.0, b_h=15.0, v_target=0.2, gait_ratio=0.2, step_frequency=0.7)
+    r = simulate_realistic(s, sub, f_near=1.0)
+    sel = r.t >= r.t[-1] - 4.0 - 1e-9
+    ref = steady_metrics(r.t, r.v_h, r.f_c, r.gamma, r.tension, window=4.0)
+    for k, v in ref.items():
+        assert r.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-12), k
+    f_xy = np.hypot(r.f_c[sel, 0], r.f_c[sel, 1])
+    assert r.metrics["near_zero_force_fraction"] == near_zero_force_fraction(f_xy, 1.0)
