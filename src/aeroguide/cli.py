@@ -1,4 +1,6 @@
-"""Command-line interface: ``aeroguide simulate | analyze | scenario show | scenario check``.
+"""Command-line interface: ``aeroguide simulate | analyze | scenario show | scenario check``,
+and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli_ros2`,
+:mod:`aeroguide.cli_bag`).
 
 Every command reads a scenario from an optional TOML file plus ``--set KEY=VALUE`` overrides
 (:mod:`aeroguide.io.scenario_file`). Bad input ends with exit status 2 and a message on stderr
@@ -229,6 +231,25 @@ def simulate(
             help="Run even if a stability condition of the paper fails (reported as warnings).",
         ),
     ] = False,
+    bag: Annotated[
+        Path | None,
+        typer.Option(
+            "--bag",
+            metavar="DIR",
+            help="Also write the run as a ROS 2 bag (MCAP storage) directory DIR.",
+            show_default=False,
+        ),
+    ] = None,
+    bag_rate: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--bag-rate",
+            metavar="ROLE=HZ",
+            help="Publishing rate of one bag topic role, repeatable (default: force topics "
+            "at up to 1 kHz, the others at up to 100 Hz).",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
     scenario = _load(scenario_file, set_)
@@ -281,6 +302,10 @@ def simulate(
             outputs = {k: str(p) for k, p in paths.items()}
         except OSError as exc:
             _fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
+    if bag is not None:
+        from aeroguide.cli_bag import write_sim_bag
+
+        outputs["bag"] = write_sim_bag(result, bag, bag_rate)
 
     non_finite: list[str] = []
     metrics = _json_safe(dict(result.metrics), non_finite, "metrics")
@@ -470,6 +495,15 @@ def scenario_check(scenario_file: ScenarioArg = None, set_: SetOpt = None) -> No
     """Validate a scenario (exit 0 if valid, 2 with every fault otherwise)."""
     s = _load(scenario_file, set_)
     typer.echo(f"ok: scenario {s.name!r} is valid")
+
+
+from aeroguide.cli_ros2 import register as _register_ros2  # noqa: E402  (needs `app`)
+
+_register_ros2(app)
+
+from aeroguide.cli_reproduce import register as _register_reproduce  # noqa: E402
+
+_register_reproduce(app)
 
 
 def main(argv: list[str] | None = None) -> None:

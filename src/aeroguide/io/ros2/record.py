@@ -46,6 +46,7 @@ from aeroguide.io.ros2.bag import BagError, Stream, write_streams
 from aeroguide.io.ros2.messages import Transform, seconds_to_ns, tf_message
 from aeroguide.io.ros2.series import TopicSeries
 from aeroguide.io.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
+from aeroguide.sim.realistic import RealisticResult
 from aeroguide.sim.result import SimResult
 
 GROUND_TRUTH_ROLES = ("gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench")
@@ -63,15 +64,15 @@ def robot_acceleration(result: SimResult) -> np.ndarray:
     return np.linalg.solve(robot.M_A, force.T).T
 
 
-def _decimation(result: SimResult, rates: Mapping[str, float] | None) -> dict[str, np.ndarray]:
-    n = result.t.shape[0]
+def _decimation(t: np.ndarray, rates: Mapping[str, float] | None) -> dict[str, np.ndarray]:
+    n = t.shape[0]
     every = np.arange(n)
     out = {role: every for role in RATE_ROLES}
     if not rates:
         return out
     if unknown := sorted(set(rates) - set(RATE_ROLES)):
         raise BagError(f"rates: unknown roles {unknown}; valid: {', '.join(RATE_ROLES)}")
-    dt_rec = float(np.median(np.diff(result.t))) if n > 1 else math.inf
+    dt_rec = float(np.median(np.diff(t))) if n > 1 else math.inf
     f_rec = 1.0 / dt_rec
     for role, rate in rates.items():
         if isinstance(rate, bool) or not (
@@ -104,13 +105,93 @@ def sim_streams(
     start_ns: int = 0,
     ground_truth: bool = True,
 ) -> list[Stream]:
-    """The streams :func:`write_bag` writes (see the module table)."""
+    """The streams :func:`write_bag` writes (see the module table).
+
+    Ideal sensing: every sensor topic carries the true value at the recorded samples.
+    """
+    p_r, v_r = result.p_r, result.v_r
+    arrays = {
+        "wrench": -result.f_c,
+        "handle_pose": result.p_h,
+        "odom_position": p_r,
+        "odom_velocity": v_r,
+        "velocity_estimate": result.v_h,
+        "setpoint_position": p_r,
+        "setpoint_velocity": v_r,
+        "setpoint_acceleration": robot_acceleration(result),
+        "guidance_force": result.gamma,
+        "admittance_input": result.u_a,
+        "goal": result.scenario.reference.goals[result.goal_index],
+        "gt_human_position": result.p_h,
+        "gt_human_velocity": result.v_h,
+        "gt_robot_position": p_r,
+        "gt_robot_velocity": v_r,
+        "gt_cable_force": result.f_c,
+    }
+    return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
+                      ground_truth=ground_truth)  # fmt: skip
+
+
+def realistic_streams(
+    result: RealisticResult,
+    topics: TopicMap | None = None,
+    rates: Mapping[str, float] | None = None,
+    *,
+    start_ns: int = 0,
+    ground_truth: bool = True,
+) -> list[Stream]:
+    """The streams of a realistic run (:func:`aeroguide.sim.realistic.simulate_realistic`).
+
+    The sensor topics carry what the controller had at each recorded sample: the measured
+    force on the robot (noise, bias, latency, sample-and-hold of the 800 Hz sensor), the
+    motion-capture handle position and the robot state estimate; ``velocity_estimate`` is the
+    v_H the law read; the set-point is the admittance reference with
+    ``M_A a = −B_A v_ref + f_meas + u_A + δ`` (``eqn:admittance``, from the measured force). The
+    ground truth is the handle, the *vehicle* (which tracks the set-point) and the true f_c.
+    The recorded rate is ``1 / (dt · record_every)``: record every physics step for the full
+    800 Hz force stream.
+    """
+    robot = result.scenario.robot
+    force = -result.v_ref @ robot.B_A.T + result.f_meas + result.u_a + np.asarray(robot.delta)
+    arrays = {
+        "wrench": result.f_meas,
+        "handle_pose": result.p_h_meas,
+        "odom_position": result.p_r_meas,
+        "odom_velocity": result.v_r_meas,
+        "velocity_estimate": result.v_h_est,
+        "setpoint_position": result.p_ref,
+        "setpoint_velocity": result.v_ref,
+        "setpoint_acceleration": np.linalg.solve(robot.M_A, force.T).T,
+        "guidance_force": result.gamma,
+        "admittance_input": result.u_a,
+        "goal": result.scenario.reference.goals[result.goal_index],
+        "gt_human_position": result.p_h,
+        "gt_human_velocity": result.v_h,
+        "gt_robot_position": result.p_v,
+        "gt_robot_velocity": result.v_v,
+        "gt_cable_force": result.f_c,
+    }
+    return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
+                      ground_truth=ground_truth)  # fmt: skip
+
+
+def streams_of(
+    t: np.ndarray,
+    a: Mapping[str, np.ndarray],
+    topics: TopicMap | None = None,
+    rates: Mapping[str, float] | None = None,
+    *,
+    start_ns: int = 0,
+    ground_truth: bool = True,
+) -> list[Stream]:
+    """Streams of the module table from sample times ``t`` [s] and arrays ``a`` of shape
+    (n, 3): ``wrench`` (force on the robot), ``handle_pose``, ``odom_position``,
+    ``odom_velocity``, ``velocity_estimate``, ``setpoint_{position,velocity,acceleration}``,
+    ``guidance_force``, ``admittance_input``, ``goal`` and the ``gt_*`` arrays."""
     tm = TopicMap() if topics is None else topics
-    idx = _decimation(result, rates)
-    stamps = seconds_to_ns(result.t, start_ns)
-    goals = result.scenario.reference.goals[result.goal_index]
+    idx = _decimation(t, rates)
+    stamps = seconds_to_ns(t, start_ns)
     world, odom, base, sensor = tm.world_frame, tm.odom_frame, tm.base_frame, tm.sensor_frame
-    p_h, v_h, p_r, v_r = result.p_h, result.v_h, result.p_r, result.v_r
 
     def series(role: str, frame: str, child: str | None = None, **fields: np.ndarray):
         i = idx[role]
@@ -118,29 +199,38 @@ def sim_streams(
             ROLE_TYPES[role], stamps[i], frame, child, **{k: v[i] for k, v in fields.items()}
         )
 
+    p_odom = a["odom_position"]
     built = {
-        "wrench": series("wrench", sensor, force=-result.f_c),
-        "handle_pose": series("handle_pose", world, position=p_h),
-        "robot_odometry": series("robot_odometry", odom, base, position=p_r, linear=v_r),
-        "velocity_estimate": series("velocity_estimate", world, linear=v_h),
+        "wrench": series("wrench", sensor, force=a["wrench"]),
+        "handle_pose": series("handle_pose", world, position=a["handle_pose"]),
+        "robot_odometry": series(
+            "robot_odometry", odom, base, position=p_odom, linear=a["odom_velocity"]
+        ),
+        "velocity_estimate": series("velocity_estimate", world, linear=a["velocity_estimate"]),
         "setpoint": series(
             "setpoint",
             odom,
             base,
-            position=p_r,
-            linear=v_r,
-            linear_acceleration=robot_acceleration(result),
+            position=a["setpoint_position"],
+            linear=a["setpoint_velocity"],
+            linear_acceleration=a["setpoint_acceleration"],
         ),
-        "guidance_force": series("guidance_force", world, force=result.gamma),
-        "admittance_input": series("admittance_input", world, force=result.u_a),
-        "goal": series("goal", world, position=goals),
+        "guidance_force": series("guidance_force", world, force=a["guidance_force"]),
+        "admittance_input": series("admittance_input", world, force=a["admittance_input"]),
+        "goal": series("goal", world, position=a["goal"]),
     }
     if ground_truth:
         built |= {
-            "gt_human_pose": series("gt_human_pose", world, position=p_h),
-            "gt_human_twist": series("gt_human_twist", world, linear=v_h),
-            "gt_robot_odometry": series("gt_robot_odometry", odom, base, position=p_r, linear=v_r),
-            "gt_cable_wrench": series("gt_cable_wrench", world, force=result.f_c),
+            "gt_human_pose": series("gt_human_pose", world, position=a["gt_human_position"]),
+            "gt_human_twist": series("gt_human_twist", world, linear=a["gt_human_velocity"]),
+            "gt_robot_odometry": series(
+                "gt_robot_odometry",
+                odom,
+                base,
+                position=a["gt_robot_position"],
+                linear=a["gt_robot_velocity"],
+            ),
+            "gt_cable_wrench": series("gt_cable_wrench", world, force=a["gt_cable_force"]),
         }
     streams = [Stream.of_series(getattr(tm, role), s) for role, s in built.items()]
 
@@ -148,13 +238,14 @@ def sim_streams(
 
     def tf_at(k: int) -> Any:  # built lazily while writing
         i = int(i_tf[k])
-        return tf_message([Transform(odom, base, tuple(p_r[i].tolist()), stamp_ns=int(stamps[i]))])
+        pose = tuple(p_odom[i].tolist())
+        return tf_message([Transform(odom, base, pose, stamp_ns=int(stamps[i]))])
 
     streams.append(Stream(tm.tf, TF_MESSAGE, stamps[i_tf], tf_at))
     static = [
-        Transform(a, b, stamp_ns=int(stamps[0]))
-        for a, b in ((world, odom), (base, sensor))
-        if a != b
+        Transform(a_, b_, stamp_ns=int(stamps[0]))
+        for a_, b_ in ((world, odom), (base, sensor))
+        if a_ != b_
     ]
     if static:
         streams.append(
@@ -166,7 +257,7 @@ def sim_streams(
 
 
 def write_bag(
-    result: SimResult,
+    result: SimResult | RealisticResult,
     path: str | os.PathLike[str],
     topics: TopicMap | None = None,
     rates: Mapping[str, float] | None = None,
@@ -180,9 +271,10 @@ def write_bag(
 
     Parameters
     ----------
-    result : SimResult
-        A run of :func:`aeroguide.simulate`; its recorded samples (``sim.record_every``) are
-        the messages.
+    result : SimResult or RealisticResult
+        A run of :func:`aeroguide.simulate` (ideal sensing: sensor topics carry the truth) or
+        of :func:`aeroguide.sim.realistic.simulate_realistic` (sensor topics carry the
+        measurements, see :func:`realistic_streams`); its recorded samples are the messages.
     path : path-like
         Bag directory to create (not ending in ``.mcap``).
     topics : TopicMap, optional
@@ -221,7 +313,8 @@ def write_bag(
     """
     if isinstance(start_ns, bool) or not isinstance(start_ns, int | np.integer) or start_ns < 0:
         raise BagError(f"start_ns = {start_ns!r}: must be an integer >= 0 [ns]")
-    streams = sim_streams(result, topics, rates, start_ns=int(start_ns), ground_truth=ground_truth)
+    make = realistic_streams if isinstance(result, RealisticResult) else sim_streams
+    streams = make(result, topics, rates, start_ns=int(start_ns), ground_truth=ground_truth)
     custom = {
         "aeroguide.version": aeroguide.__version__,
         "aeroguide.scenario": result.scenario.model_dump_json(),
@@ -231,4 +324,11 @@ def write_bag(
     return write_streams(path, streams, custom_data=custom, overwrite=overwrite, version=version)
 
 
-__all__ = ["GROUND_TRUTH_ROLES", "robot_acceleration", "sim_streams", "write_bag"]
+__all__ = [
+    "GROUND_TRUTH_ROLES",
+    "realistic_streams",
+    "robot_acceleration",
+    "sim_streams",
+    "streams_of",
+    "write_bag",
+]

@@ -1,0 +1,396 @@
+"""ROS 2 commands of the CLI: ``aeroguide plant | node`` (live DDS), and shared helpers.
+
+Registered on :data:`aeroguide.cli.app` by :func:`register`, with ``aeroguide evaluate`` and the
+``simulate --bag`` helpers of :mod:`aeroguide.cli_bag`. They need the ``ros2`` extra
+(``cyclonedds`` for ``plant``/``node``, ``rosbags`` for bags); a missing one is reported with
+exit status 2, like every bad input (a message on stderr, no traceback).
+
+Network: ``plant`` and ``node`` join DDS domain ``--domain`` (default ``$ROS_DOMAIN_ID`` or
+0) with Cyclone's configuration from ``CYCLONEDDS_URI`` — by default that is multicast
+discovery on the network, as a ROS 2 robot expects. ``--loopback`` instead keeps every packet
+on this machine (:func:`aeroguide.io.ros2.dds.loopback_config`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+__all__ = ["node", "plant", "register"]
+
+ScenarioArg = Annotated[
+    Path | None,
+    typer.Argument(
+        metavar="SCENARIO.toml",
+        help="Scenario file (TOML); default: the built-in scenario (`aeroguide scenario show`).",
+        show_default=False,
+    ),
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        "-s",
+        metavar="KEY=VALUE",
+        help="Override a scenario parameter (TOML value), repeatable: --set human.b_h=15.",
+        show_default=False,
+    ),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
+TopicsOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--topics",
+        metavar="ROLE=NAME,...",
+        help="Topic names or frame ids by role, e.g. --topics wrench=/ft/wrench,"
+        "handle_pose=/vicon/handle (roles: aeroguide.io.ros2.topics.TopicMap).",
+        show_default=False,
+    ),
+]
+DomainOpt = Annotated[
+    int | None,
+    typer.Option(
+        "--domain",
+        help="DDS domain id (ROS_DOMAIN_ID), 0..232; default $ROS_DOMAIN_ID or 0.",
+        show_default=False,
+    ),
+]
+LoopbackOpt = Annotated[
+    bool,
+    typer.Option(
+        "--loopback", help="Keep all DDS traffic on 127.0.0.1 (no multicast, no network)."
+    ),
+]
+
+
+def _fail(lines: list[str]) -> None:
+    from aeroguide.cli import _fail as fail
+
+    fail(lines)
+
+
+def _faults(exc: Any) -> list[str]:
+    """``field: value=…: rule`` for each fault of a pydantic ValidationError."""
+    out = []
+    for e in exc.errors():
+        loc = ".".join(str(x) for x in e["loc"])
+        msg = str(e["msg"]).removeprefix("Value error, ")
+        value = e.get("input")
+        shown = "" if isinstance(value, dict) else f"value={value!r}: "
+        out.append(f"{loc}: {shown}{msg}" if loc else msg)
+    return out
+
+
+def _topics(items: list[str] | None):
+    from pydantic import ValidationError
+
+    from aeroguide.io.ros2.topics import parse_topic_overrides
+
+    try:
+        return parse_topic_overrides(items or [])
+    except ValidationError as exc:
+        _fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc)])
+    except ValueError as exc:
+        _fail([f"aeroguide: error: {exc}"])
+
+
+def _need(module: str, what: str) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        _fail(
+            [f"aeroguide: error: {what} needs the '{module}' package (pip install aeroguide[ros2])"]
+        )
+
+
+def _positive(name: str, value: float | None) -> None:
+    if value is not None and not (math.isfinite(value) and value > 0):
+        _fail([f"aeroguide: error: {name} = {value}: must be a finite number > 0"])
+
+
+@contextmanager
+def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
+    _need("cyclonedds", "DDS")
+    from aeroguide.io.ros2.dds import MAX_DOMAIN_ID, DdsBus, loopback_config
+
+    if domain is None:
+        raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+        if not raw.isdigit():
+            _fail([f"aeroguide: error: ROS_DOMAIN_ID = {raw!r}: must be an integer 0..232"])
+        domain = int(raw)
+    if not 0 <= domain <= MAX_DOMAIN_ID:
+        _fail([f"aeroguide: error: --domain {domain}: must be in 0..{MAX_DOMAIN_ID}"])
+    try:
+        bus = DdsBus(domain, loopback_config(domain) if loopback else None)
+    except Exception as exc:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
+        _fail([f"aeroguide: error: cannot join DDS domain {domain}: {exc}"])
+    try:
+        yield bus
+    finally:
+        bus.close()
+
+
+@contextmanager
+def _interruptible() -> Iterator[list[bool]]:
+    """A flag set by SIGINT/SIGTERM, so that a run ends with its report."""
+    flag = [False]
+
+    def handler(signum, frame):
+        flag[0] = True
+
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _emit(payload: dict[str, Any]) -> None:
+    from aeroguide.cli import _emit_json, _json_safe
+
+    _emit_json(_json_safe(payload))
+
+
+def _version() -> str:
+    from aeroguide import __version__
+
+    return __version__
+
+
+# ------------------------------------------------------------------------------ plant
+
+
+def plant(
+    scenario_file: ScenarioArg = None,
+    set_: SetOpt = None,
+    duration: Annotated[
+        float | None,
+        typer.Option(help="Real time to run (s); default sim.duration.", show_default=False),
+    ] = None,
+    topics: TopicsOpt = None,
+    domain: DomainOpt = None,
+    loopback: LoopbackOpt = False,
+    wrench_rate: Annotated[float, typer.Option(help="Force sensor rate (Hz).")] = 800.0,
+    pose_rate: Annotated[
+        float, typer.Option(help="Handle pose, odometry and ground-truth rate (Hz).")
+    ] = 100.0,
+    tracking: Annotated[
+        str, typer.Option(help="Robot on set-points: 'extrapolate' (p + v τ + a τ²/2) or 'hold'.")
+    ] = "extrapolate",
+    setpoint_timeout: Annotated[
+        float, typer.Option(help="The robot stops after this long without set-points (s).")
+    ] = 0.1,
+    window: Annotated[
+        float | None,
+        typer.Option(help="Metrics window (s); default sim.metrics_window, else half the run."),
+    ] = None,
+    wait_for_setpoint: Annotated[
+        float | None,
+        typer.Option(
+            metavar="S",
+            help="Hold the initial state until the first set-point (at most S s), then start "
+            "the clock; default: start at once.",
+            show_default=False,
+        ),
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Run the simulated system in real time: publish sensors, follow received set-points.
+
+    Publishes the wrench (the cable's force on the robot, -f_c) at --wrench-rate, the handle
+    pose, the robot odometry and the ground truth at --pose-rate, integrates the human and
+    the cable with the model, and moves the robot along the set-points it receives
+    (aeroguide.experiments.plant). Without set-points the robot holds. At the end it prints
+    the steady-state metrics over the final window (the names of `aeroguide simulate`).
+    """
+    from aeroguide.cli import _load
+
+    scenario = _load(scenario_file, set_)
+    tm = _topics(topics)
+    for name, v in (
+        ("--duration", duration),
+        ("--window", window),
+        ("--wait-for-setpoint", wait_for_setpoint),
+    ):
+        _positive(name, v)
+    t_run = scenario.sim.duration if duration is None else duration
+    from aeroguide.experiments.plant import SimulatedPlant
+
+    try:  # check the options before joining the network
+        SimulatedPlant(
+            scenario,
+            wrench_rate=wrench_rate,
+            pose_rate=pose_rate,
+            setpoint_timeout=setpoint_timeout,
+            tracking=tracking,  # type: ignore[arg-type]
+        )
+    except ValueError as exc:
+        _fail([f"aeroguide: error: {exc}"])
+    from aeroguide.runtime_cli import run_plant
+
+    with _bus(domain, loopback) as bus, _interruptible() as stop:
+        try:
+            report = run_plant(
+                scenario, bus, tm, duration=t_run, wrench_rate=wrench_rate,
+                pose_rate=pose_rate, setpoint_timeout=setpoint_timeout, tracking=tracking,
+                window=window, wait_for_setpoint=wait_for_setpoint, stop=lambda: stop[0],
+            )  # fmt: skip
+        except TimeoutError as exc:
+            from aeroguide.cli import _fail as fail
+
+            fail([f"aeroguide: error: {exc}"], code=1)
+    payload = {"aeroguide_version": _version(), **report.to_dict()}
+    if json_out:
+        _emit(payload)
+        return
+    from aeroguide.cli import METRIC_INFO, _console, _fmt
+
+    con = _console()
+    con.print(
+        f"plant ran {report.duration:.3f} s ({report.ticks} ticks, {report.late_ticks} late, "
+        f"max lag {report.max_lag_ms:.2f} ms); set-points: {report.setpoints_accepted} "
+        f"accepted, {report.setpoints_rejected} rejected; first at "
+        f"{_fmt(report.first_setpoint_t, 's') if report.first_setpoint_t is not None else '—'}"
+    )
+    con.print(f"metrics over the final {report.window:g} s:")
+    for k, v in report.metrics.items():
+        unit, meaning = METRIC_INFO.get(k, ("", ""))
+        con.print(f"  {k:24s} {_fmt(v, unit):>12s}  {meaning}")
+
+
+# ------------------------------------------------------------------------------- node
+
+
+def node(
+    scenario_file: ScenarioArg = None,
+    set_: SetOpt = None,
+    duration: Annotated[
+        float | None,
+        typer.Option(help="Real time to run (s); default until Ctrl-C.", show_default=False),
+    ] = None,
+    topics: TopicsOpt = None,
+    domain: DomainOpt = None,
+    loopback: LoopbackOpt = False,
+    rate: Annotated[
+        float | None,
+        typer.Option(help="Set-point rate (Hz); default NodeConfig.rate_hz.", show_default=False),
+    ] = None,
+    node_set: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--node-set",
+            metavar="KEY=VALUE",
+            help="Override a NodeConfig field, repeatable: --node-set timeouts.wrench=0.1.",
+            show_default=False,
+        ),
+    ] = None,
+    wrench_axes: Annotated[
+        str,
+        typer.Option(help="'world': wrench in world-aligned axes; 'body': rotate by odometry."),
+    ] = "world",
+    handle_velocity_topic: Annotated[
+        str | None,
+        typer.Option(
+            metavar="TOPIC",
+            help="TwistStamped topic of a measured handle velocity (world axes), read with "
+            "--node-set velocity_source=measured.",
+            show_default=False,
+        ),
+    ] = None,
+    json_out: JsonOpt = False,
+) -> None:
+    """Run the guidance controller (aeroguide.runtime.GuidanceNode) on live ROS 2 topics.
+
+    Subscribes to the wrench, the handle pose and the robot odometry; publishes at the node
+    rate the set-point (trajectory_msgs/msg/MultiDOFJointTrajectory: one point with
+    transform = p, velocity = v, acceleration = a), the velocity estimate (TwistStamped), γ
+    and u_A (WrenchStamped). Ctrl-C or --duration ends it with a report: latency (message in
+    → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
+    """
+    from pydantic import ValidationError
+
+    from aeroguide.cli import _load
+    from aeroguide.io.scenario_file import parse_override
+    from aeroguide.runtime import NodeConfig
+
+    scenario = _load(scenario_file, set_)
+    tm = _topics(topics)
+    _positive("--duration", duration)
+    _positive("--rate", rate)
+    if wrench_axes not in ("world", "body"):
+        _fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be 'world' or 'body'"])
+    try:
+        updates = dict(parse_override(s) for s in node_set or [])
+        if rate is not None:
+            updates["rate_hz"] = rate
+        config = NodeConfig().with_updates(updates)
+    except ValidationError as exc:
+        _fail(
+            ["aeroguide: error: invalid node config (--node-set, --rate):"]
+            + [f"  {f}" for f in _faults(exc)]
+        )
+    except ValueError as exc:
+        _fail([f"aeroguide: error: {str(exc).replace('--set', '--node-set')}"])
+    if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
+        _fail(
+            [
+                "aeroguide: error: --handle-velocity-topic and --node-set "
+                "velocity_source=measured go together (the law's v_H is then that topic)"
+            ]
+        )
+    if handle_velocity_topic is not None:
+        from aeroguide.io.ros2.topics import TopicMap
+
+        try:  # the same name rules as --topics
+            TopicMap(velocity_estimate=handle_velocity_topic)
+        except ValueError:
+            _fail(
+                [
+                    f"aeroguide: error: --handle-velocity-topic {handle_velocity_topic!r}: must "
+                    "be an absolute ROS 2 name like '/a/b', distinct from the other topics"
+                ]
+            )
+    from aeroguide.runtime_cli import run_node
+
+    with _bus(domain, loopback) as bus, _interruptible() as stop:
+        report = run_node(
+            scenario, bus, tm, config, duration=duration, wrench_axes=wrench_axes,
+            handle_velocity_topic=handle_velocity_topic, stop=lambda: stop[0],
+        )  # fmt: skip
+    payload = {"aeroguide_version": _version(), **report.to_dict()}
+    if json_out:
+        _emit(payload)
+        return
+    from aeroguide.cli import _console
+
+    con = _console()
+    d = report.to_dict()
+    con.print(
+        f"node ran {report.duration:.3f} s at {report.rate_hz:g} Hz: {report.ticks} ticks, "
+        f"{report.setpoints_sent} set-points, {report.missed_deadlines} missed deadlines; "
+        f"final state {report.diagnostics['state']}"
+    )
+    con.print("received: " + ", ".join(f"{k} {v}" for k, v in report.received.items()))
+    for name, s in d["latency_ms"].items():
+        if s["count"]:
+            con.print(
+                f"  {name:20s} p50 {s['p50']:.3f} ms  p99 {s['p99']:.3f} ms  "
+                f"max {s['max']:.3f} ms  (n = {s['count']})"
+            )
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``plant``, ``node`` and ``evaluate`` (:mod:`aeroguide.cli_bag`) to the app."""
+    from aeroguide.cli_bag import evaluate
+
+    app.command()(plant)
+    app.command()(node)
+    app.command()(evaluate)
