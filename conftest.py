@@ -2,4 +2,21 @@
 
 import importlib.util
 
-collect_ignore_glob = [] if importlib.util.find_spec("rosbags") else ["src/aeroguide/io/ros2/*"]
+
+def _missing(module: str) -> bool:
+    return importlib.util.find_spec(module) is None
+
+
+collect_ignore_glob = []
+if _missing("rosbags"):
+    collect_ignore_glob += [
+        "src/aeroguide/io/ros2/*",
+        "src/aeroguide/experiments/realtime.py",
+        "src/aeroguide/cli/ros2.py",
+        "src/aeroguide/cli/bag.py",
+    ]
+if _missing("cyclonedds"):
+    collect_ignore_glob += [
+        "src/aeroguide/io/ros2/dds*.py",
+        "src/aeroguide/experiments/realtime.py",
+    ]

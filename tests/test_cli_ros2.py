@@ -234,7 +234,7 @@ def test_ros_domain_id_is_the_default_domain(monkeypatch):
 
 
 def test_default_bag_rates_follow_the_recording_grid():
-    from aeroguide.cli_bag import default_bag_rates
+    from aeroguide.cli.bag import default_bag_rates
 
     res = simulate(Scenario().with_updates({"sim.duration": 0.1, "sim.record_every": 3}))
     r = default_bag_rates(res)  # f_rec = 333.3 Hz: force topics at it, the others at 333.3/4

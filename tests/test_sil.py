@@ -280,7 +280,7 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
 def test_quaternion_rotation_matches_scipy():
     from scipy.spatial.transform import Rotation
 
-    from aeroguide.runtime_cli import _quat_rotate
+    from aeroguide.experiments.realtime import _quat_rotate
 
     rng = np.random.default_rng(7)
     for q, v in zip(
@@ -299,11 +299,11 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
     import threading
     import time
 
+    from aeroguide.experiments.realtime import run_node
     from aeroguide.io.ros2 import dds_types as D
     from aeroguide.io.ros2.dds import DdsBus, free_domain_id, loopback_config
     from aeroguide.io.ros2.topics import TopicMap
     from aeroguide.runtime import NodeConfig
-    from aeroguide.runtime_cli import run_node
 
     d = free_domain_id()
     tm = TopicMap()

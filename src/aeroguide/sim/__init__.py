@@ -1,7 +1,9 @@
-"""Closed-loop simulation: the compiled fixed-step simulator and the solve_ivp reference.
+"""Closed-loop simulation: the compiled fixed-step simulator of the paper's model, the
+solve_ivp reference, and the realistic simulator (sensors, estimator, tracking, subjects).
 
-The reference path (:mod:`aeroguide.sim.reference`, SciPy's integrators) is imported on first
-use, so that running the compiled simulator does not pay for loading ``scipy.integrate``.
+The reference path (:mod:`aeroguide.sim.reference`, SciPy's integrators) and the realistic
+simulator (:mod:`aeroguide.sim.realistic`) are imported on first use, so that running the
+compiled simulator does not pay for loading them.
 """
 
 from __future__ import annotations
@@ -13,7 +15,15 @@ from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult
 from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch
 
 if TYPE_CHECKING:
+    from aeroguide.sim.realistic import simulate_realistic, simulate_realistic_batch
     from aeroguide.sim.reference import closed_loop_rhs, simulate_reference
+
+_LAZY = {
+    "closed_loop_rhs": "aeroguide.sim.reference",
+    "simulate_reference": "aeroguide.sim.reference",
+    "simulate_realistic": "aeroguide.sim.realistic",
+    "simulate_realistic_batch": "aeroguide.sim.realistic",
+}
 
 __all__ = [
     "METRIC_NAMES",
@@ -23,13 +33,15 @@ __all__ = [
     "scenario_grid",
     "simulate",
     "simulate_batch",
+    "simulate_realistic",
+    "simulate_realistic_batch",
     "simulate_reference",
 ]
 
 
 def __getattr__(name: str):
-    if name in ("closed_loop_rhs", "simulate_reference"):
-        value = getattr(import_module("aeroguide.sim.reference"), name)
+    if name in _LAZY:
+        value = getattr(import_module(_LAZY[name]), name)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'aeroguide.sim' has no attribute {name!r}")

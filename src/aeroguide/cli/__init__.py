@@ -1,6 +1,6 @@
 """Command-line interface: ``aeroguide simulate | analyze | scenario show | scenario check``,
-and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli_ros2`,
-:mod:`aeroguide.cli_bag`).
+and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli.ros2`,
+:mod:`aeroguide.cli.bag`).
 
 Every command reads a scenario from an optional TOML file plus ``--set KEY=VALUE`` overrides
 (:mod:`aeroguide.io.scenario_file`). Bad input ends with exit status 2 and a message on stderr
@@ -303,7 +303,7 @@ def simulate(
         except OSError as exc:
             _fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
     if bag is not None:
-        from aeroguide.cli_bag import write_sim_bag
+        from aeroguide.cli.bag import write_sim_bag
 
         outputs["bag"] = write_sim_bag(result, bag, bag_rate)
 
@@ -497,11 +497,11 @@ def scenario_check(scenario_file: ScenarioArg = None, set_: SetOpt = None) -> No
     typer.echo(f"ok: scenario {s.name!r} is valid")
 
 
-from aeroguide.cli_ros2 import register as _register_ros2  # noqa: E402  (needs `app`)
+from aeroguide.cli.ros2 import register as _register_ros2  # noqa: E402  (needs `app`)
 
 _register_ros2(app)
 
-from aeroguide.cli_reproduce import register as _register_reproduce  # noqa: E402
+from aeroguide.cli.reproduce import register as _register_reproduce  # noqa: E402
 
 _register_reproduce(app)
 

@@ -1,7 +1,7 @@
 """ROS 2 commands of the CLI: ``aeroguide plant | node`` (live DDS), and shared helpers.
 
 Registered on :data:`aeroguide.cli.app` by :func:`register`, with ``aeroguide evaluate`` and the
-``simulate --bag`` helpers of :mod:`aeroguide.cli_bag`. They need the ``ros2`` extra
+``simulate --bag`` helpers of :mod:`aeroguide.cli.bag`. They need the ``ros2`` extra
 (``cyclonedds`` for ``plant``/``node``, ``rosbags`` for bags); a missing one is reported with
 exit status 2, like every bad input (a message on stderr, no traceback).
 
@@ -234,7 +234,7 @@ def plant(
         )
     except ValueError as exc:
         _fail([f"aeroguide: error: {exc}"])
-    from aeroguide.runtime_cli import run_plant
+    from aeroguide.experiments.realtime import run_plant
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
         try:
@@ -358,7 +358,7 @@ def node(
                     "be an absolute ROS 2 name like '/a/b', distinct from the other topics"
                 ]
             )
-    from aeroguide.runtime_cli import run_node
+    from aeroguide.experiments.realtime import run_node
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
         report = run_node(
@@ -388,8 +388,8 @@ def node(
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``plant``, ``node`` and ``evaluate`` (:mod:`aeroguide.cli_bag`) to the app."""
-    from aeroguide.cli_bag import evaluate
+    """Add ``plant``, ``node`` and ``evaluate`` (:mod:`aeroguide.cli.bag`) to the app."""
+    from aeroguide.cli.bag import evaluate
 
     app.command()(plant)
     app.command()(node)

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from aeroguide.cli_ros2 import JsonOpt, TopicsOpt, _emit, _fail, _faults, _need, _topics, _version
+from aeroguide.cli.ros2 import JsonOpt, TopicsOpt, _emit, _fail, _faults, _need, _topics, _version
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
