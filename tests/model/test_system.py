@@ -157,8 +157,8 @@ def test_ground_reaction_turns_negative_when_the_cable_lifts_the_human():
 def test_pack_plant_layout():
     s = _general_scenario(np.random.default_rng(9))
     theta = pack_plant(s)
-    assert theta.shape == (31,)
-    assert theta[0] == s.human.m_h and theta[1] == G
+    assert theta.shape == (32,)
+    assert theta[0] == s.human.m_h and theta[1] == G and theta[31] == 1.0 / s.human.m_h
     assert (theta[2], theta[3]) == (s.cable.k_c, s.cable.l_c)
     np.testing.assert_array_equal(theta[4:13].reshape(3, 3), s.human.B_H)
     np.testing.assert_allclose(theta[13:22].reshape(3, 3) @ s.robot.M_A, np.eye(3), atol=1e-12)

@@ -9,7 +9,7 @@ while the cable and the human's own vertical force do not lift the human off the
 from __future__ import annotations
 
 from aeroguide._jit import inner
-from aeroguide.model.layout import TH_B_H0, TH_G, TH_M_H
+from aeroguide.model.layout import TH_B_H0, TH_G, TH_M_H, TH_M_H_INV
 from aeroguide.state import I_UH, I_VH
 
 
@@ -25,12 +25,12 @@ def human_accel(x, f, u, theta):
         Cable force on the human [N].
     u : array or tuple, shape (9,)
         Plant input; the human intent force u_H is ``u[3:6]`` [N].
-    theta : array, shape (31,)
+    theta : array, shape (32,)
         Plant parameters (:func:`aeroguide.model.system.pack_plant`).
     """
     vx, vy, vz = x[I_VH], x[I_VH + 1], x[I_VH + 2]
     b = TH_B_H0
-    inv_m = 1.0 / theta[TH_M_H]
+    inv_m = theta[TH_M_H_INV]
     fx = f[0] + u[I_UH] - (theta[b] * vx + theta[b + 1] * vy + theta[b + 2] * vz)
     fy = f[1] + u[I_UH + 1] - (theta[b + 3] * vx + theta[b + 4] * vy + theta[b + 5] * vz)
     return inv_m * fx, inv_m * fy, 0.0  # ground constraint: f_g cancels the vertical balance

@@ -18,7 +18,9 @@ TH_M_A_INV0 = 13
 """First entry of M_A^{-1}, inverse virtual inertia [1/kg]."""
 TH_B_A0 = 22
 """First entry of B_A, virtual damping [kg/s]."""
-N_THETA = 31
+TH_M_H_INV = 31
+"""1 / m_H [1/kg] (precomputed: the compiled loops would otherwise divide at every stage)."""
+N_THETA = 32
 
 TH_B_H = slice(TH_B_H0, TH_B_H0 + 9)
 TH_M_A_INV = slice(TH_M_A_INV0, TH_M_A_INV0 + 9)

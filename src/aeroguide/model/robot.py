@@ -24,7 +24,7 @@ def robot_accel(x, f, u, theta):
         Cable force on the human [N] (the robot feels ``-f``).
     u : array or tuple, shape (9,)
         Plant input: u_A is ``u[0:3]``, δ is ``u[6:9]`` [N].
-    theta : array, shape (31,)
+    theta : array, shape (32,)
         Plant parameters (:func:`aeroguide.model.system.pack_plant`).
     """
     vx, vy, vz = x[I_VR], x[I_VR + 1], x[I_VR + 2]

@@ -17,31 +17,42 @@ import numpy as np
 from aeroguide._jit import inner, kernel
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import ground_reaction_of, human_accel
-from aeroguide.model.layout import N_THETA, TH_B_A, TH_B_H, TH_G, TH_K_C, TH_L_C, TH_M_A_INV, TH_M_H
+from aeroguide.model.layout import (
+    N_THETA,
+    TH_B_A,
+    TH_B_H,
+    TH_G,
+    TH_K_C,
+    TH_L_C,
+    TH_M_A_INV,
+    TH_M_H,
+    TH_M_H_INV,
+)
 from aeroguide.model.robot import robot_accel
 from aeroguide.params import G, Scenario
 from aeroguide.state import I_VH, I_VR, NU, NX
 
 
 def pack_plant(scenario: Scenario) -> np.ndarray:
-    """Flat plant parameter vector ``theta`` of shape (31,) for the compiled kernels.
+    """Flat plant parameter vector ``theta`` of shape (32,) for the compiled kernels.
 
     Examples
     --------
     >>> theta = pack_plant(Scenario())
     >>> float(theta[TH_K_C]), float(theta[TH_L_C]), theta.shape
-    (500.0, 1.5, (31,))
+    (500.0, 1.5, (32,))
     """
     return pack_plants([scenario])[0]
 
 
 def pack_plants(scenarios: Sequence[Scenario]) -> np.ndarray:
-    """:func:`pack_plant` for many scenarios at once, shape (m, 31) (one batched inverse)."""
+    """:func:`pack_plant` for many scenarios at once, shape (m, 32) (one batched inverse)."""
     m = len(scenarios)
     theta = np.empty((m, N_THETA))
     theta[:, TH_G] = G
     for j, s in enumerate(scenarios):
         theta[j, TH_M_H] = s.human.m_h
+        theta[j, TH_M_H_INV] = 1.0 / s.human.m_h
         theta[j, TH_K_C] = s.cable.k_c
         theta[j, TH_L_C] = s.cable.l_c
     theta[:, TH_B_H] = np.array([s.human.B_H for s in scenarios]).reshape(m, 9)
@@ -64,7 +75,7 @@ def plant_rhs(x, u, theta):
     x : array or tuple, shape (12,)
     u : array or tuple, shape (9,)
         ``[u_A, u_H, δ]`` [N].
-    theta : array, shape (31,)
+    theta : array, shape (32,)
         From :func:`pack_plant`.
 
     Returns

@@ -216,7 +216,7 @@ def run_block(
         Scenario range.
     x0 : array, shape (m, 12)
         Initial states.
-    theta, ctheta : array, shape (m, 31), (m, 13)
+    theta, ctheta : array, shape (m, 32), (m, 13)
         Plant and controller parameter vectors (``pack_plant``, ``pack_controller``).
     goals : array, shape (m, g, 3)
         Goals per scenario; ``n_goals[j]`` rows are valid.

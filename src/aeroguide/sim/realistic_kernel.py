@@ -421,7 +421,7 @@ def run_realistic(
     x0 : array, shape (m, 12)
         Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), vehicle
         and reference at the robot.
-    theta, ctheta : arrays, shape (m, 31), (m, 13)
+    theta, ctheta : arrays, shape (m, 32), (m, 13)
         Plant (subject mass and damping) and controller parameters.
     goals, n_goals, radius : goals per run (as :func:`aeroguide.sim.kernel.run_block`).
     delta : array, shape (m, 3)

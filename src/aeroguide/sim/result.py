@@ -25,19 +25,26 @@ Means are over the physics-step samples ``t_k ≥ T − window`` (uniform, so eq
 """
 
 
-def metrics_from_sums(acc: np.ndarray) -> dict[str, float]:
-    """Turn the kernel's running sums (``kernel.ACC_*``) into :data:`METRIC_NAMES`."""
-    n = acc[K.ACC_N]
-    speed = acc[K.ACC_SPEED] / n
-    err = acc[K.ACC_ERR] / n
-    return {
-        "human_speed_mean": float(speed),
-        "human_speed_std": float(np.sqrt(max(acc[K.ACC_SPEED2] / n - speed**2, 0.0))),
-        "cable_force_planar_mean": float(acc[K.ACC_FORCE] / n),
-        "force_error_mean": float(err),
-        "force_error_std": float(np.sqrt(max(acc[K.ACC_ERR2] / n - err**2, 0.0))),
-        "slack_fraction": float(acc[K.ACC_SLACK] / n),
+def metrics_from_sums(acc: np.ndarray) -> dict[str, float] | dict[str, np.ndarray]:
+    """Turn the kernel's running sums (``kernel.ACC_*``) into :data:`METRIC_NAMES`.
+
+    ``acc`` of shape (N_ACC,) gives floats; of shape (m, N_ACC), arrays of shape (m,).
+    """
+    acc = np.asarray(acc, dtype=float)
+    n = acc[..., K.ACC_N]
+    speed = acc[..., K.ACC_SPEED] / n
+    err = acc[..., K.ACC_ERR] / n
+    out = {
+        "human_speed_mean": speed,
+        "human_speed_std": np.sqrt(np.maximum(acc[..., K.ACC_SPEED2] / n - speed**2, 0.0)),
+        "cable_force_planar_mean": acc[..., K.ACC_FORCE] / n,
+        "force_error_mean": err,
+        "force_error_std": np.sqrt(np.maximum(acc[..., K.ACC_ERR2] / n - err**2, 0.0)),
+        "slack_fraction": acc[..., K.ACC_SLACK] / n,
     }
+    if acc.ndim == 1:
+        return {k: float(v) for k, v in out.items()}
+    return out
 
 
 @dataclass(frozen=True, eq=False)

@@ -23,7 +23,7 @@ from aeroguide.control.waypoints import goals_array
 from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
-from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult, metrics_from_sums
+from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 
 @dataclass(frozen=True)
@@ -157,9 +157,7 @@ def simulate_batch(scenarios: Sequence[Scenario], block: int = 64) -> BatchResul
         K.run_batch(*_scenario_arrays(members, [None] * len(idx)), *grid.run_args(), size, xf, ac)
         x_final[idx] = xf
         acc[idx] = ac
-    per_run = [metrics_from_sums(acc[j]) for j in range(m)]
-    metrics = {k: np.array([r[k] for r in per_run]) for k in METRIC_NAMES}
-    return BatchResult(scenarios=scenarios, final_state=x_final, metrics=metrics)
+    return BatchResult(scenarios=scenarios, final_state=x_final, metrics=metrics_from_sums(acc))
 
 
 def scenario_grid(base: Scenario, axes: Mapping[str, Sequence[object]]) -> list[Scenario]:
