@@ -29,10 +29,12 @@ from __future__ import annotations
 
 import math
 from functools import cached_property
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+M = TypeVar("M", bound=BaseModel)
 
 G = 9.81
 """Gravitational acceleration g [m/s^2] (``eqn:humanModel``)."""
@@ -299,13 +301,27 @@ class Scenario(_Section):
         >>> Scenario().with_updates({"human.b_h": 15.0}).human.b_h
         15.0
         """
-        data = self.model_dump(mode="python")
-        for path, value in updates.items():
-            node = data
-            *parents, leaf = path.split(".")
-            for key in parents:
-                node = node.setdefault(key, {})
-                if not isinstance(node, dict):
-                    raise ValueError(f"{path}: {key!r} is a value, not a section")
-            node[leaf] = value
-        return Scenario.model_validate(data)
+        return with_dotted_updates(self, updates)
+
+
+def with_dotted_updates(model: M, updates: dict[str, object]) -> M:
+    """A new validated copy of a (nested) pydantic model with dotted-path updates.
+
+    ``{"a.b": 1}`` sets field ``b`` of section ``a``; an unknown key is left to the model's
+    validation (which rejects it with its path), a path through a plain value is an error.
+
+    Examples
+    --------
+    >>> with_dotted_updates(Scenario(), {"sim.duration": 2.0}).sim.duration
+    2.0
+    """
+    data = model.model_dump(mode="python")
+    for path, value in updates.items():
+        node = data
+        *parents, leaf = path.split(".")
+        for key in parents:
+            node = node.setdefault(key, {})
+            if not isinstance(node, dict):
+                raise ValueError(f"{path}: {key!r} is a value, not a section")
+        node[leaf] = value
+    return type(model).model_validate(data)

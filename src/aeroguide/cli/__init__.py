@@ -32,6 +32,8 @@ from typing import TYPE_CHECKING, Annotated, Any, NoReturn
 
 import typer
 
+from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+
 if TYPE_CHECKING:
     from aeroguide.params import Scenario
     from aeroguide.sim.result import SimResult
@@ -69,27 +71,6 @@ scenario_app = typer.Typer(
     help="Show or check scenario files.", no_args_is_help=True, add_completion=False
 )
 app.add_typer(scenario_app, name="scenario")
-
-ScenarioArg = Annotated[
-    Path | None,
-    typer.Argument(
-        metavar="SCENARIO.toml",
-        help="Scenario file (TOML); default: the built-in scenario (`aeroguide scenario show`).",
-        show_default=False,
-    ),
-]
-SetOpt = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--set",
-        "-s",
-        metavar="KEY=VALUE",
-        help="Override a parameter; VALUE is a TOML value, a bare word is a string. "
-        "Repeatable, e.g. --set human.b_h=15 --set controller.law=gamma_h.",
-        show_default=False,
-    ),
-]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
 
 
 # ---------------------------------------------------------------------------- helpers

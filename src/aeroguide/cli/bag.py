@@ -20,7 +20,8 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from aeroguide.cli.ros2 import JsonOpt, TopicsOpt, _emit, _fail, _faults, _need, _topics, _version
+from aeroguide.cli.options import JsonOpt
+from aeroguide.cli.ros2 import TopicsOpt, _emit, _fail, _faults, _need, _topics, _version
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult

@@ -18,32 +18,14 @@ import os
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
-from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
+from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+
 __all__ = ["node", "plant", "register"]
 
-ScenarioArg = Annotated[
-    Path | None,
-    typer.Argument(
-        metavar="SCENARIO.toml",
-        help="Scenario file (TOML); default: the built-in scenario (`aeroguide scenario show`).",
-        show_default=False,
-    ),
-]
-SetOpt = Annotated[
-    list[str] | None,
-    typer.Option(
-        "--set",
-        "-s",
-        metavar="KEY=VALUE",
-        help="Override a scenario parameter (TOML value), repeatable: --set human.b_h=15.",
-        show_default=False,
-    ),
-]
-JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
 TopicsOpt = Annotated[
     list[str] | None,
     typer.Option(

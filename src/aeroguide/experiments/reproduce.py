@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aeroguide.analysis.theory import damping_from_speed
-from aeroguide.params import Scenario
+from aeroguide.params import Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
 from aeroguide.sim.realistic import RealisticRun, simulate_realistic_batch
 
@@ -101,16 +101,7 @@ class ReproduceConfig(BaseModel):
         >>> ReproduceConfig().with_updates({"realism.tracking.mode": "ideal"}).realism.tracking.mode
         'ideal'
         """
-        data = self.model_dump(mode="python")
-        for path, value in updates.items():
-            node = data
-            *parents, leaf = path.split(".")
-            for key in parents:
-                node = node.setdefault(key, {})
-                if not isinstance(node, dict):
-                    raise ValueError(f"{path}: {key!r} is a value, not a section")
-            node[leaf] = value
-        return ReproduceConfig.model_validate(data)
+        return with_dotted_updates(self, updates)
 
     def base_scenario(self) -> Scenario:
         """The scenario shared by all runs (law, b_A and seed are set per run).

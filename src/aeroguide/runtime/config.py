@@ -36,7 +36,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aeroguide.control.waypoints import goals_array
 from aeroguide.estimation import fd_params, kalman_params, savgol_params
-from aeroguide.params import Scenario
+from aeroguide.params import Scenario, with_dotted_updates
 from aeroguide.runtime import layout as L
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
@@ -155,16 +155,7 @@ class NodeConfig(_Section):
 
     def with_updates(self, updates: dict[str, object]) -> NodeConfig:
         """A new validated config with dotted-path updates, e.g. ``{"timeouts.wrench": 0.1}``."""
-        data = self.model_dump(mode="python")
-        for path, value in updates.items():
-            node = data
-            *parents, leaf = path.split(".")
-            for key in parents:
-                node = node.setdefault(key, {})
-                if not isinstance(node, dict):
-                    raise ValueError(f"{path}: {key!r} is a value, not a section")
-            node[leaf] = value
-        return NodeConfig.model_validate(data)
+        return with_dotted_updates(self, updates)
 
 
 def pack_node(config: NodeConfig, scenario: Scenario) -> np.ndarray:

@@ -43,6 +43,7 @@ from aeroguide.params import Scenario
 from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
+from aeroguide.state import METRIC_NAMES
 
 __all__ = [
     "REALISTIC_METRIC_NAMES",
@@ -56,12 +57,7 @@ F_NEAR_DEFAULT = 0.3
 """Default threshold of "near-zero" felt planar force [N]: one tenth of ‖γ_xy‖ = 3 N."""
 
 REALISTIC_METRIC_NAMES = (
-    "human_speed_mean",
-    "human_speed_std",
-    "cable_force_planar_mean",
-    "force_error_mean",
-    "force_error_std",
-    "slack_fraction",
+    *METRIC_NAMES,
     "near_zero_force_fraction",
     "stop_and_go_cycles",
     "tracking_error_mean",

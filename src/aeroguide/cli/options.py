@@ -1,0 +1,29 @@
+"""Command-line options shared by the commands (typer annotations)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+ScenarioArg = Annotated[
+    Path | None,
+    typer.Argument(
+        metavar="SCENARIO.toml",
+        help="Scenario file (TOML); default: the built-in scenario (`aeroguide scenario show`).",
+        show_default=False,
+    ),
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        "-s",
+        metavar="KEY=VALUE",
+        help="Override a parameter; VALUE is a TOML value, a bare word is a string. "
+        "Repeatable, e.g. --set human.b_h=15 --set controller.law=gamma_h.",
+        show_default=False,
+    ),
+]
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
