@@ -13,8 +13,9 @@ velocity estimate ``v`` [m/s] through the same calling convention::
 ``z`` is read at ``z[0:3]``; ``t`` is the sample's own time stamp [s]. The update functions
 are compiled with :data:`aeroguide._jit.inner`, so a compiled loop inlines them; they index
 element-wise and allocate nothing. The thin classes (:class:`VelocityEstimator` subclasses)
-run the same functions through the compiled batch loop ``<name>_run`` (one sample at a time
-in :meth:`~VelocityEstimator.update`), so sample-by-sample and batch use give bit-identical
+run the same functions through one compiled batch loop, :func:`run_estimator`, specialised
+on the update function (``<name>_run``; one sample at a time in
+:meth:`~VelocityEstimator.update`), so sample-by-sample and batch use give bit-identical
 results. Inlined into another compiled loop, the same source may round differently in the
 last bits (LLVM may fuse a multiply and an add into one FMA instruction in one context and
 not in another): agreement is then to a few ulps, not bit for bit.
@@ -45,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.signal
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, kernel
 
 OK = 0
 WARMUP = 1
@@ -199,6 +200,23 @@ class VelocityTrace:
     def ready(self) -> np.ndarray:
         """Mask of samples with an estimate from the full design (status ``OK``)."""
         return self.status == OK
+
+
+@kernel
+def run_estimator(update, state, par, zs, ts, vs, status):
+    """Run the compiled ``update`` (an estimator's ``*_update``) over samples ``zs`` (n, 3)
+    stamped ``ts`` (n,), writing the estimates into ``vs`` (n, 3) and codes into ``status``.
+
+    Specialised (and cached) per update function: the one batch loop of every estimator.
+    """
+    z = np.empty(3)
+    v = np.empty(3)
+    for k in range(ts.shape[0]):  # element copies, no row views in the loop
+        for a in range(3):
+            z[a] = zs[k, a]
+        status[k] = update(state, par, z, ts[k], v)
+        for a in range(3):
+            vs[k, a] = v[a]
 
 
 class VelocityEstimator:

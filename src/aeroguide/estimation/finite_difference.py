@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from aeroguide._jit import inner, kernel
+from aeroguide._jit import inner
 from aeroguide.estimation.base import (
     BAD_TIME,
     NOT_READY,
@@ -38,6 +38,7 @@ from aeroguide.estimation.base import (
     check_positive,
     derivative_response,
     finite3,
+    run_estimator,
 )
 
 # Layout of the parameter vector.
@@ -121,17 +122,10 @@ def fd_update(state, par, z, t, v_out):
     return status
 
 
-@kernel
-def fd_run(state, par, zs, ts, vs, status):
-    """:func:`fd_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``."""
-    z = np.empty(3)
-    v = np.empty(3)
-    for k in range(ts.shape[0]):  # element copies, no row views in the loop
-        for a in range(3):
-            z[a] = zs[k, a]
-        status[k] = fd_update(state, par, z, ts[k], v)
-        for a in range(3):
-            vs[k, a] = v[a]
+def fd_run(state, par, zs, ts, vs, status) -> None:
+    """:func:`fd_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``
+    (:func:`~aeroguide.estimation.base.run_estimator`)."""
+    run_estimator(fd_update, state, par, zs, ts, vs, status)
 
 
 class FiniteDifferenceVelocity(VelocityEstimator):

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from aeroguide._jit import inner, kernel
+from aeroguide._jit import inner
 from aeroguide.estimation.base import (
     BAD_TIME,
     NOT_READY,
@@ -45,6 +45,7 @@ from aeroguide.estimation.base import (
     check_positive,
     derivative_response,
     finite3,
+    run_estimator,
 )
 from aeroguide.estimation.kalman_model import (
     MODEL_CODES,
@@ -252,17 +253,10 @@ def kalman_update(state, par, z, t, v_out):
     return status
 
 
-@kernel
-def kalman_run(state, par, zs, ts, vs, status):
-    """:func:`kalman_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``."""
-    z = np.empty(3)
-    v = np.empty(3)
-    for k in range(ts.shape[0]):  # element copies, no row views in the loop
-        for a in range(3):
-            z[a] = zs[k, a]
-        status[k] = kalman_update(state, par, z, ts[k], v)
-        for a in range(3):
-            vs[k, a] = v[a]
+def kalman_run(state, par, zs, ts, vs, status) -> None:
+    """:func:`kalman_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``
+    (:func:`~aeroguide.estimation.base.run_estimator`)."""
+    run_estimator(kalman_update, state, par, zs, ts, vs, status)
 
 
 class KalmanVelocity(VelocityEstimator):

@@ -45,7 +45,7 @@ import math
 import numpy as np
 import scipy.signal
 
-from aeroguide._jit import inner, kernel
+from aeroguide._jit import inner
 from aeroguide.estimation.base import (
     BAD_TIME,
     GAP_RESET,
@@ -59,6 +59,7 @@ from aeroguide.estimation.base import (
     check_positive,
     derivative_response,
     finite3,
+    run_estimator,
 )
 
 # Layout of the parameter vector.
@@ -242,17 +243,10 @@ def savgol_update(state, par, z, t, v_out):
     return status
 
 
-@kernel
-def savgol_run(state, par, zs, ts, vs, status):
-    """:func:`savgol_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``."""
-    z = np.empty(3)
-    v = np.empty(3)
-    for k in range(ts.shape[0]):  # element copies, no row views in the loop
-        for a in range(3):
-            z[a] = zs[k, a]
-        status[k] = savgol_update(state, par, z, ts[k], v)
-        for a in range(3):
-            vs[k, a] = v[a]
+def savgol_run(state, par, zs, ts, vs, status) -> None:
+    """:func:`savgol_update` over samples ``zs`` (n, 3) at ``ts`` (n,) into ``vs``, ``status``
+    (:func:`~aeroguide.estimation.base.run_estimator`)."""
+    run_estimator(savgol_update, state, par, zs, ts, vs, status)
 
 
 class SavitzkyGolayVelocity(VelocityEstimator):
