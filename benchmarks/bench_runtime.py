@@ -18,11 +18,11 @@ them on the ticks where they arrive. The target is p99 < 100 µs per message. Re
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
+from machine import machine_line
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_P99_US = 100.0
@@ -34,19 +34,8 @@ def machine() -> str:
     import numba
     import scipy
 
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    import os
-
-    return (
-        f"{cpu}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, scipy {scipy.__version__}, numba {numba.__version__}"
+    return machine_line(
+        f"numpy {np.__version__}", f"scipy {scipy.__version__}", f"numba {numba.__version__}"
     )
 
 

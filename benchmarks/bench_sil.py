@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -38,6 +37,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import machine_line
 
 ROOT = Path(__file__).resolve().parents[1]
 SIL = {"controller.f_z": 15.0, "sim.metrics_window": 4.0}
@@ -61,20 +61,10 @@ NOTES = """## Notes
 
 
 def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     from importlib.metadata import version
 
-    return (
-        f"{cpu}, nproc {os.cpu_count()}, Python {platform.python_version()}, "
-        f"cyclonedds {version('cyclonedds')}, "
-        f"load average {os.getloadavg()[0]:.2f}"
+    return machine_line(
+        f"cyclonedds {version('cyclonedds')}", f"load average {os.getloadavg()[0]:.2f}"
     )
 
 

@@ -43,6 +43,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from machine import cpu_model, usable_cores
 
 if TYPE_CHECKING:
     from aeroguide import Scenario
@@ -62,18 +63,7 @@ def machine() -> dict:
     import numba
     import scipy
 
-    cpu = platform.processor() or "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        usable = len(os.sched_getaffinity(0))
-    except AttributeError:
-        usable = os.cpu_count()
+    cpu, usable = cpu_model(), usable_cores()
     return {
         "cpu": cpu,
         "nproc": usable,
