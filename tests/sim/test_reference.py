@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from scipy.optimize import brentq
+from sim_cases import waypoint_tour
 
 from aeroguide import Scenario
 from aeroguide.control import guidance
@@ -183,20 +184,7 @@ def test_event_goal_switching_needs_the_continuous_law():
 
 
 def test_event_goal_switching_switches_at_the_crossing():
-    s = Scenario().with_updates(
-        {
-            "sim.duration": 16.0,
-            "sim.control_mode": "continuous",
-            "sim.control_dt": 0.05,
-            "controller.law": "gamma_h",
-            "human.b_h": 15.0,
-            "controller.gamma_max": 6.0,
-            "controller.k_h": 6.0,
-            "reference.waypoints": [(2.0, 0.0, 0.0)],
-            "reference.p_h": (2.0, 2.0, 0.0),
-            "reference.arrival_radius": 0.5,
-        }
-    )
+    s = waypoint_tour("continuous", 0.05)
     tick = simulate_reference(s)
     event = simulate_reference(s, goal_switch="event")
     k_tick = np.flatnonzero(np.diff(tick.goal_index))[0] + 1

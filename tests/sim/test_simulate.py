@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from sim_cases import waypoint_tour
 
 from aeroguide import Scenario, simulate, simulate_batch
 from aeroguide.sim import METRIC_NAMES, BatchResult, SimResult, scenario_grid
@@ -104,20 +105,7 @@ def test_zoh_mode_agrees_with_the_reference_through_switches(law):
 
 @pytest.mark.parametrize(("mode", "control_dt"), [("zoh", 0.01), ("continuous", 0.01)])
 def test_waypoint_switching_agrees_with_the_reference(mode, control_dt):
-    s = Scenario().with_updates(
-        {
-            "sim.duration": 16.0,
-            "sim.control_mode": mode,
-            "sim.control_dt": control_dt,
-            "controller.law": "gamma_h",
-            "human.b_h": 15.0,
-            "controller.gamma_max": 6.0,
-            "controller.k_h": 6.0,
-            "reference.waypoints": [(2.0, 0.0, 0.0)],
-            "reference.p_h": (2.0, 2.0, 0.0),
-            "reference.arrival_radius": 0.5,
-        }
-    )
+    s = waypoint_tour(mode, control_dt)
     fast = simulate(s)
     ref = simulate_reference(s)
     assert fast.goal_index[-1] == 1
