@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aeroguide.analysis.theory import damping_from_speed
-from aeroguide.params import Scenario, with_dotted_updates
+from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
 from aeroguide.sim.realistic import RealisticRun, simulate_realistic_batch
 
@@ -44,8 +44,6 @@ __all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reprodu
 
 LAWS = ("gamma", "gamma_h")
 """Guidance laws compared: Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``)."""
-
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
 class ReproduceConfig(BaseModel):

@@ -35,9 +35,8 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+from aeroguide.params import Finite, NonNegative, Positive
+
 Vec3 = tuple[Finite, Finite, Finite]
 
 __all__ = ["ESTIMATOR_CODES", "PoseSensor", "Sensing", "Sensor", "VelocityEstimate"]

@@ -56,9 +56,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
+from aeroguide.params import Finite, NonNegative, Positive
 
 __all__ = ["Subject", "SubjectPopulation", "SubjectTraits", "draw_traits", "make_subject"]
 

@@ -30,11 +30,11 @@ Examples
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+from aeroguide.params import Positive
 
 __all__ = ["Tracking"]
 

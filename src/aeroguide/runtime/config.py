@@ -36,12 +36,9 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aeroguide.control.waypoints import goals_array
 from aeroguide.estimation import fd_params, kalman_params, savgol_params
-from aeroguide.params import Scenario, with_dotted_updates
+from aeroguide.params import Finite, NonNegative, Positive, Scenario, with_dotted_updates
 from aeroguide.runtime import layout as L
 
-Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-Finite = Annotated[float, Field(allow_inf_nan=False)]
 Vec3 = tuple[Finite, Finite, Finite]
 
 
