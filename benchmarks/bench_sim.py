@@ -42,6 +42,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import numba
 import numpy as np
 from machine import cpu_model, usable_cores
 
@@ -173,6 +174,12 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
     build, grid = timed(lambda: scenario_grid(base, axes))
     first, _ = timed(lambda: simulate_batch(grid[:8]))
     wall, out = timed(lambda: simulate_batch(grid))
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)  # the per-core cost, and how the threads scale
+    try:
+        wall_1, out_1 = timed(lambda: simulate_batch(grid))
+    finally:
+        numba.set_num_threads(threads)
     steps = sum(s.sim.n_steps for s in grid)
     rng = np.random.default_rng(0)
     picks = rng.choice(len(grid), size=4, replace=False)
@@ -194,6 +201,10 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
         "first_call_s": first,
         "grid_build_s": build,
         "steps_per_s": steps / wall,
+        "threads": threads,
+        "wall_1_thread_s": wall_1,
+        "steps_per_s_1_thread": steps / wall_1,
+        "same_on_1_thread": bool(np.array_equal(out_1.final_state, out.final_state)),
         "error": err,
         "error_note": f"max over {picks.size} sampled scenarios",
     }
@@ -287,6 +298,14 @@ def table(report: dict) -> str:
         f"{batch['steps_per_s']:.4g} (scenario-steps/s) | {batch['steps_per_s'] / base:.4g} | "
         f"{batch['steps_per_s'] / base2:.4g} | {batch['error']:.2e} ({batch['error_note']}) | "
         f"≥ {TARGETS['batch_ratio']:.0f}× |"
+    )
+    same = "bitwise equal to" if batch["same_on_1_thread"] else "DIFFERENT from"
+    lines.append(
+        f"| (d) on 1 thread instead of {batch['threads']} (final states {same} (d)) | "
+        f"{batch['wall_1_thread_s']:.4g} | {batch['steps']} | "
+        f"{batch['steps_per_s_1_thread']:.4g} (scenario-steps/s) | "
+        f"{batch['steps_per_s_1_thread'] / base:.4g} | {batch['steps_per_s_1_thread'] / base2:.4g} "
+        "| – | – |"
     )
     cli = report["cli"]
     lines += [

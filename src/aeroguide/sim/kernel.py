@@ -4,7 +4,7 @@ Nothing here calls back into Python per step, and nothing inside a step touches 
 but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
 of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
 guidance_law`), so the values stay in registers and the cost per step is that of the
-arithmetic. The loop is shared by the single-run and the batch simulators.
+arithmetic. The step is shared with the batch kernel, :mod:`aeroguide.sim.lanes`.
 
 Time grid: physics step ``dt``; the law is sampled every ``substeps`` steps and held
 (zero-order hold), or, in continuous mode, evaluated inside every integrator stage. Goals
@@ -17,9 +17,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
 
-from aeroguide._jit import inner, kernel, parallel_kernel
+from aeroguide._jit import inner, kernel
 from aeroguide.control.guidance import guidance_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.model.system import plant_rhs
@@ -183,37 +182,20 @@ def _row12(a, j):
 
 
 @kernel
-def run_block(
-    j0,
-    j1,
-    x0,
-    theta,
-    ctheta,
-    goals,
-    n_goals,
-    radius,
-    u_h,
-    delta,
-    win_start,
-    dt,
-    substeps,
-    n_ctrl,
-    rk_a,
-    rk_b,
-    continuous,
-    record_every,
-    x_final,
-    acc,
-    rec,
-):
+def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
     """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, one after another.
 
-    A single run is a block of one; a batch gives each thread blocks (:func:`run_batch`).
+    A single run is a block of one. Batches run in :func:`aeroguide.sim.lanes.run_batch`,
+    which vectorises the same step over scenarios.
 
     Parameters
     ----------
     j0, j1 : int
         Scenario range.
+    scen : tuple
+        The per-scenario arrays ``(x0, theta, ctheta, goals, n_goals, radius, u_h, delta,
+        win_start)``, stacked along a leading axis of m scenarios
+        (:func:`aeroguide.sim.simulate.scenario_arrays`):
     x0 : array, shape (m, 12)
         Initial states.
     theta, ctheta : array, shape (m, 32), (m, 13)
@@ -227,6 +209,9 @@ def run_block(
         Constant human intent force and robot model error [N].
     win_start : int array, shape (m,)
         First sample index of each metrics window.
+    grid : tuple
+        The time grid ``(dt, substeps, n_ctrl, rk_a, rk_b, continuous)``
+        (:meth:`aeroguide.sim.simulate.Grid.run_args`):
     dt : float
         Physics step [s].
     substeps, n_ctrl : int
@@ -244,6 +229,8 @@ def run_block(
     rec : array, shape (j1 - j0, n_rec, N_REC) or (0, 0, N_REC)
         Output: recorded samples of the block's scenarios; zero rows record nothing.
     """
+    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start = scen
+    dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
     record = rec.shape[0] > 0
@@ -316,55 +303,3 @@ def run_block(
         acc[j, ACC_ERR] = s_err
         acc[j, ACC_ERR2] = s_err2
         acc[j, ACC_SLACK] = n_slack
-
-
-@parallel_kernel
-def run_batch(
-    x0,
-    theta,
-    ctheta,
-    goals,
-    n_goals,
-    radius,
-    u_h,
-    delta,
-    win_start,
-    dt,
-    substeps,
-    n_ctrl,
-    rk_a,
-    rk_b,
-    continuous,
-    block,
-    x_final,
-    acc,
-):
-    """Simulate a group of scenarios sharing one time grid: blocks of ``block`` scenarios
-    in parallel threads (:func:`run_block`), no trajectories."""
-    m = x0.shape[0]
-    n_blocks = (m + block - 1) // block
-    no_rec = np.empty((0, 0, N_REC))
-    for b in prange(n_blocks):
-        run_block(
-            b * block,
-            min(m, (b + 1) * block),
-            x0,
-            theta,
-            ctheta,
-            goals,
-            n_goals,
-            radius,
-            u_h,
-            delta,
-            win_start,
-            dt,
-            substeps,
-            n_ctrl,
-            rk_a,
-            rk_b,
-            continuous,
-            1,
-            x_final,
-            acc,
-            no_rec,
-        )

@@ -15,7 +15,6 @@ from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from aeroguide.control.guidance import pack_controller
@@ -23,6 +22,7 @@ from aeroguide.control.waypoints import goals_array
 from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
+from aeroguide.sim import lanes
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 
@@ -52,13 +52,15 @@ class Grid:
         return self.n_ctrl * self.substeps
 
     def run_args(self) -> tuple:
-        """The grid arguments of ``kernel.run_block`` / ``kernel.run_batch``, in order."""
+        """The ``grid`` tuple of ``kernel.run_block`` and ``lanes.run_batch``."""
         rk_a, rk_b = K.tableau(self.method)
         return self.dt, self.substeps, self.n_ctrl, rk_a, rk_b, self.continuous
 
 
-def _scenario_arrays(scenarios: Sequence[Scenario], x0s) -> tuple:
-    """The per-scenario arguments of the kernels, stacked along a leading axis, in order."""
+def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | None]) -> tuple:
+    """The ``scen`` tuple of the kernels: per-scenario arrays stacked along a leading axis
+    (``x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start``, documented at
+    :func:`aeroguide.sim.kernel.run_block`)."""
     g_max = max(len(s.reference.goals) for s in scenarios)
     m = len(scenarios)
     goals = np.zeros((m, g_max, 3))
@@ -105,25 +107,22 @@ def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
     rec = np.empty((1, n_rec, K.N_REC))
     acc = np.zeros((1, K.N_ACC))
     x_final = np.empty((1, 12))
-    K.run_block(
-        0, 1, *_scenario_arrays([scenario], [x0]), *grid.run_args(), every, x_final, acc, rec
-    )
+    K.run_block(0, 1, scenario_arrays([scenario], [x0]), grid.run_args(), every, x_final, acc, rec)
     return SimResult.from_record(scenario, rec[0], x_final[0], acc[0])
 
 
-def simulate_batch(scenarios: Sequence[Scenario], block: int = 64) -> BatchResult:
+def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     """Simulate many scenarios in parallel threads; keep final states and metrics only.
 
     Scenarios that share a time grid (``dt``, control period, duration, method, control
-    mode) run together, in blocks of ``block`` scenarios advanced in lock-step, one block
-    per thread at a time (``numba.set_num_threads`` sets the threads).
+    mode) run together, :data:`aeroguide.sim.lanes.LANES` at a time in the vector lanes of
+    one thread (``numba.set_num_threads`` sets the threads). Each result equals that of
+    :func:`simulate` for the same scenario bitwise.
 
     Parameters
     ----------
     scenarios : sequence of Scenario
         Any mix of parameters, laws, goals and time grids.
-    block : int
-        Scenarios per lock-step block.
 
     Returns
     -------
@@ -140,8 +139,6 @@ def simulate_batch(scenarios: Sequence[Scenario], block: int = 64) -> BatchResul
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
-    if block < 1:
-        raise ValueError(f"block must be a positive integer, got {block}")
     m = len(scenarios)
     x_final = np.empty((m, 12))
     acc = np.zeros((m, K.N_ACC))
@@ -152,9 +149,7 @@ def simulate_batch(scenarios: Sequence[Scenario], block: int = 64) -> BatchResul
         members = [scenarios[j] for j in idx]
         xf = np.empty((len(idx), 12))
         ac = np.zeros((len(idx), K.N_ACC))
-        # Keep at least one block per thread when the group is small.
-        size = max(1, min(block, -(-len(idx) // numba.get_num_threads())))
-        K.run_batch(*_scenario_arrays(members, [None] * len(idx)), *grid.run_args(), size, xf, ac)
+        lanes.run_batch(scenario_arrays(members, [None] * len(idx)), grid.run_args(), xf, ac)
         x_final[idx] = xf
         acc[idx] = ac
     return BatchResult(scenarios=scenarios, final_state=x_final, metrics=metrics_from_sums(acc))

@@ -1,0 +1,102 @@
+"""The vectorised batch kernel (aeroguide.sim.lanes): every lane must compute exactly what
+the single-run loop computes, whatever its neighbours in the work array are doing."""
+
+import platform
+
+import numba
+import numpy as np
+import pytest
+
+from aeroguide import Scenario, _jit, simulate, simulate_batch
+from aeroguide.sim import METRIC_NAMES
+from aeroguide.sim import lanes as LN
+from aeroguide.sim.kernel import N_ACC
+from aeroguide.sim.simulate import Grid, scenario_arrays
+
+
+def _mixed_group(rng: np.random.Generator) -> list[Scenario]:
+    """LANES + 5 scenarios on one time grid, so two work arrays, the second partly padded;
+    their parameters, laws, goal lists, inputs and metric windows all differ."""
+    base = Scenario().with_updates(
+        {"sim.duration": 1.5, "sim.control_dt": 5e-3, "sim.control_mode": "zoh"}
+    )
+    out = []
+    for j in range(LN.LANES + 5):
+        goal = (float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)), 0.0)
+        updates = {
+            "human.b_h": float(rng.uniform(10, 60)),
+            "human.m_h": float(rng.uniform(50, 90)),
+            "robot.b_a": float(rng.uniform(5, 40)),
+            "cable.k_c": float(rng.uniform(200, 800)),
+            "controller.law": ("gamma", "gamma_h")[j % 2],
+            "controller.gamma_max": float(rng.uniform(1, 5)),
+            "reference.p_h": goal,
+            "human.u_h": tuple(float(v) for v in rng.normal(0, 0.5, 3)),
+            "robot.delta": tuple(float(v) for v in rng.normal(0, 0.5, 3)),
+            "sim.metrics_window": float(rng.choice([0.2, 0.7, 1.5])),
+        }
+        if j % 3 == 0:  # a waypoint close enough to be reached, so goals switch mid-run
+            updates["reference.waypoints"] = [(0.05, 0.0, 0.0), (0.3, 0.1, 0.0)]
+        out.append(base.with_updates(updates))
+    return out
+
+
+@pytest.mark.parametrize("mode", ["zoh", "continuous"])
+def test_every_lane_equals_its_single_run_bitwise(mode):
+    group = [
+        s.with_updates({"sim.control_mode": mode}) for s in _mixed_group(np.random.default_rng(7))
+    ]
+    batch = simulate_batch(group)
+    for j, s in enumerate(group):
+        one = simulate(s)
+        np.testing.assert_array_equal(batch.final_state[j], one.final_state, err_msg=str(j))
+        for name in METRIC_NAMES:
+            assert batch.metrics[name][j] == one.metrics[name], (j, name)
+    switched = [simulate(s).goal_index[-1] for s in group[::3]]
+    assert max(switched) > 0  # the waypoint lanes did switch goals
+
+
+def test_a_lane_does_not_depend_on_its_neighbours():
+    group = _mixed_group(np.random.default_rng(3))
+    alone = simulate_batch(group[:1])
+    together = simulate_batch(group)
+    shuffled = simulate_batch(group[::-1])
+    np.testing.assert_array_equal(together.final_state[0], alone.final_state[0])
+    np.testing.assert_array_equal(shuffled.final_state[::-1], together.final_state)
+
+
+def test_work_array_rows_are_disjoint_and_complete():
+    blocks = [
+        (LN.W_X, 12),
+        (LN.W_XN, 12),
+        (LN.W_K, 12),
+        (LN.W_U, 9),
+        (LN.W_G, 3),
+        (LN.W_F, 3),
+        (LN.W_T, 1),
+        (LN.W_GOAL, 2),
+        (LN.W_GI, 1),
+        (LN.W_WIN, 1),
+        (LN.W_TH, 32),
+        (LN.W_CT, 13),
+        (LN.W_ACC, 7),
+    ]
+    rows = np.concatenate([np.arange(r, r + n) for r, n in blocks])
+    assert sorted(rows.tolist()) == list(range(LN.N_ROWS))
+
+
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
+def test_the_lane_loops_compile_to_packed_vector_instructions():
+    # The point of the kernel: a regression to scalar code would keep the results and lose
+    # the speed silently. Packed square roots (sqrtpd / vsqrtpd) appear only if the cable's
+    # and the saturation's square roots were vectorised over lanes. Compiled afresh here
+    # (a kernel loaded from numba's cache keeps no assembly to inspect).
+    options = {**_jit._OPTIONS, "cache": False}
+    run_lanes = numba.njit(**options)(LN.run_lanes.py_func)
+    s = Scenario().with_updates({"sim.duration": 0.01})
+    xf, acc = np.empty((1, 12)), np.zeros((1, N_ACC))
+    run_lanes(0, 1, scenario_arrays([s], [None]), Grid.of(s).run_args(), xf, acc)
+    np.testing.assert_array_equal(xf[0], simulate(s).final_state)
+    asm = run_lanes.inspect_asm(run_lanes.signatures[0])
+    assert "sqrtpd" in asm
+    assert "sqrtsd" not in asm
