@@ -12,6 +12,8 @@ if _missing("rosbags"):
     collect_ignore_glob += [
         "src/aeroguide/io/ros2/*",
         "src/aeroguide/experiments/realtime.py",
+        "src/aeroguide/experiments/plant_loop.py",
+        "src/aeroguide/experiments/node_loop.py",
         "src/aeroguide/cli/ros2.py",
         "src/aeroguide/cli/bag.py",
     ]
@@ -19,4 +21,6 @@ if _missing("cyclonedds"):
     collect_ignore_glob += [
         "src/aeroguide/io/ros2/dds*.py",
         "src/aeroguide/experiments/realtime.py",
+        "src/aeroguide/experiments/plant_loop.py",
+        "src/aeroguide/experiments/node_loop.py",
     ]

@@ -10,8 +10,8 @@ Two processes on this machine, Cyclone DDS pinned to 127.0.0.1 in a domain of th
 the handle pose and odometry at 100 Hz, the node publishes set-points at ``--rates``. The
 scenario is the SIL test's (``tests/test_sil.py``: law Γ, f_z = 15 N). Reported per node rate:
 
-- latency, from the node's report (``aeroguide.experiments.realtime``): newest input taken off DDS →
-  set-point written (``input_to_setpoint``), wrench stamp → set-point written
+- latency, from the node's report (``aeroguide.experiments.node_loop``): newest input taken
+  off DDS → set-point written (``input_to_setpoint``), wrench stamp → set-point written
   (``sensor_to_setpoint``, includes the transport and the wait for the tick), wrench stamp →
   taken (``transport``), and the ``node.step`` call;
 - missed deadlines (set-point ticks published more than one period late) and the node's

@@ -280,13 +280,13 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
 def test_quaternion_rotation_matches_scipy():
     from scipy.spatial.transform import Rotation
 
-    from aeroguide.experiments.realtime import _quat_rotate
+    from aeroguide.experiments.realtime import quat_rotate
 
     rng = np.random.default_rng(7)
     for q, v in zip(
         Rotation.random(20, random_state=7).as_quat(), rng.normal(size=(20, 3)), strict=True
     ):
-        np.testing.assert_allclose(_quat_rotate(tuple(q), v), Rotation.from_quat(q).apply(v))
+        np.testing.assert_allclose(quat_rotate(tuple(q), v), Rotation.from_quat(q).apply(v))
 
 
 def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
@@ -299,7 +299,7 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
     import threading
     import time
 
-    from aeroguide.experiments.realtime import run_node
+    from aeroguide.experiments.node_loop import run_node
     from aeroguide.io.ros2 import dds_types as D
     from aeroguide.io.ros2.dds import DdsBus, free_domain_id, loopback_config
     from aeroguide.io.ros2.topics import TopicMap

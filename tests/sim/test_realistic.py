@@ -9,12 +9,8 @@ from aeroguide.analysis.theory import saturated_steady_state
 from aeroguide.estimation import FiniteDifferenceVelocity, SavitzkyGolayVelocity
 from aeroguide.experiments.reproduce import ReproduceConfig, build_runs
 from aeroguide.realism import Realism, Sensing, Sensor, Subject, Tracking, VelocityEstimate
-from aeroguide.sim.realistic import (
-    REALISTIC_METRIC_NAMES,
-    RealisticRun,
-    simulate_realistic,
-    simulate_realistic_batch,
-)
+from aeroguide.sim.realistic import simulate_realistic, simulate_realistic_batch
+from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun
 
 DT = 0.00125
 PAPER_MODEL = {

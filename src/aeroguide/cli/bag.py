@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from aeroguide.cli.common import METRIC_INFO, console, fail, fmt, version
 from aeroguide.cli.options import JsonOpt
-from aeroguide.cli.ros2 import TopicsOpt, _emit, _fail, _faults, _need, _topics, _version
+from aeroguide.cli.ros2 import TopicsOpt, _emit, _faults, _need, _topics
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
@@ -38,7 +39,7 @@ def _pair(text: str, what: str) -> tuple[float, float]:
     try:
         a, b = (float(p) for p in parts)
     except ValueError:
-        _fail([f"aeroguide: error: {what} {text!r}: expected two numbers 'A,B'"])
+        fail([f"aeroguide: error: {what} {text!r}: expected two numbers 'A,B'"])
     return a, b
 
 
@@ -99,7 +100,7 @@ def evaluate(
             try:
                 win = float(window)
             except ValueError:
-                _fail([f"aeroguide: error: --window {window!r}: expected a length W or 'A,B' [s]"])
+                fail([f"aeroguide: error: --window {window!r}: expected a length W or 'A,B' [s]"])
     opts: dict[str, Any] = {"stamps": stamps, "wrench_axes": wrench_axes}
     if gamma_max is not None:
         opts["gamma_max"] = gamma_max
@@ -115,25 +116,24 @@ def evaluate(
     try:
         options = EvalOptions(**opts)
     except ValidationError as exc:
-        _fail(["aeroguide: error: invalid options:"] + [f"  {f}" for f in _faults(exc)])
+        fail(["aeroguide: error: invalid options:"] + [f"  {f}" for f in _faults(exc)])
     if not bag.exists():
-        _fail([f"aeroguide: error: no bag at {bag}"])
+        fail([f"aeroguide: error: no bag at {bag}"])
     try:
         m = evaluate_bag(bag, tm, win, options)
     except (BagError, ValueError, KeyError) as exc:
-        _fail([f"aeroguide: error: {exc}"])
+        fail([f"aeroguide: error: {exc}"])
     except OSError as exc:
-        _fail([f"aeroguide: error: cannot read {bag}: {exc.strerror or exc}"])
+        fail([f"aeroguide: error: cannot read {bag}: {exc.strerror or exc}"])
     if json_out:
-        _emit({"aeroguide_version": _version(), **m.to_dict()})
+        _emit({"aeroguide_version": version(), **m.to_dict()})
         return
-    from aeroguide.cli import METRIC_INFO, _console, _fmt
 
-    con = _console()
+    con = console()
     con.print(f"bag {bag}: window [{m.window[0]:.6g}, {m.window[1]:.6g}] s, samples {m.n_samples}")
     for k, v in m.metrics.items():
         unit, meaning = METRIC_INFO.get(k, ("1", "stop-and-go cycles"))
-        con.print(f"  {k:24s} {_fmt(v, unit):>12s}  {meaning}")
+        con.print(f"  {k:24s} {fmt(v, unit):>12s}  {meaning}")
     for k, v in m.sources.items():
         con.print(f"  {k}: {v}")
 
@@ -175,12 +175,12 @@ def write_sim_bag(result: SimResult, path: Path, rate_items: list[str] | None = 
         except ValueError:
             hz = math.nan
         if not sep or not math.isfinite(hz):
-            _fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
+            fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
         rates[role.strip()] = hz
     try:
         return str(write_bag(result, path, rates=rates))
     except BagError as exc:
-        _fail([f"aeroguide: error: --bag: {exc}"])
+        fail([f"aeroguide: error: --bag: {exc}"])
     except OSError as exc:
-        _fail([f"aeroguide: error: cannot write the bag {path}: {exc.strerror or exc}"])
+        fail([f"aeroguide: error: cannot write the bag {path}: {exc.strerror or exc}"])
     return ""  # unreachable

@@ -26,15 +26,9 @@ from typing import Annotated
 
 import typer
 
+from aeroguide.cli.common import fail
+
 __all__ = ["register", "reproduce"]
-
-EXIT_BAD_INPUT = 2
-
-
-def _fail(lines: list[str]) -> None:
-    for line in lines:
-        typer.echo(line, err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def _config(sets: list[str] | None, seed: int | None):
@@ -54,18 +48,18 @@ def _config(sets: list[str] | None, seed: int | None):
     if seed is not None:
         updates["seed"] = seed
     if errors:
-        _fail(["aeroguide: error: invalid --set:", *(f"  {e}" for e in errors)])
+        fail(["aeroguide: error: invalid --set:", *(f"  {e}" for e in errors)])
     try:
         return ReproduceConfig().with_updates(updates)
     except ValidationError as exc:
-        _fail(
+        fail(
             [
                 "aeroguide: error: invalid reproduction settings:",
                 *(f"  {line}" for line in _validation_lines(exc)),
             ]
         )
     except ValueError as exc:
-        _fail([f"aeroguide: error: {exc}"])
+        fail([f"aeroguide: error: {exc}"])
 
 
 def _validation_lines(exc) -> list[str]:
@@ -151,12 +145,12 @@ def reproduce(
                 paths["bags"] = write_bags(rep, bag)
             bar.update(task, completed=n_runs * (1 + len(cases)) + 1)
         except ImportError as exc:
-            _fail([f"aeroguide: error: --bag needs the ros2 extra (pip install 'aeroguide[ros2]'): "
+            fail([f"aeroguide: error: --bag needs the ros2 extra (pip install 'aeroguide[ros2]'): "
                    f"{exc}"])  # fmt: skip
         except ValueError as exc:
-            _fail([f"aeroguide: error: {exc}"])
+            fail([f"aeroguide: error: {exc}"])
         except OSError as exc:
-            _fail([f"aeroguide: error: cannot write {exc.filename or out}: {exc.strerror or exc}"])
+            fail([f"aeroguide: error: cannot write {exc.filename or out}: {exc.strerror or exc}"])
     summary["outputs"] = {k: str(p) for k, p in paths.items()}
     if json_out:
         from aeroguide.io.output import to_json_safe

@@ -22,6 +22,16 @@ from typing import Annotated, Any
 
 import typer
 
+from aeroguide.cli.common import (
+    METRIC_INFO,
+    console,
+    emit_json,
+    fail,
+    fmt,
+    json_safe,
+    load,
+    version,
+)
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
 
 __all__ = ["node", "plant", "register"]
@@ -52,12 +62,6 @@ LoopbackOpt = Annotated[
 ]
 
 
-def _fail(lines: list[str]) -> None:
-    from aeroguide.cli import _fail as fail
-
-    fail(lines)
-
-
 def _faults(exc: Any) -> list[str]:
     """``field: value=…: rule`` for each fault of a pydantic ValidationError."""
     out = []
@@ -78,23 +82,23 @@ def _topics(items: list[str] | None):
     try:
         return parse_topic_overrides(items or [])
     except ValidationError as exc:
-        _fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc)])
+        fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc)])
     except ValueError as exc:
-        _fail([f"aeroguide: error: {exc}"])
+        fail([f"aeroguide: error: {exc}"])
 
 
 def _need(module: str, what: str) -> None:
     import importlib.util
 
     if importlib.util.find_spec(module) is None:
-        _fail(
+        fail(
             [f"aeroguide: error: {what} needs the '{module}' package (pip install aeroguide[ros2])"]
         )
 
 
 def _positive(name: str, value: float | None) -> None:
     if value is not None and not (math.isfinite(value) and value > 0):
-        _fail([f"aeroguide: error: {name} = {value}: must be a finite number > 0"])
+        fail([f"aeroguide: error: {name} = {value}: must be a finite number > 0"])
 
 
 @contextmanager
@@ -105,14 +109,14 @@ def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
     if domain is None:
         raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
         if not raw.isdigit():
-            _fail([f"aeroguide: error: ROS_DOMAIN_ID = {raw!r}: must be an integer 0..232"])
+            fail([f"aeroguide: error: ROS_DOMAIN_ID = {raw!r}: must be an integer 0..232"])
         domain = int(raw)
     if not 0 <= domain <= MAX_DOMAIN_ID:
-        _fail([f"aeroguide: error: --domain {domain}: must be in 0..{MAX_DOMAIN_ID}"])
+        fail([f"aeroguide: error: --domain {domain}: must be in 0..{MAX_DOMAIN_ID}"])
     try:
         bus = DdsBus(domain, loopback_config(domain) if loopback else None)
     except Exception as exc:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
-        _fail([f"aeroguide: error: cannot join DDS domain {domain}: {exc}"])
+        fail([f"aeroguide: error: cannot join DDS domain {domain}: {exc}"])
     try:
         yield bus
     finally:
@@ -136,15 +140,7 @@ def _interruptible() -> Iterator[list[bool]]:
 
 
 def _emit(payload: dict[str, Any]) -> None:
-    from aeroguide.cli import _emit_json, _json_safe
-
-    _emit_json(_json_safe(payload))
-
-
-def _version() -> str:
-    from aeroguide import __version__
-
-    return __version__
+    emit_json(json_safe(payload))
 
 
 # ------------------------------------------------------------------------------ plant
@@ -193,9 +189,8 @@ def plant(
     (aeroguide.experiments.plant). Without set-points the robot holds. At the end it prints
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
-    from aeroguide.cli import _load
 
-    scenario = _load(scenario_file, set_)
+    scenario = load(scenario_file, set_)
     tm = _topics(topics)
     for name, v in (
         ("--duration", duration),
@@ -215,8 +210,8 @@ def plant(
             tracking=tracking,  # type: ignore[arg-type]
         )
     except ValueError as exc:
-        _fail([f"aeroguide: error: {exc}"])
-    from aeroguide.experiments.realtime import run_plant
+        fail([f"aeroguide: error: {exc}"])
+    from aeroguide.experiments.plant_loop import run_plant
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
         try:
@@ -226,26 +221,23 @@ def plant(
                 window=window, wait_for_setpoint=wait_for_setpoint, stop=lambda: stop[0],
             )  # fmt: skip
         except TimeoutError as exc:
-            from aeroguide.cli import _fail as fail
-
             fail([f"aeroguide: error: {exc}"], code=1)
-    payload = {"aeroguide_version": _version(), **report.to_dict()}
+    payload = {"aeroguide_version": version(), **report.to_dict()}
     if json_out:
         _emit(payload)
         return
-    from aeroguide.cli import METRIC_INFO, _console, _fmt
 
-    con = _console()
+    con = console()
     con.print(
         f"plant ran {report.duration:.3f} s ({report.ticks} ticks, {report.late_ticks} late, "
         f"max lag {report.max_lag_ms:.2f} ms); set-points: {report.setpoints_accepted} "
         f"accepted, {report.setpoints_rejected} rejected; first at "
-        f"{_fmt(report.first_setpoint_t, 's') if report.first_setpoint_t is not None else '—'}"
+        f"{fmt(report.first_setpoint_t, 's') if report.first_setpoint_t is not None else '—'}"
     )
     con.print(f"metrics over the final {report.window:g} s:")
     for k, v in report.metrics.items():
         unit, meaning = METRIC_INFO.get(k, ("", ""))
-        con.print(f"  {k:24s} {_fmt(v, unit):>12s}  {meaning}")
+        con.print(f"  {k:24s} {fmt(v, unit):>12s}  {meaning}")
 
 
 # ------------------------------------------------------------------------------- node
@@ -299,30 +291,29 @@ def node(
     """
     from pydantic import ValidationError
 
-    from aeroguide.cli import _load
     from aeroguide.io.scenario_file import parse_override
     from aeroguide.runtime import NodeConfig
 
-    scenario = _load(scenario_file, set_)
+    scenario = load(scenario_file, set_)
     tm = _topics(topics)
     _positive("--duration", duration)
     _positive("--rate", rate)
     if wrench_axes not in ("world", "body"):
-        _fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be 'world' or 'body'"])
+        fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be 'world' or 'body'"])
     try:
         updates = dict(parse_override(s) for s in node_set or [])
         if rate is not None:
             updates["rate_hz"] = rate
         config = NodeConfig().with_updates(updates)
     except ValidationError as exc:
-        _fail(
+        fail(
             ["aeroguide: error: invalid node config (--node-set, --rate):"]
             + [f"  {f}" for f in _faults(exc)]
         )
     except ValueError as exc:
-        _fail([f"aeroguide: error: {str(exc).replace('--set', '--node-set')}"])
+        fail([f"aeroguide: error: {str(exc).replace('--set', '--node-set')}"])
     if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
-        _fail(
+        fail(
             [
                 "aeroguide: error: --handle-velocity-topic and --node-set "
                 "velocity_source=measured go together (the law's v_H is then that topic)"
@@ -334,26 +325,25 @@ def node(
         try:  # the same name rules as --topics
             TopicMap(velocity_estimate=handle_velocity_topic)
         except ValueError:
-            _fail(
+            fail(
                 [
                     f"aeroguide: error: --handle-velocity-topic {handle_velocity_topic!r}: must "
                     "be an absolute ROS 2 name like '/a/b', distinct from the other topics"
                 ]
             )
-    from aeroguide.experiments.realtime import run_node
+    from aeroguide.experiments.node_loop import run_node
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
         report = run_node(
             scenario, bus, tm, config, duration=duration, wrench_axes=wrench_axes,
             handle_velocity_topic=handle_velocity_topic, stop=lambda: stop[0],
         )  # fmt: skip
-    payload = {"aeroguide_version": _version(), **report.to_dict()}
+    payload = {"aeroguide_version": version(), **report.to_dict()}
     if json_out:
         _emit(payload)
         return
-    from aeroguide.cli import _console
 
-    con = _console()
+    con = console()
     d = report.to_dict()
     con.print(
         f"node ran {report.duration:.3f} s at {report.rate_hz:g} Hz: {report.ticks} ticks, "

@@ -2,8 +2,8 @@
 
 Each claim quotes section EXPERIMENTAL VALIDATION (or the introduction) and has a precise,
 measurable criterion on the steady-state metrics of the runs
-(:data:`aeroguide.sim.realistic.REALISTIC_METRIC_NAMES`), aggregated as the mean over subjects
-per law and speed. The verdict is "confirmed" or "not confirmed"; the reason says which
+(:data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`), aggregated as the mean over
+subjects per law and speed. The verdict is "confirmed" or "not confirmed"; the reason says which
 numbers decided it. Thresholds are module constants.
 
 Examples

@@ -5,7 +5,7 @@ place only when everything was written (an existing directory is replaced as a w
 failed run never leaves a half-written result. Files:
 
 - ``results.json``: list of runs (``controller``, ``speed``, ``subject``, gains, seed and the
-  metrics of :data:`aeroguide.sim.realistic.REALISTIC_METRIC_NAMES`);
+  metrics of :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`);
 - ``summary.json``: the summary also printed by ``--json`` (claims, aggregates, sensitivity);
 - ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
 - ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,

@@ -38,7 +38,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
-from aeroguide.sim.realistic import RealisticRun, simulate_realistic_batch
+from aeroguide.sim.realistic import simulate_realistic_batch
+from aeroguide.sim.realistic_result import RealisticRun
 
 __all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
 
@@ -192,7 +193,7 @@ class Reproduction:
     config : ReproduceConfig
     runs : list of dict
         One per run: ``controller``, ``speed``, ``subject``, gains and the metrics of
-        :data:`aeroguide.sim.realistic.REALISTIC_METRIC_NAMES`.
+        :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`.
     series : list of dict
         Per run, window time series: ``t`` [s] (from the window start), ``force_error`` [N],
         ``speed`` [m/s], ``felt_force`` [N]; and full ``p_h``, ``p_v`` [m] for animation.

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,112 +42,13 @@ from aeroguide.params import Scenario
 from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
-from aeroguide.state import METRIC_NAMES
+from aeroguide.sim import realistic_layout as RL
+from aeroguide.sim.realistic_result import RealisticResult, RealisticRun
 
-__all__ = [
-    "REALISTIC_METRIC_NAMES",
-    "RealisticResult",
-    "RealisticRun",
-    "simulate_realistic",
-    "simulate_realistic_batch",
-]
+__all__ = ["simulate_realistic", "simulate_realistic_batch"]
 
 F_NEAR_DEFAULT = 0.3
 """Default threshold of "near-zero" felt planar force [N]: one tenth of ‖γ_xy‖ = 3 N."""
-
-REALISTIC_METRIC_NAMES = (
-    *METRIC_NAMES,
-    "near_zero_force_fraction",
-    "stop_and_go_cycles",
-    "tracking_error_mean",
-    "velocity_estimate_rmse",
-)
-"""Metrics over the final window ``sim.window`` (the first six as in
-:data:`aeroguide.sim.result.METRIC_NAMES`, on the true handle velocity and true cable force):
-``near_zero_force_fraction`` share of physics steps with ``‖f_c,xy‖ < f_near``;
-``stop_and_go_cycles`` (:func:`aeroguide.analysis.metrics.stop_and_go_cycles` on the recorded
-handle speed); ``tracking_error_mean`` mean ‖p_V − p_ref‖ [m]; ``velocity_estimate_rmse`` RMS of
-the planar error of the v_H read by the law [m/s]."""
-
-
-@dataclass(frozen=True)
-class RealisticRun:
-    """One run: scenario, subject (``None``: the scenario's human, passive) and realism."""
-
-    scenario: Scenario
-    subject: Subject | None = None
-    realism: Realism = field(default_factory=Realism)
-
-
-@dataclass(frozen=True, eq=False)
-class RealisticResult:
-    """One realistic trajectory (arrays of shape (n,) or (n, 3), sampled every
-    ``record_every`` physics steps and at the end).
-
-    Attributes
-    ----------
-    t : sample times [s]
-    p_h, v_h : true handle position [m] and velocity [m/s]
-    p_v, v_v : vehicle position [m] and velocity [m/s]
-    p_ref, v_ref : admittance reference (``eqn:admittance``) [m], [m/s]
-    u_a, gamma : admittance input and saturated law γ held at the sample [N]
-    f_c, tension : true cable force on the human [N] and tension [N]
-    f_meas : force on the robot as available to the controller (``-f_c`` + error) [N]
-    p_h_meas, p_r_meas, v_r_meas : handle / robot measurements as available [m], [m/s]
-    v_h_est : human velocity read by the law [m/s]
-    u_h : subject force [N]; extra_damping [kg/s]; target_speed [m/s]; cue_gate: 1 walking,
-        0 stopped;
-    force_rms : perceived force oscillation [N]
-    est_status : last estimator status code; goal_index
-    metrics : :data:`REALISTIC_METRIC_NAMES`
-    effective : the integer step counts and delays actually used
-    """
-
-    scenario: Scenario
-    subject: Subject
-    realism: Realism
-    t: np.ndarray
-    p_h: np.ndarray
-    v_h: np.ndarray
-    p_v: np.ndarray
-    v_v: np.ndarray
-    p_ref: np.ndarray
-    v_ref: np.ndarray
-    u_a: np.ndarray
-    gamma: np.ndarray
-    f_c: np.ndarray
-    tension: np.ndarray
-    f_meas: np.ndarray
-    p_h_meas: np.ndarray
-    p_r_meas: np.ndarray
-    v_r_meas: np.ndarray
-    v_h_est: np.ndarray
-    u_h: np.ndarray
-    extra_damping: np.ndarray
-    target_speed: np.ndarray
-    cue_gate: np.ndarray
-    force_rms: np.ndarray
-    est_status: np.ndarray
-    goal_index: np.ndarray
-    final_state: np.ndarray
-    metrics: dict[str, float] = field(repr=False)
-    effective: dict[str, float] = field(repr=False)
-    seed: int = 0
-
-    @property
-    def window(self) -> float:
-        """Length of the metrics window [s]."""
-        return self.scenario.sim.window
-
-    @property
-    def speed(self) -> np.ndarray:
-        """Planar handle speed ‖v_H,xy‖ [m/s]."""
-        return np.hypot(self.v_h[:, 0], self.v_h[:, 1])
-
-    @property
-    def force_error(self) -> np.ndarray:
-        """‖γ_xy − f_c,xy‖ [N]."""
-        return np.hypot(self.gamma[:, 0] - self.f_c[:, 0], self.gamma[:, 1] - self.f_c[:, 1])
 
 
 def _steps(name: str, seconds: float, dt: float, minimum: int) -> int:
@@ -214,32 +114,32 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         epar = fd_params(est.tau if est.method == "fd" else 0.0)
     trk = rz.tracking
     react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
-    rp = np.zeros(RK.N_RP)
-    rp[RK.RP_F_PER], rp[RK.RP_F_LAT] = per["force"], lat["force"]
-    rp[RK.RP_M_PER], rp[RK.RP_M_LAT] = per["handle"], lat["handle"]
-    rp[RK.RP_P_PER], rp[RK.RP_P_LAT] = per["robot"], lat["robot"]
-    rp[RK.RP_EST] = ESTIMATOR_CODES[est.method]
-    rp[RK.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
-    rp[RK.RP_KP], rp[RK.RP_KV] = trk.k_p, trk.k_v
-    rp[RK.RP_AMAX], rp[RK.RP_VMAX] = trk.a_max, trk.v_max
-    rp[RK.RP_REACTIVE] = 1.0 if sub.is_reactive else 0.0
-    rp[RK.RP_KKEEP] = sub.k_keep
-    rp[RK.RP_VT] = sub.v_target or 0.0
-    rp[RK.RP_REACT] = react
-    rp[RK.RP_FPER], rp[RK.RP_FFOL] = sub.f_perceive, sub.f_follow
-    rp[RK.RP_KSTOP] = sub.k_stop
-    rp[RK.RP_DBMAX] = sub.stiffening * sub.b_h if sub.is_reactive else 0.0
-    rp[RK.RP_SLOW] = sub.slowing if sub.is_reactive else 0.0
-    rp[RK.RP_OSCREF] = sub.osc_ref
-    rp[RK.RP_OSCBETA] = 1.0 - math.exp(-dt / sub.osc_tau)
-    rp[RK.RP_ALPHA] = sub.gait_ratio
-    rp[RK.RP_OMEGA] = 2.0 * math.pi * sub.step_frequency
-    rp[RK.RP_PHASE] = sub.gait_phase
-    rp[RK.RP_LEAK] = 1.0 / sub.gait_leak
-    rp[RK.RP_UI0 : RK.RP_UI0 + 3] = sub.u_intent
-    rp[RK.RP_FNEAR] = f_near
-    rp[RK.RP_M_DT] = dt_m
-    rp[RK.RP_ORAL] = dt / sub.tau_oral if (sub.is_reactive and sub.tau_oral) else 0.0
+    rp = np.zeros(RL.N_RP)
+    rp[RL.RP_F_PER], rp[RL.RP_F_LAT] = per["force"], lat["force"]
+    rp[RL.RP_M_PER], rp[RL.RP_M_LAT] = per["handle"], lat["handle"]
+    rp[RL.RP_P_PER], rp[RL.RP_P_LAT] = per["robot"], lat["robot"]
+    rp[RL.RP_EST] = ESTIMATOR_CODES[est.method]
+    rp[RL.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
+    rp[RL.RP_KP], rp[RL.RP_KV] = trk.k_p, trk.k_v
+    rp[RL.RP_AMAX], rp[RL.RP_VMAX] = trk.a_max, trk.v_max
+    rp[RL.RP_REACTIVE] = 1.0 if sub.is_reactive else 0.0
+    rp[RL.RP_KKEEP] = sub.k_keep
+    rp[RL.RP_VT] = sub.v_target or 0.0
+    rp[RL.RP_REACT] = react
+    rp[RL.RP_FPER], rp[RL.RP_FFOL] = sub.f_perceive, sub.f_follow
+    rp[RL.RP_KSTOP] = sub.k_stop
+    rp[RL.RP_DBMAX] = sub.stiffening * sub.b_h if sub.is_reactive else 0.0
+    rp[RL.RP_SLOW] = sub.slowing if sub.is_reactive else 0.0
+    rp[RL.RP_OSCREF] = sub.osc_ref
+    rp[RL.RP_OSCBETA] = 1.0 - math.exp(-dt / sub.osc_tau)
+    rp[RL.RP_ALPHA] = sub.gait_ratio
+    rp[RL.RP_OMEGA] = 2.0 * math.pi * sub.step_frequency
+    rp[RL.RP_PHASE] = sub.gait_phase
+    rp[RL.RP_LEAK] = 1.0 / sub.gait_leak
+    rp[RL.RP_UI0 : RL.RP_UI0 + 3] = sub.u_intent
+    rp[RL.RP_FNEAR] = f_near
+    rp[RL.RP_M_DT] = dt_m
+    rp[RL.RP_ORAL] = dt / sub.tau_oral if (sub.is_reactive and sub.tau_oral) else 0.0
     effective = {
         "force_period_steps": per["force"],
         "force_latency_steps": lat["force"],
@@ -316,9 +216,9 @@ def simulate_realistic_batch(
     for j, p in enumerate(packed):
         epar[j, : e_len[j]] = p["epar"]
     n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
-    rec = np.zeros((m, n_rec, RK.N_RR))
-    acc = np.zeros((m, RK.N_RA))
-    s_final = np.empty((m, RK.N_S))
+    rec = np.zeros((m, n_rec, RL.N_RR))
+    acc = np.zeros((m, RL.N_RA))
+    s_final = np.empty((m, RL.N_S))
     rk_a, rk_b = K.tableau(s0.sim.method)
     win = np.array([max(n_steps - round(p["scenario"].sim.window / dt), 0) for p in packed])
     RK.run_realistic(
@@ -374,24 +274,24 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> Realis
     def cols(c, w=3):
         return rec[:, c : c + w] if w > 1 else rec[:, c]
 
-    t = cols(RK.RR_T, 1)
-    n = acc[RK.RA_N]
-    speed = acc[RK.RA_SPEED] / n
-    err = acc[RK.RA_ERR] / n
-    v_h = cols(RK.RR_VH)
+    t = cols(RL.RR_T, 1)
+    n = acc[RL.RA_N]
+    speed = acc[RL.RA_SPEED] / n
+    err = acc[RL.RA_ERR] / n
+    v_h = cols(RL.RR_VH)
     sel = t >= t[-1] - s.sim.window - 1e-9
     cycles = stop_and_go_cycles(t[sel], np.hypot(v_h[sel, 0], v_h[sel, 1])) if sel.sum() else 0
     metrics = {
         "human_speed_mean": float(speed),
-        "human_speed_std": float(np.sqrt(max(acc[RK.RA_SPEED2] / n - speed**2, 0.0))),
-        "cable_force_planar_mean": float(acc[RK.RA_FORCE] / n),
+        "human_speed_std": float(np.sqrt(max(acc[RL.RA_SPEED2] / n - speed**2, 0.0))),
+        "cable_force_planar_mean": float(acc[RL.RA_FORCE] / n),
         "force_error_mean": float(err),
-        "force_error_std": float(np.sqrt(max(acc[RK.RA_ERR2] / n - err**2, 0.0))),
-        "slack_fraction": float(acc[RK.RA_SLACK] / n),
-        "near_zero_force_fraction": float(acc[RK.RA_NEAR] / n),
+        "force_error_std": float(np.sqrt(max(acc[RL.RA_ERR2] / n - err**2, 0.0))),
+        "slack_fraction": float(acc[RL.RA_SLACK] / n),
+        "near_zero_force_fraction": float(acc[RL.RA_NEAR] / n),
         "stop_and_go_cycles": int(cycles),
-        "tracking_error_mean": float(acc[RK.RA_TRACK] / n),
-        "velocity_estimate_rmse": float(np.sqrt(acc[RK.RA_VERR2] / n)),
+        "tracking_error_mean": float(acc[RL.RA_TRACK] / n),
+        "velocity_estimate_rmse": float(np.sqrt(acc[RL.RA_VERR2] / n)),
     }
     s_final.flags.writeable = False
     return RealisticResult(
@@ -399,28 +299,28 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> Realis
         subject=p["subject"],
         realism=run.realism,
         t=t,
-        p_h=cols(RK.RR_PH),
+        p_h=cols(RL.RR_PH),
         v_h=v_h,
-        p_v=cols(RK.RR_PV),
-        v_v=cols(RK.RR_VV),
-        p_ref=cols(RK.RR_PREF),
-        v_ref=cols(RK.RR_VREF),
-        u_a=cols(RK.RR_UA),
-        gamma=cols(RK.RR_G),
-        f_c=cols(RK.RR_F),
-        tension=cols(RK.RR_TEN, 1),
-        f_meas=cols(RK.RR_FM),
-        p_h_meas=cols(RK.RR_MH),
-        p_r_meas=cols(RK.RR_MP),
-        v_r_meas=cols(RK.RR_MV),
-        v_h_est=cols(RK.RR_VE),
-        u_h=cols(RK.RR_UH),
-        extra_damping=cols(RK.RR_DB, 1),
-        target_speed=cols(RK.RR_VT, 1),
-        cue_gate=cols(RK.RR_GATE, 1),
-        force_rms=cols(RK.RR_OSC, 1),
-        est_status=cols(RK.RR_EST, 1).astype(np.int64),
-        goal_index=cols(RK.RR_GOAL, 1).astype(np.int64),
+        p_v=cols(RL.RR_PV),
+        v_v=cols(RL.RR_VV),
+        p_ref=cols(RL.RR_PREF),
+        v_ref=cols(RL.RR_VREF),
+        u_a=cols(RL.RR_UA),
+        gamma=cols(RL.RR_G),
+        f_c=cols(RL.RR_F),
+        tension=cols(RL.RR_TEN, 1),
+        f_meas=cols(RL.RR_FM),
+        p_h_meas=cols(RL.RR_MH),
+        p_r_meas=cols(RL.RR_MP),
+        v_r_meas=cols(RL.RR_MV),
+        v_h_est=cols(RL.RR_VE),
+        u_h=cols(RL.RR_UH),
+        extra_damping=cols(RL.RR_DB, 1),
+        target_speed=cols(RL.RR_VT, 1),
+        cue_gate=cols(RL.RR_GATE, 1),
+        force_rms=cols(RL.RR_OSC, 1),
+        est_status=cols(RL.RR_EST, 1).astype(np.int64),
+        goal_index=cols(RL.RR_GOAL, 1).astype(np.int64),
         final_state=s_final,
         metrics=metrics,
         effective=p["effective"],

@@ -39,83 +39,8 @@ from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
 from aeroguide.model.robot import robot_accel
-
-# Offsets of the continuous state.
-S_PB, S_VB, S_PV, S_VV, S_PREF, S_VREF, S_D = 0, 3, 6, 9, 12, 15, 18
-N_S = 21
-
-# Layout of the per-run realism parameter vector.
-RP_F_PER = 0  # force sensor period [steps]
-RP_F_LAT = 1  # force sensor latency [steps]
-RP_M_PER = 2  # handle (motion capture) period [steps]
-RP_M_LAT = 3
-RP_P_PER = 4  # robot pose estimate period [steps]
-RP_P_LAT = 5
-RP_EST = 6  # estimator code (aeroguide.realism.ESTIMATOR_CODES)
-RP_TRK_IDEAL = 7  # 1: vehicle = admittance reference
-RP_KP = 8  # tracking outer gain [1/s]
-RP_KV = 9  # tracking inner gain [1/s]
-RP_AMAX = 10  # [m/s²]
-RP_VMAX = 11  # [m/s]
-RP_REACTIVE = 12  # 1: subject keeps speed and reacts
-RP_KKEEP = 13  # speed-keeping gain [kg/s]
-RP_VT = 14  # instructed speed [m/s]
-RP_REACT = 15  # reaction delay [steps]
-RP_FPER = 16  # perception threshold [N]
-RP_FFOL = 17  # full-cue force [N]
-RP_KSTOP = 18  # braking gain [kg/s]
-RP_DBMAX = 19  # extra damping at full oscillation [kg/s]
-RP_SLOW = 20  # slowing fraction
-RP_OSCREF = 21  # [N]
-RP_OSCBETA = 22  # 1 − exp(−dt/τ_osc)
-RP_ALPHA = 23  # gait ripple ratio
-RP_OMEGA = 24  # 2π f_step [rad/s]
-RP_PHASE = 25  # [rad]
-RP_LEAK = 26  # 1/τ_leak [1/s]
-RP_UI0 = 27  # intent force, 3 entries [N]
-RP_FNEAR = 30  # near-zero planar force threshold [N]
-RP_M_DT = 31  # handle sampling period [s]
-RP_ORAL = 32  # dt / τ_oral of the oral feedback on the average speed (0: none)
-N_RP = 33
-
-# Recorded columns.
-RR_T = 0
-RR_PH = 1  # handle position (true)
-RR_VH = 4  # handle velocity (true)
-RR_PV = 7  # vehicle position
-RR_VV = 10
-RR_PREF = 13  # admittance reference
-RR_VREF = 16
-RR_UA = 19  # admittance input u_A held
-RR_G = 22  # γ held
-RR_F = 25  # cable force on the human (true)
-RR_TEN = 28
-RR_FM = 29  # force on the robot as available to the controller
-RR_MH = 32  # handle position as available
-RR_MP = 35  # robot position estimate as available
-RR_MV = 38  # robot velocity estimate as available
-RR_VE = 41  # human velocity read by the law
-RR_UH = 44  # subject force u_H
-RR_DB = 47  # subject extra damping [kg/s]
-RR_VT = 48  # subject target speed [m/s]
-RR_GATE = 49  # subject walking (1) or stopped (0)
-RR_OSC = 50  # perceived force RMS [N]
-RR_EST = 51  # last estimator status
-RR_GOAL = 52
-N_RR = 53
-
-# Running sums over the metrics window.
-RA_N = 0
-RA_SPEED = 1
-RA_SPEED2 = 2
-RA_FORCE = 3
-RA_ERR = 4
-RA_ERR2 = 5
-RA_SLACK = 6
-RA_NEAR = 7  # samples with ‖f_c,xy‖ < f_near
-RA_TRACK = 8  # Σ ‖p_V − p_ref‖
-RA_VERR2 = 9  # Σ ‖v_H,xy read by the law − v_H,xy true‖²
-N_RA = 10
+from aeroguide.sim import realistic_layout as L
+from aeroguide.sim.realistic_layout import S_D, S_PB, S_PREF, S_PV, S_VB, S_VREF, S_VV
 
 _TINY = 1e-12
 
@@ -134,11 +59,11 @@ def _axpy21(x, h, k):
 @inner
 def _truth(s, t, rp, theta):
     """Handle position/velocity, effective robot state, cable force and tension at ``t``."""
-    sn = rp[RP_ALPHA] * math.sin(rp[RP_OMEGA] * t + rp[RP_PHASE])
-    il = rp[RP_LEAK]
+    sn = rp[L.RP_ALPHA] * math.sin(rp[L.RP_OMEGA] * t + rp[L.RP_PHASE])
+    il = rp[L.RP_LEAK]
     dd = (sn * s[S_VB] - il * s[S_D], sn * s[S_VB + 1] - il * s[S_D + 1],
           sn * s[S_VB + 2] - il * s[S_D + 2])  # fmt: skip
-    c = rp[RP_TRK_IDEAL]
+    c = rp[L.RP_TRK_IDEAL]
     x12 = (
         s[S_PB] + s[S_D], s[S_PB + 1] + s[S_D + 1], s[S_PB + 2] + s[S_D + 2],
         s[S_VB] + dd[0], s[S_VB + 1] + dd[1], s[S_VB + 2] + dd[2],
@@ -157,13 +82,13 @@ def _subject_force(s, sub, rp):
     vx, vy, vz = s[S_VB], s[S_VB + 1], s[S_VB + 2]
     ex, ey, g, db, vt = sub
     speed = math.sqrt(vx * vx + vy * vy)
-    r = rp[RP_REACTIVE]
-    keep = g * rp[RP_KKEEP] * (vt - speed)
-    damp = (1.0 - g) * rp[RP_KSTOP] + db
+    r = rp[L.RP_REACTIVE]
+    keep = g * rp[L.RP_KKEEP] * (vt - speed)
+    damp = (1.0 - g) * rp[L.RP_KSTOP] + db
     return (
-        rp[RP_UI0] + r * (keep * ex - damp * vx),
-        rp[RP_UI0 + 1] + r * (keep * ey - damp * vy),
-        rp[RP_UI0 + 2] - r * damp * vz,
+        rp[L.RP_UI0] + r * (keep * ex - damp * vx),
+        rp[L.RP_UI0 + 1] + r * (keep * ey - damp * vy),
+        rp[L.RP_UI0 + 2] - r * damp * vz,
     )
 
 
@@ -177,15 +102,15 @@ def _deriv(s, t, fm, ua, de, sub, rp, theta):
           s[S_VREF], s[S_VREF + 1], s[S_VREF + 2])  # fmt: skip
     ab = human_accel(xb, f, u9, theta)  # eqn:humanModel, on the body velocity
     ar = robot_accel(xb, fm, u9, theta)  # eqn:admittance, from the measured force
-    kp, kv = rp[RP_KP], rp[RP_KV]
+    kp, kv = rp[L.RP_KP], rp[L.RP_KV]
     cx = s[S_VREF] + kp * (s[S_PREF] - s[S_PV])
     cy = s[S_VREF + 1] + kp * (s[S_PREF + 1] - s[S_PV + 1])
     cz = s[S_VREF + 2] + kp * (s[S_PREF + 2] - s[S_PV + 2])
-    sc = min(1.0, rp[RP_VMAX] / max(math.sqrt(cx * cx + cy * cy + cz * cz), _TINY))
+    sc = min(1.0, rp[L.RP_VMAX] / max(math.sqrt(cx * cx + cy * cy + cz * cz), _TINY))
     ax = kv * (sc * cx - s[S_VV])
     ay = kv * (sc * cy - s[S_VV + 1])
     az = kv * (sc * cz - s[S_VV + 2])
-    sa = min(1.0, rp[RP_AMAX] / max(math.sqrt(ax * ax + ay * ay + az * az), _TINY))
+    sa = min(1.0, rp[L.RP_AMAX] / max(math.sqrt(ax * ax + ay * ay + az * az), _TINY))
     k = (
         s[S_VB], s[S_VB + 1], s[S_VB + 2], ab[0], ab[1], ab[2],
         s[S_VV], s[S_VV + 1], s[S_VV + 2], sa * ax, sa * ay, sa * az,
@@ -217,11 +142,11 @@ def run_one(
     rp = rparams[j]
     th = theta[j]
     ct = ctheta[j]
-    pf, lf = int(rp[RP_F_PER]), int(rp[RP_F_LAT])
-    pm, lm = int(rp[RP_M_PER]), int(rp[RP_M_LAT])
-    pp, lp = int(rp[RP_P_PER]), int(rp[RP_P_LAT])
-    lr = int(rp[RP_REACT])
-    code = int(rp[RP_EST])
+    pf, lf = int(rp[L.RP_F_PER]), int(rp[L.RP_F_LAT])
+    pm, lm = int(rp[L.RP_M_PER]), int(rp[L.RP_M_LAT])
+    pp, lp = int(rp[L.RP_P_PER]), int(rp[L.RP_P_LAT])
+    lr = int(rp[L.RP_REACT])
+    code = int(rp[L.RP_EST])
     epar = np.empty(n_est_par[j])
     for i in range(n_est_par[j]):
         epar[i] = est_par[j, i]
@@ -251,7 +176,7 @@ def run_one(
     ua = (0.0, 0.0, 0.0)
     gam = (0.0, 0.0, 0.0)
     ve = (0.0, 0.0, 0.0)
-    sub = (0.0, 0.0, 0.0, 0.0, rp[RP_VT])
+    sub = (0.0, 0.0, 0.0, 0.0, rp[L.RP_VT])
     oral = 0.0  # the oral feedback's correction of the commanded speed [m/s]
     mean_f = 0.0
     walking = False  # the subject stands at t = 0 and walks once it feels a pull
@@ -325,23 +250,29 @@ def run_one(
         rbuf[w, 1] = f[1]
         px, py = rbuf[r, 0], rbuf[r, 1]
         fn = math.sqrt(px * px + py * py)
-        beta = rp[RP_OSCBETA]
+        beta = rp[L.RP_OSCBETA]
         mean_f += beta * (fn - mean_f)
         var_f += beta * ((fn - mean_f) * (fn - mean_f) - var_f)
         osc = math.sqrt(max(var_f, 0.0))
-        o = min(1.0, osc / rp[RP_OSCREF])
+        o = min(1.0, osc / rp[L.RP_OSCREF])
         # stop/go decision with hysteresis: stop below f_perceive, walk again above f_follow
-        if walking and fn < rp[RP_FPER]:
+        if walking and fn < rp[L.RP_FPER]:
             walking = False
-        elif not walking and fn > rp[RP_FFOL]:
+        elif not walking and fn > rp[L.RP_FFOL]:
             walking = True
         g = 1.0 if walking else 0.0
         # oral feedback on the average speed: integral action on the commanded speed
-        v_bar = rp[RP_VT]
+        v_bar = rp[L.RP_VT]
         speed_b = math.sqrt(s[S_VB] * s[S_VB] + s[S_VB + 1] * s[S_VB + 1])
-        oral = min(max(oral + rp[RP_ORAL] * (v_bar - speed_b), -v_bar), v_bar)
+        oral = min(max(oral + rp[L.RP_ORAL] * (v_bar - speed_b), -v_bar), v_bar)
         inv = 1.0 / max(fn, _TINY)
-        sub = (px * inv, py * inv, g, rp[RP_DBMAX] * o, (v_bar + oral) * (1.0 - rp[RP_SLOW] * o))
+        sub = (
+            px * inv,
+            py * inv,
+            g,
+            rp[L.RP_DBMAX] * o,
+            (v_bar + oral) * (1.0 - rp[L.RP_SLOW] * o),
+        )
         # --- control tick: goal and guidance law on measurements and estimates
         if k % substeps == 0:
             gi = advance_goal(ma[0], ma[1], goals[j, gi, 0], goals[j, gi, 1], gi,
@@ -352,32 +283,32 @@ def run_one(
             gam, ua = guidance_law(y, goals[j, gi, 0], goals[j, gi, 1], ct)
         # --- record and metrics
         if record and (k == next_rec or k == n_steps):
-            rec[j, row, RR_T] = t
+            rec[j, row, L.RR_T] = t
             for a in range(3):
-                rec[j, row, RR_PH + a] = x12[a]
-                rec[j, row, RR_VH + a] = x12[3 + a]
-                rec[j, row, RR_PV + a] = s[S_PV + a]
-                rec[j, row, RR_VV + a] = s[S_VV + a]
-                rec[j, row, RR_PREF + a] = s[S_PREF + a]
-                rec[j, row, RR_VREF + a] = s[S_VREF + a]
-                rec[j, row, RR_UA + a] = ua[a]
-                rec[j, row, RR_G + a] = gam[a]
-                rec[j, row, RR_F + a] = f[a]
-                rec[j, row, RR_FM + a] = fa[a]
-                rec[j, row, RR_MH + a] = ma[a]
-                rec[j, row, RR_MP + a] = pa[a]
-                rec[j, row, RR_MV + a] = pa[3 + a]
-                rec[j, row, RR_VE + a] = ve[a]
+                rec[j, row, L.RR_PH + a] = x12[a]
+                rec[j, row, L.RR_VH + a] = x12[3 + a]
+                rec[j, row, L.RR_PV + a] = s[S_PV + a]
+                rec[j, row, L.RR_VV + a] = s[S_VV + a]
+                rec[j, row, L.RR_PREF + a] = s[S_PREF + a]
+                rec[j, row, L.RR_VREF + a] = s[S_VREF + a]
+                rec[j, row, L.RR_UA + a] = ua[a]
+                rec[j, row, L.RR_G + a] = gam[a]
+                rec[j, row, L.RR_F + a] = f[a]
+                rec[j, row, L.RR_FM + a] = fa[a]
+                rec[j, row, L.RR_MH + a] = ma[a]
+                rec[j, row, L.RR_MP + a] = pa[a]
+                rec[j, row, L.RR_MV + a] = pa[3 + a]
+                rec[j, row, L.RR_VE + a] = ve[a]
             uh = _subject_force(s, sub, rp)
             for a in range(3):
-                rec[j, row, RR_UH + a] = uh[a]
-            rec[j, row, RR_TEN] = ten
-            rec[j, row, RR_DB] = sub[3]
-            rec[j, row, RR_VT] = sub[4]
-            rec[j, row, RR_GATE] = sub[2]
-            rec[j, row, RR_OSC] = osc
-            rec[j, row, RR_EST] = status
-            rec[j, row, RR_GOAL] = gi
+                rec[j, row, L.RR_UH + a] = uh[a]
+            rec[j, row, L.RR_TEN] = ten
+            rec[j, row, L.RR_DB] = sub[3]
+            rec[j, row, L.RR_VT] = sub[4]
+            rec[j, row, L.RR_GATE] = sub[2]
+            rec[j, row, L.RR_OSC] = osc
+            rec[j, row, L.RR_EST] = status
+            rec[j, row, L.RR_GOAL] = gi
             row += 1
             next_rec += record_every
         if k >= win_start[j]:
@@ -391,20 +322,20 @@ def run_one(
             tz = s[S_PV + 2] - s[S_PREF + 2]
             vx = ve[0] - x12[3]
             vy = ve[1] - x12[4]
-            acc[j, RA_N] += 1.0
-            acc[j, RA_SPEED] += math.sqrt(sp2)
-            acc[j, RA_SPEED2] += sp2
-            acc[j, RA_FORCE] += fxy
-            acc[j, RA_ERR] += math.sqrt(e2)
-            acc[j, RA_ERR2] += e2
-            acc[j, RA_SLACK] += ten == 0.0
-            acc[j, RA_NEAR] += fxy < rp[RP_FNEAR]
-            acc[j, RA_TRACK] += math.sqrt(tx * tx + ty * ty + tz * tz)
-            acc[j, RA_VERR2] += vx * vx + vy * vy
+            acc[j, L.RA_N] += 1.0
+            acc[j, L.RA_SPEED] += math.sqrt(sp2)
+            acc[j, L.RA_SPEED2] += sp2
+            acc[j, L.RA_FORCE] += fxy
+            acc[j, L.RA_ERR] += math.sqrt(e2)
+            acc[j, L.RA_ERR2] += e2
+            acc[j, L.RA_SLACK] += ten == 0.0
+            acc[j, L.RA_NEAR] += fxy < rp[L.RP_FNEAR]
+            acc[j, L.RA_TRACK] += math.sqrt(tx * tx + ty * ty + tz * tz)
+            acc[j, L.RA_VERR2] += vx * vx + vy * vy
         if k < n_steps:
             fm = (-fa[0], -fa[1], -fa[2])  # force on the human as the sensor reports it
             s = _rk(s, t, dt, rk_a, rk_b, fm, ua, de, sub, rp, th)
-    for i in range(N_S):
+    for i in range(L.N_S):
         s_final[j, i] = s[i]
 
 
@@ -426,7 +357,7 @@ def run_realistic(
     goals, n_goals, radius : goals per run (as :func:`aeroguide.sim.kernel.run_block`).
     delta : array, shape (m, 3)
         Robot model error δ [N] added to the admittance input.
-    rparams : array, shape (m, N_RP)
+    rparams : array, shape (m, L.N_RP)
         Realism parameters (``RP_*``).
     est_par : array, shape (m, p); n_est_par : int array, shape (m,)
         Estimator parameter vectors, ``n_est_par[j]`` valid entries.
@@ -437,7 +368,7 @@ def run_realistic(
         Physics step [s], steps per control period, number of steps.
     rk_a, rk_b : integrator tableau (:func:`aeroguide.sim.kernel.tableau`).
     record_every : int
-    s_final : array, shape (m, 21); acc : array, shape (m, N_RA); rec : (m_rec, n_rec, N_RR)
+    s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
         Outputs; ``m_rec = 0`` records nothing.
     """
     for j in prange(x0.shape[0]):

@@ -58,12 +58,10 @@ import math
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy.signal import savgol_filter
-from scipy.spatial.transform import Rotation
 
 from aeroguide.analysis.metrics import (
     GO_ABOVE,
@@ -73,15 +71,13 @@ from aeroguide.analysis.metrics import (
     stop_and_go_cycles,
 )
 from aeroguide.io.ros2.bag import Bag, BagError
+from aeroguide.io.ros2.bag_signals import planar_speed, require_finite, world_force
 from aeroguide.io.ros2.messages import NS_PER_S
-from aeroguide.io.ros2.series import TopicSeries
-from aeroguide.io.ros2.topics import ODOMETRY, POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.io.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.params import NonNegative, Positive
 
 METRICS = (*METRIC_NAMES, "stop_and_go_cycles")
 """Keys of :class:`BagMetrics`, the field names of ``aeroguide reproduce``."""
-
-_NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-_Pos = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
 class EvalOptions(BaseModel):
@@ -89,22 +85,22 @@ class EvalOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    gamma_max: _Pos | None = Field(None, description="desired ‖γ_xy‖ [N] instead of the topic")
+    gamma_max: Positive | None = Field(None, description="desired ‖γ_xy‖ [N] instead of the topic")
     direction: tuple[float, float] | None = Field(
         None, description="direction of a constant γ_xy in world axes (needs gamma_max)"
     )
     speed_topic: str | None = Field(None, description="TwistStamped topic for v_H")
-    speed_window: _NonNeg = Field(0.0, description="Savitzky–Golay window [s]; 0: central diff")
-    slack_tension: _NonNeg = Field(0.1, description="slack if tension ≤ this [N]")
+    speed_window: NonNegative = Field(0.0, description="Savitzky–Golay window [s]; 0: central diff")
+    slack_tension: NonNegative = Field(0.1, description="slack if tension ≤ this [N]")
     wrench_axes: Literal["auto", "world", "sensor"] = Field(
         "auto",
         description='"world": the wrench is in world axes; "sensor": rotate it by '
         'odometry and tf_static; "auto": world if its frame is world_frame or odom_frame',
     )
     stamps: Literal["header", "log"] = Field("header", description="header stamps or log times")
-    stop_below: _Pos = Field(STOP_BELOW, description="stopped below this speed [m/s]")
-    go_above: _Pos = Field(GO_ABOVE, description="walking again above this speed [m/s]")
-    min_stop_duration: _NonNeg = Field(MIN_STOP_DURATION, description="shortest stop [s]")
+    stop_below: Positive = Field(STOP_BELOW, description="stopped below this speed [m/s]")
+    go_above: Positive = Field(GO_ABOVE, description="walking again above this speed [m/s]")
+    min_stop_duration: NonNegative = Field(MIN_STOP_DURATION, description="shortest stop [s]")
 
     @model_validator(mode="after")
     def _check(self) -> EvalOptions:
@@ -162,93 +158,6 @@ class BagMetrics(Mapping[str, float]):
             "n_samples": dict(self.n_samples),
             "sources": dict(self.sources),
         }
-
-
-def _planar_speed(t_ns: np.ndarray, p: np.ndarray, window: float, topic: str) -> np.ndarray:
-    if t_ns.size < 3:
-        raise BagError(f"{topic}: {t_ns.size} pose samples; at least 3 are needed for a speed")
-    if np.any(np.diff(t_ns) == 0):
-        raise BagError(
-            f"{topic}: {int(np.sum(np.diff(t_ns) == 0))} repeated stamps; a speed "
-            "by differences needs distinct times (try stamps='log')"
-        )
-    t = (t_ns - t_ns[0]) / NS_PER_S
-    xy = p[:, :2]
-    if window == 0.0:
-        v = np.gradient(xy, t, axis=0, edge_order=2)
-    else:
-        h = float(np.median(np.diff(t)))
-        n_win = 2 * round(window / (2 * h)) + 1
-        grid = np.arange(0.0, t[-1] + 0.5 * h, h)
-        if n_win < 3 or n_win > grid.size:
-            raise BagError(
-                f"speed_window = {window} s is {n_win} samples at the pose period "
-                f"{h:.6g} s; it needs 3..{grid.size}"
-            )
-        pu = np.column_stack([np.interp(grid, t, xy[:, j]) for j in range(2)])
-        vu = savgol_filter(pu, n_win, 2, deriv=1, delta=h, axis=0, mode="interp")
-        v = np.column_stack([np.interp(t, grid, vu[:, j]) for j in range(2)])
-    return np.hypot(v[:, 0], v[:, 1])
-
-
-def _chain(
-    frame: str,
-    stops: set[str],
-    static: Mapping[str, tuple[str, Rotation]],
-) -> tuple[str, Rotation] | None:
-    """Rotation from ``frame`` to the first frame of ``stops`` up the static tree."""
-    rot, seen = Rotation.identity(), set()
-    while frame not in stops:
-        if frame in seen or frame not in static:
-            return None
-        seen.add(frame)
-        parent, r = static[frame]
-        rot, frame = r * rot, parent
-    return frame, rot
-
-
-def _world_force(
-    bag: Bag, tm: TopicMap, wrench: TopicSeries, t_w: np.ndarray, f: np.ndarray, opts: EvalOptions
-) -> tuple[np.ndarray, str]:
-    frame = wrench.frame_id
-    if opts.wrench_axes == "world" or (opts.wrench_axes == "auto" and frame in tm.world_frames):
-        return f, f"{tm.wrench} (frame {frame!r}, world axes)"
-    static = {
-        tr.child: (tr.parent, Rotation.from_quat(tr.rotation))
-        for tr in bag.transforms(tm.tf_static)
-    }
-    found = _chain(frame, set(tm.world_frames), static)
-    if found is not None:
-        return found[1].apply(f), f"{tm.wrench} (frame {frame!r} → {found[0]!r} by tf_static)"
-    bag.require(
-        tm.robot_odometry,
-        ODOMETRY,
-        "robot odometry (to rotate the wrench)",
-        " (or pass wrench_axes='world' if the sensor axes are world-aligned)",
-    )
-    odo = bag.read([tm.robot_odometry])[tm.robot_odometry]
-    if len(odo) == 0:
-        raise BagError(f"robot odometry topic {tm.robot_odometry!r} is empty")
-    child = odo.child_frame_ids[0] if odo.child_frame_ids else tm.base_frame
-    found = _chain(frame, {child}, static)
-    if found is None:
-        raise BagError(
-            f"cannot express wrench frame {frame!r} in the robot frame {child!r}: "
-            f"no {tm.tf_static} chain; pass wrench_axes='world' if the sensor axes "
-            "are world-aligned"
-        )
-    t_o, fo = odo.by_time(opts.stamps)
-    i = np.clip(np.searchsorted(t_o, t_w, side="right") - 1, 0, t_o.size - 1)
-    rot = Rotation.from_quat(fo["orientation"][i]) * found[1]
-    return rot.apply(f), (
-        f"{tm.wrench} (frame {frame!r} → {child!r} by tf_static, → world by {tm.robot_odometry})"
-    )
-
-
-def _finite(topic: str, **arrays: np.ndarray) -> None:
-    for name, a in arrays.items():
-        if bad := int(np.sum(~np.isfinite(a).reshape(a.shape[0], -1).all(axis=1))):
-            raise BagError(f"{topic}: {bad} samples with non-finite {name} in the window")
 
 
 def evaluate_bag(
@@ -322,7 +231,7 @@ def _evaluate(
         speed = np.hypot(fs["linear"][:, 0], fs["linear"][:, 1])
         speed_src = f"twist {speed_topic}"
     else:
-        speed = _planar_speed(t_s, fs["position"], opts.speed_window, speed_topic)
+        speed = planar_speed(t_s, fs["position"], opts.speed_window, speed_topic)
         speed_src = (
             f"central difference of {speed_topic}"
             if opts.speed_window == 0
@@ -359,10 +268,12 @@ def _evaluate(
             f"wrench and {int(sel_s.sum())} speed samples; both topics cover "
             f"{span_s} (relative to the first stamp)"
         )
-    _finite(tm.wrench, force=fw["force"][sel_w])
-    _finite(speed_topic, speed=speed[sel_s])
+    require_finite(tm.wrench, force=fw["force"][sel_w])
+    require_finite(speed_topic, speed=speed[sel_s])
 
-    f_world, force_src = _world_force(bag, tm, wrench, t_w[sel_w], fw["force"][sel_w], opts)
+    f_world, force_src = world_force(
+        bag, tm, wrench, t_w[sel_w], fw["force"][sel_w], opts.wrench_axes, opts.stamps
+    )
     f_c = -f_world
     fxy = f_c[:, :2]
     if use_gamma_topic:
@@ -380,7 +291,7 @@ def _evaluate(
                 f" after the window start {win[0]:.9g} s; choose a later window"
             )
         gxy = fg["force"][i, :2]
-        _finite(tm.guidance_force, force=gxy)
+        require_finite(tm.guidance_force, force=gxy)
         err = np.hypot(*(gxy - fxy).T)
         desired_src = f"topic {tm.guidance_force} (held)"
     elif opts.direction is not None:

@@ -46,7 +46,7 @@ from aeroguide.io.ros2.bag import BagError, Stream, write_streams
 from aeroguide.io.ros2.messages import Transform, seconds_to_ns, tf_message
 from aeroguide.io.ros2.series import TopicSeries
 from aeroguide.io.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
-from aeroguide.sim.realistic import RealisticResult
+from aeroguide.sim.realistic_result import RealisticResult
 from aeroguide.sim.result import SimResult
 
 GROUND_TRUTH_ROLES = ("gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench")

@@ -1,0 +1,92 @@
+"""Helpers shared by the CLI commands: exit on bad input, scenario loading, JSON output,
+the console and number formatting, the metric and law descriptions.
+
+Light on purpose (no numpy, numba or matplotlib at import), so that ``aeroguide --help`` stays
+fast.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
+
+import typer
+
+if TYPE_CHECKING:
+    from aeroguide.params import Scenario
+
+EXIT_BAD_INPUT = 2
+"""Exit status for invalid input (scenario, options, files) and refused unstable scenarios."""
+
+METRIC_INFO = {
+    "human_speed_mean": ("m/s", "mean ‖v_H,xy‖"),
+    "human_speed_std": ("m/s", "std ‖v_H,xy‖"),
+    "cable_force_planar_mean": ("N", "mean ‖f_c,xy‖"),
+    "force_error_mean": ("N", "mean ‖γ_xy−f_c,xy‖"),
+    "force_error_std": ("N", "std ‖γ_xy−f_c,xy‖"),
+    "slack_fraction": ("1", "slack time share"),
+}
+"""Unit and meaning of each of :data:`aeroguide.sim.result.METRIC_NAMES`."""
+
+LAW_NAMES = {
+    "gamma": "Γ, robot-state law (eqn:controller)",
+    "gamma_h": "Γ_H = Γ + B_A v_H, human-state-aware law (eqn:controllerVelFeedback)",
+}
+
+
+def version() -> str:
+    from aeroguide import __version__
+
+    return __version__
+
+
+def fail(lines: list[str], code: int = EXIT_BAD_INPUT) -> NoReturn:
+    for line in lines:
+        typer.echo(line, err=True)
+    raise typer.Exit(code)
+
+
+def load(path: Path | None, sets: list[str] | None) -> Scenario:
+    """Load a scenario or exit 2 with every fault on stderr."""
+    from pydantic import ValidationError
+
+    from aeroguide.io.scenario_file import ScenarioError, format_validation_error, load_scenario
+
+    try:
+        return load_scenario(path, sets or [])
+    except ScenarioError as exc:
+        fail([f"aeroguide: error: {exc}"])
+    except ValidationError as exc:  # defensive: load_scenario converts these
+        fail(
+            [
+                "aeroguide: error: invalid scenario:",
+                *map("  {}".format, format_validation_error(exc)),
+            ]
+        )
+
+
+def json_safe(obj: Any, non_finite: list[str] | None = None, path: str = "") -> Any:
+    from aeroguide.io.output import to_json_safe
+
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        obj = {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    return to_json_safe(obj, path, non_finite)
+
+
+def emit_json(payload: dict[str, Any]) -> None:
+    typer.echo(json.dumps(payload, indent=2, allow_nan=False, ensure_ascii=False))
+
+
+def console():
+    from rich.console import Console
+
+    return Console(highlight=False, markup=False, emoji=False)
+
+
+def fmt(v: float, unit: str = "") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "—" if v is None else str(v)
+    return f"{v:.4g}" + (f" {unit}" if unit and unit != "1" else "")

@@ -1,0 +1,240 @@
+"""``aeroguide node``: the guidance controller on live topics, over DDS.
+
+:func:`run_node` runs a :class:`~aeroguide.runtime.GuidanceNode`: it waits on the input
+topics until the next tick (a DDS wait set), feeds every message to ``on_*`` with its stamp,
+and at each tick of ``config.rate_hz`` publishes ``node.step(t)``:
+
+- ``setpoint``: ``trajectory_msgs/msg/MultiDOFJointTrajectory`` in ``odom_frame``, joint
+  ``base_frame``, one point at ``time_from_start = 0`` whose transform is p_ref (identity
+  rotation), velocity v_ref and acceleration a_ref — the form ETH's MAV MPC takes, carrying
+  the admittance state and its derivative in one message (so the position controller can feed
+  forward velocity and acceleration);
+- ``velocity_estimate``: the law's v_H, ``TwistStamped`` in ``world_frame`` (when finite);
+- ``guidance_force`` (γ) and ``admittance_input`` (u_A): ``WrenchStamped`` in world axes, as
+  :func:`aeroguide.io.ros2.write_bag` records them (so a recorded run can be evaluated).
+
+A set-point with a non-finite position (IDLE before any odometry) is not sent. Ticks are on a
+fixed grid ``t0 + k / rate``; a tick whose set-point goes out more than one period after its
+grid time is a *missed deadline* (the grid skips to the next future tick).
+
+Latency (from the node's point of view, per set-point that followed new input):
+
+- ``input_to_setpoint``: from taking the newest message off DDS to the set-point written;
+- ``sensor_to_setpoint``: from the stamp of the newest wrench to the set-point written
+  (includes the DDS transport and the wait for the tick; same-machine clocks);
+- ``transport``: from a wrench's stamp to its arrival (its age when taken);
+- ``step``: the processing time of ``node.step``.
+
+Each is summarised (p50, p99, max in ms) over its most recent 2¹⁷ samples (memory stays
+bounded in long runs; 2.7 min at 800 Hz).
+
+Time base and stamps: :mod:`aeroguide.experiments.realtime`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from aeroguide.experiments.realtime import NS, Samples, never, quat_rotate, quiet_gc
+from aeroguide.io.ros2 import dds_types as D
+from aeroguide.io.ros2.dds import DdsBus
+from aeroguide.io.ros2.topics import TopicMap
+from aeroguide.params import Scenario
+
+__all__ = ["NodeReport", "run_node"]
+
+
+@dataclass
+class NodeReport:
+    """Summary of a :func:`run_node` run (see :meth:`to_dict`)."""
+
+    ticks: int
+    setpoints_sent: int
+    missed_deadlines: int
+    received: dict[str, int]
+    latency: dict[str, dict[str, Any]]
+    states: dict[str, int]
+    diagnostics: dict[str, Any]
+    rate_hz: float
+    duration: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "ticks": self.ticks,
+            "setpoints_sent": self.setpoints_sent,
+            "missed_deadlines": self.missed_deadlines,
+            "received": self.received,
+            "latency_ms": self.latency,
+            "states": self.states,
+            "rate_hz": self.rate_hz,
+            "duration": self.duration,
+            "diagnostics": self.diagnostics,
+        }
+
+
+def run_node(
+    scenario: Scenario,
+    bus: DdsBus,
+    topics: TopicMap | None = None,
+    config: Any = None,
+    *,
+    duration: float | None = None,
+    wrench_axes: str = "world",
+    aux_topics: bool = True,
+    handle_velocity_topic: str | None = None,
+    stop: Callable[[], bool] = never,
+) -> NodeReport:
+    """Run :class:`~aeroguide.runtime.GuidanceNode` on live topics (module notes).
+
+    Parameters
+    ----------
+    wrench_axes : {"world", "body"}
+        ``"world"``: the wrench force is in world-aligned axes (the simulated plant, or a
+        sensor frame kept level); ``"body"``: rotate it by the newest odometry orientation.
+    aux_topics : bool
+        Also publish ``velocity_estimate``, ``guidance_force`` and ``admittance_input``.
+    handle_velocity_topic : str, optional
+        A ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``: the law's v_H
+        with ``velocity_source="measured"``.
+    """
+    from aeroguide.runtime import GuidanceNode, NodeConfig
+
+    if wrench_axes not in ("world", "body"):
+        raise ValueError(f"wrench_axes = {wrench_axes!r}: must be 'world' or 'body'")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration = {duration}: must be a finite time > 0 s")
+    tm = TopicMap() if topics is None else topics
+    cfg = NodeConfig() if config is None else config
+    warm = GuidanceNode(scenario, cfg)  # compile (or load) the node's kernels before t0
+    warm.start(0.0)
+    warm.on_odometry(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+    warm.on_handle_pose(0.0, (0.0, 0.0, 0.0))
+    warm.on_wrench(0.0, (0.0, 0.0, -1.0))
+    warm.step(0.0)
+    node = GuidanceNode(scenario, cfg)
+    r_w = bus.role_reader(tm, "wrench")
+    r_p = bus.role_reader(tm, "handle_pose")
+    r_o = bus.role_reader(tm, "robot_odometry")
+    readers = [r_w, r_p, r_o]
+    r_v = None
+    if handle_velocity_topic is not None:
+        r_v = bus.reader(handle_velocity_topic, D.TwistStamped)
+        readers.append(r_v)
+    w_sp = bus.role_writer(tm, "setpoint")
+    aux = {}
+    if aux_topics:
+        aux = {
+            r: bus.role_writer(tm, r)
+            for r in ("velocity_estimate", "guidance_force", "admittance_input")
+        }
+    world, odom, base = tm.world_frame, tm.odom_frame, tm.base_frame
+    received = {"wrench": 0, "handle_pose": 0, "robot_odometry": 0}
+    if r_v is not None:
+        received["handle_velocity"] = 0
+    lat_in, lat_sensor, lat_transport, lat_step = Samples(), Samples(), Samples(), Samples()
+    states: dict[str, int] = {}
+    orientation = (0.0, 0.0, 0.0, 1.0)
+
+    period = cfg.period
+    quiet_gc()
+    period_ns = round(period * NS)
+    t0_ns = time.time_ns()
+    node.start(0.0)
+    end_ns = None if duration is None else t0_ns + round(duration * NS)
+    k = 1
+    ticks = sent = missed = 0
+    newest_in_ns: int | None = None
+    newest_wrench_stamp: int | None = None
+
+    def secs(ns: int) -> float:
+        return (ns - t0_ns) / NS
+
+    while not stop():
+        due = t0_ns + k * period_ns
+        if end_ns is not None and due > end_ns:
+            break
+        now = time.time_ns()
+        if now < due:
+            bus.wait(readers, (due - now) / NS)
+        now = time.time_ns()
+        for m in r_o.take():
+            pose, tw = m.pose.pose, m.twist.twist
+            orientation = D.quat(pose.orientation)
+            v = quat_rotate(orientation, D.vec3(tw.linear))  # twist is in the child frame
+            node.on_odometry(secs(D.stamp_ns(m.header)), D.vec3(pose.position), v)
+            received["robot_odometry"] += 1
+            newest_in_ns = now
+        for m in r_p.take():
+            node.on_handle_pose(secs(D.stamp_ns(m.header)), D.vec3(m.pose.position))
+            received["handle_pose"] += 1
+            newest_in_ns = now
+        for m in r_v.take() if r_v is not None else ():
+            node.on_handle_velocity(secs(D.stamp_ns(m.header)), D.vec3(m.twist.linear))
+            received["handle_velocity"] += 1
+            newest_in_ns = now
+        for m in r_w.take():
+            f = D.vec3(m.wrench.force)
+            if wrench_axes == "body":
+                f = quat_rotate(orientation, f)
+            stamp = D.stamp_ns(m.header)
+            node.on_wrench(secs(stamp), f)
+            received["wrench"] += 1
+            lat_transport.add((now - stamp) / NS)
+            newest_in_ns, newest_wrench_stamp = now, stamp
+        now = time.time_ns()
+        if now < due:
+            continue
+        c0 = time.perf_counter()
+        sp = node.step(secs(now))
+        lat_step.add(time.perf_counter() - c0)
+        ticks += 1
+        states[str(sp.state)] = states.get(str(sp.state), 0) + 1
+        stamp = t0_ns + round(sp.t * NS)
+        if sp.valid:
+            w_sp.write(D.multi_dof_setpoint(stamp, odom, base, sp.p, sp.v, sp.a))
+            sent += 1
+        if aux:
+            if np.isfinite(sp.v_h_estimate).all():
+                aux["velocity_estimate"].write(D.twist_stamped(stamp, world, sp.v_h_estimate))
+            aux["guidance_force"].write(D.wrench_stamped(stamp, world, sp.gamma))
+            aux["admittance_input"].write(D.wrench_stamped(stamp, world, sp.u_a))
+        out_ns = time.time_ns()
+        if newest_in_ns is not None:
+            lat_in.add((out_ns - newest_in_ns) / NS)
+            newest_in_ns = None
+        if newest_wrench_stamp is not None:
+            lat_sensor.add((out_ns - newest_wrench_stamp) / NS)
+            newest_wrench_stamp = None
+        behind = (out_ns - due) // period_ns  # whole periods past this tick's grid time
+        if behind >= 1:
+            missed += int(behind)
+            k += int(behind)
+        k += 1
+    t_end = secs(time.time_ns())
+    node.stop(t_end)
+    sp = node.step(t_end)
+    if sp.valid:
+        w_sp.write(D.multi_dof_setpoint(t0_ns + round(sp.t * NS), odom, base, sp.p, sp.v, sp.a))
+        sent += 1
+    return NodeReport(
+        ticks=ticks,
+        setpoints_sent=sent,
+        missed_deadlines=missed,
+        received=received,
+        latency={
+            "input_to_setpoint": lat_in.summary(),
+            "sensor_to_setpoint": lat_sensor.summary(),
+            "transport": lat_transport.summary(),
+            "step": lat_step.summary(),
+        },
+        states=states,
+        diagnostics=node.diagnostics.to_dict(),
+        rate_hz=cfg.rate_hz,
+        duration=t_end,
+    )

@@ -1,0 +1,83 @@
+"""Layouts of the realistic loop's arrays (:mod:`aeroguide.sim.realistic_kernel`), named here
+and nowhere else: the continuous state (``S_*``), the per-run realism parameter vector
+(``RP_*``, built by :mod:`aeroguide.sim.realistic`), the recorded columns (``RR_*``) and the
+running sums over the metrics window (``RA_*``). Periods, latencies and delays are in physics
+steps.
+"""
+
+# Offsets of the continuous state.
+S_PB, S_VB, S_PV, S_VV, S_PREF, S_VREF, S_D = 0, 3, 6, 9, 12, 15, 18
+N_S = 21
+
+# Layout of the per-run realism parameter vector.
+RP_F_PER = 0  # force sensor period [steps]
+RP_F_LAT = 1  # force sensor latency [steps]
+RP_M_PER = 2  # handle (motion capture) period [steps]
+RP_M_LAT = 3
+RP_P_PER = 4  # robot pose estimate period [steps]
+RP_P_LAT = 5
+RP_EST = 6  # estimator code (aeroguide.realism.ESTIMATOR_CODES)
+RP_TRK_IDEAL = 7  # 1: vehicle = admittance reference
+RP_KP = 8  # tracking outer gain [1/s]
+RP_KV = 9  # tracking inner gain [1/s]
+RP_AMAX = 10  # [m/s²]
+RP_VMAX = 11  # [m/s]
+RP_REACTIVE = 12  # 1: subject keeps speed and reacts
+RP_KKEEP = 13  # speed-keeping gain [kg/s]
+RP_VT = 14  # instructed speed [m/s]
+RP_REACT = 15  # reaction delay [steps]
+RP_FPER = 16  # perception threshold [N]
+RP_FFOL = 17  # full-cue force [N]
+RP_KSTOP = 18  # braking gain [kg/s]
+RP_DBMAX = 19  # extra damping at full oscillation [kg/s]
+RP_SLOW = 20  # slowing fraction
+RP_OSCREF = 21  # [N]
+RP_OSCBETA = 22  # 1 − exp(−dt/τ_osc)
+RP_ALPHA = 23  # gait ripple ratio
+RP_OMEGA = 24  # 2π f_step [rad/s]
+RP_PHASE = 25  # [rad]
+RP_LEAK = 26  # 1/τ_leak [1/s]
+RP_UI0 = 27  # intent force, 3 entries [N]
+RP_FNEAR = 30  # near-zero planar force threshold [N]
+RP_M_DT = 31  # handle sampling period [s]
+RP_ORAL = 32  # dt / τ_oral of the oral feedback on the average speed (0: none)
+N_RP = 33
+
+# Recorded columns.
+RR_T = 0
+RR_PH = 1  # handle position (true)
+RR_VH = 4  # handle velocity (true)
+RR_PV = 7  # vehicle position
+RR_VV = 10
+RR_PREF = 13  # admittance reference
+RR_VREF = 16
+RR_UA = 19  # admittance input u_A held
+RR_G = 22  # γ held
+RR_F = 25  # cable force on the human (true)
+RR_TEN = 28
+RR_FM = 29  # force on the robot as available to the controller
+RR_MH = 32  # handle position as available
+RR_MP = 35  # robot position estimate as available
+RR_MV = 38  # robot velocity estimate as available
+RR_VE = 41  # human velocity read by the law
+RR_UH = 44  # subject force u_H
+RR_DB = 47  # subject extra damping [kg/s]
+RR_VT = 48  # subject target speed [m/s]
+RR_GATE = 49  # subject walking (1) or stopped (0)
+RR_OSC = 50  # perceived force RMS [N]
+RR_EST = 51  # last estimator status
+RR_GOAL = 52
+N_RR = 53
+
+# Running sums over the metrics window.
+RA_N = 0
+RA_SPEED = 1
+RA_SPEED2 = 2
+RA_FORCE = 3
+RA_ERR = 4
+RA_ERR2 = 5
+RA_SLACK = 6
+RA_NEAR = 7  # samples with ‖f_c,xy‖ < f_near
+RA_TRACK = 8  # Σ ‖p_V − p_ref‖
+RA_VERR2 = 9  # Σ ‖v_H,xy read by the law − v_H,xy true‖²
+N_RA = 10
