@@ -1,12 +1,13 @@
 """Validation of scenario parameters and the paper's default values."""
 
+import itertools
 import math
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from aeroguide.params import G, Scenario, as_matrix
+from aeroguide.params import G, Scenario, as_matrix, dotted_grid
 
 
 def _error(data: dict) -> ValidationError:
@@ -195,3 +196,45 @@ def test_with_updates_returns_a_validated_copy():
         s.with_updates({"human.m_h": -3.0})
     with pytest.raises(ValueError, match="is a value, not a section"):
         s.with_updates({"human.m_h.x": 1.0})
+
+
+def test_derived_matrices_are_read_only():
+    s = Scenario()
+    for m in (s.human.B_H, s.robot.M_A, s.robot.B_A):
+        with pytest.raises(ValueError, match="read-only"):
+            m[0, 0] = 1.0
+
+
+GRID_AXES = {
+    "name": ["a", "b"],
+    "human.b_h": [15.0, [20.0, 25.0, 30.0]],  # scalar and diagonal gain
+    "human.m_h": [70.0],
+    "controller.law": ["gamma", "gamma_h"],
+    "reference.p_h": [[5.0, 0.0, 0.0], (0.0, 3.0, 0.0)],  # a list is unhashable
+    "sim.duration": [1.0, 2],
+}
+
+
+def test_dotted_grid_equals_one_update_per_member():
+    base = Scenario()
+    grid = dotted_grid(base, GRID_AXES)
+    keys = list(GRID_AXES)
+    combos = list(itertools.product(*GRID_AXES.values()))
+    assert len(grid) == len(combos) == 2 * 2 * 1 * 2 * 2 * 2
+    for member, values in zip(grid, combos, strict=True):
+        assert member == base.with_updates(dict(zip(keys, values, strict=True)))
+    assert grid[0].controller is grid[1].controller is grid[3].controller  # validated once
+    assert grid[0].controller is not grid[4].controller  # the law changes every 4th
+    assert dotted_grid(base, {}) == [base]
+
+
+def test_dotted_grid_takes_whole_sections_and_reports_full_paths():
+    base = Scenario()
+    grid = dotted_grid(base, {"cable": [{"k_c": 800.0}], "robot.b_a": [10.0]})
+    assert grid == [base.with_updates({"cable": {"k_c": 800.0}, "robot.b_a": 10.0})]
+    with pytest.raises(ValidationError, match=r"human\.m_h"):
+        dotted_grid(base, {"human.m_h": [70.0, -1.0]})
+    with pytest.raises(ValidationError, match=r"controller\.f_z"):  # the model-level check
+        dotted_grid(base, {"human.m_h": [0.4]})
+    with pytest.raises(ValidationError, match="humn"):
+        dotted_grid(base, {"humn.b_h": [1.0]})

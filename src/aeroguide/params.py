@@ -27,7 +27,9 @@ human.m_h
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Mapping, Sequence
 from functools import cached_property
 from typing import Annotated, Literal, TypeVar
 
@@ -78,6 +80,12 @@ def _check_spd(value: GainMatrix) -> GainMatrix:
     return value
 
 
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only: the derived matrices of a frozen section are frozen too."""
+    a.flags.writeable = False
+    return a
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, ignored_types=(cached_property,))
 
@@ -101,7 +109,7 @@ class HumanParams(_Section):
     @cached_property
     def B_H(self) -> np.ndarray:
         """Damping matrix B_H, shape (3, 3) [kg/s]."""
-        return as_matrix(self.b_h)
+        return _read_only(as_matrix(self.b_h))
 
 
 class CableParams(_Section):
@@ -123,12 +131,12 @@ class RobotParams(_Section):
     @cached_property
     def M_A(self) -> np.ndarray:
         """Virtual inertia matrix M_A, shape (3, 3) [kg]."""
-        return as_matrix(self.M_a)
+        return _read_only(as_matrix(self.M_a))
 
     @cached_property
     def B_A(self) -> np.ndarray:
         """Virtual damping matrix B_A, shape (3, 3) [kg/s]."""
-        return as_matrix(self.b_a)
+        return _read_only(as_matrix(self.b_a))
 
 
 class ControllerParams(_Section):
@@ -325,3 +333,54 @@ def with_dotted_updates(model: M, updates: dict[str, object]) -> M:
                 raise ValueError(f"{path}: {key!r} is a value, not a section")
         node[leaf] = value
     return type(model).model_validate(data)
+
+
+def dotted_grid(model: M, axes: Mapping[str, Sequence[object]]) -> list[M]:
+    """All combinations of dotted-path values over ``model``, last axis fastest.
+
+    Member ``i`` equals ``with_dotted_updates(model, combination_i)``. Each distinct value of
+    a section (e.g. ``human`` with ``b_h = 30``) is validated once and shared by the members
+    that use it, and the model's own validators run on every member; so a sweep costs
+    microseconds per member instead of a full validation. A combination that fails is
+    validated again as a whole, so that the error names the full dotted paths.
+
+    Examples
+    --------
+    >>> grid = dotted_grid(Scenario(), {"human.b_h": [15.0, 30.0], "robot.b_a": [10.0, 13.0]})
+    >>> [(s.human.b_h, s.robot.b_a) for s in grid]
+    [(15.0, 10.0), (15.0, 13.0), (30.0, 10.0), (30.0, 13.0)]
+    >>> grid[0].human is grid[1].human  # one validated section, shared
+    True
+    """
+    keys = list(axes)
+    fields = type(model).model_fields
+    sections: dict[str, list[int]] = {}
+    for i, key in enumerate(keys):
+        sections.setdefault(key.split(".", 1)[0], []).append(i)
+    cache: dict[object, BaseModel] = {}
+    out = []
+    for values in itertools.product(*(axes[k] for k in keys)):
+        try:
+            data = dict(model)
+            for name, idx in sections.items():
+                nested = {keys[i].split(".", 1)[1]: values[i] for i in idx if "." in keys[i]}
+                if not nested:  # a plain field or a whole section: validated with the model
+                    data[name] = values[idx[-1]]
+                    continue
+                current = getattr(model, name) if name in fields else None
+                if len(nested) < len(idx) or not isinstance(current, BaseModel):
+                    raise ValueError  # mixed or unknown paths: the general path below
+                key = (name, tuple(nested.items()))
+                try:
+                    section = cache.get(key)
+                except TypeError:  # unhashable values (lists): validate without caching
+                    key, section = None, None
+                if section is None:
+                    section = with_dotted_updates(current, nested)
+                    if key is not None:
+                        cache[key] = section
+                data[name] = section
+            out.append(type(model).model_validate(data))
+        except ValueError:  # pydantic's ValidationError too: redo it whole for full paths
+            out.append(with_dotted_updates(model, dict(zip(keys, values, strict=True))))
+    return out

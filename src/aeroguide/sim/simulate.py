@@ -10,7 +10,6 @@ Examples
 
 from __future__ import annotations
 
-import itertools
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -20,7 +19,7 @@ import numpy as np
 from aeroguide.control.guidance import pack_controller
 from aeroguide.control.waypoints import goals_array
 from aeroguide.model.system import pack_plants
-from aeroguide.params import Scenario
+from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
@@ -158,6 +157,9 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
 def scenario_grid(base: Scenario, axes: Mapping[str, Sequence[object]]) -> list[Scenario]:
     """All combinations of dotted-path values over a base scenario (last axis fastest).
 
+    Each member equals ``base.with_updates(combination)``; distinct section values are
+    validated once (:func:`aeroguide.params.dotted_grid`).
+
     Examples
     --------
     >>> grid = scenario_grid(Scenario(), {"human.b_h": [15.0, 30.0], "controller.law":
@@ -165,8 +167,4 @@ def scenario_grid(base: Scenario, axes: Mapping[str, Sequence[object]]) -> list[
     >>> [(s.human.b_h, s.controller.law) for s in grid][:2]
     [(15.0, 'gamma'), (15.0, 'gamma_h')]
     """
-    keys = list(axes)
-    return [
-        base.with_updates(dict(zip(keys, values, strict=True)))
-        for values in itertools.product(*(axes[k] for k in keys))
-    ]
+    return dotted_grid(base, axes)
