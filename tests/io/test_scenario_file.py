@@ -17,6 +17,7 @@ from aeroguide.io.scenario_file import (
     default_scenario_text,
     dump_scenario,
     load_scenario,
+    parse_axis,
     parse_override,
 )
 from aeroguide.params import Scenario
@@ -145,6 +146,39 @@ def test_parse_override_non_finite_are_floats(word):
 def test_parse_override_malformed(text, needle):
     with pytest.raises(ValueError, match=needle):
         parse_override(text)
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "values"),
+    [
+        ("human.b_h=10:30:3", "human.b_h", [10.0, 20.0, 30.0]),  # numpy.linspace, ends included
+        ("human.b_h = 1e1 : 2e1 : 1", "human.b_h", [10.0]),
+        ("human.b_h=10:20:02", "human.b_h", [10.0, 20.0]),  # a range, not a TOML time of day
+        ("robot.b_a=[13, 60.5]", "robot.b_a", [13, 60.5]),
+        ("reference.p_h=[[5, 0, 0], [0, 5, 0]]", "reference.p_h", [[5, 0, 0], [0, 5, 0]]),
+        ("controller.law=gamma,gamma_h", "controller.law", ["gamma", "gamma_h"]),
+        ("human.m_h=60, 80,", "human.m_h", [60, 80]),
+        ("human.m_h=70", "human.m_h", [70]),
+    ],
+)
+def test_parse_axis_values(text, key, values):
+    assert parse_axis(text) == (key, values)
+
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("human.b_h", "--axis 'human.b_h': expected KEY=VALUE"),
+        ("human.b_h=", "empty value"),
+        ("human.b_h=[]", "no values"),
+        ("human.b_h=10:30:0", "COUNT must be at least 1"),
+        ("human.b_h=a:30:2", "START and STOP of START:STOP:COUNT must be numbers"),
+        ("human.b_h=inf:30:2", "must be finite"),
+    ],
+)
+def test_parse_axis_malformed(text, needle):
+    with pytest.raises(ValueError, match=needle):
+        parse_axis(text)
 
 
 def test_overrides_apply_in_order_over_a_file(tmp_path):

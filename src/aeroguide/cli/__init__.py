@@ -1,4 +1,4 @@
-"""Command-line interface: ``aeroguide simulate | analyze | scenario show | scenario check``,
+"""Command-line interface: ``aeroguide simulate | analyze | sweep | scenario show | check``,
 and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli.ros2`,
 :mod:`aeroguide.cli.bag`).
 
@@ -29,7 +29,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli import analyze, reproduce, ros2, scenario, simulate
+from aeroguide.cli import analyze, reproduce, ros2, scenario, simulate, sweep
 from aeroguide.cli.common import METRIC_INFO, version
 
 __all__ = ["METRIC_INFO", "app", "main"]
@@ -63,7 +63,7 @@ def _root(
     """Force-based guidance of a walking human by a tethered aerial robot."""
 
 
-for _module in (simulate, analyze, scenario, ros2, reproduce):
+for _module in (simulate, analyze, sweep, scenario, ros2, reproduce):
     _module.register(app)
 
 

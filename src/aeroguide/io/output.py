@@ -33,7 +33,7 @@ import math
 import os
 import platform
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -44,7 +44,15 @@ from aeroguide.params import Scenario
 from aeroguide.sim.result import SimResult
 from aeroguide.state import STATE_NAMES
 
-__all__ = ["FILES", "FORMAT", "read_run", "run_metadata", "to_json_safe", "write_run"]
+__all__ = [
+    "FILES",
+    "FORMAT",
+    "read_run",
+    "run_metadata",
+    "to_json_safe",
+    "write_files",
+    "write_run",
+]
 
 FORMAT = "aeroguide.run/1"
 """Identifier and version of the ``run.json`` layout."""
@@ -175,25 +183,47 @@ def write_run(
     OSError
         If the directory cannot be created or written; nothing is left half-written.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     writers: dict[str, Callable[[SimResult, IO[bytes]], None]] = {"trajectory": _write_npz}
     if figure:
         writers["figure"] = lambda r, f: _write_png(r, f, steady_state)
     names = {key: FILES[key] for key in [*writers, "run"]}
+    files: dict[str, Callable[[IO[bytes]], object]] = {
+        names[key]: (lambda f, w=write: w(result, f)) for key, write in writers.items()
+    }
+    text = json.dumps(run_metadata(result, names), indent=2, allow_nan=False) + "\n"
+    files[names["run"]] = lambda f: f.write(text.encode())
+    write_files(out_dir, files)
+    return {key: Path(out_dir) / name for key, name in names.items()}
+
+
+def write_files(
+    out_dir: str | os.PathLike, files: Mapping[str, Callable[[IO[bytes]], object]]
+) -> dict[str, Path]:
+    """Write several files into ``out_dir`` (created if needed), all or nothing.
+
+    Each writer gets a binary file object. Every file goes to a hidden temporary file first;
+    only when all were written are they moved into place (:func:`os.replace`), in order, so
+    the last one (a metadata file) appearing means the others are complete. On any error the
+    temporary files are removed and the directory keeps what it had.
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        File name to its path.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     temps: dict[str, Path] = {}
     try:
-        for key, write in writers.items():
-            temps[key] = _write_temp(out, names[key], lambda f, w=write: w(result, f))
-        text = json.dumps(run_metadata(result, names), indent=2, allow_nan=False) + "\n"
-        temps["run"] = _write_temp(out, names["run"], lambda f: f.write(text.encode()))
-        for key in names:  # run.json last: its presence means the others are complete
-            os.replace(temps[key], out / names[key])
-            del temps[key]
+        for name, write in files.items():
+            temps[name] = _write_temp(out, name, write)
+        for name in files:
+            os.replace(temps[name], out / name)
+            del temps[name]
     finally:
         for tmp in temps.values():
             tmp.unlink(missing_ok=True)
-    return {key: out / name for key, name in names.items()}
+    return {name: out / name for name in files}
 
 
 def _write_temp(out: Path, name: str, write: Callable[[IO[bytes]], object]) -> Path:

@@ -30,6 +30,7 @@ sim.dt: value=nan: must be a finite number (not NaN or inf)
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from collections.abc import Iterable, Sequence
@@ -37,6 +38,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import tomli_w
 from pydantic import ValidationError
 
@@ -142,6 +144,61 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw  # a bare word such as gamma_h
     return key, value
+
+
+_RANGE = re.compile(r"\s*([^:]+):([^:]+):\s*(\d+)\s*")
+
+
+def parse_axis(text: str) -> tuple[str, list[Any]]:
+    """Split a sweep axis ``KEY=VALUES`` into a dotted key and its list of values.
+
+    ``VALUES`` is ``START:STOP:COUNT`` (COUNT evenly spaced numbers from START to STOP, both
+    included, as :func:`numpy.linspace`), a TOML array (``[15, 30]``, ``[[5, 0, 0], [0, 5,
+    0]]``), or comma-separated items each read as by :func:`parse_override` (``gamma,gamma_h``).
+
+    Raises
+    ------
+    ValueError
+        Naming the option, the text and the rule it breaks.
+
+    Examples
+    --------
+    >>> parse_axis("human.b_h=10:30:3")
+    ('human.b_h', [10.0, 20.0, 30.0])
+    >>> parse_axis("controller.law=gamma,gamma_h"), parse_axis("reference.p_h=[[5, 0, 0]]")
+    (('controller.law', ['gamma', 'gamma_h']), ('reference.p_h', [[5, 0, 0]]))
+    >>> parse_axis("human.b_h=10:30:0")
+    Traceback (most recent call last):
+    ...
+    ValueError: --axis 'human.b_h=10:30:0': COUNT must be at least 1
+    """
+    try:
+        key, value = parse_override(text)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("--set", "--axis")) from None
+    raw = text.split("=", 1)[1].strip()
+    if m := _RANGE.fullmatch(raw):  # before TOML: "10:20:30" would be a time of day
+        try:
+            start, stop = float(m[1]), float(m[2])
+        except ValueError:
+            raise ValueError(
+                f"--axis {text!r}: START and STOP of START:STOP:COUNT must be numbers"
+            ) from None
+        count = int(m[3])
+        if count < 1:
+            raise ValueError(f"--axis {text!r}: COUNT must be at least 1")
+        if not (math.isfinite(start) and math.isfinite(stop)):
+            raise ValueError(f"--axis {text!r}: START and STOP must be finite")
+        values = np.linspace(start, stop, count).tolist()
+    elif isinstance(value, list):
+        values = value
+    elif isinstance(value, str) and "," in raw:
+        values = [parse_override(f"{key}={item}")[1] for item in raw.split(",") if item.strip()]
+    else:
+        values = [value]
+    if not values:
+        raise ValueError(f"--axis {text!r}: no values")
+    return key, values
 
 
 def _apply(data: dict[str, Any], key: str, value: Any) -> None:

@@ -1,0 +1,144 @@
+"""``aeroguide sweep``: simulate a grid of scenarios in one batch and put every steady-state
+metric next to the theorem's prediction (:mod:`aeroguide.experiments.sweep`).
+
+Each ``--axis KEY=VALUES`` adds one dimension: ``human.b_h=10:60:6`` (6 values from 10 to 60),
+``robot.b_a=[13, 60]`` (a TOML array) or ``controller.law=gamma,gamma_h``. Members that fail a
+stability condition of the paper are refused unless ``--allow-unstable``. Registered on
+:data:`aeroguide.cli.app` by :func:`register`.
+
+Examples
+--------
+>>> from typer.testing import CliRunner
+>>> from aeroguide.cli import app
+>>> r = CliRunner().invoke(app, ["sweep", "--axis", "human.b_h=0:10:3"])
+>>> r.exit_code, "human.b_h" in r.stderr
+(2, True)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from aeroguide.cli.common import console, emit_json, fail, fmt, load
+from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+
+__all__ = ["register", "sweep"]
+
+SHOWN_ROWS = 20
+"""Rows printed in the summary table (all of them go to ``sweep.csv``)."""
+
+
+def sweep(
+    axis: Annotated[
+        list[str],
+        typer.Option(
+            "--axis",
+            "-a",
+            metavar="KEY=VALUES",
+            help="A sweep dimension, repeatable: KEY=START:STOP:COUNT, KEY=[v1, v2] (TOML) or "
+            "KEY=v1,v2.",
+            show_default=False,
+        ),
+    ],
+    scenario_file: ScenarioArg = None,
+    set_: SetOpt = None,
+    json_out: JsonOpt = False,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            metavar="DIR",
+            help="Write sweep.csv and sweep.json into DIR.",
+            show_default=False,
+        ),
+    ] = None,
+    allow_unstable: Annotated[
+        bool,
+        typer.Option(
+            "--allow-unstable",
+            help="Simulate members that fail a stability condition of the paper.",
+        ),
+    ] = False,
+) -> None:
+    """Simulate every combination of the axes over a scenario, with the predicted values."""
+    from pydantic import ValidationError
+
+    from aeroguide.experiments.sweep import UnstableSweepError, run_sweep, write_sweep
+    from aeroguide.io.scenario_file import parse_axis
+    from aeroguide.io.validation_errors import format_validation_error
+
+    base = load(scenario_file, set_)
+    axes: dict[str, list[Any]] = {}
+    for text in axis:
+        try:
+            key, values = parse_axis(text)
+        except ValueError as exc:
+            fail([f"aeroguide: error: {exc}"])
+        if key in axes:
+            fail([f"aeroguide: error: --axis {text!r}: {key} is already an axis"])
+        axes[key] = values
+    try:
+        result = run_sweep(base, axes, allow_unstable=allow_unstable)
+    except ValidationError as exc:
+        lines = format_validation_error(exc)
+        fail(["aeroguide: error: invalid sweep member:", *(f"  {line}" for line in lines)])
+    except UnstableSweepError as exc:
+        fail([f"aeroguide: error: {exc}", "Rerun with --allow-unstable to simulate them."])
+    except ValueError as exc:
+        fail([f"aeroguide: error: {exc}"])
+    outputs: dict[str, str] = {}
+    if out is not None:
+        try:
+            outputs = {k: str(p) for k, p in write_sweep(result, out).items()}
+        except OSError as exc:
+            fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
+    if json_out:
+        emit_json({**result.to_dict(), "outputs": outputs})
+        return
+    _print(result, outputs)
+
+
+def _print(result: Any, outputs: dict[str, str]) -> None:
+    from rich.table import Table
+
+    con = console()
+    n_unstable = sum(1 for u in result.unstable if u)
+    rate = result.scenario_steps / result.wall_s if result.wall_s > 0 else float("nan")
+    con.print(
+        f"{len(result)} members ({n_unstable} not certified stable), simulated in "
+        f"{result.wall_s:.3g} s ({rate:.3g} scenario-steps/s)"
+    )
+    rows = result.rows()
+    table = Table(title="steady-state metrics (simulated / predicted by the theorem)")
+    for key in result.axes:
+        table.add_column(key, no_wrap=True)
+    for name, unit in (("human_speed_mean", "m/s"), ("cable_force_planar_mean", "N")):
+        table.add_column(f"{name} [{unit}]", justify="right", no_wrap=True)
+    table.add_column("force_error_mean [N]", justify="right", no_wrap=True)
+    table.add_column("slack", justify="right", no_wrap=True)
+    for row in rows[:SHOWN_ROWS]:
+        cells = [str(row[k]) for k in result.axes]
+        mark = "" if row["saturated_at_end"] else "*"
+        for m in ("human_speed_mean", "cable_force_planar_mean", "force_error_mean"):
+            cells.append(f"{fmt(row[m])} / {fmt(row[f'predicted_{m}'])}{mark}")
+        cells.append(fmt(row["slack_fraction"]))
+        table.add_row(*cells)
+    con.print(table)
+    if not all(row["saturated_at_end"] for row in rows):
+        con.print(
+            "* the law is no longer saturated at the end (the human reached the goal): the "
+            "prediction is that of the saturated regime"
+        )
+    if len(rows) > SHOWN_ROWS:
+        con.print(f"... {len(rows) - SHOWN_ROWS} more rows" + (" in sweep.csv" if outputs else ""))
+    if outputs:
+        con.print(f"results written to {Path(outputs['json']).parent}/: sweep.csv, sweep.json")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``sweep`` command to ``app``."""
+    app.command()(sweep)

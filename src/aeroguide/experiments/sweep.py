@@ -1,0 +1,273 @@
+"""Parameter sweeps: a grid of scenarios simulated in one batch, each simulated steady-state
+metric next to the value the paper's theorem predicts for it.
+
+:func:`run_sweep` builds every combination of the axes over a base scenario
+(:func:`aeroguide.params.dotted_grid`), checks the paper's stability conditions for each
+member, simulates them all with :func:`aeroguide.sim.simulate_batch` (vectorised over
+scenarios, parallel threads) and evaluates Theorem 2 or 5 (:func:`aeroguide.analysis.theory.
+saturated_steady_state`) for each. :func:`write_sweep` writes ``sweep.csv`` (one row per
+member) and ``sweep.json`` (the base scenario, the axes and the same rows), all or nothing.
+
+Examples
+--------
+>>> from aeroguide import Scenario
+>>> base = Scenario().with_updates({"sim.duration": 60.0})
+>>> sw = run_sweep(base, {"controller.law": ["gamma", "gamma_h"]})
+>>> [round(r["cable_force_planar_mean"], 2) for r in sw.rows()]  # Γ: less than the 3 N
+[2.09, 3.0]
+>>> [round(r["predicted_cable_force_planar_mean"], 2) for r in sw.rows()]
+[2.09, 3.0]
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aeroguide import __version__
+from aeroguide.analysis.stability import unstable_reasons
+from aeroguide.analysis.theory import saturated_steady_state
+from aeroguide.io.output import to_json_safe, write_files
+from aeroguide.params import Scenario, dotted_grid
+from aeroguide.sim import simulate_batch
+from aeroguide.state import METRIC_NAMES, P_R
+
+__all__ = [
+    "FORMAT",
+    "MAX_MEMBERS",
+    "PREDICTED",
+    "Sweep",
+    "UnstableSweepError",
+    "run_sweep",
+    "write_sweep",
+]
+
+FORMAT = "aeroguide.sweep/1"
+"""Identifier and version of the ``sweep.json`` layout."""
+
+MAX_MEMBERS = 1_000_000
+"""Largest sweep accepted (each member is a validated scenario held in memory)."""
+
+PREDICTED = {
+    "human_speed_mean": "human_speed",
+    "cable_force_planar_mean": "felt_force_planar",
+    "force_error_mean": "force_error",
+}
+"""Metrics with a closed-form prediction, and the :class:`~aeroguide.analysis.theory.
+SteadyState` attribute that predicts them (reported as ``predicted_<metric>``)."""
+
+
+class UnstableSweepError(ValueError):
+    """Members of a sweep fail a required stability condition of the paper."""
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """The members of a sweep and their results, in grid order (last axis fastest).
+
+    Attributes
+    ----------
+    base : Scenario
+    axes : dict of str to list
+        Dotted path to the values it takes.
+    scenarios : tuple of Scenario
+    metrics : dict of str to numpy.ndarray
+        Simulated :data:`aeroguide.state.METRIC_NAMES`, shape (m,), over each member's window.
+    predicted : dict of str to numpy.ndarray
+        The theorem's value of each metric of :data:`PREDICTED`, NaN where no saturated steady
+        state exists (e.g. the goal is reached before the input saturates).
+    theorem : tuple of str
+        The theorem that gives the prediction, per member ("" where none).
+    saturated_at_end : numpy.ndarray of bool, shape (m,)
+        Whether the law is still saturated at the final state, ``k_H ‖p_H^r,xy − p_R,xy‖ >
+        gamma_max`` with the final goal (``eqn:controller``): the predictions are those of the
+        saturated regime, so where this is false the member reached its goal and the
+        simulated metrics are not expected to match them.
+    unstable : tuple of tuple of str
+        The failing stability conditions per member (empty if certified stable).
+    wall_s : float
+        Wall time of the batch simulation [s].
+    scenario_steps : int
+        Physics steps summed over the members.
+    """
+
+    base: Scenario
+    axes: dict[str, list[Any]]
+    scenarios: tuple[Scenario, ...]
+    metrics: dict[str, np.ndarray]
+    predicted: dict[str, np.ndarray]
+    theorem: tuple[str, ...]
+    saturated_at_end: np.ndarray
+    unstable: tuple[tuple[str, ...], ...]
+    wall_s: float
+    scenario_steps: int
+
+    def __len__(self) -> int:
+        return len(self.scenarios)
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One dict per member: the axis values, ``stable``, the metrics, the predictions."""
+        keys = list(self.axes)
+        out = []
+        for j, s in enumerate(self.scenarios):
+            row: dict[str, Any] = {k: _value_at(s, k) for k in keys}
+            row["stable"] = not self.unstable[j]
+            row.update({m: float(self.metrics[m][j]) for m in METRIC_NAMES})
+            row.update({f"predicted_{m}": float(self.predicted[m][j]) for m in PREDICTED})
+            row["theorem"] = self.theorem[j]
+            row["saturated_at_end"] = bool(self.saturated_at_end[j])
+            out.append(row)
+        return out
+
+    def to_csv(self) -> str:
+        """The rows as CSV (a list-valued axis as JSON in its cell, NaN as empty)."""
+        rows = self.rows()
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _csv_cell(v) for k, v in row.items()})
+        return buf.getvalue()
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (non-finite numbers become ``null``)."""
+        steps_per_s = self.scenario_steps / self.wall_s if self.wall_s > 0 else None
+        return to_json_safe(
+            {
+                "format": FORMAT,
+                "aeroguide_version": __version__,
+                "base_scenario": self.base.model_dump(mode="json"),
+                "axes": self.axes,
+                "members": len(self),
+                "unstable_members": sum(1 for u in self.unstable if u),
+                "wall_s": self.wall_s,
+                "scenario_steps": self.scenario_steps,
+                "scenario_steps_per_s": steps_per_s,
+                "rows": self.rows(),
+            }
+        )
+
+
+def _value_at(s: Scenario, key: str) -> Any:
+    node: Any = s
+    for part in key.split("."):
+        node = node[part] if isinstance(node, Mapping) else getattr(node, part)
+    return node.model_dump(mode="json") if hasattr(node, "model_dump") else node
+
+
+def _csv_cell(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return ""
+    if isinstance(v, list | tuple | dict):
+        return json.dumps(v)
+    return v
+
+
+def _memo(scenarios: Sequence[Scenario], fn, skip: tuple[str, ...]) -> list[Any]:
+    """``fn(s)`` per scenario, computed once per distinct combination of section objects
+    (members of a :func:`~aeroguide.params.dotted_grid` share them) other than ``skip``."""
+    names = [n for n in Scenario.model_fields if n not in skip]
+    cache: dict[tuple[int, ...], Any] = {}
+    out = []
+    for s in scenarios:
+        key = tuple(id(getattr(s, n)) for n in names)
+        if key not in cache:
+            cache[key] = fn(s)
+        out.append(cache[key])
+    return out
+
+
+def _prediction(s: Scenario):
+    try:
+        return saturated_steady_state(s)
+    except ValueError:
+        return None
+
+
+def run_sweep(
+    base: Scenario, axes: Mapping[str, Sequence[Any]], *, allow_unstable: bool = False
+) -> Sweep:
+    """Simulate every combination of ``axes`` over ``base``; see the module notes.
+
+    Parameters
+    ----------
+    base : Scenario
+    axes : mapping of str to sequence
+        Dotted path (as ``Scenario.with_updates``) to the values it takes, e.g.
+        ``{"human.b_h": [15, 30], "controller.law": ["gamma", "gamma_h"]}``.
+    allow_unstable : bool
+        Simulate members that fail a required stability condition (otherwise refused).
+
+    Raises
+    ------
+    ValueError
+        An empty axis, more than :data:`MAX_MEMBERS` members, or an invalid member
+        (pydantic's ``ValidationError``, naming the dotted path).
+    UnstableSweepError
+        Unstable members without ``allow_unstable``; the message lists the first of them.
+    """
+    axes = {k: list(v) for k, v in axes.items()}
+    for key, values in axes.items():
+        if not values:
+            raise ValueError(f"axis {key!r} has no values")
+    n = math.prod(len(v) for v in axes.values())
+    if n > MAX_MEMBERS:
+        raise ValueError(f"the sweep has {n} members; at most {MAX_MEMBERS} are allowed")
+    scenarios = tuple(dotted_grid(base, axes))
+    skip_stability = ("name", "sim", "reference", "initial", "cable")
+    unstable = tuple(map(tuple, _memo(scenarios, unstable_reasons, skip_stability)))
+    bad = [j for j, u in enumerate(unstable) if u]
+    if bad and not allow_unstable:
+        lines = [f"{len(bad)} of {n} members fail the paper's stability conditions:"]
+        for j in bad[:5]:
+            where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)
+            lines.append(f"  member {j} ({where}): {'; '.join(unstable[j])}")
+        if len(bad) > 5:
+            lines.append(f"  ... and {len(bad) - 5} more")
+        raise UnstableSweepError("\n".join(lines))
+    t0 = time.perf_counter()
+    batch = simulate_batch(scenarios)
+    wall = time.perf_counter() - t0
+    steady = _memo(scenarios, _prediction, ("name", "sim"))
+    predicted = {
+        m: np.array([math.nan if ss is None else getattr(ss, attr) for ss in steady])
+        for m, attr in PREDICTED.items()
+    }
+    goal = np.array([s.reference.p_h[:2] for s in scenarios])
+    gain = np.array([[s.controller.k_h, s.controller.gamma_max] for s in scenarios])
+    distance = np.hypot(*(goal - batch.final_state[:, P_R][:, :2]).T)
+    return Sweep(
+        base=base,
+        axes=axes,
+        scenarios=scenarios,
+        metrics=batch.metrics,
+        predicted=predicted,
+        theorem=tuple("" if ss is None else ss.theorem for ss in steady),
+        saturated_at_end=gain[:, 0] * distance > gain[:, 1],
+        unstable=unstable,
+        wall_s=wall,
+        scenario_steps=sum(s.sim.n_steps for s in scenarios),
+    )
+
+
+def write_sweep(sweep: Sweep, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``sweep.csv`` and then ``sweep.json`` into ``out_dir``, all or nothing."""
+    csv_text = sweep.to_csv()
+    json_text = json.dumps(sweep.to_dict(), indent=2, allow_nan=False) + "\n"
+    paths = write_files(
+        out_dir,
+        {
+            "sweep.csv": lambda f: f.write(csv_text.encode()),
+            "sweep.json": lambda f: f.write(json_text.encode()),
+        },
+    )
+    return {"csv": paths["sweep.csv"], "json": paths["sweep.json"]}

@@ -1,0 +1,82 @@
+"""``aeroguide sweep``: the table and JSON of a grid, its files, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from aeroguide.cli import app
+from aeroguide.experiments.sweep import FORMAT
+
+SHORT = ["--set", "sim.duration=3"]
+
+
+def run(*args: str):
+    return CliRunner().invoke(app, ["sweep", *args])
+
+
+def assert_bad_input(res, *needles: str):
+    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
+    assert "Traceback" not in res.stderr + res.stdout
+    assert res.stdout == ""
+    for needle in needles:
+        assert needle in res.stderr, (needle, res.stderr)
+
+
+def test_json_has_one_row_per_member_in_grid_order():
+    res = run(*SHORT, "--axis", "human.b_h=20:40:3", "-a", "controller.law=gamma,gamma_h", "--json")
+    assert res.exit_code == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["format"] == FORMAT and doc["members"] == 6 and doc["unstable_members"] == 0
+    keys = [(r["human.b_h"], r["controller.law"]) for r in doc["rows"]]
+    assert keys == [(b, law) for b in (20.0, 30.0, 40.0) for law in ("gamma", "gamma_h")]
+    assert doc["base_scenario"]["sim"]["duration"] == 3.0
+    assert doc["outputs"] == {}
+
+
+def test_table_and_files(tmp_path):
+    out = tmp_path / "sw"
+    res = run(*SHORT, "-a", "robot.b_a=[13, 20]", "--out", str(out))
+    assert res.exit_code == 0, res.stderr
+    assert "2 members (0 not certified stable)" in res.stdout
+    assert "results written to" in res.stdout
+    assert (out / "sweep.csv").read_text().count("\n") == 3  # header + 2 rows
+    assert json.loads((out / "sweep.json").read_text())["axes"] == {"robot.b_a": [13, 20]}
+
+
+@pytest.mark.parametrize(
+    ("args", "needles"),
+    [
+        ((), ["--axis"]),  # the option is required
+        (("-a", "human.b_h"), ["--axis 'human.b_h': expected KEY=VALUE"]),
+        (("-a", "human.b_h=1:2:0"), ["COUNT must be at least 1"]),
+        (("-a", "human.b_h=1,2", "-a", "human.b_h=3"), ["human.b_h is already an axis"]),
+        (("-a", "human.b_h=[20, -1]"), ["invalid sweep member", "human.b_h"]),
+        (("-a", "humn.b_h=1"), ["invalid sweep member", "humn"]),
+        (
+            ("-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]"),
+            ["1 of 2 members fail", "robot.b_a=150", "--allow-unstable"],
+        ),
+        (("--set", "human.m_h=-1", "-a", "human.b_h=1"), ["human.m_h"]),
+    ],
+)
+def test_bad_input_exits_2_naming_the_fault(args, needles):
+    assert_bad_input(run(*SHORT, *args), *needles)
+
+
+def test_unstable_members_run_when_allowed():
+    res = run(
+        *SHORT, "-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]", "--allow-unstable",
+        "--json",
+    )  # fmt: skip
+    assert res.exit_code == 0, res.stderr
+    assert [r["stable"] for r in json.loads(res.stdout)["rows"]] == [True, False]
+
+
+def test_an_unwritable_output_is_an_error_and_leaves_no_file(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--out", str(blocker)), "cannot write")
+    assert blocker.read_text() == "x"
