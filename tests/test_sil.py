@@ -232,7 +232,9 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
     node_cmd = _cli(
         "node", *common, "--rate", "200", *(a for t in timeouts for a in ("--node-set", t))
     )
-    plant_cmd = _cli("plant", *common, "--wait-for-setpoint", "60")
+    # The plant's force sensor is mounted rotated in the body; the node (--wrench-axes auto)
+    # has only /tf_static to put the wrench back into world axes.
+    plant_cmd = _cli("plant", *common, "--wait-for-setpoint", "60", "--sensor-rpy", "0,90,30")
     with (
         open(tmp_path / "node.out", "w+") as node_out,
         open(tmp_path / "node.err", "w+") as node_err,
@@ -266,6 +268,7 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
     assert p["metrics"]["slack_fraction"] == ref["slack_fraction"] == 0.0
 
     assert n["received"]["wrench"] > 0 and n["setpoints_sent"] > 0
+    assert "by tf_static" in n["wrench_frames"]["force_sensor"]
     assert n["states"].get("guiding", 0) > 0
     assert isinstance(n["missed_deadlines"], int) and n["missed_deadlines"] >= 0
     for name in ("input_to_setpoint", "sensor_to_setpoint", "transport", "step"):
@@ -277,27 +280,22 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
 # ------------------------------------------------------------- the node loop, in-process
 
 
-def test_quaternion_rotation_matches_scipy():
-    from scipy.spatial.transform import Rotation
-
-    from aeroguide.experiments.realtime import quat_rotate
-
-    rng = np.random.default_rng(7)
-    for q, v in zip(
-        Rotation.random(20, random_state=7).as_quat(), rng.normal(size=(20, 3)), strict=True
-    ):
-        np.testing.assert_allclose(quat_rotate(tuple(q), v), Rotation.from_quat(q).apply(v))
-
-
-def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
+@pytest.mark.parametrize("wrench_axes", ["body", "auto", "sensor"])
+def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario, wrench_axes):
     """run_node on live topics fed by a thread: odometry rotated 90° about z, the wrench in
     body axes, v_H from a measured-velocity topic. The node must guide on them, with the
     wrench rotated into world axes: at rest, the first guided acceleration is
     eqn:admittance ``a = M_A⁻¹(u_A − f_c)`` with u_A = γ = (3, 0, 15) N (saturated, goal
-    along +x) and f_c = −R·(0, −1, −15) = (−1, 0, 15) N: a = (0.8, 0, 0) m/s²."""
+    along +x) and f_c = −R·(0, −1, −15) = (−1, 0, 15) N: a = (0.8, 0, 0) m/s².
+
+    With "auto" and "sensor" the force sensor is mounted rolled by 90° and pitched by 30° in
+    the body; its wrench is in its own axes, and only /tf_static (latched, published before
+    the node starts) says so."""
     pytest.importorskip("cyclonedds")
     import threading
     import time
+
+    from scipy.spatial.transform import Rotation
 
     from aeroguide.experiments.node_loop import run_node
     from aeroguide.io.ros2 import dds_types as D
@@ -309,8 +307,17 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
     tm = TopicMap()
     yaw90 = (0.0, 0.0, math.sqrt(0.5), math.sqrt(0.5))
     p_r = scenario.initial_state()[6:9]
+    f_body = np.array([0.0, -1.0, -15.0])
+    mount = Rotation.from_euler("xy", [90, 30], degrees=True)
+    if wrench_axes == "body":
+        mount = Rotation.identity()
+    f_sensor = tuple(mount.inv().apply(f_body))
     with DdsBus(d, loopback_config(d)) as bus:
         w = {r: bus.role_writer(tm, r) for r in ("wrench", "handle_pose", "robot_odometry")}
+        if wrench_axes != "body":
+            w_tf = bus.role_writer(tm, "tf_static")
+            w_tf.write(D.tf_message(time.time_ns(), [("base_link", "force_sensor", (0, 0, 0),
+                                                      tuple(mount.as_quat()))]))  # fmt: skip
         w_v = bus.writer("/vicon/handle_twist", D.TwistStamped)
         sp_reader = bus.role_reader(tm, "setpoint")
         done = threading.Event()
@@ -319,7 +326,7 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
         def feed():
             while not done.is_set():
                 ns = time.time_ns()
-                w["wrench"].write(D.wrench_stamped(ns, "force_sensor", (0, -1.0, -15.0)))
+                w["wrench"].write(D.wrench_stamped(ns, "force_sensor", f_sensor))
                 w["handle_pose"].write(D.pose_stamped(ns, "world", (0, 0, 0)))
                 w["robot_odometry"].write(
                     D.odometry(ns, "odom", "base_link", p_r, (0, 0, 0), orientation=yaw90)
@@ -336,7 +343,7 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
                  "timeouts.handle_velocity": 0.5}
             )  # fmt: skip
             rep = run_node(
-                scenario, bus, tm, cfg, duration=1.0, wrench_axes="body",
+                scenario, bus, tm, cfg, duration=1.0, wrench_axes=wrench_axes,
                 handle_velocity_topic="/vicon/handle_twist",
             )  # fmt: skip
         finally:
@@ -350,3 +357,5 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario):
     acc = [D.vec3(m.points[0].accelerations[0].linear) for m in sps]
     first = next(a for a in acc if a != (0.0, 0.0, 0.0))
     np.testing.assert_allclose(first, [0.8, 0.0, 0.0], atol=1e-9)
+    if wrench_axes != "body":
+        assert "by tf_static" in rep.wrench_frames["force_sensor"]

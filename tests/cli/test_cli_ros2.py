@@ -217,7 +217,9 @@ def test_node_runs_briefly_and_reports_latency_and_deadlines(domain):
         (["node", "--rate", "0"], ["--rate = 0.0"]),
         (["node", "--node-set", "timeouts.wrench=-1"], ["timeouts.wrench"]),
         (["node", "--node-set", "rate"], ["--node-set 'rate': expected KEY=VALUE"]),
-        (["node", "--wrench-axes", "sensor"], ["--wrench-axes 'sensor'"]),
+        (["node", "--wrench-axes", "level"], ["--wrench-axes 'level'", "world, body, sensor"]),
+        (["plant", "--sensor-rpy", "0,90"], ["--sensor-rpy '0,90'", "three finite angles"]),
+        (["plant", "--sensor-rpy", "0,nan,1"], ["--sensor-rpy '0,nan,1'"]),
     ],
 )
 def test_plant_and_node_bad_input_exit_2(domain, args, needles):

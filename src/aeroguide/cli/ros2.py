@@ -101,6 +101,20 @@ def _positive(name: str, value: float | None) -> None:
         fail([f"aeroguide: error: {name} = {value}: must be a finite number > 0"])
 
 
+def _rpy_quaternion(text: str) -> tuple[float, float, float, float]:
+    """``R,P,Y`` in degrees (fixed x, y, z axes) as a quaternion ``(x, y, z, w)``."""
+    try:
+        rpy = [float(v) for v in text.split(",")]
+    except ValueError:
+        rpy = []
+    if len(rpy) != 3 or not all(map(math.isfinite, rpy)):
+        fail([f"aeroguide: error: --sensor-rpy {text!r}: expected three finite angles R,P,Y [deg]"])
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_euler("xyz", rpy, degrees=True).as_quat().tolist()
+    return (x, y, z, w)
+
+
 @contextmanager
 def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
     _need("cyclonedds", "DDS")
@@ -179,6 +193,15 @@ def plant(
             show_default=False,
         ),
     ] = None,
+    sensor_rpy: Annotated[
+        str,
+        typer.Option(
+            metavar="R,P,Y",
+            help="Orientation of the force sensor frame in the robot body frame: roll, pitch, "
+            "yaw in degrees about the fixed x, y, z axes (REP 103), published on /tf_static; "
+            "the wrench is published in the sensor's axes.",
+        ),
+    ] = "0,0,0",
     json_out: JsonOpt = False,
 ) -> None:
     """Run the simulated system in real time: publish sensors, follow received set-points.
@@ -198,6 +221,7 @@ def plant(
         ("--wait-for-setpoint", wait_for_setpoint),
     ):
         _positive(name, v)
+    sensor_rotation = _rpy_quaternion(sensor_rpy)
     t_run = scenario.sim.duration if duration is None else duration
     from aeroguide.experiments.plant import SimulatedPlant
 
@@ -218,7 +242,8 @@ def plant(
             report = run_plant(
                 scenario, bus, tm, duration=t_run, wrench_rate=wrench_rate,
                 pose_rate=pose_rate, setpoint_timeout=setpoint_timeout, tracking=tracking,
-                window=window, wait_for_setpoint=wait_for_setpoint, stop=lambda: stop[0],
+                window=window, wait_for_setpoint=wait_for_setpoint,
+                sensor_rotation=sensor_rotation, stop=lambda: stop[0],
             )  # fmt: skip
         except TimeoutError as exc:
             fail([f"aeroguide: error: {exc}"], code=1)
@@ -268,8 +293,13 @@ def node(
     ] = None,
     wrench_axes: Annotated[
         str,
-        typer.Option(help="'world': wrench in world-aligned axes; 'body': rotate by odometry."),
-    ] = "world",
+        typer.Option(
+            help="How the wrench frame maps to world axes: 'auto' (world frames as they are, "
+            "else /tf_static to a world frame, or to the robot body and then the odometry "
+            "attitude), 'sensor' (/tf_static to the body, then attitude), 'body' (rotate by "
+            "the attitude), 'world' (as is)."
+        ),
+    ] = "auto",
     handle_velocity_topic: Annotated[
         str | None,
         typer.Option(
@@ -291,6 +321,7 @@ def node(
     """
     from pydantic import ValidationError
 
+    from aeroguide.io.ros2.frames import MODES
     from aeroguide.io.scenario_file import parse_override
     from aeroguide.runtime import NodeConfig
 
@@ -298,8 +329,9 @@ def node(
     tm = _topics(topics)
     _positive("--duration", duration)
     _positive("--rate", rate)
-    if wrench_axes not in ("world", "body"):
-        fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be 'world' or 'body'"])
+    if wrench_axes not in MODES:
+        modes = ", ".join(MODES)
+        fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be one of {modes}"])
     try:
         updates = dict(parse_override(s) for s in node_set or [])
         if rate is not None:

@@ -41,9 +41,10 @@ from typing import Any
 
 import numpy as np
 
-from aeroguide.experiments.realtime import NS, Samples, never, quat_rotate, quiet_gc
+from aeroguide.experiments.realtime import NS, Samples, never, quiet_gc
 from aeroguide.io.ros2 import dds_types as D
 from aeroguide.io.ros2.dds import DdsBus
+from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate
 from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
 
@@ -61,6 +62,7 @@ class NodeReport:
     latency: dict[str, dict[str, Any]]
     states: dict[str, int]
     diagnostics: dict[str, Any]
+    wrench_frames: dict[str, str]
     rate_hz: float
     duration: float
 
@@ -72,6 +74,7 @@ class NodeReport:
             "received": self.received,
             "latency_ms": self.latency,
             "states": self.states,
+            "wrench_frames": self.wrench_frames,
             "rate_hz": self.rate_hz,
             "duration": self.duration,
             "diagnostics": self.diagnostics,
@@ -85,7 +88,7 @@ def run_node(
     config: Any = None,
     *,
     duration: float | None = None,
-    wrench_axes: str = "world",
+    wrench_axes: str = "auto",
     aux_topics: bool = True,
     handle_velocity_topic: str | None = None,
     stop: Callable[[], bool] = never,
@@ -94,9 +97,11 @@ def run_node(
 
     Parameters
     ----------
-    wrench_axes : {"world", "body"}
-        ``"world"``: the wrench force is in world-aligned axes (the simulated plant, or a
-        sensor frame kept level); ``"body"``: rotate it by the newest odometry orientation.
+    wrench_axes : {"auto", "world", "body", "sensor"}
+        How the wrench's ``frame_id`` is put into world axes (:class:`aeroguide.io.ros2.
+        frames.WrenchAxes`): ``"sensor"`` and ``"auto"`` follow ``/tf_static`` (latched) to
+        the robot body and rotate by the newest odometry orientation. A wrench whose frame
+        cannot be resolved yet is dropped and counted as ``wrench_unresolved``.
     aux_topics : bool
         Also publish ``velocity_estimate``, ``guidance_force`` and ``admittance_input``.
     handle_velocity_topic : str, optional
@@ -105,11 +110,10 @@ def run_node(
     """
     from aeroguide.runtime import GuidanceNode, NodeConfig
 
-    if wrench_axes not in ("world", "body"):
-        raise ValueError(f"wrench_axes = {wrench_axes!r}: must be 'world' or 'body'")
+    tm = TopicMap() if topics is None else topics
+    frames = WrenchAxes(wrench_axes, tm.world_frames, tm.base_frame)  # checks the mode
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration}: must be a finite time > 0 s")
-    tm = TopicMap() if topics is None else topics
     cfg = NodeConfig() if config is None else config
     warm = GuidanceNode(scenario, cfg)  # compile (or load) the node's kernels before t0
     warm.start(0.0)
@@ -122,6 +126,10 @@ def run_node(
     r_p = bus.role_reader(tm, "handle_pose")
     r_o = bus.role_reader(tm, "robot_odometry")
     readers = [r_w, r_p, r_o]
+    r_tf = None
+    if wrench_axes in ("sensor", "auto"):
+        r_tf = bus.role_reader(tm, "tf_static")
+        readers.append(r_tf)
     r_v = None
     if handle_velocity_topic is not None:
         r_v = bus.reader(handle_velocity_topic, D.TwistStamped)
@@ -134,12 +142,12 @@ def run_node(
             for r in ("velocity_estimate", "guidance_force", "admittance_input")
         }
     world, odom, base = tm.world_frame, tm.odom_frame, tm.base_frame
-    received = {"wrench": 0, "handle_pose": 0, "robot_odometry": 0}
+    received = {"wrench": 0, "wrench_unresolved": 0, "handle_pose": 0, "robot_odometry": 0}
     if r_v is not None:
         received["handle_velocity"] = 0
     lat_in, lat_sensor, lat_transport, lat_step = Samples(), Samples(), Samples(), Samples()
     states: dict[str, int] = {}
-    orientation = (0.0, 0.0, 0.0, 1.0)
+    orientation: tuple[float, float, float, float] | None = None  # robot attitude, odometry
 
     period = cfg.period
     quiet_gc()
@@ -163,9 +171,15 @@ def run_node(
         if now < due:
             bus.wait(readers, (due - now) / NS)
         now = time.time_ns()
+        for m in r_tf.take() if r_tf is not None else ():
+            for ts in m.transforms:
+                frames.add_static(
+                    ts.header.frame_id, ts.child_frame_id, D.quat(ts.transform.rotation)
+                )
         for m in r_o.take():
             pose, tw = m.pose.pose, m.twist.twist
             orientation = D.quat(pose.orientation)
+            frames.set_body_frame(m.child_frame_id)
             v = quat_rotate(orientation, D.vec3(tw.linear))  # twist is in the child frame
             node.on_odometry(secs(D.stamp_ns(m.header)), D.vec3(pose.position), v)
             received["robot_odometry"] += 1
@@ -179,9 +193,10 @@ def run_node(
             received["handle_velocity"] += 1
             newest_in_ns = now
         for m in r_w.take():
-            f = D.vec3(m.wrench.force)
-            if wrench_axes == "body":
-                f = quat_rotate(orientation, f)
+            f = frames.to_world(m.header.frame_id, D.vec3(m.wrench.force), orientation)
+            if f is None:  # no transform (or no attitude) yet: never guess the axes
+                received["wrench_unresolved"] += 1
+                continue
             stamp = D.stamp_ns(m.header)
             node.on_wrench(secs(stamp), f)
             received["wrench"] += 1
@@ -235,6 +250,7 @@ def run_node(
         },
         states=states,
         diagnostics=node.diagnostics.to_dict(),
+        wrench_frames=frames.describe(),
         rate_hz=cfg.rate_hz,
         duration=t_end,
     )

@@ -2,10 +2,11 @@
 
 :func:`run_plant` paces a :class:`~aeroguide.experiments.plant.SimulatedPlant` to the wall
 clock: each force-sensor period it takes the set-points that arrived, advances the physics
-and publishes the wrench (``-f_c`` in ``sensor_frame``, axes world-aligned: the simulated
-robot has no attitude), every ``pose_every`` periods the handle pose, the odometry and the
-ground truth. If it falls behind, it catches up without skipping physics (the late samples
-keep their nominal stamps) and counts the late ticks.
+and publishes the wrench (``-f_c`` in the axes of ``sensor_frame``; the simulated robot has
+no attitude, so its body axes are the world's, and the sensor sits in the body with
+``sensor_rotation``, announced on ``/tf_static``), every ``pose_every`` periods the handle
+pose, the odometry, ``/tf`` and the ground truth. If it falls behind, it catches up without
+skipping physics (the late samples keep their nominal stamps) and counts the late ticks.
 
 Time base and stamps: :mod:`aeroguide.experiments.realtime`.
 """
@@ -23,6 +24,7 @@ import numpy as np
 from aeroguide.experiments.realtime import NS, never, quiet_gc
 from aeroguide.io.ros2 import dds_types as D
 from aeroguide.io.ros2.dds import DdsBus
+from aeroguide.io.ros2.frames import quat_rotate
 from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
 from aeroguide.sim.result import METRIC_NAMES
@@ -83,6 +85,7 @@ def run_plant(
     window: float | None = None,
     ground_truth: bool = True,
     wait_for_setpoint: float | None = None,
+    sensor_rotation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0),
     stop: Callable[[], bool] = never,
 ) -> PlantReport:
     """Run the simulated plant in real time for ``duration`` [s] (or until ``stop()``).
@@ -93,6 +96,13 @@ def run_plant(
 
     ``window``: final window of the metrics [s]; default ``scenario.sim.metrics_window``, else
     half of ``duration``.
+
+    ``sensor_rotation``: orientation ``(x, y, z, w)`` of ``sensor_frame`` in ``base_frame``.
+    The wrench is published in the sensor's axes, and ``tf_static`` (latched, once) carries
+    this transform and ``world_frame`` → ``odom_frame`` (identity), so that a node can put
+    the wrench back into world axes (:class:`aeroguide.io.ros2.frames.WrenchAxes`). ``tf``
+    carries ``odom_frame`` → ``base_frame`` (the robot position, identity attitude) at the
+    pose rate.
     """
     from aeroguide.experiments.plant import SimulatedPlant
 
@@ -114,19 +124,28 @@ def run_plant(
     roles = ["wrench", "handle_pose", "robot_odometry"]
     if ground_truth:
         roles += ["gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench"]
+    roles += ["tf", "tf_static"]
     w = {r: bus.role_writer(tm, r) for r in roles}
     published = dict.fromkeys(roles, 0)
     world, odom, base, sensor = tm.world_frame, tm.odom_frame, tm.base_frame, tm.sensor_frame
+    q_sensor = _unit_quaternion(sensor_rotation)
+    to_sensor = (-q_sensor[0], -q_sensor[1], -q_sensor[2], q_sensor[3])  # world = body axes
+    pairs = ((world, odom, (0.0, 0.0, 0.0, 1.0)), (base, sensor, q_sensor))
+    static = [(a, b, (0.0, 0.0, 0.0), q) for a, b, q in pairs if a != b]
+    if static:
+        w["tf_static"].write(D.tf_message(time.time_ns(), static))
+        published["tf_static"] += 1
 
     def publish(t: float, p_h, v_h, p_r, v_r, f_c, pose_due: bool) -> None:
         ns = t0_ns + round(t * NS)
-        w["wrench"].write(D.wrench_stamped(ns, sensor, -f_c))
+        w["wrench"].write(D.wrench_stamped(ns, sensor, quat_rotate(to_sensor, -f_c)))
         published["wrench"] += 1
         if not pose_due:
             return
         out = [
             ("handle_pose", D.pose_stamped(ns, world, p_h)),
             ("robot_odometry", D.odometry(ns, odom, base, p_r, v_r)),
+            ("tf", D.tf_message(ns, [(odom, base, p_r, (0.0, 0.0, 0.0, 1.0))])),
         ]
         if ground_truth:
             out += [
@@ -199,6 +218,15 @@ def run_plant(
         final_state=plant.state.tolist(),
         rates={"wrench": wrench_rate, "pose": pose_rate},
     )
+
+
+def _unit_quaternion(q: tuple[float, ...]) -> tuple[float, float, float, float]:
+    a = np.asarray(q, dtype=float)
+    n = float(np.linalg.norm(a)) if a.shape == (4,) else 0.0
+    if not (math.isfinite(n) and n > 0):
+        raise ValueError(f"sensor_rotation = {q!r}: must be a finite, non-zero quaternion")
+    x, y, z, w = (a / n).tolist()
+    return (x, y, z, w)
 
 
 def plant_force(scenario: Scenario, x: np.ndarray) -> np.ndarray:

@@ -1,6 +1,7 @@
-"""What the real-time processes behind ``aeroguide plant`` (:mod:`aeroguide.experiments.plant_loop`)
-and ``aeroguide node`` (:mod:`aeroguide.experiments.node_loop`) share: the time base, timing
-summaries, frame rotation and the garbage-collector set-up.
+"""What the real-time processes behind ``aeroguide plant``
+(:mod:`aeroguide.experiments.plant_loop`) and ``aeroguide node``
+(:mod:`aeroguide.experiments.node_loop`) share: the time base, timing summaries and the
+garbage-collector set-up (frames: :mod:`aeroguide.io.ros2.frames`).
 
 Both run on the wall clock of this machine. Every message is stamped with the time its
 content refers to (``header.stamp``, Unix epoch nanoseconds, as ROS 2 time), and both sides
@@ -11,11 +12,8 @@ they run on one machine (or on machines with synchronised clocks).
 from __future__ import annotations
 
 import gc
-from typing import Any
 
-import numpy as np
-
-__all__ = ["NS", "Samples", "never", "quat_rotate", "quiet_gc"]
+__all__ = ["NS", "Samples", "never", "quiet_gc"]
 
 NS = 1_000_000_000
 
@@ -35,15 +33,6 @@ class Samples:
         if s.count == 0:
             return {"count": 0, "p50": None, "p99": None, "max": None}
         return {"count": s.count, "p50": s.median * 1e3, "p99": s.p99 * 1e3, "max": s.max * 1e3}
-
-
-def quat_rotate(q: tuple[float, float, float, float], v: Any) -> np.ndarray:
-    """Rotate ``v`` by the unit quaternion ``q = (x, y, z, w)`` (body → parent axes)."""
-    x, y, z, w = q
-    u = np.array([x, y, z])
-    v = np.asarray(v, dtype=float)
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
 
 
 def never() -> bool:

@@ -77,7 +77,7 @@ BUILDERS = {
 
 
 def test_every_topic_type_has_a_dds_type_named_as_ros2_names_it():
-    for msgtype in set(ROLE_TYPES.values()) - {"tf2_msgs/msg/TFMessage"}:
+    for msgtype in set(ROLE_TYPES.values()):
         cls = D.TYPES[msgtype]
         pkg, kind, name = msgtype.split("/")
         assert cls.__idl_typename__ == f"{pkg}::{kind}::dds_::{name}_"
@@ -119,6 +119,23 @@ def test_cdr_bytes_equal_rosbags_and_round_trip(msgtype, data):
     assert back == direct
     assert M.serialize(D.to_typestore(back)) == ref
     assert D.stamp_ns(back.header) == args[0]
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    stamp_=stamp,
+    transforms=st.lists(st.tuples(frame, frame, vec3, quat), min_size=0, max_size=3),
+)
+def test_tf_message_bytes_equal_rosbags(stamp_, transforms):
+    ref = M.serialize(
+        M.tf_message(M.Transform(a, b, t, q, stamp_ns=stamp_) for a, b, t, q in transforms)
+    )
+    direct = D.tf_message(stamp_, transforms)
+    assert cdr(direct) == ref
+    assert D.TFMessage.deserialize(ref) == direct
+    assert M.transforms_of(M.deserialize(ref, "tf2_msgs/msg/TFMessage")) == [
+        M.Transform(a, b, t, q, stamp_) for a, b, t, q in transforms
+    ]
 
 
 def test_time_split_and_int32_range():
@@ -205,6 +222,7 @@ def test_every_role_round_trips_through_dds(bus):
         D.MultiDOFJointTrajectory: D.multi_dof_setpoint(
             5, "odom", "base_link", (1, 2, 3), (4, 5, 6), (7, 8, 9)
         ),
+        D.TFMessage: D.tf_message(6, [("odom", "base_link", (1, 2, 3), (0, 0, 0, 1))]),
     }
     sent = {r: by_type[D.TYPES[ROLE_TYPES[r]]] for r in roles}
     for r in roles:
@@ -219,6 +237,28 @@ def test_every_role_round_trips_through_dds(bus):
         assert len(got) == 1, r
         assert got[0] == sent[r] and cdr(got[0]) == cdr(sent[r])
         assert got[0].sample_info.source_timestamp > 0
+
+
+def test_tf_static_is_latched_for_readers_that_join_later(bus):
+    # ROS 2 publishes /tf_static transient-local: a node started after the static
+    # broadcaster must still get the transforms. A volatile topic gives a late reader nothing.
+    tm = TopicMap(tf_static="/aeroguide/test/tf_static")
+    static = D.tf_message(1, [("base_link", "force_sensor", (0, 0, 0.1), (0, 0, 0, 1))])
+    w = bus.role_writer(tm, "tf_static")
+    w_plain = bus.writer("/aeroguide/test/volatile", D.TFMessage)
+    w.write(static)
+    w_plain.write(static)
+    late = bus.role_reader(tm, "tf_static")
+    late_plain = bus.reader("/aeroguide/test/volatile", D.TFMessage)
+    assert bus.wait_for_match([late, late_plain], timeout=10.0)
+    got: list = []
+    for _ in range(100):
+        got += late.take()
+        if got:
+            break
+        bus.wait([late], 0.05)
+    assert got == [static]
+    assert late_plain.take() == []
 
 
 def test_readers_keep_order_and_the_last_depth_samples(bus):

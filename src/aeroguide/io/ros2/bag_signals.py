@@ -4,7 +4,6 @@ planar speed of the handle from its positions, and the measured wrench in world 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Literal
 
 import numpy as np
@@ -12,11 +11,12 @@ from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation
 
 from aeroguide.io.ros2.bag import Bag, BagError
+from aeroguide.io.ros2.frames import static_chain
 from aeroguide.io.ros2.messages import NS_PER_S
 from aeroguide.io.ros2.series import TopicSeries
 from aeroguide.io.ros2.topics import ODOMETRY, TopicMap
 
-__all__ = ["planar_speed", "require_finite", "static_chain", "world_force"]
+__all__ = ["planar_speed", "require_finite", "world_force"]
 
 
 def planar_speed(t_ns: np.ndarray, p: np.ndarray, window: float, topic: str) -> np.ndarray:
@@ -47,22 +47,6 @@ def planar_speed(t_ns: np.ndarray, p: np.ndarray, window: float, topic: str) -> 
         vu = savgol_filter(pu, n_win, 2, deriv=1, delta=h, axis=0, mode="interp")
         v = np.column_stack([np.interp(t, grid, vu[:, j]) for j in range(2)])
     return np.hypot(v[:, 0], v[:, 1])
-
-
-def static_chain(
-    frame: str,
-    stops: set[str],
-    static: Mapping[str, tuple[str, Rotation]],
-) -> tuple[str, Rotation] | None:
-    """Rotation from ``frame`` to the first frame of ``stops`` up the static tree."""
-    rot, seen = Rotation.identity(), set()
-    while frame not in stops:
-        if frame in seen or frame not in static:
-            return None
-        seen.add(frame)
-        parent, r = static[frame]
-        rot, frame = r * rot, parent
-    return frame, rot
 
 
 def world_force(

@@ -205,11 +205,15 @@ def _close_all() -> None:
         _release(domain_id)
 
 
-def ros_qos(depth: int = 10) -> Qos:
-    """ROS 2's default topic QoS: reliable, volatile, keep-last ``depth``; XCDR1 data."""
+def ros_qos(depth: int = 10, latched: bool = False) -> Qos:
+    """ROS 2's default topic QoS: reliable, volatile, keep-last ``depth``; XCDR1 data.
+
+    ``latched``: transient-local durability instead, as ROS 2 uses for ``/tf_static``: a
+    reader that joins later still gets the writer's last ``depth`` samples.
+    """
     return Qos(
         Policy.Reliability.Reliable(max_blocking_time=100_000_000),
-        Policy.Durability.Volatile,
+        Policy.Durability.TransientLocal if latched else Policy.Durability.Volatile,
         Policy.History.KeepLast(depth),
         Policy.DataRepresentation(use_cdrv0_representation=True),
     )
@@ -282,6 +286,7 @@ class DdsBus:
         if config is not None:
             _configure(self.domain_id, config)
         self.participant = DomainParticipant(self.domain_id)
+        self._depth = depth
         self._qos = ros_qos(depth)
         self._topics: dict[str, Topic] = {}
         self._waitset = WaitSet(self.participant)
@@ -307,29 +312,34 @@ class DdsBus:
             raise ValueError(f"unknown message type {msgtype!r}; known: {', '.join(TYPES)}")
         return TYPES[msgtype]
 
-    def writer(self, topic: str, msgtype: str | type) -> Writer:
-        """A writer of ``msgtype`` (a ROS 2 type name or a class of ``dds_types``) on ``topic``."""
+    def writer(self, topic: str, msgtype: str | type, *, latched: bool = False) -> Writer:
+        """A writer of ``msgtype`` (a ROS 2 type name or a class of ``dds_types``) on
+        ``topic``; ``latched``: transient-local (:func:`ros_qos`)."""
         cls = self._cls(msgtype)
-        w = DataWriter(self.participant, self._topic(topic, cls), qos=self._qos)
+        qos = ros_qos(self._depth, latched=True) if latched else self._qos
+        w = DataWriter(self.participant, self._topic(topic, cls), qos=qos)
         return Writer(w, topic, ros_type_of(cls))
 
-    def reader(self, topic: str, msgtype: str | type) -> Reader:
-        """A reader of ``msgtype`` on ``topic``."""
+    def reader(self, topic: str, msgtype: str | type, *, latched: bool = False) -> Reader:
+        """A reader of ``msgtype`` on ``topic``; ``latched``: transient-local."""
         cls = self._cls(msgtype)
-        r = DataReader(self.participant, self._topic(topic, cls), qos=self._qos)
+        qos = ros_qos(self._depth, latched=True) if latched else self._qos
+        r = DataReader(self.participant, self._topic(topic, cls), qos=qos)
         return Reader(r, topic, ros_type_of(cls))
 
     def role_writer(self, topics: TopicMap, role: str) -> Writer:
-        """A writer on the topic of ``role`` in ``topics`` with the role's message type."""
+        """A writer on the topic of ``role`` in ``topics`` with the role's message type
+        (latched for ``tf_static``, as in ROS 2)."""
         from aeroguide.io.ros2.topics import ROLE_TYPES
 
-        return self.writer(getattr(topics, role), ROLE_TYPES[role])
+        return self.writer(getattr(topics, role), ROLE_TYPES[role], latched=role == "tf_static")
 
     def role_reader(self, topics: TopicMap, role: str) -> Reader:
-        """A reader on the topic of ``role`` in ``topics`` with the role's message type."""
+        """A reader on the topic of ``role`` in ``topics`` with the role's message type
+        (latched for ``tf_static``)."""
         from aeroguide.io.ros2.topics import ROLE_TYPES
 
-        return self.reader(getattr(topics, role), ROLE_TYPES[role])
+        return self.reader(getattr(topics, role), ROLE_TYPES[role], latched=role == "tf_static")
 
     def wait(self, readers: Sequence[Reader], timeout: float) -> bool:
         """Block until one of ``readers`` has unread data or ``timeout`` [s] passes.

@@ -37,6 +37,7 @@ from aeroguide.io.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,
+    TF_MESSAGE,
     TWIST_STAMPED,
     WRENCH_STAMPED,
 )
@@ -112,6 +113,18 @@ class Wrench(IdlStruct, typename=_dds("geometry_msgs/msg/Wrench")):
 class Transform(IdlStruct, typename=_dds("geometry_msgs/msg/Transform")):
     translation: Vector3 = field(default_factory=Vector3)
     rotation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class TransformStamped(IdlStruct, typename=_dds("geometry_msgs/msg/TransformStamped")):
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    transform: Transform = field(default_factory=Transform)
+
+
+@dataclass
+class TFMessage(IdlStruct, typename=_dds(TF_MESSAGE)):
+    transforms: sequence[TransformStamped] = field(default_factory=list)
 
 
 def _zeros36() -> list[float]:
@@ -191,6 +204,8 @@ TYPES: dict[str, type] = {
         Twist,
         Wrench,
         Transform,
+        TransformStamped,
+        TFMessage,
         PoseWithCovariance,
         TwistWithCovariance,
         WrenchStamped,
@@ -313,6 +328,18 @@ def multi_dof_setpoint(
     return MultiDOFJointTrajectory(_h(stamp_ns, frame_id), [joint_name], [point])
 
 
+def tf_message(stamp_ns: int, transforms: Any) -> TFMessage:
+    """``tf2_msgs/msg/TFMessage`` of ``(parent, child, translation, rotation)`` tuples: the
+    pose of each ``child`` frame in its ``parent`` (as
+    :func:`aeroguide.io.ros2.messages.tf_message`)."""
+    return TFMessage(
+        [
+            TransformStamped(_h(stamp_ns, parent), child, Transform(_v(p), _q(q)))
+            for parent, child, p, q in transforms
+        ]
+    )
+
+
 # --------------------------------------------------------------------------- conversion
 
 
@@ -373,8 +400,10 @@ __all__ = [
     "PoseStamped",
     "PoseWithCovariance",
     "Quaternion",
+    "TFMessage",
     "Time",
     "Transform",
+    "TransformStamped",
     "Twist",
     "TwistStamped",
     "TwistWithCovariance",
@@ -388,6 +417,7 @@ __all__ = [
     "quat",
     "ros_type_of",
     "stamp_ns",
+    "tf_message",
     "time_of",
     "to_typestore",
     "twist_stamped",
