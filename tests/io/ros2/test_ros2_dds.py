@@ -2,8 +2,9 @@
 
 The reference encoder is rosbags' typestore of ROS 2 Jazzy (``Stores.ROS2_JAZZY``), fed by the
 :mod:`aeroguide.io.ros2.messages` builders; the DDS samples are built either from those
-messages (:func:`from_typestore`) or directly (the ``dds_types`` builders the real-time loops
-use). Every DDS test runs on the loopback-only configuration in a domain of its own.
+messages (:func:`aeroguide.io.ros2.dds_convert.from_typestore`) or directly (the
+``dds_types`` builders the real-time loops use). Every DDS test runs on the loopback-only
+configuration in a domain of its own.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ pytest.importorskip("rosbags")
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from aeroguide.io.ros2 import dds_convert as C
 from aeroguide.io.ros2 import dds_types as D
 from aeroguide.io.ros2 import messages as M
 from aeroguide.io.ros2.dds import (
@@ -97,11 +99,11 @@ def test_default_sample_bytes_equal_rosbags(msgtype):
     """Default-constructed samples (zeros, empty strings and sequences, identity quaternion)
     of every type, nested ones included: equal bytes, and each decodes the other's."""
     sample = D.TYPES[msgtype]()
-    msg = D.to_typestore(sample)
+    msg = C.to_typestore(sample)
     ref = M.serialize(msg)
     assert cdr(sample) == ref
     assert type(sample).deserialize(ref) == sample
-    assert M.serialize(D.to_typestore(type(sample).deserialize(ref))) == ref
+    assert M.serialize(C.to_typestore(type(sample).deserialize(ref))) == ref
 
 
 @pytest.mark.parametrize("msgtype", sorted(BUILDERS))
@@ -114,10 +116,10 @@ def test_cdr_bytes_equal_rosbags_and_round_trip(msgtype, data):
     ref = M.serialize(msg)
     direct = dds_builder(*args)
     assert cdr(direct) == ref  # the real-time builders
-    assert cdr(D.from_typestore(msg)) == ref  # the field-by-field conversion
+    assert cdr(C.from_typestore(msg)) == ref  # the field-by-field conversion
     back = type(direct).deserialize(ref)
     assert back == direct
-    assert M.serialize(D.to_typestore(back)) == ref
+    assert M.serialize(C.to_typestore(back)) == ref
     assert D.stamp_ns(back.header) == args[0]
 
 

@@ -25,11 +25,9 @@ Examples
 """
 
 # No ``from __future__ import annotations``: cyclonedds reads the field annotations as types.
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import array, float64, int32, sequence, uint32
 
@@ -340,54 +338,6 @@ def tf_message(stamp_ns: int, transforms: Any) -> TFMessage:
     )
 
 
-# --------------------------------------------------------------------------- conversion
-
-
-def from_typestore(msg: Any) -> Any:
-    """DDS sample of a rosbags typestore message (recursively, field by field).
-
-    Examples
-    --------
-    >>> from aeroguide.io.ros2 import messages as M
-    >>> s = from_typestore(M.pose_stamped(5, "world", (1.0, 2.0, 0.0)))
-    >>> type(s).__name__, vec3(s.pose.position), s.header.frame_id
-    ('PoseStamped', (1.0, 2.0, 0.0), 'world')
-    """
-    cls = TYPES[msg.__msgtype__]
-    values = {}
-    for f in dataclasses.fields(cls):
-        v = getattr(msg, f.name)
-        if hasattr(v, "__msgtype__"):
-            v = from_typestore(v)
-        elif isinstance(v, np.ndarray):
-            v = [float(x) for x in v]
-        elif isinstance(v, list):
-            v = [from_typestore(e) if hasattr(e, "__msgtype__") else e for e in v]
-        values[f.name] = v
-    return cls(**values)
-
-
-def to_typestore(sample: Any) -> Any:
-    """rosbags typestore message of a DDS sample (the inverse of :func:`from_typestore`)."""
-    from aeroguide.io.ros2.messages import TYPESTORE
-
-    msgtype = ros_type_of(type(sample))
-    cls = TYPESTORE.types[msgtype]
-    values = {}
-    for f in dataclasses.fields(cls):
-        if f.name.startswith("__"):  # rosbags' __msgtype__
-            continue
-        v = getattr(sample, f.name)
-        if type(v) in _ROS_TYPE:
-            v = to_typestore(v)
-        elif isinstance(v, list) and v and type(v[0]) in _ROS_TYPE:
-            v = [to_typestore(e) for e in v]
-        elif f.name == "covariance":
-            v = np.asarray(v, dtype=np.float64)
-        values[f.name] = v
-    return cls(**values)
-
-
 __all__ = [
     "TYPES",
     "Duration",
@@ -410,7 +360,6 @@ __all__ = [
     "Vector3",
     "Wrench",
     "WrenchStamped",
-    "from_typestore",
     "multi_dof_setpoint",
     "odometry",
     "pose_stamped",
@@ -419,7 +368,6 @@ __all__ = [
     "stamp_ns",
     "tf_message",
     "time_of",
-    "to_typestore",
     "twist_stamped",
     "vec3",
     "wrench_stamped",
