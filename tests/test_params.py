@@ -228,6 +228,11 @@ def test_dotted_grid_equals_one_update_per_member():
     assert dotted_grid(base, {}) == [base]
 
 
+def test_dotted_grid_keeps_inputs_that_are_equal_but_not_the_same():
+    grid = dotted_grid(Scenario(), {"human.u_h": [(0.0, 0.0, 0.0), (-0.0, 0.0, 0.0)]})
+    assert [math.copysign(1.0, s.human.u_h[0]) for s in grid] == [1.0, -1.0]
+
+
 def test_dotted_grid_takes_whole_sections_and_reports_full_paths():
     base = Scenario()
     grid = dotted_grid(base, {"cable": [{"k_c": 800.0}], "robot.b_a": [10.0]})

@@ -12,7 +12,9 @@ blocks and defeat the pruning of reference counts. The equations guard their own
 
 ``fastmath={"contract"}``: multiply-adds may be fused (FMA). Results stay deterministic for
 one machine and one compiled function; two functions that inline the same equation may
-differ in the last bit.
+differ in the last bit. Where two kernels promise the same bits (a batch lane of
+:mod:`aeroguide.sim.lanes` and the single run of :mod:`aeroguide.sim.kernel`), they apply the
+same operations in the same order and a test checks the bits on the machine it runs on.
 
 Stale caches: numba keys a cached function on its own source file only, but our kernels
 inline equations from other files. So that editing ``model/cable.py`` cannot leave a kernel

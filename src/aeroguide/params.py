@@ -357,7 +357,7 @@ def dotted_grid(model: M, axes: Mapping[str, Sequence[object]]) -> list[M]:
     sections: dict[str, list[int]] = {}
     for i, key in enumerate(keys):
         sections.setdefault(key.split(".", 1)[0], []).append(i)
-    cache: dict[object, BaseModel] = {}
+    cache: dict[tuple, BaseModel] = {}
     out = []
     for values in itertools.product(*(axes[k] for k in keys)):
         try:
@@ -370,15 +370,12 @@ def dotted_grid(model: M, axes: Mapping[str, Sequence[object]]) -> list[M]:
                 current = getattr(model, name) if name in fields else None
                 if len(nested) < len(idx) or not isinstance(current, BaseModel):
                     raise ValueError  # mixed or unknown paths: the general path below
-                key = (name, tuple(nested.items()))
-                try:
-                    section = cache.get(key)
-                except TypeError:  # unhashable values (lists): validate without caching
-                    key, section = None, None
+                # Keyed by type and repr, not by ==: 1, 1.0 and True, or 0.0 and -0.0, are
+                # equal but are not the same input; lists get a key too.
+                key = (name, tuple((k, type(v), repr(v)) for k, v in nested.items()))
+                section = cache.get(key)
                 if section is None:
-                    section = with_dotted_updates(current, nested)
-                    if key is not None:
-                        cache[key] = section
+                    section = cache[key] = with_dotted_updates(current, nested)
                 data[name] = section
             out.append(type(model).model_validate(data))
         except ValueError:  # pydantic's ValidationError too: redo it whole for full paths

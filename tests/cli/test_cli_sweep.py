@@ -51,7 +51,7 @@ def test_table_and_files(tmp_path):
     [
         ((), ["--axis"]),  # the option is required
         (("-a", "human.b_h"), ["--axis 'human.b_h': expected KEY=VALUE"]),
-        (("-a", "human.b_h=1:2:0"), ["COUNT must be at least 1"]),
+        (("-a", "human.b_h=1:2:0"), ["COUNT must be in 1..1000000"]),
         (("-a", "human.b_h=1,2", "-a", "human.b_h=3"), ["human.b_h is already an axis"]),
         (("-a", "human.b_h=[20, -1]"), ["invalid sweep member", "human.b_h"]),
         (("-a", "humn.b_h=1"), ["invalid sweep member", "humn"]),

@@ -11,6 +11,7 @@ import pytest
 from pydantic import ValidationError
 
 from aeroguide import Scenario
+from aeroguide.analysis.stability import unstable_reasons
 from aeroguide.analysis.theory import saturated_steady_state
 from aeroguide.experiments import sweep as SW
 from aeroguide.params import dotted_grid
@@ -115,13 +116,20 @@ def test_unpredictable_and_list_valued_cells(tmp_path):
     assert json.loads(paths["json"].read_text())["rows"][0]["predicted_human_speed_mean"] is None
 
 
-def test_a_failed_write_leaves_nothing(sweep, tmp_path, monkeypatch):
-    out = tmp_path / "out"
-
-    def broken(*args, **kwargs):
-        raise OSError("disk full")
-
-    monkeypatch.setattr(SW.Sweep, "to_dict", broken)
-    with pytest.raises(OSError, match="disk full"):
-        SW.write_sweep(sweep, out)
-    assert not out.exists() or not list(out.iterdir())
+def test_shared_results_follow_every_section_they_depend_on():
+    # The stability verdicts and the predictions are computed once per distinct set of the
+    # sections they read; a grid over the other sections must still give each member its own.
+    base = BASE.with_updates({"sim.duration": 2.0, "controller.law": "gamma_h"})
+    axes = {
+        "cable.k_c": [300.0, 900.0],
+        "reference.p_h": [[30.0, 0.0, 0.0], [0.0, -20.0, 0.0]],
+        "initial.p_h": [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]],
+        "robot.b_a": [13.0, 150.0],
+        "sim.duration": [1.0, 2.0],
+    }
+    sw = SW.run_sweep(base, axes, allow_unstable=True)
+    for j, s in enumerate(sw.scenarios):
+        assert sw.unstable[j] == tuple(unstable_reasons(s))
+        ss = saturated_steady_state(s)
+        assert sw.predicted["cable_force_planar_mean"][j] == ss.felt_force_planar
+        np.testing.assert_array_equal([sw.predicted["human_speed_mean"][j]], [ss.human_speed])

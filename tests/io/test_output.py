@@ -12,7 +12,7 @@ import pytest
 
 from aeroguide import __version__
 from aeroguide.io import output
-from aeroguide.io.output import FILES, read_run, to_json_safe, write_run
+from aeroguide.io.output import FILES, read_run, to_json_safe, write_files, write_run
 from aeroguide.params import Scenario
 from aeroguide.sim import METRIC_NAMES, simulate
 from aeroguide.state import STATE_NAMES
@@ -138,3 +138,18 @@ def test_files_get_the_usual_permissions(tmp_path, result):
     os.umask(umask)
     for p in paths.values():
         assert p.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_write_files_is_all_or_nothing_when_a_writer_fails(tmp_path):
+    (tmp_path / "a.txt").write_text("old")
+
+    def broken(f):
+        f.write(b"half")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        write_files(tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": broken})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]  # no temporary file left
+    assert (tmp_path / "a.txt").read_text() == "old"
+    paths = write_files(tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": lambda f: None})
+    assert (paths["a.txt"].read_text(), paths["b.txt"].read_text()) == ("new", "")

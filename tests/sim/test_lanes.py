@@ -41,10 +41,12 @@ def _mixed_group(rng: np.random.Generator) -> list[Scenario]:
     return out
 
 
+@pytest.mark.parametrize("method", ["rk4", "rk2", "euler"])
 @pytest.mark.parametrize("mode", ["zoh", "continuous"])
-def test_every_lane_equals_its_single_run_bitwise(mode):
+def test_every_lane_equals_its_single_run_bitwise(mode, method):
     group = [
-        s.with_updates({"sim.control_mode": mode}) for s in _mixed_group(np.random.default_rng(7))
+        s.with_updates({"sim.control_mode": mode, "sim.method": method})
+        for s in _mixed_group(np.random.default_rng(7))
     ]
     batch = simulate_batch(group)
     for j, s in enumerate(group):

@@ -17,6 +17,7 @@ Examples
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -90,6 +91,9 @@ def sweep(
         fail([f"aeroguide: error: {exc}", "Rerun with --allow-unstable to simulate them."])
     except ValueError as exc:
         fail([f"aeroguide: error: {exc}"])
+    except MemoryError:
+        n = math.prod(len(v) for v in axes.values())
+        fail([f"aeroguide: error: not enough memory for the {n} members; use fewer values"])
     outputs: dict[str, str] = {}
     if out is not None:
         try:

@@ -44,7 +44,7 @@ import numpy as np
 from aeroguide.experiments.realtime import NS, Samples, never, quiet_gc
 from aeroguide.io.ros2 import dds_types as D
 from aeroguide.io.ros2.dds import DdsBus
-from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate
+from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate, unit_quaternion
 from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
 
@@ -143,6 +143,7 @@ def run_node(
         }
     world, odom, base = tm.world_frame, tm.odom_frame, tm.base_frame
     received = {"wrench": 0, "wrench_unresolved": 0, "handle_pose": 0, "robot_odometry": 0}
+    received["robot_odometry_bad_attitude"] = 0
     if r_v is not None:
         received["handle_velocity"] = 0
     lat_in, lat_sensor, lat_transport, lat_step = Samples(), Samples(), Samples(), Samples()
@@ -178,7 +179,11 @@ def run_node(
                 )
         for m in r_o.take():
             pose, tw = m.pose.pose, m.twist.twist
-            orientation = D.quat(pose.orientation)
+            q = unit_quaternion(D.quat(pose.orientation))
+            if q is None:  # no attitude: its twist cannot be put into world axes either
+                received["robot_odometry_bad_attitude"] += 1
+                continue
+            orientation = q
             frames.set_body_frame(m.child_frame_id)
             v = quat_rotate(orientation, D.vec3(tw.linear))  # twist is in the child frame
             node.on_odometry(secs(D.stamp_ns(m.header)), D.vec3(pose.position), v)

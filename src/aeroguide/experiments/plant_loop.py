@@ -24,7 +24,7 @@ import numpy as np
 from aeroguide.experiments.realtime import NS, never, quiet_gc
 from aeroguide.io.ros2 import dds_types as D
 from aeroguide.io.ros2.dds import DdsBus
-from aeroguide.io.ros2.frames import quat_rotate
+from aeroguide.io.ros2.frames import quat_rotate, unit_quaternion
 from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
 from aeroguide.sim.result import METRIC_NAMES
@@ -108,6 +108,11 @@ def run_plant(
 
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration}: must be a finite time > 0 s")
+    q_sensor = unit_quaternion(sensor_rotation)
+    if q_sensor is None:
+        raise ValueError(
+            f"sensor_rotation = {sensor_rotation!r}: must be a finite, non-zero quaternion"
+        )
     tm = TopicMap() if topics is None else topics
     if window is None:
         window = scenario.sim.metrics_window or 0.5 * duration
@@ -128,7 +133,6 @@ def run_plant(
     w = {r: bus.role_writer(tm, r) for r in roles}
     published = dict.fromkeys(roles, 0)
     world, odom, base, sensor = tm.world_frame, tm.odom_frame, tm.base_frame, tm.sensor_frame
-    q_sensor = _unit_quaternion(sensor_rotation)
     to_sensor = (-q_sensor[0], -q_sensor[1], -q_sensor[2], q_sensor[3])  # world = body axes
     pairs = ((world, odom, (0.0, 0.0, 0.0, 1.0)), (base, sensor, q_sensor))
     static = [(a, b, (0.0, 0.0, 0.0), q) for a, b, q in pairs if a != b]
@@ -218,15 +222,6 @@ def run_plant(
         final_state=plant.state.tolist(),
         rates={"wrench": wrench_rate, "pose": pose_rate},
     )
-
-
-def _unit_quaternion(q: tuple[float, ...]) -> tuple[float, float, float, float]:
-    a = np.asarray(q, dtype=float)
-    n = float(np.linalg.norm(a)) if a.shape == (4,) else 0.0
-    if not (math.isfinite(n) and n > 0):
-        raise ValueError(f"sensor_rotation = {q!r}: must be a finite, non-zero quaternion")
-    x, y, z, w = (a / n).tolist()
-    return (x, y, z, w)
 
 
 def plant_force(scenario: Scenario, x: np.ndarray) -> np.ndarray:

@@ -202,9 +202,11 @@ def write_files(
     """Write several files into ``out_dir`` (created if needed), all or nothing.
 
     Each writer gets a binary file object. Every file goes to a hidden temporary file first;
-    only when all were written are they moved into place (:func:`os.replace`), in order, so
-    the last one (a metadata file) appearing means the others are complete. On any error the
-    temporary files are removed and the directory keeps what it had.
+    only when all were written are they moved into place (:func:`os.replace`, atomic per
+    file), in order, so the last one (a metadata file) appearing means the others are
+    complete. If a writer fails, the temporary files are removed and the directory keeps what
+    it had; only a failure of the renames themselves (after every file was written) could
+    leave the earlier files replaced and the metadata file old.
 
     Returns
     -------

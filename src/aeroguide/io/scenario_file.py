@@ -146,6 +146,9 @@ def parse_override(text: str) -> tuple[str, Any]:
     return key, value
 
 
+MAX_AXIS_COUNT = 1_000_000
+"""Largest COUNT of an ``--axis KEY=START:STOP:COUNT``."""
+
 _RANGE = re.compile(r"\s*([^:]+):([^:]+):\s*(\d+)\s*")
 
 
@@ -170,7 +173,7 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
     >>> parse_axis("human.b_h=10:30:0")
     Traceback (most recent call last):
     ...
-    ValueError: --axis 'human.b_h=10:30:0': COUNT must be at least 1
+    ValueError: --axis 'human.b_h=10:30:0': COUNT must be in 1..1000000
     """
     try:
         key, value = parse_override(text)
@@ -185,14 +188,19 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
                 f"--axis {text!r}: START and STOP of START:STOP:COUNT must be numbers"
             ) from None
         count = int(m[3])
-        if count < 1:
-            raise ValueError(f"--axis {text!r}: COUNT must be at least 1")
+        if not 1 <= count <= MAX_AXIS_COUNT:
+            raise ValueError(f"--axis {text!r}: COUNT must be in 1..{MAX_AXIS_COUNT}")
         if not (math.isfinite(start) and math.isfinite(stop)):
             raise ValueError(f"--axis {text!r}: START and STOP must be finite")
         values = np.linspace(start, stop, count).tolist()
     elif isinstance(value, list):
         values = value
     elif isinstance(value, str) and "," in raw:
+        if any(c in raw for c in "[]{}\"'"):
+            raise ValueError(
+                f"--axis {text!r}: a comma list holds plain numbers or words; give lists or "
+                "quoted strings as a TOML array, e.g. reference.p_h=[[5, 0, 0], [0, 5, 0]]"
+            )
         values = [parse_override(f"{key}={item}")[1] for item in raw.split(",") if item.strip()]
     else:
         values = [value]

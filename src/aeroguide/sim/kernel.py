@@ -4,7 +4,9 @@ Nothing here calls back into Python per step, and nothing inside a step touches 
 but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
 of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
 guidance_law`), so the values stay in registers and the cost per step is that of the
-arithmetic. The step is shared with the batch kernel, :mod:`aeroguide.sim.lanes`.
+arithmetic. The batch kernel, :mod:`aeroguide.sim.lanes`, inlines the same equations and
+follows :func:`rk_step`'s order of operations stage by stage (keep the two in step: a test
+compares their results bitwise).
 
 Time grid: physics step ``dt``; the law is sampled every ``substeps`` steps and held
 (zero-order hold), or, in continuous mode, evaluated inside every integrator stage. Goals

@@ -67,6 +67,7 @@ W_TH = W_WIN + 1  # plant parameters theta, N_THETA rows
 W_CT = W_TH + N_THETA  # controller parameters, N_CTHETA rows
 W_ACC = W_CT + N_CTHETA  # running metric sums, N_ACC rows
 N_ROWS = W_ACC + N_ACC
+assert (N_THETA, N_CTHETA) == (32, 13), "update _theta and _ctheta to the parameter layout"
 
 
 @inner

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate, static_chain
+from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate, static_chain, unit_quaternion
 
 WORLD = ("world", "odom")
 
@@ -62,6 +62,16 @@ def test_new_transforms_and_body_frames_replace_cached_resolutions():
     np.testing.assert_allclose(axes.to_world("ft", f, ident), (0.0, 1.0, 0.0), atol=1e-12)
     axes.set_body_frame("fcu")  # the odometry names another body frame: no chain to it
     assert axes.to_world("ft", f, ident) is None
+
+
+def test_the_attitude_is_normalised_and_a_zero_one_resolves_nothing():
+    axes = WrenchAxes("body")
+    yaw = Rotation.from_euler("z", 30, degrees=True)
+    f = (1.0, 2.0, 3.0)
+    np.testing.assert_allclose(axes.to_world("b", f, 2.5 * yaw.as_quat()), yaw.apply(f))
+    assert axes.to_world("b", f, (0.0, 0.0, 0.0, 0.0)) is None
+    assert axes.to_world("b", f, (0.0, math.inf, 0.0, 1.0)) is None
+    assert unit_quaternion((0.0, 0.0, 0.0, 2.0)) == (0.0, 0.0, 0.0, 1.0)
 
 
 def test_bad_transforms_and_loops_are_ignored():

@@ -1,7 +1,7 @@
 """Conversion between rosbags' typestore messages (bags) and Cyclone DDS samples (live
-topics), field by field, for every type of :data:`aeroguide.io.ros2.dds_types.TYPES`: e.g. to
-replay a recorded bag onto DDS, or to record live samples with :mod:`aeroguide.io.ros2.bag`.
-Both sides serialise to the same CDR bytes (``tests/io/ros2/test_ros2_dds.py``).
+topics), field by field, for every type of :data:`aeroguide.io.ros2.dds_types.TYPES`: e.g. to replay
+a recorded bag onto DDS, or to store live samples with the rosbags writer. Both sides
+serialise to the same CDR bytes (``tests/io/ros2/test_ros2_dds.py``).
 """
 
 from __future__ import annotations

@@ -7,10 +7,11 @@ the field names, field types and order of the ROS 2 Jazzy ``.msg`` definitions, 
 tests compare them with :data:`aeroguide.io.ros2.messages.TYPESTORE`).
 
 The builders (:func:`wrench_stamped`, :func:`pose_stamped`, :func:`twist_stamped`,
-:func:`odometry`, :func:`multi_dof_setpoint`) take the arguments of their namesakes in
-:mod:`aeroguide.io.ros2.messages` and make DDS samples directly, without the typestore (the
-real-time loops call them at 800 Hz). :func:`from_typestore` / :func:`to_typestore` convert
-between the two representations field by field.
+:func:`odometry`, :func:`multi_dof_setpoint`, :func:`tf_message`) take the arguments of their
+namesakes in :mod:`aeroguide.io.ros2.messages` (``tf_message``: one stamp and plain tuples)
+and make DDS samples directly, without the typestore (the real-time loops call them at
+800 Hz). :mod:`aeroguide.io.ros2.dds_convert` converts between the two representations field
+by field.
 
 Examples
 --------

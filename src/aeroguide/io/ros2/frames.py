@@ -40,7 +40,7 @@ from typing import Any, Literal
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-__all__ = ["MODES", "WrenchAxes", "quat_rotate", "static_chain"]
+__all__ = ["MODES", "WrenchAxes", "quat_rotate", "static_chain", "unit_quaternion"]
 
 Mode = Literal["world", "body", "sensor", "auto"]
 MODES: tuple[str, ...] = ("world", "body", "sensor", "auto")
@@ -54,6 +54,16 @@ def quat_rotate(q: tuple[float, float, float, float], v: Any) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     t = 2.0 * np.cross(u, v)
     return v + w * t + np.cross(u, t)
+
+
+def unit_quaternion(q: Any) -> tuple[float, float, float, float] | None:
+    """``q = (x, y, z, w)`` scaled to unit norm; ``None`` if it is not finite and non-zero."""
+    a = np.asarray(q, dtype=float)
+    n = float(np.linalg.norm(a)) if a.shape == (4,) else math.nan
+    if not (math.isfinite(n) and n > 0.0):
+        return None
+    x, y, z, w = (a / n).tolist()
+    return (x, y, z, w)
 
 
 def static_chain(
@@ -142,7 +152,8 @@ class WrenchAxes:
         """The force (3,) [N] given in ``frame``, in world axes; ``None`` if unresolved.
 
         ``attitude`` is the robot body's orientation ``(x, y, z, w)`` in the world (the
-        newest odometry), or ``None`` if none was received yet.
+        newest odometry), or ``None`` if none was received yet; it is normalised, and a zero
+        or non-finite one resolves nothing.
         """
         found = self._resolve(frame)
         if found is None:
@@ -152,9 +163,10 @@ class WrenchAxes:
         if q_static is not None:
             f = quat_rotate(q_static, f)  # type: ignore[arg-type]
         if needs_attitude:
-            if attitude is None or not all(map(math.isfinite, attitude)):
+            q = None if attitude is None else unit_quaternion(attitude)
+            if q is None:
                 return None
-            f = quat_rotate(tuple(attitude), f)
+            f = quat_rotate(q, f)
         return f
 
     def describe(self) -> dict[str, str]:
