@@ -197,9 +197,8 @@ def plant(
         str,
         typer.Option(
             metavar="R,P,Y",
-            help="Orientation of the force sensor frame in the robot body frame: roll, pitch, "
-            "yaw in degrees about the fixed x, y, z axes (REP 103), published on /tf_static; "
-            "the wrench is published in the sensor's axes.",
+            help="Force sensor orientation in the body: roll, pitch, yaw [deg] about fixed x, "
+            "y, z (REP 103), on /tf_static; the wrench is in the sensor's axes.",
         ),
     ] = "0,0,0",
     json_out: JsonOpt = False,
@@ -294,10 +293,9 @@ def node(
     wrench_axes: Annotated[
         str,
         typer.Option(
-            help="How the wrench frame maps to world axes: 'auto' (world frames as they are, "
-            "else /tf_static to a world frame, or to the robot body and then the odometry "
-            "attitude), 'sensor' (/tf_static to the body, then attitude), 'body' (rotate by "
-            "the attitude), 'world' (as is)."
+            help="Wrench frame to world axes: 'auto' (world frames as is, else /tf_static and "
+            "the odometry attitude), 'sensor' (/tf_static to the body, then the attitude), "
+            "'body' (the attitude only), 'world' (as is)."
         ),
     ] = "auto",
     handle_velocity_topic: Annotated[
@@ -383,6 +381,8 @@ def node(
         f"final state {report.diagnostics['state']}"
     )
     con.print("received: " + ", ".join(f"{k} {v}" for k, v in report.received.items()))
+    for note in report.wrench_frames.values():
+        con.print(f"wrench frame: {note}")
     for name, s in d["latency_ms"].items():
         if s["count"]:
             con.print(

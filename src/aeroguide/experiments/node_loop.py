@@ -13,7 +13,10 @@ and at each tick of ``config.rate_hz`` publishes ``node.step(t)``:
 - ``guidance_force`` (γ) and ``admittance_input`` (u_A): ``WrenchStamped`` in world axes, as
   :func:`aeroguide.io.ros2.write_bag` records them (so a recorded run can be evaluated).
 
-A set-point with a non-finite position (IDLE before any odometry) is not sent. Ticks are on a
+The wrench is put into world axes by :class:`~aeroguide.io.ros2.frames.WrenchAxes`
+(``wrench_axes``; the ``sensor`` and ``auto`` modes read the latched ``/tf_static``); a wrench
+whose frame is not resolved yet is dropped and counted. A set-point with a non-finite
+position (IDLE before any odometry) is not sent. Ticks are on a
 fixed grid ``t0 + k / rate``; a tick whose set-point goes out more than one period after its
 grid time is a *missed deadline* (the grid skips to the next future tick).
 
