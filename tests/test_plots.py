@@ -1,4 +1,5 @@
-"""Run overview figure: panels, plotted data, slack shading, rendering without a display."""
+"""Run overview and sweep figures: panels, plotted data, slack shading, rendering without a
+display."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from aeroguide.params import Scenario
-from aeroguide.plots import _spans, plot_run
+from aeroguide.plots import _spans, plot_run, plot_sweep
 from aeroguide.sim import simulate
 
 
@@ -120,3 +121,58 @@ def test_predicted_steady_state_lines(result):
     label = "predicted (thm:stability:posCtrlSat)"
     assert _line(ax_f, label)[1][0] == pytest.approx(ss.felt_force_planar)
     assert _line(ax_v, label)[1][0] == pytest.approx(ss.human_speed)
+
+
+def _rows(axes):
+    """Rows as Sweep.rows() gives them, with a made-up metric and prediction."""
+    import itertools
+
+    keys = list(axes)
+    rows = []
+    for values in itertools.product(*axes.values()):
+        row = dict(zip(keys, values, strict=True))
+        x = float(row.get("human.b_h", 1.0)) * float(row.get("robot.b_a", 1.0))
+        row["cable_force_planar_mean"] = x
+        row["predicted_cable_force_planar_mean"] = 2 * x
+        rows.append(row)
+    return rows
+
+
+def test_sweep_over_one_numeric_axis_draws_simulated_and_predicted_curves():
+    axes = {"human.b_h": [30.0, 10.0, 20.0], "controller.law": ["gamma", "gamma_h"]}
+    fig = plot_sweep(_rows(axes), axes)
+    (ax,) = fig.axes
+    lines = ax.get_lines()
+    assert len(lines) == 4  # simulated and predicted, per law
+    np.testing.assert_array_equal(lines[0].get_xdata(), [10.0, 20.0, 30.0])  # sorted
+    np.testing.assert_array_equal(lines[0].get_ydata(), [10.0, 20.0, 30.0])
+    np.testing.assert_array_equal(lines[1].get_ydata(), [20.0, 40.0, 60.0])
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[0] == r"controller.law=$\Gamma$ simulated"
+
+
+def test_sweep_over_two_numeric_axes_draws_one_heat_map_per_law():
+    axes = {"human.b_h": [10.0, 20.0], "robot.b_a": [1.0, 2.0, 3.0], "controller.law": ["gamma"]}
+    fig = plot_sweep(_rows(axes), axes)
+    heat = fig.axes[0]
+    z = heat.collections[0].get_array().reshape(3, 2)  # rows: b_a, columns: b_h
+    np.testing.assert_array_equal(z, [[10.0, 20.0], [20.0, 40.0], [30.0, 60.0]])
+    assert heat.get_xlabel() == "human.b_h" and heat.get_ylabel() == "robot.b_a"
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    assert buf.getvalue()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    ("axes", "metric", "match"),
+    [
+        ({"controller.law": ["gamma", "gamma_h"]}, None, "one or two numeric axes"),
+        ({"human.b_h": [1.0, 2.0], "robot.b_a": [1.0, 2.0], "cable.k_c": [1.0, 2.0]}, None,
+         r"several values; got 3 \(human\.b_h"),
+        ({"human.b_h": [1.0, 2.0]}, "felt", "plot metric 'felt'"),
+        ({"human.b_h": [1.0, 2.0], "name": list("abcdefg")}, None, "at most 6 combinations"),
+    ],
+)  # fmt: skip
+def test_sweep_plots_refuse_what_they_cannot_show(axes, metric, match):
+    with pytest.raises(ValueError, match=match):
+        plot_sweep(_rows(axes), axes, metric or "cable_force_planar_mean")

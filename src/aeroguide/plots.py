@@ -1,6 +1,7 @@
-"""Figures of simulation results. Functions return a :class:`matplotlib.figure.Figure` built
-without :mod:`matplotlib.pyplot` (no global state, no window, Agg rendering); the library never
-calls ``show()``. Save with ``fig.savefig("run.png")``.
+"""Figures of simulation results and sweeps. Functions return a
+:class:`matplotlib.figure.Figure` built without :mod:`matplotlib.pyplot` (no global state, no
+window, Agg rendering); the library never calls ``show()``. Save with
+``fig.savefig("run.png")``.
 
 Examples
 --------
@@ -12,6 +13,7 @@ Examples
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,7 +22,7 @@ from matplotlib.figure import Figure
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
 
-__all__ = ["LAW_LABELS", "plot_run"]
+__all__ = ["LAW_LABELS", "plot_run", "plot_sweep"]
 
 LAW_LABELS = {"gamma": r"$\Gamma$", "gamma_h": r"$\Gamma_H$"}
 """Mathtext names of the guidance laws (``eqn:controller``, ``eqn:controllerVelFeedback``)."""
@@ -146,3 +148,87 @@ def plot_run(
         ax.legend(loc="best", fontsize="small")
     ax_top.grid(True, alpha=0.3)
     return fig
+
+
+def plot_sweep(
+    rows: Sequence[Mapping[str, Any]],
+    axes: Mapping[str, Sequence[Any]],
+    metric: str = "cable_force_planar_mean",
+) -> Figure:
+    """A metric across a parameter sweep (:mod:`aeroguide.experiments.sweep`), simulated next
+    to the theorem's prediction where there is one.
+
+    With one numeric axis (more than one number): the metric against it, markers for the
+    simulation and dashed lines for ``predicted_<metric>``, one curve per combination of the
+    other axes (e.g. the law). With two numeric axes: one heat map of the simulated metric per
+    combination of the other axes.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        :meth:`Sweep.rows <aeroguide.experiments.sweep.Sweep.rows>`.
+    axes : mapping of str to sequence
+        The sweep's axes (:attr:`Sweep.axes <aeroguide.experiments.sweep.Sweep.axes>`).
+    metric : str
+        A column of ``rows``, e.g. ``"cable_force_planar_mean"`` (the felt force, N).
+
+    Raises
+    ------
+    ValueError
+        An unknown metric, not one or two numeric axes, or more than 6 combinations of the
+        other axes.
+    """
+    if not rows or metric not in rows[0]:
+        known = ", ".join(k for k in (rows[0] if rows else {}) if not k.startswith("predicted_"))
+        raise ValueError(f"plot metric {metric!r}: must be a column of the sweep ({known})")
+    numeric = [k for k, v in axes.items() if len(v) > 1 and all(map(_is_number, v))]
+    others = [k for k, v in axes.items() if k not in numeric and len(v) > 1]
+    if not 1 <= len(numeric) <= 2:
+        raise ValueError(
+            f"a sweep plot needs one or two numeric axes with several values; got "
+            f"{len(numeric)} ({', '.join(numeric) or 'none'})"
+        )
+    groups: dict[str, list[Mapping[str, Any]]] = {}
+    for row in rows:
+        label = ", ".join(f"{k}={LAW_LABELS.get(row[k], row[k])}" for k in others)
+        groups.setdefault(label, []).append(row)
+    if len(groups) > 6:
+        raise ValueError(
+            f"a sweep plot shows at most 6 combinations of {others}, got {len(groups)}"
+        )
+    predicted = f"predicted_{metric}"
+    if len(numeric) == 1:
+        (key,) = numeric
+        fig = Figure(figsize=(7.0, 4.5), layout="constrained")
+        ax = fig.subplots()
+        for i, (label, rs) in enumerate(groups.items()):
+            x = np.array([r[key] for r in rs], dtype=float)
+            order = np.argsort(x)
+            y = np.array([r[metric] for r in rs], dtype=float)[order]
+            ax.plot(x[order], y, "o-", color=f"C{i}", label=f"{label or metric} simulated")
+            if predicted in rs[0]:
+                p = np.array([r[predicted] for r in rs], dtype=float)[order]
+                ax.plot(x[order], p, "--", color=f"C{i}", label=f"{label or metric} predicted")
+        ax.set_xlabel(key)
+        ax.set_ylabel(metric)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+        return fig
+    kx, ky = numeric
+    xs, ys = sorted(set(map(float, axes[kx]))), sorted(set(map(float, axes[ky])))
+    fig = Figure(figsize=(5.0 * len(groups), 4.2), layout="constrained")
+    panels = np.atleast_1d(fig.subplots(1, len(groups)))
+    for ax, (label, rs) in zip(panels, groups.items(), strict=True):
+        z = np.full((len(ys), len(xs)), np.nan)
+        for r in rs:
+            z[ys.index(float(r[ky])), xs.index(float(r[kx]))] = r[metric]
+        mesh = ax.pcolormesh(xs, ys, z, shading="nearest")
+        fig.colorbar(mesh, ax=ax, label=metric)
+        ax.set_xlabel(kx)
+        ax.set_ylabel(ky)
+        ax.set_title(label or metric)
+    return fig
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float | np.number) and not isinstance(v, bool)

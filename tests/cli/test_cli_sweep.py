@@ -66,6 +66,22 @@ def test_bad_input_exits_2_naming_the_fault(args, needles):
     assert_bad_input(run(*SHORT, *args), *needles)
 
 
+def test_plot_is_written_with_the_other_files(tmp_path):
+    out = tmp_path / "sw"
+    res = run(*SHORT, "-a", "robot.b_a=[13, 20]", "--out", str(out), "--plot", "human_speed_mean")
+    assert res.exit_code == 0, res.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["sweep.csv", "sweep.json", "sweep.png"]
+    assert (out / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_plot_that_cannot_be_drawn_writes_nothing(tmp_path):
+    out = tmp_path / "sw"
+    bad = run(*SHORT, "-a", "controller.law=gamma,gamma_h", "--out", str(out), "--plot", "slack")
+    assert_bad_input(bad, "--plot slack", "plot metric 'slack'")
+    assert not out.exists() or not list(out.iterdir())
+    assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--plot", "slack_fraction"), "needs --out")
+
+
 def test_unstable_members_run_when_allowed():
     res = run(
         *SHORT, "-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]", "--allow-unstable",

@@ -64,6 +64,16 @@ def sweep(
             help="Simulate members that fail a stability condition of the paper.",
         ),
     ] = False,
+    plot: Annotated[
+        str | None,
+        typer.Option(
+            "--plot",
+            metavar="METRIC",
+            help="Also write sweep.png (needs --out): METRIC, simulated and predicted, over "
+            "one or two numeric axes, e.g. cable_force_planar_mean.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Simulate every combination of the axes over a scenario, with the predicted values."""
     from pydantic import ValidationError
@@ -72,6 +82,8 @@ def sweep(
     from aeroguide.io.scenario_file import parse_axis
     from aeroguide.io.validation_errors import format_validation_error
 
+    if plot is not None and out is None:
+        fail(["aeroguide: error: --plot needs --out DIR (the figure is written as sweep.png)"])
     base = load(scenario_file, set_)
     axes: dict[str, list[Any]] = {}
     for text in axis:
@@ -97,7 +109,9 @@ def sweep(
     outputs: dict[str, str] = {}
     if out is not None:
         try:
-            outputs = {k: str(p) for k, p in write_sweep(result, out).items()}
+            outputs = {k: str(p) for k, p in write_sweep(result, out, plot_metric=plot).items()}
+        except ValueError as exc:  # the figure cannot be drawn; nothing was written
+            fail([f"aeroguide: error: --plot {plot}: {exc}"])
         except OSError as exc:
             fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
     if json_out:
@@ -140,7 +154,8 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
     if len(rows) > SHOWN_ROWS:
         con.print(f"... {len(rows) - SHOWN_ROWS} more rows" + (" in sweep.csv" if outputs else ""))
     if outputs:
-        con.print(f"results written to {Path(outputs['json']).parent}/: sweep.csv, sweep.json")
+        names = ", ".join(Path(p).name for p in outputs.values())
+        con.print(f"results written to {Path(outputs['json']).parent}/: {names}")
 
 
 def register(app: typer.Typer) -> None:

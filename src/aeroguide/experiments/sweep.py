@@ -6,7 +6,8 @@ metric next to the value the paper's theorem predicts for it.
 member, simulates them all with :func:`aeroguide.sim.simulate_batch` (vectorised over
 scenarios, parallel threads) and evaluates Theorem 2 or 5 (:func:`aeroguide.analysis.theory.
 saturated_steady_state`) for each. :func:`write_sweep` writes ``sweep.csv`` (one row per
-member) and ``sweep.json`` (the base scenario, the axes and the same rows), all or nothing.
+member), optionally ``sweep.png`` (:func:`aeroguide.plots.plot_sweep`), and ``sweep.json``
+(the base scenario, the axes and the same rows), all or nothing.
 
 Examples
 --------
@@ -26,10 +27,10 @@ import io
 import json
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -259,15 +260,24 @@ def run_sweep(
     )
 
 
-def write_sweep(sweep: Sweep, out_dir: str | Path) -> dict[str, Path]:
-    """Write ``sweep.csv`` and then ``sweep.json`` into ``out_dir``, all or nothing."""
+def write_sweep(
+    sweep: Sweep, out_dir: str | Path, *, plot_metric: str | None = None
+) -> dict[str, Path]:
+    """Write ``sweep.csv``, with ``plot_metric`` the figure ``sweep.png``
+    (:func:`aeroguide.plots.plot_sweep`), and last ``sweep.json`` into ``out_dir``, all or
+    nothing (a plot that cannot be drawn raises :class:`ValueError` before any file is
+    written)."""
+    files: dict[str, Callable[[IO[bytes]], object]] = {}
     csv_text = sweep.to_csv()
+    files["sweep.csv"] = lambda f: f.write(csv_text.encode())
+    if plot_metric is not None:
+        from aeroguide.plots import plot_sweep
+
+        png = io.BytesIO()
+        plot_sweep(sweep.rows(), sweep.axes, plot_metric).savefig(png, format="png", dpi=110)
+        files["sweep.png"] = lambda f: f.write(png.getvalue())
     json_text = json.dumps(sweep.to_dict(), indent=2, allow_nan=False) + "\n"
-    paths = write_files(
-        out_dir,
-        {
-            "sweep.csv": lambda f: f.write(csv_text.encode()),
-            "sweep.json": lambda f: f.write(json_text.encode()),
-        },
-    )
-    return {"csv": paths["sweep.csv"], "json": paths["sweep.json"]}
+    files["sweep.json"] = lambda f: f.write(json_text.encode())
+    paths = write_files(out_dir, files)
+    keys = {"sweep.csv": "csv", "sweep.png": "figure", "sweep.json": "json"}
+    return {keys[name]: path for name, path in paths.items()}
