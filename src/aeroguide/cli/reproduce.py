@@ -88,7 +88,7 @@ def reproduce(
             "--set",
             "-s",
             metavar="KEY=VALUE",
-            help="Change a setting by dotted path (TOML value), e.g. --set speeds=[0.1,0.2] "
+            help="Change a setting by dotted path (TOML value), e.g. --set speeds=\\[0.1,0.2] "
             "--set realism.estimator.method=kalman --set population.spread=0.",
             show_default=False,
         ),

@@ -197,7 +197,7 @@ def plant(
         str,
         typer.Option(
             metavar="R,P,Y",
-            help="Force sensor orientation in the body: roll, pitch, yaw [deg] about fixed x, "
+            help="Force sensor orientation in the body: roll, pitch, yaw \\[deg] about fixed x, "
             "y, z (REP 103), on /tf_static; the wrench is in the sensor's axes.",
         ),
     ] = "0,0,0",

@@ -39,8 +39,8 @@ def sweep(
             "--axis",
             "-a",
             metavar="KEY=VALUES",
-            help="A sweep dimension, repeatable: KEY=START:STOP:COUNT, KEY=[v1, v2] (TOML) or "
-            "KEY=v1,v2.",
+            help="A sweep dimension, repeatable: KEY=START:STOP:COUNT, a TOML array "
+            "KEY=\\[v1, v2] or KEY=v1,v2.",
             show_default=False,
         ),
     ],
