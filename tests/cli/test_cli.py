@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_checks import assert_bad_input
 from typer.testing import CliRunner
 
 import aeroguide
@@ -37,14 +38,6 @@ def strict_json(text: str):
         raise AssertionError(f"non-strict JSON constant {name}")
 
     return json.loads(text, parse_constant=no_constant)
-
-
-def assert_bad_input(res, *needles: str):
-    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
-    assert "Traceback" not in res.stderr + res.stdout
-    assert res.stdout == ""
-    for needle in needles:
-        assert needle in res.stderr, (needle, res.stderr)
 
 
 # ----------------------------------------------------------------------- basics

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from cli_checks import assert_bad_input
 from typer.testing import CliRunner
 
 pytest.importorskip("rosbags")
@@ -25,14 +26,6 @@ SHORT = ["--set", "sim.duration=2"]
 
 def run(*args: str):
     return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def assert_bad_input(res, *needles: str):
-    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
-    assert "Traceback" not in res.stderr + res.stdout
-    assert res.stdout == ""
-    for needle in needles:
-        assert needle in res.stderr, (needle, res.stderr)
 
 
 @pytest.fixture(scope="module")

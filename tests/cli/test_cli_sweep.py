@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from cli_checks import assert_bad_input
 from typer.testing import CliRunner
 
 from aeroguide.cli import app
@@ -15,14 +16,6 @@ SHORT = ["--set", "sim.duration=3"]
 
 def run(*args: str):
     return CliRunner().invoke(app, ["sweep", *args])
-
-
-def assert_bad_input(res, *needles: str):
-    assert res.exit_code == 2, (res.exit_code, res.stdout, res.stderr)
-    assert "Traceback" not in res.stderr + res.stdout
-    assert res.stdout == ""
-    for needle in needles:
-        assert needle in res.stderr, (needle, res.stderr)
 
 
 def test_json_has_one_row_per_member_in_grid_order():

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -27,3 +27,15 @@ SetOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
+
+
+def out_dir_opt(help: str) -> Any:
+    """``--out/-o DIR``, with the command's own description of what it writes into DIR."""
+    return Annotated[
+        Path | None, typer.Option("--out", "-o", metavar="DIR", help=help, show_default=False)
+    ]
+
+
+def allow_unstable_opt(help: str) -> Any:
+    """``--allow-unstable``: run what fails a stability condition of the paper."""
+    return Annotated[bool, typer.Option("--allow-unstable", help=help)]

@@ -27,12 +27,23 @@ from aeroguide.cli.common import (
     load,
     version,
 )
-from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+from aeroguide.cli.options import (
+    JsonOpt,
+    ScenarioArg,
+    SetOpt,
+    allow_unstable_opt,
+    out_dir_opt,
+)
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
 
 __all__ = ["register", "simulate"]
+
+OutOpt = out_dir_opt("Write trajectory.npz, run.json and trajectory.png into DIR.")
+AllowUnstableOpt = allow_unstable_opt(
+    "Run even if a stability condition of the paper fails (reported as warnings)."
+)
 
 
 def _saturated_fraction(result: SimResult) -> float:
@@ -49,23 +60,8 @@ def simulate(
     scenario_file: ScenarioArg = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out",
-            "-o",
-            metavar="DIR",
-            help="Write trajectory.npz, run.json and trajectory.png into DIR.",
-            show_default=False,
-        ),
-    ] = None,
-    allow_unstable: Annotated[
-        bool,
-        typer.Option(
-            "--allow-unstable",
-            help="Run even if a stability condition of the paper fails (reported as warnings).",
-        ),
-    ] = False,
+    out: OutOpt = None,
+    allow_unstable: AllowUnstableOpt = False,
     bag: Annotated[
         Path | None,
         typer.Option(

@@ -24,9 +24,20 @@ from typing import Annotated, Any
 import typer
 
 from aeroguide.cli.common import console, emit_json, fail, fmt, load
-from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+from aeroguide.cli.options import (
+    JsonOpt,
+    ScenarioArg,
+    SetOpt,
+    allow_unstable_opt,
+    out_dir_opt,
+)
 
 __all__ = ["register", "sweep"]
+
+OutOpt = out_dir_opt("Write sweep.csv and sweep.json into DIR.")
+AllowUnstableOpt = allow_unstable_opt(
+    "Simulate members that fail a stability condition of the paper."
+)
 
 SHOWN_ROWS = 20
 """Rows printed in the summary table (all of them go to ``sweep.csv``)."""
@@ -47,23 +58,8 @@ def sweep(
     scenario_file: ScenarioArg = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out",
-            "-o",
-            metavar="DIR",
-            help="Write sweep.csv and sweep.json into DIR.",
-            show_default=False,
-        ),
-    ] = None,
-    allow_unstable: Annotated[
-        bool,
-        typer.Option(
-            "--allow-unstable",
-            help="Simulate members that fail a stability condition of the paper.",
-        ),
-    ] = False,
+    out: OutOpt = None,
+    allow_unstable: AllowUnstableOpt = False,
     plot: Annotated[
         str | None,
         typer.Option(
