@@ -7,6 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
+from aeroguide.analysis.convergence import ConvergenceReport
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
@@ -136,6 +137,23 @@ class SimResult:
     def window(self) -> float:
         """Length of the final window of :attr:`metrics` [s]."""
         return self.scenario.sim.window
+
+    @cached_property
+    def convergence(self) -> ConvergenceReport:
+        """Drift test of each of :attr:`metrics` over its window, on the recorded samples
+        (:func:`aeroguide.analysis.convergence.check_convergence`): ``.converged``,
+        ``.flags`` (``{metric: bool}``), ``.warnings()``.
+
+        Raises
+        ------
+        ValueError
+            If the window holds too few recorded samples (lower ``sim.record_every``).
+        """
+        from aeroguide.analysis.convergence import check_convergence
+
+        return check_convergence(
+            self.t, self.v_h, self.f_c, self.gamma, self.tension, self.window
+        )
 
 
 @dataclass(frozen=True, eq=False)
