@@ -39,7 +39,7 @@ Examples
 >>> rep.converged, rep["cable_force_planar_mean"].converged
 (False, False)
 >>> print(rep["cable_force_planar_mean"].describe())
-cable_force_planar_mean drifts by +0.62 N over the 30 s window (+0.021 N/s, tolerance 0.03 N); about 75 s more to settle (τ ≈ 25 s)
+cable_force_planar_mean drifts by +0.62 N over the 30 s window (+0.021 N per s, tolerance 0.03 N); about 75 s more to settle (τ ≈ 25 s)
 """
 
 from __future__ import annotations
@@ -135,7 +135,7 @@ class MetricConvergence:
             return f"{self.metric} is taken over a window in which {mean} still drifts"
         text = (
             f"{self.metric} drifts by {self.drift:+.2g}{u} over the {self.window:g} s window "
-            f"({self.rate:+.2g}{u}/s, tolerance {self.tolerance:.2g}{u})"
+            f"({self.rate:+.2g}{u} per s, tolerance {self.tolerance:.2g}{u})"
         )
         if self.time_needed is not None:
             text += f"; about {self.time_needed:.0f} s more to settle (τ ≈ {self.tau:.2g} s)"

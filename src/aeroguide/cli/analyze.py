@@ -13,6 +13,7 @@ import typer
 
 from aeroguide.cli.common import LAW_NAMES, console, emit_json, json_safe, load, version
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+from aeroguide.cli.settled import settling_json, settling_lines
 
 if TYPE_CHECKING:
     from aeroguide.params import Scenario
@@ -76,6 +77,7 @@ def analyze(
                     "unstable_reasons": reasons,
                     "saturated_steady_state": (json_safe(ss) if ss is not None else None),
                     "saturated_steady_state_unavailable": why_not,
+                    "settling": settling_json(scenario),
                     "regulation_equilibrium": {
                         "theorem": reg_theorem,
                         "equations": ["eqn:regulation:pRRef"],
@@ -132,6 +134,8 @@ def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theore
         t.add_row("cable length [m]", f"{ss.cable_length:.4g}", "eqn:cableForce")
         t.add_row("ground reaction [N]", f"{ss.ground_reaction:.4g}", "eqn:humanModel")
         con.print(t)
+        for line in settling_lines(scenario):
+            con.print(line)
     elif why_not:
         con.print(f"no saturated steady state: {why_not}")
     con.print(

@@ -34,6 +34,7 @@ from aeroguide.cli.options import (
     allow_unstable_opt,
     out_dir_opt,
 )
+from aeroguide.cli.settled import MaxDurationOpt, UntilSettledOpt
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
@@ -81,6 +82,8 @@ def simulate(
             show_default=False,
         ),
     ] = None,
+    until_settled: UntilSettledOpt = False,
+    max_duration: MaxDurationOpt = None,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
     scenario = load(scenario_file, set_)
@@ -96,10 +99,11 @@ def simulate(
         )
     warnings += [f"unstable: {r}" for r in reasons]
 
+    from aeroguide.cli import settled
     from aeroguide.sim import simulate as run
 
     try:
-        result = run(scenario)
+        result, durations = settled.run(scenario, until_settled, max_duration, run)
     except MemoryError:
         n = scenario.sim.n_steps // scenario.sim.record_every + 1
         fail(
@@ -110,11 +114,13 @@ def simulate(
         )
     except ValueError as exc:  # the simulator rejecting an input the schema allowed
         fail([f"aeroguide: error: {exc}"])
+    scenario = result.scenario  # --until-settled may have lengthened sim.duration
     import numpy as np
 
     if not np.all(np.isfinite(result.final_state)):
         warnings.append("the state became non-finite during the run (diverged)")
 
+    warnings += settled.convergence_warnings(result, durations)
     ss, why_not = prediction(scenario)
     sat = _saturated_fraction(result)
     if ss is not None and sat < 1.0:
@@ -160,6 +166,7 @@ def simulate(
                 "scenario": scenario.model_dump(mode="json"),
                 "metrics": metrics,
                 "window": result.window,
+                "convergence": json_safe(settled.convergence_json(result, durations)),
                 "predicted": json_safe(predicted),
                 "warnings": warnings,
                 "outputs": outputs,
@@ -168,11 +175,15 @@ def simulate(
         return
     for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)
+    if len(durations) > 1:
+        typer.echo(f"--until-settled: ran {', '.join(f'{d:g}' for d in durations)} s")
     _print_summary(result, ss, why_not, outputs)
 
 
 def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dict) -> None:
     from rich.table import Table
+
+    from aeroguide.cli import settled
 
     s = result.scenario
     con = console()
@@ -189,10 +200,14 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
     table.add_column("predicted", justify="right", no_wrap=True)
     table.add_column("unit", no_wrap=True)
     pred = predicted_metrics(ss) if ss is not None else {}
+    unsettled = settled.unsettled_names(result)
     for name, value in result.metrics.items():
         unit, meaning = METRIC_INFO.get(name, ("", ""))
-        table.add_row(name, meaning, fmt(value), fmt(pred.get(name)), unit)
+        mark = settled.UNSETTLED_MARK if name in unsettled else ""
+        table.add_row(name, meaning, fmt(value) + mark, fmt(pred.get(name)), unit)
     con.print(table)
+    if unsettled:
+        con.print(f"{settled.UNSETTLED_MARK} not settled over the window (see the warnings)")
     if ss is not None:
         con.print(
             f"predicted: constant velocity v* = {fmt(ss.human_speed, 'm/s')} with felt force "
