@@ -66,7 +66,9 @@ def test_simulate_json_is_one_object_with_the_metrics():
     assert set(payload["metrics"]) == set(METRIC_NAMES)
     scenario = Scenario.model_validate(payload["scenario"])
     assert scenario == Scenario().with_updates({"sim.duration": 2.0, "human.b_h": 15.0})
-    assert payload["window"] == 1.0 and payload["warnings"] == [] and payload["outputs"] == {}
+    assert payload["window"] == 1.0 and payload["outputs"] == {}
+    # 2 s are mid-transient (τ ≈ 3 s): every warning is a convergence warning
+    assert payload["warnings"] and all(w.startswith("unsettled: ") for w in payload["warnings"])
     # the same numbers as the library call
     assert payload["metrics"] == pytest.approx(simulate(scenario).metrics, rel=0, abs=0)
 
