@@ -23,8 +23,9 @@ constant can pass while the mean is still off (``aeroguide analyze`` gives τ).
 
 When the test fails, the time still needed comes from an exponential fit of the approach: the
 metric on the three thirds of the window, ``m₁, m₂, m₃``, with ratio ``r = (m₃−m₂)/(m₂−m₁)``
-in (0, 1), gives ``τ = (W/3) / ln(1/r)`` (Aitken's extrapolation); failing that (noise, an
-oscillation), a time constant given by the caller (e.g. the closed form of
+in (0, 1) and a curvature ``m₃ − 2m₂ + m₁`` that stands out of the block scatter (Z standard
+errors), gives ``τ = (W/3) / ln(1/r)`` (Aitken's extrapolation); failing that (noise, a linear
+drift, an oscillation), a time constant given by the caller (e.g. the closed form of
 :mod:`aeroguide.analysis.settling`). The drift over a window of fixed length decays like
 ``e^{−t/τ}``, so the test passes after about ``τ ln(|drift| / tolerance)`` more seconds.
 
@@ -174,19 +175,24 @@ class ConvergenceReport(Mapping[str, MetricConvergence]):
         return [f"unsettled: {c.describe()}" for c in self.checks.values() if not c.converged]
 
 
-def _line(centers: np.ndarray, values: np.ndarray) -> tuple[float, float]:
-    """Least-squares slope and its standard error."""
+def _line(centers: np.ndarray, values: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares slope and its standard error; the blocks' scatter about a parabola
+    (noise without the smooth trend, for the curvature test)."""
     c = centers - centers.mean()
     sxx = float(c @ c)
     slope = float(c @ (values - values.mean())) / sxx
     resid = values - values.mean() - slope * c
-    dof = max(values.size - 2, 1)
-    return slope, math.sqrt(float(resid @ resid) / dof / sxx)
+    se = math.sqrt(float(resid @ resid) / max(values.size - 2, 1) / sxx)
+    quad = values - np.polyval(np.polyfit(c, values, 2), c)
+    return slope, se, math.sqrt(float(quad @ quad) / max(values.size - 3, 1))
 
 
-def _tau_from_thirds(thirds: list[float], w: float) -> float | None:
+def _tau_from_thirds(thirds: list[float], w: float, scatter: float) -> float | None:
+    """τ of a geometric sequence of third-means, if its curvature stands out of the block
+    scatter about a parabola (a third averages BLOCKS/3 blocks; m₃ − 2m₂ + m₁ has √6 times
+    its error)."""
     d1, d2 = thirds[1] - thirds[0], thirds[2] - thirds[1]
-    if d1 == 0.0:
+    if abs(d1 - d2) <= Z * math.sqrt(6.0 * 3.0 / BLOCKS) * scatter:
         return None
     r = d2 / d1
     return (w / 3.0) / math.log(1.0 / r) if 0.0 < r < 1.0 else None
@@ -256,7 +262,7 @@ def check_convergence(
         base = name.removesuffix("_mean").removesuffix("_std")
         x = signals[base]
         stat = np.std if name.endswith("_std") else np.mean
-        slope, se = _line(centers, np.array([stat(x[b]) for b in blocks]))
+        slope, se, scatter = _line(centers, np.array([stat(x[b]) for b in blocks]))
         drift, noise = slope * span, Z * se * span
         tol = RTOL * scales[base]
         ok = not (abs(drift) > tol and abs(drift) > noise)
@@ -265,7 +271,8 @@ def check_convergence(
             ok, via_mean = False, True
         tau_m = time_needed = None
         if not ok and not via_mean:
-            tau_m = _tau_from_thirds([float(stat(x[i])) for i in thirds], span) or tau
+            thirds_m = [float(stat(x[i])) for i in thirds]
+            tau_m = _tau_from_thirds(thirds_m, span, scatter) or tau
             if tau_m is not None and math.isfinite(tau_m):
                 time_needed = tau_m * math.log(abs(drift) / tol)
             else:
