@@ -157,6 +157,8 @@ def reproduce(
 
         typer.echo(json.dumps(to_json_safe(summary), indent=2, allow_nan=False, ensure_ascii=False))
         return
+    for w in summary["warnings"]:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
     _print(summary, out)
 
 

@@ -55,6 +55,8 @@ SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
      {"realism.estimator.method": "fd"}),
     ("estimator_kalman", "constant-velocity Kalman filter instead of SG",
      {"realism.estimator.method": "kalman"}),
+    ("from_rest", "the robot starts straight above the standing subject (vertical cable, as "
+     "`aeroguide simulate`) instead of at the steady-state cable angle", {"start": "rest"}),
 )  # fmt: skip
 """Variants run by default next to the reproduction: ``(name, description, updates)``."""
 
@@ -80,10 +82,42 @@ def run_sensitivity(config: ReproduceConfig, cases=SENSITIVITY_CASES) -> list[di
                 "updates": updates,
                 "aggregate": [{"controller": k[0], "speed": k[1], **v} for k, v in agg.items()],
                 "verdicts": {c["id"]: c["verdict"] for c in _claims(rep)},
+                "unsettled_runs": _unsettled(rep.runs),
                 "elapsed": rep.elapsed,
             }
         )
     return out
+
+
+def _unsettled(runs: list[dict]) -> list[dict]:
+    keys = ("controller", "speed", "subject", "unsettled")
+    return [{k: r[k] for k in keys} for r in runs if r.get("unsettled")]
+
+
+def _warnings(runs: list[dict], sensitivity: list[dict]) -> list[str]:
+    out = []
+    if bad := _unsettled(runs):
+        out.append(
+            f"unsettled: {len(bad)} of {len(runs)} runs have metrics that still drift in the "
+            "window (results.json: unsettled; report.md: Convergence)"
+        )
+    for case in sensitivity:
+        if case.get("unsettled_runs"):
+            out.append(
+                f"unsettled: variant {case['name']}: {len(case['unsettled_runs'])} of "
+                f"{len(runs)} runs"
+            )
+    return out
+
+
+def _start_taus(config: ReproduceConfig) -> list[tuple[float, float]]:
+    """(b_A, τ) of Γ_H per speed (:mod:`aeroguide.analysis.settling`)."""
+    from aeroguide.analysis.settling import settling_estimate
+
+    base = config.base_scenario().with_updates({"controller.law": "gamma_h"})
+    return [
+        (b, settling_estimate(base.with_updates({"robot.b_a": b})).tau) for b in config.b_a_gamma_h
+    ]
 
 
 def summarize(rep: Reproduction, sensitivity: list[dict] | None = None) -> dict:
@@ -92,6 +126,8 @@ def summarize(rep: Reproduction, sensitivity: list[dict] | None = None) -> dict:
 
     agg = aggregate(rep.runs)
     return {
+        "warnings": _warnings(rep.runs, sensitivity or []),
+        "unsettled_runs": _unsettled(rep.runs),
         "aeroguide_version": __version__,
         "seed": rep.config.seed,
         "n_runs": len(rep.runs),
@@ -187,8 +223,8 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
             "",
             "| variant | change | Γ force error per speed [N] | Γ_H force error per speed [N] "
             "| Γ at top speed: slack share, speed std [m/s], stop-and-go cycles "
-            "| claims not confirmed |",
-            "|---|---|---|---|---|---|",
+            "| claims not confirmed | runs unsettled |",
+            "|---|---|---|---|---|---|---|",
         ]
         for case in summary["sensitivity"]:
             ag = case["aggregate"]
@@ -199,12 +235,16 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
                 f"| {case['name']} | {case['description']} | "
                 f"{_errs(eg)} | {_errs(eh)} | "
                 f"{eg[-1]['slack_fraction']:.3f}, {eg[-1]['human_speed_std']:.3f}, "
-                f"{eg[-1]['stop_and_go_cycles']:.1f} | {', '.join(failed) or '—'} |"
+                f"{eg[-1]['stop_and_go_cycles']:.1f} | {', '.join(failed) or '—'} | "
+                f"{len(case.get('unsettled_runs', []))} of {len(rep.runs)} |"
             )
+        lines += _from_rest_lines(rep, summary["sensitivity"])
+    lines += ["", *_convergence_lines(rep, summary)]
     lines += [
         "",
         "## Assumptions and limits",
         "",
+        _start_line(rep.config),
         "- The paper gives the sensor rates, ‖γ_xy‖, M_A, the b_A values and the rest length; "
         "sensor noise, biases and latencies, the estimator window and order, the tracking "
         "bandwidth and limits, the cable stiffness and every subject trait are assumptions "
@@ -225,6 +265,75 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         "",
     ]
     return "\n".join(lines)
+
+
+def _convergence_lines(rep: Reproduction, summary: dict) -> list[str]:
+    from aeroguide.analysis.convergence import RTOL
+
+    bad = summary["unsettled_runs"]
+    head = [
+        "## Convergence of the steady-state metrics",
+        "",
+        f"Each metric is checked for drift over its window (aeroguide.analysis.convergence: "
+        f"the line fitted to 10 block values may change by at most {100 * RTOL:g} % of the "
+        "metric's scale over the window, unless the change is within 3 standard errors of "
+        "the blocks' scatter).",
+        "",
+    ]
+    if not bad:
+        return [*head, f"All {len(rep.runs)} runs pass."]
+    rows = [f"| {r['controller']} | {r['speed']:g} | {r['subject']} | "
+            f"{', '.join(r['unsettled'])} |" for r in bad]  # fmt: skip
+    return [
+        *head,
+        f"**{len(bad)} of {len(rep.runs)} runs do not pass**: their window means still move "
+        "(mostly the speed, corrected by the subjects' oral pace feedback, an integral action "
+        f"with τ_oral = {rep.config.population.tau_oral} s, after the start-up overshoot). "
+        f"Their numbers are kept; a longer run (e.g. `--set duration=160 --set window=80`) "
+        "settles them.",
+        "",
+        "| law | v̄_H [m/s] | subject | unsettled metrics |",
+        "|---|---|---|---|",
+        *rows,
+    ]
+
+
+def _start_line(config: ReproduceConfig) -> str:
+    taus = ", ".join(f"{t:.0f} s at b_A = {b:g} kg/s" for b, t in _start_taus(config))
+    if config.start == "rest":
+        return (
+            "- Initial state: the robot starts straight above the standing subject (vertical "
+            f"cable). Under Γ_H the cable then inclines with time constants of {taus} "
+            "(b_A ‖l_c‖ / ‖f_c‖, aeroguide.analysis.settling)."
+        )
+    angle = math.degrees(math.atan2(config.gamma_xy, config.scenario.controller.f_z))
+    return (
+        f"- Initial state: the robot starts at the steady-state cable angle, {angle:.1f}° from "
+        f"the vertical (taut cable with f_c = γ = [{config.gamma_xy:g}, 0, "
+        f"{config.scenario.controller.f_z:g}] N, eqn:cableForce_posCtrlHVelSat, "
+        "ReproduceConfig.base_scenario), not at rest below a vertical cable: from rest, Γ_H "
+        f"would incline the cable with time constants of {taus} (b_A ‖l_c‖ / ‖f_c‖, "
+        "aeroguide.analysis.settling), longer than the start-up before the window. Variant "
+        "`from_rest` shows the effect."
+    )
+
+
+def _from_rest_lines(rep: Reproduction, sensitivity: list[dict]) -> list[str]:
+    case = next((c for c in sensitivity if c["name"] == "from_rest"), None)
+    if case is None or rep.config.start == "rest":
+        return []
+    eh = [a for a in case["aggregate"] if a["controller"] == "gamma_h"]
+    felt = ", ".join(f"{a['cable_force_planar_mean']:.2f}" for a in eh)
+    n_bad = len(case["unsettled_runs"])
+    return [
+        "",
+        f"Variant `from_rest`: starting below a vertical cable, Γ_H's felt force per speed is "
+        f"{felt} N against {rep.config.gamma_xy:g} N (eqn:cableForce_posCtrlHVelSat) and "
+        f"{n_bad} of {len(rep.runs)} runs fail the convergence check: with the paper's large "
+        "b_A the cable is still inclining during the window, so this variant measures the "
+        "start-up, not the steady state the claims are about. The main runs avoid it by "
+        "starting at the steady-state cable angle (see the assumptions).",
+    ]
 
 
 def write_outputs(

@@ -6,8 +6,12 @@ Three subjects × three instructed average walking speeds (0.075, 0.1, 0.2 m/s) 
 (Table ``tab:damping_summary``), rest length 1.5 m. The goal is far ahead (100 m) so that the
 guidance stays saturated, the regime of Theorems ``thm:stability:posCtrlSat`` and
 ``thm:stability:posCtrlSat:Hvel``. Each run lasts 80 s; the metrics are over the last 60 s
-(the *steady-state window*: the slowest transient, the speed keeping of a subject with
-τ_keep ≈ 1.5 s and the oscillation detector with τ_osc = 2 s, has decayed by t = 20 s).
+(the *steady-state window*). Each run's metrics carry the drift test of
+:mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled``): the subjects' oral pace
+feedback (``tau_oral`` = 10 s, an integral action on the speed) is still correcting the speed of
+some subjects after t = 20 s, and those runs are flagged (all pass with ``duration = 160``,
+``window = 80``). The robot starts at the steady-state cable angle (``start``, see
+:meth:`ReproduceConfig.base_scenario`).
 
 Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
 run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
@@ -35,6 +39,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from aeroguide.analysis.convergence import check_convergence
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
@@ -74,6 +79,11 @@ class ReproduceConfig(BaseModel):
     goal_distance: Positive = Field(100.0, description="distance to the goal along x [m]")
     seed: Annotated[int, Field(ge=0)] = Field(0, description="master seed")
     f_near: Positive = Field(0.3, description="near-zero felt planar force threshold [N]")
+    start: Literal["steady_angle", "rest"] = Field(
+        "steady_angle",
+        description='initial cable: "steady_angle", robot where the taut cable gives f_c = γ; '
+        '"rest", robot straight above the standing human (as aeroguide simulate)',
+    )
     record_every: Annotated[int, Field(ge=1)] = Field(8, description="record every n steps")
     realism: Realism = Field(default_factory=Realism)
     population: SubjectPopulation = Field(default_factory=SubjectPopulation)
@@ -110,7 +120,8 @@ class ReproduceConfig(BaseModel):
         (``eqn:cableForce_posCtrlHVelSat``), the same for both laws. Starting straight above
         the human instead makes the start-up of Γ_H very slow: with a near-vertical cable the
         planar restoring stiffness is only ``t_c / ‖l_c‖`` ≈ 3.5 N/m, and against b_A = 180 kg/s
-        the cable inclines with a time constant of about 50 s.
+        the cable inclines with a time constant of about 50 s
+        (:mod:`aeroguide.analysis.settling`). ``start = "rest"`` starts that way.
         """
         s = self.scenario.with_updates(
             {
@@ -128,6 +139,8 @@ class ReproduceConfig(BaseModel):
                 "initial.v_r": (0.0, 0.0, 0.0),
             }
         )
+        if self.start == "rest":
+            return s.with_updates({"initial.p_r": None})
         f = np.array([self.gamma_xy, 0.0, s.controller.f_z])
         length = s.cable.l_c + float(np.linalg.norm(f)) / s.cable.k_c
         p_r = f / np.linalg.norm(f) * length
@@ -192,8 +205,10 @@ class Reproduction:
     ----------
     config : ReproduceConfig
     runs : list of dict
-        One per run: ``controller``, ``speed``, ``subject``, gains and the metrics of
-        :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`.
+        One per run: ``controller``, ``speed``, ``subject``, gains, the metrics of
+        :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`, ``converged`` (bool)
+        and ``unsettled`` (the metrics that fail the drift test of
+        :mod:`aeroguide.analysis.convergence`).
     series : list of dict
         Per run, window time series: ``t`` [s] (from the window start), ``force_error`` [N],
         ``speed`` [m/s], ``felt_force`` [N]; and full ``p_h``, ``p_v`` [m] for animation.
@@ -245,7 +260,9 @@ def run_reproduction(
     elapsed = time.perf_counter() - t0
     out, series = [], []
     for d, res in zip(info, results, strict=True):
-        out.append({**d, **res.metrics})
+        conv = check_convergence(res.t, res.v_h, res.f_c, res.gamma, res.tension, res.window)
+        unsettled = [k for k, ok in conv.flags.items() if not ok]
+        out.append({**d, **res.metrics, "converged": not unsettled, "unsettled": unsettled})
         sel = res.t >= res.t[-1] - res.window - 1e-9
         series.append(
             {
