@@ -37,7 +37,8 @@ def test_exponential_approach_fails_with_its_drift_and_time_constant():
     assert c.time_needed == pytest.approx(c.tau * np.log(abs(c.drift) / (RTOL * 3.0)))
     assert rep["slack_fraction"].converged
     assert rep["force_error_std"].via_mean and not rep["force_error_std"].converged
-    assert any(w.startswith("unsettled: cable_force_planar_mean drifts by +") for w in rep.warnings())
+    drifting = "unsettled: cable_force_planar_mean drifts by +"
+    assert any(w.startswith(drifting) for w in rep.warnings())
 
 
 def test_the_same_approach_passes_once_settled():

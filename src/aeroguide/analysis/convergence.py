@@ -39,8 +39,12 @@ Examples
 >>> rep = check_convergence(t, v, f, g)
 >>> rep.converged, rep["cable_force_planar_mean"].converged
 (False, False)
->>> print(rep["cable_force_planar_mean"].describe())
-cable_force_planar_mean drifts by +0.62 N over the 30 s window (+0.021 N per s, tolerance 0.03 N); about 75 s more to settle (τ ≈ 25 s)
+>>> c = rep["cable_force_planar_mean"]
+>>> round(c.drift, 2), round(c.rate, 3), c.tolerance, round(c.tau), round(c.time_needed)
+(0.62, 0.021, 0.03, 25, 75)
+>>> c.describe()[:64]
+'cable_force_planar_mean drifts by +0.62 N over the 30 s window ('
+
 """
 
 from __future__ import annotations
@@ -60,9 +64,9 @@ __all__ = [
     "FORCE_FLOOR",
     "RTOL",
     "SPEED_FLOOR",
-    "Z",
     "ConvergenceReport",
     "MetricConvergence",
+    "Z",
     "check_convergence",
 ]
 

@@ -21,8 +21,8 @@ if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
 
 __all__ = [
-    "MaxDurationOpt",
     "UNSETTLED_MARK",
+    "MaxDurationOpt",
     "UntilSettledOpt",
     "convergence_json",
     "convergence_warnings",

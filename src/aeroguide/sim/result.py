@@ -151,9 +151,7 @@ class SimResult:
         """
         from aeroguide.analysis.convergence import check_convergence
 
-        return check_convergence(
-            self.t, self.v_h, self.f_c, self.gamma, self.tension, self.window
-        )
+        return check_convergence(self.t, self.v_h, self.f_c, self.gamma, self.tension, self.window)
 
 
 @dataclass(frozen=True, eq=False)
