@@ -150,3 +150,42 @@ def test_start_with_the_desired_force():
     f = np.array([3.0, 0.0, s.controller.f_z])
     length = s.cable.l_c + np.linalg.norm(f) / s.cable.k_c
     np.testing.assert_allclose(s.initial_state()[6:9], f / np.linalg.norm(f) * length)
+
+
+# ----------------------------------------------------------------- convergence of the window
+
+ONE = {"speeds": [0.075], "b_a_gamma_h": [180.0], "n_subjects": 1}
+
+
+def test_noisy_realistic_runs_pass_the_convergence_check_once_settled():
+    """Sensor noise, gait ripple and the reactive subject are not drift: settled runs pass."""
+    rep = run_reproduction(ReproduceConfig().with_updates({**ONE, "duration": 160.0,
+                                                           "window": 80.0}))  # fmt: skip
+    assert [(r["converged"], r["unsettled"]) for r in rep.runs] == [(True, [])] * 2
+
+
+def test_from_rest_is_flagged_and_the_default_start_disclosed():
+    """From a vertical cable Γ_H with b_A = 180 kg/s inclines with τ ≈ 47 s (b_A ‖l_c‖/‖f_c‖,
+    aeroguide.analysis.settling): the felt force is still rising in the window."""
+    cfg = ReproduceConfig().with_updates({**ONE, "start": "rest"})
+    rep = run_reproduction(cfg)
+    gamma_h = next(r for r in rep.runs if r["controller"] == "gamma_h")
+    assert not gamma_h["converged"] and "cable_force_planar_mean" in gamma_h["unsettled"]
+    assert gamma_h["cable_force_planar_mean"] < 0.9 * 3.0
+    assert cfg.base_scenario().initial.p_r is None
+    p_r = ReproduceConfig().base_scenario().initial.p_r  # steady-state angle atan(3/5)
+    assert np.degrees(np.arctan2(p_r[0], p_r[2])) == pytest.approx(np.degrees(np.arctan(0.6)))
+
+
+def test_report_discloses_start_and_flags_unsettled_runs(default_rep):
+    from aeroguide.experiments.report import render_report, summarize
+
+    summary = summarize(default_rep)
+    text = render_report(default_rep, summary, {})
+    assert "the robot starts at the steady-state cable angle, 31.0° from the vertical" in text
+    assert "## Convergence of the steady-state metrics" in text
+    bad = [r for r in default_rep.runs if not r["converged"]]
+    assert len(summary["unsettled_runs"]) == len(bad)
+    if bad:
+        assert f"{len(bad)} of 18 runs do not pass" in text
+        assert summary["warnings"][0].startswith(f"unsettled: {len(bad)} of 18 runs")
