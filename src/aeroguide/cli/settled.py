@@ -54,16 +54,21 @@ MaxDurationOpt = Annotated[
 ]
 
 
-def run(scenario: Scenario, until_settled: bool, max_duration: float | None, simulate) -> Any:
-    """Run ``simulate(scenario)`` once, or until settled; returns ``(result, durations)``."""
+def run(
+    scenario: Scenario, until_settled: bool, max_duration: float | None, simulate, **kwargs: Any
+) -> Any:
+    """Run ``simulate(scenario, **kwargs)`` once, or until settled
+    (:func:`aeroguide.sim.settle.simulate_until_settled`, which calls
+    :func:`aeroguide.sim.simulate`); returns ``(result, durations)``."""
     if max_duration is not None and not until_settled:
         fail(["aeroguide: error: --max-duration needs --until-settled"])
     if not until_settled:
-        return simulate(scenario), [scenario.sim.duration]
+        return simulate(scenario, **kwargs), [scenario.sim.duration]
     from aeroguide.sim.settle import DEFAULT_MAX_DURATION, simulate_until_settled
 
     if max_duration is None:
-        return simulate_until_settled(scenario, max(DEFAULT_MAX_DURATION, scenario.sim.duration))
+        cap = max(DEFAULT_MAX_DURATION, scenario.sim.duration)
+        return simulate_until_settled(scenario, cap, **kwargs)
     if not (max_duration < float("inf") and max_duration >= scenario.sim.duration):
         fail(
             [
@@ -71,7 +76,7 @@ def run(scenario: Scenario, until_settled: bool, max_duration: float | None, sim
                 f"sim.duration = {scenario.sim.duration:g} s"
             ]
         )
-    return simulate_until_settled(scenario, max_duration)
+    return simulate_until_settled(scenario, max_duration, **kwargs)
 
 
 def _check(result: SimResult) -> tuple[Any, str | None]:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from aeroguide.cli import settled
 from aeroguide.cli.analyze import predicted_metrics, prediction, stability_reasons
 from aeroguide.cli.common import (
     LAW_NAMES,
@@ -99,7 +100,6 @@ def simulate(
         )
     warnings += [f"unstable: {r}" for r in reasons]
 
-    from aeroguide.cli import settled
     from aeroguide.sim import simulate as run
 
     try:
@@ -182,8 +182,6 @@ def simulate(
 
 def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dict) -> None:
     from rich.table import Table
-
-    from aeroguide.cli import settled
 
     s = result.scenario
     con = console()

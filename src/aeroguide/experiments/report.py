@@ -5,8 +5,10 @@ place only when everything was written (an existing directory is replaced as a w
 failed run never leaves a half-written result. Files:
 
 - ``results.json``: list of runs (``controller``, ``speed``, ``subject``, gains, seed and the
-  metrics of :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`);
-- ``summary.json``: the summary also printed by ``--json`` (claims, aggregates, sensitivity);
+  metrics of :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`, ``converged``
+  and ``unsettled``, the drift test of :mod:`aeroguide.analysis.convergence`);
+- ``summary.json``: the summary also printed by ``--json`` (claims, aggregates, sensitivity,
+  ``unsettled_runs`` and ``warnings``);
 - ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
 - ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,
   ``figures/top_view.gif`` (:mod:`~.figures`);

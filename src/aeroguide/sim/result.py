@@ -4,14 +4,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from aeroguide.analysis.convergence import ConvergenceReport
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
 from aeroguide.state import P_H, P_R, V_H, V_R
+
+if TYPE_CHECKING:
+    from aeroguide.analysis.convergence import ConvergenceReport
 
 METRIC_NAMES = _METRIC_NAMES
 """Steady-state metrics, each over the final window ``sim.window`` [s]:
