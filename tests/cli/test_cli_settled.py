@@ -36,7 +36,7 @@ def test_issue_case_warns_unsettled_and_marks_the_metrics():
     assert payload["metrics"]["cable_force_planar_mean"] < 2.6  # kept, not hidden
     text = run("simulate", *ISSUE)
     assert "aeroguide: warning: unsettled: cable_force_planar_mean" in text.stderr
-    assert "2.449*" in text.stdout and "not settled" in text.stdout
+    assert "2.449*" in text.stdout and "still drifting in the window" in text.stdout
 
 
 def test_until_settled_matches_theorem_5():

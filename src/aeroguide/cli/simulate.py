@@ -205,7 +205,7 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
         table.add_row(name, meaning, fmt(value) + mark, fmt(pred.get(name)), unit)
     con.print(table)
     if unsettled:
-        con.print(f"{settled.UNSETTLED_MARK} not settled over the window (see the warnings)")
+        con.print(f"{settled.UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")
     if ss is not None:
         con.print(
             f"predicted: constant velocity v* = {fmt(ss.human_speed, 'm/s')} with felt force "
