@@ -19,7 +19,7 @@ Examples
 >>> from typer.testing import CliRunner
 >>> r = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1", "--json"])
 >>> r.exit_code, sorted(json.loads(r.stdout))[:3]
-(0, ['aeroguide_version', 'metrics', 'outputs'])
+(0, ['aeroguide_version', 'convergence', 'metrics'])
 """
 
 from __future__ import annotations
