@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -11,6 +12,9 @@ from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
 from aeroguide.state import P_H, P_R, V_H, V_R
+
+if TYPE_CHECKING:
+    from aeroguide.analysis.convergence import ConvergenceReport
 
 METRIC_NAMES = _METRIC_NAMES
 """Steady-state metrics, each over the final window ``sim.window`` [s]:
@@ -136,6 +140,21 @@ class SimResult:
     def window(self) -> float:
         """Length of the final window of :attr:`metrics` [s]."""
         return self.scenario.sim.window
+
+    @cached_property
+    def convergence(self) -> ConvergenceReport:
+        """Drift test of each of :attr:`metrics` over its window, on the recorded samples
+        (:func:`aeroguide.analysis.convergence.check_convergence`): ``.converged``,
+        ``.flags`` (``{metric: bool}``), ``.warnings()``.
+
+        Raises
+        ------
+        ValueError
+            If the window holds too few recorded samples (lower ``sim.record_every``).
+        """
+        from aeroguide.analysis.convergence import check_convergence
+
+        return check_convergence(self.t, self.v_h, self.f_c, self.gamma, self.tension, self.window)
 
 
 @dataclass(frozen=True, eq=False)
