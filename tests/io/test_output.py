@@ -12,6 +12,7 @@ import pytest
 
 from aeroguide import __version__
 from aeroguide.io import output
+from aeroguide.io.outdir import OutputPathError
 from aeroguide.io.output import FILES, read_run, to_json_safe, write_files, write_run
 from aeroguide.params import Scenario
 from aeroguide.sim import METRIC_NAMES, simulate
@@ -88,10 +89,13 @@ def test_to_json_safe():
     json.dumps(got, allow_nan=False)
 
 
-def test_overwrites_previous_run(tmp_path, result):
+def test_a_previous_run_is_replaced_only_with_overwrite(tmp_path, result):
     write_run(result, tmp_path, figure=False)
     other = dataclasses.replace(result, seed=99)
-    write_run(other, tmp_path, figure=False)
+    with pytest.raises(OutputPathError, match="already has trajectory.npz, run.json") as err:
+        write_run(other, tmp_path, figure=False)
+    assert err.value.collision and _strict_json(tmp_path / "run.json")["seed"] == result.seed
+    write_run(other, tmp_path, figure=False, overwrite=True)
     assert _strict_json(tmp_path / "run.json")["seed"] == 99
 
 
@@ -111,7 +115,7 @@ def test_failure_leaves_no_files(tmp_path, result, monkeypatch, stage):
     else:
         monkeypatch.setattr(output, "run_metadata", boom)
     with pytest.raises(RuntimeError, match="disk on fire"):
-        write_run(dataclasses.replace(result, seed=5), out, figure=True)
+        write_run(dataclasses.replace(result, seed=5), out, figure=True, overwrite=True)
     assert {p: (out / p).read_bytes() for p in os.listdir(out)} == before
 
 
@@ -122,14 +126,15 @@ def test_failure_in_a_fresh_directory_leaves_it_empty(tmp_path, result, monkeypa
     monkeypatch.setattr(output, "_write_png", boom)
     with pytest.raises(OSError):
         write_run(result, tmp_path / "fresh")
-    assert os.listdir(tmp_path / "fresh") == []
+    assert os.listdir(tmp_path) == []  # the folder this run created is gone too
 
 
-def test_unwritable_target_raises_oserror(tmp_path, result):
+def test_a_file_in_the_way_is_refused(tmp_path, result):
     blocker = tmp_path / "file"
     blocker.write_text("not a directory")
-    with pytest.raises(OSError):
+    with pytest.raises(OutputPathError, match="is a file, not a folder"):
         write_run(result, blocker, figure=False)
+    assert blocker.read_text() == "not a directory"
 
 
 def test_files_get_the_usual_permissions(tmp_path, result):
@@ -148,8 +153,11 @@ def test_write_files_is_all_or_nothing_when_a_writer_fails(tmp_path):
         raise OSError("disk full")
 
     with pytest.raises(OSError, match="disk full"):
-        write_files(tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": broken})
+        write_files(
+            tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": broken}, overwrite=True
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]  # no temporary file left
     assert (tmp_path / "a.txt").read_text() == "old"
-    paths = write_files(tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": lambda f: None})
+    writers = {"a.txt": lambda f: f.write(b"new"), "b.txt": lambda f: None}
+    paths = write_files(tmp_path, writers, overwrite=True)
     assert (paths["a.txt"].read_text(), paths["b.txt"].read_text()) == ("new", "")

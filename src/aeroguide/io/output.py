@@ -9,10 +9,10 @@
   the list of files.
 - ``trajectory.png``: :func:`aeroguide.plots.plot_run`.
 
-Writing is atomic per file and all-or-nothing for the run: every file is first written to a
-temporary file in the output directory and only moved into place (:func:`os.replace`) once all
-of them were written, ``run.json`` last. On any error the temporary files are removed, so no
-half-written file is ever left behind.
+Writing follows :mod:`aeroguide.io.outdir`: all or nothing (every file is staged in a hidden
+folder inside the output folder and moved into place once all were written, ``run.json``
+last), nothing but these names is touched, and existing files of these names are replaced
+only with ``overwrite=True`` (``--force``).
 
 Examples
 --------
@@ -32,7 +32,6 @@ import json
 import math
 import os
 import platform
-import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
@@ -40,6 +39,7 @@ from typing import IO, Any
 import numpy as np
 
 from aeroguide import __version__
+from aeroguide.io.outdir import Staging
 from aeroguide.params import Scenario
 from aeroguide.sim.result import SimResult
 from aeroguide.state import STATE_NAMES
@@ -159,6 +159,7 @@ def write_run(
     *,
     figure: bool = True,
     steady_state: Any | None = None,
+    overwrite: bool = False,
 ) -> dict:
     """Write the result files of one run into ``out_dir`` (created if needed), atomically.
 
@@ -166,11 +167,13 @@ def write_run(
     ----------
     result : SimResult
     out_dir : str or path-like
-        Output directory; existing files of the same names are replaced.
+        Output folder; other files in it are left alone.
     figure : bool
         Whether to render ``trajectory.png`` (the slowest part).
     steady_state : object, optional
         Predicted steady state drawn in the figure (see :func:`aeroguide.plots.plot_run`).
+    overwrite : bool
+        Replace existing files of these names (otherwise refused).
 
     Returns
     -------
@@ -180,8 +183,10 @@ def write_run(
 
     Raises
     ------
+    aeroguide.io.outdir.OutputPathError
+        A file in the way of the folder, or files of these names without ``overwrite``.
     OSError
-        If the directory cannot be created or written; nothing is left half-written.
+        If the folder cannot be created or written; nothing is left half-written.
     """
     writers: dict[str, Callable[[SimResult, IO[bytes]], None]] = {"trajectory": _write_npz}
     if figure:
@@ -192,67 +197,43 @@ def write_run(
     }
     text = json.dumps(run_metadata(result, names), indent=2, allow_nan=False) + "\n"
     files[names["run"]] = lambda f: f.write(text.encode())
-    write_files(out_dir, files)
+    write_files(out_dir, files, overwrite=overwrite)
     return {key: Path(out_dir) / name for key, name in names.items()}
 
 
 def write_files(
-    out_dir: str | os.PathLike, files: Mapping[str, Callable[[IO[bytes]], object]]
+    out_dir: str | os.PathLike,
+    files: Mapping[str, Callable[[IO[bytes]], object]],
+    *,
+    overwrite: bool = False,
 ) -> dict[str, Path]:
     """Write several files into ``out_dir`` (created if needed), all or nothing.
 
-    Each writer gets a binary file object. Every file goes to a hidden temporary file first;
-    only when all were written are they moved into place (:func:`os.replace`, atomic per
-    file), in order, so the last one (a metadata file) appearing means the others are
-    complete. If a writer fails, the temporary files are removed and the directory keeps what
-    it had; only a failure of the renames themselves (after every file was written) could
-    leave the earlier files replaced and the metadata file old.
+    Each writer gets a binary file object. The files are staged and moved into place in order
+    (:class:`aeroguide.io.outdir.Staging`), so the last one (a metadata file) appearing means
+    the others are complete; if a writer fails, the folder keeps what it had.
+
+    Parameters
+    ----------
+    out_dir : path-like
+    files : mapping of str to callable
+        File name (may contain ``/``) to its writer.
+    overwrite : bool
+        Replace existing files of these names (otherwise
+        :class:`~aeroguide.io.outdir.OutputPathError`, before anything is written).
 
     Returns
     -------
     dict of str to pathlib.Path
         File name to its path.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    temps: dict[str, Path] = {}
-    try:
+    with Staging(out_dir, files=list(files), overwrite=overwrite) as stage:
         for name, write in files.items():
-            temps[name] = _write_temp(out, name, write)
-        for name in files:
-            os.replace(temps[name], out / name)
-            del temps[name]
-    finally:
-        for tmp in temps.values():
-            tmp.unlink(missing_ok=True)
-    return {name: out / name for name in files}
-
-
-def _write_temp(out: Path, name: str, write: Callable[[IO[bytes]], object]) -> Path:
-    """Write to a new hidden temporary file next to ``out/name``; return its path."""
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{name}.", suffix=".tmp")
-    path = Path(tmp)
-    try:
-        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual file mode
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-    except BaseException:
-        path.unlink(missing_ok=True)
-        raise
-    return path
-
-
-def _umask() -> int:
-    """The process umask, read without changing it where the OS allows."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("Umask:"):
-                return int(line.split()[1], 8)
-    except (OSError, ValueError):
-        pass
-    return 0o022
+            with open(stage.file(name), "wb") as f:
+                write(f)
+                f.flush()
+                os.fsync(f.fileno())
+    return stage.paths
 
 
 def read_run(out_dir: str | os.PathLike) -> SimResult:

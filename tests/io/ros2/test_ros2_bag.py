@@ -11,6 +11,7 @@ pytest.importorskip("mcap_ros2")
 from mcap.reader import make_reader
 from ruamel.yaml import YAML  # a dependency of rosbags
 
+from aeroguide.io.outdir import OutputPathError
 from aeroguide.io.ros2 import messages as M
 from aeroguide.io.ros2 import series as S
 from aeroguide.io.ros2.bag import (
@@ -109,15 +110,27 @@ def test_write_is_atomic_on_error(tmp_path):
 
 def test_overwrite_replaces_only_a_bag(tmp_path):
     bag = write_streams(tmp_path / "b", two_streams())
-    with pytest.raises(BagError, match=r"exists already"):
+    with pytest.raises(OutputPathError, match=r"already has a bag") as err:
         write_streams(bag, two_streams())
+    assert err.value.collision
     s = S.TopicSeries.build(WRENCH_STAMPED, [1], "s")
     write_streams(bag, [Stream.of_series("/only", s)], overwrite=True)
     assert bag_info(bag).topics == {"/only": WRENCH_STAMPED}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b"]
-    (tmp_path / "notabag").mkdir()
-    with pytest.raises(BagError, match=r"not a ROS 2 bag directory"):
-        write_streams(tmp_path / "notabag", two_streams(), overwrite=True)
+    assert sorted(p.name for p in bag.iterdir()) == ["b.mcap", "metadata.yaml"]
+    # a folder holding anything else is never a bag to replace; the foreign file is named
+    (bag / "notes.txt").write_text("mine")
+    with pytest.raises(OutputPathError, match=r"holds notes.txt, which a ROS 2 bag writer"):
+        write_streams(bag, two_streams(), overwrite=True)
+    assert (bag / "notes.txt").read_text() == "mine" and bag_info(bag).topics
+
+
+def test_an_empty_folder_takes_a_bag_and_keeps_its_mode(tmp_path):
+    (tmp_path / "empty").mkdir(mode=0o750)
+    (tmp_path / "empty").chmod(0o750)
+    bag = write_streams(tmp_path / "empty", two_streams())
+    assert sorted(p.name for p in bag.iterdir()) == ["empty.mcap", "metadata.yaml"]
+    assert bag.stat().st_mode & 0o777 == 0o750
 
 
 def test_write_errors(tmp_path):

@@ -2,9 +2,10 @@
 
 Bags are written with ``rosbags.rosbag2.Writer`` (bag format version 9, the one ROS 2 Jazzy
 writes; 8 on request) in MCAP storage, with each type's ``ros2msg`` definition and RIHS01 hash
-embedded, so ``ros2 bag info/play``, Foxglove and any MCAP reader open them. Writing is atomic:
-the bag is staged in a hidden temporary directory next to the target and renamed into place
-only once it is complete, so an error never leaves a half-written bag behind.
+embedded, so ``ros2 bag info/play``, Foxglove and any MCAP reader open them. Writing follows
+:mod:`aeroguide.io.outdir`: the bag is staged in a hidden folder inside the bag folder and
+moved into place only once it is complete, so an error never leaves a half-written bag behind;
+the bag folder must be new or empty, or (with ``overwrite=True``) hold only a bag.
 
 Reading uses ``rosbags.highlevel.AnyReader`` with the definitions embedded in the bag; it
 accepts a bag directory (``metadata.yaml`` + storage files) or a bare ``.mcap`` file.
@@ -28,8 +29,6 @@ Examples
 from __future__ import annotations
 
 import os
-import shutil
-import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -48,6 +47,7 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
+from aeroguide.io.outdir import Staging
 from aeroguide.io.ros2.messages import TYPESTORE, Transform, serialize, transforms_of
 from aeroguide.io.ros2.series import FIELDS, TopicSeries, message_at, to_series
 from aeroguide.io.ros2.topics import TF_MESSAGE
@@ -112,16 +112,12 @@ class Stream:
         return cls(topic, msgtype, log, messages.__getitem__, latched)
 
 
-def _check_target(path: Path, overwrite: bool) -> None:
+def _check_name(path: Path) -> None:
     if path.suffix == ".mcap":
         raise BagError(
             f"bag path {str(path)!r}: a ROS 2 bag is a directory; give its name "
             f"without '.mcap' (the storage file inside is named <name>.mcap)"
         )
-    if path.exists() and not overwrite:
-        raise BagError(f"bag path {str(path)!r} exists already; pass overwrite=True to replace")
-    if path.exists() and not (path / "metadata.yaml").is_file():
-        raise BagError(f"refusing to overwrite {str(path)!r}: it is not a ROS 2 bag directory")
 
 
 def write_streams(
@@ -139,13 +135,15 @@ def write_streams(
     Parameters
     ----------
     path : path-like
-        Bag directory to create; missing parent directories are created.
+        Bag folder: new (created with missing parents), empty, or holding a bag (replaced
+        with ``overwrite``).
     streams : iterable of Stream
         Distinct topics.
     custom_data : mapping of str to str, optional
         Stored in ``metadata.yaml`` ``custom_data`` (and the MCAP's rosbag2 metadata record).
     overwrite : bool
-        Replace an existing bag directory at ``path`` (only once the new one is complete).
+        Replace a bag already in ``path`` (only once the new one is complete); a folder
+        holding anything but ``metadata.yaml`` and ``*.mcap`` files is always refused.
     version : {9, 8}
         rosbag2 metadata version.
 
@@ -156,13 +154,15 @@ def write_streams(
 
     Raises
     ------
+    aeroguide.io.outdir.OutputPathError
+        A file in the way, a bag already there (without ``overwrite``), or a folder holding
+        other files.
     BagError
-        Target exists (without ``overwrite``) or ends in ``.mcap``, duplicate topics,
-        negative log times, or a writer error.
+        ``path`` ends in ``.mcap``, duplicate topics, negative log times, or a writer error.
     """
     path = Path(path)
     streams = list(streams)
-    _check_target(path, overwrite)
+    _check_name(path)
     if version not in (8, 9):
         raise BagError(f"version = {version}: rosbag2 format must be 8 or 9")
     if dup := sorted({s.topic for s in streams if [t.topic for t in streams].count(s.topic) > 1}):
@@ -170,11 +170,11 @@ def write_streams(
     for s in streams:
         if s.log_ns.size and s.log_ns.min() < 0:
             raise BagError(f"{s.topic}: log times must be >= 0 ns, got {int(s.log_ns.min())}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent))
     try:
-        staged = tmp / path.name
-        with Writer(staged, version=version, storage_plugin=StoragePlugin.MCAP) as writer:
+        with (
+            Staging(path, bags=["."], overwrite=overwrite) as stage,
+            Writer(stage.bag("."), version=version, storage_plugin=StoragePlugin.MCAP) as writer,
+        ):
             for key, value in (custom_data or {}).items():
                 writer.set_custom_data(key, value)
             conns = [
@@ -193,20 +193,8 @@ def write_streams(
             for k in np.lexsort((idx, sid, log)).tolist():
                 j = int(sid[k])
                 writer.write(conns[j], int(log[k]), serialize(streams[j].message(int(idx[k]))))
-        if path.exists():
-            staged_old = tmp / f"{path.name}.replaced"
-            path.rename(staged_old)
-            try:
-                staged.rename(path)
-            except BaseException:
-                staged_old.rename(path)
-                raise
-        else:
-            staged.rename(path)
     except WriterError as err:
         raise BagError(f"writing {str(path)!r}: {err}") from err
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
     return path
 
 
