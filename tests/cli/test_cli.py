@@ -108,7 +108,7 @@ def test_simulate_out_writes_files(tmp_path):
 def test_simulate_out_unwritable(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
-    assert_bad_input(run("simulate", *SHORT, "--out", str(blocker)), "cannot write", str(blocker))
+    assert_bad_input(run("simulate", *SHORT, "--out", str(blocker)), f"{blocker} is a file")
 
 
 def test_scenario_show_is_runnable(tmp_path):

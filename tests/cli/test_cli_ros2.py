@@ -81,7 +81,8 @@ def test_simulate_bad_bag_rates(tmp_path, rate, needles):
 
 
 def test_simulate_refuses_an_existing_bag(bag):
-    assert_bad_input(run("simulate", *SHORT, "--bag", bag), "--bag:", "exists")
+    res = run("simulate", *SHORT, "--bag", bag)
+    assert_bad_input(res, "--bag:", "already has a bag", "--force")
 
 
 # ---------------------------------------------------------------------------- evaluate

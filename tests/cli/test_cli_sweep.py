@@ -87,5 +87,6 @@ def test_unstable_members_run_when_allowed():
 def test_an_unwritable_output_is_an_error_and_leaves_no_file(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("x")
-    assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--out", str(blocker)), "cannot write")
+    res = run(*SHORT, "-a", "human.b_h=20", "--out", str(blocker))
+    assert_bad_input(res, f"{blocker} is a file")
     assert blocker.read_text() == "x"

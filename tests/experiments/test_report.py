@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from aeroguide.cli import app
 from aeroguide.experiments import report as R
 from aeroguide.experiments.reproduce import ReproduceConfig, run_reproduction
+from aeroguide.io.outdir import OutputPathError
 
 SHORT = {"duration": 6.0, "window": 3.0, "n_subjects": 2}
 RUN_KEYS = {"controller", "speed", "subject", "force_error_mean", "force_error_std",
@@ -45,7 +46,7 @@ def test_write_outputs(short_rep, tmp_path):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".rep.")]  # no leftovers
 
 
-def test_replacement_is_atomic(short_rep, tmp_path, monkeypatch):
+def test_replacement_is_atomic_and_keeps_other_files(short_rep, tmp_path, monkeypatch):
     out = tmp_path / "rep"
     out.mkdir()
     (out / "old.txt").write_text("old")
@@ -56,11 +57,20 @@ def test_replacement_is_atomic(short_rep, tmp_path, monkeypatch):
     monkeypatch.setattr(R.F, "fig_all_force_vel", boom)
     with pytest.raises(OSError, match="disk full"):
         R.write_outputs(short_rep, out, animation=False)
-    assert (out / "old.txt").read_text() == "old"  # untouched
+    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]  # untouched, no leftovers
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]
     monkeypatch.undo()
-    R.write_outputs(short_rep, out, animation=False)
-    assert not (out / "old.txt").exists() and (out / "report.md").is_file()
+    paths, _ = R.write_outputs(short_rep, out, animation=False)
+    assert (out / "old.txt").read_text() == "old" and (out / "report.md").is_file()
+    # a second run replaces its own files only when asked to
+    with pytest.raises(OutputPathError, match=r"already has figures/damping\.png") as err:
+        R.write_outputs(short_rep, out, animation=False)
+    assert err.value.collision
+    before = paths["report"].stat().st_mtime_ns
+    R.write_outputs(short_rep, out, animation=False, overwrite=True)
+    assert (out / "old.txt").read_text() == "old"
+    assert paths["report"].stat().st_mtime_ns >= before
+    assert sorted(p.name for p in out.iterdir() if p.name.startswith(".")) == []
 
 
 def test_cli_reproduce_json(tmp_path):
@@ -101,4 +111,4 @@ def test_cli_reproduce_unwritable(tmp_path):
         f"--set={k}={v}" for k, v in SHORT.items()
     ]
     r = CliRunner().invoke(app, args)
-    assert r.exit_code == 2 and "cannot write" in r.stderr
+    assert r.exit_code == 2 and f"--out: {f} is a file, not a folder" in r.stderr

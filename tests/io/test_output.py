@@ -92,7 +92,7 @@ def test_to_json_safe():
 def test_a_previous_run_is_replaced_only_with_overwrite(tmp_path, result):
     write_run(result, tmp_path, figure=False)
     other = dataclasses.replace(result, seed=99)
-    with pytest.raises(OutputPathError, match="already has trajectory.npz, run.json") as err:
+    with pytest.raises(OutputPathError, match=r"already has trajectory\.npz, run\.json") as err:
         write_run(other, tmp_path, figure=False)
     assert err.value.collision and _strict_json(tmp_path / "run.json")["seed"] == result.seed
     write_run(other, tmp_path, figure=False, overwrite=True)
@@ -153,9 +153,7 @@ def test_write_files_is_all_or_nothing_when_a_writer_fails(tmp_path):
         raise OSError("disk full")
 
     with pytest.raises(OSError, match="disk full"):
-        write_files(
-            tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": broken}, overwrite=True
-        )
+        write_files(tmp_path, {"a.txt": lambda f: f.write(b"new"), "b.txt": broken}, overwrite=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]  # no temporary file left
     assert (tmp_path / "a.txt").read_text() == "old"
     writers = {"a.txt": lambda f: f.write(b"new"), "b.txt": lambda f: None}

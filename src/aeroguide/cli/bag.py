@@ -22,6 +22,7 @@ import typer
 
 from aeroguide.cli.common import METRIC_INFO, console, fail, fmt, version
 from aeroguide.cli.options import JsonOpt
+from aeroguide.cli.outputs import WRITE_ERRORS, refuse
 from aeroguide.cli.ros2 import TopicsOpt, _emit, _faults, _need, _topics
 
 if TYPE_CHECKING:
@@ -162,8 +163,12 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
     return {r: below(FAST_RATE if r in FAST_ROLES else SLOW_RATE) for r in RATE_ROLES}
 
 
-def write_sim_bag(result: SimResult, path: Path, rate_items: list[str] | None = None) -> str:
-    """Write ``result`` as a bag at ``path`` for ``simulate --bag``; exit 2 on bad input."""
+def write_sim_bag(
+    result: SimResult, path: Path, rate_items: list[str] | None = None, *, force: bool = False
+) -> str:
+    """Write ``result`` as a bag at ``path`` for ``simulate --bag``; exit 2 on bad input.
+
+    ``force`` replaces a bag already in ``path`` (see :mod:`aeroguide.io.outdir`)."""
     _need("rosbags", "--bag")
     from aeroguide.io.ros2 import BagError, write_bag
 
@@ -178,9 +183,9 @@ def write_sim_bag(result: SimResult, path: Path, rate_items: list[str] | None = 
             fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
         rates[role.strip()] = hz
     try:
-        return str(write_bag(result, path, rates=rates))
+        return str(write_bag(result, path, rates=rates, overwrite=force))
+    except WRITE_ERRORS as exc:
+        refuse("--bag", path, exc)
     except BagError as exc:
         fail([f"aeroguide: error: --bag: {exc}"])
-    except OSError as exc:
-        fail([f"aeroguide: error: cannot write the bag {path}: {exc.strerror or exc}"])
     return ""  # unreachable

@@ -39,3 +39,9 @@ def out_dir_opt(help: str) -> Any:
 def allow_unstable_opt(help: str) -> Any:
     """``--allow-unstable``: run what fails a stability condition of the paper."""
     return Annotated[bool, typer.Option("--allow-unstable", help=help)]
+
+
+def force_opt(help: str) -> Any:
+    """``--force``: replace the command's own output files from an earlier run (``help`` says
+    which); nothing else in the folder is touched."""
+    return Annotated[bool, typer.Option("--force", help=help)]

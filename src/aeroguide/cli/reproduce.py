@@ -3,9 +3,10 @@
 Registered on :data:`aeroguide.cli.app` by :func:`register`. Runs
 :func:`aeroguide.experiments.reproduce.run_reproduction` (3 subjects × 3 speeds × Γ, Γ_H) and,
 unless ``--no-sensitivity``, the variants of :data:`aeroguide.experiments.report.
-SENSITIVITY_CASES`, then writes DIR atomically (:func:`aeroguide.experiments.report.
-write_outputs`). ``--set KEY=VALUE`` changes any field of
-:class:`~aeroguide.experiments.reproduce.ReproduceConfig` by dotted path, e.g.
+SENSITIVITY_CASES`, then writes its files into DIR all or nothing (:func:`aeroguide.experiments.
+report.write_outputs`), leaving every other file in DIR alone; both output folders are
+checked before the first run (:mod:`aeroguide.cli.outputs`). ``--set KEY=VALUE`` changes any
+field of :class:`~aeroguide.experiments.reproduce.ReproduceConfig` by dotted path, e.g.
 ``--set realism.tracking.mode=ideal``, ``--set population.tau_keep=0.5``,
 ``--set scenario.cable.k_c=800``. Invalid input: exit status 2, a message, no traceback.
 
@@ -27,8 +28,17 @@ from typing import Annotated
 import typer
 
 from aeroguide.cli.common import fail
+from aeroguide.cli.options import force_opt
+from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
 __all__ = ["register", "reproduce"]
+
+ForceOpt = force_opt(
+    "Replace the files an earlier run wrote into --out (report.md, summary.json, "
+    "results.json, table1.csv, table1.md, figures/*.png, figures/top_view.gif) and the run "
+    "bags in --bag (<law>_v<speed>_s<subject>/, only if they hold nothing but a bag); "
+    "nothing else is touched."
+)
 
 
 def _config(sets: list[str] | None, seed: int | None):
@@ -77,7 +87,9 @@ def _validation_lines(exc) -> list[str]:
 def reproduce(
     out: Annotated[
         Path,
-        typer.Option("--out", "-o", metavar="DIR", help="Output directory (replaced atomically)."),
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="Write the report, tables and figures into DIR."
+        ),
     ] = Path("aeroguide-reproduce"),
     json_out: Annotated[
         bool, typer.Option("--json", help="Print the summary as one JSON object on stdout.")
@@ -109,13 +121,19 @@ def reproduce(
             "--bag",
             metavar="DIR",
             help="Also write each run as a ROS 2 bag (MCAP) in DIR/<law>_v<speed>_s<subject>/ "
-            "(replaced atomically; needs the ros2 extra).",
+            "(needs the ros2 extra).",
             show_default=False,
         ),
     ] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     config = _config(set_, seed)
+    from aeroguide.experiments.report import output_names
+
+    preflight("--out", out, files=output_names(animation).values(), force=force)
+    if bag is not None:
+        preflight("--bag", bag, bags=bag_names(config), force=force)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -130,6 +148,7 @@ def reproduce(
         console=err, transient=True,
     ) as bar:  # fmt: skip
         task = bar.add_task("reproduction", total=n_runs * (1 + len(cases)) + 1)
+        writing = ("--out", out)
         try:
             rep = run_reproduction(
                 config, progress=lambda done, total: bar.update(task, completed=done)
@@ -139,19 +158,22 @@ def reproduce(
                 bar.update(task, description=f"variant {case[0]}", completed=n_runs * (1 + i))
                 sens += run_sensitivity(config, (case,))
             bar.update(task, description="writing", completed=n_runs * (1 + len(cases)))
-            paths, summary = write_outputs(rep, out, sens, animation=animation)
+            paths, summary = write_outputs(rep, out, sens, animation=animation, overwrite=force)
             if bag is not None:
                 bar.update(task, description="bags")
-                paths["bags"] = write_bags(rep, bag)
+                writing = ("--bag", bag)
+                paths["bags"] = write_bags(rep, bag, overwrite=force)
             bar.update(task, completed=n_runs * (1 + len(cases)) + 1)
         except ImportError as exc:
             fail([f"aeroguide: error: --bag needs the ros2 extra (pip install 'aeroguide[ros2]'): "
                    f"{exc}"])  # fmt: skip
+        except WRITE_ERRORS as exc:
+            refuse(*writing, exc)
         except ValueError as exc:
             fail([f"aeroguide: error: {exc}"])
-        except OSError as exc:
-            fail([f"aeroguide: error: cannot write {exc.filename or out}: {exc.strerror or exc}"])
     summary["outputs"] = {k: str(p) for k, p in paths.items()}
+    if bag is not None:
+        summary["outputs"]["bags_bytes"] = sum(tree_size(bag / n) for n in bag_names(config))
     if json_out:
         from aeroguide.io.output import to_json_safe
 
@@ -160,36 +182,33 @@ def reproduce(
     _print(summary, out)
 
 
-def write_bags(rep, target: Path) -> Path:
-    """Write every run of a reproduction as a ROS 2 bag under ``target``, atomically.
+def bag_names(config) -> list[str]:
+    """The bag folder of each run of a reproduction: ``<law>_v<speed>_s<subject>``."""
+    from aeroguide.experiments.reproduce import build_runs
 
-    The bags go to a temporary sibling folder, which replaces ``target`` only when all are
-    written; on any error nothing is left behind and an existing ``target`` is kept.
+    return [_bag_name(run) for run in build_runs(config)[0]]
+
+
+def _bag_name(run: dict) -> str:
+    return f"{run['controller']}_v{run['speed']:g}_s{run['subject']}"
+
+
+def write_bags(rep, target: Path, *, overwrite: bool = False) -> Path:
+    """Write every run of a reproduction as a ROS 2 bag under ``target``, all or nothing.
+
+    The bags are staged inside ``target`` and moved into place only when all are written
+    (:class:`aeroguide.io.outdir.Staging`); other files in ``target`` are left alone, and a
+    bag folder of the same name is replaced only with ``overwrite`` (and only if it holds
+    nothing but a bag).
     """
-    import shutil
-    import tempfile
-
+    from aeroguide.io.outdir import Staging
     from aeroguide.io.ros2 import write_bag
 
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
-    try:
-        for run, res in zip(rep.runs, rep.results, strict=True):
-            name = f"{run['controller']}_v{run['speed']:g}_s{run['subject']}"
-            write_bag(res, tmp / name)
-        old = None
-        if target.exists():
-            old = target.with_name(f".{target.name}.old")
-            shutil.rmtree(old, ignore_errors=True)
-            target.rename(old)
-        tmp.rename(target)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return target
+    names = [_bag_name(run) for run in rep.runs]
+    with Staging(target, bags=names, overwrite=overwrite) as stage:
+        for name, res in zip(names, rep.results, strict=True):
+            write_bag(res, stage.bag(name))
+    return Path(target)
 
 
 def _print(summary: dict, out: Path) -> None:
@@ -210,6 +229,9 @@ def _print(summary: dict, out: Path) -> None:
         t.add_row(c["claim"], c["measured"], c["verdict"])
     con.print(t)
     con.print(f"report: {out / 'report.md'}")
+    if "bags" in summary["outputs"]:
+        out_ = summary["outputs"]
+        con.print(bags_line(out_["bags"], out_["bags_bytes"], summary["n_runs"]))
 
 
 def register(app: typer.Typer) -> None:

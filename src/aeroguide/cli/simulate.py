@@ -32,8 +32,10 @@ from aeroguide.cli.options import (
     ScenarioArg,
     SetOpt,
     allow_unstable_opt,
+    force_opt,
     out_dir_opt,
 )
+from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
@@ -43,6 +45,11 @@ __all__ = ["register", "simulate"]
 OutOpt = out_dir_opt("Write trajectory.npz, run.json and trajectory.png into DIR.")
 AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."
+)
+ForceOpt = force_opt(
+    "Replace trajectory.npz, run.json and trajectory.png in the --out folder and a bag in "
+    "the --bag folder left by an earlier run; nothing else is touched (a --bag folder that "
+    "holds other files is refused)."
 )
 
 
@@ -67,7 +74,8 @@ def simulate(
         typer.Option(
             "--bag",
             metavar="DIR",
-            help="Also write the run as a ROS 2 bag (MCAP storage) directory DIR.",
+            help="Also write the run as a ROS 2 bag (MCAP storage) into the folder DIR "
+            "(new or empty).",
             show_default=False,
         ),
     ] = None,
@@ -81,9 +89,16 @@ def simulate(
             show_default=False,
         ),
     ] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
     scenario = load(scenario_file, set_)
+    if out is not None:
+        from aeroguide.io.output import FILES
+
+        preflight("--out", out, files=FILES.values(), force=force)
+    if bag is not None:
+        preflight("--bag", bag, bags=["."], force=force, apart=[out])
     warnings: list[str] = []
     reasons = stability_reasons(scenario)
     if reasons and not allow_unstable:
@@ -124,19 +139,20 @@ def simulate(
             "the saturated regime"
         )
 
-    outputs: dict[str, str] = {}
+    outputs: dict[str, Any] = {}
     if out is not None:
         from aeroguide.io.output import write_run
 
         try:
-            paths = write_run(result, out, steady_state=ss)
+            paths = write_run(result, out, steady_state=ss, overwrite=force)
             outputs = {k: str(p) for k, p in paths.items()}
-        except OSError as exc:
-            fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
+        except WRITE_ERRORS as exc:
+            refuse("--out", out, exc)
     if bag is not None:
         from aeroguide.cli.bag import write_sim_bag
 
-        outputs["bag"] = write_sim_bag(result, bag, bag_rate)
+        outputs["bag"] = write_sim_bag(result, bag, bag_rate, force=force)
+        outputs["bag_bytes"] = tree_size(bag)
 
     non_finite: list[str] = []
     metrics = json_safe(dict(result.metrics), non_finite, "metrics")
@@ -201,10 +217,13 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
         )
     elif why_not:
         con.print(f"no predicted steady state: {why_not}")
-    if outputs:
-        where = Path(next(iter(outputs.values()))).parent
-        names = ", ".join(Path(p).name for p in outputs.values())
+    files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
+    if files:
+        where = Path(next(iter(files.values()))).parent
+        names = ", ".join(Path(p).name for p in files.values())
         con.print(f"results written to {where}{'/' if str(where)[-1:] != '/' else ''}: {names}")
+    if "bag" in outputs:
+        con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
 
 
 def register(app: typer.Typer) -> None:

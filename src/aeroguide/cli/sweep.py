@@ -29,14 +29,20 @@ from aeroguide.cli.options import (
     ScenarioArg,
     SetOpt,
     allow_unstable_opt,
+    force_opt,
     out_dir_opt,
 )
+from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse
 
 __all__ = ["register", "sweep"]
 
 OutOpt = out_dir_opt("Write sweep.csv and sweep.json into DIR.")
 AllowUnstableOpt = allow_unstable_opt(
     "Simulate members that fail a stability condition of the paper."
+)
+ForceOpt = force_opt(
+    "Replace sweep.csv, sweep.json and sweep.png in the --out folder left by an earlier run; "
+    "nothing else is touched."
 )
 
 SHOWN_ROWS = 20
@@ -70,6 +76,7 @@ def sweep(
             show_default=False,
         ),
     ] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Simulate every combination of the axes over a scenario, with the predicted values."""
     from pydantic import ValidationError
@@ -81,6 +88,9 @@ def sweep(
     if plot is not None and out is None:
         fail(["aeroguide: error: --plot needs --out DIR (the figure is written as sweep.png)"])
     base = load(scenario_file, set_)
+    if out is not None:
+        names = ["sweep.csv", *(["sweep.png"] if plot is not None else []), "sweep.json"]
+        preflight("--out", out, files=names, force=force)
     axes: dict[str, list[Any]] = {}
     for text in axis:
         try:
@@ -105,11 +115,12 @@ def sweep(
     outputs: dict[str, str] = {}
     if out is not None:
         try:
-            outputs = {k: str(p) for k, p in write_sweep(result, out, plot_metric=plot).items()}
+            paths = write_sweep(result, out, plot_metric=plot, overwrite=force)
+            outputs = {k: str(p) for k, p in paths.items()}
+        except WRITE_ERRORS as exc:
+            refuse("--out", out, exc)
         except ValueError as exc:  # the figure cannot be drawn; nothing was written
             fail([f"aeroguide: error: --plot {plot}: {exc}"])
-        except OSError as exc:
-            fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
     if json_out:
         emit_json({**result.to_dict(), "outputs": outputs})
         return

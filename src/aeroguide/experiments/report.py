@@ -1,8 +1,8 @@
 """Output of ``aeroguide reproduce``: results, Table I, figures, animation and ``report.md``.
 
-:func:`write_outputs` writes into a temporary directory next to the target and renames it into
-place only when everything was written (an existing directory is replaced as a whole), so a
-failed run never leaves a half-written result. Files:
+:func:`write_outputs` writes the files below (:func:`output_names`) into the target folder, all
+or nothing, and touches nothing else in it (:mod:`aeroguide.io.outdir`): files of these
+names from an earlier run are replaced only with ``overwrite=True`` (``--force``). Files:
 
 - ``results.json``: list of runs (``controller``, ``speed``, ``subject``, gains, seed and the
   metrics of :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`);
@@ -17,9 +17,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -27,8 +24,16 @@ from aeroguide.experiments import figures as F
 from aeroguide.experiments.claims import aggregate, evaluate_claims
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
 from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
+from aeroguide.io.outdir import Staging
 
-__all__ = ["SENSITIVITY_CASES", "render_report", "run_sensitivity", "summarize", "write_outputs"]
+__all__ = [
+    "SENSITIVITY_CASES",
+    "output_names",
+    "render_report",
+    "run_sensitivity",
+    "summarize",
+    "write_outputs",
+]
 
 SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
     (
@@ -227,69 +232,71 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
     return "\n".join(lines)
 
 
+FIGURES = {
+    "damping": "figures/damping.png",
+    "time_force_vel": "figures/time_force_vel.png",
+    "all_force_vel": "figures/all_force_vel.png",
+    "animation": "figures/top_view.gif",
+}
+TEXTS = {
+    "table1_csv": "table1.csv",
+    "table1_md": "table1.md",
+    "results": "results.json",
+    "summary": "summary.json",
+    "report": "report.md",
+}
+
+
+def output_names(animation: bool = True) -> dict[str, str]:
+    """Key to relative file name of every file :func:`write_outputs` writes, in writing order
+    (``report.md`` last).
+
+    Examples
+    --------
+    >>> list(output_names(animation=False).values())[-2:]
+    ['summary.json', 'report.md']
+    """
+    figures = {k: v for k, v in FIGURES.items() if animation or k != "animation"}
+    return {**figures, **TEXTS}
+
+
 def write_outputs(
     rep: Reproduction,
     out_dir: str | Path,
     sensitivity: list[dict] | None = None,
     animation: bool = True,
+    *,
+    overwrite: bool = False,
 ) -> tuple[dict[str, Path], dict]:
     """Write every output file into ``out_dir`` atomically; return the paths and the summary.
 
+    Other files in ``out_dir`` are left alone; files of the names of :func:`output_names` are
+    replaced only with ``overwrite``.
+
     Raises
     ------
+    aeroguide.io.outdir.OutputPathError
+        A file in the way of the folder, or files of these names without ``overwrite``.
     OSError
-        If ``out_dir`` exists and is not a directory, or on any write error (then nothing is
-        left behind).
+        On any write error (then nothing is left behind).
     """
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise NotADirectoryError(f"{out} exists and is not a directory")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
-        umask = os.umask(0)
-        os.umask(umask)
-        tmp.chmod(0o777 & ~umask)  # mkdtemp makes it private; give it a normal directory's mode
-        (tmp / "figures").mkdir()
-        rel = {
-            "damping": "figures/damping.png",
-            "time_force_vel": "figures/time_force_vel.png",
-            "all_force_vel": "figures/all_force_vel.png",
-        }
-        F.fig_damping(rep.config).savefig(tmp / rel["damping"], dpi=110)
-        F.fig_time_force_vel(rep).savefig(tmp / rel["time_force_vel"], dpi=110)
-        F.fig_all_force_vel(rep).savefig(tmp / rel["all_force_vel"], dpi=110)
+    names = output_names(animation)
+    rel = {k: v for k, v in names.items() if k in FIGURES}
+    with Staging(out_dir, files=names.values(), overwrite=overwrite) as st:
+        F.fig_damping(rep.config).savefig(st.file(rel["damping"]), dpi=110)
+        F.fig_time_force_vel(rep).savefig(st.file(rel["time_force_vel"]), dpi=110)
+        F.fig_all_force_vel(rep).savefig(st.file(rel["all_force_vel"]), dpi=110)
         if animation:
-            idx = _animation_index(rep)
-            rel["animation"] = "figures/top_view.gif"
-            F.write_animation(rep, idx, tmp / rel["animation"])
+            F.write_animation(rep, _animation_index(rep), st.file(rel["animation"]))
         summary = summarize(rep, sensitivity)
         rows = table1_rows(rep.config)
-        (tmp / "table1.csv").write_text(table1_csv(rows), encoding="utf-8")
-        (tmp / "table1.md").write_text(table1_markdown(rows), encoding="utf-8")
-        (tmp / "results.json").write_text(_dumps(rep.runs), encoding="utf-8")
-        names = {
-            **rel,
-            "results": "results.json",
-            "summary": "summary.json",
-            "table1_csv": "table1.csv",
-            "table1_md": "table1.md",
-            "report": "report.md",
-        }
+        st.file("table1.csv").write_text(table1_csv(rows), encoding="utf-8")
+        st.file("table1.md").write_text(table1_markdown(rows), encoding="utf-8")
+        st.file("results.json").write_text(_dumps(rep.runs), encoding="utf-8")
         summary["outputs"] = names
-        (tmp / "summary.json").write_text(_dumps(summary), encoding="utf-8")
-        (tmp / "report.md").write_text(render_report(rep, summary, rel), encoding="utf-8")
-        backup = None
-        if out.exists():
-            backup = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-            backup.rmdir()
-            out.rename(backup)
-        tmp.rename(out)
-        if backup is not None:
-            shutil.rmtree(backup, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        st.file("summary.json").write_text(_dumps(summary), encoding="utf-8")
+        st.file("report.md").write_text(render_report(rep, summary, rel), encoding="utf-8")
+    out = Path(out_dir)
     return {k: out / v for k, v in names.items()}, summary
 
 

@@ -261,12 +261,13 @@ def run_sweep(
 
 
 def write_sweep(
-    sweep: Sweep, out_dir: str | Path, *, plot_metric: str | None = None
+    sweep: Sweep, out_dir: str | Path, *, plot_metric: str | None = None, overwrite: bool = False
 ) -> dict[str, Path]:
     """Write ``sweep.csv``, with ``plot_metric`` the figure ``sweep.png``
     (:func:`aeroguide.plots.plot_sweep`), and last ``sweep.json`` into ``out_dir``, all or
     nothing (a plot that cannot be drawn raises :class:`ValueError` before any file is
-    written)."""
+    written); files of these names are replaced only with ``overwrite``
+    (:func:`aeroguide.io.output.write_files`)."""
     files: dict[str, Callable[[IO[bytes]], object]] = {}
     csv_text = sweep.to_csv()
     files["sweep.csv"] = lambda f: f.write(csv_text.encode())
@@ -278,6 +279,6 @@ def write_sweep(
         files["sweep.png"] = lambda f: f.write(png.getvalue())
     json_text = json.dumps(sweep.to_dict(), indent=2, allow_nan=False) + "\n"
     files["sweep.json"] = lambda f: f.write(json_text.encode())
-    paths = write_files(out_dir, files)
+    paths = write_files(out_dir, files, overwrite=overwrite)
     keys = {"sweep.csv": "csv", "sweep.png": "figure", "sweep.json": "json"}
     return {keys[name]: path for name, path in paths.items()}
