@@ -128,10 +128,10 @@ def reproduce(
     force: ForceOpt = False,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
-    config = _config(set_, seed)
-    from aeroguide.experiments.report import output_names
+    from aeroguide.experiments.report_files import output_names
 
     preflight("--out", out, files=output_names(animation).values(), force=force)
+    config = _config(set_, seed)
     if bag is not None:
         preflight("--bag", bag, bags=bag_names(config), force=force)
     from rich.console import Console

@@ -22,6 +22,7 @@ from typing import Any
 
 from aeroguide.experiments import figures as F
 from aeroguide.experiments.claims import aggregate, evaluate_claims
+from aeroguide.experiments.report_files import FIGURES, output_names
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
 from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
 from aeroguide.io.outdir import Staging
@@ -230,34 +231,6 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         "",
     ]
     return "\n".join(lines)
-
-
-FIGURES = {
-    "damping": "figures/damping.png",
-    "time_force_vel": "figures/time_force_vel.png",
-    "all_force_vel": "figures/all_force_vel.png",
-    "animation": "figures/top_view.gif",
-}
-TEXTS = {
-    "table1_csv": "table1.csv",
-    "table1_md": "table1.md",
-    "results": "results.json",
-    "summary": "summary.json",
-    "report": "report.md",
-}
-
-
-def output_names(animation: bool = True) -> dict[str, str]:
-    """Key to relative file name of every file :func:`write_outputs` writes, in writing order
-    (``report.md`` last).
-
-    Examples
-    --------
-    >>> list(output_names(animation=False).values())[-2:]
-    ['summary.json', 'report.md']
-    """
-    figures = {k: v for k, v in FIGURES.items() if animation or k != "animation"}
-    return {**figures, **TEXTS}
 
 
 def write_outputs(
