@@ -157,7 +157,7 @@ def format_size(n: int) -> str:
     size = float(n)
     for unit in ("B", "kB", "MB", "GB"):
         if size < 999.5 or unit == "GB":
-            return f"{size:.0f} {unit}" if unit == "B" or size >= 99.5 else f"{size:.3g} {unit}"
+            return f"{size:.0f} {unit}" if unit == "B" or size >= 100 else f"{size:.3g} {unit}"
         size /= 1000.0
     return f"{size:.3g} TB"  # pragma: no cover - unreachable
 
@@ -349,8 +349,17 @@ class Staging:
         """Move every entry into place; on failure undo the moves (old entries restored)."""
         assert self._stage is not None
         aside = self._stage / "replaced"
-        done: list[tuple[Path, Path | None]] = []  # (final path, its old version aside)
+        moves: list[list] = []  # [final path, its old version set aside or None, moved in]
         mode = 0o777 & ~umask()
+
+        def move(src: Path, final: Path, old_aside: Path | None) -> None:
+            moves.append([final, None, False])
+            if os.path.lexists(final):
+                assert old_aside is not None
+                moves[-1][1] = self._set_aside(final, old_aside)
+            os.replace(src, final)
+            moves[-1][2] = True
+
         try:
             for name in self.files:
                 final = self.target / name
@@ -358,30 +367,27 @@ class Staging:
                     if not (self.target / folder).is_dir():
                         (self.target / folder).mkdir()
                         self._created.append(self.target / folder)
-                old = self._set_aside(final, aside / name) if os.path.lexists(final) else None
-                os.replace(self._staged(name), final)
-                done.append((final, old))
+                move(self._staged(name), final, aside / name)
                 self.paths[name] = final
             for name in self.bags:
                 staged = self._staged(name)
                 final = self.target / name if name != "." else self.target
                 if not os.path.lexists(final):
-                    staged.rename(final)
-                    final.chmod(mode)
-                    done.append((final, None))
+                    staged.chmod(mode)
+                    move(staged, final, None)
                 else:
                     for f in sorted(os.listdir(final)):
-                        if is_bag_file(f):
-                            done.append((final / f, self._set_aside(final / f, aside / name / f)))
+                        if is_bag_file(f):  # a bag replaced as a whole (overwrite)
+                            moves.append([final / f, None, False])
+                            moves[-1][1] = self._set_aside(final / f, aside / name / f)
                     for f in sorted(os.listdir(staged)):
-                        os.replace(staged / f, final / f)
-                        done.append((final / f, None))
+                        move(staged / f, final / f, None)
                 self.paths[name] = final
         except BaseException:
-            for final, old in reversed(done):
-                if old is None:
+            for final, old, moved in reversed(moves):
+                if moved:
                     shutil.rmtree(final) if final.is_dir() else final.unlink(missing_ok=True)
-                else:
+                if old is not None:
                     os.replace(old, final)
             raise
 
