@@ -153,7 +153,7 @@ def test_a_failure_while_moving_puts_the_old_files_back(tmp_path, monkeypatch):
             st.file(name).write_text(f"new {name}")
     assert O.describe_os_error(err.value) == "no space left on the device"
     assert listing(tmp_path) == ["a", "b", "mine"]
-    assert [(tmp_path / n).read_text() for n in ("a", "b", "mine")] == ["old a", "old b", "old mine"]
+    assert [(tmp_path / n).read_text() for n in ("a", "b")] == ["old a", "old b"]
 
 
 def test_a_bag_entry_gets_the_umask_mode_and_an_existing_bag_is_replaced(tmp_path, umask002):

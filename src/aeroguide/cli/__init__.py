@@ -5,6 +5,8 @@ and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli.ros2`,
 Every command reads a scenario from an optional TOML file plus ``--set KEY=VALUE`` overrides
 (:mod:`aeroguide.io.scenario_file`). Bad input ends with exit status 2 and a message on stderr
 that names every faulty field with its value and the rule it breaks, never a traceback.
+Commands that write check their output folders before any computation and never overwrite
+what they did not create unless ``--force`` (:mod:`aeroguide.cli.outputs`).
 
 ``simulate`` refuses a scenario that fails a required stability condition of the paper
 (:func:`aeroguide.analysis.stability.unstable_reasons`) unless ``--allow-unstable`` is given;

@@ -133,6 +133,9 @@ def reproduce(
     preflight("--out", out, files=output_names(animation).values(), force=force)
     config = _config(set_, seed)
     if bag is not None:
+        from aeroguide.cli.ros2 import _need
+
+        _need("rosbags", "--bag")
         preflight("--bag", bag, bags=bag_names(config), force=force)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn

@@ -98,6 +98,9 @@ def simulate(
 
         preflight("--out", out, files=FILES.values(), force=force)
     if bag is not None:
+        from aeroguide.cli.ros2 import _need
+
+        _need("rosbags", "--bag")
         preflight("--bag", bag, bags=["."], force=force, apart=[out])
     warnings: list[str] = []
     reasons = stability_reasons(scenario)
