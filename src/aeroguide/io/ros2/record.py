@@ -289,7 +289,7 @@ def write_bag(
     ground_truth : bool
         Also write the ``gt_*`` topics.
     overwrite : bool
-        Replace an existing bag at ``path``.
+        Replace a bag already at ``path`` (see :func:`~aeroguide.io.ros2.bag.write_streams`).
     version : {9, 8}
         rosbag2 format version.
 
@@ -299,8 +299,10 @@ def write_bag(
 
     Raises
     ------
+    aeroguide.io.outdir.OutputPathError
+        A bag already at ``path`` (without ``overwrite``), or a folder holding other files.
     BagError
-        Existing target, an unknown role or an impossible rate in ``rates``.
+        An unknown role or an impossible rate in ``rates``.
 
     Examples
     --------
