@@ -63,6 +63,7 @@ __all__ = [
     "describe_os_error",
     "format_size",
     "is_bag_file",
+    "show",
     "tree_size",
     "umask",
 ]
