@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from cli_checks import assert_bad_input
 from typer.testing import CliRunner
@@ -56,6 +57,23 @@ def test_simulate_bag_has_the_default_rates(bag):
     assert counts["/aeroguide/human/handle_pose"] == ("geometry_msgs/msg/PoseStamped", 201)
     assert counts["/aeroguide/robot/odometry"] == ("nav_msgs/msg/Odometry", 201)
     assert counts["/tf"][1] == 201 and counts["/tf_static"][1] == 1
+
+
+def test_simulate_bag_topics_are_at_their_documented_rates(bag):
+    """Every topic at the rate of aeroguide.cli.bag's notes: force topics and the set-point at
+    the recorded rate up to 1 kHz, the others at up to 100 Hz (header stamps, evenly spaced)."""
+    from aeroguide.cli.bag import FAST_ROLES
+    from aeroguide.io.ros2.bag import read_bag
+    from aeroguide.io.ros2.topics import TopicMap
+
+    tm = TopicMap()
+    got = read_bag(bag)
+    for role in ("wrench", "handle_pose", "robot_odometry", "velocity_estimate", "setpoint",
+                 "guidance_force", "admittance_input", "goal", "gt_cable_wrench"):  # fmt: skip
+        rate = 1000.0 if role in FAST_ROLES else 100.0
+        st = got[getattr(tm, role)].stamp_ns
+        assert st.size == 2 * rate + 1, role
+        assert set(np.diff(st).tolist()) == {round(1e9 / rate)}, role
 
 
 def test_simulate_bag_rate_override(tmp_path):

@@ -132,7 +132,9 @@ def reproduce(
         task = bar.add_task("reproduction", total=n_runs * (1 + len(cases)) + 1)
         try:
             rep = run_reproduction(
-                config, progress=lambda done, total: bar.update(task, completed=done)
+                config,
+                progress=lambda done, total: bar.update(task, completed=done),
+                keep_samples=bag is not None,  # bags at the sensors' rates
             )
             sens = []
             for i, case in enumerate(cases):

@@ -217,6 +217,7 @@ def run_reproduction(
     config: ReproduceConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
     chunk: int | None = None,
+    keep_samples: bool = False,
 ) -> Reproduction:
     """Run the whole reproduction.
 
@@ -228,6 +229,9 @@ def run_reproduction(
     chunk : int, optional
         Runs per parallel call (default: all at once without ``progress``, else the number of
         numba threads); results do not depend on it.
+    keep_samples : bool
+        Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
+        needed for ROS 2 bags at the sensors' rates; 3.3 MB per 80 s run).
     """
     import numba
 
@@ -238,7 +242,10 @@ def run_reproduction(
     t0 = time.perf_counter()
     for a in range(0, len(runs), size):
         results += simulate_realistic_batch(
-            runs[a : a + size], record_every=config.record_every, f_near=config.f_near
+            runs[a : a + size],
+            record_every=config.record_every,
+            f_near=config.f_near,
+            keep_samples=keep_samples,
         )
         if progress is not None:
             progress(len(results), len(runs))

@@ -43,7 +43,7 @@ from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
-from aeroguide.sim.realistic_result import RealisticResult, RealisticRun
+from aeroguide.sim.realistic_result import RealisticResult, RealisticRun, SensorSamples
 
 __all__ = ["simulate_realistic", "simulate_realistic_batch"]
 
@@ -166,7 +166,11 @@ def _grid_key(s: Scenario) -> tuple:
 
 
 def simulate_realistic_batch(
-    runs: Sequence[RealisticRun], *, record_every: int = 1, f_near: float = F_NEAR_DEFAULT
+    runs: Sequence[RealisticRun],
+    *,
+    record_every: int = 1,
+    f_near: float = F_NEAR_DEFAULT,
+    keep_samples: bool = False,
 ) -> list[RealisticResult]:
     """Simulate runs sharing one time grid in parallel threads (``numba.set_num_threads``).
 
@@ -178,6 +182,12 @@ def simulate_realistic_batch(
         Store every n-th physics step (and the last); metrics use every step.
     f_near : float
         Threshold of ``near_zero_force_fraction`` [N], > 0.
+    keep_samples : bool
+        Also keep every sensor sample and control tick at their own rates
+        (``RealisticResult.samples``, e.g. for ROS 2 bags at the sensors' rates):
+        ``8 · (3 f_force + 3 f_handle + 6 f_pose + 19 f_control)`` bytes per second of run
+        (rates in Hz), 3.3 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and pose
+        and 100 Hz control.
 
     Returns
     -------
@@ -220,6 +230,7 @@ def simulate_realistic_batch(
     acc = np.zeros((m, RL.N_RA))
     s_final = np.empty((m, RL.N_S))
     rk_a, rk_b = K.tableau(s0.sim.method)
+    smp = _sample_buffers(packed, keep_samples)
     win = np.array([max(n_steps - round(p["scenario"].sim.window / dt), 0) for p in packed])
     RK.run_realistic(
         np.array([p["scenario"].initial_state() for p in packed]),
@@ -245,8 +256,66 @@ def simulate_realistic_batch(
         s_final,
         acc,
         rec,
+        *smp,
     )
-    return [_result(runs[j], packed[j], rec[j], s_final[j], acc[j]) for j in range(m)]
+    return [
+        _result(runs[j], packed[j], rec[j], s_final[j], acc[j], smp if keep_samples else None, j)
+        for j in range(m)
+    ]
+
+
+def _sample_buffers(packed: list[dict], keep: bool) -> tuple[np.ndarray, ...]:
+    """Output arrays of the sensor samples and control ticks (zero runs: keep none)."""
+    m = len(packed) if keep else 0
+    n, sub = packed[0]["scenario"].sim.n_steps, packed[0]["scenario"].sim.substeps
+    eff = [p["effective"] for p in packed]
+
+    def count(key: str) -> int:
+        return max(n // e[key] + 1 for e in eff)
+
+    return (
+        np.zeros((m, count("force_period_steps"), 3)),
+        np.zeros((m, count("handle_period_steps"), 3)),
+        np.zeros((m, count("robot_period_steps"), 6)),
+        np.zeros((m, n // sub + 1, RL.N_SC)),
+    )
+
+
+def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
+    s, e = p["scenario"], p["effective"]
+    dt, n = s.sim.dt, s.sim.n_steps
+    sf, sm, sp, sc = smp
+
+    def ticks(per: int) -> np.ndarray:
+        return np.arange(n // per + 1) * per * dt
+
+    t_f, t_m = ticks(e["force_period_steps"]), ticks(e["handle_period_steps"])
+    t_p, t_c = ticks(e["robot_period_steps"]), ticks(s.sim.substeps)
+    c = sc[j, : t_c.size]
+    out = SensorSamples(
+        t_force=t_f,
+        force=sf[j, : t_f.size],
+        force_latency=e["force_latency_steps"] * dt,
+        t_handle=t_m,
+        handle=sm[j, : t_m.size],
+        handle_latency=e["handle_latency_steps"] * dt,
+        t_pose=t_p,
+        pose_position=sp[j, : t_p.size, :3],
+        pose_velocity=sp[j, : t_p.size, 3:],
+        pose_latency=e["robot_latency_steps"] * dt,
+        t_control=t_c,
+        gamma=c[:, RL.SC_G : RL.SC_G + 3],
+        u_a=c[:, RL.SC_UA : RL.SC_UA + 3],
+        v_h_est=c[:, RL.SC_VE : RL.SC_VE + 3],
+        p_ref=c[:, RL.SC_PREF : RL.SC_PREF + 3],
+        v_ref=c[:, RL.SC_VREF : RL.SC_VREF + 3],
+        f_meas=c[:, RL.SC_FM : RL.SC_FM + 3],
+        goal_index=c[:, RL.SC_GOAL].astype(np.int64),
+    )
+    for v in vars(out).values():
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    return out
 
 
 def simulate_realistic(
@@ -256,18 +325,21 @@ def simulate_realistic(
     *,
     record_every: int = 1,
     f_near: float = F_NEAR_DEFAULT,
+    keep_samples: bool = False,
 ) -> RealisticResult:
     """Simulate one scenario with a subject and a realism model (module docstring).
 
     ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
     default :class:`~aeroguide.realism.Realism` (the paper's sensor rates, SG estimator,
-    tracking model).
+    tracking model); ``keep_samples`` as in :func:`simulate_realistic_batch`.
     """
     run = RealisticRun(scenario, subject, realism if realism is not None else Realism())
-    return simulate_realistic_batch([run], record_every=record_every, f_near=f_near)[0]
+    return simulate_realistic_batch(
+        [run], record_every=record_every, f_near=f_near, keep_samples=keep_samples
+    )[0]
 
 
-def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> RealisticResult:
+def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> RealisticResult:
     s = p["scenario"]
     rec.flags.writeable = False
 
@@ -325,4 +397,5 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> Realis
         metrics=metrics,
         effective=p["effective"],
         seed=s.sim.seed,
+        samples=None if smp is None else _samples(p, smp, j),
     )

@@ -135,10 +135,11 @@ def _rk(s, t, dt, rk_a, rk_b, fm, ua, de, sub, rp, theta):
 def run_one(
     j, x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par, n_est_par,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec,
+    s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
     """Simulate run ``j`` (the arguments of :func:`run_realistic`)."""
     record = rec.shape[0] > 0
+    keep_smp = smp_f.shape[0] > 0
     rp = rparams[j]
     th = theta[j]
     ct = ctheta[j]
@@ -193,15 +194,24 @@ def run_one(
             i = k // pf
             hf = (-f[0] + noise_f[j, i, 0], -f[1] + noise_f[j, i, 1],
                   -f[2] + noise_f[j, i, 2])  # fmt: skip
+            if keep_smp:
+                for a in range(3):
+                    smp_f[j, i, a] = hf[a]
         if k % pm == 0:
             i = k // pm
             hm = (x12[0] + noise_m[j, i, 0], x12[1] + noise_m[j, i, 1],
                   x12[2] + noise_m[j, i, 2])  # fmt: skip
+            if keep_smp:
+                for a in range(3):
+                    smp_m[j, i, a] = hm[a]
         if k % pp == 0:
             i = k // pp
             hp = (x12[6] + noise_p[j, i, 0], x12[7] + noise_p[j, i, 1],
                   x12[8] + noise_p[j, i, 2], x12[9] + noise_p[j, i, 3],
                   x12[10] + noise_p[j, i, 4], x12[11] + noise_p[j, i, 5])  # fmt: skip
+            if keep_smp:
+                for a in range(6):
+                    smp_p[j, i, a] = hp[a]
         if k == 0:  # before t = 0 the system rested in its initial state
             for q in range(lf + 1):
                 for a in range(3):
@@ -281,6 +291,16 @@ def run_one(
                 ve = (x12[3], x12[4], x12[5])
             y = (pa[0], pa[1], pa[2], ve[0], ve[1], ve[2])
             gam, ua = guidance_law(y, goals[j, gi, 0], goals[j, gi, 1], ct)
+            if keep_smp:
+                i = k // substeps
+                for a in range(3):
+                    smp_c[j, i, L.SC_G + a] = gam[a]
+                    smp_c[j, i, L.SC_UA + a] = ua[a]
+                    smp_c[j, i, L.SC_VE + a] = ve[a]
+                    smp_c[j, i, L.SC_PREF + a] = s[S_PREF + a]
+                    smp_c[j, i, L.SC_VREF + a] = s[S_VREF + a]
+                    smp_c[j, i, L.SC_FM + a] = fa[a]
+                smp_c[j, i, L.SC_GOAL] = gi
         # --- record and metrics
         if record and (k == next_rec or k == n_steps):
             rec[j, row, L.RR_T] = t
@@ -343,7 +363,7 @@ def run_one(
 def run_realistic(
     x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par, n_est_par,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec,
+    s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
     """Simulate independent runs ``j`` in parallel threads (module docstring).
 
@@ -370,11 +390,15 @@ def run_realistic(
     record_every : int
     s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
         Outputs; ``m_rec = 0`` records nothing.
+    smp_f, smp_m, smp_p, smp_c : arrays, shape (m_s, n_f, 3), (m_s, n_m, 3), (m_s, n_p, 6),
+        (m_s, n_c, L.N_SC)
+        Outputs: every force, handle and pose sample as taken (``true + bias + noise``, before
+        latency) and the law's outputs at every control tick (``SC_*``); ``m_s = 0`` keeps none.
     """
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
             np.int64(j), x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par,
             n_est_par, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
-            record_every, s_final, acc, rec,
+            record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
         )  # fmt: skip

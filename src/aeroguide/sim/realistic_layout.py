@@ -1,8 +1,8 @@
 """Layouts of the realistic loop's arrays (:mod:`aeroguide.sim.realistic_kernel`), named here
 and nowhere else: the continuous state (``S_*``), the per-run realism parameter vector
-(``RP_*``, built by :mod:`aeroguide.sim.realistic`), the recorded columns (``RR_*``) and the
-running sums over the metrics window (``RA_*``). Periods, latencies and delays are in physics
-steps.
+(``RP_*``, built by :mod:`aeroguide.sim.realistic`), the recorded columns (``RR_*``), the
+columns of the control-tick samples (``SC_*``) and the running sums over the metrics window
+(``RA_*``). Periods, latencies and delays are in physics steps.
 """
 
 # Offsets of the continuous state.
@@ -68,6 +68,16 @@ RR_OSC = 50  # perceived force RMS [N]
 RR_EST = 51  # last estimator status
 RR_GOAL = 52
 N_RR = 53
+
+# Columns of the control-tick samples (kept with ``keep_samples``): the law's outputs and inputs.
+SC_G = 0  # γ [N]
+SC_UA = 3  # u_A [N]
+SC_VE = 6  # v_H read by the law [m/s]
+SC_PREF = 9  # admittance reference p_ref [m]
+SC_VREF = 12  # v_ref [m/s]
+SC_FM = 15  # force on the robot as available [N]
+SC_GOAL = 18
+N_SC = 19
 
 # Running sums over the metrics window.
 RA_N = 0

@@ -11,7 +11,7 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.state import METRIC_NAMES
 
-__all__ = ["REALISTIC_METRIC_NAMES", "RealisticResult", "RealisticRun"]
+__all__ = ["REALISTIC_METRIC_NAMES", "RealisticResult", "RealisticRun", "SensorSamples"]
 
 REALISTIC_METRIC_NAMES = (
     *METRIC_NAMES,
@@ -38,6 +38,55 @@ class RealisticRun:
 
 
 @dataclass(frozen=True, eq=False)
+class SensorSamples:
+    """Every sample each sensor took and the guidance law's outputs at every control tick, at
+    their own rates (kept by ``simulate_realistic(..., keep_samples=True)``; the recorded
+    trajectory of :class:`RealisticResult` is every ``record_every`` physics steps instead).
+
+    A sensor sample taken at ``t_i`` is ``true(t_i) + bias + noise_i``
+    (:mod:`aeroguide.realism.sensing`) and reaches the controller at ``t_i + latency``.
+
+    Attributes
+    ----------
+    t_force, force : sample times [s], shape (n_f,); force on the robot as measured [N], (n_f, 3)
+    t_handle, handle : handle position samples [m], (n_m, 3)
+    t_pose, pose_position, pose_velocity : robot state estimate samples [m], [m/s], (n_p, 3)
+    force_latency, handle_latency, pose_latency : float
+        Time from sampling to availability [s].
+    t_control : control tick times [s], shape (n_c,)
+    gamma, u_a : γ and u_A computed at the tick [N], (n_c, 3)
+    v_h_est : human velocity the law read [m/s], (n_c, 3)
+    p_ref, v_ref : admittance reference at the tick [m], [m/s], (n_c, 3)
+    f_meas : force on the robot available at the tick [N], (n_c, 3)
+    goal_index : goal tracked, int (n_c,)
+    """
+
+    t_force: np.ndarray
+    force: np.ndarray
+    force_latency: float
+    t_handle: np.ndarray
+    handle: np.ndarray
+    handle_latency: float
+    t_pose: np.ndarray
+    pose_position: np.ndarray
+    pose_velocity: np.ndarray
+    pose_latency: float
+    t_control: np.ndarray
+    gamma: np.ndarray
+    u_a: np.ndarray
+    v_h_est: np.ndarray
+    p_ref: np.ndarray
+    v_ref: np.ndarray
+    f_meas: np.ndarray
+    goal_index: np.ndarray
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the arrays [bytes]."""
+        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+
+
+@dataclass(frozen=True, eq=False)
 class RealisticResult:
     """One realistic trajectory (arrays of shape (n,) or (n, 3), sampled every
     ``record_every`` physics steps and at the end).
@@ -59,6 +108,8 @@ class RealisticResult:
     est_status : last estimator status code; goal_index
     metrics : :data:`REALISTIC_METRIC_NAMES`
     effective : the integer step counts and delays actually used
+    samples : SensorSamples or None
+        Every sensor sample and control tick (only with ``keep_samples=True``).
     """
 
     scenario: Scenario
@@ -91,6 +142,7 @@ class RealisticResult:
     metrics: dict[str, float] = field(repr=False)
     effective: dict[str, float] = field(repr=False)
     seed: int = 0
+    samples: SensorSamples | None = field(default=None, repr=False)
 
     @property
     def window(self) -> float:

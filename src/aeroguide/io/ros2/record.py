@@ -3,7 +3,10 @@
 :func:`write_bag` turns a :class:`~aeroguide.sim.result.SimResult` into the streams a real
 flight would record (the topics of :class:`~aeroguide.io.ros2.topics.TopicMap`), stamped at the
 simulation times (plus ``start_ns``), so that ``aeroguide evaluate`` computes the same metrics
-from it as from a real bag:
+from it as from a real bag. A :class:`~aeroguide.sim.realistic_result.RealisticResult` (kept
+with ``keep_samples=True``) gives every topic at its own source's rate instead: each sensor
+sample stamped at its sampling time and logged at its arrival (:func:`realistic_streams`).
+Ideal runs:
 
 ===================== ================ ====================================================
 role                  frame            content (``eqn:`` labels of the paper)
@@ -36,6 +39,7 @@ import math
 import numbers
 import os
 from collections.abc import Mapping
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -43,8 +47,8 @@ import numpy as np
 
 import aeroguide
 from aeroguide.io.ros2.bag import BagError, Stream, write_streams
-from aeroguide.io.ros2.messages import Transform, seconds_to_ns, tf_message
-from aeroguide.io.ros2.series import TopicSeries
+from aeroguide.io.ros2.messages import NS_PER_S, Transform, seconds_to_ns, tf_message
+from aeroguide.io.ros2.series import TopicSeries, message_at
 from aeroguide.io.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
 from aeroguide.sim.realistic_result import RealisticResult
 from aeroguide.sim.result import SimResult
@@ -64,34 +68,35 @@ def robot_acceleration(result: SimResult) -> np.ndarray:
     return np.linalg.solve(robot.M_A, force.T).T
 
 
-def _decimation(t: np.ndarray, rates: Mapping[str, float] | None) -> dict[str, np.ndarray]:
-    n = t.shape[0]
-    every = np.arange(n)
-    out = {role: every for role in RATE_ROLES}
+def _decimation(
+    times: Mapping[str, np.ndarray], rates: Mapping[str, float] | None, own: frozenset[str]
+) -> dict[str, np.ndarray]:
+    """Indices of the samples each role publishes (``times``: role → sample times [s];
+    ``own``: roles on a sensor's or the law's own clock, the others on the recording)."""
+    out = {role: np.arange(times[role].shape[0]) for role in RATE_ROLES}
     if not rates:
         return out
     if unknown := sorted(set(rates) - set(RATE_ROLES)):
         raise BagError(f"rates: unknown roles {unknown}; valid: {', '.join(RATE_ROLES)}")
-    dt_rec = float(np.median(np.diff(t))) if n > 1 else math.inf
-    f_rec = 1.0 / dt_rec
     for role, rate in rates.items():
         if isinstance(rate, bool) or not (
             isinstance(rate, numbers.Real) and math.isfinite(rate) and rate > 0
         ):
             raise BagError(f"rates[{role!r}] = {rate!r}: must be a finite rate > 0 Hz")
+        t = times[role]
+        f_rec = 1.0 / float(np.median(np.diff(t))) if t.shape[0] > 1 else math.inf
+        what = "its sample rate" if role in own else "the recorded rate"
         if rate > f_rec * (1 + 1e-9):
-            raise BagError(
-                f"rates[{role!r}] = {rate} Hz exceeds the recorded rate "
-                f"{f_rec:.6g} Hz (sim.dt · sim.record_every); lower record_every"
-            )
+            hint = "" if role in own else " (sim.dt · sim.record_every); lower record_every"
+            raise BagError(f"rates[{role!r}] = {rate} Hz exceeds {what} {f_rec:.6g} Hz{hint}")
         k = f_rec / rate
         if abs(k - round(k)) > 1e-6 * k:
             lo, hi = f_rec / math.ceil(k), f_rec / math.floor(k)
             raise BagError(
-                f"rates[{role!r}] = {rate} Hz does not divide the recorded rate {f_rec:.6g} Hz;"
+                f"rates[{role!r}] = {rate} Hz does not divide {what} {f_rec:.6g} Hz;"
                 f" the nearest available rates are {lo:.6g} and {hi:.6g} Hz"
             )
-        out[role] = every[:: round(k)]
+        out[role] = out[role][:: round(k)]
     if "tf" not in rates:
         out["tf"] = out["robot_odometry"]
     return out
@@ -140,39 +145,65 @@ def realistic_streams(
     start_ns: int = 0,
     ground_truth: bool = True,
 ) -> list[Stream]:
-    """The streams of a realistic run (:func:`aeroguide.sim.realistic.simulate_realistic`).
+    """The streams of a realistic run (:func:`aeroguide.sim.realistic.simulate_realistic`
+    with ``keep_samples=True``), each at its own source's rate.
 
-    The sensor topics carry what the controller had at each recorded sample: the measured
-    force on the robot (noise, bias, latency, sample-and-hold of the 800 Hz sensor), the
-    motion-capture handle position and the robot state estimate; ``velocity_estimate`` is the
-    v_H the law read; the set-point is the admittance reference with
-    ``M_A a = −B_A v_ref + f_meas + u_A + δ`` (``eqn:admittance``, from the measured force). The
-    ground truth is the handle, the *vehicle* (which tracks the set-point) and the true f_c.
-    The recorded rate is ``1 / (dt · record_every)``: record every physics step for the full
-    800 Hz force stream.
+    Sensor topics carry every sample the sensor took (``true + bias + noise``,
+    :mod:`aeroguide.realism.sensing`), stamped at its sampling time and logged at its arrival,
+    ``stamp + latency``: ``wrench`` the force on the robot (800 Hz by default),
+    ``handle_pose`` the motion-capture handle position and ``robot_odometry`` (and ``tf``) the
+    robot state estimate (100 Hz). The law's topics are published at every control tick
+    (``sim.control_dt``): ``velocity_estimate`` the v_H it read, ``guidance_force``,
+    ``admittance_input``, ``goal`` and the set-point, the admittance reference with
+    ``M_A a = −B_A v_ref + f_meas + u_A + δ`` (``eqn:admittance``, from the force available at
+    the tick). The ground truth (the handle, the *vehicle*, which tracks the set-point, and
+    the true f_c) is the recorded trajectory, every ``record_every`` physics steps. ``rates``
+    lowers a role's rate by an integer factor of its own rate.
+
+    Raises
+    ------
+    BagError
+        A result simulated without ``keep_samples=True`` (its recording holds the values
+        held at the recorded steps, not the sensors' samples).
     """
+    sm = result.samples
+    if sm is None:
+        raise BagError(
+            "a bag of a realistic run needs its sensor samples: simulate with "
+            "keep_samples=True (aeroguide.sim.realistic.simulate_realistic)"
+        )
     robot = result.scenario.robot
-    force = -result.v_ref @ robot.B_A.T + result.f_meas + result.u_a + np.asarray(robot.delta)
+    force = -sm.v_ref @ robot.B_A.T + sm.f_meas + sm.u_a + np.asarray(robot.delta)
     arrays = {
-        "wrench": result.f_meas,
-        "handle_pose": result.p_h_meas,
-        "odom_position": result.p_r_meas,
-        "odom_velocity": result.v_r_meas,
-        "velocity_estimate": result.v_h_est,
-        "setpoint_position": result.p_ref,
-        "setpoint_velocity": result.v_ref,
+        "wrench": sm.force,
+        "handle_pose": sm.handle,
+        "odom_position": sm.pose_position,
+        "odom_velocity": sm.pose_velocity,
+        "velocity_estimate": sm.v_h_est,
+        "setpoint_position": sm.p_ref,
+        "setpoint_velocity": sm.v_ref,
         "setpoint_acceleration": np.linalg.solve(robot.M_A, force.T).T,
-        "guidance_force": result.gamma,
-        "admittance_input": result.u_a,
-        "goal": result.scenario.reference.goals[result.goal_index],
+        "guidance_force": sm.gamma,
+        "admittance_input": sm.u_a,
+        "goal": result.scenario.reference.goals[sm.goal_index],
         "gt_human_position": result.p_h,
         "gt_human_velocity": result.v_h,
         "gt_robot_position": result.p_v,
         "gt_robot_velocity": result.v_v,
         "gt_cable_force": result.f_c,
     }
+    control = (sm.t_control, 0.0)
+    clocks = {
+        "wrench": (sm.t_force, sm.force_latency),
+        "handle_pose": (sm.t_handle, sm.handle_latency),
+        "robot_odometry": (sm.t_pose, sm.pose_latency),
+        **dict.fromkeys(
+            ("velocity_estimate", "setpoint", "guidance_force", "admittance_input", "goal"),
+            control,
+        ),
+    }
     return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
-                      ground_truth=ground_truth)  # fmt: skip
+                      ground_truth=ground_truth, clocks=clocks)  # fmt: skip
 
 
 def streams_of(
@@ -183,21 +214,32 @@ def streams_of(
     *,
     start_ns: int = 0,
     ground_truth: bool = True,
+    clocks: Mapping[str, tuple[np.ndarray, float]] | None = None,
 ) -> list[Stream]:
     """Streams of the module table from sample times ``t`` [s] and arrays ``a`` of shape
     (n, 3): ``wrench`` (force on the robot), ``handle_pose``, ``odom_position``,
     ``odom_velocity``, ``velocity_estimate``, ``setpoint_{position,velocity,acceleration}``,
-    ``guidance_force``, ``admittance_input``, ``goal`` and the ``gt_*`` arrays."""
+    ``guidance_force``, ``admittance_input``, ``goal`` and the ``gt_*`` arrays.
+
+    ``clocks`` maps a role to its own sample times [s] and latency [s]: its arrays have one
+    row per own sample, stamped at the sample time and logged at ``stamp + latency``; the
+    other roles are stamped and logged at ``t``. ``tf`` follows ``robot_odometry``."""
     tm = TopicMap() if topics is None else topics
-    idx = _decimation(t, rates)
-    stamps = seconds_to_ns(t, start_ns)
+    clocks = dict(clocks or {})
+    if "robot_odometry" in clocks:
+        clocks["tf"] = clocks["robot_odometry"]
+    times = {role: clocks.get(role, (t, 0.0))[0] for role in RATE_ROLES}
+    idx = _decimation(times, rates, frozenset(clocks))
+    stamps = {role: seconds_to_ns(times[role], start_ns) for role in RATE_ROLES}
+    lags = {role: round(clocks.get(role, (t, 0.0))[1] * NS_PER_S) for role in RATE_ROLES}
     world, odom, base, sensor = tm.world_frame, tm.odom_frame, tm.base_frame, tm.sensor_frame
 
     def series(role: str, frame: str, child: str | None = None, **fields: np.ndarray):
         i = idx[role]
         return TopicSeries.build(
-            ROLE_TYPES[role], stamps[i], frame, child, **{k: v[i] for k, v in fields.items()}
-        )
+            ROLE_TYPES[role], stamps[role][i], frame, child,
+            **{k: v[i] for k, v in fields.items()},
+        )  # fmt: skip
 
     p_odom = a["odom_position"]
     built = {
@@ -232,25 +274,29 @@ def streams_of(
             ),
             "gt_cable_wrench": series("gt_cable_wrench", world, force=a["gt_cable_force"]),
         }
-    streams = [Stream.of_series(getattr(tm, role), s) for role, s in built.items()]
+    streams = [
+        Stream(getattr(tm, role), s.msgtype, s.stamp_ns + lags[role], partial(message_at, s))
+        for role, s in built.items()
+    ]
 
-    i_tf = idx["tf"]
+    i_tf, t_tf = idx["tf"], stamps["tf"]
 
     def tf_at(k: int) -> Any:  # built lazily while writing
         i = int(i_tf[k])
         pose = tuple(p_odom[i].tolist())
-        return tf_message([Transform(odom, base, pose, stamp_ns=int(stamps[i]))])
+        return tf_message([Transform(odom, base, pose, stamp_ns=int(t_tf[i]))])
 
-    streams.append(Stream(tm.tf, TF_MESSAGE, stamps[i_tf], tf_at))
+    streams.append(Stream(tm.tf, TF_MESSAGE, t_tf[i_tf] + lags["tf"], tf_at))
+    t0 = min(int(v[0]) for v in stamps.values())
     static = [
-        Transform(a_, b_, stamp_ns=int(stamps[0]))
+        Transform(a_, b_, stamp_ns=t0)
         for a_, b_ in ((world, odom), (base, sensor))
         if a_ != b_
     ]
     if static:
         streams.append(
             Stream.of_messages(
-                tm.tf_static, TF_MESSAGE, stamps[:1], [tf_message(static)], latched=True
+                tm.tf_static, TF_MESSAGE, [t0], [tf_message(static)], latched=True
             )
         )
     return streams
@@ -273,8 +319,8 @@ def write_bag(
     ----------
     result : SimResult or RealisticResult
         A run of :func:`aeroguide.simulate` (ideal sensing: sensor topics carry the truth) or
-        of :func:`aeroguide.sim.realistic.simulate_realistic` (sensor topics carry the
-        measurements, see :func:`realistic_streams`); its recorded samples are the messages.
+        of :func:`aeroguide.sim.realistic.simulate_realistic` with ``keep_samples=True``
+        (sensor topics carry every measurement, see :func:`realistic_streams`).
     path : path-like
         Bag directory to create (not ending in ``.mcap``).
     topics : TopicMap, optional
@@ -282,8 +328,10 @@ def write_bag(
     rates : mapping of role to float, optional
         Publishing rate [Hz] per role (e.g. ``{"handle_pose": 100, "robot_odometry": 100}``):
         the role publishes every k-th recorded sample, ``k = f_rec / rate``, which must be an
-        integer (``f_rec = 1 / (sim.dt · sim.record_every)``). Default: every recorded sample
-        on every topic; ``tf`` follows ``robot_odometry`` unless given.
+        integer (``f_rec = 1 / (sim.dt · sim.record_every)``; for the sensor and law topics of
+        a realistic run, their own rate). Default: every recorded sample on every topic (a
+        realistic run: every sensor sample and control tick); ``tf`` follows
+        ``robot_odometry`` unless given.
     start_ns : int
         Stamp of ``t = 0`` [ns] (e.g. a wall-clock epoch); default 0.
     ground_truth : bool
@@ -300,7 +348,8 @@ def write_bag(
     Raises
     ------
     BagError
-        Existing target, an unknown role or an impossible rate in ``rates``.
+        Existing target, an unknown role or an impossible rate in ``rates``, a realistic run
+        without its samples.
 
     Examples
     --------
