@@ -54,9 +54,8 @@ def test_each_topic_is_at_its_sources_rate_with_its_stamps_and_values(rep, bag):
     res, sm = rep.results[0], rep.results[0].samples
     got = _mcap_messages(bag)
 
-    def stamps(topic):
-        return np.array([m.header.stamp.sec * NS_PER_S + m.header.stamp.nanosec
-                         for _, m in got[topic]])  # fmt: skip
+    def ns(stamp):
+        return stamp.sec * NS_PER_S + stamp.nanosec
 
     def logs(topic):
         return np.array([t for t, _ in got[topic]])
@@ -73,11 +72,8 @@ def test_each_topic_is_at_its_sources_rate_with_its_stamps_and_values(rep, bag):
         TM.gt_cable_wrench: (100.0, 0.0, res.t),  # ground truth: the recording (record_every 8)
     }
     for topic, (rate, latency, t) in expect.items():
-        if topic == TM.tf:
-            st = np.array([m.transforms[0].header.stamp.sec * NS_PER_S
-                           + m.transforms[0].header.stamp.nanosec for _, m in got[topic]])  # fmt: skip
-        else:
-            st = stamps(topic)
+        header = (lambda m: m.transforms[0].header) if topic == TM.tf else (lambda m: m.header)
+        st = np.array([ns(header(m).stamp) for _, m in got[topic]])
         assert st.size == round(SHORT["duration"] * rate) + 1, topic
         np.testing.assert_array_equal(st, np.rint(t * NS_PER_S).astype(np.int64), err_msg=topic)
         np.testing.assert_allclose(np.diff(st), NS_PER_S / rate, atol=1, err_msg=topic)

@@ -289,15 +289,11 @@ def streams_of(
     streams.append(Stream(tm.tf, TF_MESSAGE, t_tf[i_tf] + lags["tf"], tf_at))
     t0 = min(int(v[0]) for v in stamps.values())
     static = [
-        Transform(a_, b_, stamp_ns=t0)
-        for a_, b_ in ((world, odom), (base, sensor))
-        if a_ != b_
+        Transform(a_, b_, stamp_ns=t0) for a_, b_ in ((world, odom), (base, sensor)) if a_ != b_
     ]
     if static:
         streams.append(
-            Stream.of_messages(
-                tm.tf_static, TF_MESSAGE, [t0], [tf_message(static)], latched=True
-            )
+            Stream.of_messages(tm.tf_static, TF_MESSAGE, [t0], [tf_message(static)], latched=True)
         )
     return streams
 
