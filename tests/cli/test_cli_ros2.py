@@ -161,7 +161,8 @@ def test_evaluate_missing_or_broken_bag(tmp_path):
 
 
 def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
-    """A real robot's bag has no γ topic: the error says to pass --gamma-max."""
+    """A real robot's bag has no γ topic: every metric but the force error, which --gamma-max
+    gives; a wrench in a sensor frame without transforms needs --wrench-axes world."""
     from aeroguide.io.ros2 import read_bag, write_streams
     from aeroguide.io.ros2.bag import Stream
 
@@ -170,9 +171,13 @@ def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
     keep = ["/aeroguide/force_sensor/wrench", "/aeroguide/human/handle_pose"]
     series = read_bag(src, keep)
     write_streams(tmp_path / "real", [Stream.of_series(t, series[t]) for t in keep])
-    assert_bad_input(run("evaluate", tmp_path / "real"), "guidance force", "gamma_max")
     res = run("evaluate", tmp_path / "real", "--gamma-max", "3", "--json")
     assert_bad_input(res, "no robot odometry", "wrench_axes='world'")  # no tf_static either
+    res = run("evaluate", tmp_path / "real", "--wrench-axes", "world", "--json")
+    assert res.exit_code == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert set(out["metrics"]) == set(METRICS) - {"force_error_mean", "force_error_std"}
+    assert set(out["unavailable"]) == {"force_error_mean", "force_error_std"}
     res = run("evaluate", tmp_path / "real", "--gamma-max", "3", "--wrench-axes", "world", "--json")
     assert res.exit_code == 0, res.stderr
     assert "norm error" in json.loads(res.stdout)["sources"]["desired_force"]

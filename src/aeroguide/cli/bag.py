@@ -84,12 +84,16 @@ def evaluate(
 
     Force error, human speed, slack fraction and stop-and-go cycles over a final window,
     with the field names of `aeroguide simulate` (aeroguide.io.ros2.evaluate). Works on bags
-    of `aeroguide simulate --bag` and on bags recorded on a real robot.
+    of `aeroguide simulate --bag` and on bags recorded on a real robot: a role missing under
+    its default name takes the only topic of its type (the output says which); with two
+    candidates, name one with --topics ROLE=NAME. The force error needs the desired force
+    (a guidance_force topic, or --gamma-max); the other metrics do not.
     """
     _need("rosbags", "reading bags")
     from pydantic import ValidationError
 
     from aeroguide.io.ros2 import BagError, EvalOptions, evaluate_bag
+    from aeroguide.io.ros2.topic_choice import AmbiguousTopicError
 
     tm = _topics(topics)
     win: float | tuple[float, float] | None = None
@@ -121,6 +125,8 @@ def evaluate(
         fail([f"aeroguide: error: no bag at {bag}"])
     try:
         m = evaluate_bag(bag, tm, win, options)
+    except AmbiguousTopicError as exc:
+        fail([f"aeroguide: error: {exc}", f"  choose one with --topics {exc.role}=NAME"])
     except (BagError, ValueError, KeyError) as exc:
         fail([f"aeroguide: error: {exc}"])
     except OSError as exc:
@@ -134,6 +140,10 @@ def evaluate(
     for k, v in m.metrics.items():
         unit, meaning = METRIC_INFO.get(k, ("1", "stop-and-go cycles"))
         con.print(f"  {k:24s} {fmt(v, unit):>12s}  {meaning}")
+    for k, why in m.unavailable.items():
+        con.print(f"  {k:24s} {'—':>12s}  not computed: {why}")
+    for role, c in m.topics.items():
+        con.print(f"  topic {role}: {c['topic'] or '—'} ({c['chosen']})")
     for k, v in m.sources.items():
         con.print(f"  {k}: {v}")
 

@@ -13,9 +13,10 @@
   held from each message to the next (a window may not start before the first one); the
   error is ``‖γ_xy − f_c,xy‖``. Real bags without it:
   ``gamma_max`` with ``direction`` gives a constant γ_xy = γ_max·d/‖d‖ (vector error);
-  ``gamma_max`` alone gives the norm error ``|γ_max − ‖f_c,xy‖|`` — the error against a force
-  of the desired size along the felt direction, a lower bound of the vector error. Either
-  option overrides the topic.
+  ``gamma_max`` alone takes γ along the *felt force's own direction* and gives the norm error
+  ``|γ_max − ‖f_c,xy‖|``, a lower bound of the vector error (labelled so in ``sources``).
+  Either option overrides the topic. Without any of them the force error is not computed
+  (listed in ``BagMetrics.unavailable``); every other metric needs no desired force.
 - **Slack**: a sample is slack if the tension ‖f‖ ≤ ``slack_tension`` (default 0.1 N, above
   a force sensor's noise; use 0 for a simulated bag, where slack tension is exactly 0).
 - **Human speed** ‖v_H,xy‖: by default from the handle positions, by second-order central
@@ -26,6 +27,12 @@
   estimate or ``/aeroguide/ground_truth/human_twist``). Means over the pose (or twist) samples
   in the window; ``stop_and_go_cycles`` uses
   :func:`aeroguide.analysis.metrics.stop_and_go_cycles` on them.
+
+**Topics** are chosen by :func:`aeroguide.io.ros2.topic_choice.choose_topics`: a name given
+in ``topics``, else the default name, else — for the wrench, the handle pose and the robot
+odometry — the only topic of the role's type (``BagMetrics.topics`` says which and how); two
+candidates raise :class:`~aeroguide.io.ros2.topic_choice.AmbiguousTopicError`, which lists
+them. The odometry is read only to rotate a wrench from a sensor frame.
 
 Time is the header stamps (``stamps="header"``, the measurement times) or the bag log times.
 The window is ``[t_end − w, t_end]`` with ``t_end`` the last time both the wrench and the speed
@@ -57,7 +64,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -73,11 +80,18 @@ from aeroguide.analysis.metrics import (
 from aeroguide.io.ros2.bag import Bag, BagError
 from aeroguide.io.ros2.bag_signals import planar_speed, require_finite, world_force
 from aeroguide.io.ros2.messages import NS_PER_S
-from aeroguide.io.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.io.ros2.topic_choice import EVALUATE_ROLES, choose_topics
+from aeroguide.io.ros2.topics import TWIST_STAMPED, TopicMap
 from aeroguide.params import NonNegative, Positive
 
 METRICS = (*METRIC_NAMES, "stop_and_go_cycles")
 """Keys of :class:`BagMetrics`, the field names of ``aeroguide reproduce``."""
+FORCE_ERROR_METRICS = ("force_error_mean", "force_error_std")
+"""The metrics that need the desired force γ (absent from a bag without it)."""
+NO_DESIRED_FORCE = (
+    "no desired force γ: the bag has no guidance-force topic; give gamma_max with direction "
+    "(a constant γ), or gamma_max alone (γ along the felt force's direction)"
+)
 
 
 class EvalOptions(BaseModel):
@@ -132,6 +146,11 @@ class BagMetrics(Mapping[str, float]):
         Force and speed samples in the window.
     sources : dict of str to str
         Topics and methods used for the force, the desired force and the speed.
+    topics : dict of str to dict
+        Per role read, ``{"topic": name or None, "chosen": how}``
+        (:func:`aeroguide.io.ros2.topic_choice.choose_topics`).
+    unavailable : dict of str to str
+        Metrics of :data:`METRICS` not computed, and why (the force error without γ).
     """
 
     metrics: dict[str, float]
@@ -139,6 +158,8 @@ class BagMetrics(Mapping[str, float]):
     origin_ns: int
     n_samples: dict[str, int]
     sources: dict[str, str]
+    topics: dict[str, dict[str, str | None]] = field(default_factory=dict)
+    unavailable: dict[str, str] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> float:
         return self.metrics[key]
@@ -157,6 +178,8 @@ class BagMetrics(Mapping[str, float]):
             "origin_ns": self.origin_ns,
             "n_samples": dict(self.n_samples),
             "sources": dict(self.sources),
+            "topics": {k: dict(v) for k, v in self.topics.items()},
+            "unavailable": dict(self.unavailable),
         }
 
 
@@ -173,7 +196,8 @@ def evaluate_bag(
     path : path-like
     topics : TopicMap, optional
         Topic names (``wrench``, ``handle_pose`` needed; ``guidance_force``,
-        ``robot_odometry``, ``tf_static`` used when present and needed).
+        ``robot_odometry``, ``tf_static`` used when present and needed). Roles left at
+        their default name that the bag lacks are chosen by type (module notes).
     window : float or (float, float), optional
         Final window length [s], or ``(start, end)`` [s] relative to the first stamp of the
         series used. Default: the bag's ``aeroguide.metrics_window``, else half the span.
@@ -187,8 +211,9 @@ def evaluate_bag(
     ------
     BagError
         A missing topic (the message lists the bag's topics), a topic of the wrong type, a
-        wrench frame that cannot be rotated into world axes, non-finite samples, no desired
-        force, or an empty window.
+        wrench frame that cannot be rotated into world axes, non-finite samples, or an empty
+        window; :class:`~aeroguide.io.ros2.topic_choice.AmbiguousTopicError` (a subclass) for
+        several candidates of a role.
     """
     tm = TopicMap() if topics is None else topics
     opts = EvalOptions() if options is None else options
@@ -199,20 +224,16 @@ def evaluate_bag(
 def _evaluate(
     bag: Bag, tm: TopicMap, window: float | tuple[float, float] | None, opts: EvalOptions
 ) -> BagMetrics:
-    bag.require(tm.wrench, WRENCH_STAMPED, "wrench")
+    roles = dict(EVALUATE_ROLES)
+    if opts.speed_topic:
+        del roles["handle_pose"]
+    if opts.gamma_max is not None:
+        del roles["guidance_force"]
+    tm, chosen = choose_topics(bag.info.topics, tm, roles, bag.info.counts)
     speed_topic = opts.speed_topic or tm.handle_pose
     if opts.speed_topic:
         bag.require(speed_topic, TWIST_STAMPED, "speed (twist)")
-    else:
-        bag.require(speed_topic, POSE_STAMPED, "handle pose")
-    use_gamma_topic = opts.gamma_max is None
-    if use_gamma_topic:
-        bag.require(
-            tm.guidance_force,
-            WRENCH_STAMPED,
-            "guidance force",
-            " (give gamma_max, and direction, for a bag without the desired force)",
-        )
+    use_gamma_topic = opts.gamma_max is None and chosen["guidance_force"].topic is not None
     wanted = [tm.wrench, speed_topic] + ([tm.guidance_force] if use_gamma_topic else [])
     data = bag.read(wanted)
     for name in wanted:
@@ -300,9 +321,15 @@ def _evaluate(
         desired_src = (
             f"constant γ_xy = {opts.gamma_max} N along {tuple(float(x) for x in d.round(6))}"
         )
-    else:
+    elif opts.gamma_max is not None:
         err = np.abs(opts.gamma_max - np.hypot(*fxy.T))
-        desired_src = f"norm error against ‖γ_xy‖ = {opts.gamma_max} N"
+        desired_src = (
+            f"norm error against ‖γ_xy‖ = {opts.gamma_max} N along the felt force's own "
+            "direction (the direction of γ is not known; a lower bound of the vector error)"
+        )
+    else:
+        err = None
+        desired_src = "none: " + NO_DESIRED_FORCE
 
     s_win = speed[sel_s]
     tension = np.linalg.norm(f_c, axis=1)
@@ -310,8 +337,8 @@ def _evaluate(
         "human_speed_mean": float(s_win.mean()),
         "human_speed_std": float(s_win.std()),
         "cable_force_planar_mean": float(np.hypot(*fxy.T).mean()),
-        "force_error_mean": float(err.mean()),
-        "force_error_std": float(err.std()),
+        **({} if err is None else {"force_error_mean": float(err.mean())}),
+        **({} if err is None else {"force_error_std": float(err.std())}),
         "slack_fraction": float(np.mean(tension <= opts.slack_tension)),
         "stop_and_go_cycles": stop_and_go_cycles(
             (t_s[sel_s] - origin) / NS_PER_S,
@@ -333,4 +360,6 @@ def _evaluate(
             "stamps": opts.stamps,
             "bag": str(bag.path),
         },
+        {role: c.to_dict() for role, c in chosen.items()},
+        {} if err is not None else dict.fromkeys(FORCE_ERROR_METRICS, NO_DESIRED_FORCE),
     )
