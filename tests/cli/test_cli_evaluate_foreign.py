@@ -166,7 +166,8 @@ def test_evaluate_text_says_which_topics_it_took(bag):
     text = " ".join(res.stdout.split())  # as wrapped at 80 columns
     assert f"topic wrench: {WRENCH} (by type: the only WrenchStamped topic)" in text
     assert f"topic handle_pose: {POSE} (by type" in text
-    assert "force_error_mean — not computed: no desired force" in text
+    assert "force_error_mean — not computed: needs the desired force γ" in text
+    assert "give --gamma-max N with --direction X,Y" in text
 
 
 def test_force_error_with_a_known_or_assumed_desired_force(bag, samples):

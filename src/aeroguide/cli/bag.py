@@ -59,7 +59,10 @@ def evaluate(
     ] = None,
     gamma_max: Annotated[
         float | None,
-        typer.Option(help="Desired ‖γ_xy‖ (N) for a bag without the guidance_force topic."),
+        typer.Option(
+            help="Desired ‖γ_xy‖ (N) for a bag without the guidance_force topic; without "
+            "--direction, γ is taken along the felt force (a norm error)."
+        ),
     ] = None,
     direction: Annotated[
         str | None,
@@ -126,7 +129,7 @@ def evaluate(
     try:
         m = evaluate_bag(bag, tm, win, options)
     except AmbiguousTopicError as exc:
-        fail([f"aeroguide: error: {exc}", f"  choose one with --topics {exc.role}=NAME"])
+        fail([f"aeroguide: error: {exc.summary}", f"  choose one with --topics {exc.role}=NAME"])
     except (BagError, ValueError, KeyError) as exc:
         fail([f"aeroguide: error: {exc}"])
     except OSError as exc:
@@ -140,10 +143,15 @@ def evaluate(
     for k, v in m.metrics.items():
         unit, meaning = METRIC_INFO.get(k, ("1", "stop-and-go cycles"))
         con.print(f"  {k:24s} {fmt(v, unit):>12s}  {meaning}")
-    for k, why in m.unavailable.items():
-        con.print(f"  {k:24s} {'—':>12s}  not computed: {why}")
+    for k in m.unavailable:
+        con.print(f"  {k:24s} {'—':>12s}  not computed: needs the desired force γ")
+    if m.unavailable:
+        con.print(
+            "  (the bag has no guidance-force topic: give --gamma-max N with --direction X,Y"
+            " for a constant γ, or --gamma-max alone for γ along the felt force)"
+        )
     for role, c in m.topics.items():
-        con.print(f"  topic {role}: {c['topic'] or '—'} ({c['chosen']})")
+        con.print(f"  topic {role}: {c['topic'] or 'none'} ({c['chosen']})")
     for k, v in m.sources.items():
         con.print(f"  {k}: {v}")
 

@@ -59,7 +59,7 @@ def test_given_names_must_exist_except_where_used_lazily():
     with pytest.raises(BagError, match=r"no guidance force topic '/g'.*give gamma_max"):
         choose_topics(have, TopicMap(guidance_force="/g"), EVALUATE_ROLES)
     _, chosen = choose_topics(have, TopicMap(robot_odometry="/mav/odom"), EVALUATE_ROLES)
-    assert chosen["robot_odometry"].how == "absent (given '/mav/odom', not in the bag)"
+    assert chosen["robot_odometry"].how == "given '/mav/odom', not in the bag"
 
 
 def test_wrong_types_are_explained():

@@ -329,7 +329,7 @@ def _evaluate(
         )
     else:
         err = None
-        desired_src = "none: " + NO_DESIRED_FORCE
+        desired_src = "none (no guidance-force topic, no gamma_max)"
 
     s_win = speed[sel_s]
     tension = np.linalg.norm(f_c, axis=1)

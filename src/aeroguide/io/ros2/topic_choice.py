@@ -76,7 +76,7 @@ EVALUATE_ROLES: dict[str, RoleSpec] = {
 
 @dataclass(frozen=True)
 class Chosen:
-    """The topic chosen for a role (``None``: absent) and how it was chosen."""
+    """The topic chosen for a role (``None``: absent) and how it was chosen (or why none)."""
 
     topic: str | None
     how: str
@@ -91,11 +91,11 @@ class AmbiguousTopicError(BagError):
 
     def __init__(self, role: str, spec: RoleSpec, candidates: list[str]) -> None:
         self.role, self.msgtype, self.candidates = role, spec.msgtype, candidates
-        super().__init__(
+        self.summary = (
             f"{len(candidates)} {spec.msgtype} topics could be the {spec.what}: "
             + ", ".join(candidates)
-            + f"; name the one to use for the role {role!r}"
         )
+        super().__init__(f"{self.summary} (name one for the role {role!r} in the TopicMap)")
 
 
 def _describe(have: Mapping[str, str], counts: Mapping[str, int]) -> str:
@@ -155,7 +155,7 @@ def choose_topics(
         if name in have:
             chosen[role] = Chosen(name, "given" if given else "default name")
         elif given and spec.lazy:
-            chosen[role] = Chosen(None, f"absent (given {name!r}, not in the bag)")
+            chosen[role] = Chosen(None, f"given {name!r}, not in the bag")
         elif given:
             raise BagError(
                 f"no {spec.what} topic {name!r} in the bag{spec.hint}; it has:\n"
@@ -169,7 +169,7 @@ def choose_topics(
     for role in pending:
         spec = roles[role]
         if not spec.by_type:
-            chosen[role] = Chosen(None, f"absent (no topic {getattr(topics, role)!r})")
+            chosen[role] = Chosen(None, f"no topic {getattr(topics, role)!r}")
             continue
         cands = sorted(
             t for t, m in have.items() if m == spec.msgtype and t not in taken and t not in named
@@ -177,7 +177,7 @@ def choose_topics(
         if len(cands) > 1:
             if spec.required:
                 raise AmbiguousTopicError(role, spec, cands)
-            chosen[role] = Chosen(None, f"absent ({len(cands)} candidates: {', '.join(cands)})")
+            chosen[role] = Chosen(None, f"{len(cands)} candidates: {', '.join(cands)}")
         elif cands:
             short = spec.msgtype.rsplit("/", 1)[-1]
             chosen[role] = Chosen(cands[0], f"by type: the only {short} topic")
@@ -190,6 +190,6 @@ def choose_topics(
                 f"{_describe(have, counts)}"
             )
         else:
-            chosen[role] = Chosen(None, f"absent (no {spec.msgtype} topic)")
+            chosen[role] = Chosen(None, f"no {spec.msgtype} topic")
     tm = topics.model_copy(update=updates) if updates else topics
     return tm, chosen
