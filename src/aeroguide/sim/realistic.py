@@ -184,10 +184,10 @@ def simulate_realistic_batch(
         Threshold of ``near_zero_force_fraction`` [N], > 0.
     keep_samples : bool
         Also keep every sensor sample and control tick at their own rates
-        (``RealisticResult.samples``, e.g. for ROS 2 bags at the sensors' rates):
-        ``8 · (3 f_force + 3 f_handle + 6 f_pose + 19 f_control)`` bytes per second of run
-        (rates in Hz), 3.3 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and pose
-        and 100 Hz control.
+        (``RealisticResult.samples``, e.g. for ROS 2 bags at the sensors' rates), with their
+        times: ``8 · (4 f_force + 4 f_handle + 7 f_pose + 20 f_control)`` bytes per second of
+        run (rates in Hz), 4.0 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and
+        pose and 100 Hz control.
 
     Returns
     -------
