@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from cli_checks import assert_bad_input
 from typer.testing import CliRunner
@@ -56,6 +57,23 @@ def test_simulate_bag_has_the_default_rates(bag):
     assert counts["/aeroguide/human/handle_pose"] == ("geometry_msgs/msg/PoseStamped", 201)
     assert counts["/aeroguide/robot/odometry"] == ("nav_msgs/msg/Odometry", 201)
     assert counts["/tf"][1] == 201 and counts["/tf_static"][1] == 1
+
+
+def test_simulate_bag_topics_are_at_their_documented_rates(bag):
+    """Every topic at the rate of aeroguide.cli.bag's notes: force topics and the set-point at
+    the recorded rate up to 1 kHz, the others at up to 100 Hz (header stamps, evenly spaced)."""
+    from aeroguide.cli.bag import FAST_ROLES
+    from aeroguide.io.ros2.bag import read_bag
+    from aeroguide.io.ros2.topics import TopicMap
+
+    tm = TopicMap()
+    got = read_bag(bag)
+    for role in ("wrench", "handle_pose", "robot_odometry", "velocity_estimate", "setpoint",
+                 "guidance_force", "admittance_input", "goal", "gt_cable_wrench"):  # fmt: skip
+        rate = 1000.0 if role in FAST_ROLES else 100.0
+        st = got[getattr(tm, role)].stamp_ns
+        assert st.size == 2 * rate + 1, role
+        assert set(np.diff(st).tolist()) == {round(1e9 / rate)}, role
 
 
 def test_simulate_bag_rate_override(tmp_path):
@@ -144,7 +162,8 @@ def test_evaluate_missing_or_broken_bag(tmp_path):
 
 
 def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
-    """A real robot's bag has no γ topic: the error says to pass --gamma-max."""
+    """A real robot's bag has no γ topic: every metric but the force error, which --gamma-max
+    gives; a wrench in a sensor frame without transforms needs --wrench-axes world."""
     from aeroguide.io.ros2 import read_bag, write_streams
     from aeroguide.io.ros2.bag import Stream
 
@@ -153,9 +172,13 @@ def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
     keep = ["/aeroguide/force_sensor/wrench", "/aeroguide/human/handle_pose"]
     series = read_bag(src, keep)
     write_streams(tmp_path / "real", [Stream.of_series(t, series[t]) for t in keep])
-    assert_bad_input(run("evaluate", tmp_path / "real"), "guidance force", "gamma_max")
     res = run("evaluate", tmp_path / "real", "--gamma-max", "3", "--json")
     assert_bad_input(res, "no robot odometry", "wrench_axes='world'")  # no tf_static either
+    res = run("evaluate", tmp_path / "real", "--wrench-axes", "world", "--json")
+    assert res.exit_code == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert set(out["metrics"]) == set(METRICS) - {"force_error_mean", "force_error_std"}
+    assert set(out["unavailable"]) == {"force_error_mean", "force_error_std"}
     res = run("evaluate", tmp_path / "real", "--gamma-max", "3", "--wrench-axes", "world", "--json")
     assert res.exit_code == 0, res.stderr
     assert "norm error" in json.loads(res.stdout)["sources"]["desired_force"]

@@ -154,7 +154,9 @@ def reproduce(
         writing = ("--out", out)
         try:
             rep = run_reproduction(
-                config, progress=lambda done, total: bar.update(task, completed=done)
+                config,
+                progress=lambda done, total: bar.update(task, completed=done),
+                keep_samples=bag is not None,  # bags at the sensors' rates
             )
             sens = []
             for i, case in enumerate(cases):
