@@ -68,5 +68,20 @@ for _module in (simulate, analyze, sweep, scenario, ros2, reproduce):
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point of the ``aeroguide`` console script."""
-    app(args=argv if argv is not None else sys.argv[1:], prog_name="aeroguide")
+    """Entry point of the ``aeroguide`` console script.
+
+    A module of an optional extra that a command imports without checking first
+    (:func:`aeroguide.cli.extras.require_extra`) still ends in one line and exit status 2.
+    """
+    args = argv if argv is not None else sys.argv[1:]
+    try:
+        app(args=args, prog_name="aeroguide")
+    except ModuleNotFoundError as exc:
+        from aeroguide.cli.extras import extra_of, missing_extra_message
+
+        extra = extra_of(exc.name)
+        if extra is None:
+            raise
+        command = next((a for a in args if not a.startswith("-")), "")
+        typer.echo(missing_extra_message(command, extra, str(exc.name).split(".")[0]), err=True)
+        sys.exit(2)

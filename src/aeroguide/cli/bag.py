@@ -86,7 +86,7 @@ def evaluate(
     with the field names of `aeroguide simulate` (aeroguide.io.ros2.evaluate). Works on bags
     of `aeroguide simulate --bag` and on bags recorded on a real robot.
     """
-    _need("rosbags", "reading bags")
+    _need("rosbags", "evaluate")
     from pydantic import ValidationError
 
     from aeroguide.io.ros2 import BagError, EvalOptions, evaluate_bag
@@ -164,7 +164,7 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
 
 def write_sim_bag(result: SimResult, path: Path, rate_items: list[str] | None = None) -> str:
     """Write ``result`` as a bag at ``path`` for ``simulate --bag``; exit 2 on bad input."""
-    _need("rosbags", "--bag")
+    _need("rosbags", "simulate --bag")
     from aeroguide.io.ros2 import BagError, write_bag
 
     rates = default_bag_rates(result)

@@ -27,6 +27,7 @@ from typing import Annotated
 import typer
 
 from aeroguide.cli.common import fail
+from aeroguide.cli.extras import missing_extra, require_extra
 
 __all__ = ["register", "reproduce"]
 
@@ -115,6 +116,8 @@ def reproduce(
     ] = None,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
+    if bag is not None:
+        require_extra("reproduce --bag", "ros2", "rosbags")
     config = _config(set_, seed)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -145,8 +148,7 @@ def reproduce(
                 paths["bags"] = write_bags(rep, bag)
             bar.update(task, completed=n_runs * (1 + len(cases)) + 1)
         except ImportError as exc:
-            fail([f"aeroguide: error: --bag needs the ros2 extra (pip install 'aeroguide[ros2]'): "
-                   f"{exc}"])  # fmt: skip
+            missing_extra("reproduce --bag", "ros2", str(exc.name or "rosbags").split(".")[0])
         except ValueError as exc:
             fail([f"aeroguide: error: {exc}"])
         except OSError as exc:

@@ -87,13 +87,11 @@ def _topics(items: list[str] | None):
         fail([f"aeroguide: error: {exc}"])
 
 
-def _need(module: str, what: str) -> None:
-    import importlib.util
+def _need(module: str, command: str) -> None:
+    """Exit 2 with one line unless ``module`` of the ros2 extra imports (see cli.extras)."""
+    from aeroguide.cli.extras import require_extra
 
-    if importlib.util.find_spec(module) is None:
-        fail(
-            [f"aeroguide: error: {what} needs the '{module}' package (pip install aeroguide[ros2])"]
-        )
+    require_extra(command, "ros2", module)
 
 
 def _positive(name: str, value: float | None) -> None:
@@ -117,7 +115,6 @@ def _rpy_quaternion(text: str) -> tuple[float, float, float, float]:
 
 @contextmanager
 def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
-    _need("cyclonedds", "DDS")
     from aeroguide.io.ros2.dds import MAX_DOMAIN_ID, DdsBus, loopback_config
 
     if domain is None:
@@ -212,6 +209,7 @@ def plant(
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
 
+    _need("cyclonedds", "plant")
     scenario = load(scenario_file, set_)
     tm = _topics(topics)
     for name, v in (
@@ -317,6 +315,7 @@ def node(
     and u_A (WrenchStamped). Ctrl-C or --duration ends it with a report: latency (message in
     → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
     """
+    _need("cyclonedds", "node")
     from pydantic import ValidationError
 
     from aeroguide.io.ros2.frames import MODES

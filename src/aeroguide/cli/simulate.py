@@ -27,6 +27,7 @@ from aeroguide.cli.common import (
     load,
     version,
 )
+from aeroguide.cli.extras import require_extra
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -83,6 +84,8 @@ def simulate(
     ] = None,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
+    if bag is not None:
+        require_extra("simulate --bag", "ros2", "rosbags")
     scenario = load(scenario_file, set_)
     warnings: list[str] = []
     reasons = stability_reasons(scenario)
