@@ -65,7 +65,7 @@ def _quote(arg: str) -> str:
     return f'"{arg}"' if not any(c in arg for c in '"$`\\!') else shlex.quote(arg)
 
 
-def _direct_url() -> dict[str, Any] | None | bool:
+def _direct_url() -> dict[str, Any] | bool | None:
     """The installed distribution's ``direct_url.json``: a dict, ``None`` (from an index) or
     ``False`` when the running code is not the installed distribution (a source tree on
     ``PYTHONPATH``)."""
@@ -104,7 +104,7 @@ def _source_tree() -> Path | None:
 
 def install_command(
     extra: str,
-    direct_url: dict[str, Any] | None | bool = None,
+    direct_url: dict[str, Any] | bool | None = None,
     cwd: str | Path | None = None,
     source_tree: str | Path | None = None,
 ) -> str:
