@@ -202,7 +202,7 @@ def test_node_runs_briefly_and_reports_latency_and_deadlines(domain):
 @pytest.mark.parametrize(
     ("args", "needles"),
     [
-        (["plant", "--pose-rate", "300"], ["pose_rate = 300.0 Hz must divide"]),
+        (["plant", "--pose-rate", "300"], ["--pose-rate = 300.0 Hz must divide --wrench-rate"]),
         (["plant", "--tracking", "mpc"], ["tracking = 'mpc'"]),
         (["plant", "--duration", "-1"], ["--duration = -1.0"]),
         (["plant", "--topics", "wrench=bad name"], ["absolute ROS 2 name"]),

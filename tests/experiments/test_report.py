@@ -79,9 +79,9 @@ def test_cli_reproduce_json(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--set", "duration=-1"], "duration: value=-1: Input should be greater than 0"),
+        (["--set", "duration=-1"], "duration: value=-1: must be > 0"),
         (["--set", "realism.tracking.mode=fast"], "realism.tracking.mode: value='fast'"),
-        (["--set", "population.gait_ratio=1", "--set", "foo=2"], "foo: value=2: Extra inputs"),
+        (["--set", "population.gait_ratio=1", "--set", "foo=2"], "foo: value=2: unknown key"),
         (["--set", "nokey"], "expected KEY=VALUE"),
         (["--set", "speeds=[0.1]"], "b_a_gamma_h"),
     ],

@@ -37,6 +37,9 @@ LAW_NAMES = {
 }
 
 
+_BOOLS = {"true", "false", "yes", "no", "on", "off", "1", "0"}
+
+
 def version() -> str:
     from aeroguide import __version__
 
@@ -58,7 +61,9 @@ def load(path: Path | None, sets: list[str] | None) -> Scenario:
     try:
         return load_scenario(path, sets or [])
     except ScenarioError as exc:
-        fail([f"aeroguide: error: {exc}"])
+        flag_value = path is not None and not path.exists() and path.name.lower() in _BOOLS
+        hint = ["(flags such as --json take no value)"] if flag_value else []
+        fail([f"aeroguide: error: {exc}", *hint])
     except ValidationError as exc:  # defensive: load_scenario converts these
         fail(
             [

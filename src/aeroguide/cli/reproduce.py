@@ -33,46 +33,33 @@ __all__ = ["register", "reproduce"]
 
 
 def _config(sets: list[str] | None, seed: int | None):
-    from pydantic import ValidationError
-
+    """The reproduction settings with ``--set`` and ``--seed`` applied, or exit 2."""
     from aeroguide.experiments.reproduce import ReproduceConfig
-    from aeroguide.io.scenario_file import parse_override
+    from aeroguide.io.settings import SettingsError, apply_overrides
 
-    updates = {}
-    errors = []
-    for text in sets or []:
-        try:
-            key, value = parse_override(text)
-            updates[key] = value
-        except ValueError as exc:
-            errors.append(str(exc))
-    if seed is not None:
-        updates["seed"] = seed
-    if errors:
-        fail(["aeroguide: error: invalid --set:", *(f"  {e}" for e in errors)])
+    items = [*(sets or []), *([f"seed={seed}"] if seed is not None else [])]
     try:
-        return ReproduceConfig().with_updates(updates)
-    except ValidationError as exc:
+        return apply_overrides(ReproduceConfig(), items, "--set", "population.spread=0")
+    except SettingsError as exc:
         fail(
             [
-                "aeroguide: error: invalid reproduction settings:",
-                *(f"  {line}" for line in _validation_lines(exc)),
+                "aeroguide: error: invalid reproduction settings "
+                "(`aeroguide reproduce --show-config` lists them):",
+                *(f"  {line}" for line in exc.errors),
             ]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {exc}"])
 
 
-def _validation_lines(exc) -> list[str]:
-    """``dotted.path: value=<v>: <rule>`` for each error of a pydantic ValidationError."""
-    lines = []
-    for e in exc.errors():
-        loc = ".".join(str(p) for p in e["loc"] if not str(p).startswith("function-"))
-        rule = e["msg"].removeprefix("Value error, ")
-        value = e.get("input")
-        shown = "" if isinstance(value, dict) else f" value={value!r}:"
-        lines.append(f"{loc or '(settings)'}:{shown} {rule}")
-    return lines
+def _show_config(config) -> None:
+    from aeroguide import __version__
+    from aeroguide.io.settings import settings_toml
+
+    head = [
+        f"aeroguide {__version__} reproduce settings (with --set applied).",
+        "Change any with --set KEY=VALUE, KEY the dotted path: e.g. --set duration=120,",
+        "--set realism.tracking.mode=ideal, --set scenario.cable.k_c=800.",
+    ]
+    typer.echo(settings_toml(config, head), nl=False)
 
 
 def reproduce(
@@ -104,6 +91,12 @@ def reproduce(
     animation: Annotated[
         bool, typer.Option("--animation/--no-animation", help="Write the top-view GIF.")
     ] = True,
+    show_config: Annotated[
+        bool,
+        typer.Option(
+            "--show-config", help="Print the settings (with --set applied) as TOML and exit."
+        ),
+    ] = False,
     bag: Annotated[
         Path | None,
         typer.Option(
@@ -116,9 +109,12 @@ def reproduce(
     ] = None,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
+    config = _config(set_, seed)
+    if show_config:
+        _show_config(config)
+        return
     if bag is not None:
         require_extra("reproduce --bag", "ros2", "rosbags")
-    config = _config(set_, seed)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 

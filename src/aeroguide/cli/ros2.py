@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -62,27 +63,22 @@ LoopbackOpt = Annotated[
 ]
 
 
-def _faults(exc: Any) -> list[str]:
-    """``field: value=…: rule`` for each fault of a pydantic ValidationError."""
-    out = []
-    for e in exc.errors():
-        loc = ".".join(str(x) for x in e["loc"])
-        msg = str(e["msg"]).removeprefix("Value error, ")
-        value = e.get("input")
-        shown = "" if isinstance(value, dict) else f"value={value!r}: "
-        out.append(f"{loc}: {shown}{msg}" if loc else msg)
-    return out
+def _faults(exc: Any, model: Any = None) -> list[str]:
+    """``field: value=…: rule`` for each fault of a pydantic ValidationError of ``model``."""
+    from aeroguide.io.validation_errors import format_validation_error
+
+    return format_validation_error(exc, model)
 
 
 def _topics(items: list[str] | None):
     from pydantic import ValidationError
 
-    from aeroguide.io.ros2.topics import parse_topic_overrides
+    from aeroguide.io.ros2.topics import TopicMap, parse_topic_overrides
 
     try:
         return parse_topic_overrides(items or [])
     except ValidationError as exc:
-        fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc)])
+        fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc, TopicMap)])
     except ValueError as exc:
         fail([f"aeroguide: error: {exc}"])
 
@@ -126,8 +122,16 @@ def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
         fail([f"aeroguide: error: --domain {domain}: must be in 0..{MAX_DOMAIN_ID}"])
     try:
         bus = DdsBus(domain, loopback_config(domain) if loopback else None)
-    except Exception as exc:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
-        fail([f"aeroguide: error: cannot join DDS domain {domain}: {exc}"])
+    except Exception:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
+        uri = os.environ.get("CYCLONEDDS_URI")
+        why = (
+            f"Cyclone DDS rejected its configuration CYCLONEDDS_URI={uri!r} (its own "
+            "messages, if any, are above)"
+            if uri and not loopback
+            else "Cyclone DDS could not start on this machine's network interfaces"
+            + ("" if loopback else "; --loopback keeps it on 127.0.0.1")
+        )
+        fail([f"aeroguide: error: cannot join DDS domain {domain}: {why}"])
     try:
         yield bus
     finally:
@@ -230,8 +234,10 @@ def plant(
             setpoint_timeout=setpoint_timeout,
             tracking=tracking,  # type: ignore[arg-type]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {exc}"])
+    except ValueError as exc:  # name the options, not the constructor's parameters
+        names = r"\b(wrench_rate|pose_rate|setpoint_timeout|tracking)\b"
+        msg = re.sub(names, lambda m: "--" + m[1].replace("_", "-"), str(exc))
+        fail([f"aeroguide: error: {msg}"])
     from aeroguide.experiments.plant_loop import run_plant
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
@@ -316,10 +322,8 @@ def node(
     → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
     """
     _need("cyclonedds", "node")
-    from pydantic import ValidationError
-
     from aeroguide.io.ros2.frames import MODES
-    from aeroguide.io.scenario_file import parse_override
+    from aeroguide.io.settings import SettingsError, apply_overrides
     from aeroguide.runtime import NodeConfig
 
     scenario = load(scenario_file, set_)
@@ -329,18 +333,14 @@ def node(
     if wrench_axes not in MODES:
         modes = ", ".join(MODES)
         fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be one of {modes}"])
+    items = [*(node_set or []), *([f"rate_hz={rate!r}"] if rate is not None else [])]
     try:
-        updates = dict(parse_override(s) for s in node_set or [])
-        if rate is not None:
-            updates["rate_hz"] = rate
-        config = NodeConfig().with_updates(updates)
-    except ValidationError as exc:
+        config = apply_overrides(NodeConfig(), items, "--node-set", "timeouts.wrench=0.1")
+    except SettingsError as exc:
         fail(
-            ["aeroguide: error: invalid node config (--node-set, --rate):"]
-            + [f"  {f}" for f in _faults(exc)]
+            ["aeroguide: error: invalid node settings (--node-set, --rate):"]
+            + [f"  {f}" for f in exc.errors]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {str(exc).replace('--set', '--node-set')}"])
     if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
         fail(
             [

@@ -99,7 +99,9 @@ class ScenarioError(ValueError):
 # --------------------------------------------------------------------------- overrides
 
 
-def parse_override(text: str) -> tuple[str, Any]:
+def parse_override(
+    text: str, option: str = "--set", example: str = "human.b_h=15"
+) -> tuple[str, Any]:
     """Split ``KEY=VALUE`` into a dotted key and a TOML-parsed value.
 
     Parameters
@@ -108,6 +110,8 @@ def parse_override(text: str) -> tuple[str, Any]:
         ``KEY=VALUE``; ``KEY`` is a dotted path of identifiers, ``VALUE`` a TOML value
         (number, ``nan``, ``inf``, boolean, ``"string"``, ``[array]``, ``{inline = table}``)
         or, when it is not valid TOML, a bare string.
+    option, example : str
+        The command-line option and an example ``KEY=VALUE`` of it, for the messages.
 
     Returns
     -------
@@ -131,14 +135,15 @@ def parse_override(text: str) -> tuple[str, Any]:
     ValueError: --set 'human.m_h': expected KEY=VALUE (e.g. --set human.b_h=15)
     """
     if "=" not in text:
-        raise ValueError(f"--set {text!r}: expected KEY=VALUE (e.g. --set human.b_h=15)")
+        raise ValueError(f"{option} {text!r}: expected KEY=VALUE (e.g. {option} {example})")
     key, raw = (part.strip() for part in text.split("=", 1))
     if not _KEY.fullmatch(key):
         raise ValueError(
-            f"--set {text!r}: key {key!r} must be a dotted path of names (e.g. human.b_h)"
+            f"{option} {text!r}: key {key!r} must be a dotted path of names "
+            f"(e.g. {example.partition('=')[0]})"
         )
     if not raw:
-        raise ValueError(f"--set {text!r}: empty value")
+        raise ValueError(f"{option} {text!r}: empty value")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
@@ -175,10 +180,7 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
     ...
     ValueError: --axis 'human.b_h=10:30:0': COUNT must be in 1..1000000
     """
-    try:
-        key, value = parse_override(text)
-    except ValueError as exc:
-        raise ValueError(str(exc).replace("--set", "--axis")) from None
+    key, value = parse_override(text, "--axis", "human.b_h=10:60:6")
     raw = text.split("=", 1)[1].strip()
     if m := _RANGE.fullmatch(raw):  # before TOML: "10:20:30" would be a time of day
         try:

@@ -20,6 +20,7 @@ cable.k_c: value='stiff': must be a number
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from typing import Any, get_args, get_origin
@@ -28,7 +29,7 @@ from pydantic import BaseModel, ValidationError
 
 from aeroguide.params import Scenario
 
-__all__ = ["fmt_value", "format_validation_error"]
+__all__ = ["closest_key", "dotted_keys", "fmt_value", "format_validation_error"]
 
 _MODEL_MSG = re.compile(r"^(?P<name>[A-Za-z_][\w.]*) = (?P<value>\S+) (?P<rule>.*)$", re.S)
 
@@ -62,17 +63,104 @@ def _field_model(annotation: Any) -> type[BaseModel] | None:
     return None
 
 
-def _split_loc(loc: tuple[Any, ...]) -> tuple[str, bool, tuple[Any, ...]]:
+def dotted_keys(model: type[BaseModel], sections: bool = False) -> list[str]:
+    """Every dotted path that can be set in ``model``: its fields, through nested models.
+
+    Parameters
+    ----------
+    model : type of pydantic.BaseModel
+    sections : bool
+        Also list the paths of the nested models themselves (``human``, ``realism.tracking``).
+
+    Examples
+    --------
+    >>> dotted_keys(Scenario)[:3]
+    ['name', 'human.m_h', 'human.b_h']
+    >>> "human" in dotted_keys(Scenario), "human" in dotted_keys(Scenario, sections=True)
+    (False, True)
+    """
+    out: list[str] = []
+    for name, field in model.model_fields.items():
+        sub = _field_model(field.annotation)
+        if sub is None:
+            out.append(name)
+        else:
+            out += [name] if sections else []
+            out += [f"{name}.{key}" for key in dotted_keys(sub, sections)]
+    return out
+
+
+def closest_key(key: str, model: type[BaseModel]) -> str | None:
+    """The valid dotted path of ``model`` that an unknown ``key`` most likely meant.
+
+    First a path that ends with the whole key (a section left out: ``human.b_h`` for
+    ``scenario.human.b_h``), then the closest name in the same section, then the closest
+    full path with a similar last name (:func:`difflib.get_close_matches`, ratio ≥ 0.6);
+    ``None`` when nothing is close.
+
+    Examples
+    --------
+    >>> closest_key("human.b_hh", Scenario), closest_key("humann.b_h", Scenario)
+    ('human.b_h', 'human.b_h')
+    >>> closest_key("duration", Scenario), closest_key("zzz", Scenario)
+    ('sim.duration', None)
+    """
+    keys = dotted_keys(model, sections=True)
+    if key in keys:
+        return None
+    tails = [k for k in keys if k.endswith("." + key)]
+    if tails:
+        return min(tails, key=len)
+    parent, _, leaf = key.rpartition(".")
+    siblings = {k.rpartition(".")[2]: k for k in keys if k.rpartition(".")[0] == parent}
+    close = difflib.get_close_matches(leaf, list(siblings), n=1, cutoff=0.6)
+    if close:
+        return siblings[close[0]]
+    similar = [k for k in keys if _ratio(leaf, k.rpartition(".")[2]) >= 0.6]
+    close = difflib.get_close_matches(key, similar, n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def _ratio(a: str, b: str) -> float:
+    return difflib.SequenceMatcher(None, a, b).ratio()
+
+
+def _flatten(path: str, value: Any) -> list[tuple[str, Any]]:
+    """``(dotted path, value)`` of each leaf of a (nested) dict of settings."""
+    if not isinstance(value, dict) or not value:
+        return [(path, value)]
+    return [kv for k, v in value.items() for kv in _flatten(f"{path}.{k}", v)]
+
+
+def _unknown_key_lines(path: str, value: Any, model: type[BaseModel] | None) -> list[str]:
+    """``key: value=<v>: unknown key; did you mean <closest>?`` for each leaf given."""
+    lines = []
+    for key, v in _flatten(path, value):
+        hint = closest_key(key, model) if model is not None else None
+        lines.append(
+            f"{key}: value={fmt_value(v)}: unknown key"
+            + (f"; did you mean {hint}?" if hint else "")
+        )
+    return lines
+
+
+def _split_loc(
+    loc: tuple[Any, ...], root: type[BaseModel] | None = Scenario
+) -> tuple[str, bool, tuple[Any, ...]]:
     """Split a pydantic ``loc`` into (dotted path, whether a union branch is named, rest).
 
     Model field names and tuple indices make the path; a string that is neither (a union
     member tag such as ``'float'``) marks a union branch, and everything after it is dropped.
+    Without a ``root`` model every part is a name of the path.
     """
-    model: type[BaseModel] | None = Scenario
+    model: type[BaseModel] | None = root
     path = ""
     for i, part in enumerate(loc):
         if isinstance(part, int):
             path += f"[{part}]"
+            continue
+        if root is None:
+            path += ("." if path else "") + str(part)
             continue
         if model is not None and part not in model.model_fields and i == len(loc) - 1:
             path += ("." if path else "") + part  # an unknown key
@@ -105,8 +193,6 @@ def _rule(err: dict[str, Any]) -> str:
         return f"must be {op} {ctx[name]:g}"
     if kind == "finite_number":
         return "must be a finite number (not NaN or inf)"
-    if kind == "extra_forbidden":
-        return "unknown key"
     if kind == "literal_error":
         return f"must be one of {ctx.get('expected', '?')}"
     if kind in ("float_type", "float_parsing"):
@@ -131,10 +217,14 @@ def _rule(err: dict[str, Any]) -> str:
     return msg
 
 
-def format_validation_error(exc: ValidationError) -> list[str]:
-    """One line ``dotted.path: value=<v>: <rule>`` per fault of a scenario validation.
+def format_validation_error(
+    exc: ValidationError, model: type[BaseModel] | None = Scenario
+) -> list[str]:
+    """One line ``dotted.path: value=<v>: <rule>`` per fault of a validation of ``model``.
 
-    Errors of the alternatives of a union field (a gain given as scalar, diagonal or matrix)
+    ``model`` is the validated class (default the scenario; ``None``: paths as pydantic gives
+    them). An unknown key gets the closest valid one (:func:`closest_key`), and an unknown
+    section is reported key by key. Errors of the alternatives of a union field (a gain given as scalar, diagonal or matrix)
     are merged into one line per field; errors of the model-level checks of
     :mod:`aeroguide.params` (``0 < f_z < m_H g``, ``control_dt`` a multiple of ``dt``) are
     attributed to the field they name.
@@ -153,7 +243,10 @@ def format_validation_error(exc: ValidationError) -> list[str]:
     order: list[tuple[str, str]] = []  # ("line", text) or ("union", path)
     for err in exc.errors():
         loc = tuple(err["loc"])
-        path, in_union, rest = _split_loc(loc)
+        path, in_union, rest = _split_loc(loc, model)
+        if err["type"] == "extra_forbidden":
+            order += [("line", line) for line in _unknown_key_lines(path, err.get("input"), model)]
+            continue
         if in_union:
             if path not in unions:
                 unions[path] = []
