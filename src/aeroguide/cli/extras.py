@@ -80,12 +80,12 @@ def _direct_url() -> dict[str, Any] | bool | None:
     here = Path(aeroguide.__file__).resolve().parent
     text = dist.read_text("direct_url.json")
     info = json.loads(text) if text else None
-    if isinstance(info, dict) and "dir_info" in info:
-        root = _local_path(info["url"])
+    if isinstance(info, dict) and info.get("dir_info", {}).get("editable"):
+        root = _local_path(info["url"])  # the code runs from that tree
         if root is not None and not here.is_relative_to(root.resolve()):
             return False  # installed from another tree than the one running
     elif not here.is_relative_to(Path(str(dist.locate_file(""))).resolve()):
-        return False
+        return False  # a copy in site-packages, but another tree runs (PYTHONPATH)
     return info
 
 
