@@ -29,7 +29,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli import analyze, reproduce, ros2, scenario, simulate, sweep
+from aeroguide.cli import analyze, layout, reproduce, ros2, scenario, simulate, sweep
 from aeroguide.cli.common import METRIC_INFO, version
 
 __all__ = ["METRIC_INFO", "app", "main"]
@@ -65,6 +65,7 @@ def _root(
 
 for _module in (simulate, analyze, sweep, scenario, ros2, reproduce):
     _module.register(app)
+layout.finish(app)  # help rewrapped to the terminal, flags without a value placeholder
 
 
 def main(argv: list[str] | None = None) -> None:

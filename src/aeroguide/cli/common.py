@@ -86,9 +86,12 @@ def emit_json(payload: dict[str, Any]) -> None:
 
 
 def console():
+    """The stdout console; its tables fit the terminal (:func:`aeroguide.cli.layout.fit_tables`)."""
     from rich.console import Console
 
-    return Console(highlight=False, markup=False, emoji=False)
+    from aeroguide.cli.layout import fit_tables
+
+    return fit_tables(Console(highlight=False, markup=False, emoji=False))
 
 
 def fmt(v: float, unit: str = "") -> str:

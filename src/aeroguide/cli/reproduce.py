@@ -26,7 +26,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli.common import fail
+from aeroguide.cli.common import console, fail
 from aeroguide.cli.extras import missing_extra, require_extra
 
 __all__ = ["register", "reproduce"]
@@ -76,8 +76,9 @@ def reproduce(
             "--set",
             "-s",
             metavar="KEY=VALUE",
-            help="Change a setting by dotted path (TOML value), e.g. --set speeds=\\[0.1,0.2] "
-            "--set realism.estimator.method=kalman --set population.spread=0.",
+            help="Change a setting by dotted path (TOML value), e.g. --set duration=120 "
+            "--set population.spread=0 --set scenario.cable.k_c=800; --show-config lists "
+            "them.",
             show_default=False,
         ),
     ] = None,
@@ -102,8 +103,8 @@ def reproduce(
         typer.Option(
             "--bag",
             metavar="DIR",
-            help="Also write each run as a ROS 2 bag (MCAP) in DIR/<law>_v<speed>_s<subject>/ "
-            "(replaced atomically; needs the ros2 extra).",
+            help="Also write each run as a ROS 2 bag (MCAP) in DIR, one folder per run "
+            "named <law>_v<speed>_s<n> (replaced atomically; needs the ros2 extra).",
             show_default=False,
         ),
     ] = None,
@@ -191,10 +192,9 @@ def write_bags(rep, target: Path) -> Path:
 
 
 def _print(summary: dict, out: Path) -> None:
-    from rich.console import Console
     from rich.table import Table
 
-    con = Console(highlight=False, markup=False, emoji=False)
+    con = console()
     con.print(
         f"{summary['n_runs']} runs simulated in {summary['elapsed_s']:.2f} s "
         f"(seed {summary['seed']}); velocity-estimate delay "

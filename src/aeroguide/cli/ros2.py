@@ -41,9 +41,10 @@ TopicsOpt = Annotated[
     list[str] | None,
     typer.Option(
         "--topics",
-        metavar="ROLE=NAME,...",
-        help="Topic names or frame ids by role, e.g. --topics wrench=/ft/wrench,"
-        "handle_pose=/vicon/handle (roles: aeroguide.io.ros2.topics.TopicMap).",
+        metavar="ROLE=NAME",
+        help="Topic name or frame id of a role, repeatable or comma-separated, e.g. "
+        "--topics wrench=/ft/wrench --topics handle_pose=/vicon/handle; an unknown role "
+        "lists the valid ones.",
         show_default=False,
     ),
 ]
@@ -208,8 +209,8 @@ def plant(
 
     Publishes the wrench (the cable's force on the robot, -f_c) at --wrench-rate, the handle
     pose, the robot odometry and the ground truth at --pose-rate, integrates the human and
-    the cable with the model, and moves the robot along the set-points it receives
-    (aeroguide.experiments.plant). Without set-points the robot holds. At the end it prints
+    the cable with the model, and moves the robot along the set-points it receives.
+    Without set-points the robot holds. At the end it prints
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
 
@@ -283,14 +284,17 @@ def node(
     loopback: LoopbackOpt = False,
     rate: Annotated[
         float | None,
-        typer.Option(help="Set-point rate (Hz); default NodeConfig.rate_hz.", show_default=False),
+        typer.Option(
+            help="Set-point rate (Hz); default 800, the force sensor's rate.", show_default=False
+        ),
     ] = None,
     node_set: Annotated[
         list[str] | None,
         typer.Option(
             "--node-set",
             metavar="KEY=VALUE",
-            help="Override a NodeConfig field, repeatable: --node-set timeouts.wrench=0.1.",
+            help="Change a node setting by dotted path (TOML value), repeatable, e.g. "
+            "--node-set timeouts.wrench=0.1; a wrong key gets the closest valid one.",
             show_default=False,
         ),
     ] = None,
@@ -313,7 +317,7 @@ def node(
     ] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Run the guidance controller (aeroguide.runtime.GuidanceNode) on live ROS 2 topics.
+    """Run the guidance controller on live ROS 2 topics.
 
     Subscribes to the wrench, the handle pose and the robot odometry; publishes at the node
     rate the set-point (trajectory_msgs/msg/MultiDOFJointTrajectory: one point with

@@ -131,8 +131,8 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
     for key in result.axes:
         table.add_column(key, no_wrap=True)
     for name, unit in (("human_speed_mean", "m/s"), ("cable_force_planar_mean", "N")):
-        table.add_column(f"{name} [{unit}]", justify="right", no_wrap=True)
-    table.add_column("force_error_mean [N]", justify="right", no_wrap=True)
+        table.add_column(f"{name.replace('_', ' ')} [{unit}]", justify="right", no_wrap=True)
+    table.add_column("force error mean [N]", justify="right", no_wrap=True)
     table.add_column("slack", justify="right", no_wrap=True)
     for row in rows[:SHOWN_ROWS]:
         cells = [str(row[k]) for k in result.axes]

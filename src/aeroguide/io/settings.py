@@ -23,6 +23,7 @@ sim.durations: value=2: unknown key; did you mean sim.duration?
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Iterable, Sequence
 from typing import Any, TypeVar
 
@@ -35,6 +36,9 @@ from aeroguide.params import with_dotted_updates
 __all__ = ["SettingsError", "apply_overrides", "settings_toml"]
 
 M = TypeVar("M", bound=BaseModel)
+
+COMMENT_WIDTH = 80
+"""Width of the comment lines of :func:`settings_toml` (they are wrapped, keys are not)."""
 
 
 class SettingsError(ValueError):
@@ -93,7 +97,8 @@ def settings_toml(model: BaseModel, head: Sequence[str] = ()) -> str:
     """``model`` as TOML, each key preceded by its field's description as a comment.
 
     Sections (nested models) become tables; ``None`` values are left out (they mean "not
-    set"). ``head`` lines come first, as comments.
+    set"). ``head`` lines come first, as comments; descriptions are wrapped to
+    :data:`COMMENT_WIDTH` columns.
 
     Examples
     --------
@@ -125,7 +130,7 @@ def _table(model: BaseModel, name: str) -> list[str]:
         if data[key] is None:
             continue
         if field.description:
-            lines.append(f"# {field.description}")
+            lines += [f"# {ln}" for ln in textwrap.wrap(field.description, COMMENT_WIDTH - 2)]
         lines.append(f"{key} = {_toml_literal(data[key])}")
     if lines and name:  # a section with no keys of its own needs no header
         lines = ["", f"[{name}]", *lines]
