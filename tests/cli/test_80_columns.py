@@ -8,6 +8,8 @@ rewrapped by the terminal, not by the docstring), and flags without a ``<bool>``
 
 from __future__ import annotations
 
+import io
+
 import pytest
 from rich.cells import cell_len
 from typer.main import get_command
@@ -126,3 +128,23 @@ WHOLE = {
     "analyze": ("thm:stability:velFeedback:diagonalDamping", "thm:stability:posCtrlSat:Hvel"),
 }
 """Names and numbers that fit side by side at 80 columns, so that no cell may fold them."""
+
+
+@pytest.mark.parametrize("width", [40, 60, 80])
+def test_fit_table_keeps_words_whole_when_they_fit_and_folds_otherwise(width):
+    from rich.console import Console
+    from rich.table import Table
+
+    from aeroguide.cli.layout import fit_tables
+
+    names = ["controller.law", "cable_force_planar_mean", "thm:stability:velFeedback"]
+    table = Table(title="t")
+    for name in names:
+        table.add_column(name, no_wrap=True)  # as the commands declare them
+    table.add_row("gamma_h", "0.8464 / 3.000001", "eqn:cableForce_posCtrlHVelSat")
+    con = fit_tables(Console(width=width, record=True, file=io.StringIO()))
+    con.print(table)
+    text = con.export_text()
+    check_fits(text, f"width {width}")  # narrower than the words: folded, never cut
+    if width >= 80:  # the longest words fit side by side: each stays whole
+        assert all(name in text for name in names) and "3.000001" in text
