@@ -37,10 +37,10 @@ def run(*args: str, **kw):
     return CliRunner().invoke(app, [str(a) for a in args], env=ENV, **kw)
 
 
-def check_fits(text: str, where: str) -> None:
+def check_fits(text: str, where: str, width: int = WIDTH) -> None:
     assert text.strip(), where
     for line in text.splitlines():
-        assert cell_len(line) <= WIDTH, f"{where}: {cell_len(line)} columns: {line!r}"
+        assert cell_len(line) <= width, f"{where}: {cell_len(line)} columns: {line!r}"
     assert "…" not in text, f"{where}: cut with …:\n{text}"
 
 
@@ -130,21 +130,22 @@ WHOLE = {
 """Names and numbers that fit side by side at 80 columns, so that no cell may fold them."""
 
 
-@pytest.mark.parametrize("width", [40, 60, 80])
+@pytest.mark.parametrize("width", [40, 60, 100])
 def test_fit_table_keeps_words_whole_when_they_fit_and_folds_otherwise(width):
     from rich.console import Console
     from rich.table import Table
 
     from aeroguide.cli.layout import fit_tables
 
-    names = ["controller.law", "cable_force_planar_mean", "thm:stability:velFeedback"]
+    names = ["controller.law", "cable_force_planar_mean", "thm:stability:velFeedback", "note"]
     table = Table(title="t")
     for name in names:
         table.add_column(name, no_wrap=True)  # as the commands declare them
-    table.add_row("gamma_h", "0.8464 / 3.000001", "eqn:cableForce_posCtrlHVelSat")
+    note = "the law is no longer saturated at the end: the prediction is the saturated one"
+    table.add_row("gamma_h", "0.8464 / 3.000001", "eqn:cableForce_posCtrlHVelSat", note)
     con = fit_tables(Console(width=width, record=True, file=io.StringIO()))
     con.print(table)
     text = con.export_text()
-    check_fits(text, f"width {width}")  # narrower than the words: folded, never cut
-    if width >= 80:  # the longest words fit side by side: each stays whole
+    check_fits(text, f"width {width}", width)  # narrower than the words: folded, never cut
+    if width >= 100:  # the longest words fit side by side (89 columns): each stays whole
         assert all(name in text for name in names) and "3.000001" in text
