@@ -95,15 +95,17 @@ def closest_key(key: str, model: type[BaseModel]) -> str | None:
 
     First a path that ends with the whole key (a section left out: ``human.b_h`` for
     ``scenario.human.b_h``), then the closest name in the same section, then the closest
-    full path with a similar last name (:func:`difflib.get_close_matches`, ratio ≥ 0.6);
-    ``None`` when nothing is close.
+    full path (ratio ≥ 0.6) among those with a similar last name (ratio ≥ 0.75), the
+    ratios of :class:`difflib.SequenceMatcher`; ``None`` when nothing is close.
 
     Examples
     --------
     >>> closest_key("human.b_hh", Scenario), closest_key("humann.b_h", Scenario)
     ('human.b_h', 'human.b_h')
-    >>> closest_key("duration", Scenario), closest_key("zzz", Scenario)
-    ('sim.duration', None)
+    >>> closest_key("duration", Scenario), closest_key("sim.durationn", Scenario)
+    ('sim.duration', 'sim.duration')
+    >>> closest_key("zzz", Scenario), closest_key("foo.bar", Scenario)
+    (None, None)
     """
     keys = dotted_keys(model, sections=True)
     if key in keys:
@@ -116,7 +118,7 @@ def closest_key(key: str, model: type[BaseModel]) -> str | None:
     close = difflib.get_close_matches(leaf, list(siblings), n=1, cutoff=0.6)
     if close:
         return siblings[close[0]]
-    similar = [k for k in keys if _ratio(leaf, k.rpartition(".")[2]) >= 0.6]
+    similar = [k for k in keys if _ratio(leaf, k.rpartition(".")[2]) >= 0.75]
     close = difflib.get_close_matches(key, similar, n=1, cutoff=0.6)
     return close[0] if close else None
 
