@@ -96,8 +96,8 @@ def apply_overrides(
 def settings_toml(model: BaseModel, head: Sequence[str] = ()) -> str:
     """``model`` as TOML, each key preceded by its field's description as a comment.
 
-    Sections (nested models) become tables; ``None`` values are left out (they mean "not
-    set"). ``head`` lines come first, as comments; descriptions are wrapped to
+    Sections (nested models) become tables; a ``None`` value (not set) is a comment
+    ``# key = (not set)``. ``head`` lines come first, as comments; descriptions are wrapped to
     :data:`COMMENT_WIDTH` columns.
 
     Examples
@@ -127,11 +127,10 @@ def _table(model: BaseModel, name: str) -> list[str]:
         if isinstance(value, BaseModel) and _field_model(field.annotation) is not None:
             sections.append((key, value))
             continue
-        if data[key] is None:
-            continue
         if field.description:
             lines += [f"# {ln}" for ln in textwrap.wrap(field.description, COMMENT_WIDTH - 2)]
-        lines.append(f"{key} = {_toml_literal(data[key])}")
+        unset = data[key] is None  # TOML has no null: shown as a comment
+        lines.append(f"# {key} = (not set)" if unset else f"{key} = {_toml_literal(data[key])}")
     if lines and name:  # a section with no keys of its own needs no header
         lines = ["", f"[{name}]", *lines]
     for key, value in sections:
