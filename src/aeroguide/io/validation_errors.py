@@ -128,10 +128,16 @@ def _ratio(a: str, b: str) -> float:
 
 
 def _flatten(path: str, value: Any) -> list[tuple[str, Any]]:
-    """``(dotted path, value)`` of each leaf of a (nested) dict of settings."""
-    if not isinstance(value, dict) or not value:
-        return [(path, value)]
-    return [kv for k, v in value.items() for kv in _flatten(f"{path}.{k}", v)]
+    """``(dotted path, value)`` of each leaf of a (nested) dict of settings, in order
+    (iterative: a key of any depth, e.g. from ``--set a.a.a…=1``, is fine)."""
+    out, todo = [], [(path, value)]
+    while todo:
+        p, v = todo.pop()
+        if isinstance(v, dict) and v:
+            todo += [(f"{p}.{k}", x) for k, x in reversed(v.items())]
+        else:
+            out.append((p, v))
+    return out
 
 
 def _unknown_key_lines(path: str, value: Any, model: type[BaseModel] | None) -> list[str]:
