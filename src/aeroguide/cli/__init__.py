@@ -31,7 +31,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli import analyze, reproduce, ros2, scenario, simulate, sweep
+from aeroguide.cli import analyze, layout, reproduce, ros2, scenario, simulate, sweep
 from aeroguide.cli.common import METRIC_INFO, version
 
 __all__ = ["METRIC_INFO", "app", "main"]
@@ -67,8 +67,24 @@ def _root(
 
 for _module in (simulate, analyze, sweep, scenario, ros2, reproduce):
     _module.register(app)
+layout.finish(app)  # help rewrapped to the terminal, flags without a value placeholder
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point of the ``aeroguide`` console script."""
-    app(args=argv if argv is not None else sys.argv[1:], prog_name="aeroguide")
+    """Entry point of the ``aeroguide`` console script.
+
+    A module of an optional extra that a command imports without checking first
+    (:func:`aeroguide.cli.extras.require_extra`) still ends in one line and exit status 2.
+    """
+    args = argv if argv is not None else sys.argv[1:]
+    try:
+        app(args=args, prog_name="aeroguide")
+    except ModuleNotFoundError as exc:
+        from aeroguide.cli.extras import extra_of, missing_extra_message
+
+        extra = extra_of(exc.name)
+        if extra is None:
+            raise
+        command = next((a for a in args if not a.startswith("-")), "")
+        typer.echo(missing_extra_message(command, extra, str(exc.name).split(".")[0]), err=True)
+        sys.exit(2)

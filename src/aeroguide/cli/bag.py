@@ -93,7 +93,7 @@ def evaluate(
     candidates, name one with --topics ROLE=NAME. The force error needs the desired force
     (a guidance_force topic, or --gamma-max); the other metrics do not.
     """
-    _need("rosbags", "reading bags")
+    _need("rosbags", "evaluate")
     from pydantic import ValidationError
 
     from aeroguide.io.ros2 import BagError, EvalOptions, evaluate_bag
@@ -187,7 +187,7 @@ def write_sim_bag(
     """Write ``result`` as a bag at ``path`` for ``simulate --bag``; exit 2 on bad input.
 
     ``force`` replaces a bag already in ``path`` (see :mod:`aeroguide.io.outdir`)."""
-    _need("rosbags", "--bag")
+    _need("rosbags", "simulate --bag")
     from aeroguide.io.ros2 import BagError, write_bag
 
     rates = default_bag_rates(result)

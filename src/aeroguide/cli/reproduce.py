@@ -27,7 +27,8 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli.common import fail
+from aeroguide.cli.common import console, fail
+from aeroguide.cli.extras import missing_extra, require_extra
 from aeroguide.cli.options import force_opt
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
@@ -42,46 +43,33 @@ ForceOpt = force_opt(
 
 
 def _config(sets: list[str] | None, seed: int | None):
-    from pydantic import ValidationError
-
+    """The reproduction settings with ``--set`` and ``--seed`` applied, or exit 2."""
     from aeroguide.experiments.reproduce import ReproduceConfig
-    from aeroguide.io.scenario_file import parse_override
+    from aeroguide.io.settings import SettingsError, apply_overrides
 
-    updates = {}
-    errors = []
-    for text in sets or []:
-        try:
-            key, value = parse_override(text)
-            updates[key] = value
-        except ValueError as exc:
-            errors.append(str(exc))
-    if seed is not None:
-        updates["seed"] = seed
-    if errors:
-        fail(["aeroguide: error: invalid --set:", *(f"  {e}" for e in errors)])
+    items = [*(sets or []), *([f"seed={seed}"] if seed is not None else [])]
     try:
-        return ReproduceConfig().with_updates(updates)
-    except ValidationError as exc:
+        return apply_overrides(ReproduceConfig(), items, "--set", "population.spread=0")
+    except SettingsError as exc:
         fail(
             [
-                "aeroguide: error: invalid reproduction settings:",
-                *(f"  {line}" for line in _validation_lines(exc)),
+                "aeroguide: error: invalid reproduction settings "
+                "(`aeroguide reproduce --show-config` lists them):",
+                *(f"  {line}" for line in exc.errors),
             ]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {exc}"])
 
 
-def _validation_lines(exc) -> list[str]:
-    """``dotted.path: value=<v>: <rule>`` for each error of a pydantic ValidationError."""
-    lines = []
-    for e in exc.errors():
-        loc = ".".join(str(p) for p in e["loc"] if not str(p).startswith("function-"))
-        rule = e["msg"].removeprefix("Value error, ")
-        value = e.get("input")
-        shown = "" if isinstance(value, dict) else f" value={value!r}:"
-        lines.append(f"{loc or '(settings)'}:{shown} {rule}")
-    return lines
+def _show_config(config) -> None:
+    from aeroguide import __version__
+    from aeroguide.io.settings import settings_toml
+
+    head = [
+        f"aeroguide {__version__} reproduce settings (with --set applied).",
+        "Change any with --set KEY=VALUE, KEY the dotted path: e.g. --set duration=120,",
+        "--set realism.tracking.mode=ideal, --set scenario.cable.k_c=800.",
+    ]
+    typer.echo(settings_toml(config, head), nl=False)
 
 
 def reproduce(
@@ -100,8 +88,9 @@ def reproduce(
             "--set",
             "-s",
             metavar="KEY=VALUE",
-            help="Change a setting by dotted path (TOML value), e.g. --set speeds=\\[0.1,0.2] "
-            "--set realism.estimator.method=kalman --set population.spread=0.",
+            help="Change a setting by dotted path (TOML value), e.g. --set duration=120 "
+            "--set population.spread=0 --set scenario.cable.k_c=800; --show-config lists "
+            "them.",
             show_default=False,
         ),
     ] = None,
@@ -115,13 +104,19 @@ def reproduce(
     animation: Annotated[
         bool, typer.Option("--animation/--no-animation", help="Write the top-view GIF.")
     ] = True,
+    show_config: Annotated[
+        bool,
+        typer.Option(
+            "--show-config", help="Print the settings (with --set applied) as TOML and exit."
+        ),
+    ] = False,
     bag: Annotated[
         Path | None,
         typer.Option(
             "--bag",
             metavar="DIR",
-            help="Also write each run as a ROS 2 bag (MCAP) in DIR/<law>_v<speed>_s<subject>/ "
-            "(needs the ros2 extra).",
+            help="Also write each run as a ROS 2 bag (MCAP) in DIR, one folder per run "
+            "named <law>_v<speed>_s<n> (needs the ros2 extra).",
             show_default=False,
         ),
     ] = None,
@@ -130,12 +125,13 @@ def reproduce(
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     from aeroguide.experiments.report_files import output_names
 
-    preflight("--out", out, files=output_names(animation).values(), force=force)
     config = _config(set_, seed)
+    if show_config:
+        _show_config(config)
+        return
+    preflight("--out", out, files=output_names(animation).values(), force=force)
     if bag is not None:
-        from aeroguide.cli.ros2 import _need
-
-        _need("rosbags", "--bag")
+        require_extra("reproduce --bag", "ros2", "rosbags")
         preflight("--bag", bag, bags=bag_names(config), force=force)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -170,8 +166,7 @@ def reproduce(
                 paths["bags"] = write_bags(rep, bag, overwrite=force)
             bar.update(task, completed=n_runs * (1 + len(cases)) + 1)
         except ImportError as exc:
-            fail([f"aeroguide: error: --bag needs the ros2 extra (pip install 'aeroguide[ros2]'): "
-                   f"{exc}"])  # fmt: skip
+            missing_extra("reproduce --bag", "ros2", str(exc.name or "rosbags").split(".")[0])
         except WRITE_ERRORS as exc:
             refuse(*writing, exc)
         except ValueError as exc:
@@ -219,10 +214,9 @@ def write_bags(rep, target: Path, *, overwrite: bool = False) -> Path:
 
 
 def _print(summary: dict, out: Path) -> None:
-    from rich.console import Console
     from rich.table import Table
 
-    con = Console(highlight=False, markup=False, emoji=False)
+    con = console()
     con.print(
         f"{summary['n_runs']} runs simulated in {summary['elapsed_s']:.2f} s "
         f"(seed {summary['seed']}); velocity-estimate delay "

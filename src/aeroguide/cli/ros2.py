@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import signal
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -40,9 +41,10 @@ TopicsOpt = Annotated[
     list[str] | None,
     typer.Option(
         "--topics",
-        metavar="ROLE=NAME,...",
-        help="Topic names or frame ids by role, e.g. --topics wrench=/ft/wrench,"
-        "handle_pose=/vicon/handle (roles: aeroguide.io.ros2.topics.TopicMap).",
+        metavar="ROLE=NAME",
+        help="Topic name or frame id of a role, repeatable or comma-separated, e.g. "
+        "--topics wrench=/ft/wrench --topics handle_pose=/vicon/handle; an unknown role "
+        "lists the valid ones.",
         show_default=False,
     ),
 ]
@@ -62,38 +64,31 @@ LoopbackOpt = Annotated[
 ]
 
 
-def _faults(exc: Any) -> list[str]:
-    """``field: value=…: rule`` for each fault of a pydantic ValidationError."""
-    out = []
-    for e in exc.errors():
-        loc = ".".join(str(x) for x in e["loc"])
-        msg = str(e["msg"]).removeprefix("Value error, ")
-        value = e.get("input")
-        shown = "" if isinstance(value, dict) else f"value={value!r}: "
-        out.append(f"{loc}: {shown}{msg}" if loc else msg)
-    return out
+def _faults(exc: Any, model: Any = None) -> list[str]:
+    """``field: value=…: rule`` for each fault of a pydantic ValidationError of ``model``."""
+    from aeroguide.io.validation_errors import format_validation_error
+
+    return format_validation_error(exc, model)
 
 
 def _topics(items: list[str] | None):
     from pydantic import ValidationError
 
-    from aeroguide.io.ros2.topics import parse_topic_overrides
+    from aeroguide.io.ros2.topics import TopicMap, parse_topic_overrides
 
     try:
         return parse_topic_overrides(items or [])
     except ValidationError as exc:
-        fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc)])
+        fail([f"aeroguide: error: --topics: {f}" for f in _faults(exc, TopicMap)])
     except ValueError as exc:
         fail([f"aeroguide: error: {exc}"])
 
 
-def _need(module: str, what: str) -> None:
-    import importlib.util
+def _need(module: str, command: str) -> None:
+    """Exit 2 with one line unless ``module`` of the ros2 extra imports (see cli.extras)."""
+    from aeroguide.cli.extras import require_extra
 
-    if importlib.util.find_spec(module) is None:
-        fail(
-            [f"aeroguide: error: {what} needs the '{module}' package (pip install aeroguide[ros2])"]
-        )
+    require_extra(command, "ros2", module)
 
 
 def _positive(name: str, value: float | None) -> None:
@@ -117,7 +112,6 @@ def _rpy_quaternion(text: str) -> tuple[float, float, float, float]:
 
 @contextmanager
 def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
-    _need("cyclonedds", "DDS")
     from aeroguide.io.ros2.dds import MAX_DOMAIN_ID, DdsBus, loopback_config
 
     if domain is None:
@@ -129,8 +123,16 @@ def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
         fail([f"aeroguide: error: --domain {domain}: must be in 0..{MAX_DOMAIN_ID}"])
     try:
         bus = DdsBus(domain, loopback_config(domain) if loopback else None)
-    except Exception as exc:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
-        fail([f"aeroguide: error: cannot join DDS domain {domain}: {exc}"])
+    except Exception:  # the DDS library's own errors (a bad CYCLONEDDS_URI, ...)
+        uri = os.environ.get("CYCLONEDDS_URI")
+        why = (
+            f"Cyclone DDS rejected its configuration CYCLONEDDS_URI={uri!r} (its own "
+            "messages, if any, are above)"
+            if uri and not loopback
+            else "Cyclone DDS could not start on this machine's network interfaces"
+            + ("" if loopback else "; --loopback keeps it on 127.0.0.1")
+        )
+        fail([f"aeroguide: error: cannot join DDS domain {domain}: {why}"])
     try:
         yield bus
     finally:
@@ -207,11 +209,12 @@ def plant(
 
     Publishes the wrench (the cable's force on the robot, -f_c) at --wrench-rate, the handle
     pose, the robot odometry and the ground truth at --pose-rate, integrates the human and
-    the cable with the model, and moves the robot along the set-points it receives
-    (aeroguide.experiments.plant). Without set-points the robot holds. At the end it prints
+    the cable with the model, and moves the robot along the set-points it receives.
+    Without set-points the robot holds. At the end it prints
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
 
+    _need("cyclonedds", "plant")
     scenario = load(scenario_file, set_)
     tm = _topics(topics)
     for name, v in (
@@ -232,8 +235,10 @@ def plant(
             setpoint_timeout=setpoint_timeout,
             tracking=tracking,  # type: ignore[arg-type]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {exc}"])
+    except ValueError as exc:  # name the options, not the constructor's parameters
+        names = r"\b(wrench_rate|pose_rate|setpoint_timeout|tracking)\b"
+        msg = re.sub(names, lambda m: "--" + m[1].replace("_", "-"), str(exc))
+        fail([f"aeroguide: error: {msg}"])
     from aeroguide.experiments.plant_loop import run_plant
 
     with _bus(domain, loopback) as bus, _interruptible() as stop:
@@ -279,14 +284,17 @@ def node(
     loopback: LoopbackOpt = False,
     rate: Annotated[
         float | None,
-        typer.Option(help="Set-point rate (Hz); default NodeConfig.rate_hz.", show_default=False),
+        typer.Option(
+            help="Set-point rate (Hz); default 800, the force sensor's rate.", show_default=False
+        ),
     ] = None,
     node_set: Annotated[
         list[str] | None,
         typer.Option(
             "--node-set",
             metavar="KEY=VALUE",
-            help="Override a NodeConfig field, repeatable: --node-set timeouts.wrench=0.1.",
+            help="Change a node setting by dotted path (TOML value), repeatable, e.g. "
+            "--node-set timeouts.wrench=0.1; a wrong key gets the closest valid one.",
             show_default=False,
         ),
     ] = None,
@@ -309,7 +317,7 @@ def node(
     ] = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Run the guidance controller (aeroguide.runtime.GuidanceNode) on live ROS 2 topics.
+    """Run the guidance controller on live ROS 2 topics.
 
     Subscribes to the wrench, the handle pose and the robot odometry; publishes at the node
     rate the set-point (trajectory_msgs/msg/MultiDOFJointTrajectory: one point with
@@ -317,10 +325,9 @@ def node(
     and u_A (WrenchStamped). Ctrl-C or --duration ends it with a report: latency (message in
     → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
     """
-    from pydantic import ValidationError
-
+    _need("cyclonedds", "node")
     from aeroguide.io.ros2.frames import MODES
-    from aeroguide.io.scenario_file import parse_override
+    from aeroguide.io.settings import SettingsError, apply_overrides
     from aeroguide.runtime import NodeConfig
 
     scenario = load(scenario_file, set_)
@@ -330,18 +337,14 @@ def node(
     if wrench_axes not in MODES:
         modes = ", ".join(MODES)
         fail([f"aeroguide: error: --wrench-axes {wrench_axes!r}: must be one of {modes}"])
+    items = [*(node_set or []), *([f"rate_hz={rate!r}"] if rate is not None else [])]
     try:
-        updates = dict(parse_override(s) for s in node_set or [])
-        if rate is not None:
-            updates["rate_hz"] = rate
-        config = NodeConfig().with_updates(updates)
-    except ValidationError as exc:
+        config = apply_overrides(NodeConfig(), items, "--node-set", "timeouts.wrench=0.1")
+    except SettingsError as exc:
         fail(
-            ["aeroguide: error: invalid node config (--node-set, --rate):"]
-            + [f"  {f}" for f in _faults(exc)]
+            ["aeroguide: error: invalid node settings (--node-set, --rate):"]
+            + [f"  {f}" for f in exc.errors]
         )
-    except ValueError as exc:
-        fail([f"aeroguide: error: {str(exc).replace('--set', '--node-set')}"])
     if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
         fail(
             [

@@ -28,6 +28,7 @@ from aeroguide.cli.common import (
     load,
     version,
 )
+from aeroguide.cli.extras import require_extra
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -96,6 +97,8 @@ def simulate(
     force: ForceOpt = False,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
+    if bag is not None:
+        require_extra("simulate --bag", "ros2", "rosbags")
     scenario = load(scenario_file, set_)
     if out is not None:
         from aeroguide.io.output import FILES
