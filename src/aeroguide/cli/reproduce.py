@@ -37,7 +37,7 @@ __all__ = ["register", "reproduce"]
 ForceOpt = force_opt(
     "Replace the files an earlier run wrote into --out (report.md, summary.json, "
     "results.json, table1.csv, table1.md, figures/*.png, figures/top_view.gif) and the run "
-    "bags in --bag (<law>_v<speed>_s<subject>/, only if they hold nothing but a bag); "
+    "bags in --bag (each run's folder, only if it holds nothing but a bag); "
     "nothing else is touched."
 )
 
