@@ -189,4 +189,4 @@ def test_bad_shapes_raise_with_the_field_name():
 
 def test_ingest_codes_are_named():
     assert L.INGEST_NAMES[L.OUT_OF_ORDER] == "out_of_order"
-    assert len(L.REASON_NAMES) == L.R_HOLDING + 1
+    assert len(L.REASON_NAMES) == L.R_SELF_PAUSE + 1

@@ -6,6 +6,7 @@ with the simulator's own law and admittance code, a state (:class:`NodeState`), 
 and :class:`~aeroguide.runtime.diagnostics.Diagnostics`. Semantics: :mod:`aeroguide.runtime.node`
 (overview), :mod:`~aeroguide.runtime.streams` (message checks), :mod:`~aeroguide.runtime.step`
 (state machine, safe outputs), :mod:`~aeroguide.runtime.admittance` (reference, limits),
+:mod:`~aeroguide.runtime.pause` (own pauses vs stale sensors),
 :mod:`~aeroguide.runtime.config` (settings).
 """
 
@@ -14,6 +15,7 @@ from aeroguide.runtime.config import (
     InputLimits,
     NodeConfig,
     OutputLimits,
+    SelfPause,
     Timeouts,
 )
 from aeroguide.runtime.diagnostics import Diagnostics, StreamStats, TimingStats, Transition
@@ -31,6 +33,7 @@ __all__ = [
     "NodeConfig",
     "NodeState",
     "OutputLimits",
+    "SelfPause",
     "Setpoint",
     "StreamStats",
     "Timeouts",

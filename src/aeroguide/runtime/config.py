@@ -113,6 +113,23 @@ class InputLimits(_Section):
         return self
 
 
+class SelfPause(_Section):
+    """The self-pause rule: a pause of the node's own process is not a stale sensor
+    (semantics and safety conditions in :mod:`aeroguide.runtime.pause`)."""
+
+    enabled: bool = Field(
+        True, description="count stream ages in the node's awake time (False: wall clock)"
+    )
+    max_pause: Annotated[float, Field(gt=0, le=1.0, allow_inf_nan=False)] = Field(
+        0.1,
+        description="longest own pause bridged, and the most a stream's age is discounted "
+        "[s] (0 < max_pause <= 1 s; longer is an outage, not a pause)",
+    )
+    min_tension: NonNegative = Field(
+        1.0, description="a pause is bridged only if the newest ‖wrench‖ is at least this [N]"
+    )
+
+
 class NodeConfig(_Section):
     """How :class:`~aeroguide.runtime.node.GuidanceNode` runs (semantics in its module)."""
 
@@ -137,6 +154,7 @@ class NodeConfig(_Section):
     )
     limits: OutputLimits = OutputLimits()
     input_limits: InputLimits = InputLimits()
+    self_pause: SelfPause = SelfPause()
 
     @property
     def period(self) -> float:
@@ -184,6 +202,9 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> np.ndarray:
     par[L.PAR_WS_MAX0 : L.PAR_WS_MAX0 + 3] = config.input_limits.workspace_max
     par[L.PAR_RADIUS] = scenario.reference.arrival_radius
     par[L.PAR_N_GOALS] = len(scenario.reference.goals)
+    par[L.PAR_SP_ENABLED] = float(config.self_pause.enabled)
+    par[L.PAR_SP_MAX] = config.self_pause.max_pause
+    par[L.PAR_SP_MIN_TENSION] = config.self_pause.min_tension
     return par
 
 

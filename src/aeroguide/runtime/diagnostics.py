@@ -9,7 +9,11 @@ in :mod:`aeroguide.runtime.streams`); ``stale_events`` counts fresh → stale tr
 
 **Node counters**: set-point steps, deadline misses (set-point periods skipped between two
 steps), overruns (steps whose own processing took longer than one period), clock errors (a step
-stamped before the previous one), and the steps in which each output limit acted.
+stamped before the previous one), and the steps in which each output limit acted. The node's
+own pauses (:mod:`aeroguide.runtime.pause`): ``self_pauses`` (episodes in which the node kept
+guiding because a stream was late only by the node's own pause), ``self_pause_steps`` (steps
+of those episodes), ``self_pause_max_s`` (longest own pause seen [s], bridged or not, 0 if
+none) and ``long_pauses`` (own pauses beyond ``self_pause.max_pause``, not bridged).
 
 **Timing** (:class:`TimingStats`, in seconds, over the last :data:`TIMING_WINDOW` samples):
 
@@ -174,6 +178,10 @@ class Diagnostics:
     streams : Mapping[str, StreamStats]
         Per stream, keyed ``wrench``, ``handle_pose``, ``odometry``, ``handle_velocity``.
     steps, deadline_misses, overruns, clock_errors : int
+    self_pauses, self_pause_steps, long_pauses : int
+        The node's own pauses (module notes).
+    self_pause_max_s : float
+        Longest own pause seen: a step's gap minus one period [s] (0 if none).
     u_a_limited, speed_limited, accel_limited : int
         Steps in which ``‖u_A‖``, the set-point speed, the set-point acceleration was limited.
     velocity_source : str
@@ -193,6 +201,10 @@ class Diagnostics:
     streams: MappingProxyType
     steps: int
     deadline_misses: int
+    self_pauses: int
+    self_pause_steps: int
+    self_pause_max_s: float
+    long_pauses: int
     overruns: int
     clock_errors: int
     u_a_limited: int

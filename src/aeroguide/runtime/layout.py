@@ -89,7 +89,10 @@ PAR_WS_MIN0 = 19  # workspace box lower corner [m], 3 entries
 PAR_WS_MAX0 = 22  # workspace box upper corner [m], 3 entries
 PAR_RADIUS = 25  # waypoint arrival radius [m]
 PAR_N_GOALS = 26  # number of goals
-N_PAR = 27
+PAR_SP_ENABLED = 27  # 1: the self-pause rule is on (aeroguide.runtime.pause)
+PAR_SP_MAX = 28  # longest own pause the rule bridges, and bound on a stream's excuse [s]
+PAR_SP_MIN_TENSION = 29  # ‖wrench‖ below this before a pause: slack, not bridged [N]
+N_PAR = 30
 
 # ---------------------------------------------------------------------------------------------
 # Node state
@@ -117,7 +120,16 @@ NS_LIM_SPEED = 34  # steps where the set-point speed was scaled to max_speed
 NS_LIM_ACCEL = 35  # steps where the set-point acceleration was limited to max_accel
 NS_GAP_RESETS = 36  # estimator restarts on sampling gaps (GAP_RESET)
 NS_START_T = 37  # time given to the last start() [s], NaN if none
-N_NS = 38
+# Self-pause rule (aeroguide.runtime.pause)
+NS_SELF_PAUSES = 38  # episodes of steps at which the rule kept a required stream fresh
+NS_SELF_PAUSE_STEPS = 39  # steps at which it did
+NS_SELF_PAUSE_MAX = 40  # longest own pause seen at a step (gap − one period) [s]
+NS_LONG_PAUSES = 41  # own pauses longer than self_pause.max_pause (not bridged)
+NS_PAUSE_NEXT = 42  # ring index of the next pause to record
+NS_PAUSE_ACTIVE = 43  # 1 if the rule kept a required stream fresh at the last step
+PAUSE_RING = 8  # pauses remembered (older ones are forgotten: a smaller excuse, safe side)
+NS_PAUSE0 = 44  # bridged pauses as (start, wake-up) [s], PAUSE_RING pairs, NaN when empty
+N_NS = NS_PAUSE0 + 2 * PAUSE_RING
 
 MODE_HOLD = 0  # the reference does not move (IDLE, STOPPED)
 MODE_ADMITTANCE = 1  # integrate eqn:admittance with the held force and u_A (GUIDING)
@@ -152,6 +164,7 @@ R_DEADLINE_MISS = 15
 R_CLOCK_BACKWARDS = 16
 R_BRAKING = 17
 R_HOLDING = 18
+R_SELF_PAUSE = 19  # a required stream is fresh only because the node's own pause is excused
 REASON_NAMES = (
     "not_started",
     *(f"waiting:{s}" for s in STREAM_NAMES),
@@ -166,5 +179,6 @@ REASON_NAMES = (
     "clock_backwards",
     "braking",
     "holding",
+    "self_pause",
 )
 """Name of each reason bit; :attr:`aeroguide.runtime.node.Setpoint.reasons` lists the set ones."""

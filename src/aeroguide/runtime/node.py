@@ -36,7 +36,9 @@ node leaves IDLE (:mod:`aeroguide.runtime.admittance`). The set-point is
 dropped and counted, never fed to the law (:mod:`aeroguide.runtime.streams`). A required stream
 with no message for longer than its timeout makes the node DEGRADED: no guidance force
 (u_A = ``f_z z_W``), the reference brakes to rest at ``max_accel`` and holds; GUIDING resumes
-by itself after every input has been usable for ``recovery_time``. States, the safe outputs and
+by itself after every input has been usable for ``recovery_time``. A pause of the node's own
+process is not a stale sensor: ages are counted in the node's awake time, within safe bounds
+(:mod:`aeroguide.runtime.pause`, counted as ``self_pauses``). States, the safe outputs and
 the limits are specified in :mod:`aeroguide.runtime.step`; reasons are strings such as
 ``"stale:wrench"``, ``"limit:u_a"``, ``"braking"`` (:data:`~aeroguide.runtime.layout.
 REASON_NAMES`).
@@ -190,6 +192,7 @@ class GuidanceNode:
         for i in (L.NS_CLOCK, L.NS_FRESH_SINCE, L.NS_START_T, *range(L.NS_P0, L.NS_P0 + 6)):
             self._ns[i] = math.nan
         self._ns[L.NS_VH0 : L.NS_VH0 + 3] = math.nan
+        self._ns[L.NS_PAUSE0 : L.NS_PAUSE0 + 2 * L.PAUSE_RING] = math.nan  # no pauses
         self._ns[L.NS_EST_STATUS] = -1.0
         self._est_state = estimator_state(self.config.velocity_source, self._est_par)
         self._out = np.full(L.N_OUT, math.nan)
@@ -352,6 +355,10 @@ class GuidanceNode:
             streams=MappingProxyType(streams),
             steps=int(ns[L.NS_STEPS]),
             deadline_misses=int(ns[L.NS_MISSES]),
+            self_pauses=int(ns[L.NS_SELF_PAUSES]),
+            self_pause_steps=int(ns[L.NS_SELF_PAUSE_STEPS]),
+            self_pause_max_s=float(ns[L.NS_SELF_PAUSE_MAX]),
+            long_pauses=int(ns[L.NS_LONG_PAUSES]),
             overruns=self._overruns,
             clock_errors=int(ns[L.NS_CLOCK_ERRORS]),
             u_a_limited=int(ns[L.NS_LIM_U]),

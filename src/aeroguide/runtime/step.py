@@ -4,14 +4,17 @@ Called by :meth:`aeroguide.runtime.node.GuidanceNode.step` at the set-point rate
 
 1. **Clock.** ``h = t − t_prev``; a negative ``h`` counts a ``clock_errors`` and is taken as
    0 (the clock stays monotone); ``h > 1.5`` periods counts ``round(h/period) − 1`` deadline
-   misses (the skipped set-points).
+   misses (the skipped set-points) and is an own pause of the node, remembered when safe
+   (:func:`aeroguide.runtime.pause.record_pause`).
 2. **Reference.** The reference ``(p_ref, v_ref)`` is advanced over ``[t_prev, t]`` under the
    motion decided at the previous step, with the force and u_A held since then
    (:mod:`aeroguide.runtime.admittance`): the admittance filter (GUIDING), braking (DEGRADED)
    or nothing (IDLE, STOPPED).
 3. **Inputs.** Which required streams are waiting or stale
-   (:func:`aeroguide.runtime.streams.freshness`), and whether the v_H estimate is available
-   (needed by Γ_H only; Γ does not read it and gets 0 when there is none).
+   (:func:`aeroguide.runtime.streams.freshness`, ages counted in the node's awake time:
+   the self-pause rule of :mod:`aeroguide.runtime.pause`, reason ``self_pause``), and whether
+   the v_H estimate is available (needed by Γ_H only; Γ does not read it and gets 0 when
+   there is none).
 4. **State** (codes of :class:`aeroguide.runtime.node.NodeState`)::
 
        STOPPED   after stop(), until start()
@@ -61,6 +64,7 @@ from aeroguide.runtime.admittance import (
     integrate,
     reference_accel,
 )
+from aeroguide.runtime.pause import count_bridged, record_pause
 from aeroguide.runtime.streams import freshness
 
 IDLE, GUIDING, DEGRADED, STOPPED = 0, 1, 2, 3
@@ -105,6 +109,7 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         elif h > 1.5 * period:
             ns[L.NS_MISSES] += round(h / period) - 1.0
             mask |= 1 << L.R_DEADLINE_MISS
+            record_pause(ns, streams, par, clock, t, int(ns[L.NS_STATE]) == GUIDING)
     ns[L.NS_CLOCK] = t
     ns[L.NS_STEPS] += 1.0
 
@@ -121,9 +126,12 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         )
 
     # 3. inputs
-    waiting, stale = freshness(streams, par, t)
+    waiting, stale, excused = freshness(streams, ns, par, t)
     mask |= waiting << L.R_WAITING0
     mask |= stale << L.R_STALE0
+    count_bridged(ns, excused)
+    if excused != 0:
+        mask |= 1 << L.R_SELF_PAUSE
     vh = (ns[L.NS_VH0], ns[L.NS_VH0 + 1], ns[L.NS_VH0 + 2])
     if par[L.PAR_PLANAR] != 0.0:
         vh = (vh[0], vh[1], 0.0)

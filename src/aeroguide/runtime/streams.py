@@ -26,7 +26,8 @@ Rejected messages never reach the law, the estimator or the admittance filter.
 
 **Freshness** (:func:`freshness`, at each step ``t``): a stream is *waiting* before its first
 accepted message, *stale* when ``t − stamp > timeout`` (its timeout in ``NodeConfig.timeouts``),
-else fresh. Each fresh → stale transition counts one ``stale_events``.
+else fresh; the age discounts the node's own pauses (the self-pause rule,
+:mod:`aeroguide.runtime.pause`). Each fresh → stale transition counts one ``stale_events``.
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from aeroguide.estimation import (
     savgol_update,
 )
 from aeroguide.runtime import layout as L
+from aeroguide.runtime.pause import excuse
 
 
 def estimator_state(source: str, est_par: np.ndarray) -> np.ndarray:
@@ -169,14 +171,16 @@ def ingest(streams, ns, par, est_state, est_par, stream, t, a0, a1, a2, a3, a4, 
 
 
 @inner
-def freshness(streams, par, t):
-    """Bit masks ``(waiting, stale)`` of the *required* streams at step time ``t`` [s].
+def freshness(streams, ns, par, t):
+    """Bit masks ``(waiting, stale, excused)`` of the *required* streams at step time ``t`` [s].
 
-    Bit ``i`` is stream row ``i``. Counts fresh → stale transitions of every stream that has
-    delivered (``stale_events``).
+    Bit ``i`` is stream row ``i``. ``excused``: older than the timeout on the wall clock but
+    fresh by the node's awake time (:mod:`aeroguide.runtime.pause`). Counts fresh → stale
+    transitions of every stream that has delivered (``stale_events``).
     """
     waiting = 0
     stale = 0
+    excused = 0
     for i in range(L.N_STREAMS):
         stamp = streams[i, L.SC_STAMP]
         required = par[L.PAR_REQUIRED0 + i] != 0.0
@@ -184,10 +188,15 @@ def freshness(streams, par, t):
             if required:
                 waiting |= 1 << i
             continue
-        is_stale = t - stamp > par[L.PAR_TIMEOUT0 + i]
+        age, timeout = t - stamp, par[L.PAR_TIMEOUT0 + i]
+        is_stale = age > timeout
+        if is_stale and age - excuse(ns, par, stamp) <= timeout:
+            is_stale = False
+            if required:
+                excused |= 1 << i
         if is_stale and streams[i, L.SC_STALE] == 0.0:
             streams[i, L.SC_STALE_EVENTS] += 1.0
         streams[i, L.SC_STALE] = 1.0 if is_stale else 0.0
         if is_stale and required:
             stale |= 1 << i
-    return waiting, stale
+    return waiting, stale, excused
