@@ -197,6 +197,8 @@ def test_node_runs_briefly_and_reports_latency_and_deadlines(domain):
     assert out["rate_hz"] == 800.0
     text = run("node", "--domain", domain, "--loopback", "--duration", "0.05", "--rate", "100")
     assert text.exit_code == 0 and "100 Hz" in text.stdout
+    assert "own pauses: 0 bridged (0 steps)" in text.stdout
+    assert out["diagnostics"]["self_pauses"] == 0  # idle: nothing to bridge
 
 
 @pytest.mark.parametrize(
@@ -209,6 +211,7 @@ def test_node_runs_briefly_and_reports_latency_and_deadlines(domain):
         (["plant", "--set", "human.m_h=-1"], ["human.m_h"]),
         (["node", "--rate", "0"], ["--rate = 0.0"]),
         (["node", "--node-set", "timeouts.wrench=-1"], ["timeouts.wrench"]),
+        (["node", "--node-set", "self_pause.max_pause=5"], ["self_pause.max_pause"]),
         (["node", "--node-set", "rate"], ["--node-set 'rate': expected KEY=VALUE"]),
         (["node", "--wrench-axes", "level"], ["--wrench-axes 'level'", "world, body, sensor"]),
         (["plant", "--sensor-rpy", "0,90"], ["--sensor-rpy '0,90'", "three finite angles"]),

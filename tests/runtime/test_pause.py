@@ -206,3 +206,24 @@ def test_the_rule_only_excuses_the_nodes_own_absence(pauses, wrench_until):
     assert d.self_pause_steps == sum("self_pause" in sp.reasons for sp in sps)
     assert d.self_pauses <= d.self_pause_steps
     assert d.deadline_misses == off.node.diagnostics.deadline_misses
+
+
+@pytest.mark.parametrize(
+    ("value", "where", "rule"),
+    [
+        ({"max_pause": 0.0}, "self_pause.max_pause", "greater than 0"),
+        ({"max_pause": 2.0}, "self_pause.max_pause", "less than or equal to 1"),
+        ({"max_pause": float("nan")}, "self_pause.max_pause", "finite"),
+        ({"min_tension": -1.0}, "self_pause.min_tension", "greater than or equal to 0"),
+        ({"enabled": "perhaps"}, "self_pause.enabled", "valid boolean"),
+        ({"max_lateness": 0.1}, "self_pause.max_lateness", "Extra inputs"),
+    ],
+)
+def test_the_rules_settings_are_validated(value, where, rule):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError) as err:
+        NodeConfig.model_validate({"self_pause": value})
+    assert where in str(err.value) and rule in str(err.value)
+    c = NodeConfig().with_updates({"self_pause.max_pause": 0.05, "self_pause.enabled": False})
+    assert (c.self_pause.max_pause, c.self_pause.enabled) == (0.05, False)

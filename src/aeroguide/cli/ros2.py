@@ -381,6 +381,11 @@ def node(
         f"final state {report.diagnostics['state']}"
     )
     con.print("received: " + ", ".join(f"{k} {v}" for k, v in report.received.items()))
+    dg = report.diagnostics
+    con.print(
+        f"own pauses: {dg['self_pauses']} bridged ({dg['self_pause_steps']} steps), longest "
+        f"{1e3 * dg['self_pause_max_s']:.1f} ms, {dg['long_pauses']} beyond self_pause.max_pause"
+    )
     for note in report.wrench_frames.values():
         con.print(f"wrench frame: {note}")
     for name, s in d["latency_ms"].items():
