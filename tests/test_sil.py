@@ -359,3 +359,44 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario, wrench_axes
     np.testing.assert_allclose(first, [0.8, 0.0, 0.0], atol=1e-9)
     if wrench_axes != "body":
         assert "by tf_static" in rep.wrench_frames["force_sensor"]
+
+
+# ------------------------------------------------------------------- under CPU load
+
+
+def test_sil_beside_cpu_hogs_keeps_guiding_through_the_nodes_own_pauses(scenario):
+    """Plant and node over DDS with two busy-loop processes beside them (both cores), the
+    node at 200 Hz with the flight timeouts (50 ms wrench, 100 ms pose and odometry): the
+    scheduler pauses both processes for tens of ms. Asserted are only properties that hold
+    on any machine: both processes end cleanly, every set-point is usable, the counters of
+    missed deadlines and own pauses agree with each other, and the walking speed is within
+    a generous band of the offline run (a degraded phase brakes the robot: slower, never
+    faster). The measured figures, with the self-pause rule on and off, are in
+    ``benchmarks/sil_results.md`` (``python benchmarks/bench_sil.py --load``)."""
+    pytest.importorskip("cyclonedds")
+    from aeroguide.experiments.sil import offline_metrics, run_sil
+    from aeroguide.runtime import GuidanceNode, NodeConfig
+
+    SimulatedPlant(scenario)  # compile (or load) the kernels before the processes start
+    GuidanceNode(scenario, NodeConfig(rate_hz=200.0))
+    sets = [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"]
+    run = run_sil(sets, node_args=["--rate", "200"], duration=8.0, hogs=2, wait_for_setpoint=30)
+    p, n = run.plant, run.node
+    d = n["diagnostics"]
+    print("SIL load", json.dumps({"degraded_share": run.degraded_share, "states": n["states"],
+          "missed": n["missed_deadlines"], "plant_lag_ms": p["max_lag_ms"],
+          **{k: d[k] for k in ("deadline_misses",
+          "self_pauses", "self_pause_steps", "self_pause_max_s", "long_pauses")}}))  # fmt: skip
+    assert p["setpoints"]["accepted"] > 0 and p["setpoints"]["rejected"] == 0
+    assert sum(n["states"].values()) == n["ticks"] == d["steps"] - 1  # + the final stop step
+    assert 0 <= d["self_pauses"] <= d["self_pause_steps"] <= d["steps"]
+    assert d["self_pause_max_s"] >= 0.0 and d["long_pauses"] >= 0
+    if d["self_pauses"]:  # a bridged pause is a step later than 1.5 periods
+        assert d["self_pause_max_s"] > 0.5 / 200 and d["deadline_misses"] >= d["self_pauses"]
+    speed, ref = p["metrics"]["human_speed_mean"], offline_metrics(run)["human_speed_mean"]
+    assert speed <= 1.1 * ref
+    # A plant that falls more than 0.25 s behind the wall clock (an overloaded machine)
+    # delivers sensor data older than every timeout: the node must brake then, and the
+    # speed says nothing about the node.
+    if p["max_lag_ms"] < 250.0:
+        assert speed >= 0.5 * ref
