@@ -27,12 +27,7 @@ stale streams. Results go to ``benchmarks/sil_results.md``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import signal
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -87,43 +82,19 @@ def scheduler_stalls(seconds: float = 5.0, period: float = 1 / 800) -> dict[str,
     }
 
 
-def cli(*args: str) -> list[str]:
-    return [sys.executable, "-c", "import sys; from aeroguide.cli import main; main()", *args]
+def run_once(duration: float, rate: float, relaxed: bool) -> dict:
+    from aeroguide.experiments.sil import run_sil
 
-
-def run_once(duration: float, rate: float, relaxed: bool, tmp: Path) -> dict:
-    from aeroguide.io.ros2.dds import free_domain_id, loopback_config
-
-    sets = [a for k, v in {**SIL, "sim.duration": duration}.items() for a in ("--set", f"{k}={v}")]
-    domain = str(free_domain_id())
-    env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
-    env["CYCLONEDDS_URI"] = loopback_config()
-    common = [*sets, "--domain", domain, "--loopback", "--json"]
+    sets = [f"{k}={v}" for k, v in SIL.items()]
     extra = [a for t in RELAXED for a in ("--node-set", t)] if relaxed else []
-    out, err = tmp / f"node_{rate}.out", tmp / f"node_{rate}.err"
-    with open(out, "w") as fo, open(err, "w") as fe:
-        node = subprocess.Popen(
-            cli("node", *common, "--rate", str(rate), *extra), stdout=fo, stderr=fe, env=env
-        )
-        plant = subprocess.run(
-            cli("plant", *common, "--wait-for-setpoint", "60"),
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=duration + 90,
-        )
-        node.send_signal(signal.SIGINT)
-        node.wait(timeout=30)
-    if plant.returncode or node.returncode:
-        raise RuntimeError(f"plant: {plant.stderr}\nnode: {err.read_text()}")
-    return {"plant": json.loads(plant.stdout), "node": json.loads(out.read_text())}
+    r = run_sil(sets, node_args=["--rate", str(rate), *extra], duration=duration)
+    return {"plant": r.plant, "node": r.node}
 
 
 def offline(plant: dict) -> dict[str, float]:
-    from aeroguide import Scenario, simulate
+    from aeroguide.experiments.sil import SilRun, offline_metrics
 
-    s = Scenario.model_validate(plant["scenario"])
-    return simulate(s.with_updates({"sim.duration": plant["duration"]})).metrics
+    return offline_metrics(SilRun(plant, {}))
 
 
 def section(rate: float, relaxed: bool, r: dict) -> list[str]:
@@ -196,10 +167,9 @@ def main() -> None:
         f"{stalls['over_10ms']} wake-ups more than 10 ms late.",
         "",
     ]
-    with tempfile.TemporaryDirectory() as tmp:
-        configs = [(args.rates[0], False)] + [(r, True) for r in args.rates]
-        for rate, relaxed in configs:
-            lines += section(rate, relaxed, run_once(args.duration, rate, relaxed, Path(tmp)))
+    configs = [(args.rates[0], False)] + [(r, True) for r in args.rates]
+    for rate, relaxed in configs:
+        lines += section(rate, relaxed, run_once(args.duration, rate, relaxed))
     text = "\n".join(lines) + "\n" + NOTES
     print(text)
     (ROOT / "benchmarks" / "sil_results.md").write_text(text)

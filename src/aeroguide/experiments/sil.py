@@ -62,9 +62,7 @@ def cli(*args: str) -> list[str]:
 @contextlib.contextmanager
 def cpu_hogs(n: int, seconds: float) -> Iterator[list[subprocess.Popen]]:
     """``n`` processes that busy-loop for at most ``seconds`` [s]; terminated at exit."""
-    procs = [
-        subprocess.Popen([sys.executable, "-c", _HOG, repr(float(seconds))]) for _ in range(n)
-    ]
+    procs = [subprocess.Popen([sys.executable, "-c", _HOG, repr(float(seconds))]) for _ in range(n)]
     try:
         yield procs
     finally:
