@@ -3,7 +3,7 @@ self-pause rule on and off.
 
 Run from the repository root (not a pytest test)::
 
-    python benchmarks/bench_sil_load.py                 # 2 hogs, 200 Hz, 8 s, 2 pairs
+    python benchmarks/bench_sil_load.py                 # 0 and 2 hogs, 200 Hz, 8 s, 2 pairs
     python benchmarks/bench_sil_load.py --hogs 1 --rates 800 --repeat 3
 
 Per run (:func:`aeroguide.experiments.sil.run_sil`): the scenario of ``tests/test_sil.py``
@@ -37,7 +37,7 @@ def run(duration: float, rate: float, hogs: int, enabled: bool) -> dict:
     sets = [f"{k}={v}" for k, v in SIL.items()]
     node_args = ["--rate", f"{rate:g}", "--node-set", f"self_pause.enabled={str(enabled).lower()}"]
     load = os.getloadavg()[0]
-    r = run_sil(sets, node_args=node_args, duration=duration, hogs=hogs, wait_for_setpoint=60)
+    r = run_sil(sets, node_args=node_args, duration=duration, hogs=hogs, budget=4 * duration)
     d, n, p = r.node["diagnostics"], r.node, r.plant
     ref = offline_metrics(r)["human_speed_mean"]
     speed = p["metrics"]["human_speed_mean"]
@@ -53,6 +53,7 @@ def run(duration: float, rate: float, hogs: int, enabled: bool) -> dict:
         "stale": sum(s["stale_events"] for s in d["streams"].values() if s["required"]),
         "degraded": r.degraded_share,
         "plant_lag_ms": p["max_lag_ms"],
+        "ran": p["duration"],
         "speed": speed,
         "offline": ref,
         "diff": (speed - ref) / ref,
@@ -61,9 +62,9 @@ def run(duration: float, rate: float, hogs: int, enabled: bool) -> dict:
 
 HEAD = [
     "| rule | load avg | missed deadlines | own pauses bridged (steps) | longest own pause "
-    "[ms] | beyond bound | stale events | ticks DEGRADED | plant max lag [ms] | speed [m/s] "
-    "| vs offline |",
-    "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    "[ms] | beyond bound | stale events | ticks DEGRADED | plant max lag [ms] | plant ran [s] "
+    "| speed [m/s] | vs offline |",
+    "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
 ]
 
 
@@ -72,7 +73,7 @@ def row(r: dict) -> str:
         f"| {'on' if r['enabled'] else 'off (0.1)'} | {r['load']:.1f} | {r['missed']:.1%} | "
         f"{r['self_pauses']} ({r['self_pause_steps']}) | {r['self_pause_max_ms']:.1f} | "
         f"{r['long_pauses']} | {r['stale']} | {r['degraded']:.1%} | {r['plant_lag_ms']:.0f} | "
-        f"{r['speed']:.4f} | {r['diff']:+.1%} |"
+        f"{r['ran']:.1f} | {r['speed']:.4f} | {r['diff']:+.1%} |"
     )
 
 
@@ -80,19 +81,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=8.0, help="plant run time [s]")
     ap.add_argument("--rates", type=float, nargs="+", default=[200.0], help="node rates [Hz]")
-    ap.add_argument("--hogs", type=int, default=2, help="busy-loop processes beside them")
+    ap.add_argument("--hogs", type=int, nargs="+", default=[0, 2], help="busy-loop processes")
     ap.add_argument("--repeat", type=int, default=2, help="on/off pairs per rate")
     args = ap.parse_args()
     stalls = scheduler_stalls()
     lines = [
         "# The node under load: SIL beside CPU hogs, self-pause rule on and off",
         "",
-        f"`python benchmarks/bench_sil_load.py --duration {args.duration:g} --hogs {args.hogs} "
+        f"`python benchmarks/bench_sil_load.py --duration {args.duration:g} --hogs "
+        f"{' '.join(map(str, args.hogs))} --rates {' '.join(f'{r:g}' for r in args.rates)} "
         f"--repeat {args.repeat}` on {time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime())} "
         f"UTC: {machine()}.",
         "",
-        f"{args.hogs} busy-loop processes beside `aeroguide plant` and `aeroguide node` (DDS on "
-        "127.0.0.1), node with the flight timeouts (wrench 50 ms, pose and odometry 100 ms), "
+        "Busy-loop processes (`hogs`, started when the plant's clock starts) beside `aeroguide "
+        "plant` and `aeroguide node` (DDS on 127.0.0.1), node with the flight timeouts "
+        "(wrench 50 ms, pose and odometry 100 ms), "
         f"scenario of `tests/test_sil.py`, {args.duration:g} s of plant time per run; the "
         "speed is the plant's mean over its final 4 s against the offline run of the same "
         "length. Each on/off pair runs back to back. `load avg` is the machine's 1-min load "
@@ -102,13 +105,13 @@ def main() -> None:
         f"p50 {stalls['p50']:.3f} ms, p99 {stalls['p99']:.3f} ms, max {stalls['max']:.1f} ms.",
         "",
     ]
-    for rate in args.rates:
+    for rate, hogs in ((r, h) for r in args.rates for h in args.hogs):
         results = []
         for _ in range(args.repeat):
             for enabled in (True, False):
-                results.append(run(args.duration, rate, args.hogs, enabled))
+                results.append(run(args.duration, rate, hogs, enabled))
                 print(row(results[-1]), flush=True)
-        lines += [f"## node at {rate:g} Hz", "", *HEAD, *map(row, results), ""]
+        lines += [f"## node at {rate:g} Hz, {hogs} hogs", "", *HEAD, *map(row, results), ""]
         for enabled in (True, False):
             rs = [r for r in results if r["enabled"] == enabled]
             lines.append(

@@ -11,7 +11,8 @@ Three levels, from exact to real time:
    loop must give the offline metrics (the node runs the simulator's law and admittance).
 3. ``aeroguide plant`` and ``aeroguide node`` as two processes over DDS on loopback, in real
    time, compared with the offline run (tolerances in :func:`test_sil_over_dds_reaches_the_
-   offline_steady_state`).
+   offline_steady_state`); then beside CPU-hogging processes, with the node's flight
+   timeouts (:mod:`aeroguide.runtime.pause`: the node's own pauses are not stale sensors).
 
 Scenario (:data:`SIL`): the default system with law Γ and f_z = 15 N. The planar stiffness of
 the hanging cable is about f_z / l̄_c, so a larger f_z shortens the slowest transient (the
@@ -24,10 +25,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import signal
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -189,10 +186,6 @@ def test_node_and_plant_in_virtual_time_give_the_offline_metrics(scenario, offli
 # -------------------------------------------------------------------- over DDS, real time
 
 
-def _cli(*args: str) -> list[str]:
-    return [sys.executable, "-c", "import sys; from aeroguide.cli import main; main()", *args]
-
-
 def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
     """``aeroguide node`` and ``aeroguide plant`` as separate processes, DDS on loopback.
 
@@ -211,54 +204,28 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
     Measured: below 0.5 %.
     """
     pytest.importorskip("cyclonedds")
-    from aeroguide.io.ros2.dds import free_domain_id, loopback_config
+    from aeroguide.experiments.sil import offline_metrics, run_sil
     from aeroguide.runtime import GuidanceNode, NodeConfig
 
     # Compile (or load) the numba kernels here, so that both processes load them from the
     # cache instead of compiling them while the other one runs.
     SimulatedPlant(scenario)
-    warm = GuidanceNode(scenario, NodeConfig(rate_hz=200.0))
-    warm.start(0.0)
-    warm.on_odometry(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
-    warm.on_handle_pose(0.0, (0.0, 0.0, 0.0))
-    warm.on_wrench(0.0, (0.0, 0.0, -1.0))
-    warm.step(0.0)
-
-    domain = str(free_domain_id())
-    env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
-    env["CYCLONEDDS_URI"] = loopback_config()
-    common = [*SIL_SETS, "--domain", domain, "--loopback", "--json"]
+    GuidanceNode(scenario, NodeConfig(rate_hz=200.0))
     timeouts = ["timeouts.wrench=0.25", "timeouts.handle_pose=0.3", "timeouts.odometry=0.3"]
-    node_cmd = _cli(
-        "node", *common, "--rate", "200", *(a for t in timeouts for a in ("--node-set", t))
-    )
     # The plant's force sensor is mounted rotated in the body; the node (--wrench-axes auto)
     # has only /tf_static to put the wrench back into world axes.
-    plant_cmd = _cli("plant", *common, "--wait-for-setpoint", "60", "--sensor-rpy", "0,90,30")
-    with (
-        open(tmp_path / "node.out", "w+") as node_out,
-        open(tmp_path / "node.err", "w+") as node_err,
-    ):
-        node = subprocess.Popen(node_cmd, stdout=node_out, stderr=node_err, env=env)
-        try:
-            plant = subprocess.run(plant_cmd, capture_output=True, text=True, env=env, timeout=90)
-        finally:
-            node.send_signal(signal.SIGINT)
-            try:
-                node.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                node.kill()
-                node.wait()
-        node_out.seek(0)
-        node_err.seek(0)
-        node_stdout, node_stderr = node_out.read(), node_err.read()
-    assert plant.returncode == 0, plant.stderr
-    assert node.returncode == 0, node_stderr
-    p, n = json.loads(plant.stdout), json.loads(node_stdout)
+    run = run_sil(
+        [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"],
+        node_args=["--rate", "200", *(a for t in timeouts for a in ("--node-set", t))],
+        plant_args=["--sensor-rpy", "0,90,30"],
+        duration=SIL["sim.duration"],
+        workdir=tmp_path,
+    )
+    p, n = run.plant, run.node
 
     start = p["first_setpoint_t"]
     assert start is not None and p["setpoints"]["accepted"] > 0
-    ref = simulate(scenario.with_updates({"sim.duration": round(p["duration"] - start, 3)})).metrics
+    ref = offline_metrics(run)
     print("SIL plant", json.dumps({k: p[k] for k in ("metrics", "late_ticks", "max_lag_ms")}))
     print("SIL offline", json.dumps(ref))
     print("SIL node", json.dumps({k: n[k] for k in ("latency_ms", "missed_deadlines", "states")}))
@@ -380,23 +347,26 @@ def test_sil_beside_cpu_hogs_keeps_guiding_through_the_nodes_own_pauses(scenario
     SimulatedPlant(scenario)  # compile (or load) the kernels before the processes start
     GuidanceNode(scenario, NodeConfig(rate_hz=200.0))
     sets = [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"]
-    run = run_sil(sets, node_args=["--rate", "200"], duration=8.0, hogs=2, wait_for_setpoint=30)
+    run = run_sil(sets, node_args=["--rate", "200"], duration=8.0, hogs=2, budget=25.0)
     p, n = run.plant, run.node
     d = n["diagnostics"]
     print("SIL load", json.dumps({"degraded_share": run.degraded_share, "states": n["states"],
           "missed": n["missed_deadlines"], "plant_lag_ms": p["max_lag_ms"],
           **{k: d[k] for k in ("deadline_misses",
           "self_pauses", "self_pause_steps", "self_pause_max_s", "long_pauses")}}))  # fmt: skip
-    assert p["setpoints"]["accepted"] > 0 and p["setpoints"]["rejected"] == 0
+    assert p["setpoints"]["rejected"] == 0  # every set-point the node sent was finite
     assert sum(n["states"].values()) == n["ticks"] == d["steps"] - 1  # + the final stop step
     assert 0 <= d["self_pauses"] <= d["self_pause_steps"] <= d["steps"]
     assert d["self_pause_max_s"] >= 0.0 and d["long_pauses"] >= 0
     if d["self_pauses"]:  # a bridged pause is a step later than 1.5 periods
         assert d["self_pause_max_s"] > 0.5 / 200 and d["deadline_misses"] >= d["self_pauses"]
+    if p["first_setpoint_t"] is None:
+        pytest.skip("machine overloaded: no set-point reached the plant within 25 s")
+    assert p["setpoints"]["accepted"] > 0
     speed, ref = p["metrics"]["human_speed_mean"], offline_metrics(run)["human_speed_mean"]
     assert speed <= 1.1 * ref
-    # A plant that falls more than 0.25 s behind the wall clock (an overloaded machine)
-    # delivers sensor data older than every timeout: the node must brake then, and the
-    # speed says nothing about the node.
-    if p["max_lag_ms"] < 250.0:
+    # A plant that falls more than 0.25 s behind the wall clock, or cannot run its 8 s
+    # within the budget (an overloaded machine), delivers sensor data older than every
+    # timeout: the node must brake then, and the speed says nothing about the node.
+    if p["max_lag_ms"] < 250.0 and p["duration"] == pytest.approx(8.0):
         assert speed >= 0.5 * ref

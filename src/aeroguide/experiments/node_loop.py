@@ -18,7 +18,10 @@ The wrench is put into world axes by :class:`~aeroguide.io.ros2.frames.WrenchAxe
 whose frame is not resolved yet is dropped and counted. A set-point with a non-finite
 position (IDLE before any odometry) is not sent. Ticks are on a
 fixed grid ``t0 + k / rate``; a tick whose set-point goes out more than one period after its
-grid time is a *missed deadline* (the grid skips to the next future tick).
+grid time is a *missed deadline* (the grid skips to the next future tick). After a late
+wake-up every message the transport has delivered is taken before the step, and the node
+counts the stream ages in its own awake time (:mod:`aeroguide.runtime.pause`): a pause of
+this process is not a stale sensor.
 
 Latency (from the node's point of view, per set-point that followed new input):
 

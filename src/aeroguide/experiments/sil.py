@@ -8,7 +8,8 @@ plant to finish, stops the node with SIGINT and returns both JSON reports. With 
 runs ``n`` busy-loop Python processes beside them for the plant's run (:func:`cpu_hogs`),
 so that the scheduler pauses plant and node as a loaded computer does. Everything ends by
 itself: the hogs stop after their time even if this process dies, the plant after its
-duration, the node on SIGINT (killed if it does not stop), each within a bounded time.
+duration (or at ``budget``, on SIGINT, with a report of the time it ran), the node on SIGINT
+(killed if it does not stop), each within a bounded time.
 
 Used by ``tests/test_sil.py`` and ``benchmarks/bench_sil.py``.
 """
@@ -22,6 +23,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -80,6 +82,7 @@ def run_sil(
     duration: float,
     hogs: int = 0,
     wait_for_setpoint: float = 60.0,
+    budget: float | None = None,
     workdir: str | os.PathLike[str] | None = None,
 ) -> SilRun:
     """Run plant and node over DDS on loopback for ``duration`` [s] of plant time.
@@ -95,6 +98,11 @@ def run_sil(
         Busy-loop processes beside them while the plant runs (0: none).
     wait_for_setpoint : float
         The plant's ``--wait-for-setpoint`` [s] (start-up of the node).
+    budget : float, optional
+        Wall-clock time [s] after which the plant is interrupted (SIGINT: it stops and
+        reports the time it ran, ``plant["duration"]``); an overloaded machine runs the plant
+        slower than real time. Counted from the node's first set-point when ``hogs`` (the
+        hogs start then), else from the start. Default: ``duration + wait_for_setpoint + 30``.
     workdir : path, optional
         Where the node's output goes (default a temporary folder, removed after).
 
@@ -108,36 +116,67 @@ def run_sil(
     env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
     env["CYCLONEDDS_URI"] = loopback_config()
     common = [*(a for s in (*sets, f"sim.duration={duration}") for a in ("--set", s))]
-    common += ["--domain", str(free_domain_id()), "--loopback", "--json"]
-    limit = duration + wait_for_setpoint + 30.0
+    domain = free_domain_id()
+    common += ["--domain", str(domain), "--loopback", "--json"]
+    limit = duration + wait_for_setpoint + 30.0 if budget is None else budget
     with contextlib.ExitStack() as stack:
         tmp = Path(workdir or stack.enter_context(tempfile.TemporaryDirectory()))
         out = stack.enter_context(open(tmp / "node.out", "w+"))
         err = stack.enter_context(open(tmp / "node.err", "w+"))
         node = subprocess.Popen(cli("node", *common, *node_args), stdout=out, stderr=err, env=env)
+        plant_cmd = cli("plant", *common, "--wait-for-setpoint", f"{wait_for_setpoint:g}",
+                        *plant_args)  # fmt: skip
+        plant = subprocess.Popen(
+            plant_cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env
+        )
         try:
-            with cpu_hogs(hogs, duration + wait_for_setpoint):
-                plant = subprocess.run(
-                    cli("plant", *common, "--wait-for-setpoint", f"{wait_for_setpoint:g}",
-                        *plant_args),
-                    capture_output=True, text=True, env=env, timeout=limit,
-                )  # fmt: skip
+            if hogs:  # load the run, not the start-up: wait for the plant's clock to start
+                _first_setpoint(domain, wait_for_setpoint)
+            with cpu_hogs(hogs, limit):
+                try:
+                    plant_stdout, plant_stderr = plant.communicate(timeout=limit)
+                except subprocess.TimeoutExpired:
+                    plant_stdout, plant_stderr = _interrupt(plant)
         finally:
-            node.send_signal(signal.SIGINT)
-            try:
-                node.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                node.kill()
-                node.wait()
+            _interrupt(plant)
+            _interrupt(node)
         out.seek(0)
         err.seek(0)
         node_stdout, node_stderr = out.read(), err.read()
     if plant.returncode != 0 or node.returncode != 0:
         raise RuntimeError(
-            f"plant exited {plant.returncode}: {plant.stderr}\n"
+            f"plant exited {plant.returncode}: {plant_stderr}\n"
             f"node exited {node.returncode}: {node_stderr}"
         )
-    return SilRun(json.loads(plant.stdout), json.loads(node_stdout))
+    return SilRun(json.loads(plant_stdout), json.loads(node_stdout))
+
+
+def _interrupt(proc: subprocess.Popen, grace: float = 15.0) -> tuple[str, str]:
+    """SIGINT (the CLI stops and reports), then SIGKILL after ``grace`` [s]; its output
+    (empty if already read)."""
+    if proc.returncode is not None:
+        return "", ""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        return proc.communicate(timeout=grace)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.communicate()
+
+
+def _first_setpoint(domain: int, timeout: float) -> bool:
+    """Wait until a set-point of the node is on the bus (the plant starts its clock then)."""
+    from aeroguide.io.ros2.dds import DdsBus, loopback_config
+    from aeroguide.io.ros2.topics import TopicMap
+
+    end = time.monotonic() + timeout
+    with DdsBus(domain, config=loopback_config(domain)) as bus:
+        reader = bus.role_reader(TopicMap(), "setpoint")
+        while time.monotonic() < end:
+            if bus.wait([reader], 0.2) and reader.take():
+                return True
+    return False
 
 
 def offline_metrics(run: SilRun) -> dict[str, float]:
