@@ -52,6 +52,10 @@ NOTES = """## Notes
   same stalls pass unnoticed and the metrics match the offline run to a few 0.1 %.
 - ``sensor_to_setpoint`` includes the wait for the next tick (up to one set-point period,
   1.25 ms at 800 Hz, 5 ms at 200 Hz).
+- Since the self-pause rule (``aeroguide.runtime.pause``) a pause of the node's own process no
+  longer reads as stale streams; a pause of the plant (its sensor data really late) still
+  does. The figures above were measured before that rule; the node under load, with the rule
+  on and off, is measured by ``benchmarks/bench_sil_load.py`` (``sil_load_results.md``).
 """
 
 
