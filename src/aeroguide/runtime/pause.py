@@ -29,15 +29,15 @@ covers those still in flight, for as long as their stamps predate the pause.
    controller extrapolates a set-point for as long, its ``setpoint_timeout``, before it stops
    the robot; the default stream timeouts are 50–100 ms);
 2. starts from GUIDING: every required input fresh and v_H available at the step before;
-3. starts with a taut cable: ‖newest wrench‖ ≥ ``self_pause.min_tension`` (a slack cable
-   gives the human no guidance and may snap taut while the node cannot watch).
+3. finds the cable taut: ‖newest wrench‖ ≥ ``self_pause.min_tension`` at the wake-up (a
+   slack cable gives the human no guidance and may snap taut while the node cannot watch).
 
 A pause longer than ``max_pause`` is a *long pause*: counted, not bridged, and it forgets
 the remembered pauses (every stream is judged by its wall-clock age again). An unsafe pause
-(2, 3) is not remembered and leaves the remembered ones as they are. The rule never delays the detection of a
-stale stream by more than ``max_pause``. During a bridged pause the node guides with the
-last valid inputs: the reference is integrated over the gap with the held force and u_A,
-exactly as between any two steps.
+(2, 3) is not remembered and leaves the remembered ones as they are. The rule never delays
+the detection of a stale stream by more than ``max_pause``. During a bridged pause the node
+guides with the last valid inputs: the reference is integrated over the gap with the held
+force and u_A, exactly as between any two steps.
 
 **Counted** (:class:`~aeroguide.runtime.diagnostics.Diagnostics`): ``self_pauses`` (episodes:
 runs of consecutive steps at which the rule kept a required stream fresh, reason
