@@ -95,15 +95,11 @@ def run_once(duration: float, rate: float, relaxed: bool) -> dict:
     return {"plant": r.plant, "node": r.node}
 
 
-def offline(plant: dict) -> dict[str, float]:
-    from aeroguide.experiments.sil import SilRun, offline_metrics
-
-    return offline_metrics(SilRun(plant, {}))
-
-
 def section(rate: float, relaxed: bool, r: dict) -> list[str]:
+    from aeroguide.experiments.sil import offline_metrics
+
     p, n = r["plant"], r["node"]
-    ref = offline(p)
+    ref = offline_metrics(p)
     lat = n["latency_ms"]
     streams = n["diagnostics"]["streams"]
     stale = {k: v["stale_events"] for k, v in streams.items() if v["required"]}

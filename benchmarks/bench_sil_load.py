@@ -39,7 +39,7 @@ def run(duration: float, rate: float, hogs: int, enabled: bool) -> dict:
     load = os.getloadavg()[0]
     r = run_sil(sets, node_args=node_args, duration=duration, hogs=hogs, budget=4 * duration)
     d, n, p = r.node["diagnostics"], r.node, r.plant
-    ref = offline_metrics(r)["human_speed_mean"]
+    ref = offline_metrics(r.plant)["human_speed_mean"]
     speed = p["metrics"]["human_speed_mean"]
     ticks = n["ticks"] + n["missed_deadlines"]
     return {

@@ -35,7 +35,7 @@ from aeroguide.experiments.plant import SimulatedPlant
 from aeroguide.sim.result import METRIC_NAMES
 
 SIL = {"controller.f_z": 15.0, "sim.duration": 10.0, "sim.metrics_window": 4.0}
-SIL_SETS = [a for k, v in SIL.items() for a in ("--set", f"{k}={v}")]
+SIL_SETS = [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"]  # run_sil: duration
 
 
 @pytest.fixture(scope="module")
@@ -215,7 +215,7 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
     # The plant's force sensor is mounted rotated in the body; the node (--wrench-axes auto)
     # has only /tf_static to put the wrench back into world axes.
     run = run_sil(
-        [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"],
+        SIL_SETS,
         node_args=["--rate", "200", *(a for t in timeouts for a in ("--node-set", t))],
         plant_args=["--sensor-rpy", "0,90,30"],
         duration=SIL["sim.duration"],
@@ -225,7 +225,7 @@ def test_sil_over_dds_reaches_the_offline_steady_state(scenario, tmp_path):
 
     start = p["first_setpoint_t"]
     assert start is not None and p["setpoints"]["accepted"] > 0
-    ref = offline_metrics(run)
+    ref = offline_metrics(p)
     print("SIL plant", json.dumps({k: p[k] for k in ("metrics", "late_ticks", "max_lag_ms")}))
     print("SIL offline", json.dumps(ref))
     print("SIL node", json.dumps({k: n[k] for k in ("latency_ms", "missed_deadlines", "states")}))
@@ -339,15 +339,14 @@ def test_sil_beside_cpu_hogs_keeps_guiding_through_the_nodes_own_pauses(scenario
     missed deadlines and own pauses agree with each other, and the walking speed is within
     a generous band of the offline run (a degraded phase brakes the robot: slower, never
     faster). The measured figures, with the self-pause rule on and off, are in
-    ``benchmarks/sil_results.md`` (``python benchmarks/bench_sil.py --load``)."""
+    ``benchmarks/sil_load_results.md`` (``python benchmarks/bench_sil_load.py``)."""
     pytest.importorskip("cyclonedds")
     from aeroguide.experiments.sil import offline_metrics, run_sil
     from aeroguide.runtime import GuidanceNode, NodeConfig
 
     SimulatedPlant(scenario)  # compile (or load) the kernels before the processes start
     GuidanceNode(scenario, NodeConfig(rate_hz=200.0))
-    sets = [f"{k}={v}" for k, v in SIL.items() if k != "sim.duration"]
-    run = run_sil(sets, node_args=["--rate", "200"], duration=8.0, hogs=2, budget=25.0)
+    run = run_sil(SIL_SETS, node_args=["--rate", "200"], duration=8.0, hogs=2, budget=25.0)
     p, n = run.plant, run.node
     d = n["diagnostics"]
     print("SIL load", json.dumps({"degraded_share": run.degraded_share, "states": n["states"],
@@ -363,7 +362,7 @@ def test_sil_beside_cpu_hogs_keeps_guiding_through_the_nodes_own_pauses(scenario
     if p["first_setpoint_t"] is None:
         pytest.skip("machine overloaded: no set-point reached the plant within 25 s")
     assert p["setpoints"]["accepted"] > 0
-    speed, ref = p["metrics"]["human_speed_mean"], offline_metrics(run)["human_speed_mean"]
+    speed, ref = p["metrics"]["human_speed_mean"], offline_metrics(p)["human_speed_mean"]
     assert speed <= 1.1 * ref
     # A plant that falls more than 0.25 s behind the wall clock, or cannot run its 8 s
     # within the budget (an overloaded machine), delivers sensor data older than every

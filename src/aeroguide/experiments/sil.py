@@ -179,12 +179,13 @@ def _first_setpoint(domain: int, timeout: float) -> bool:
     return False
 
 
-def offline_metrics(run: SilRun) -> dict[str, float]:
-    """Metrics of the offline :func:`aeroguide.simulate` of the plant's scenario, over the
-    time the plant ran after the node's first set-point."""
-    from aeroguide import Scenario, simulate
+def offline_metrics(plant: dict[str, Any]) -> dict[str, float]:
+    """Metrics of the offline :func:`aeroguide.simulate` of the scenario of a plant report
+    (:attr:`SilRun.plant`), over the time the plant ran after the node's first set-point."""
+    from aeroguide.params import Scenario
+    from aeroguide.sim import simulate
 
-    p = run.plant
+    p = plant
     s = Scenario.model_validate(p["scenario"])
     start = p["first_setpoint_t"] or 0.0
     return simulate(s.with_updates({"sim.duration": round(p["duration"] - start, 3)})).metrics
