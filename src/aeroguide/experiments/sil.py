@@ -11,7 +11,7 @@ itself: the hogs stop after their time even if this process dies, the plant afte
 duration (or at ``budget``, on SIGINT, with a report of the time it ran), the node on SIGINT
 (killed if it does not stop), each within a bounded time.
 
-Used by ``tests/test_sil.py`` and ``benchmarks/bench_sil.py``.
+Used by ``tests/test_sil.py``, ``benchmarks/bench_sil.py`` and ``benchmarks/bench_sil_load.py``.
 """
 
 from __future__ import annotations
@@ -185,7 +185,6 @@ def offline_metrics(plant: dict[str, Any]) -> dict[str, float]:
     from aeroguide.params import Scenario
     from aeroguide.sim import simulate
 
-    p = plant
-    s = Scenario.model_validate(p["scenario"])
-    start = p["first_setpoint_t"] or 0.0
-    return simulate(s.with_updates({"sim.duration": round(p["duration"] - start, 3)})).metrics
+    s = Scenario.model_validate(plant["scenario"])
+    ran = plant["duration"] - (plant["first_setpoint_t"] or 0.0)
+    return simulate(s.with_updates({"sim.duration": round(ran, 3)})).metrics
