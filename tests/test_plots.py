@@ -147,7 +147,7 @@ def test_sweep_over_one_numeric_axis_draws_simulated_and_predicted_curves():
     np.testing.assert_array_equal(lines[0].get_xdata(), [10.0, 20.0, 30.0])  # sorted
     np.testing.assert_array_equal(lines[0].get_ydata(), [10.0, 20.0, 30.0])
     np.testing.assert_array_equal(lines[1].get_ydata(), [20.0, 40.0, 60.0])
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels[0] == r"controller.law=$\Gamma$ simulated"
 
 
@@ -157,7 +157,8 @@ def test_sweep_over_two_numeric_axes_draws_one_heat_map_per_law():
     heat = fig.axes[0]
     z = heat.collections[0].get_array().reshape(3, 2)  # rows: b_a, columns: b_h
     np.testing.assert_array_equal(z, [[10.0, 20.0], [20.0, 40.0], [30.0, 60.0]])
-    assert heat.get_xlabel() == "human.b_h" and heat.get_ylabel() == "robot.b_a"
+    assert heat.get_xlabel() == "$b_H$ (human.b_h) [kg/s]"
+    assert heat.get_ylabel() == "$b_A$ (robot.b_a) [kg/s]"
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     assert buf.getvalue()[:4] == b"\x89PNG"

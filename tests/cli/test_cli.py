@@ -98,10 +98,17 @@ def test_simulate_out_writes_files(tmp_path):
     res = run("simulate", *SHORT, "--out", str(out))
     assert res.exit_code == 0, res.stderr
     assert str(out) in res.stdout
-    assert sorted(os.listdir(out)) == ["run.json", "trajectory.npz", "trajectory.png"]
+    from aeroguide.plots.anim import mp4_available
+
+    mp4 = ["top_side_view.mp4"] if mp4_available() else []
+    assert sorted(os.listdir(out)) == sorted(
+        ["run.json", "top_side_view.gif", "trajectory.npz", "trajectory.png", *mp4]
+    )
     res = run("simulate", *SHORT, "--out", str(out / "j"), "--json")
     outputs = strict_json(res.stdout)["outputs"]
-    assert set(outputs) == {"trajectory", "figure", "run"}
+    assert set(outputs) == {"trajectory", "figure", "animation", "run"} | (
+        {"animation_mp4"} if mp4 else set()
+    )
     assert all(Path(p).is_file() for p in outputs.values())
 
 

@@ -10,6 +10,7 @@ from typer.testing import CliRunner
 from aeroguide.cli import app
 from aeroguide.experiments import report as R
 from aeroguide.experiments.reproduce import ReproduceConfig, run_reproduction
+from aeroguide.plots.anim import default_frames
 
 SHORT = {"duration": 6.0, "window": 3.0, "n_subjects": 2}
 RUN_KEYS = {"controller", "speed", "subject", "force_error_mean", "force_error_std",
@@ -37,8 +38,9 @@ def test_write_outputs(short_rep, tmp_path):
     text = paths["report"].read_text()
     assert "tab:damping_summary" in text and "confirmed" in text
     assert "figures/all_force_vel.png" in text
-    gif = Image.open(paths["animation"])
-    assert gif.n_frames == 40 and max(gif.size) < 600
+    gif = Image.open(paths["animation"])  # Γ and Γ_H side by side, the whole 6 s run
+    assert gif.n_frames == default_frames(SHORT["duration"]) and gif.size[0] >= 800
+    assert "figures/top_side_view.gif" in text
     assert json.loads(paths["summary"].read_text())["claims"] == json.loads(
         json.dumps(summary["claims"])
     )

@@ -33,11 +33,15 @@ def _strict_json(path):
     return json.loads(path.read_text("utf-8"), parse_constant=no_constant)
 
 
-def test_writes_exactly_the_three_files(tmp_path, result):
+def test_writes_exactly_the_listed_files(tmp_path, result):
+    from aeroguide.plots.anim import mp4_available
+
     paths = write_run(result, tmp_path / "run")
-    assert {k: p.name for k, p in paths.items()} == FILES
-    assert sorted(os.listdir(tmp_path / "run")) == sorted(FILES.values())  # no temp files
+    expected = {k: v for k, v in FILES.items() if k != "animation_mp4" or mp4_available()}
+    assert {k: p.name for k, p in paths.items()} == expected
+    assert sorted(os.listdir(tmp_path / "run")) == sorted(expected.values())  # no temp files
     assert paths["figure"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert paths["animation"].read_bytes()[:6] == b"GIF89a"
 
 
 def test_npz_holds_named_arrays(tmp_path, result):

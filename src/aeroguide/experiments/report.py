@@ -9,7 +9,7 @@ failed run never leaves a half-written result. Files:
 - ``summary.json``: the summary also printed by ``--json`` (claims, aggregates, sensitivity);
 - ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
 - ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,
-  ``figures/top_view.gif`` (:mod:`~.figures`);
+  ``figures/top_side_view.gif`` and, with ``imageio-ffmpeg``, ``.mp4`` (:mod:`~.figures`);
 - ``report.md``: everything side by side with the paper's claims and a verdict per claim.
 """
 
@@ -153,7 +153,8 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
          "subjects (fig:time_force_vel)"),
         ("all_force_vel", "Per-run means with 0.125 × std bars and linear fits "
          "(fig:all_force_vel)"),
-        ("animation", "Top view of one run"),
+        ("animation", "Top and side view of Γ and Γ_H for one subject at the highest speed, "
+         "time-compressed"),
     ):  # fmt: skip
         if key in files:
             lines += [f"![{title}]({files[key]})", "", f"*{title}.*", ""]
@@ -259,10 +260,11 @@ def write_outputs(
         F.fig_damping(rep.config).savefig(tmp / rel["damping"], dpi=110)
         F.fig_time_force_vel(rep).savefig(tmp / rel["time_force_vel"], dpi=110)
         F.fig_all_force_vel(rep).savefig(tmp / rel["all_force_vel"], dpi=110)
-        if animation:
-            idx = _animation_index(rep)
-            rel["animation"] = "figures/top_view.gif"
-            F.write_animation(rep, idx, tmp / rel["animation"])
+        if animation:  # figures/top_side_view.gif (and .mp4 with imageio-ffmpeg)
+            for key, write in F.animation_writers(rep).items():
+                rel[key] = "figures/top_side_view." + ("mp4" if key.endswith("mp4") else "gif")
+                with open(tmp / rel[key], "wb") as f:
+                    write(f)
         summary = summarize(rep, sensitivity)
         rows = table1_rows(rep.config)
         (tmp / "table1.csv").write_text(table1_csv(rows), encoding="utf-8")
@@ -291,15 +293,6 @@ def write_outputs(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return {k: out / v for k, v in names.items()}, summary
-
-
-def _animation_index(rep: Reproduction) -> int:
-    """The Γ run at the highest speed, first subject (the paper's problem case)."""
-    top = max(rep.config.speeds)
-    for i, r in enumerate(rep.runs):
-        if r["controller"] == "gamma" and r["speed"] == top:
-            return i
-    return 0
 
 
 def _dumps(obj: Any) -> str:

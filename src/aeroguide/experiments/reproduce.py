@@ -11,7 +11,9 @@ guidance stays saturated, the regime of Theorems ``thm:stability:posCtrlSat`` an
 
 Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
 run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
-so the laws are compared on common random numbers. Runs go to parallel threads of the compiled
+so the laws are compared on common random numbers; the gait phase of a trial (where in the
+stride the walk starts) from ``SeedSequence([seed, 2, speed index, subject index, law index])``,
+one per run, as separate trials have. Runs go to parallel threads of the compiled
 loop (:func:`aeroguide.sim.realistic.simulate_realistic_batch`); results do not depend on the
 number of threads.
 
@@ -142,6 +144,14 @@ def _run_seed(seed: int, i_speed: int, i_subject: int) -> int:
     return int(np.random.SeedSequence([seed, 1, i_speed, i_subject]).generate_state(1)[0])
 
 
+def _trial_phase(seed: int, i_speed: int, i_subject: int, i_law: int) -> float:
+    """Gait phase [rad] of one trial: a walk starts at a random point of the stride, so the
+    phase is drawn per run, not kept per subject (a shared phase phase-locks the subject mean
+    and makes the ripple of Γ and Γ_H coincide)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 2, i_speed, i_subject, i_law]))
+    return float(rng.uniform(0.0, 2.0 * np.pi))
+
+
 def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]:
     """The run descriptions (controller, speed, subject, gains) and the runs, in order
     speed → subject → law."""
@@ -159,8 +169,10 @@ def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]
                 sub = Subject.passive(b_h_nominal, m_h=base.human.m_h)
             else:
                 sub = make_subject(tr, config.population, v, config.gamma_xy)
-            for law in LAWS:
+            for j, law in enumerate(LAWS):
                 b_a = config.b_a_gamma if law == "gamma" else config.b_a_gamma_h[i]
+                if sub.is_reactive:
+                    sub = sub.model_copy(update={"gait_phase": _trial_phase(config.seed, i, k, j)})
                 s = base.with_updates(
                     {
                         "name": f"{law}-v{v:g}-s{k + 1}",

@@ -8,6 +8,8 @@
   name listed under ``"non_finite"``) with the scenario, metrics, window, seed, versions and
   the list of files.
 - ``trajectory.png``: :func:`aeroguide.plots.plot_run`.
+- ``top_side_view.gif`` (and ``top_side_view.mp4`` with ``imageio-ffmpeg``): the top and side
+  view animation of :mod:`aeroguide.plots.anim`.
 
 Writing is atomic per file and all-or-nothing for the run: every file is first written to a
 temporary file in the output directory and only moved into place (:func:`os.replace`) once all
@@ -57,7 +59,13 @@ __all__ = [
 FORMAT = "aeroguide.run/1"
 """Identifier and version of the ``run.json`` layout."""
 
-FILES = {"trajectory": "trajectory.npz", "figure": "trajectory.png", "run": "run.json"}
+FILES = {
+    "trajectory": "trajectory.npz",
+    "figure": "trajectory.png",
+    "animation": "top_side_view.gif",
+    "animation_mp4": "top_side_view.mp4",
+    "run": "run.json",
+}
 """Keys returned by :func:`write_run` and the file names they stand for."""
 
 ARRAYS = ("t", "x", "u_a", "gamma", "f_c", "tension", "goal_index")
@@ -159,6 +167,7 @@ def write_run(
     *,
     figure: bool = True,
     steady_state: Any | None = None,
+    animation: bool = True,
 ) -> dict:
     """Write the result files of one run into ``out_dir`` (created if needed), atomically.
 
@@ -171,12 +180,18 @@ def write_run(
         Whether to render ``trajectory.png`` (the slowest part).
     steady_state : object, optional
         Predicted steady state drawn in the figure (see :func:`aeroguide.plots.plot_run`).
+    animation : bool
+        Whether to render, with ``figure``, the top and side view animation
+        ``top_side_view.gif`` (and ``.mp4`` with ``imageio-ffmpeg``;
+        :mod:`aeroguide.plots.anim`).
 
     Returns
     -------
     dict of str to pathlib.Path
         ``{"trajectory": .../trajectory.npz, "figure": .../trajectory.png,
-        "run": .../run.json}`` (without ``"figure"`` when ``figure=False``).
+        "animation": .../top_side_view.gif, "animation_mp4": .../top_side_view.mp4,
+        "run": .../run.json}`` (without ``"figure"`` and the animations when
+        ``figure=False``, without ``"animation_mp4"`` when ``imageio-ffmpeg`` is missing).
 
     Raises
     ------
@@ -186,6 +201,11 @@ def write_run(
     writers: dict[str, Callable[[SimResult, IO[bytes]], None]] = {"trajectory": _write_npz}
     if figure:
         writers["figure"] = lambda r, f: _write_png(r, f, steady_state)
+    if figure and animation:
+        from aeroguide.plots.anim import Track, animation_writers
+
+        anim = animation_writers([Track.from_result(result)])
+        writers.update({key: (lambda r, f, w=w: w(f)) for key, w in anim.items()})
     names = {key: FILES[key] for key in [*writers, "run"]}
     files: dict[str, Callable[[IO[bytes]], object]] = {
         names[key]: (lambda f, w=write: w(result, f)) for key, write in writers.items()

@@ -128,10 +128,12 @@ class SubjectPopulation(_Frozen):
 
     Each subject draws one standard normal ``z_k`` per trait; a trait is
     ``nominal · exp(spread · z_k)`` (log-normal: positive, relative spread about ``spread``), the
-    gait phase is uniform in [0, 2π). The same person keeps its traits at every speed and under
-    both laws. The step frequency falls with speed as ``f_ref · sqrt(v̄_H / v_ref)`` (assumption:
-    cadence decreases with walking speed; square-root form, f_ref = 1.8 Hz at 1.3 m/s, typical of
-    normal walking). All nominal values are assumptions of adult walking, except b_H (paper).
+    gait phase is uniform in [0, 2π) (a default: the phase belongs to a trial rather than to a
+    person, and the reproduction draws one per run). The same person keeps its traits at every
+    speed and under both laws. The step frequency falls with speed as
+    ``f_ref · sqrt(v̄_H / v_ref)`` (assumption: cadence decreases with walking speed; square-root
+    form, f_ref = 1.8 Hz at 1.3 m/s, typical of normal walking). All nominal values are
+    assumptions of adult walking, except b_H (paper).
     """
 
     m_h: Positive = Field(75.0, description="nominal body mass [kg] (assumption: adult)")

@@ -19,10 +19,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from aeroguide.plots.style import LAW_STYLE, metric_label, setting_label
+
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
 
-__all__ = ["LAW_LABELS", "plot_run", "plot_sweep"]
+__all__ = ["LAW_LABELS", "LAW_STYLE", "plot_run", "plot_sweep"]
 
 LAW_LABELS = {"gamma": r"$\Gamma$", "gamma_h": r"$\Gamma_H$"}
 """Mathtext names of the guidance laws (``eqn:controller``, ``eqn:controllerVelFeedback``)."""
@@ -205,29 +207,43 @@ def plot_sweep(
             x = np.array([r[key] for r in rs], dtype=float)
             order = np.argsort(x)
             y = np.array([r[metric] for r in rs], dtype=float)[order]
-            ax.plot(x[order], y, "o-", color=f"C{i}", label=f"{label or metric} simulated")
+            style = _group_style(rs, others, i)
+            ax.plot(x[order], y, marker=style["marker"], ls="none", color=style["color"],
+                    label=f"{label or metric} simulated")  # fmt: skip
             if predicted in rs[0]:
                 p = np.array([r[predicted] for r in rs], dtype=float)[order]
-                ax.plot(x[order], p, "--", color=f"C{i}", label=f"{label or metric} predicted")
-        ax.set_xlabel(key)
-        ax.set_ylabel(metric)
+                ax.plot(x[order], p, ls=style["ls"], color=style["color"],
+                        label=f"{label or metric} predicted")  # fmt: skip
+        ax.set_xlabel(setting_label(key))
+        ax.set_ylabel(metric_label(metric))
         ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
+        fig.legend(loc="outside upper center", ncols=2, fontsize="small")
         return fig
     kx, ky = numeric
     xs, ys = sorted(set(map(float, axes[kx]))), sorted(set(map(float, axes[ky])))
-    fig = Figure(figsize=(5.0 * len(groups), 4.2), layout="constrained")
-    panels = np.atleast_1d(fig.subplots(1, len(groups)))
+    fig = Figure(figsize=(4.6 * len(groups) + 1.2, 4.2), layout="constrained")
+    panels = np.atleast_1d(fig.subplots(1, len(groups), sharey=True))
+    values = np.array([r[metric] for r in rows], dtype=float)
+    finite = values[np.isfinite(values)]
+    lo, hi = (finite.min(), finite.max()) if finite.size else (0.0, 1.0)
     for ax, (label, rs) in zip(panels, groups.items(), strict=True):
         z = np.full((len(ys), len(xs)), np.nan)
         for r in rs:
             z[ys.index(float(r[ky])), xs.index(float(r[kx]))] = r[metric]
-        mesh = ax.pcolormesh(xs, ys, z, shading="nearest")
-        fig.colorbar(mesh, ax=ax, label=metric)
-        ax.set_xlabel(kx)
-        ax.set_ylabel(ky)
+        mesh = ax.pcolormesh(xs, ys, z, shading="nearest", vmin=lo, vmax=hi, cmap="viridis")
+        ax.set_xlabel(setting_label(kx))
         ax.set_title(label or metric)
+    panels[0].set_ylabel(setting_label(ky))
+    fig.colorbar(mesh, ax=list(panels), label=metric_label(metric))  # one shared scale
     return fig
+
+
+def _group_style(rows: Sequence[Mapping[str, Any]], others: Sequence[str], i: int) -> dict:
+    """The law's style when a group is one law (``controller.law`` swept), else cycle colours."""
+    law = rows[0].get("controller.law") if "controller.law" in others else None
+    if law in LAW_STYLE:
+        return LAW_STYLE[law]
+    return {"color": f"C{i}", "ls": ("-", "--", ":", "-.")[i % 4], "marker": "os^vDP"[i % 6]}
 
 
 def _is_number(v: Any) -> bool:
