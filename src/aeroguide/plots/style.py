@@ -9,8 +9,8 @@ Examples
 --------
 >>> setting_label("human.b_h")
 '$b_H$ (human.b_h) [kg/s]'
->>> metric_label("cable_force_planar_mean")
-'mean felt planar force $\\Vert f_{c,xy}\\Vert$ [N]'
+>>> print(metric_label("cable_force_planar_mean"))
+mean felt planar force $\Vert f_{c,xy}\Vert$ [N]
 >>> LAW_STYLE["gamma"]["ls"], LAW_STYLE["gamma_h"]["ls"]
 ('--', '-')
 """
