@@ -27,6 +27,7 @@ from aeroguide.cli.common import (
     load,
     version,
 )
+from aeroguide.cli.live import FoxgloveAddressOpt, LiveOpt, SpeedOpt, live_player
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -81,8 +82,12 @@ def simulate(
             show_default=False,
         ),
     ] = None,
+    live: LiveOpt = False,
+    speed: SpeedOpt = 1.0,
+    foxglove_address: FoxgloveAddressOpt = "127.0.0.1:8765",
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
+    play_live = live_player(live, speed, foxglove_address)  # options checked before the run
     scenario = load(scenario_file, set_)
     warnings: list[str] = []
     reasons = stability_reasons(scenario)
@@ -165,10 +170,14 @@ def simulate(
                 "outputs": outputs,
             }
         )
+        if play_live:
+            play_live(result)
         return
     for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)
     _print_summary(result, ss, why_not, outputs)
+    if play_live:
+        play_live(result)
 
 
 def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dict) -> None:

@@ -1,4 +1,4 @@
-"""One look for every figure: the laws' colours and line styles, and axis labels with units.
+r"""One look for every figure: the laws' colours and line styles, and axis labels with units.
 
 The laws are told apart by colour *and* line style, in the colour-blind-safe palette of Okabe
 and Ito (2008): Γ vermillion and dashed, Γ_H blue and solid. Axis labels of swept settings and
