@@ -24,3 +24,5 @@ if _missing("cyclonedds"):
         "src/aeroguide/experiments/plant_loop.py",
         "src/aeroguide/experiments/node_loop.py",
     ]
+if _missing("foxglove"):
+    collect_ignore_glob += ["src/aeroguide/io/foxglove/*", "src/aeroguide/cli/live.py"]

@@ -8,7 +8,9 @@ one) and that ``foxglove-sdk`` is installed (the ``viz`` extra), else one line a
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Annotated, Any
 
 import typer
@@ -16,13 +18,23 @@ import typer
 from aeroguide.cli.common import fail
 
 __all__ = [
+    "DEFAULT_FOXGLOVE",
     "FoxgloveAddressOpt",
     "FoxgloveOpt",
     "LiveOpt",
     "SpeedOpt",
+    "closing_view",
     "live_player",
+    "node_publisher",
     "open_view",
+    "plant_publisher",
 ]
+
+DEFAULT_FOXGLOVE = "127.0.0.1:8765"
+"""Default ``--foxglove-address``."""
+
+MAX_RATE = 30.0
+"""Scene and signal updates per second of wall time sent by ``plant`` and ``node``."""
 
 LiveOpt = Annotated[
     bool,
@@ -85,6 +97,16 @@ def open_view(address: str, l_c: float = 1.5) -> Any:
     return view
 
 
+@contextmanager
+def closing_view(view: Any) -> Iterator[Any]:
+    """Close ``view`` (if any) when the block ends."""
+    try:
+        yield view
+    finally:
+        if view is not None:
+            view.close()
+
+
 def live_player(live: bool, speed: float, address: str) -> Callable[[Any], None] | None:
     """For ``simulate --live``: check the options now, return ``play(result)`` (or ``None``
     without ``--live``) that serves the view, plays the run and stops the server."""
@@ -109,3 +131,71 @@ def live_player(live: bool, speed: float, address: str) -> Callable[[Any], None]
         typer.echo(f"aeroguide: live view done ({n} frames)" if n >= 0 else "stopped", err=True)
 
     return play_result
+
+
+def _throttle(rate: float) -> Callable[[], bool]:
+    """A gate that opens at most ``rate`` times per second of wall time."""
+    import time
+
+    last = [-math.inf]
+
+    def due() -> bool:
+        now = time.monotonic()
+        if now - last[0] < 1.0 / rate:
+            return False
+        last[0] = now
+        return True
+
+    return due
+
+
+def plant_publisher(view: Any, scenario: Any) -> Callable[[Any], None]:
+    """``on_pose`` of :func:`~aeroguide.experiments.plant_loop.run_plant`: the plant's true
+    state to ``view`` at :data:`MAX_RATE` (γ is the node's: not shown; no current goal)."""
+    import numpy as np
+
+    from aeroguide.io.foxglove.scene import Frame
+
+    goals = np.asarray(scenario.reference.goals, float)
+    b_a = float(scenario.robot.B_A[0, 0])
+    due = _throttle(MAX_RATE)
+    nan3 = np.full(3, np.nan)
+
+    def on_pose(s: Any) -> None:
+        if due():
+            view.publish(Frame(
+                t=s.t, p_h=s.p_h, p_r=s.p_r, v_h=s.v_h, f_c=s.f_c, gamma=nan3,
+                tension=float(np.linalg.norm(s.f_c)), goals=goals, goal_index=-1, v_r=s.v_r,
+                b_a=b_a,
+            ))  # fmt: skip
+
+    return on_pose
+
+
+def node_publisher(view: Any, scenario: Any) -> Callable[[Any, Any, dict], None]:
+    """``on_tick`` of :func:`~aeroguide.experiments.node_loop.run_node`: what the node sees
+    (the newest handle pose, odometry and wrench; its γ, velocity estimate and state) to
+    ``view`` at :data:`MAX_RATE`, and its diagnostics once a second. The velocity arrow is the
+    node's estimate (the node has no true v_H)."""
+    import numpy as np
+
+    from aeroguide.io.foxglove.scene import Frame
+
+    goals = np.asarray(scenario.reference.goals, float)
+    b_a = float(scenario.robot.B_A[0, 0])
+    due, diag_due = _throttle(MAX_RATE), _throttle(1.0)
+
+    def on_tick(sp: Any, node: Any, latest: dict) -> None:
+        if diag_due():
+            view.diagnostics({"t": float(sp.t), **node.diagnostics.to_dict()})
+        if not due() or not {"p_h", "p_r", "force"} <= set(latest):
+            return
+        f_c = -np.asarray(latest["force"], float)  # the wrench is the cable's pull on the robot
+        view.publish(Frame(
+            t=float(sp.t), p_h=latest["p_h"], p_r=latest["p_r"], v_h=sp.v_h_estimate,
+            f_c=f_c, gamma=sp.gamma, tension=float(np.linalg.norm(f_c)), goals=goals,
+            goal_index=int(sp.goal_index), v_r=latest["v_r"], b_a=b_a,
+            v_h_est=sp.v_h_estimate, node_state=str(sp.state),
+        ))  # fmt: skip
+
+    return on_tick

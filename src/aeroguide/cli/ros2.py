@@ -32,6 +32,15 @@ from aeroguide.cli.common import (
     load,
     version,
 )
+from aeroguide.cli.live import (
+    DEFAULT_FOXGLOVE,
+    FoxgloveAddressOpt,
+    FoxgloveOpt,
+    closing_view,
+    node_publisher,
+    open_view,
+    plant_publisher,
+)
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
 
 __all__ = ["node", "plant", "register"]
@@ -202,6 +211,8 @@ def plant(
         ),
     ] = "0,0,0",
     json_out: JsonOpt = False,
+    foxglove: FoxgloveOpt = False,
+    foxglove_address: FoxgloveAddressOpt = DEFAULT_FOXGLOVE,
 ) -> None:
     """Run the simulated system in real time: publish sensors, follow received set-points.
 
@@ -236,13 +247,15 @@ def plant(
         fail([f"aeroguide: error: {exc}"])
     from aeroguide.experiments.plant_loop import run_plant
 
-    with _bus(domain, loopback) as bus, _interruptible() as stop:
+    view = open_view(foxglove_address, scenario.cable.l_c) if foxglove else None
+    with _bus(domain, loopback) as bus, _interruptible() as stop, closing_view(view):
         try:
             report = run_plant(
                 scenario, bus, tm, duration=t_run, wrench_rate=wrench_rate,
                 pose_rate=pose_rate, setpoint_timeout=setpoint_timeout, tracking=tracking,
                 window=window, wait_for_setpoint=wait_for_setpoint,
                 sensor_rotation=sensor_rotation, stop=lambda: stop[0],
+                on_pose=plant_publisher(view, scenario) if view else None,
             )  # fmt: skip
         except TimeoutError as exc:
             fail([f"aeroguide: error: {exc}"], code=1)
@@ -308,6 +321,8 @@ def node(
         ),
     ] = None,
     json_out: JsonOpt = False,
+    foxglove: FoxgloveOpt = False,
+    foxglove_address: FoxgloveAddressOpt = DEFAULT_FOXGLOVE,
 ) -> None:
     """Run the guidance controller (aeroguide.runtime.GuidanceNode) on live ROS 2 topics.
 
@@ -363,10 +378,12 @@ def node(
             )
     from aeroguide.experiments.node_loop import run_node
 
-    with _bus(domain, loopback) as bus, _interruptible() as stop:
+    view = open_view(foxglove_address, scenario.cable.l_c) if foxglove else None
+    with _bus(domain, loopback) as bus, _interruptible() as stop, closing_view(view):
         report = run_node(
             scenario, bus, tm, config, duration=duration, wrench_axes=wrench_axes,
             handle_velocity_topic=handle_velocity_topic, stop=lambda: stop[0],
+            on_tick=node_publisher(view, scenario) if view else None,
         )  # fmt: skip
     payload = {"aeroguide_version": version(), **report.to_dict()}
     if json_out:

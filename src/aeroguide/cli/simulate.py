@@ -27,7 +27,13 @@ from aeroguide.cli.common import (
     load,
     version,
 )
-from aeroguide.cli.live import FoxgloveAddressOpt, LiveOpt, SpeedOpt, live_player
+from aeroguide.cli.live import (
+    DEFAULT_FOXGLOVE,
+    FoxgloveAddressOpt,
+    LiveOpt,
+    SpeedOpt,
+    live_player,
+)
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -84,7 +90,7 @@ def simulate(
     ] = None,
     live: LiveOpt = False,
     speed: SpeedOpt = 1.0,
-    foxglove_address: FoxgloveAddressOpt = "127.0.0.1:8765",
+    foxglove_address: FoxgloveAddressOpt = DEFAULT_FOXGLOVE,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
     play_live = live_player(live, speed, foxglove_address)  # options checked before the run

@@ -95,6 +95,7 @@ def run_node(
     aux_topics: bool = True,
     handle_velocity_topic: str | None = None,
     stop: Callable[[], bool] = never,
+    on_tick: Callable[[Any, Any, dict], None] | None = None,
 ) -> NodeReport:
     """Run :class:`~aeroguide.runtime.GuidanceNode` on live topics (module notes).
 
@@ -110,6 +111,10 @@ def run_node(
     handle_velocity_topic : str, optional
         A ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``: the law's v_H
         with ``velocity_source="measured"``.
+    on_tick : callable ``(setpoint, node, latest)``, optional
+        Called after every node step with the set-point, the node and the newest inputs in
+        world axes (``latest``: ``p_h``, ``p_r``, ``v_r``, ``force`` on the robot, once
+        received), e.g. by the Foxglove live view (:func:`aeroguide.cli.live.node_publisher`).
     """
     from aeroguide.runtime import GuidanceNode, NodeConfig
 
@@ -163,6 +168,7 @@ def run_node(
     ticks = sent = missed = 0
     newest_in_ns: int | None = None
     newest_wrench_stamp: int | None = None
+    latest: dict[str, Any] = {}  # the newest inputs in world axes, for ``on_tick``
 
     def secs(ns: int) -> float:
         return (ns - t0_ns) / NS
@@ -190,10 +196,12 @@ def run_node(
             frames.set_body_frame(m.child_frame_id)
             v = quat_rotate(orientation, D.vec3(tw.linear))  # twist is in the child frame
             node.on_odometry(secs(D.stamp_ns(m.header)), D.vec3(pose.position), v)
+            latest["p_r"], latest["v_r"] = D.vec3(pose.position), v
             received["robot_odometry"] += 1
             newest_in_ns = now
         for m in r_p.take():
             node.on_handle_pose(secs(D.stamp_ns(m.header)), D.vec3(m.pose.position))
+            latest["p_h"] = D.vec3(m.pose.position)
             received["handle_pose"] += 1
             newest_in_ns = now
         for m in r_v.take() if r_v is not None else ():
@@ -207,6 +215,7 @@ def run_node(
                 continue
             stamp = D.stamp_ns(m.header)
             node.on_wrench(secs(stamp), f)
+            latest["force"] = f
             received["wrench"] += 1
             lat_transport.add((now - stamp) / NS)
             newest_in_ns, newest_wrench_stamp = now, stamp
@@ -217,6 +226,8 @@ def run_node(
         sp = node.step(secs(now))
         lat_step.add(time.perf_counter() - c0)
         ticks += 1
+        if on_tick is not None:  # e.g. the Foxglove live view
+            on_tick(sp, node, latest)
         states[str(sp.state)] = states.get(str(sp.state), 0) + 1
         stamp = t0_ns + round(sp.t * NS)
         if sp.valid:

@@ -87,6 +87,7 @@ def run_plant(
     wait_for_setpoint: float | None = None,
     sensor_rotation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0),
     stop: Callable[[], bool] = never,
+    on_pose: Callable[[Any], None] | None = None,
 ) -> PlantReport:
     """Run the simulated plant in real time for ``duration`` [s] (or until ``stop()``).
 
@@ -98,6 +99,9 @@ def run_plant(
     half of ``duration``.
 
     ``sensor_rotation``: orientation ``(x, y, z, w)`` of ``sensor_frame`` in ``base_frame``.
+
+    ``on_pose``: called with each plant step whose poses are published (the pose rate), e.g.
+    by the Foxglove live view (:func:`aeroguide.cli.live.plant_publisher`).
     The wrench is published in the sensor's axes, and ``tf_static`` (latched, once) carries
     this transform and ``world_frame`` → ``odom_frame`` (identity), so that a node can put
     the wrench back into world axes (:class:`aeroguide.io.ros2.frames.WrenchAxes`). ``tf``
@@ -204,6 +208,8 @@ def run_plant(
         early = []
         s = plant.step()
         publish(s.t, s.p_h, s.v_h, s.p_r, s.v_r, s.f_c, s.pose_due)
+        if on_pose is not None and s.pose_due:  # e.g. the Foxglove live view
+            on_pose(s)
     t_run = plant.t
     w_len = min(w_len, t_run) if t_run > 0 else w_len
     metrics = plant.metrics(w_len) if plant.ticks else dict.fromkeys(METRIC_NAMES)

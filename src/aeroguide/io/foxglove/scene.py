@@ -6,7 +6,7 @@ Scene, in the ``world`` frame (REP 103, z up), entity ids ``human``, ``drone``, 
 
 - the human as a body cylinder with the handle as a sphere, the drone as a flat box;
 - the cable from handle to drone, coloured by its tension (viridis over 0 … ``t_ref``) when
-  taut, grey and drawn sagging (a parabola of the rest length) when slack;
+  taut, grey and drawn sagging (a parabola as long as the rest length) when slack;
 - arrows from the handle: the guidance force γ (vermillion), the felt force f_c (green), both at
   :data:`FORCE_SCALE`, and the human velocity v_H (purple) at :data:`SPEED_SCALE`;
 - the goals and waypoints (the current one larger), and the human's trail.
@@ -66,7 +66,7 @@ class Frame:
     f_c, gamma : cable force on the human and guidance force γ [N]
     tension : cable tension [N], 0 when slack
     goals : goals and waypoints in order [m], shape (k, 3)
-    goal_index : the current goal
+    goal_index : the current goal (-1: unknown)
     trail : recent handle positions [m], shape (n, 3)
     v_r : drone velocity [m/s]
     b_a : admittance damping b_A [kg/s] (NaN: unknown)
@@ -161,13 +161,28 @@ def _tension_rgb(tension: float, t_ref: float) -> tuple[float, float, float]:
 
 
 def _sag(p0: np.ndarray, p1: np.ndarray, length: float, n: int = 16) -> np.ndarray:
-    """Points of a slack cable from ``p0`` to ``p1``: a downward parabola whose arc is about
-    ``length`` [m] (its depth from the chord and the length, small-sag formula)."""
-    chord = float(np.linalg.norm(p1 - p0))
-    depth = np.sqrt(max(0.0, 3.0 / 8.0 * chord * (length - chord))) if chord > 0 else length / 2
+    """Points of a slack cable from ``p0`` to ``p1``: a parabola bowed away from the chord
+    (downwards, or sideways for a vertical chord) whose arc is ``length`` [m] (depth found by
+    bisection), kept above the ground."""
+    chord = p1 - p0
+    c = float(np.linalg.norm(chord))
+    down = np.array([0.0, 0.0, -1.0])
+    normal = down - (down @ chord) / max(c * c, 1e-12) * chord if c > 0 else down
+    if np.linalg.norm(normal) < 1e-6:  # vertical chord: bow along x
+        normal = np.array([1.0, 0.0, 0.0])
+    normal = normal / np.linalg.norm(normal)
     s = np.linspace(0.0, 1.0, n)[:, None]
-    pts = p0 + s * (p1 - p0)
-    pts[:, 2] -= 4.0 * depth * (s[:, 0] * (1.0 - s[:, 0]))
+    bow = 4.0 * s * (1.0 - s)
+
+    def curve(depth: float) -> np.ndarray:
+        return p0 + s * chord + depth * bow * normal
+
+    lo, hi = 0.0, max(length, 1e-9)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        arc = np.sum(np.linalg.norm(np.diff(curve(mid), axis=0), axis=1))
+        lo, hi = (mid, hi) if arc < length else (lo, mid)
+    pts = curve(lo)
     pts[:, 2] = np.maximum(pts[:, 2], 0.0)  # not below the ground
     return pts
 
@@ -208,6 +223,8 @@ def scene_entities(f: Frame, l_c: float, t_ref: float = 10.0) -> list[Any]:
         return SceneEntity(timestamp=stamp, frame_id=FRAME_ID, id=eid, **prims)
 
     def arrow(eid, vec, scale):
+        if not np.all(np.isfinite(vec)):  # unknown (e.g. γ in the plant): no arrow
+            vec = np.zeros(3)
         n = float(np.linalg.norm(vec)) * scale
         head = min(0.15, 0.4 * n)
         return entity(eid, arrows=[ArrowPrimitive(
