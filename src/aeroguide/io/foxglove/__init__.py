@@ -2,7 +2,8 @@
 
 - :mod:`~aeroguide.io.foxglove.scene`: :class:`Frame`, the 3-D scene and the scalar signals;
 - :mod:`~aeroguide.io.foxglove.live`: :class:`LiveView` (WebSocket server and/or MCAP file)
-  and :func:`play` (a finished run in real time × a factor).
+  and :func:`play` (a finished run in real time × a factor);
+- :mod:`~aeroguide.io.foxglove.layout`: the layout ``docs/foxglove/aeroguide.json``.
 
 The layout ``docs/foxglove/aeroguide.json`` opens all of it in the Foxglove app.
 """
