@@ -102,3 +102,26 @@ def test_simulate_live_serves_scene_and_signals():
 def test_live_options_are_checked_before_the_run(args, match):
     res = CliRunner().invoke(app, ["simulate", "--live", *args])
     assert res.exit_code == 2 and match in res.stderr and "Traceback" not in res.stderr
+
+
+def test_simulate_bag_carries_the_live_views_channels(tmp_path):
+    pytest.importorskip("rosbags")
+    from mcap.reader import make_reader
+
+    bag = tmp_path / "bag"
+    res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=2", "--bag", str(bag)])
+    assert res.exit_code == 0, res.stderr
+
+    def summary(path):
+        with path.open("rb") as f:
+            return make_reader(f).get_summary()
+
+    fox, ros = summary(bag / "foxglove.mcap"), summary(bag / "bag.mcap")
+    names = {c.topic: fox.schemas[c.schema_id].name for c in fox.channels.values()}
+    assert names == {"/aeroguide/scene": "foxglove.SceneUpdate",
+                     "/aeroguide/signals": "aeroguide.Signals"}  # fmt: skip
+    # stamped like the bag: the same run time, 0 to 2 s
+    assert fox.statistics.message_start_time == ros.statistics.message_start_time == 0
+    assert fox.statistics.message_end_time == ros.statistics.message_end_time == 2_000_000_000
+    counts = {fox.channels[c].topic: n for c, n in fox.statistics.channel_message_counts.items()}
+    assert counts == dict.fromkeys(names, 61)  # 30 Hz of run time, both ends

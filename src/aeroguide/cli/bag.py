@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from aeroguide.cli.common import METRIC_INFO, console, fail, fmt, version
+from aeroguide.cli.live import add_foxglove_channels
 from aeroguide.cli.options import JsonOpt
 from aeroguide.cli.ros2 import TopicsOpt, _emit, _faults, _need, _topics
 
@@ -178,7 +179,9 @@ def write_sim_bag(result: SimResult, path: Path, rate_items: list[str] | None = 
             fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
         rates[role.strip()] = hz
     try:
-        return str(write_bag(result, path, rates=rates))
+        bag = write_bag(result, path, rates=rates)
+        add_foxglove_channels(result, bag)  # the live view's scene and signals, with viz
+        return str(bag)
     except BagError as exc:
         fail([f"aeroguide: error: --bag: {exc}"])
     except OSError as exc:

@@ -23,6 +23,7 @@ __all__ = [
     "FoxgloveOpt",
     "LiveOpt",
     "SpeedOpt",
+    "add_foxglove_channels",
     "closing_view",
     "live_player",
     "node_publisher",
@@ -199,3 +200,16 @@ def node_publisher(view: Any, scenario: Any) -> Callable[[Any, Any, dict], None]
         ))  # fmt: skip
 
     return on_tick
+
+
+def add_foxglove_channels(result: Any, bag_dir: Any) -> None:
+    """With ``foxglove-sdk`` installed, write the live view's channels of ``result`` into the
+    bag directory as ``foxglove.mcap`` (:mod:`aeroguide.io.foxglove.record`); without it,
+    nothing (the bag is complete without them)."""
+    if importlib.util.find_spec("foxglove") is None:
+        return
+    from pathlib import Path
+
+    from aeroguide.io.foxglove.record import FILE_NAME, write_foxglove_mcap
+
+    write_foxglove_mcap(result, Path(bag_dir) / FILE_NAME)
