@@ -169,6 +169,7 @@ def write_bags(rep, target: Path) -> Path:
     import shutil
     import tempfile
 
+    from aeroguide.cli.live import add_foxglove_channels
     from aeroguide.io.ros2 import write_bag
 
     target = Path(target)
@@ -177,7 +178,7 @@ def write_bags(rep, target: Path) -> Path:
     try:
         for run, res in zip(rep.runs, rep.results, strict=True):
             name = f"{run['controller']}_v{run['speed']:g}_s{run['subject']}"
-            write_bag(res, tmp / name)
+            add_foxglove_channels(res, write_bag(res, tmp / name))  # + foxglove.mcap, with viz
         old = None
         if target.exists():
             old = target.with_name(f".{target.name}.old")

@@ -3,6 +3,8 @@ what the controller had, the ground truth what happened; and ``reproduce --bag``
 
 from __future__ import annotations
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -66,4 +68,6 @@ def test_cli_reproduce_bag_writes_one_bag_per_run(tmp_path):
     names = sorted(f"{d['controller']}_v{d['speed']:g}_s{d['subject']}" for d in info)
     assert sorted(p.name for p in bags.iterdir()) == names
     assert all((bags / n / "metadata.yaml").is_file() for n in names)
+    if importlib.util.find_spec("foxglove"):  # the live view's channels beside each bag
+        assert all((bags / n / "foxglove.mcap").is_file() for n in names)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bags", "out"]  # no temp folders
