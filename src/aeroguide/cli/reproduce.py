@@ -101,7 +101,11 @@ def reproduce(
         typer.Option("--sensitivity/--no-sensitivity", help="Also run the assumption variants."),
     ] = True,
     animation: Annotated[
-        bool, typer.Option("--animation/--no-animation", help="Write the top-view GIF.")
+        bool,
+        typer.Option(
+            "--animation/--no-animation",
+            help="Write the animation of Γ and Γ_H (GIF; MP4 too with imageio-ffmpeg).",
+        ),
     ] = True,
     bag: Annotated[
         Path | None,

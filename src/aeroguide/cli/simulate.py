@@ -47,7 +47,10 @@ if TYPE_CHECKING:
 
 __all__ = ["register", "simulate"]
 
-OutOpt = out_dir_opt("Write trajectory.npz, run.json and trajectory.png into DIR.")
+OutOpt = out_dir_opt(
+    "Write trajectory.npz, run.json, trajectory.png and the animation top_side_view.gif "
+    "(.mp4 too with imageio-ffmpeg) into DIR."
+)
 AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."
 )
