@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from aeroguide.io.foxglove.live import LiveView, frame_at
+from aeroguide.io.output import _umask
 
 __all__ = ["FILE_NAME", "write_foxglove_mcap"]
 
@@ -60,9 +61,3 @@ def write_foxglove_mcap(
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
