@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from aeroguide.cli.common import METRIC_INFO, console, fail, fmt, version
+from aeroguide.cli.live import add_foxglove_channels
 from aeroguide.cli.options import JsonOpt
 from aeroguide.cli.outputs import WRITE_ERRORS, refuse
 from aeroguide.cli.ros2 import TopicsOpt, _emit, _faults, _need, _topics
@@ -201,7 +202,9 @@ def write_sim_bag(
             fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
         rates[role.strip()] = hz
     try:
-        return str(write_bag(result, path, rates=rates, overwrite=force))
+        bag = write_bag(result, path, rates=rates, overwrite=force)
+        add_foxglove_channels(result, bag)  # the live view's scene and signals, with viz
+        return str(bag)
     except WRITE_ERRORS as exc:
         refuse("--bag", path, exc)
     except BagError as exc:

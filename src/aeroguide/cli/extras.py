@@ -50,6 +50,8 @@ __all__ = [
 
 EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "ros2": ("rosbags", "cyclonedds", "mcap", "mcap_ros2"),
+    "viz": ("foxglove",),
+    "video": ("imageio_ffmpeg",),
 }
 """Top-level import names of the packages of each optional extra (``pyproject.toml``)."""
 

@@ -36,7 +36,7 @@ __all__ = ["register", "reproduce"]
 
 ForceOpt = force_opt(
     "Replace the files an earlier run wrote into --out (report.md, summary.json, "
-    "results.json, table1.csv, table1.md, figures/*.png, figures/top_view.gif) and the run "
+    "results.json, table1.csv, table1.md, figures/*.png, figures/top_side_view.gif/.mp4) and the run "
     "bags in --bag (each run's folder, only if it holds nothing but a bag); "
     "nothing else is touched."
 )
@@ -102,7 +102,11 @@ def reproduce(
         typer.Option("--sensitivity/--no-sensitivity", help="Also run the assumption variants."),
     ] = True,
     animation: Annotated[
-        bool, typer.Option("--animation/--no-animation", help="Write the top-view GIF.")
+        bool,
+        typer.Option(
+            "--animation/--no-animation",
+            help="Write the animation of Γ and Γ_H (GIF; MP4 too with imageio-ffmpeg).",
+        ),
     ] = True,
     show_config: Annotated[
         bool,
@@ -203,13 +207,14 @@ def write_bags(rep, target: Path, *, overwrite: bool = False) -> Path:
     bag folder of the same name is replaced only with ``overwrite`` (and only if it holds
     nothing but a bag).
     """
+    from aeroguide.cli.live import add_foxglove_channels
     from aeroguide.io.outdir import Staging
     from aeroguide.io.ros2 import write_bag
 
     names = [_bag_name(run) for run in rep.runs]
     with Staging(target, bags=names, overwrite=overwrite) as stage:
         for name, res in zip(names, rep.results, strict=True):
-            write_bag(res, stage.bag(name))
+            add_foxglove_channels(res, write_bag(res, stage.bag(name)))  # + foxglove.mcap
     return Path(target)
 
 

@@ -29,6 +29,13 @@ from aeroguide.cli.common import (
     version,
 )
 from aeroguide.cli.extras import require_extra
+from aeroguide.cli.live import (
+    DEFAULT_FOXGLOVE,
+    FoxgloveAddressOpt,
+    LiveOpt,
+    SpeedOpt,
+    live_player,
+)
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -45,12 +52,15 @@ if TYPE_CHECKING:
 
 __all__ = ["register", "simulate"]
 
-OutOpt = out_dir_opt("Write trajectory.npz, run.json and trajectory.png into DIR.")
+OutOpt = out_dir_opt(
+    "Write trajectory.npz, run.json, trajectory.png and the animation top_side_view.gif "
+    "(.mp4 too with imageio-ffmpeg) into DIR."
+)
 AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."
 )
 ForceOpt = force_opt(
-    "Replace trajectory.npz, run.json and trajectory.png in the --out folder and a bag in "
+    "Replace trajectory.npz, run.json, trajectory.png and top_side_view.gif/.mp4 in the --out folder and a bag in "
     "the --bag folder left by an earlier run; nothing else is touched (a --bag folder that "
     "holds other files is refused)."
 )
@@ -95,8 +105,12 @@ def simulate(
     until_settled: UntilSettledOpt = False,
     max_duration: MaxDurationOpt = None,
     force: ForceOpt = False,
+    live: LiveOpt = False,
+    speed: SpeedOpt = 1.0,
+    foxglove_address: FoxgloveAddressOpt = DEFAULT_FOXGLOVE,
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
+    play_live = live_player(live, speed, foxglove_address)  # options checked before the run
     if bag is not None:
         require_extra("simulate --bag", "ros2", "rosbags")
     scenario = load(scenario_file, set_)
@@ -105,9 +119,6 @@ def simulate(
 
         preflight("--out", out, files=FILES.values(), force=force)
     if bag is not None:
-        from aeroguide.cli.ros2 import _need
-
-        _need("rosbags", "--bag")
         preflight("--bag", bag, bags=["."], force=force, apart=[out])
     warnings: list[str] = []
     reasons = stability_reasons(scenario)
@@ -194,12 +205,16 @@ def simulate(
                 "outputs": outputs,
             }
         )
+        if play_live:
+            play_live(result)
         return
     for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)
     if len(durations) > 1:
         typer.echo(f"--until-settled: ran {', '.join(f'{d:g}' for d in durations)} s")
     _print_summary(result, ss, why_not, outputs)
+    if play_live:
+        play_live(result)
 
 
 def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dict) -> None:

@@ -11,7 +11,7 @@ names from an earlier run are replaced only with ``overwrite=True`` (``--force``
   ``unsettled_runs`` and ``warnings``);
 - ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
 - ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,
-  ``figures/top_view.gif`` (:mod:`~.figures`);
+  ``figures/top_side_view.gif`` and, with ``imageio-ffmpeg``, ``.mp4`` (:mod:`~.figures`);
 - ``report.md``: everything side by side with the paper's claims and a verdict per claim.
 """
 
@@ -197,7 +197,8 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
          "subjects (fig:time_force_vel)"),
         ("all_force_vel", "Per-run means with 0.125 × std bars and linear fits "
          "(fig:all_force_vel)"),
-        ("animation", "Top view of one run"),
+        ("animation", "Top and side view of Γ and Γ_H for one subject at the highest speed, "
+         "time-compressed"),
     ):  # fmt: skip
         if key in files:
             lines += [f"![{title}]({files[key]})", "", f"*{title}.*", ""]
@@ -370,8 +371,10 @@ def write_outputs(
         F.fig_damping(rep.config).savefig(st.file(rel["damping"]), dpi=110)
         F.fig_time_force_vel(rep).savefig(st.file(rel["time_force_vel"]), dpi=110)
         F.fig_all_force_vel(rep).savefig(st.file(rel["all_force_vel"]), dpi=110)
-        if animation:
-            F.write_animation(rep, _animation_index(rep), st.file(rel["animation"]))
+        if animation:  # figures/top_side_view.gif (and .mp4 with imageio-ffmpeg)
+            for key, write in F.animation_writers(rep).items():
+                with open(st.file(rel[key]), "wb") as f:
+                    write(f)
         summary = summarize(rep, sensitivity)
         rows = table1_rows(rep.config)
         st.file("table1.csv").write_text(table1_csv(rows), encoding="utf-8")
@@ -382,15 +385,6 @@ def write_outputs(
         st.file("report.md").write_text(render_report(rep, summary, rel), encoding="utf-8")
     out = Path(out_dir)
     return {k: out / v for k, v in names.items()}, summary
-
-
-def _animation_index(rep: Reproduction) -> int:
-    """The Γ run at the highest speed, first subject (the paper's problem case)."""
-    top = max(rep.config.speeds)
-    for i, r in enumerate(rep.runs):
-        if r["controller"] == "gamma" and r["speed"] == top:
-            return i
-    return 0
 
 
 def _dumps(obj: Any) -> str:

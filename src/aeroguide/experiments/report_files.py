@@ -4,13 +4,16 @@ before importing the simulator and matplotlib."""
 
 from __future__ import annotations
 
+import importlib.util
+
 __all__ = ["FIGURES", "TEXTS", "output_names"]
 
 FIGURES = {
     "damping": "figures/damping.png",
     "time_force_vel": "figures/time_force_vel.png",
     "all_force_vel": "figures/all_force_vel.png",
-    "animation": "figures/top_view.gif",
+    "animation": "figures/top_side_view.gif",
+    "animation_mp4": "figures/top_side_view.mp4",
 }
 TEXTS = {
     "table1_csv": "table1.csv",
@@ -23,12 +26,17 @@ TEXTS = {
 
 def output_names(animation: bool = True) -> dict[str, str]:
     """Key to relative file name of every file ``write_outputs`` writes, in writing order
-    (``report.md`` last).
+    (``report.md`` last); the MP4 only where ``imageio-ffmpeg`` is installed.
 
     Examples
     --------
     >>> list(output_names(animation=False).values())[-2:]
     ['summary.json', 'report.md']
     """
-    figures = {k: v for k, v in FIGURES.items() if animation or k != "animation"}
+    mp4 = importlib.util.find_spec("imageio_ffmpeg") is not None  # as plots.anim.mp4_available
+    figures = {
+        k: v
+        for k, v in FIGURES.items()
+        if (animation or not k.startswith("animation")) and (mp4 or k != "animation_mp4")
+    }
     return {**figures, **TEXTS}
