@@ -29,6 +29,18 @@ HAS_ROSBAGS = importlib.util.find_spec("rosbags") is not None
 needs_rosbags = pytest.mark.skipif(not HAS_ROSBAGS, reason="the ros2 extra is not installed")
 
 
+SIM_FILES = sorted(
+    ["run.json", "trajectory.npz", "trajectory.png", "top_side_view.gif"]
+    + (["top_side_view.mp4"] if importlib.util.find_spec("imageio_ffmpeg") else [])
+)
+"""What ``simulate --out`` writes here (the MP4 only with imageio-ffmpeg)."""
+BAG_FILES = sorted(
+    ["bag.mcap", "metadata.yaml"]
+    + (["foxglove.mcap"] if importlib.util.find_spec("foxglove") else [])
+)
+"""What ``simulate --bag`` writes here (the Foxglove channels only with the viz extra)."""
+
+
 def run(*args):
     return CliRunner().invoke(app, [str(a) for a in args])
 
@@ -123,7 +135,7 @@ def test_force_never_replaces_a_bag_folder_holding_other_files(tmp_path, no_work
 @pytest.mark.parametrize(
     ("args", "names"),
     [
-        (SIM, ["run.json", "trajectory.npz", "trajectory.png"]),
+        (SIM, SIM_FILES),
         (SWEEP, ["sweep.csv", "sweep.json"]),
     ],
 )
@@ -145,7 +157,7 @@ def test_simulate_bag_rule_and_size(tmp_path):
     bag = tmp_path / "bag"
     res = ok(run(*SIM, "--bag", bag))
     size = tree_size(bag)
-    assert listing(bag) == ["bag.mcap", "metadata.yaml"] and size > 0
+    assert listing(bag) == BAG_FILES and size > 0
     assert f"bag written to {bag} ({format_size(size)})" in flat(res.stdout)
     assert_bad_input(run(*SIM, "--bag", bag), f"--bag: {bag} already has a bag", "--force")
     payload = json.loads(ok(run(*SIM, "--bag", bag, "--force", "--json")).stdout)
@@ -207,8 +219,7 @@ def test_out_dot_writes_into_the_current_folder(tmp_path, monkeypatch):
     (tmp_path / "mine.txt").write_text("mine")
     ok(run(*SIM, "--out", "."))
     ok(run(*SWEEP, "--out", "."))
-    assert listing(tmp_path) == ["mine.txt", "run.json", "sweep.csv", "sweep.json",
-                                 "trajectory.npz", "trajectory.png"]  # fmt: skip
+    assert listing(tmp_path) == sorted(["mine.txt", "sweep.csv", "sweep.json", *SIM_FILES])
     res = run(*SIM, "--out", ".")
     assert_bad_input(res, f"--out: {tmp_path} already has trajectory.npz", "--force")
     ok(run(*SIM, "--out", ".", "--force"))

@@ -36,8 +36,8 @@ __all__ = ["register", "reproduce"]
 
 ForceOpt = force_opt(
     "Replace the files an earlier run wrote into --out (report.md, summary.json, "
-    "results.json, table1.csv, table1.md, figures/*.png, figures/top_side_view.gif/.mp4) and the run "
-    "bags in --bag (each run's folder, only if it holds nothing but a bag); "
+    "results.json, table1.csv, table1.md, the figures and the animation in figures/) and "
+    "the run bags in --bag (each run's folder, only if it holds nothing but a bag); "
     "nothing else is touched."
 )
 

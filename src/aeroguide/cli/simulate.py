@@ -60,9 +60,9 @@ AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."
 )
 ForceOpt = force_opt(
-    "Replace trajectory.npz, run.json, trajectory.png and top_side_view.gif/.mp4 in the --out folder and a bag in "
-    "the --bag folder left by an earlier run; nothing else is touched (a --bag folder that "
-    "holds other files is refused)."
+    "Replace trajectory.npz, run.json, trajectory.png and the animation (top_side_view.gif, "
+    ".mp4) in the --out folder and a bag in the --bag folder left by an earlier run; "
+    "nothing else is touched (a --bag folder that holds other files is refused)."
 )
 
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from aeroguide.io.foxglove.live import LiveView, frame_at
-from aeroguide.io.output import _umask
+from aeroguide.io.outdir import umask
 
 __all__ = ["FILE_NAME", "write_foxglove_mcap"]
 
@@ -55,7 +55,7 @@ def write_foxglove_mcap(
         with LiveView(port=None, mcap=tmp, l_c=result.scenario.cable.l_c) as view:
             for k in ks.tolist():
                 view.publish(frame_at(result, k), log_time=start_ns + round(float(t[k]) * 1e9))
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~umask())
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
