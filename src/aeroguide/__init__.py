@@ -35,6 +35,8 @@ _EXPORTS = {
     "SimParams": "aeroguide.params",
     "SimResult": "aeroguide.sim.result",
     "BatchResult": "aeroguide.sim.result",
+    "CoarseStepError": "aeroguide.sim.gating",
+    "UnstableScenarioError": "aeroguide.sim.gating",
     "simulate": "aeroguide.sim.simulate",
     "simulate_batch": "aeroguide.sim.simulate",
     "scenario_grid": "aeroguide.sim.simulate",
@@ -43,6 +45,7 @@ _EXPORTS = {
 __all__ = [
     "BatchResult",
     "CableParams",
+    "CoarseStepError",
     "ControllerParams",
     "HumanParams",
     "InitialParams",
@@ -51,6 +54,7 @@ __all__ = [
     "Scenario",
     "SimParams",
     "SimResult",
+    "UnstableScenarioError",
     "scenario_grid",
     "simulate",
     "simulate_batch",
@@ -68,6 +72,7 @@ if TYPE_CHECKING:
         Scenario,
         SimParams,
     )
+    from aeroguide.sim.gating import CoarseStepError, UnstableScenarioError
     from aeroguide.sim.reference import simulate_reference
     from aeroguide.sim.result import BatchResult, SimResult
     from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch

@@ -1,5 +1,9 @@
 """``aeroguide analyze``: the predicted steady state (Theorems 2 and 5), the regulation
-equilibrium (Theorem 1) and the paper's stability conditions for a scenario.
+equilibrium (Theorem 1), the paper's stability conditions and the step-size check
+(:mod:`aeroguide.analysis.step_size`) for a scenario.
+
+Exit status: 0 if ``aeroguide simulate`` would accept the scenario, 1 if a required stability
+condition or the step-size check fails (the report is printed all the same), 2 for bad input.
 
 Registered on :data:`aeroguide.cli.app` by :func:`register`.
 """
@@ -53,8 +57,16 @@ def analyze(
     set_: SetOpt = None,
     json_out: JsonOpt = False,
 ) -> None:
-    """Predicted steady state and the paper's stability conditions for a scenario."""
+    """Predicted steady state, the paper's stability conditions and the step-size check.
+
+    Exit status 1 when a required condition fails (simulate would refuse the scenario), 2 for
+    bad input.
+    """
     scenario = load(scenario_file, set_)
+    from aeroguide.cli.gating import EXIT_CHECK_FAILED, print_step_size, refusals, step_size_report
+
+    step = step_size_report(scenario)
+    status = EXIT_CHECK_FAILED if refusals(scenario) else 0
     from aeroguide.analysis.stability import stability_conditions, unstable_reasons
     from aeroguide.analysis.theory import regulation_equilibrium
 
@@ -74,6 +86,7 @@ def analyze(
                     "stable": not reasons,
                     "conditions": [dataclasses.asdict(c) for c in conditions],
                     "unstable_reasons": reasons,
+                    "step_size": step,
                     "saturated_steady_state": (json_safe(ss) if ss is not None else None),
                     "saturated_steady_state_unavailable": why_not,
                     "regulation_equilibrium": {
@@ -87,8 +100,11 @@ def analyze(
                 }
             )
         )
-        return
-    _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theorem)
+    else:
+        _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theorem)
+        print_step_size(console(), step)
+    if status:
+        raise typer.Exit(status)
 
 
 def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theorem) -> None:

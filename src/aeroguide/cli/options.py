@@ -39,3 +39,8 @@ def out_dir_opt(help: str) -> Any:
 def allow_unstable_opt(help: str) -> Any:
     """``--allow-unstable``: run what fails a stability condition of the paper."""
     return Annotated[bool, typer.Option("--allow-unstable", help=help)]
+
+
+def allow_coarse_step_opt(help: str) -> Any:
+    """``--allow-coarse-step``: run a step too coarse for the fastest modes (a warning)."""
+    return Annotated[bool, typer.Option("--allow-coarse-step", help=help)]

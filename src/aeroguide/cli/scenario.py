@@ -1,5 +1,9 @@
 """``aeroguide scenario show | check``: print a scenario as TOML, or validate one.
 
+``scenario check`` exits 0 if the scenario is valid and ``aeroguide simulate`` would accept
+it, 1 if it is valid but fails a required stability condition or the step-size check (each
+reason on stderr), 2 if it is invalid.
+
 Registered on :data:`aeroguide.cli.app` by :func:`register`.
 """
 
@@ -30,8 +34,17 @@ def scenario_show(scenario_file: ScenarioArg = None, set_: SetOpt = None) -> Non
 
 
 def scenario_check(scenario_file: ScenarioArg = None, set_: SetOpt = None) -> None:
-    """Validate a scenario (exit 0 if valid, 2 with every fault otherwise)."""
+    """Validate a scenario: exit 0 if simulate accepts it, 1 if it is valid but fails a
+    required stability condition or the step-size check, 2 with every fault if invalid."""
     s = load(scenario_file, set_)
+    from aeroguide.cli.gating import EXIT_CHECK_FAILED, refusals
+
+    reasons = refusals(s)
+    if reasons:
+        typer.echo(f"scenario {s.name!r} is valid but simulate would refuse it:", err=True)
+        for r in reasons:
+            typer.echo(f"  - {r}", err=True)
+        raise typer.Exit(EXIT_CHECK_FAILED)
     typer.echo(f"ok: scenario {s.name!r} is valid")
 
 

@@ -4,8 +4,10 @@ ROS 2 bag.
 
 A scenario that fails a required stability condition of the paper
 (:func:`aeroguide.analysis.stability.unstable_reasons`) is refused unless ``--allow-unstable``
-is given; then the reasons become warnings. Registered on :data:`aeroguide.cli.app` by
-:func:`register`.
+is given, one whose ``sim.dt`` or ``sim.control_dt`` is too coarse for its fastest modes
+(:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step``; then the reasons become
+warnings. The rule is the API's (:mod:`aeroguide.sim.gating`). Registered on
+:data:`aeroguide.cli.app` by :func:`register`.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from aeroguide.cli.analyze import predicted_metrics, prediction, stability_reasons
+from aeroguide.cli.analyze import predicted_metrics, prediction
 from aeroguide.cli.common import (
     LAW_NAMES,
     METRIC_INFO,
@@ -31,6 +33,7 @@ from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
     SetOpt,
+    allow_coarse_step_opt,
     allow_unstable_opt,
     out_dir_opt,
 )
@@ -43,6 +46,10 @@ __all__ = ["register", "simulate"]
 OutOpt = out_dir_opt("Write trajectory.npz, run.json and trajectory.png into DIR.")
 AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."
+)
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Run even if sim.dt or sim.control_dt is too coarse for the scenario's fastest modes "
+    "(reported as a warning; `aeroguide analyze` shows the limits)."
 )
 
 
@@ -62,6 +69,7 @@ def simulate(
     json_out: JsonOpt = False,
     out: OutOpt = None,
     allow_unstable: AllowUnstableOpt = False,
+    allow_coarse_step: AllowCoarseStepOpt = False,
     bag: Annotated[
         Path | None,
         typer.Option(
@@ -84,22 +92,15 @@ def simulate(
 ) -> None:
     """Simulate a scenario and report the steady-state metrics over the final window."""
     scenario = load(scenario_file, set_)
-    warnings: list[str] = []
-    reasons = stability_reasons(scenario)
-    if reasons and not allow_unstable:
-        fail(
-            [
-                "aeroguide: error: the scenario fails the paper's stability conditions:",
-                *(f"  - {r}" for r in reasons),
-                "Rerun with --allow-unstable to simulate it anyway.",
-            ]
-        )
-    warnings += [f"unstable: {r}" for r in reasons]
+    from aeroguide.cli.gating import gate_or_fail
 
+    warnings = gate_or_fail(
+        [scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
+    )
     from aeroguide.sim import simulate as run
 
     try:
-        result = run(scenario)
+        result = run(scenario, allow_unstable=True, allow_coarse_step=True)  # gated above
     except MemoryError:
         n = scenario.sim.n_steps // scenario.sim.record_every + 1
         fail(

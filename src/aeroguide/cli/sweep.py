@@ -3,7 +3,9 @@ metric next to the theorem's prediction (:mod:`aeroguide.experiments.sweep`).
 
 Each ``--axis KEY=VALUES`` adds one dimension: ``human.b_h=10:60:6`` (6 values from 10 to 60),
 ``robot.b_a=[13, 60]`` (a TOML array) or ``controller.law=gamma,gamma_h``. Members that fail a
-stability condition of the paper are refused unless ``--allow-unstable``. Registered on
+stability condition of the paper are refused unless ``--allow-unstable``, members whose step is
+too coarse (:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step`` (then a
+warning). Registered on
 :data:`aeroguide.cli.app` by :func:`register`.
 
 Examples
@@ -28,6 +30,7 @@ from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
     SetOpt,
+    allow_coarse_step_opt,
     allow_unstable_opt,
     out_dir_opt,
 )
@@ -37,6 +40,10 @@ __all__ = ["register", "sweep"]
 OutOpt = out_dir_opt("Write sweep.csv and sweep.json into DIR.")
 AllowUnstableOpt = allow_unstable_opt(
     "Simulate members that fail a stability condition of the paper."
+)
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Simulate members whose sim.dt or sim.control_dt is too coarse for their fastest modes "
+    "(reported as a warning)."
 )
 
 SHOWN_ROWS = 20
@@ -60,6 +67,7 @@ def sweep(
     json_out: JsonOpt = False,
     out: OutOpt = None,
     allow_unstable: AllowUnstableOpt = False,
+    allow_coarse_step: AllowCoarseStepOpt = False,
     plot: Annotated[
         str | None,
         typer.Option(
@@ -74,9 +82,11 @@ def sweep(
     """Simulate every combination of the axes over a scenario, with the predicted values."""
     from pydantic import ValidationError
 
-    from aeroguide.experiments.sweep import UnstableSweepError, run_sweep, write_sweep
+    from aeroguide.cli.gating import refusal_lines
+    from aeroguide.experiments.sweep import run_sweep, write_sweep
     from aeroguide.io.scenario_file import parse_axis
     from aeroguide.io.validation_errors import format_validation_error
+    from aeroguide.sim.gating import RefusedScenarioError
 
     if plot is not None and out is None:
         fail(["aeroguide: error: --plot needs --out DIR (the figure is written as sweep.png)"])
@@ -91,12 +101,14 @@ def sweep(
             fail([f"aeroguide: error: --axis {text!r}: {key} is already an axis"])
         axes[key] = values
     try:
-        result = run_sweep(base, axes, allow_unstable=allow_unstable)
+        result = run_sweep(
+            base, axes, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
+        )
     except ValidationError as exc:
         lines = format_validation_error(exc)
         fail(["aeroguide: error: invalid sweep member:", *(f"  {line}" for line in lines)])
-    except UnstableSweepError as exc:
-        fail([f"aeroguide: error: {exc}", "Rerun with --allow-unstable to simulate them."])
+    except RefusedScenarioError as exc:
+        fail(refusal_lines(exc))
     except ValueError as exc:
         fail([f"aeroguide: error: {exc}"])
     except MemoryError:
@@ -110,10 +122,19 @@ def sweep(
             fail([f"aeroguide: error: --plot {plot}: {exc}"])
         except OSError as exc:
             fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
+    n_coarse = sum(1 for c in result.coarse if c)
+    warnings = [f"coarse step: {n_coarse} of {len(result)} members: {_first(result.coarse)}"]
+    warnings = warnings if n_coarse else []
     if json_out:
-        emit_json({**result.to_dict(), "outputs": outputs})
+        emit_json({**result.to_dict(), "outputs": outputs, "warnings": warnings})
         return
+    for w in warnings:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
     _print(result, outputs)
+
+
+def _first(reasons) -> str:
+    return next("; ".join(r) for r in reasons if r)
 
 
 def _print(result: Any, outputs: dict[str, str]) -> None:

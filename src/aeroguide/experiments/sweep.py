@@ -2,12 +2,13 @@
 metric next to the value the paper's theorem predicts for it.
 
 :func:`run_sweep` builds every combination of the axes over a base scenario
-(:func:`aeroguide.params.dotted_grid`), checks the paper's stability conditions for each
-member, simulates them all with :func:`aeroguide.sim.simulate_batch` (vectorised over
-scenarios, parallel threads) and evaluates Theorem 2 or 5 (:func:`aeroguide.analysis.theory.
-saturated_steady_state`) for each. :func:`write_sweep` writes ``sweep.csv`` (one row per
-member), optionally ``sweep.png`` (:func:`aeroguide.plots.plot_sweep`), and ``sweep.json``
-(the base scenario, the axes and the same rows), all or nothing.
+(:func:`aeroguide.params.dotted_grid`), checks the paper's stability conditions and the
+step size (:mod:`aeroguide.sim.gating`) for each member, simulates them all with
+:func:`aeroguide.sim.simulate_batch` (vectorised over scenarios, parallel threads) and
+evaluates Theorem 2 or 5 (:func:`aeroguide.analysis.theory.saturated_steady_state`) for each.
+:func:`write_sweep` writes ``sweep.csv`` (one row per member), optionally ``sweep.png``
+(:func:`aeroguide.plots.plot_sweep`), and ``sweep.json`` (the base scenario, the axes and the
+same rows), all or nothing.
 
 Examples
 --------
@@ -35,11 +36,16 @@ from typing import IO, Any
 import numpy as np
 
 from aeroguide import __version__
-from aeroguide.analysis.stability import unstable_reasons
 from aeroguide.analysis.theory import saturated_steady_state
 from aeroguide.io.output import to_json_safe, write_files
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import simulate_batch
+from aeroguide.sim.gating import (
+    CoarseStepError,
+    UnstableScenarioError,
+    coarse_reasons_of,
+    unstable_reasons_of,
+)
 from aeroguide.state import METRIC_NAMES, P_R
 
 __all__ = [
@@ -67,7 +73,7 @@ PREDICTED = {
 SteadyState` attribute that predicts them (reported as ``predicted_<metric>``)."""
 
 
-class UnstableSweepError(ValueError):
+class UnstableSweepError(UnstableScenarioError):
     """Members of a sweep fail a required stability condition of the paper."""
 
 
@@ -99,6 +105,9 @@ class Sweep:
         Wall time of the batch simulation [s].
     scenario_steps : int
         Physics steps summed over the members.
+    coarse : tuple of tuple of str
+        The failed step-size rules per member (:mod:`aeroguide.analysis.step_size`; empty
+        where the step is fine).
     """
 
     base: Scenario
@@ -111,6 +120,7 @@ class Sweep:
     unstable: tuple[tuple[str, ...], ...]
     wall_s: float
     scenario_steps: int
+    coarse: tuple[tuple[str, ...], ...] = ()
 
     def __len__(self) -> int:
         return len(self.scenarios)
@@ -195,7 +205,11 @@ def _prediction(s: Scenario):
 
 
 def run_sweep(
-    base: Scenario, axes: Mapping[str, Sequence[Any]], *, allow_unstable: bool = False
+    base: Scenario,
+    axes: Mapping[str, Sequence[Any]],
+    *,
+    allow_unstable: bool = False,
+    allow_coarse_step: bool = False,
 ) -> Sweep:
     """Simulate every combination of ``axes`` over ``base``; see the module notes.
 
@@ -207,6 +221,9 @@ def run_sweep(
         ``{"human.b_h": [15, 30], "controller.law": ["gamma", "gamma_h"]}``.
     allow_unstable : bool
         Simulate members that fail a required stability condition (otherwise refused).
+    allow_coarse_step : bool
+        Simulate members whose step is too coarse for their fastest modes (otherwise
+        refused; :mod:`aeroguide.analysis.step_size`).
 
     Raises
     ------
@@ -215,6 +232,8 @@ def run_sweep(
         (pydantic's ``ValidationError``, naming the dotted path).
     UnstableSweepError
         Unstable members without ``allow_unstable``; the message lists the first of them.
+    aeroguide.sim.CoarseStepError
+        Members with a too coarse step without ``allow_coarse_step`` (listed likewise).
     """
     axes = {k: list(v) for k, v in axes.items()}
     for key, values in axes.items():
@@ -224,19 +243,25 @@ def run_sweep(
     if n > MAX_MEMBERS:
         raise ValueError(f"the sweep has {n} members; at most {MAX_MEMBERS} are allowed")
     scenarios = tuple(dotted_grid(base, axes))
-    skip_stability = ("name", "sim", "reference", "initial", "cable")
-    unstable = tuple(map(tuple, _memo(scenarios, unstable_reasons, skip_stability)))
-    bad = [j for j, u in enumerate(unstable) if u]
-    if bad and not allow_unstable:
-        lines = [f"{len(bad)} of {n} members fail the paper's stability conditions:"]
-        for j in bad[:5]:
-            where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)
-            lines.append(f"  member {j} ({where}): {'; '.join(unstable[j])}")
-        if len(bad) > 5:
-            lines.append(f"  ... and {len(bad) - 5} more")
-        raise UnstableSweepError("\n".join(lines))
+    unstable = tuple(unstable_reasons_of(scenarios))
+    coarse = coarse_reasons_of(scenarios)
+    for reasons, allowed, error, what, hint in (
+        (unstable, allow_unstable, UnstableSweepError, "fail the paper's stability conditions",
+         "Pass allow_unstable=True to simulate them."),
+        (coarse, allow_coarse_step, CoarseStepError, "have a step too coarse for their "
+         "fastest modes", "Lower sim.dt / sim.control_dt, or pass allow_coarse_step=True."),
+    ):  # fmt: skip
+        bad = [j for j, u in enumerate(reasons) if u]
+        if bad and not allowed:
+            lines = [f"{len(bad)} of {n} members {what}:"]
+            for j in bad[:5]:
+                where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)
+                lines.append(f"  member {j} ({where}): {'; '.join(reasons[j])}")
+            if len(bad) > 5:
+                lines.append(f"  ... and {len(bad) - 5} more")
+            raise error("\n".join(lines), hint, bad, list(reasons))
     t0 = time.perf_counter()
-    batch = simulate_batch(scenarios)
+    batch = simulate_batch(scenarios, allow_unstable=True, allow_coarse_step=True)  # checked
     wall = time.perf_counter() - t0
     steady = _memo(scenarios, _prediction, ("name", "sim"))
     predicted = {
@@ -257,6 +282,7 @@ def run_sweep(
         unstable=unstable,
         wall_s=wall,
         scenario_steps=sum(s.sim.n_steps for s in scenarios),
+        coarse=tuple(coarse),
     )
 
 

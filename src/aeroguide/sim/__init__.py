@@ -1,6 +1,10 @@
 """Closed-loop simulation: the compiled fixed-step simulator of the paper's model, the
 solve_ivp reference, and the realistic simulator (sensors, estimator, tracking, subjects).
 
+:func:`simulate`, :func:`simulate_batch` and :func:`simulate_realistic_batch` refuse what the
+gating rule refuses (:mod:`aeroguide.sim.gating`): :class:`UnstableScenarioError` and
+:class:`CoarseStepError`, both :class:`ValueError`.
+
 The reference path (:mod:`aeroguide.sim.reference`, SciPy's integrators) and the realistic
 simulator (:mod:`aeroguide.sim.realistic`) are imported on first use, so that running the
 compiled simulator does not pay for loading them.
@@ -11,6 +15,7 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING
 
+from aeroguide.sim.gating import CoarseStepError, UnstableScenarioError
 from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult
 from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch
 
@@ -28,7 +33,9 @@ _LAZY = {
 __all__ = [
     "METRIC_NAMES",
     "BatchResult",
+    "CoarseStepError",
     "SimResult",
+    "UnstableScenarioError",
     "closed_loop_rhs",
     "scenario_grid",
     "simulate",

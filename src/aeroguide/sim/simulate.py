@@ -1,5 +1,10 @@
 """Fixed-step simulation of one scenario or a batch of scenarios.
 
+Both refuse a scenario that fails a required stability condition of the paper or whose step
+is too coarse for its fastest modes (:mod:`aeroguide.sim.gating`: :class:`~aeroguide.sim.
+gating.UnstableScenarioError`, :class:`~aeroguide.sim.gating.CoarseStepError`), unless
+``allow_unstable=True`` / ``allow_coarse_step=True``.
+
 Examples
 --------
 >>> from aeroguide import Scenario
@@ -22,6 +27,7 @@ from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
+from aeroguide.sim.gating import gate
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 
@@ -82,7 +88,13 @@ def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | No
     )
 
 
-def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
+def simulate(
+    scenario: Scenario,
+    x0: np.ndarray | None = None,
+    *,
+    allow_unstable: bool = False,
+    allow_coarse_step: bool = False,
+) -> SimResult:
     """Simulate one scenario with the compiled fixed-step loop.
 
     Parameters
@@ -90,16 +102,33 @@ def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
     scenario : Scenario
     x0 : numpy.ndarray, shape (12,), optional
         Initial state; default ``scenario.initial_state()``.
+    allow_unstable : bool
+        Simulate even if a required stability condition of the paper fails.
+    allow_coarse_step : bool
+        Simulate even if ``sim.dt`` / ``sim.control_dt`` is too coarse for the scenario's
+        fastest modes (:mod:`aeroguide.analysis.step_size`).
 
     Returns
     -------
     SimResult
         Samples every ``sim.record_every`` physics steps and the final one.
+
+    Raises
+    ------
+    aeroguide.sim.UnstableScenarioError
+        A required stability condition fails (:func:`aeroguide.analysis.stability.
+        unstable_reasons`) and ``allow_unstable`` is false.
+    aeroguide.sim.CoarseStepError
+        The step is too coarse (:func:`aeroguide.analysis.step_size.coarse_step_reasons`)
+        and ``allow_coarse_step`` is false.
+    ValueError
+        An invalid ``x0``.
     """
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
+    gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
     grid = Grid.of(scenario)
     every = scenario.sim.record_every
     n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
@@ -110,7 +139,9 @@ def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
     return SimResult.from_record(scenario, rec[0], x_final[0], acc[0])
 
 
-def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
+def simulate_batch(
+    scenarios: Sequence[Scenario], *, allow_unstable: bool = False, allow_coarse_step: bool = False
+) -> BatchResult:
     """Simulate many scenarios in parallel threads; keep final states and metrics only.
 
     Scenarios that share a time grid (``dt``, control period, duration, method, control
@@ -122,11 +153,18 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     ----------
     scenarios : sequence of Scenario
         Any mix of parameters, laws, goals and time grids.
+    allow_unstable, allow_coarse_step : bool
+        As :func:`simulate`, for every member.
 
     Returns
     -------
     BatchResult
         In the order of ``scenarios``.
+
+    Raises
+    ------
+    aeroguide.sim.UnstableScenarioError, aeroguide.sim.CoarseStepError
+        As :func:`simulate`, if any member is refused (the message lists the first five).
 
     Examples
     --------
@@ -138,6 +176,7 @@ def simulate_batch(scenarios: Sequence[Scenario]) -> BatchResult:
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
+    gate(scenarios, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
     m = len(scenarios)
     x_final = np.empty((m, 12))
     acc = np.zeros((m, K.N_ACC))
