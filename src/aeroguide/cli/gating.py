@@ -24,13 +24,14 @@ EXIT_CHECK_FAILED = 1
 """Exit status of ``analyze`` / ``scenario check`` when a required condition fails."""
 
 
-def refusal_lines(exc: Exception) -> list[str]:
-    """The CLI's message for a refused scenario: the API's, with the CLI flag as the hint."""
+def refusal_lines(exc: Exception, step_keys: str = "sim.dt (or sim.control_dt)") -> list[str]:
+    """The CLI's message for a refused scenario: the API's, with the CLI flag as the hint
+    (``step_keys``: how the command calls the step settings)."""
     from aeroguide.sim.gating import CoarseStepError
 
     first, *rest = getattr(exc, "detail", str(exc)).splitlines()
     if isinstance(exc, CoarseStepError):
-        hint = "Lower sim.dt (or sim.control_dt), or rerun with --allow-coarse-step."
+        hint = f"Lower {step_keys}, or rerun with --allow-coarse-step."
     else:
         hint = "Rerun with --allow-unstable to simulate anyway."
     return [f"aeroguide: error: {first}", *rest, hint]

@@ -7,7 +7,11 @@ SENSITIVITY_CASES`, then writes DIR atomically (:func:`aeroguide.experiments.rep
 write_outputs`). ``--set KEY=VALUE`` changes any field of
 :class:`~aeroguide.experiments.reproduce.ReproduceConfig` by dotted path, e.g.
 ``--set realism.tracking.mode=ideal``, ``--set population.tau_keep=0.5``,
-``--set scenario.cable.k_c=800``. Invalid input: exit status 2, a message, no traceback.
+``--set scenario.cable.k_c=800``. Invalid input: exit status 2, a message, no traceback; so is a
+``dt`` / ``control_dt`` too coarse for the loop's fastest modes (:mod:`aeroguide.analysis.
+step_size`) unless ``--allow-coarse-step``. The paper's Γ_H gain b_A = 180 kg/s at 0.075 m/s
+exceeds the sufficient bound b_A < 4 b_H and is run all the same, as in the paper (report.md
+says so).
 
 Examples
 --------
@@ -27,8 +31,13 @@ from typing import Annotated
 import typer
 
 from aeroguide.cli.common import fail
+from aeroguide.cli.options import allow_coarse_step_opt
 
 __all__ = ["register", "reproduce"]
+
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Run even if dt or control_dt is too coarse for the loop's fastest modes (a warning)."
+)
 
 
 def _config(sets: list[str] | None, seed: int | None):
@@ -113,17 +122,28 @@ def reproduce(
             show_default=False,
         ),
     ] = None,
+    allow_coarse_step: AllowCoarseStepOpt = False,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     config = _config(set_, seed)
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from aeroguide.cli.gating import refusal_lines
     from aeroguide.experiments.report import SENSITIVITY_CASES, run_sensitivity, write_outputs
     from aeroguide.experiments.reproduce import build_runs, run_reproduction
+    from aeroguide.sim.gating import RefusedScenarioError
+    from aeroguide.sim.realistic import gate_runs
 
     err = Console(stderr=True, highlight=False)
-    n_runs = len(build_runs(config)[1])
+    runs = build_runs(config)[1]
+    try:
+        warnings = gate_runs(runs, allow_unstable=True, allow_coarse_step=allow_coarse_step)
+    except RefusedScenarioError as exc:
+        fail(refusal_lines(exc, "--set dt=... (or control_dt), the runs' sim.dt"))
+    for w in (w for w in warnings if w.startswith("coarse step")):
+        typer.echo(f"aeroguide: warning: {w}", err=True)
+    n_runs = len(runs)
     cases = SENSITIVITY_CASES if sensitivity else ()
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -132,12 +152,14 @@ def reproduce(
         task = bar.add_task("reproduction", total=n_runs * (1 + len(cases)) + 1)
         try:
             rep = run_reproduction(
-                config, progress=lambda done, total: bar.update(task, completed=done)
+                config,
+                progress=lambda done, total: bar.update(task, completed=done),
+                allow_coarse_step=allow_coarse_step,
             )
             sens = []
             for i, case in enumerate(cases):
                 bar.update(task, description=f"variant {case[0]}", completed=n_runs * (1 + i))
-                sens += run_sensitivity(config, (case,))
+                sens += run_sensitivity(config, (case,), allow_coarse_step=allow_coarse_step)
             bar.update(task, description="writing", completed=n_runs * (1 + len(cases)))
             paths, summary = write_outputs(rep, out, sens, animation=animation)
             if bag is not None:

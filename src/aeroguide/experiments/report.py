@@ -63,15 +63,32 @@ def _b_a_limits(config: ReproduceConfig) -> dict:
     return {r["v_mean"]: (r["b_a"], r["four_b_h"]) for r in table1_rows(config)}
 
 
+def _above_bound_note(config: ReproduceConfig) -> list[str]:
+    """The report's disclosure of the Γ_H arms above the sufficient bound b_A < 4 b_H."""
+    over = [(v, b, lim) for v, (b, lim) in _b_a_limits(config).items() if b >= lim]
+    if not over:
+        return []
+    arms = ", ".join(f"b_A = {b:g} ≥ 4 b_H = {lim:g} kg/s at {v:g} m/s" for v, b, lim in over)
+    return [
+        f"- The Γ_H arm{'s' if len(over) > 1 else ''} with {arms} exceed"
+        f"{'' if len(over) > 1 else 's'} the sufficient stability bound b_A < 4 b_H (Theorem "
+        "thm:stability:velFeedback:diagonalDamping), as the paper's own gains do; the "
+        "reproduction runs them deliberately (`allow_unstable=True`, which `aeroguide "
+        "simulate` calls `--allow-unstable`)."
+    ]
+
+
 def _claims(rep: Reproduction) -> list[dict]:
     return evaluate_claims(rep.runs, rep.config.gamma_xy, _b_a_limits(rep.config))
 
 
-def run_sensitivity(config: ReproduceConfig, cases=SENSITIVITY_CASES) -> list[dict]:
+def run_sensitivity(
+    config: ReproduceConfig, cases=SENSITIVITY_CASES, *, allow_coarse_step: bool = False
+) -> list[dict]:
     """Run each variant of ``cases`` and return its aggregates and claim verdicts."""
     out = []
     for name, description, updates in cases:
-        rep = run_reproduction(config.with_updates(updates))
+        rep = run_reproduction(config.with_updates(updates), allow_coarse_step=allow_coarse_step)
         agg = aggregate(rep.runs)
         out.append(
             {
@@ -222,6 +239,7 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         "slow-and-go), or speed oscillations large enough to slacken the cable.",
         "- Human speed and force error are computed on the true handle velocity and the true "
         "cable force; the controller only sees measurements and estimates.",
+        *_above_bound_note(rep.config),
         "",
     ]
     return "\n".join(lines)

@@ -38,7 +38,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
-from aeroguide.sim.realistic import simulate_realistic_batch
+from aeroguide.sim.realistic import gate_runs, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
 
 __all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
@@ -217,8 +217,16 @@ def run_reproduction(
     config: ReproduceConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
     chunk: int | None = None,
+    *,
+    allow_coarse_step: bool = False,
 ) -> Reproduction:
     """Run the whole reproduction.
+
+    The paper's Γ_H gain at the slowest speed, b_A = 180 kg/s against b_H ≈ 40 kg/s, exceeds
+    the sufficient bound b_A < 4 b_H (Theorem ``thm:stability:velFeedback:diagonalDamping``);
+    the paper ran it, and so does the reproduction (``allow_unstable=True``; the report says
+    so). A too coarse ``dt`` / ``control_dt`` is refused (:class:`aeroguide.sim.
+    CoarseStepError`) unless ``allow_coarse_step``.
 
     Parameters
     ----------
@@ -228,17 +236,24 @@ def run_reproduction(
     chunk : int, optional
         Runs per parallel call (default: all at once without ``progress``, else the number of
         numba threads); results do not depend on it.
+    allow_coarse_step : bool
+        Run even if the step is too coarse (:mod:`aeroguide.analysis.step_size`).
     """
     import numba
 
     config = config or ReproduceConfig()
     info, runs = build_runs(config)
+    gate_runs(runs, allow_unstable=True, allow_coarse_step=allow_coarse_step)  # before any run
     size = len(runs) if chunk is None and progress is None else (chunk or numba.get_num_threads())
     results = []
     t0 = time.perf_counter()
     for a in range(0, len(runs), size):
         results += simulate_realistic_batch(
-            runs[a : a + size], record_every=config.record_every, f_near=config.f_near
+            runs[a : a + size],
+            record_every=config.record_every,
+            f_near=config.f_near,
+            allow_unstable=True,  # the paper's b_A = 180 arm; gated above
+            allow_coarse_step=True,
         )
         if progress is not None:
             progress(len(results), len(runs))

@@ -10,6 +10,12 @@ Randomness: the sensor noise of a run is drawn up front from three generators sp
 ``numpy.random.SeedSequence(scenario.sim.seed)`` (force, handle, pose), so a run is a
 deterministic function of its inputs; threads do not change it.
 
+Gating: as :func:`aeroguide.sim.simulate`, a run is refused (:mod:`aeroguide.sim.gating`)
+when its scenario, with the subject's m_H and b_H, fails a required stability condition, or
+when ``sim.dt`` / ``sim.control_dt`` is too coarse for the ideal loop's fastest modes plus
+those of the tracking model (:mod:`aeroguide.analysis.step_size`), unless
+``allow_unstable=True`` / ``allow_coarse_step=True``.
+
 Time grid: ``sim.dt`` is the physics step; every sensor period and latency must be a whole
 number of steps (checked); the guidance law runs every ``sim.control_dt``; the subject's
 reaction delay is rounded to the nearest step (reported in ``RealisticResult.effective``).
@@ -43,9 +49,10 @@ from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
+from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_result import RealisticResult, RealisticRun
 
-__all__ = ["simulate_realistic", "simulate_realistic_batch"]
+__all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
 
 F_NEAR_DEFAULT = 0.3
 """Default threshold of "near-zero" felt planar force [N]: one tenth of ‖γ_xy‖ = 3 N."""
@@ -165,8 +172,39 @@ def _grid_key(s: Scenario) -> tuple:
     return (s.sim.dt, s.sim.substeps, s.sim.n_steps, s.sim.method)
 
 
+def _effective(run: RealisticRun) -> Scenario:
+    """The run's scenario with the subject's mass and damping (what the loop simulates)."""
+    if run.subject is None:
+        return run.scenario
+    return run.scenario.with_updates({"human.m_h": run.subject.m_h, "human.b_h": run.subject.b_h})
+
+
+def gate_runs(
+    runs: Sequence[RealisticRun], *, allow_unstable: bool = False, allow_coarse_step: bool = False
+) -> list[str]:
+    """:func:`aeroguide.sim.gating.gate` for realistic runs (module notes); the warnings."""
+    groups: dict[tuple | None, list[Scenario]] = {}
+    for r in runs:
+        trk = r.realism.tracking
+        groups.setdefault(None if trk.is_ideal else (trk.k_p, trk.k_v), []).append(_effective(r))
+    warnings: list[str] = []
+    for tracking, scenarios in groups.items():
+        warnings += gate(
+            scenarios,
+            allow_unstable=allow_unstable,
+            allow_coarse_step=allow_coarse_step,
+            tracking=tracking,
+        )
+    return warnings
+
+
 def simulate_realistic_batch(
-    runs: Sequence[RealisticRun], *, record_every: int = 1, f_near: float = F_NEAR_DEFAULT
+    runs: Sequence[RealisticRun],
+    *,
+    record_every: int = 1,
+    f_near: float = F_NEAR_DEFAULT,
+    allow_unstable: bool = False,
+    allow_coarse_step: bool = False,
 ) -> list[RealisticResult]:
     """Simulate runs sharing one time grid in parallel threads (``numba.set_num_threads``).
 
@@ -178,11 +216,18 @@ def simulate_realistic_batch(
         Store every n-th physics step (and the last); metrics use every step.
     f_near : float
         Threshold of ``near_zero_force_fraction`` [N], > 0.
+    allow_unstable, allow_coarse_step : bool
+        As :func:`aeroguide.sim.simulate` (module notes, "Gating").
 
     Returns
     -------
     list of RealisticResult
         In the order of ``runs``.
+
+    Raises
+    ------
+    aeroguide.sim.UnstableScenarioError, aeroguide.sim.CoarseStepError
+        A run is refused (module notes).
     """
     runs = list(runs)
     if not runs:
@@ -194,6 +239,7 @@ def simulate_realistic_batch(
     keys = {_grid_key(r.scenario) for r in runs}
     if len(keys) != 1:
         raise ValueError(f"runs must share one time grid (dt, substeps, steps, method); got {keys}")
+    gate_runs(runs, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
     packed = [_pack_run(r, f_near) for r in runs]
     m = len(runs)
     s0 = packed[0]["scenario"]
@@ -256,15 +302,23 @@ def simulate_realistic(
     *,
     record_every: int = 1,
     f_near: float = F_NEAR_DEFAULT,
+    allow_unstable: bool = False,
+    allow_coarse_step: bool = False,
 ) -> RealisticResult:
     """Simulate one scenario with a subject and a realism model (module docstring).
 
     ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
     default :class:`~aeroguide.realism.Realism` (the paper's sensor rates, SG estimator,
-    tracking model).
+    tracking model). Refuses what :func:`simulate_realistic_batch` refuses.
     """
     run = RealisticRun(scenario, subject, realism if realism is not None else Realism())
-    return simulate_realistic_batch([run], record_every=record_every, f_near=f_near)[0]
+    return simulate_realistic_batch(
+        [run],
+        record_every=record_every,
+        f_near=f_near,
+        allow_unstable=allow_unstable,
+        allow_coarse_step=allow_coarse_step,
+    )[0]
 
 
 def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc) -> RealisticResult:
