@@ -434,7 +434,8 @@ class _Loop:
         return fails
 
     def control_limit(self, j: int) -> float:
-        """Largest T with rule 2 holding at every scanned T' ≤ T (scan ×1.25, bisection)."""
+        """Largest control period T that passes rule 2 (which tests the map at T/SAFETY),
+        with every scanned T' ≤ T passing too (scan ×1.25, then bisection)."""
         one = np.array([j])
         lo, t = 0.0, float(self.dt[j])
         while t <= self.duration[j]:
@@ -444,7 +445,7 @@ class _Loop:
                     mid = 0.5 * (lo + hi)
                     bad = self.rule2_fails(one, np.array([mid]), screen=False)[0]
                     lo, hi = (lo, mid) if bad else (mid, hi)
-                return SAFETY * lo
+                return lo
             lo, t = t, t * 1.25
         return math.inf
 
