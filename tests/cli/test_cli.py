@@ -253,7 +253,7 @@ def test_analyze_gamma_h_and_unstable():
     assert ss["human_speed"] == pytest.approx(0.1) and ss["force_error"] == pytest.approx(0.0)
     assert any(c["theorem"] == "thm:stability:velFeedback:diagonalDamping" for c in a["conditions"])
     res = run("analyze", *UNSTABLE, "--json")
-    assert res.exit_code == 0
+    assert res.exit_code == 1  # a required condition fails: the check failed, the report stands
     bad = strict_json(res.stdout)
     assert bad["stable"] is False and bad["unstable_reasons"]
 
@@ -261,7 +261,7 @@ def test_analyze_gamma_h_and_unstable():
 @needs_analysis
 def test_analyze_human_output_names_theorems():
     res = run("analyze", *UNSTABLE)
-    assert res.exit_code == 0, res.stderr
+    assert res.exit_code == 1, res.stderr
     for label in (
         "thm:stability",
         "thm:stability:velFeedback:diagonalDamping",

@@ -77,7 +77,9 @@ def test_sweep_refuses_coarse_members_unless_allowed():
     assert_bad_input(run(*args), "1 of 2 members", "sim.dt=0.5", "--allow-coarse-step")
     res = run(*args, "--allow-coarse-step", "--json")
     assert res.exit_code == 0, res.stderr
-    assert json.loads(res.stdout)["warnings"][0].startswith("coarse step: 1 of 2 members")
+    assert json.loads(res.stdout)["warnings"][0].startswith(
+        "coarse step: 1 of 2 members, e.g. sim.dt = 0.5 s"
+    )
 
 
 GRID = list(

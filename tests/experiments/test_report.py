@@ -37,6 +37,8 @@ def test_write_outputs(short_rep, tmp_path):
     text = paths["report"].read_text()
     assert "tab:damping_summary" in text and "confirmed" in text
     assert "figures/all_force_vel.png" in text
+    # the paper's Γ_H gains at 0.075 and 0.2 m/s do not satisfy b_A < 4 b_H: disclosed
+    assert "b_A = 180 ≥ 4 b_H = 160 kg/s at 0.075 m/s" in text and "allow_unstable=True" in text
     gif = Image.open(paths["animation"])
     assert gif.n_frames == 40 and max(gif.size) < 600
     assert json.loads(paths["summary"].read_text())["claims"] == json.loads(
@@ -84,6 +86,7 @@ def test_cli_reproduce_json(tmp_path):
         (["--set", "population.gait_ratio=1", "--set", "foo=2"], "foo: value=2: Extra inputs"),
         (["--set", "nokey"], "expected KEY=VALUE"),
         (["--set", "speeds=[0.1]"], "b_a_gamma_h"),
+        (["--set", "dt=0.2", "--set", "control_dt=0.2"], "--allow-coarse-step"),
     ],
 )
 def test_cli_reproduce_bad_input(args, message, tmp_path):

@@ -40,7 +40,9 @@ def replay(scenario: Scenario, rate_hz: float, config: NodeConfig | None = None)
     the simulator's own measurements at every control tick and step it there."""
     cdt = 1.0 / rate_hz
     s = scenario.with_updates({"sim.dt": cdt / 2, "sim.control_dt": cdt, "sim.record_every": 2})
-    res = simulate(s)
+    res = simulate(
+        s, allow_unstable=True
+    )  # Γ_H at b_A = 60 = 4 b_H: the paper's gain, on the bound
     cfg = NodeConfig(velocity_source="measured", rate_hz=rate_hz) if config is None else config
     node = GuidanceNode(s, cfg)
     node.start(0.0)
@@ -109,7 +111,7 @@ def test_savgol_estimate_converges_to_the_walking_speed():
     s = WALK.with_updates(
         {"controller.law": "gamma_h", "robot.b_a": 60.0, "sim.duration": 8.0}
     ).with_updates({"sim.dt": 6.25e-4, "sim.control_dt": 1.25e-3, "sim.record_every": 2})
-    res = simulate(s)
+    res = simulate(s, allow_unstable=True)  # b_A = 60 = 4 b_H, the paper's gain at 0.2 m/s
     rng = np.random.default_rng(7)
     sigma = 5e-4
     for noise in (0.0, sigma):

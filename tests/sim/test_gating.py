@@ -74,7 +74,7 @@ def test_realistic_uses_the_subjects_damping_and_the_tracking_modes():
         {"controller.law": "gamma_h", "robot.b_a": 180.0, "sim.duration": 0.5,
          "sim.dt": 0.00125, "sim.control_dt": 0.01}
     )  # fmt: skip
-    with pytest.raises(UnstableScenarioError, match="b_H = \\[40.0, 40.0\\]"):
+    with pytest.raises(UnstableScenarioError, match=r"b_H = \[40\.0, 40\.0\]"):
         simulate_realistic(s, Subject.passive(40.0), Realism())
     assert simulate_realistic(s, Subject.passive(40.0), Realism(), allow_unstable=True)
     # a step fine for the ideal loop but too coarse for a 30 Hz tracking model

@@ -30,7 +30,7 @@ def test_paper_model_steady_states_equal_theorems_2_and_5():
     thm:stability:posCtrlSat:Hvel (eqn:cableForce_posCtrlHVelSat) within 1%."""
     cfg = ReproduceConfig().with_updates(PAPER_MODEL)
     info, runs = build_runs(cfg)
-    results = simulate_realistic_batch(runs, record_every=80)
+    results = simulate_realistic_batch(runs, record_every=80, allow_unstable=True)  # b_A ≥ 4 b_H
     for d, run, res in zip(info, runs, results, strict=True):
         s = run.scenario.with_updates({"human.b_h": d["b_h_subject"], "human.m_h": 70.0})
         ss = saturated_steady_state(s)

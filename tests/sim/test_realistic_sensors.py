@@ -22,6 +22,7 @@ BASE = Scenario().with_updates(
     }
 )
 SUBJECT = Subject(m_h=70.0, b_h=15.0, v_target=0.2, gait_ratio=0.2, step_frequency=0.7)
+# b_A = 60 = 4 b_H: the paper's Γ_H gain at 0.2 m/s sits on the sufficient bound (allow_unstable)
 
 
 def _realism(force=None, handle=None, robot=None):
@@ -63,7 +64,10 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def streams():
-    return {name: simulate_realistic(BASE, SUBJECT, c[0]) for name, c in CASES.items()}
+    return {
+        name: simulate_realistic(BASE, SUBJECT, c[0], allow_unstable=True)
+        for name, c in CASES.items()
+    }
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -103,7 +107,7 @@ def test_noise_free_stream_is_the_delayed_held_truth(name):
                     "position_bias": (0.0, 0.0, 0.0), "velocity_bias": (0.0, 0.0, 0.0)}
         ),
     )  # fmt: skip
-    res = simulate_realistic(BASE, SUBJECT, Realism(sensing=clean))
+    res = simulate_realistic(BASE, SUBJECT, Realism(sensing=clean), allow_unstable=True)
     period, lat_steps = round(1 / (rate * DT)), round(lat / DT)
     k = np.arange(res.t.size)
     held = np.maximum((k - lat_steps) // period * period, 0)  # before t = 0: the initial sample
@@ -111,7 +115,9 @@ def test_noise_free_stream_is_the_delayed_held_truth(name):
 
 
 def test_ideal_sensing_reads_the_truth():
-    r = simulate_realistic(BASE, SUBJECT, Realism(sensing=Sensing(mode="ideal")))
+    r = simulate_realistic(
+        BASE, SUBJECT, Realism(sensing=Sensing(mode="ideal")), allow_unstable=True
+    )
     np.testing.assert_array_equal(r.f_meas, -r.f_c)
     np.testing.assert_array_equal(r.p_h_meas, r.p_h)
     np.testing.assert_array_equal(r.p_r_meas, r.p_v)
@@ -120,10 +126,10 @@ def test_ideal_sensing_reads_the_truth():
 def test_sensor_grid_errors_name_the_field():
     bad = _realism(force=Sensor(rate=700.0, noise_std=0.0))
     with pytest.raises(ValueError, match=r"sensing.force 1/rate"):
-        simulate_realistic(BASE, SUBJECT, bad)
+        simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     bad = _realism(handle=Sensor(rate=100.0, noise_std=0.0, latency=0.001))
     with pytest.raises(ValueError, match=r"sensing.handle.latency = 0.001"):
-        simulate_realistic(BASE, SUBJECT, bad)
+        simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     with pytest.raises(ValidationError, match="noise_std"):
         Sensor(rate=100.0, noise_std=-1.0)
     with pytest.raises(ValidationError, match="extra"):

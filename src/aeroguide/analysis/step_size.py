@@ -64,12 +64,12 @@ Examples
 >>> from aeroguide.params import Scenario
 >>> chk = step_size_check(Scenario())
 >>> chk.ok, round(chk.fastest_mode, 2), round(chk.dt_limit, 3)
-(True, 10.28, 0.138)
+(True, 10.05, 0.147)
 >>> coarse = step_size_check(Scenario().with_updates({"sim.dt": 0.5, "sim.duration": 20.0}))
 >>> coarse.ok
 False
 >>> print(coarse.reasons[0])  # doctest: +ELLIPSIS
-sim.dt = 0.5 s exceeds the largest safe step 0.138 s for rk4: ...
+sim.dt = 0.5 s exceeds the largest safe step 0.147 s for rk4: ...
 """
 
 from __future__ import annotations

@@ -122,19 +122,17 @@ def sweep(
             fail([f"aeroguide: error: --plot {plot}: {exc}"])
         except OSError as exc:
             fail([f"aeroguide: error: cannot write the results to {out}: {exc.strerror or exc}"])
-    n_coarse = sum(1 for c in result.coarse if c)
-    warnings = [f"coarse step: {n_coarse} of {len(result)} members: {_first(result.coarse)}"]
-    warnings = warnings if n_coarse else []
+    coarse = [c for c in result.coarse if c]
+    warnings = [
+        f"coarse step: {len(coarse)} of {len(result)} members, e.g. {'; '.join(c)}"
+        for c in coarse[:1]
+    ]
     if json_out:
         emit_json({**result.to_dict(), "outputs": outputs, "warnings": warnings})
         return
     for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)
     _print(result, outputs)
-
-
-def _first(reasons) -> str:
-    return next("; ".join(r) for r in reasons if r)
 
 
 def _print(result: Any, outputs: dict[str, str]) -> None:

@@ -70,11 +70,10 @@ def _above_bound_note(config: ReproduceConfig) -> list[str]:
         return []
     arms = ", ".join(f"b_A = {b:g} ≥ 4 b_H = {lim:g} kg/s at {v:g} m/s" for v, b, lim in over)
     return [
-        f"- The Γ_H arm{'s' if len(over) > 1 else ''} with {arms} exceed"
-        f"{'' if len(over) > 1 else 's'} the sufficient stability bound b_A < 4 b_H (Theorem "
-        "thm:stability:velFeedback:diagonalDamping), as the paper's own gains do; the "
-        "reproduction runs them deliberately (`allow_unstable=True`, which `aeroguide "
-        "simulate` calls `--allow-unstable`)."
+        f"- Γ_H with {arms} does not satisfy the sufficient stability bound b_A < 4 b_H "
+        "(Theorem thm:stability:velFeedback:diagonalDamping), and neither do the paper's own "
+        "gains; the reproduction runs these arms deliberately (`allow_unstable=True`, "
+        "`--allow-unstable` for `aeroguide simulate`), which the simulators refuse otherwise."
     ]
 
 
