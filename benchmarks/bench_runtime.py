@@ -55,7 +55,7 @@ def feed(ticks: int, source: str) -> dict[str, np.ndarray]:
             "sim.record_every": 2,
         }
     )
-    res = simulate(s)
+    res = simulate(s, allow_unstable=True)  # b_A = 60 = 4 b_H: the paper's gain, on the bound
     node = GuidanceNode(s, NodeConfig(velocity_source=source))
     node.start(0.0)
     t_all, x_all, w_all = res.t, res.x, -res.f_c

@@ -39,6 +39,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -173,11 +174,14 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
     }
     build, grid = timed(lambda: scenario_grid(base, axes))
     first, _ = timed(lambda: simulate_batch(grid[:8]))
-    wall, out = timed(lambda: simulate_batch(grid))
+    # the grid spans b_A up to 4 b_H (unstable Γ_H members are simulated too); the gating
+    # checks (aeroguide.sim.gating) are timed in bench_gating.py, not here
+    run = partial(simulate_batch, allow_unstable=True, allow_coarse_step=True)
+    wall, out = timed(lambda: run(grid))
     threads = numba.get_num_threads()
     numba.set_num_threads(1)  # the per-core cost, and how the threads scale
     try:
-        wall_1, out_1 = timed(lambda: simulate_batch(grid))
+        wall_1, out_1 = timed(lambda: run(grid))
     finally:
         numba.set_num_threads(threads)
     steps = sum(s.sim.n_steps for s in grid)

@@ -159,6 +159,17 @@ def test_vectorised_verdicts_equal_the_exact_check():
     exact = [step_size_check(s, limits=False).reasons for s in grid]
     assert [bool(r) for r in many] == [bool(r) for r in exact]
     assert 0 < sum(bool(r) for r in many) < len(grid)
+    held = scenario_grid(
+        Scenario().with_updates({"controller.gamma_max": 1000.0, "reference.p_h": [1.0, 0, 0]}),
+        {
+            "controller.k_h": [1.5, 200.0],
+            "controller.law": ["gamma", "gamma_h"],
+            "sim.control_dt": [0.002, 0.01, 0.05, 0.1, 0.2],
+        },
+    )
+    many = coarse_step_reasons_many(held)
+    assert [bool(r) for r in many] == [bool(step_size_check(s).reasons) for s in held]
+    assert 0 < sum(bool(r) for r in many) < len(held)
     tracked = coarse_step_reasons_many(grid[:10], tracking=(15.7, 40.2))
     assert tracked == [step_size_check(s, (15.7, 40.2), limits=False).reasons for s in grid[:10]]
 

@@ -32,22 +32,24 @@ and its cable mode against ``ω = sqrt(k_c (1/m_H + 1/M_A))``.
 
 Rules (safety factor :data:`SAFETY` = 0.5)
 ------------------------------------------
-1. **Integrator.** For every eigenvalue λ with Re λ < 0 of the matrix the integrator
-   sees — the plant with the input held (``control_mode = "zoh"``) or the closed loop
-   (``"continuous"``) — let ``h*(λ)`` be the step at which ``λ h`` leaves the stability
-   region along its ray. Required: ``dt ≤ SAFETY · min h*(λ)``, i.e. the fastest mode is
-   still inside the region at twice the step. Modes with Re λ ≥ 0 (marginal translation
-   modes, or an unstable loop, which :mod:`~aeroguide.analysis.stability` is about) set no
-   limit.
-2. **Control period** (``"zoh"`` only). The law is sampled every ``T = sim.control_dt`` and
-   held; the exact discrete-time map of the linearised loop over one period is
-   ``M(T) = Φ + Γ K`` with ``Φ = e^{A T}``, ``Γ = ∫₀ᵀ e^{A s} ds B`` (A, B the plant, K the
-   law's Jacobian). Required: ``ρ(M(T/SAFETY)) ≤ max(1, e^{α T/SAFETY}) + 1e-8`` with α the
-   largest real part of the continuous closed loop, i.e. holding the law over twice the
-   period does not destabilise what the continuous law keeps stable. The exact map is
-   skipped when ``T·ν ≤`` :data:`ZOH_SCREEN` with ν a bound on the spectral radius of the
-   closed loop (below): the hold then acts as a delay of T/2, a phase lag of at most 0.025
-   rad at every frequency of the loop, and the continuous loop's stability decides.
+1. **Integrator.** For every eigenvalue λ with Re λ < 0 of the matrices the integrator
+   sees — the closed loop ``A + B K`` and, under ``control_mode = "zoh"``, also the plant
+   ``A`` with the input held — let ``h*(λ)`` be the step at which ``λ h`` leaves the
+   stability region along its ray. Required: ``dt ≤ SAFETY · min h*(λ)``, i.e. the fastest
+   mode is still inside the region at twice the step. Modes with Re λ ≥ 0 (marginal
+   translation modes, or an unstable loop, which :mod:`~aeroguide.analysis.stability` is
+   about) set no limit.
+2. **Control period** (``"zoh"`` with ``control_dt > dt``). The law is sampled every
+   ``T = sim.control_dt`` and held; the exact discrete-time map of the linearised loop over
+   one period is ``M(T) = Φ + Γ K`` with ``Φ = e^{A T}``, ``Γ = ∫₀ᵀ e^{A s} ds B``.
+   Required: ``ρ(M(T/SAFETY)) ≤ max(1, e^{α T/SAFETY}) + 1e-8`` with α the largest real part
+   of the continuous closed loop, i.e. holding the law over twice the period does not
+   destabilise what the continuous law keeps stable. The exact map is not computed when the
+   law's output, held, would have moved through the loop by less than :data:`ZOH_SCREEN` of
+   itself within the period: ``ε(T) = Σ_{j=1..4} ‖K A^j B‖∞ T^{j+1}/(j+1)! ≤ ZOH_SCREEN``
+   (``K B = 0``: the law reads no robot velocity). With ``control_dt = dt`` the hold is part
+   of the one-step map and rule 1's closed-loop eigenvalues cover it (checked over a grid
+   in the tests).
 3. **Realistic loop** (:func:`aeroguide.sim.simulate_realistic`): the vehicle's tracking
    model adds the modes of ``s² + k_v s + k_v k_p`` per axis to rule 1. The velocity
    estimators are exact discrete-time filters at the handle-sensor rate (stable at any
@@ -99,8 +101,8 @@ SAFETY = 0.5
 """Safety factor: the step (and the control period) must be at most this share of the limit
 at which the fastest linear mode leaves the stability region (or the held law destabilises)."""
 
-ZOH_SCREEN = 0.05
-"""``control_dt · ν`` below which the exact zero-order-hold map is not computed (rule 2)."""
+ZOH_SCREEN = 0.01
+"""``ε(T)`` below which the exact zero-order-hold map is not computed (rule 2)."""
 
 STABILITY_POLYNOMIALS = {
     "euler": (1.0, 1.0),
@@ -280,6 +282,17 @@ def _scaled_norm(A: np.ndarray) -> np.ndarray:
     return np.abs(As).sum(axis=2).max(axis=1)
 
 
+def _hold_drift(A, B, K, T) -> np.ndarray:
+    """``ε(T) = Σ_{j=1..4} ‖K A^j B‖∞ T^{j+1}/(j+1)!`` per member (module notes, rule 2)."""
+    out = np.zeros(len(T))
+    ajb = B
+    for j in range(1, 5):
+        ajb = A @ ajb
+        norm = np.abs(K @ ajb).sum(axis=2).max(axis=1)
+        out += norm * T ** (j + 1) / math.factorial(j + 1)
+    return out
+
+
 def _h_star(method: str, lam: np.ndarray) -> np.ndarray:
     """Step at which each eigenvalue leaves the region along its ray (inf if Re λ ≥ 0)."""
     mag = np.abs(lam)
@@ -422,12 +435,12 @@ class _Loop:
         return bad
 
     def rule2_fails(self, idx: np.ndarray, T: np.ndarray, screen: bool) -> np.ndarray:
-        """Rule 2 at periods T for members ``idx`` (screened by ``T·ν ≤ ZOH_SCREEN``)."""
+        """Rule 2 at periods T for members ``idx`` (screened by ``ε(T) ≤ ZOH_SCREEN``)."""
         fails = np.zeros(len(idx), bool)
-        for A, B, K, Acl, ok in self.points:
+        for A, B, K, _, ok in self.points:
             sel = ok[idx] & self.held[idx]
             if screen:
-                sel &= T * _scaled_norm(Acl[idx]) > ZOH_SCREEN
+                sel &= _hold_drift(A[idx], B[idx], K[idx], T) > ZOH_SCREEN
             if sel.any():
                 j = idx[sel]
                 fails[sel] |= _zoh_fails(A[j], B[j], K[j], T[sel] / SAFETY)

@@ -131,6 +131,7 @@ def gate(
     tracking: tuple[float, float] | None = None,
     unstable: list[tuple[str, ...]] | None = None,
     coarse: list[tuple[str, ...]] | None = None,
+    warn: bool = True,
 ) -> list[str]:
     """Refuse scenarios that fail a required stability condition or the step-size check.
 
@@ -144,6 +145,9 @@ def gate(
         step_size_check`).
     unstable, coarse : list of tuple of str, optional
         Reasons already computed by :func:`unstable_reasons_of` / :func:`coarse_reasons_of`.
+    warn : bool
+        Compute the allowed checks too, for the warnings (``False``: an allowed check is
+        skipped and returns no warning; what the simulators do).
 
     Returns
     -------
@@ -160,8 +164,11 @@ def gate(
         A member's step or control period is too coarse and ``allow_coarse_step`` is false.
     """
     scenarios = list(scenarios)
-    unstable = unstable_reasons_of(scenarios) if unstable is None else unstable
-    coarse = coarse_reasons_of(scenarios, tracking) if coarse is None else coarse
+    none: list[tuple[str, ...]] = [()] * len(scenarios)
+    if unstable is None:
+        unstable = unstable_reasons_of(scenarios) if warn or not allow_unstable else none
+    if coarse is None:
+        coarse = coarse_reasons_of(scenarios, tracking) if warn or not allow_coarse_step else none
     checks: list[tuple[Any, ...]] = [
         (unstable, allow_unstable, UnstableScenarioError, "unstable",
          "fails the paper's stability conditions" if len(scenarios) == 1

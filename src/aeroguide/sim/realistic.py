@@ -180,7 +180,11 @@ def _effective(run: RealisticRun) -> Scenario:
 
 
 def gate_runs(
-    runs: Sequence[RealisticRun], *, allow_unstable: bool = False, allow_coarse_step: bool = False
+    runs: Sequence[RealisticRun],
+    *,
+    allow_unstable: bool = False,
+    allow_coarse_step: bool = False,
+    warn: bool = True,
 ) -> list[str]:
     """:func:`aeroguide.sim.gating.gate` for realistic runs (module notes); the warnings."""
     groups: dict[tuple | None, list[Scenario]] = {}
@@ -194,6 +198,7 @@ def gate_runs(
             allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
             tracking=tracking,
+            warn=warn,
         )
     return warnings
 
@@ -239,7 +244,7 @@ def simulate_realistic_batch(
     keys = {_grid_key(r.scenario) for r in runs}
     if len(keys) != 1:
         raise ValueError(f"runs must share one time grid (dt, substeps, steps, method); got {keys}")
-    gate_runs(runs, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
+    gate_runs(runs, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
     packed = [_pack_run(r, f_near) for r in runs]
     m = len(runs)
     s0 = packed[0]["scenario"]

@@ -128,7 +128,7 @@ def simulate(
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
-    gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
+    gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
     grid = Grid.of(scenario)
     every = scenario.sim.record_every
     n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
@@ -176,7 +176,7 @@ def simulate_batch(
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
-    gate(scenarios, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
+    gate(scenarios, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
     m = len(scenarios)
     x_final = np.empty((m, 12))
     acc = np.zeros((m, K.N_ACC))
