@@ -6,9 +6,12 @@ Every command reads a scenario from an optional TOML file plus ``--set KEY=VALUE
 (:mod:`aeroguide.io.scenario_file`). Bad input ends with exit status 2 and a message on stderr
 that names every faulty field with its value and the rule it breaks, never a traceback.
 
-``simulate`` refuses a scenario that fails a required stability condition of the paper
-(:func:`aeroguide.analysis.stability.unstable_reasons`) unless ``--allow-unstable`` is given;
-then the reasons become warnings. With ``--json`` stdout holds exactly one JSON object.
+``simulate``, ``sweep`` and ``reproduce`` refuse a scenario that fails a required stability
+condition of the paper (:func:`aeroguide.analysis.stability.unstable_reasons`) unless
+``--allow-unstable`` is given, and a step too coarse for its fastest modes
+(:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step``; then the reasons become
+warnings. It is the API's rule (:mod:`aeroguide.sim.gating`). ``analyze`` and ``scenario
+check`` exit with status 1 exactly when ``simulate`` would refuse the scenario. With ``--json`` stdout holds exactly one JSON object.
 
 Heavy modules (the numba simulator, matplotlib) are imported inside the commands, so that
 ``aeroguide --help`` stays fast.
