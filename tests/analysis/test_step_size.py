@@ -8,13 +8,13 @@ import itertools
 import numpy as np
 import pytest
 
+from aeroguide.analysis.linearisation import linearise
 from aeroguide.analysis.step_size import (
     SAFETY,
     STABILITY_POLYNOMIALS,
     _Loop,
     coarse_step_reasons,
     coarse_step_reasons_many,
-    linearise,
     region_radius,
     step_size_check,
 )

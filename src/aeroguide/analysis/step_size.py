@@ -14,21 +14,13 @@ scenario and checks them against the region of ``sim.method``.
 
 Linearisation
 -------------
-The loop is linearised analytically (``eqn:closedLoopSystemDyn``: ``eqn:humanModel``,
-``eqn:cableForce``, ``eqn:admittance`` and the law ``eqn:controller`` or
-``eqn:controllerVelFeedback``, ideal model) with the cable taut, about two points: the
-initial state, and the saturated constant-velocity trajectory of Theorems
-``thm:stability:posCtrlSat`` / ``thm:stability:posCtrlSat:Hvel`` with the human at its
-initial position (in the co-moving frame the plant is the same at every point of that
-trajectory; velocities enter linearly). The state is ``[p_H,xy, v_H,xy, p_R, v_R]``: the
-human's vertical position and velocity are constant (ground constraint) and contribute two
-zero eigenvalues only. With ``l = p_R − p_H``, ``L = ‖l‖`` and ``ê = l / L``, the taut cable
-has the stiffness ``∂f_c/∂l = k_c [(1 − l̄_c/L) I + (l̄_c/L) ê êᵀ]`` (at a slack point the
-just-taut value ``L = l̄_c`` is used: the step must cope with the cable when it comes taut).
-The saturated law has ``∂γ_xy/∂p_R,xy = −(γ_max/d)(I − d̂ d̂ᵀ)`` at planar goal distance d
-(``−k_H I`` when not saturated); Γ_H adds ``∂u_A/∂v_H = B_A``. The Jacobian is checked
-against a numerical Jacobian of the package's compiled ``rhs`` and ``guidance`` in the tests,
-and its cable mode against ``ω = sqrt(k_c (1/m_H + 1/M_A))``.
+The loop (plant, cable taut, law; ideal model) is linearised analytically
+(:mod:`aeroguide.analysis.linearisation`) about two points: the initial state, and the
+saturated constant-velocity trajectory of Theorems ``thm:stability:posCtrlSat`` /
+``thm:stability:posCtrlSat:Hvel`` with the human at its initial position (in the co-moving
+frame the plant is the same at every point of that trajectory; velocities enter linearly).
+The tests check the Jacobian against a numerical one of the package's compiled ``rhs`` and
+``guidance``, and its cable mode against ``ω = sqrt(k_c (1/m_H + 1/M_A))``.
 
 Rules (safety factor :data:`SAFETY` = 0.5)
 ------------------------------------------
@@ -83,6 +75,7 @@ from functools import cache
 
 import numpy as np
 
+from aeroguide.analysis.linearisation import NX, LoopParams, jacobians
 from aeroguide.params import Scenario
 
 __all__ = [
@@ -92,7 +85,6 @@ __all__ = [
     "StepCheck",
     "coarse_step_reasons",
     "coarse_step_reasons_many",
-    "linearise",
     "region_radius",
     "step_size_check",
 ]
@@ -114,8 +106,6 @@ STABILITY_POLYNOMIALS = {
 
 _N_THETA = 513  # table of the region's radius over the angles π/2 .. π
 _TOL_RHO = 1e-8
-_NX = 10  # [p_H,xy, v_H,xy, p_R, v_R]
-_PH, _VH, _PR, _VR = slice(0, 2), slice(2, 4), slice(4, 7), slice(7, 10)
 
 
 @cache
@@ -160,115 +150,6 @@ def _r_min(method: str) -> float:
     return float(_radius_table(method).min())
 
 
-@dataclass(frozen=True)
-class _Members:
-    """Parameters of m scenarios as stacked arrays (SI)."""
-
-    m_h: np.ndarray
-    B_H: np.ndarray
-    M_inv: np.ndarray
-    B_A: np.ndarray
-    k_c: np.ndarray
-    l_c: np.ndarray
-    k_h: np.ndarray
-    g_max: np.ndarray
-    w: np.ndarray
-    f_z: np.ndarray
-    goal: np.ndarray
-    x0: np.ndarray
-
-    @classmethod
-    def of(cls, scenarios: Sequence[Scenario]) -> _Members:
-        s = scenarios
-        return cls(
-            m_h=np.array([x.human.m_h for x in s]),
-            B_H=np.array([x.human.B_H for x in s]),
-            M_inv=np.linalg.inv(np.array([x.robot.M_A for x in s])),
-            B_A=np.array([x.robot.B_A for x in s]),
-            k_c=np.array([x.cable.k_c for x in s]),
-            l_c=np.array([x.cable.l_c for x in s]),
-            k_h=np.array([x.controller.k_h for x in s]),
-            g_max=np.array([x.controller.gamma_max for x in s]),
-            w=np.array([1.0 if x.controller.law == "gamma_h" else 0.0 for x in s]),
-            f_z=np.array([x.controller.f_z for x in s]),
-            goal=np.array([x.reference.goals[0] for x in s]),
-            x0=np.array([x.initial_state() for x in s]),
-        )
-
-    def steady_points(self) -> tuple[np.ndarray, np.ndarray]:
-        """States on the saturated trajectory (human at its initial position), shape (m, 12),
-        and whether each exists (a taut steady cable, a defined direction to the goal)."""
-        d = self.goal[:, :2] - self.x0[:, 0:2]
-        n = np.hypot(d[:, 0], d[:, 1])
-        ok = n > 0
-        g_xy = self.g_max[:, None] * d / np.where(ok, n, 1.0)[:, None]
-        a = self.B_H[:, :2, :2] + (1.0 - self.w)[:, None, None] * self.B_A[:, :2, :2]
-        v = np.zeros((len(n), 3))
-        v[:, :2] = np.linalg.solve(a, g_xy[..., None])[..., 0]
-        gamma = np.concatenate([g_xy, self.f_z[:, None]], axis=1)
-        f_c = gamma - (1.0 - self.w)[:, None] * np.einsum("mij,mj->mi", self.B_A, v)
-        ten = np.linalg.norm(f_c, axis=1)
-        ok &= ten > 0
-        length = self.l_c + ten / self.k_c
-        cable = f_c * (length / np.where(ten > 0, ten, 1.0))[:, None]
-        p_h = self.x0[:, 0:3]
-        return np.concatenate([p_h, v, p_h + cable, v], axis=1), ok
-
-
-def _jacobians(p: _Members, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Plant ``A`` (m, 10, 10), input ``B`` (m, 10, 3) and law ``K`` (m, 3, 10) at states x."""
-    m = x.shape[0]
-    lvec = x[:, 6:9] - x[:, 0:3]
-    length = np.linalg.norm(lvec, axis=1)
-    e = np.where(length[:, None] > 0, lvec / np.where(length > 0, length, 1.0)[:, None], 0.0)
-    e[length == 0, 2] = 1.0
-    eff = np.maximum(length, p.l_c)  # taut; just taut where slack
-    ratio = (p.l_c / eff)[:, None, None]
-    kc = p.k_c[:, None, None] * ((1.0 - ratio) * np.eye(3) + ratio * np.einsum("mi,mj->mij", e, e))
-    A = np.zeros((m, _NX, _NX))
-    i2 = np.eye(2)
-    A[:, _PH, _VH] = i2
-    A[:, _VH, _PH] = -kc[:, :2, :2] / p.m_h[:, None, None]
-    A[:, _VH, _VH] = -p.B_H[:, :2, :2] / p.m_h[:, None, None]
-    A[:, _VH, _PR] = kc[:, :2, :] / p.m_h[:, None, None]
-    A[:, _PR, _VR] = np.eye(3)
-    A[:, _VR, _PH] = p.M_inv @ kc[:, :, :2]
-    A[:, _VR, _PR] = -(p.M_inv @ kc)
-    A[:, _VR, _VR] = -(p.M_inv @ p.B_A)
-    B = np.zeros((m, _NX, 3))
-    B[:, _VR, :] = p.M_inv
-    d = p.goal[:, :2] - x[:, 6:8]
-    dist = np.hypot(d[:, 0], d[:, 1])
-    sat = p.k_h * dist > p.g_max
-    dh = d / np.where(dist > 0, dist, 1.0)[:, None]
-    g_sat = -(p.g_max / np.where(dist > 0, dist, 1.0))[:, None, None] * (
-        i2 - np.einsum("mi,mj->mij", dh, dh)
-    )
-    K = np.zeros((m, 3, _NX))
-    K[:, :2, 4:6] = np.where(sat[:, None, None], g_sat, -p.k_h[:, None, None] * i2)
-    K[:, :, _VH] = p.w[:, None, None] * p.B_A[:, :, :2]
-    return A, B, K
-
-
-def linearise(scenario: Scenario, x: np.ndarray | None = None):
-    """The linearised loop ``(A, B, K)`` at state ``x`` (default: the initial state).
-
-    State order ``[p_H,xy, v_H,xy, p_R, v_R]`` (10), input u_A (3); the closed loop is
-    ``A + B K``. See the module notes.
-
-    Examples
-    --------
-    >>> from aeroguide.params import Scenario
-    >>> A, B, K = linearise(Scenario())
-    >>> A.shape, B.shape, K.shape
-    ((10, 10), (10, 3), (3, 10))
-    """
-    p = _Members.of([scenario])
-    x = p.x0 if x is None else np.asarray(x, dtype=float).reshape(1, 12)
-    A, B, K = _jacobians(p, x)
-    return A[0], B[0], K[0]
-
-
 def _scaled_norm(A: np.ndarray) -> np.ndarray:
     """A bound on the spectral radius of each A (m, 10, 10): the ∞-norm of D⁻¹AD with the
     positions scaled by 1/σ, σ² the largest stiffness row sum of the velocity rows."""
@@ -276,7 +157,7 @@ def _scaled_norm(A: np.ndarray) -> np.ndarray:
     vel = np.r_[2:4, 7:10]
     sigma = np.sqrt(np.abs(A[:, vel][:, :, pos]).sum(axis=2).max(axis=1))
     sigma = np.where(sigma > 0, sigma, 1.0)
-    scale = np.ones((A.shape[0], _NX))
+    scale = np.ones((A.shape[0], NX))
     scale[:, pos] = 1.0 / sigma[:, None]
     As = A * scale[:, None, :] / scale[:, :, None]
     return np.abs(As).sum(axis=2).max(axis=1)
@@ -385,7 +266,7 @@ class _Loop:
     """The linearised loops of m scenarios at both points (module notes), with their grids."""
 
     def __init__(self, scenarios: Sequence[Scenario], tracking: tuple[float, float] | None):
-        p = _Members.of(scenarios)
+        p = LoopParams.of(scenarios)
         sims = [s.sim for s in scenarios]
         self.dt = np.array([q.dt for q in sims])
         self.T = np.array([q.control_period for q in sims])
@@ -397,7 +278,7 @@ class _Loop:
         x_ss, ok_ss = p.steady_points()
         self.points = []
         for x, ok in ((p.x0, np.ones(len(ok_ss), bool)), (x_ss, ok_ss)):
-            A, B, K = _jacobians(p, x)
+            A, B, K = jacobians(p, x)
             self.points.append((A, B, K, A + B @ K, ok))
 
     def integrator_matrices(self, A, Acl) -> list[np.ndarray]:

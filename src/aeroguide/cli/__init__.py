@@ -11,7 +11,8 @@ condition of the paper (:func:`aeroguide.analysis.stability.unstable_reasons`) u
 ``--allow-unstable`` is given, and a step too coarse for its fastest modes
 (:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step``; then the reasons become
 warnings. It is the API's rule (:mod:`aeroguide.sim.gating`). ``analyze`` and ``scenario
-check`` exit with status 1 exactly when ``simulate`` would refuse the scenario. With ``--json`` stdout holds exactly one JSON object.
+check`` exit with status 1 exactly when ``simulate`` would refuse the scenario. With
+``--json`` stdout holds exactly one JSON object.
 
 Heavy modules (the numba simulator, matplotlib) are imported inside the commands, so that
 ``aeroguide --help`` stays fast.
