@@ -42,18 +42,12 @@ def gate_or_fail(
     *,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
-    tracking: tuple[float, float] | None = None,
 ) -> list[str]:
     """:func:`aeroguide.sim.gating.gate`, exiting with status 2 and the reasons if refused."""
     from aeroguide.sim.gating import RefusedScenarioError, gate
 
     try:
-        return gate(
-            scenarios,
-            allow_unstable=allow_unstable,
-            allow_coarse_step=allow_coarse_step,
-            tracking=tracking,
-        )
+        return gate(scenarios, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
     except RefusedScenarioError as exc:
         fail(refusal_lines(exc))
 

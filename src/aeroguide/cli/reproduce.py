@@ -141,7 +141,8 @@ def reproduce(
         warnings = gate_runs(runs, allow_unstable=True, allow_coarse_step=allow_coarse_step)
     except RefusedScenarioError as exc:
         fail(refusal_lines(exc, "--set dt=... (or control_dt), the runs' sim.dt"))
-    for w in (w for w in warnings if w.startswith("coarse step")):
+    warnings = [w for w in warnings if w.startswith("coarse step")]  # b_A ≥ 4 b_H: in report.md
+    for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)
     n_runs = len(runs)
     cases = SENSITIVITY_CASES if sensitivity else ()
@@ -174,6 +175,7 @@ def reproduce(
         except OSError as exc:
             fail([f"aeroguide: error: cannot write {exc.filename or out}: {exc.strerror or exc}"])
     summary["outputs"] = {k: str(p) for k, p in paths.items()}
+    summary.setdefault("warnings", []).extend(warnings)
     if json_out:
         from aeroguide.io.output import to_json_safe
 

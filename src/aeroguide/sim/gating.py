@@ -129,8 +129,6 @@ def gate(
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
     tracking: tuple[float, float] | None = None,
-    unstable: list[tuple[str, ...]] | None = None,
-    coarse: list[tuple[str, ...]] | None = None,
     warn: bool = True,
 ) -> list[str]:
     """Refuse scenarios that fail a required stability condition or the step-size check.
@@ -143,8 +141,6 @@ def gate(
     tracking : (k_p, k_v), optional
         Realistic vehicle tracking gains (:func:`~aeroguide.analysis.step_size.
         step_size_check`).
-    unstable, coarse : list of tuple of str, optional
-        Reasons already computed by :func:`unstable_reasons_of` / :func:`coarse_reasons_of`.
     warn : bool
         Compute the allowed checks too, for the warnings (``False``: an allowed check is
         skipped and returns no warning; what the simulators do).
@@ -165,10 +161,8 @@ def gate(
     """
     scenarios = list(scenarios)
     none: list[tuple[str, ...]] = [()] * len(scenarios)
-    if unstable is None:
-        unstable = unstable_reasons_of(scenarios) if warn or not allow_unstable else none
-    if coarse is None:
-        coarse = coarse_reasons_of(scenarios, tracking) if warn or not allow_coarse_step else none
+    unstable = unstable_reasons_of(scenarios) if warn or not allow_unstable else none
+    coarse = coarse_reasons_of(scenarios, tracking) if warn or not allow_coarse_step else none
     checks: list[tuple[Any, ...]] = [
         (unstable, allow_unstable, UnstableScenarioError, "unstable",
          "fails the paper's stability conditions" if len(scenarios) == 1
