@@ -75,7 +75,7 @@ from functools import cache
 
 import numpy as np
 
-from aeroguide.analysis.linearisation import NX, LoopParams, jacobians
+from aeroguide.analysis.linearisation import LoopParams, jacobians
 from aeroguide.params import Scenario
 
 __all__ = [
@@ -105,6 +105,7 @@ STABILITY_POLYNOMIALS = {
 ``sim.method`` (:func:`aeroguide.sim.kernel.tableau`)."""
 
 _N_THETA = 513  # table of the region's radius over the angles π/2 .. π
+_POS, _VEL = np.r_[0:2, 4:7], np.r_[2:4, 7:10]  # positions, velocities of the reduced state
 _TOL_RHO = 1e-8
 
 
@@ -146,21 +147,23 @@ def region_radius(method: str, angle: np.ndarray) -> np.ndarray:
     return np.interp(th, grid, _radius_table(method))
 
 
+@cache
 def _r_min(method: str) -> float:
     return float(_radius_table(method).min())
 
 
 def _scaled_norm(A: np.ndarray) -> np.ndarray:
     """A bound on the spectral radius of each A (m, 10, 10): the ∞-norm of D⁻¹AD with the
-    positions scaled by 1/σ, σ² the largest stiffness row sum of the velocity rows."""
-    pos = np.r_[0:2, 4:7]
-    vel = np.r_[2:4, 7:10]
-    sigma = np.sqrt(np.abs(A[:, vel][:, :, pos]).sum(axis=2).max(axis=1))
-    sigma = np.where(sigma > 0, sigma, 1.0)
-    scale = np.ones((A.shape[0], NX))
-    scale[:, pos] = 1.0 / sigma[:, None]
-    As = A * scale[:, None, :] / scale[:, :, None]
-    return np.abs(As).sum(axis=2).max(axis=1)
+    positions scaled by 1/σ (D = diag(1/σ, 1) on positions, velocities), σ² the largest
+    stiffness row sum of the velocity rows."""
+    absA = np.abs(A)
+    s_pos = absA[:, :, _POS].sum(axis=2)  # (m, 10): row sums over the position columns
+    s_vel = absA[:, :, _VEL].sum(axis=2)
+    sigma = np.sqrt(s_pos[:, _VEL].max(axis=1))
+    sigma = np.where(sigma > 0, sigma, 1.0)[:, None]
+    rows = s_pos / sigma + s_vel  # row i of A D
+    rows[:, _POS] *= sigma  # times 1/d_i
+    return rows.max(axis=1)
 
 
 def _hold_drift(A, B, K, T) -> np.ndarray:
