@@ -45,3 +45,8 @@ def force_opt(help: str) -> Any:
     """``--force``: replace the command's own output files from an earlier run (``help`` says
     which); nothing else in the folder is touched."""
     return Annotated[bool, typer.Option("--force", help=help)]
+
+
+def allow_coarse_step_opt(help: str) -> Any:
+    """``--allow-coarse-step``: run a step too coarse for the fastest modes (a warning)."""
+    return Annotated[bool, typer.Option("--allow-coarse-step", help=help)]

@@ -8,7 +8,11 @@ report.write_outputs`), leaving every other file in DIR alone; both output folde
 checked before the first run (:mod:`aeroguide.cli.outputs`). ``--set KEY=VALUE`` changes any
 field of :class:`~aeroguide.experiments.reproduce.ReproduceConfig` by dotted path, e.g.
 ``--set realism.tracking.mode=ideal``, ``--set population.tau_keep=0.5``,
-``--set scenario.cable.k_c=800``. Invalid input: exit status 2, a message, no traceback.
+``--set scenario.cable.k_c=800``. Invalid input: exit status 2, a message, no traceback; so is a
+``dt`` / ``control_dt`` too coarse for the loop's fastest modes (:mod:`aeroguide.analysis.
+step_size`) unless ``--allow-coarse-step``. The paper's Γ_H gain b_A = 180 kg/s at 0.075 m/s
+exceeds the sufficient bound b_A < 4 b_H and is run all the same, as in the paper (report.md
+says so).
 
 Examples
 --------
@@ -29,7 +33,7 @@ import typer
 
 from aeroguide.cli.common import console, fail
 from aeroguide.cli.extras import missing_extra, require_extra
-from aeroguide.cli.options import force_opt
+from aeroguide.cli.options import allow_coarse_step_opt, force_opt
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
 __all__ = ["register", "reproduce"]
@@ -39,6 +43,9 @@ ForceOpt = force_opt(
     "results.json, table1.csv, table1.md, the figures and the animation in figures/) and "
     "the run bags in --bag (each run's folder, only if it holds nothing but a bag); "
     "nothing else is touched."
+)
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Run even if dt or control_dt is too coarse for the loop's fastest modes (a warning)."
 )
 
 
@@ -125,6 +132,7 @@ def reproduce(
         ),
     ] = None,
     force: ForceOpt = False,
+    allow_coarse_step: AllowCoarseStepOpt = False,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     from aeroguide.experiments.report_files import output_names
@@ -140,11 +148,22 @@ def reproduce(
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from aeroguide.cli.gating import refusal_lines
     from aeroguide.experiments.report import SENSITIVITY_CASES, run_sensitivity, write_outputs
     from aeroguide.experiments.reproduce import build_runs, run_reproduction
+    from aeroguide.sim.gating import RefusedScenarioError
+    from aeroguide.sim.realistic import gate_runs
 
     err = Console(stderr=True, highlight=False)
-    n_runs = len(build_runs(config)[1])
+    runs = build_runs(config)[1]
+    try:
+        warnings = gate_runs(runs, allow_unstable=True, allow_coarse_step=allow_coarse_step)
+    except RefusedScenarioError as exc:
+        fail(refusal_lines(exc, "--set dt=... (or control_dt), the runs' sim.dt"))
+    warnings = [w for w in warnings if w.startswith("coarse step")]  # b_A ≥ 4 b_H: in report.md
+    for w in warnings:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
+    n_runs = len(runs)
     cases = SENSITIVITY_CASES if sensitivity else ()
     with Progress(
         TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -157,11 +176,12 @@ def reproduce(
                 config,
                 progress=lambda done, total: bar.update(task, completed=done),
                 keep_samples=bag is not None,  # bags at the sensors' rates
+                allow_coarse_step=allow_coarse_step,
             )
             sens = []
             for i, case in enumerate(cases):
                 bar.update(task, description=f"variant {case[0]}", completed=n_runs * (1 + i))
-                sens += run_sensitivity(config, (case,))
+                sens += run_sensitivity(config, (case,), allow_coarse_step=allow_coarse_step)
             bar.update(task, description="writing", completed=n_runs * (1 + len(cases)))
             paths, summary = write_outputs(rep, out, sens, animation=animation, overwrite=force)
             if bag is not None:
@@ -178,6 +198,7 @@ def reproduce(
     summary["outputs"] = {k: str(p) for k, p in paths.items()}
     if bag is not None:
         summary["outputs"]["bags_bytes"] = sum(tree_size(bag / n) for n in bag_names(config))
+    summary.setdefault("warnings", []).extend(warnings)
     if json_out:
         from aeroguide.io.output import to_json_safe
 

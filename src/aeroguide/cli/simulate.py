@@ -4,8 +4,10 @@ ROS 2 bag.
 
 A scenario that fails a required stability condition of the paper
 (:func:`aeroguide.analysis.stability.unstable_reasons`) is refused unless ``--allow-unstable``
-is given; then the reasons become warnings. Registered on :data:`aeroguide.cli.app` by
-:func:`register`.
+is given, one whose ``sim.dt`` or ``sim.control_dt`` is too coarse for its fastest modes
+(:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step``; then the reasons become
+warnings. The rule is the API's (:mod:`aeroguide.sim.gating`). Registered on
+:data:`aeroguide.cli.app` by :func:`register`.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from aeroguide.cli import settled
-from aeroguide.cli.analyze import predicted_metrics, prediction, stability_reasons
+from aeroguide.cli.analyze import predicted_metrics, prediction
 from aeroguide.cli.common import (
     LAW_NAMES,
     METRIC_INFO,
@@ -40,6 +42,7 @@ from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
     SetOpt,
+    allow_coarse_step_opt,
     allow_unstable_opt,
     force_opt,
     out_dir_opt,
@@ -64,6 +67,10 @@ ForceOpt = force_opt(
     ".mp4) in the --out folder and a bag in the --bag folder left by an earlier run; "
     "nothing else is touched (a --bag folder that holds other files is refused)."
 )
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Run even if sim.dt or sim.control_dt is too coarse for the scenario's fastest modes "
+    "(reported as a warning; `aeroguide analyze` shows the limits)."
+)
 
 
 def _saturated_fraction(result: SimResult) -> float:
@@ -82,6 +89,7 @@ def simulate(
     json_out: JsonOpt = False,
     out: OutOpt = None,
     allow_unstable: AllowUnstableOpt = False,
+    allow_coarse_step: AllowCoarseStepOpt = False,
     bag: Annotated[
         Path | None,
         typer.Option(
@@ -120,22 +128,17 @@ def simulate(
         preflight("--out", out, files=FILES.values(), force=force)
     if bag is not None:
         preflight("--bag", bag, bags=["."], force=force, apart=[out])
-    warnings: list[str] = []
-    reasons = stability_reasons(scenario)
-    if reasons and not allow_unstable:
-        fail(
-            [
-                "aeroguide: error: the scenario fails the paper's stability conditions:",
-                *(f"  - {r}" for r in reasons),
-                "Rerun with --allow-unstable to simulate it anyway.",
-            ]
-        )
-    warnings += [f"unstable: {r}" for r in reasons]
+    from aeroguide.cli.gating import gate_or_fail
 
+    warnings = gate_or_fail(
+        [scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
+    )
     from aeroguide.sim import simulate as run
 
     try:
-        result, durations = settled.run(scenario, until_settled, max_duration, run)
+        result, durations = settled.run(
+            scenario, until_settled, max_duration, run, allow_unstable=True, allow_coarse_step=True
+        )  # gated above
     except MemoryError:
         n = scenario.sim.n_steps // scenario.sim.record_every + 1
         fail(

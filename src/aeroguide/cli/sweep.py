@@ -3,7 +3,9 @@ metric next to the theorem's prediction (:mod:`aeroguide.experiments.sweep`).
 
 Each ``--axis KEY=VALUES`` adds one dimension: ``human.b_h=10:60:6`` (6 values from 10 to 60),
 ``robot.b_a=[13, 60]`` (a TOML array) or ``controller.law=gamma,gamma_h``. Members that fail a
-stability condition of the paper are refused unless ``--allow-unstable``. Registered on
+stability condition of the paper are refused unless ``--allow-unstable``, members whose step is
+too coarse (:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step`` (then a
+warning). Registered on
 :data:`aeroguide.cli.app` by :func:`register`.
 
 Examples
@@ -28,6 +30,7 @@ from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
     SetOpt,
+    allow_coarse_step_opt,
     allow_unstable_opt,
     force_opt,
     out_dir_opt,
@@ -43,6 +46,10 @@ AllowUnstableOpt = allow_unstable_opt(
 ForceOpt = force_opt(
     "Replace sweep.csv, sweep.json and sweep.png in the --out folder left by an earlier run; "
     "nothing else is touched."
+)
+AllowCoarseStepOpt = allow_coarse_step_opt(
+    "Simulate members whose sim.dt or sim.control_dt is too coarse for their fastest modes "
+    "(reported as a warning)."
 )
 
 SHOWN_ROWS = 20
@@ -66,6 +73,7 @@ def sweep(
     json_out: JsonOpt = False,
     out: OutOpt = None,
     allow_unstable: AllowUnstableOpt = False,
+    allow_coarse_step: AllowCoarseStepOpt = False,
     plot: Annotated[
         str | None,
         typer.Option(
@@ -81,9 +89,11 @@ def sweep(
     """Simulate every combination of the axes over a scenario, with the predicted values."""
     from pydantic import ValidationError
 
-    from aeroguide.experiments.sweep import UnstableSweepError, run_sweep, write_sweep
+    from aeroguide.cli.gating import refusal_lines
+    from aeroguide.experiments.sweep import run_sweep, write_sweep
     from aeroguide.io.scenario_file import parse_axis
     from aeroguide.io.validation_errors import format_validation_error
+    from aeroguide.sim.gating import RefusedScenarioError
 
     if plot is not None and out is None:
         fail(["aeroguide: error: --plot needs --out DIR (the figure is written as sweep.png)"])
@@ -101,12 +111,14 @@ def sweep(
             fail([f"aeroguide: error: --axis {text!r}: {key} is already an axis"])
         axes[key] = values
     try:
-        result = run_sweep(base, axes, allow_unstable=allow_unstable)
+        result = run_sweep(
+            base, axes, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
+        )
     except ValidationError as exc:
         lines = format_validation_error(exc)
         fail(["aeroguide: error: invalid sweep member:", *(f"  {line}" for line in lines)])
-    except UnstableSweepError as exc:
-        fail([f"aeroguide: error: {exc}", "Rerun with --allow-unstable to simulate them."])
+    except RefusedScenarioError as exc:
+        fail(refusal_lines(exc))
     except ValueError as exc:
         fail([f"aeroguide: error: {exc}"])
     except MemoryError:
@@ -121,9 +133,16 @@ def sweep(
             refuse("--out", out, exc)
         except ValueError as exc:  # the figure cannot be drawn; nothing was written
             fail([f"aeroguide: error: --plot {plot}: {exc}"])
+    coarse = [c for c in result.coarse if c]
+    warnings = [
+        f"coarse step: {len(coarse)} of {len(result)} members, e.g. {'; '.join(c)}"
+        for c in coarse[:1]
+    ]
     if json_out:
-        emit_json({**result.to_dict(), "outputs": outputs})
+        emit_json({**result.to_dict(), "outputs": outputs, "warnings": warnings})
         return
+    for w in warnings:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
     _print(result, outputs)
 
 

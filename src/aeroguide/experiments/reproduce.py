@@ -45,7 +45,7 @@ from aeroguide.analysis.convergence import check_convergence
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
-from aeroguide.sim.realistic import simulate_realistic_batch
+from aeroguide.sim.realistic import gate_runs, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
 
 __all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
@@ -244,9 +244,17 @@ def run_reproduction(
     config: ReproduceConfig | None = None,
     progress: Callable[[int, int], None] | None = None,
     chunk: int | None = None,
+    *,
     keep_samples: bool = False,
+    allow_coarse_step: bool = False,
 ) -> Reproduction:
     """Run the whole reproduction.
+
+    The paper's Γ_H gain at the slowest speed, b_A = 180 kg/s against b_H ≈ 40 kg/s, exceeds
+    the sufficient bound b_A < 4 b_H (Theorem ``thm:stability:velFeedback:diagonalDamping``);
+    the paper ran it, and so does the reproduction (``allow_unstable=True``; the report says
+    so). A too coarse ``dt`` / ``control_dt`` is refused (:class:`aeroguide.sim.
+    CoarseStepError`) unless ``allow_coarse_step``.
 
     Parameters
     ----------
@@ -259,11 +267,14 @@ def run_reproduction(
     keep_samples : bool
         Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
         needed for ROS 2 bags at the sensors' rates; 4.0 MB per 80 s run).
+    allow_coarse_step : bool
+        Run even if the step is too coarse (:mod:`aeroguide.analysis.step_size`).
     """
     import numba
 
     config = config or ReproduceConfig()
     info, runs = build_runs(config)
+    gate_runs(runs, allow_unstable=True, allow_coarse_step=allow_coarse_step)  # before any run
     size = len(runs) if chunk is None and progress is None else (chunk or numba.get_num_threads())
     results = []
     t0 = time.perf_counter()
@@ -273,6 +284,8 @@ def run_reproduction(
             record_every=config.record_every,
             f_near=config.f_near,
             keep_samples=keep_samples,
+            allow_unstable=True,  # the paper's b_A = 180 arm; gated above
+            allow_coarse_step=True,
         )
         if progress is not None:
             progress(len(results), len(runs))
