@@ -96,8 +96,7 @@ def reproduce(
             "-s",
             metavar="KEY=VALUE",
             help="Change a setting by dotted path (TOML value), e.g. --set duration=120 "
-            "--set population.spread=0 --set scenario.cable.k_c=800; --show-config lists "
-            "them.",
+            "--set population.spread=0; --show-config lists every key.",
             show_default=False,
         ),
     ] = None,
