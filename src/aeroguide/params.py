@@ -225,7 +225,11 @@ class SimParams(_Section):
     @model_validator(mode="after")
     def _grid(self):
         ratio = self.control_period / self.dt
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        if (
+            not math.isfinite(ratio)  # e.g. dt = 5e-324: not a grid at all
+            or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio)
+            or round(ratio) < 1
+        ):
             raise ValueError(
                 f"control_dt = {self.control_dt} must be an integer multiple (≥ 1) of "
                 f"dt = {self.dt}; the ratio is {ratio:.9g}"
