@@ -43,8 +43,10 @@ scalars = st.one_of(
 )
 values = st.recursive(
     scalars,
-    lambda inner: st.lists(inner, max_size=4)
-    | st.dictionaries(st.text(min_size=1, max_size=8), inner, max_size=3),
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(st.text(min_size=1, max_size=8), inner, max_size=3)
+    ),
     max_leaves=12,
 )
 names = st.sampled_from(KEYS) | st.text(min_size=1, max_size=12)
@@ -179,5 +181,5 @@ def test_huge_integer_is_a_clear_error():
 def test_regression_control_dt_overflowing_the_grid_ratio():
     """Found by fuzzing: control_dt / dt = inf crashed the grid check with OverflowError."""
     res = CliRunner().invoke(app, ["scenario", "check", "--set", "sim.control_dt=1E306"])
-    assert res.exit_code == 2 and res.exception is None or isinstance(res.exception, SystemExit)
+    assert res.exit_code == 2, res.exception
     assert "sim.control_dt: value=1e+306: must be an integer multiple" in res.stderr

@@ -27,8 +27,10 @@ Examples
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
+import struct
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -46,7 +48,8 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.serde import SerdeError
 
 from aeroguide.io.ros2.messages import TYPESTORE, Transform, serialize, transforms_of
 from aeroguide.io.ros2.series import FIELDS, TopicSeries, message_at, to_series
@@ -55,6 +58,35 @@ from aeroguide.io.ros2.topics import TF_MESSAGE
 
 class BagError(ValueError):
     """A bag that cannot be written, read or evaluated as asked (the message says why)."""
+
+
+_DAMAGED = (
+    AnyReaderError,
+    ReaderError,
+    SerdeError,
+    struct.error,
+    EOFError,
+    KeyError,
+    IndexError,
+    TypeError,
+    ValueError,  # UnicodeDecodeError among them
+    OverflowError,
+    MemoryError,  # a damaged size field claiming exabytes
+    OSError,  # a seek to a negative offset (EINVAL)
+)
+"""What rosbags raises on a damaged bag, found by fuzzing (tests/io/ros2/test_bag_fuzz.py):
+its own errors, and Python's for a truncated record, a bad size field or broken text."""
+
+
+def _damaged(path: Path, doing: str, err: BaseException) -> BagError:
+    """A :class:`BagError` for a damaged bag, in words (rosbags' own messages are kept)."""
+    if isinstance(err, OSError) and err.errno != errno.EINVAL:
+        why = err.strerror or str(err)  # e.g. permission denied: not damage
+    elif isinstance(err, AnyReaderError | ReaderError | SerdeError) and str(err):
+        why = str(err)
+    else:
+        why = "the file is damaged or not a ROS 2 bag"
+    return BagError(f"{doing} bag {str(path)!r}: {why}")
 
 
 _INFINITE = QosTime(9223372036, 854775807)  # RMW_DURATION_INFINITE, as ROS 2 records it
@@ -242,8 +274,8 @@ def _open(path: Path) -> AnyReader:
     try:
         reader = AnyReader([path])
         reader.open()
-    except (AnyReaderError, FileNotFoundError) as err:
-        raise BagError(f"cannot open bag {str(path)!r}: {err}") from err
+    except _DAMAGED as err:
+        raise _damaged(path, "cannot open", err) from err
     return reader
 
 
@@ -313,8 +345,8 @@ class Bag:
                 for conn, log_ns, raw in r.messages(connections=conns):
                     msgs[conn.topic].append(r.deserialize(raw, conn.msgtype))
                     logs[conn.topic].append(log_ns)
-        except AnyReaderError as err:
-            raise BagError(f"reading bag {str(self.path)!r}: {err}") from err
+        except _DAMAGED as err:
+            raise _damaged(self.path, "reading", err) from err
         out = {}
         for t in wanted:
             try:
@@ -339,11 +371,14 @@ class Bag:
         conns = [c for c in r.connections if c.topic == topic and c.msgtype == TF_MESSAGE]
         if not conns:
             return []
-        return [
-            tr
-            for conn, _, raw in r.messages(connections=conns)
-            for tr in transforms_of(r.deserialize(raw, conn.msgtype))
-        ]
+        try:
+            return [
+                tr
+                for conn, _, raw in r.messages(connections=conns)
+                for tr in transforms_of(r.deserialize(raw, conn.msgtype))
+            ]
+        except _DAMAGED as err:
+            raise _damaged(self.path, "reading", err) from err
 
 
 def bag_info(path: str | os.PathLike[str]) -> BagInfo:

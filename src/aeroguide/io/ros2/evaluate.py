@@ -187,13 +187,19 @@ def evaluate_bag(
     ------
     BagError
         A missing topic (the message lists the bag's topics), a topic of the wrong type, a
-        wrench frame that cannot be rotated into world axes, non-finite samples, no desired
-        force, or an empty window.
+        wrench frame that cannot be rotated into world axes, non-finite samples or metrics
+        (values so large that the metrics overflow), no desired force, or an empty window.
     """
     tm = TopicMap() if topics is None else topics
     opts = EvalOptions() if options is None else options
     with Bag(path) as bag:
-        return _evaluate(bag, tm, window, opts)
+        m = _evaluate(bag, tm, window, opts)
+    if bad := [k for k, v in m.metrics.items() if not math.isfinite(v)]:  # found by fuzzing
+        raise BagError(
+            f"{', '.join(bad)} overflow to a non-finite number: the bag's forces or positions "
+            "are too large to be in N and m"
+        )
+    return m
 
 
 def _evaluate(

@@ -250,13 +250,20 @@ def to_series(
     """
     if msgtype not in FIELDS:
         raise ValueError(f"msgtype {msgtype!r} not supported; supported: {sorted(FIELDS)}")
-    rows = [_row(msgtype, m) for m in msgs]
-    arrays = {
-        name: np.array([r[j] for r in rows], dtype=float).reshape(len(rows), width)
-        for j, (name, width) in enumerate(FIELDS[msgtype].items())
-    }
-    frames = tuple(dict.fromkeys(m.header.frame_id for m in msgs))
-    children = tuple(dict.fromkeys(c for m in msgs if (c := _child(msgtype, m)) is not None))
-    stamps = np.array([time_ns(m.header.stamp) for m in msgs], dtype=np.int64)
+    try:
+        rows = [_row(msgtype, m) for m in msgs]
+        arrays = {
+            name: np.array([r[j] for r in rows], dtype=float).reshape(len(rows), width)
+            for j, (name, width) in enumerate(FIELDS[msgtype].items())
+        }
+        frames = tuple(dict.fromkeys(str(m.header.frame_id) for m in msgs))
+        children = tuple(dict.fromkeys(c for m in msgs if (c := _child(msgtype, m)) is not None))
+        stamps = np.array([time_ns(m.header.stamp) for m in msgs], dtype=np.int64)
+    except (AttributeError, TypeError, OverflowError) as err:
+        # a bag's own definition of the type that differs from ROS 2's (found by fuzzing)
+        raise ValueError(
+            f"messages do not have the fields of ROS 2's {msgtype} ({err}); the bag's "
+            "definition of the type differs"
+        ) from None
     logs = None if log_ns is None else np.asarray(log_ns, dtype=np.int64)
     return TopicSeries(msgtype, stamps, frames, arrays, children, logs, topic)
