@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from aeroguide.io.ros2.topics import (
@@ -238,9 +239,33 @@ def serialize(msg: Any) -> bytes:
     return bytes(TYPESTORE.serialize_cdr(msg, msg.__msgtype__))
 
 
+class CdrError(ValueError):
+    """Bytes that are not a CDR message of the type asked for (truncated, damaged, other type)."""
+
+
 def deserialize(data: bytes | memoryview, msgtype: str) -> Any:
-    """Typestore message of CDR bytes of type ``msgtype``."""
-    return TYPESTORE.deserialize_cdr(bytes(data), msgtype)
+    """Typestore message of CDR bytes of type ``msgtype``.
+
+    Raises
+    ------
+    CdrError
+        ``data`` does not decode as ``msgtype`` (``tests/io/ros2/test_messages_fuzz.py``).
+    ValueError
+        ``msgtype`` is not a type of :data:`TYPESTORE`.
+
+    Examples
+    --------
+    >>> deserialize(serialize(wrench_stamped(0, "f", (0, 0, 1)))[:30], WRENCH_STAMPED)
+    Traceback (most recent call last):
+    ...
+    aeroguide.io.ros2.messages.CdrError: 30 bytes are not a CDR geometry_msgs/msg/WrenchStamped: ...
+    """
+    if msgtype not in TYPESTORE.types:
+        raise ValueError(f"unknown message type {msgtype!r}")
+    try:
+        return TYPESTORE.deserialize_cdr(bytes(data), msgtype)
+    except SerdeError as err:
+        raise CdrError(f"{len(data)} bytes are not a CDR {msgtype}: {err}") from None
 
 
 def message_definition(msgtype: str) -> tuple[str, str]:
