@@ -141,8 +141,15 @@ def _vec3(value: ArrayLike, name: str) -> tuple[float, float, float]:
     try:
         x, y, z = value
         return float(x), float(y), float(z)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400 (found by fuzzing)
         raise ValueError(f"{name} must have 3 real components, got {value!r}") from None
+
+
+def _time(t: float) -> float:
+    try:
+        return float(t)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"t must be a real number [s], got {t!r}") from None
 
 
 class GuidanceNode:
@@ -239,7 +246,7 @@ class GuidanceNode:
         c0 = _perf()
         code = ingest(
             self._streams, self._ns, self._par, self._est_state, self._est_par, stream,
-            float(t), a[0], a[1], a[2], b[0], b[1], b[2],
+            _time(t), a[0], a[1], a[2], b[0], b[1], b[2],
         )  # fmt: skip
         if code == L.ACCEPTED:
             self._newest_arrival = c0 if now is None else now
@@ -288,6 +295,10 @@ class GuidanceNode:
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f"step: t must be a finite time [s], got {t!r}")
+        if abs(t) * 2.0**-52 > self._period:  # found by fuzzing: t = 1e308 overflowed counters
+            raise ValueError(
+                f"step: t = {t!r} s is too large to resolve the {self._period} s period"
+            )
         previous = self._ns[L.NS_STATE]
         mask = node_step(
             self._streams, self._ns, self._par, self._goals, self._ctheta, self._theta, t,
