@@ -42,6 +42,15 @@ from aeroguide.runtime import layout as L
 Vec3 = tuple[Finite, Finite, Finite]
 
 
+MAX_RATE_HZ = 100_000.0
+"""Highest set-point rate [Hz]: one step is ~10 µs of compiled code, so beyond it every step
+misses its deadline (found by fuzzing: rate_hz = 1e308 gave a period no clock resolves)."""
+
+MAX_WINDOW = 1001
+"""Largest Savitzky–Golay window [samples] (10 s at 100 Hz); the estimator's table holds w²
+numbers, so a larger w fails for memory (found by fuzzing: w = 10⁵ asked for 75 GiB)."""
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -64,7 +73,9 @@ class EstimatorConfig(_Section):
     handle_rate_hz: Positive = Field(
         100.0, description="nominal handle-pose rate [Hz]; Savitzky–Golay assumes this grid"
     )
-    window: Annotated[int, Field(ge=2)] = Field(11, description="Savitzky–Golay window w")
+    window: Annotated[int, Field(ge=2, le=MAX_WINDOW)] = Field(
+        11, description=f"Savitzky–Golay window w (≤ {MAX_WINDOW}: the node keeps w² coefficients)"
+    )
     order: Annotated[int, Field(ge=1)] = Field(2, description="Savitzky–Golay order p < w")
     gap_tol: Annotated[float, Field(gt=0, lt=1)] = Field(
         0.5, description="Savitzky–Golay: interval deviation from 1/handle_rate_hz that restarts"
@@ -116,7 +127,9 @@ class InputLimits(_Section):
 class NodeConfig(_Section):
     """How :class:`~aeroguide.runtime.node.GuidanceNode` runs (semantics in its module)."""
 
-    rate_hz: Positive = Field(800.0, description="set-point rate [Hz] (paper: force at 800 Hz)")
+    rate_hz: Annotated[Positive, Field(le=MAX_RATE_HZ)] = Field(
+        800.0, description="set-point rate [Hz] (paper: force at 800 Hz)"
+    )
     timeouts: Timeouts = Timeouts()
     velocity_source: Literal["savgol", "finite_difference", "kalman", "measured"] = Field(
         "savgol",
@@ -137,6 +150,20 @@ class NodeConfig(_Section):
     )
     limits: OutputLimits = OutputLimits()
     input_limits: InputLimits = InputLimits()
+
+    @model_validator(mode="after")
+    def _finite_period_and_estimator(self):
+        if not 0.0 < self.period < float("inf"):  # found by fuzzing: rate_hz = 5e-324
+            raise ValueError(f"rate_hz = {self.rate_hz}: its period 1/rate_hz is not finite")
+        try:  # the estimator's own checks, at validation rather than when the node starts
+            estimator_params(self)
+        except ValueError as exc:  # found by fuzzing: handle_rate_hz = 5e-324, kalman_q = 1e308
+            dt = 1.0 / self.estimator.handle_rate_hz
+            raise ValueError(
+                f"estimator settings for {self.velocity_source!r} (dt = 1/handle_rate_hz = "
+                f"{dt:g} s): {exc}"
+            ) from None
+        return self
 
     @property
     def period(self) -> float:
