@@ -183,3 +183,11 @@ def test_regression_control_dt_overflowing_the_grid_ratio():
     res = CliRunner().invoke(app, ["scenario", "check", "--set", "sim.control_dt=1E306"])
     assert res.exit_code == 2, res.exception
     assert "sim.control_dt: value=1e+306: must be an integer multiple" in res.stderr
+
+
+def test_regression_valid_but_huge_duration_is_a_clear_error():
+    """Found by fuzzing: sim.duration = 1e300 is a valid number, but simulate ended with
+    numpy's "Maximum allowed dimension exceeded"; now the CLI's out-of-memory message."""
+    res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e300"])
+    assert res.exit_code == 2, res.exception
+    assert "not enough memory to record" in res.stderr and "sim.record_every" in res.stderr

@@ -103,7 +103,10 @@ def simulate(scenario: Scenario, x0: np.ndarray | None = None) -> SimResult:
     grid = Grid.of(scenario)
     every = scenario.sim.record_every
     n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
-    rec = np.empty((1, n_rec, K.N_REC))
+    try:
+        rec = np.empty((1, n_rec, K.N_REC))
+    except ValueError:  # more samples than numpy can index (found by fuzzing: duration 1e300)
+        raise MemoryError(f"{n_rec} samples cannot be allocated") from None
     acc = np.zeros((1, K.N_ACC))
     x_final = np.empty((1, 12))
     K.run_block(0, 1, scenario_arrays([scenario], [x0]), grid.run_args(), every, x_final, acc, rec)
