@@ -14,7 +14,7 @@ import math
 import tomllib
 
 import tomli_w
-from hypothesis import assume, example, given
+from hypothesis import assume, event, example, given
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -90,7 +90,9 @@ def _check_outcome(load):
     except ScenarioError as exc:
         assert exc.errors and all(isinstance(e, str) and e.strip() for e in exc.errors)
         assert str(exc).startswith("invalid scenario")
+        event("ScenarioError")
         return None
+    event("valid scenario")
     assert isinstance(scenario, Scenario)
     assert Scenario.model_validate(tomllib.loads(dump_scenario(scenario))) == scenario
     return scenario

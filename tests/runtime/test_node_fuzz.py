@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import example, given
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from aeroguide import Scenario
@@ -64,25 +64,25 @@ def vectors(draw, nominal):
 
 @st.composite
 def operations(draw):
-    """(kind, t, *vectors) calls; times advance at ~800 Hz with jitter, jumps and junk."""
+    """(kind, t, *vectors) calls, tick by tick at 800 Hz as a transport makes them: a wrench
+    most ticks, pose and odometry about every 8th, a step each tick; with clock jitter,
+    jumps back and forward, and junk stamps and values."""
     ops, t = [], 0.0
-    for _ in range(draw(st.integers(1, 60))):
-        step = draw(
-            st.sampled_from([0.00125] * 6 + [0.0, -0.01, 0.3])
-            | st.floats(-1.0, 1.0)
-            | st.sampled_from([math.nan, math.inf, 1e308])
-        )
-        t_next = t + step
-        if math.isfinite(t_next):
-            t = t_next
-        stamp = draw(st.just(t) | st.just(t_next) | st.sampled_from([math.nan, -math.inf, 1e300]))
-        kind = draw(st.sampled_from(["step"] * 3 + list(STREAM_OF)))
-        if kind == "step":
-            ops.append(("step", stamp))
-        elif kind == "odom":
-            ops.append((kind, stamp, draw(vectors(NOMINAL["odom"])), draw(vectors((0, 0, 0)))))
-        else:
-            ops.append((kind, stamp, draw(vectors(NOMINAL[kind]))))
+    junk_step = st.floats(-1.0, 1.0) | st.sampled_from([0.0, 0.3, math.nan, math.inf, 1e308])
+    junk_stamp = st.sampled_from([math.nan, -math.inf, 1e300, -1.0, 0.5])
+    for _ in range(draw(st.integers(1, 120))):
+        t_next = t + (0.00125 if draw(st.integers(0, 9)) else draw(junk_step))
+        t = t_next if math.isfinite(t_next) else t
+
+        def stamp(t=t, t_next=t_next):
+            k = draw(st.integers(0, 19))
+            return t if k > 1 else t_next if k == 1 else t + draw(junk_stamp)
+
+        for kind, weight in (("wrench", 9), ("pose", 2), ("odom", 2), ("vel", 1)):
+            if draw(st.integers(0, 9)) < weight:
+                more = [draw(vectors((0, 0, 0)))] if kind == "odom" else []
+                ops.append((kind, stamp(), draw(vectors(NOMINAL[kind])), *more))
+        ops.append(("step", stamp()))
     return ops
 
 
@@ -136,6 +136,7 @@ def run(node: GuidanceNode, ops) -> dict[str, int]:
 def test_node_counts_or_refuses_every_input(node, ops):
     calls = run(node, ops)
     d = node.diagnostics
+    event(f"final state {d.state.name}")
     for name, n in calls.items():
         s = d.streams[name]
         counted = (

@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from fuzz_bags import examples, mcap_of, mutate, mutations, walk, write
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from aeroguide.io.ros2.bag import BagError, bag_info, read_bag
@@ -28,7 +28,9 @@ def _read_or_bag_error(path) -> None:
         data = read_bag(path)
     except BagError as exc:
         assert str(exc)
+        event("BagError")
         return
+    event("read")
     assert set(data) <= set(info.topics)
     for series in data.values():
         assert len(series) == series.stamp_ns.shape[0]

@@ -17,7 +17,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from fuzz_bags import TM, examples, mcap_of, mutate, mutations, walk, write
-from hypothesis import example, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -35,8 +35,10 @@ def _evaluate_or_bag_error(path) -> None:
         m = evaluate_bag(path)
     except BagError as exc:
         assert str(exc)
+        event("BagError")
         return
     assert all(math.isfinite(v) for v in m.metrics.values()), m.metrics
+    event("evaluated: finite metrics")
 
 
 def _cli(path) -> None:
@@ -56,19 +58,19 @@ floats = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([1e308
 
 
 @st.composite
-def role_data(draw, n_max: int = 12):
-    n = draw(st.integers(0, n_max))
-    clean = draw(st.booleans())
-    if clean:  # regular stamps, values from the clean walk with a few replaced
-        t, v = walk(n)[draw(st.sampled_from(["wrench", "handle_pose"]))]
-        v = v.copy()
+def role_data(draw, role: str):
+    """Stamps and values of one role: mostly the clean walk with a few values replaced and
+    maybe two stamps swapped (out of order); else random stamps and values."""
+    if draw(st.integers(0, 3)):
+        t, v = walk(draw(st.integers(0, 40)))[role]
+        t, v, n = t.copy(), v.copy(), t.size
         for _ in range(draw(st.integers(0, 2)) if n else 0):
             v[draw(st.integers(0, n - 1)), draw(st.integers(0, 2))] = draw(floats)
-        if n >= 2 and draw(st.booleans()):  # swap two stamps: out of order
+        if n >= 2 and draw(st.booleans()):
             i, j = draw(st.integers(0, n - 1)), draw(st.integers(0, n - 1))
-            t = t.copy()
             t[[i, j]] = t[[j, i]]
         return t, v
+    n = draw(st.integers(0, 12))
     t = np.array(draw(st.lists(stamps_ns, min_size=n, max_size=n)), dtype=np.int64)
     v = draw(hnp.arrays(np.float64, (n, 3), elements=floats))
     return t, v
@@ -77,7 +79,7 @@ def role_data(draw, n_max: int = 12):
 @st.composite
 def semantic_bags(draw):
     """Role → (stamps, values) and role → message type for a bag at default topic names."""
-    data = {role: draw(role_data()) for role in ("wrench", "handle_pose", "guidance_force")}
+    data = {role: draw(role_data(role)) for role in ("wrench", "handle_pose", "guidance_force")}
     types = {}
     if draw(st.integers(0, 3)) == 0:  # right names, other types
         role = draw(st.sampled_from(sorted(data)))

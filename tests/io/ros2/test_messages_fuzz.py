@@ -18,7 +18,7 @@ import pytest
 pytest.importorskip("rosbags")
 
 from fuzz_bags import mutate, mutations
-from hypothesis import example, given
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from aeroguide.io.ros2 import messages as M
@@ -63,6 +63,7 @@ def _decode(data: bytes, msgtype: str):
 
 
 def _check_decoded(msg, msgtype: str) -> None:
+    event("CdrError" if msg is None else "decoded")
     if msg is None:
         return
     if msgtype in FIELDS:
