@@ -226,7 +226,7 @@ class SimParams(_Section):
     def _grid(self):
         ratio = self.control_period / self.dt
         if (
-            not math.isfinite(ratio)  # e.g. dt = 5e-324: not a grid at all
+            not math.isfinite(ratio)  # control_dt = 1e306 overflows it (found by fuzzing)
             or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio)
             or round(ratio) < 1
         ):
