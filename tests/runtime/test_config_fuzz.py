@@ -76,7 +76,7 @@ def test_node_config_is_refused_or_runs(node_set):
     [
         ("estimator.window=100000", "less than or equal to 1001"),
         ("rate_hz=5e-324", "period 1/rate_hz is not finite"),
-        ("rate_hz=1e308", "less than or equal to 100000"),
+        ("rate_hz=1e308", "less than or equal to 1000000000"),
         ("estimator.handle_rate_hz=5e-324", "estimator settings for 'savgol'"),
     ],
 )

@@ -42,9 +42,9 @@ from aeroguide.runtime import layout as L
 Vec3 = tuple[Finite, Finite, Finite]
 
 
-MAX_RATE_HZ = 100_000.0
-"""Highest set-point rate [Hz]: one step is ~10 µs of compiled code, so beyond it every step
-misses its deadline (found by fuzzing: rate_hz = 1e308 gave a period no clock resolves)."""
+MAX_RATE_HZ = 1e9
+"""Highest set-point rate [Hz]: a 1 ns period, the resolution of ROS 2 stamps (found by
+fuzzing: rate_hz = 1e308 gave a period that no step time resolves)."""
 
 MAX_WINDOW = 1001
 """Largest Savitzky–Golay window [samples] (10 s at 100 Hz); the estimator's table holds w²
