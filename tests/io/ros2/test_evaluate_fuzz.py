@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("rosbags")
 
-from fuzz_bags import TM, examples, mcap_of, mutate, mutations, walk, write
+from fuzz_bags import TM, examples, mcap_of, mutate, mutations, streams, walk, write
 from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -25,7 +25,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from typer.testing import CliRunner
 
 from aeroguide.cli import app
-from aeroguide.io.ros2.bag import BagError
+from aeroguide.io.ros2 import messages as M
+from aeroguide.io.ros2.bag import BagError, Stream, write_streams
 from aeroguide.io.ros2.evaluate import evaluate_bag
 from aeroguide.io.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED
 
@@ -202,3 +203,18 @@ def test_regression_overflowing_force_error(tmp_path):
         evaluate_bag(bag)
     res = CliRunner().invoke(app, ["evaluate", str(bag)])
     assert res.exit_code == 2 and "overflow" in res.stderr
+
+
+def test_regression_topic_with_two_frames_is_a_bag_error(tmp_path):
+    """Found by the long fuzzing run (one flipped byte made a frame 'world\\x00'): the
+    series' ValueError escaped evaluate_bag instead of a BagError."""
+    data = walk()
+    t, g = data.pop("guidance_force")
+    frames = ["world" if k % 2 else "world\x00" for k in range(t.size)]
+    msgs = [M.wrench_stamped(int(ns), f, row) for ns, f, row in zip(t, frames, g, strict=True)]
+    bag = write_streams(
+        tmp_path / "two_frames",
+        [*streams(data), Stream.of_messages(TM.guidance_force, WRENCH_STAMPED, t, msgs)],
+    )
+    with pytest.raises(BagError, match="frame ids"):
+        evaluate_bag(bag)

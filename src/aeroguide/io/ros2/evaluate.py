@@ -193,7 +193,12 @@ def evaluate_bag(
     tm = TopicMap() if topics is None else topics
     opts = EvalOptions() if options is None else options
     with Bag(path) as bag:
-        m = _evaluate(bag, tm, window, opts)
+        try:
+            m = _evaluate(bag, tm, window, opts)
+        except BagError:
+            raise
+        except ValueError as err:  # the series' own checks, e.g. a topic that mixes frames
+            raise BagError(str(err)) from err
     if bad := [k for k, v in m.metrics.items() if not math.isfinite(v)]:  # found by fuzzing
         raise BagError(
             f"{', '.join(bad)} overflow to a non-finite number: the bag's forces or positions "
