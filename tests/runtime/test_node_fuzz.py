@@ -55,7 +55,8 @@ def vectors(draw, nominal):
     if kind == 8:  # wild everywhere
         return draw(st.lists(wild, min_size=3, max_size=3))
     return draw(  # wrong shapes and types
-        st.lists(plausible, max_size=5).filter(lambda v: len(v) != 3)
+        st.lists(plausible, max_size=2)
+        | st.lists(plausible, min_size=4, max_size=5)
         | st.sampled_from(
             [None, "abc", 3.0, [[1.0, 2.0, 3.0]], np.zeros((3, 1)), [1j, 0, 0], ["x", 0, 0]]
         )
