@@ -218,7 +218,8 @@ def evaluate_bag(
     """
     tm = TopicMap() if topics is None else topics
     opts = EvalOptions() if options is None else options
-    with Bag(path) as bag:
+    # overflow of absurd values is reported below as a BagError, not as numpy warnings
+    with Bag(path) as bag, np.errstate(over="ignore", invalid="ignore"):
         try:
             m = _evaluate(bag, tm, window, opts)
         except BagError:
