@@ -197,12 +197,6 @@ def _guiding(node) -> float:
     return t
 
 
-@pytest.mark.xfail(
-    reason="found by fuzzing, for the node-under-load work (runtime/step.py): after a gap "
-    "longer than every timeout, the first step integrates the admittance over the whole gap "
-    "under the stale inputs before it sees them stale; 10 s moved the set-point 2.3 m",
-    strict=False,
-)
 def test_a_long_gap_does_not_move_the_reference_under_stale_inputs(node):
     t = _guiding(node)
     before = node.step(t + 0.00125)

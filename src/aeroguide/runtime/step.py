@@ -65,7 +65,7 @@ from aeroguide.runtime.admittance import (
     reference_accel,
 )
 from aeroguide.runtime.pause import count_bridged, record_pause
-from aeroguide.runtime.streams import freshness
+from aeroguide.runtime.streams import freshness, valid_until
 
 IDLE, GUIDING, DEGRADED, STOPPED = 0, 1, 2, 3
 """Node state codes, as compiled code sees them."""
@@ -113,19 +113,7 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
     ns[L.NS_CLOCK] = t
     ns[L.NS_STEPS] += 1.0
 
-    # 2. reference over [t_prev, t] under the held motion
-    p = (ns[L.NS_P0], ns[L.NS_P0 + 1], ns[L.NS_P0 + 2])
-    v = (ns[L.NS_V0], ns[L.NS_V0 + 1], ns[L.NS_V0 + 2])
-    mode = int(ns[L.NS_MODE])
-    flags = 0
-    if mode != L.MODE_HOLD:
-        f = (ns[L.NS_F0], ns[L.NS_F0 + 1], ns[L.NS_F0 + 2])
-        u = (ns[L.NS_U0], ns[L.NS_U0 + 1], ns[L.NS_U0 + 2])
-        p, v, flags = integrate(
-            p, v, f, u, theta, h, period, max_accel, max_speed, mode == L.MODE_BRAKE
-        )
-
-    # 3. inputs
+    # 2. inputs
     waiting, stale, excused = freshness(streams, ns, par, t)
     mask |= waiting << L.R_WAITING0
     mask |= stale << L.R_STALE0
@@ -142,6 +130,22 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         if needs_vh:
             mask |= 1 << L.R_VH_UNAVAILABLE
     usable = stale == 0 and (vh_ok or not needs_vh)
+
+    # 3. reference over [t_prev, t] under the held motion, while its inputs were valid
+    p = (ns[L.NS_P0], ns[L.NS_P0 + 1], ns[L.NS_P0 + 2])
+    v = (ns[L.NS_V0], ns[L.NS_V0 + 1], ns[L.NS_V0 + 2])
+    mode = int(ns[L.NS_MODE])
+    flags = 0
+    if mode != L.MODE_HOLD:
+        f = (ns[L.NS_F0], ns[L.NS_F0 + 1], ns[L.NS_F0 + 2])
+        u = (ns[L.NS_U0], ns[L.NS_U0 + 1], ns[L.NS_U0 + 2])
+        braking = mode == L.MODE_BRAKE
+        h_held = h
+        if not braking and stale != 0:
+            h_held = min(h, max(0.0, valid_until(streams, ns, par, stale) - clock))
+        p, v, flags = integrate(p, v, f, u, theta, h_held, period, max_accel, max_speed, braking)
+        if h_held < h:
+            p, v, _ = integrate(p, v, f, u, theta, h - h_held, period, max_accel, max_speed, True)
 
     # 4. state
     prev = int(ns[L.NS_STATE])

@@ -200,3 +200,19 @@ def freshness(streams, ns, par, t):
         if is_stale and required:
             stale |= 1 << i
     return waiting, stale, excused
+
+
+@inner
+def valid_until(streams, ns, par, stale):
+    """The earliest time [s] a stream of mask ``stale`` went stale; ``inf`` for ``stale = 0``.
+
+    ``stamp + timeout + excuse``: the wall-clock timeout plus the own-pause time the rule of
+    :mod:`aeroguide.runtime.pause` excuses after ``stamp`` (at most ``self_pause.max_pause``;
+    the excuse as of this step, so the time is never earlier than the rule allows).
+    """
+    t_end = math.inf
+    for i in range(L.N_STREAMS):
+        if stale & (1 << i):
+            stamp = streams[i, L.SC_STAMP]
+            t_end = min(t_end, stamp + par[L.PAR_TIMEOUT0 + i] + excuse(ns, par, stamp))
+    return t_end
