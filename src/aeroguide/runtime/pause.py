@@ -37,7 +37,8 @@ the remembered pauses (every stream is judged by its wall-clock age again). An u
 (2, 3) is not remembered and leaves the remembered ones as they are. The rule never delays
 the detection of a stale stream by more than ``max_pause``. During a bridged pause the node
 guides with the last valid inputs: the reference is integrated over the gap with the held
-force and u_A, exactly as between any two steps.
+force and u_A, exactly as between any two steps; over a gap that is not bridged, only until the
+first required stream went stale (:mod:`aeroguide.runtime.step`, step 3), then it brakes.
 
 **Counted** (:class:`~aeroguide.runtime.diagnostics.Diagnostics`): ``self_pauses`` (episodes:
 runs of consecutive steps at which the rule kept a required stream fresh, reason

@@ -6,15 +6,24 @@ Called by :meth:`aeroguide.runtime.node.GuidanceNode.step` at the set-point rate
    0 (the clock stays monotone); ``h > 1.5`` periods counts ``round(h/period) − 1`` deadline
    misses (the skipped set-points) and is an own pause of the node, remembered when safe
    (:func:`aeroguide.runtime.pause.record_pause`).
-2. **Reference.** The reference ``(p_ref, v_ref)`` is advanced over ``[t_prev, t]`` under the
-   motion decided at the previous step, with the force and u_A held since then
-   (:mod:`aeroguide.runtime.admittance`): the admittance filter (GUIDING), braking (DEGRADED)
-   or nothing (IDLE, STOPPED).
-3. **Inputs.** Which required streams are waiting or stale
+2. **Inputs.** Which required streams are waiting or stale
    (:func:`aeroguide.runtime.streams.freshness`, ages counted in the node's awake time:
    the self-pause rule of :mod:`aeroguide.runtime.pause`, reason ``self_pause``), and whether
    the v_H estimate is available (needed by Γ_H only; Γ does not read it and gets 0 when
    there is none).
+3. **Reference.** The reference ``(p_ref, v_ref)`` is advanced over ``[t_prev, t]`` under the
+   motion decided at the previous step, with the force and u_A held since then
+   (:mod:`aeroguide.runtime.admittance`): the admittance filter (GUIDING), braking (DEGRADED)
+   or nothing (IDLE, STOPPED). **The held admittance motion is valid only while its inputs
+   were:** when a required stream is stale at ``t``, the admittance runs only until the
+   earliest time such a stream went stale, ``stamp + timeout + excuse``
+   (:func:`aeroguide.runtime.streams.valid_until`; the excuse is the own-pause time the
+   self-pause rule grants, at most ``self_pause.max_pause``, none after a long pause), and
+   the rest of the interval brakes at ``max_accel`` as DEGRADED does. After a gap of any
+   length the reference has thus moved at most ``max_speed · (timeout + max_pause)`` (plus
+   ``max_clock_skew`` for a stamp ahead of the node clock) and the braking distance
+   ``max_speed² / (2 max_accel)``; where no required stream is stale (every interval between
+   punctual steps, a bridged own pause) nothing changes, bit for bit.
 4. **State** (codes of :class:`aeroguide.runtime.node.NodeState`)::
 
        STOPPED   after stop(), until start()
