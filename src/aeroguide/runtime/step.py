@@ -6,15 +6,24 @@ Called by :meth:`aeroguide.runtime.node.GuidanceNode.step` at the set-point rate
    0 (the clock stays monotone); ``h > 1.5`` periods counts ``round(h/period) − 1`` deadline
    misses (the skipped set-points) and is an own pause of the node, remembered when safe
    (:func:`aeroguide.runtime.pause.record_pause`).
-2. **Reference.** The reference ``(p_ref, v_ref)`` is advanced over ``[t_prev, t]`` under the
-   motion decided at the previous step, with the force and u_A held since then
-   (:mod:`aeroguide.runtime.admittance`): the admittance filter (GUIDING), braking (DEGRADED)
-   or nothing (IDLE, STOPPED).
-3. **Inputs.** Which required streams are waiting or stale
+2. **Inputs.** Which required streams are waiting or stale
    (:func:`aeroguide.runtime.streams.freshness`, ages counted in the node's awake time:
    the self-pause rule of :mod:`aeroguide.runtime.pause`, reason ``self_pause``), and whether
    the v_H estimate is available (needed by Γ_H only; Γ does not read it and gets 0 when
    there is none).
+3. **Reference.** The reference ``(p_ref, v_ref)`` is advanced over ``[t_prev, t]`` under the
+   motion decided at the previous step, with the force and u_A held since then
+   (:mod:`aeroguide.runtime.admittance`): the admittance filter (GUIDING), braking (DEGRADED)
+   or nothing (IDLE, STOPPED). **The held admittance motion is valid only while its inputs
+   were:** when a required stream is stale at ``t``, the admittance runs only until the
+   earliest time such a stream went stale, ``stamp + timeout + excuse``
+   (:func:`aeroguide.runtime.streams.valid_until`; the excuse is the own-pause time the
+   self-pause rule grants, at most ``self_pause.max_pause``, none after a long pause), and
+   the rest of the interval brakes at ``max_accel`` as DEGRADED does. After a gap of any
+   length the reference has thus moved at most ``max_speed · (timeout + max_pause)`` (plus
+   ``max_clock_skew`` for a stamp ahead of the node clock) and the braking distance
+   ``max_speed² / (2 max_accel)``; where no required stream is stale (every interval between
+   punctual steps, a bridged own pause) nothing changes, bit for bit.
 4. **State** (codes of :class:`aeroguide.runtime.node.NodeState`)::
 
        STOPPED   after stop(), until start()
@@ -65,7 +74,7 @@ from aeroguide.runtime.admittance import (
     reference_accel,
 )
 from aeroguide.runtime.pause import count_bridged, record_pause
-from aeroguide.runtime.streams import freshness
+from aeroguide.runtime.streams import freshness, valid_until
 
 IDLE, GUIDING, DEGRADED, STOPPED = 0, 1, 2, 3
 """Node state codes, as compiled code sees them."""
@@ -113,19 +122,7 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
     ns[L.NS_CLOCK] = t
     ns[L.NS_STEPS] += 1.0
 
-    # 2. reference over [t_prev, t] under the held motion
-    p = (ns[L.NS_P0], ns[L.NS_P0 + 1], ns[L.NS_P0 + 2])
-    v = (ns[L.NS_V0], ns[L.NS_V0 + 1], ns[L.NS_V0 + 2])
-    mode = int(ns[L.NS_MODE])
-    flags = 0
-    if mode != L.MODE_HOLD:
-        f = (ns[L.NS_F0], ns[L.NS_F0 + 1], ns[L.NS_F0 + 2])
-        u = (ns[L.NS_U0], ns[L.NS_U0 + 1], ns[L.NS_U0 + 2])
-        p, v, flags = integrate(
-            p, v, f, u, theta, h, period, max_accel, max_speed, mode == L.MODE_BRAKE
-        )
-
-    # 3. inputs
+    # 2. inputs
     waiting, stale, excused = freshness(streams, ns, par, t)
     mask |= waiting << L.R_WAITING0
     mask |= stale << L.R_STALE0
@@ -142,6 +139,22 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         if needs_vh:
             mask |= 1 << L.R_VH_UNAVAILABLE
     usable = stale == 0 and (vh_ok or not needs_vh)
+
+    # 3. reference over [t_prev, t] under the held motion, while its inputs were valid
+    p = (ns[L.NS_P0], ns[L.NS_P0 + 1], ns[L.NS_P0 + 2])
+    v = (ns[L.NS_V0], ns[L.NS_V0 + 1], ns[L.NS_V0 + 2])
+    mode = int(ns[L.NS_MODE])
+    flags = 0
+    if mode != L.MODE_HOLD:
+        f = (ns[L.NS_F0], ns[L.NS_F0 + 1], ns[L.NS_F0 + 2])
+        u = (ns[L.NS_U0], ns[L.NS_U0 + 1], ns[L.NS_U0 + 2])
+        braking = mode == L.MODE_BRAKE
+        h_held = h
+        if not braking and stale != 0:
+            h_held = min(h, max(0.0, valid_until(streams, ns, par, stale) - clock))
+        p, v, flags = integrate(p, v, f, u, theta, h_held, period, max_accel, max_speed, braking)
+        if h_held < h:
+            p, v, _ = integrate(p, v, f, u, theta, h - h_held, period, max_accel, max_speed, True)
 
     # 4. state
     prev = int(ns[L.NS_STATE])
