@@ -19,15 +19,22 @@ oral feedback to keep the average speed v̄_H. Speed keeping is modelled as a fo
 *perceived* planar force direction ``ê`` that drives the speed towards the target, ``k_keep (v_t
 − ‖v_B‖) ê`` with ``k_keep = m_H / τ_keep``. The oral feedback ("increase, decrease or maintain
 the current speed") acts on the subject's own pace: the commanded speed is ``v̄_H + c`` with ``ċ
-= (v̄_H − ‖v_B‖) / τ_oral`` (``|c| ≤ v̄_H``), an integral action that makes the *average* speed
+= k_oral (v̄_H − ‖v_B‖)`` (``|c| ≤ v̄_H``), an integral action that makes the *average* speed
 the instructed one, as the experiment ensured; without it a proportional speed keeper settles
-below v̄_H wherever the felt force brakes it. The guidance cue is the delayed (reaction delay)
+below v̄_H wherever the felt force brakes it. The gain ``k_oral = (1 + b_H / k_keep) / τ_oral``
+(:attr:`Subject.oral_gain`) makes ``τ_oral`` the time constant of the pace correction of a
+subject walking alone: a change ``δc`` of the commanded speed moves the speed only by ``k_keep
+/ (b_H + k_keep) · δc`` (the speed keeper works against the damping), so ``ċ = (v̄_H − ‖v_B‖) /
+τ_oral`` would close a speed error with ``τ_oral (1 + b_H / k_keep)`` ≈ 13–19 s at τ_oral =
+10 s. Against the robot (b_A under Γ, the stiffening below) it is still slower: ≈ 15–35 s in
+the reproduction. The guidance cue is the delayed (reaction delay)
 felt planar force ``f̃``. Stopping is a discrete decision (the paper: "the cable can become
 slack, effectively making the human stop and wait for a non-zero guiding force"): a walking
 subject stops when ``‖f̃‖ < f_perceive`` and walks again when ``‖f̃‖ > f_follow`` (hysteresis;
 ``g = 1`` walking, ``g = 0`` stopped). Stopped, it brakes actively, ``−(1 − g) k_stop v_B`` with
 ``k_stop = m_H / τ_stop``. The subject stands at t = 0. When the felt force oscillates (RMS
-``σ_f`` of ``‖f̃‖`` about its running mean, time constant ``τ_osc``) the subject stiffens and
+``σ_f`` of ``‖f̃‖`` about its running mean, time constant ``τ_osc``; the mean starts at the force
+felt at t = 0, ``σ_f`` at zero, as if the subject had stood still before) the subject stiffens and
 slows down (the paper: "the human instinctively increases their internal damping and slows down
 when the system starts to become unstable"): ``Δb = stiffening · b_H · o`` and ``v_t = (v̄_H +
 c)(1 − slowing · o)`` with ``o = min(1, σ_f / osc_ref)``. In total::
@@ -79,7 +86,8 @@ class Subject(_Frozen):
     tau_keep: Positive = Field(1.5, description="speed-keeping time constant [s]")
     tau_oral: Positive | None = Field(
         10.0,
-        description="time constant of the oral feedback on the average speed [s]; None: none",
+        description="time constant of the pace correction by oral feedback, walking alone "
+        "[s]; None: none",
     )
     reaction_delay: NonNegative = Field(
         0.2, description="delay of the perceived force [s] (rounded to sim.dt)"
@@ -117,6 +125,21 @@ class Subject(_Frozen):
         """Braking gain ``m_H / τ_stop`` [kg/s]."""
         return self.m_h / self.tau_stop
 
+    @property
+    def oral_gain(self) -> float:
+        """Integral gain ``k_oral = (1 + b_H / k_keep) / τ_oral`` of the oral feedback [1/s]
+        (0 without oral feedback or for a passive subject).
+
+        Examples
+        --------
+        >>> s = Subject(b_h=50.0, m_h=75.0, tau_keep=1.5, v_target=0.1, tau_oral=10.0)
+        >>> s.oral_gain  # (1 + 50/50) / 10 s
+        0.2
+        """
+        if not (self.is_reactive and self.tau_oral):
+            return 0.0
+        return (1.0 + self.b_h / self.k_keep) / self.tau_oral
+
     @classmethod
     def passive(cls, b_h: float, m_h: float = 70.0, u_intent=(0.0, 0.0, 0.0)) -> Subject:
         """The paper's mass–damper (``eqn:humanModel``): no gait, no speed keeping, no reaction."""
@@ -138,8 +161,8 @@ class SubjectPopulation(_Frozen):
     tau_keep: Positive = Field(1.5, description="nominal speed-keeping time constant [s]")
     tau_oral: Positive | None = Field(
         10.0,
-        description="oral feedback on the average speed [s] (assumption: the experimenter "
-        "corrects the pace over ~10 s); None: none",
+        description="time constant of the pace correction by oral feedback, walking alone [s] "
+        "(assumption: the experimenter corrects the pace over ~10 s); None: none",
     )
     reaction_delay: NonNegative = Field(
         0.2, description="nominal reaction delay [s] (assumption: haptic reaction ~0.2 s)"

@@ -139,7 +139,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     rp[RL.RP_UI0 : RL.RP_UI0 + 3] = sub.u_intent
     rp[RL.RP_FNEAR] = f_near
     rp[RL.RP_M_DT] = dt_m
-    rp[RL.RP_ORAL] = dt / sub.tau_oral if (sub.is_reactive and sub.tau_oral) else 0.0
+    rp[RL.RP_ORAL] = sub.oral_gain * dt
     effective = {
         "force_period_steps": per["force"],
         "force_latency_steps": lat["force"],

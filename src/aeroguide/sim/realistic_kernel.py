@@ -260,6 +260,8 @@ def run_one(
         rbuf[w, 1] = f[1]
         px, py = rbuf[r, 0], rbuf[r, 1]
         fn = math.sqrt(px * px + py * py)
+        if k == 0:  # before t = 0 the subject felt the initial force, steadily
+            mean_f = fn
         beta = rp[L.RP_OSCBETA]
         mean_f += beta * (fn - mean_f)
         var_f += beta * ((fn - mean_f) * (fn - mean_f) - var_f)

@@ -40,7 +40,7 @@ RP_LEAK = 26  # 1/τ_leak [1/s]
 RP_UI0 = 27  # intent force, 3 entries [N]
 RP_FNEAR = 30  # near-zero planar force threshold [N]
 RP_M_DT = 31  # handle sampling period [s]
-RP_ORAL = 32  # dt / τ_oral of the oral feedback on the average speed (0: none)
+RP_ORAL = 32  # dt · k_oral, the oral feedback's integral gain (0: none)
 N_RP = 33
 
 # Recorded columns.
