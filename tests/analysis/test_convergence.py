@@ -80,3 +80,27 @@ def test_too_few_samples_is_an_error():
     t = np.linspace(0.0, 1.0, 11)
     with pytest.raises(ValueError, match="needs at least 20"):
         check_convergence(t, *_signals(np.ones(11), np.ones(11))[:3])
+
+
+def _gait(speed_mean, t, f_step=0.49, ratio=0.2):
+    """A handle speed with the gait ripple of aeroguide.realism.subject (relative amplitude)."""
+    return speed_mean * (1.0 + ratio * np.sin(2.0 * np.pi * f_step * t + 0.3))
+
+
+def test_gait_ripple_aliased_by_the_blocks_is_not_drift():
+    """A settled walk at 0.1 m/s with a 20 % ripple at 0.49 Hz: each 8 s block of an 80 s
+    window holds 3.92 steps, so the block means alone trace a slow alias (≈ 1 % over the
+    window, the tolerance) that the fitted line reads as drift; the ripple is removed first."""
+    t = np.linspace(0.0, 160.0, 16001)
+    rep = check_convergence(t, *_signals(np.full(t.size, 1.7), _gait(0.1, t)), window=80.0)
+    assert rep["human_speed_mean"].converged, rep.warnings()
+    assert abs(rep["human_speed_mean"].drift) < 0.1 * RTOL * 0.1
+
+
+def test_a_real_approach_under_gait_ripple_is_still_found():
+    t = np.linspace(0.0, 160.0, 16001)
+    speed = _gait(0.1 * (1.0 - 0.2 * np.exp(-t / 40.0)), t)  # 3 % still to go at t = 80 s
+    rep = check_convergence(t, *_signals(np.full(t.size, 1.7), speed), window=80.0)
+    c = rep["human_speed_mean"]
+    exact = 0.02 * (np.exp(-2.0) - np.exp(-4.0))  # change of the mean speed over [80, 160] s
+    assert not c.converged and c.drift == pytest.approx(exact, rel=0.1)

@@ -139,7 +139,7 @@ def test_config_errors_name_the_field():
     with pytest.raises(ValueError, match="b_a_gamma_h"):
         ReproduceConfig(speeds=(0.1, 0.2))
     with pytest.raises(ValueError, match="window"):
-        ReproduceConfig(window=100.0)
+        ReproduceConfig(window=200.0)  # longer than the 160 s run
     with pytest.raises(ValueError, match="extra"):
         ReproduceConfig().with_updates({"realism.tracking.bandwidth": 2.0})
 
@@ -166,8 +166,9 @@ def test_noisy_realistic_runs_pass_the_convergence_check_once_settled():
 
 def test_from_rest_is_flagged_and_the_default_start_disclosed():
     """From a vertical cable Γ_H with b_A = 180 kg/s inclines with τ ≈ 47 s (b_A ‖l_c‖/‖f_c‖,
-    aeroguide.analysis.settling): the felt force is still rising in the window."""
-    cfg = ReproduceConfig().with_updates({**ONE, "start": "rest"})
+    aeroguide.analysis.settling): the felt force is still rising in a window from 20 s."""
+    cfg = ReproduceConfig().with_updates({**ONE, "start": "rest", "duration": 80.0,
+                                          "window": 60.0})  # fmt: skip
     rep = run_reproduction(cfg)
     gamma_h = next(r for r in rep.runs if r["controller"] == "gamma_h")
     assert not gamma_h["converged"] and "cable_force_planar_mean" in gamma_h["unsettled"]
@@ -175,6 +176,18 @@ def test_from_rest_is_flagged_and_the_default_start_disclosed():
     assert cfg.base_scenario().initial.p_r is None
     p_r = ReproduceConfig().base_scenario().initial.p_r  # steady-state angle atan(3/5)
     assert np.degrees(np.arctan2(p_r[0], p_r[2])) == pytest.approx(np.degrees(np.arctan(0.6)))
+
+
+def test_default_reproduction_is_settled(default_rep):
+    """The README's main job: after the default 80 s warm-up every metric of every run passes
+    the drift test (with the 20 s warm-up of release 0.1, 10 of 18 runs failed it)."""
+    assert default_rep.config.duration - default_rep.config.window == 80.0
+    assert [r["unsettled"] for r in default_rep.runs if not r["converged"]] == []
+    # the subjects' oral feedback brings every average speed to the instructed one, except
+    # under Γ at 0.2 m/s, where a felt force near the stop threshold slows some subjects down
+    for r in default_rep.runs:
+        if (r["controller"], r["speed"]) != ("gamma", 0.2):
+            assert r["human_speed_mean"] == pytest.approx(r["speed"], rel=0.01)
 
 
 def test_report_discloses_start_and_flags_unsettled_runs(default_rep):
@@ -186,6 +199,10 @@ def test_report_discloses_start_and_flags_unsettled_runs(default_rep):
     assert "## Convergence of the steady-state metrics" in text
     bad = [r for r in default_rep.runs if not r["converged"]]
     assert len(summary["unsettled_runs"]) == len(bad)
-    if bad:
-        assert f"{len(bad)} of 18 runs do not pass" in text
-        assert summary["warnings"][0].startswith(f"unsettled: {len(bad)} of 18 runs")
+    assert not bad and "All 18 runs pass." in text and summary["warnings"] == []
+    short = ReproduceConfig().with_updates({**ONE, "duration": 40.0, "window": 30.0})
+    rep = run_reproduction(short)  # a 10 s warm-up: the subjects' pace is still settling
+    summary = summarize(rep)
+    n = len(summary["unsettled_runs"])
+    assert n > 0 and f"**{n} of 2 runs do not pass**" in render_report(rep, summary, {})
+    assert summary["warnings"][0].startswith(f"unsettled: {n} of 2 runs")

@@ -15,6 +15,14 @@ converged** when both
   ``|drift| > Z · SE(drift)`` with ``SE`` the standard error of the fitted slope times W
   (Z = 3), so that sensor noise, gait ripple and stop-and-go cycles do not read as drift.
 
+Before the block means, the strongest periodic component of the signal (the gait ripple of
+a reactive subject, a stop-and-go cycle) is removed by a centred moving average over one of
+its periods, when it stands out as a spectral line (:func:`_deripple`): a block that holds a
+fraction of a cycle keeps part of it, and when the block length is close to a multiple of the
+period these remainders form a slow alias across the blocks (a 20 % ripple at 0.49 Hz in 8 s
+blocks: ±1 % of the mean, the tolerance) that a straight line would read as drift. Standard
+deviations are taken on the raw signal.
+
 A standard deviation is also marked unsettled when its mean is (a drifting window inflates
 it). At 1 % and with a window at least as long as the slowest time constant, the window mean
 of an exponential approach is within 1 % of its limit once the test passes (the mean lags
@@ -80,6 +88,8 @@ SPEED_FLOOR = 0.01
 """Smallest speed scale [m/s] (tolerance ≥ 0.1 mm/s)."""
 FORCE_FLOOR = 0.1
 """Smallest force scale [N] (tolerance ≥ 1 mN)."""
+LINE = 10.0
+"""A spectral line of a ripple stands this many times above the median amplitude."""
 
 _UNITS = {
     "human_speed_mean": "m/s",
@@ -191,6 +201,41 @@ def _line(centers: np.ndarray, values: np.ndarray) -> tuple[float, float, float]
     return slope, se, math.sqrt(float(quad @ quad) / max(values.size - 3, 1))
 
 
+def _deripple(ts: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(times, x)`` with the strongest periodic component removed, if one stands out.
+
+    Block means of a ripple (gait, stop-and-go) keep a fraction of a cycle each; when the
+    block length is close to a multiple of the period, that remainder turns into a slow alias
+    across the blocks that reads as drift. A centred moving average over one period of the
+    strongest spectral line (a local maximum of the amplitude spectrum of the linearly
+    detrended signal, at least :data:`LINE` times its median, with at least one period per
+    block) cancels that line and its harmonics and leaves a linear trend unchanged; the
+    filtered signal is half a period shorter at each end. Without such a line (or with
+    non-uniform samples) ``x`` is returned unchanged.
+    """
+    n = x.size
+    dt = (ts[-1] - ts[0]) / (n - 1)
+    if not np.allclose(np.diff(ts), dt, rtol=1e-6, atol=1e-9 * max(1.0, abs(ts[-1]))):
+        return ts, x
+    c = ts - ts.mean()
+    amp = np.abs(np.fft.rfft(x - x.mean() - c * (float(c @ (x - x.mean())) / float(c @ c))))
+    freq = np.fft.rfftfreq(n, dt)
+    lo = int(np.searchsorted(freq, BLOCKS / (n * dt)))
+    if lo < 1 or amp.size - lo < 3:
+        return ts, x
+    k = lo + int(np.argmax(amp[lo:]))
+    line = k > lo and k < amp.size - 1 and amp[k] > LINE * np.median(amp[lo:])
+    if not (line and amp[k] >= amp[k - 1] and amp[k] >= amp[k + 1]):
+        return ts, x
+    a, b, g = amp[k - 1], amp[k], amp[k + 1]
+    peak = k + 0.5 * (a - g) / (a - 2.0 * b + g)  # parabolic interpolation of the line
+    period = max(int(round(n / peak)), 1)
+    if period < 2 or n - period + 1 < 2 * BLOCKS:
+        return ts, x
+    smooth = np.convolve(x, np.ones(period) / period, mode="valid")
+    return ts[(period - 1) // 2 : (period - 1) // 2 + smooth.size], smooth
+
+
 def _tau_from_thirds(thirds: list[float], w: float, scatter: float) -> float | None:
     """τ of a geometric sequence of third-means, if its curvature stands out of the block
     scatter about a parabola (a third averages BLOCKS/3 blocks; m₃ − 2m₂ + m₁ has √6 times
@@ -266,7 +311,13 @@ def check_convergence(
         base = name.removesuffix("_mean").removesuffix("_std")
         x = signals[base]
         stat = np.std if name.endswith("_std") else np.mean
-        slope, se, scatter = _line(centers, np.array([stat(x[b]) for b in blocks]))
+        if name.endswith("_std"):
+            slope, se, scatter = _line(centers, np.array([stat(x[b]) for b in blocks]))
+        else:
+            tm, xm = _deripple(ts, x)
+            bm = np.array_split(np.arange(tm.size), BLOCKS)
+            slope, se, scatter = _line(np.array([tm[b].mean() for b in bm]),
+                                       np.array([xm[b].mean() for b in bm]))  # fmt: skip
         drift, noise = slope * span, Z * se * span
         tol = RTOL * scales[base]
         ok = not (abs(drift) > tol and abs(drift) > noise)

@@ -285,7 +285,10 @@ def _convergence_lines(rep: Reproduction, summary: dict) -> list[str]:
         f"Each metric is checked for drift over its window (aeroguide.analysis.convergence: "
         f"the line fitted to 10 block values may change by at most {100 * RTOL:g} % of the "
         "metric's scale over the window, unless the change is within 3 standard errors of "
-        "the blocks' scatter).",
+        "the blocks' scatter; the gait ripple is averaged out over its period first). The "
+        f"window starts after a warm-up of {rep.config.duration - rep.config.window:g} s: the "
+        "subjects start from standing and their oral pace feedback brings the average speed "
+        "to the instructed one with time constants of about 15–35 s (aeroguide.realism.subject).",
         "",
     ]
     if not bad:
@@ -295,10 +298,9 @@ def _convergence_lines(rep: Reproduction, summary: dict) -> list[str]:
     return [
         *head,
         f"**{len(bad)} of {len(rep.runs)} runs do not pass**: their window means still move "
-        "(mostly the speed, corrected by the subjects' oral pace feedback, an integral action "
-        f"with τ_oral = {rep.config.population.tau_oral} s, after the start-up overshoot). "
-        f"Their numbers are kept; a longer run (e.g. `--set duration=160 --set window=80`) "
-        "settles them.",
+        "(mostly the speed, still corrected by the subjects' oral pace feedback, an integral "
+        f"action with τ_oral = {rep.config.population.tau_oral} s). Their numbers are kept; a "
+        "longer warm-up (a larger `duration` at the same `window`) settles them.",
         "",
         "| law | v̄_H [m/s] | subject | unsettled metrics |",
         "|---|---|---|---|",
@@ -307,7 +309,9 @@ def _convergence_lines(rep: Reproduction, summary: dict) -> list[str]:
 
 
 def _start_line(config: ReproduceConfig) -> str:
-    taus = ", ".join(f"{t:.0f} s at b_A = {b:g} kg/s" for b, t in _start_taus(config))
+    pairs = _start_taus(config)
+    taus = ", ".join(f"{t:.0f} s at b_A = {b:g} kg/s" for b, t in pairs)
+    warm, slow = config.duration - config.window, max(t for _, t in pairs)
     if config.start == "rest":
         return (
             "- Initial state: the robot starts straight above the standing subject (vertical "
@@ -321,7 +325,8 @@ def _start_line(config: ReproduceConfig) -> str:
         f"{config.scenario.controller.f_z:g}] N, eqn:cableForce_posCtrlHVelSat, "
         "ReproduceConfig.base_scenario), not at rest below a vertical cable: from rest, Γ_H "
         f"would incline the cable with time constants of {taus} (b_A ‖l_c‖ / ‖f_c‖, "
-        "aeroguide.analysis.settling), longer than the start-up before the window. Variant "
+        f"aeroguide.analysis.settling): after the {warm:g} s warm-up, e^(−{warm:g}/{slow:.0f})"
+        f" ≈ {100 * math.exp(-warm / slow):.0f} % of that start-up would be left. Variant "
         "`from_rest` shows the effect."
     )
 

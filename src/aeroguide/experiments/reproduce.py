@@ -5,13 +5,14 @@ Three subjects × three instructed average walking speeds (0.075, 0.1, 0.2 m/s) 
 ‖γ_xy‖ = 3 N, M_A = 5 kg, b_A = 13 kg/s for Γ and 180 / 100 / 60 kg/s for Γ_H
 (Table ``tab:damping_summary``), rest length 1.5 m. The goal is far ahead (100 m) so that the
 guidance stays saturated, the regime of Theorems ``thm:stability:posCtrlSat`` and
-``thm:stability:posCtrlSat:Hvel``. Each run lasts 80 s; the metrics are over the last 60 s
-(the *steady-state window*). Each run's metrics carry the drift test of
-:mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled``): the subjects' oral pace
-feedback (``tau_oral`` = 10 s, an integral action on the speed) is still correcting the speed of
-some subjects after t = 20 s, and those runs are flagged (all pass with ``duration = 160``,
-``window = 80``). The robot starts at the steady-state cable angle (``start``, see
-:meth:`ReproduceConfig.base_scenario`).
+``thm:stability:posCtrlSat:Hvel``. Each run lasts 160 s; the metrics are over the last 80 s
+(the *steady-state window*), after an 80 s warm-up: the subjects start from standing, and
+their oral pace feedback (an integral action on the speed, :mod:`aeroguide.realism.subject`)
+brings the average speed to the instructed one with time constants of about 15–35 s against the
+robot (longer under the force oscillation of Γ_H at 0.2 m/s). Each run's metrics carry the
+drift test of :mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled``); with the
+defaults every run passes (seeds 0–5). The robot starts at the steady-state cable angle
+(``start``, see :meth:`ReproduceConfig.base_scenario`).
 
 Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
 run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
@@ -72,8 +73,10 @@ class ReproduceConfig(BaseModel):
         "reactive",
         description='"reactive": realism.subject model; "passive": mass–damper b_H = ‖γ‖/v̄',
     )
-    duration: Positive = Field(80.0, description="run length [s] (assumption)")
-    window: Positive = Field(60.0, description="steady-state window at the end [s]")
+    duration: Positive = Field(
+        160.0, description="run length [s] (assumption: warm-up of the subjects' pace, 80 s)"
+    )
+    window: Positive = Field(80.0, description="steady-state window at the end [s]")
     dt: Positive = Field(0.00125, description="physics step [s] (= 1/800 s, the force rate)")
     control_dt: Positive = Field(0.01, description="guidance-law period [s] (100 Hz)")
     goal_distance: Positive = Field(100.0, description="distance to the goal along x [m]")
