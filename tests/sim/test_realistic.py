@@ -167,3 +167,42 @@ def test_metric_definitions_match_the_analysis_functions():
         assert r.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-12), k
     f_xy = np.hypot(r.f_c[sel, 0], r.f_c[sel, 1])
     assert r.metrics["near_zero_force_fraction"] == near_zero_force_fraction(f_xy, 1.0)
+
+
+def _start_at_desired_force(s):
+    """The reproduction's start: the taut cable gives the standing human f_c = γ."""
+    f = np.array([s.controller.gamma_max, 0.0, s.controller.f_z])
+    p_r = f / np.linalg.norm(f) * (s.cable.l_c + np.linalg.norm(f) / s.cable.k_c)
+    return s.with_updates({"initial.p_r": tuple(float(v) for v in p_r), "initial.p_h": (0, 0, 0)})
+
+
+def test_oscillation_detector_starts_at_rest():
+    """Before t = 0 the subject stood still feeling the initial force, so a steady 3 N pull at
+    t = 0 is no oscillation: no stiffening and no slowing at the start (a detector starting
+    from 0 N read the pull as a 0.9 N oscillation at 0.2 s and slowed the subject by 30 %)."""
+    s = _start_at_desired_force(WALK.with_updates({"sim.duration": 0.5}))
+    sub = Subject(m_h=75.0, b_h=30.0, v_target=0.1, reaction_delay=0.0)
+    r = simulate_realistic(s, sub, Realism.ideal())
+    k = np.searchsorted(r.t, 0.2)
+    assert r.force_rms[k] < 0.1 and r.extra_damping[k] < 0.1 * 30.0
+    assert r.target_speed[k] == pytest.approx(0.1, rel=0.03)
+
+
+def test_oral_feedback_closes_the_pace_error_with_its_time_constant():
+    """k_oral = (1 + b_H/k_keep)/τ_oral: under Γ (f_c = γ − b_A v) the speed error decays with
+    the slow root of m_H s² + (b_H + b_A + k_keep) s + (b_H + k_keep)/τ_oral (PI speed keeping
+    on eqn:humanModel); τ_oral itself for b_A → 0. No gait, reaction or stiffening. Within
+    10 %: the admittance and cable (τ ≈ b_A‖l_c‖/‖f_c‖ ≈ 3 s) lag f_c behind γ − b_A v."""
+    m, b_h, b_a, tau_keep, tau_oral = 75.0, 30.0, 13.0, 1.5, 10.0
+    s = _start_at_desired_force(WALK.with_updates(
+        {"sim.duration": 45.0, "controller.law": "gamma", "robot.b_a": b_a}))  # fmt: skip
+    sub = Subject(m_h=m, b_h=b_h, v_target=0.1, tau_keep=tau_keep, tau_oral=tau_oral,
+                  reaction_delay=0.0, stiffening=0.0, slowing=0.0)  # fmt: skip
+    r = simulate_realistic(s, sub, Realism.ideal())
+    k = m / tau_keep
+    slow = np.roots([m, b_h + b_a + k, (b_h + k) / tau_oral]).real.max()
+    sel = (r.t > 15.0) & (r.t < 40.0)
+    err = np.abs(r.speed[sel] - 0.1)
+    tau_fit = -1.0 / np.polyfit(r.t[sel], np.log(err), 1)[0]
+    assert tau_fit == pytest.approx(-1.0 / slow, rel=0.1)
+    assert -1.0 / slow < 1.2 * tau_oral  # the old gain 1/τ_oral gave 1.8 τ_oral here
