@@ -249,7 +249,7 @@ def run_reproduction(
         numba threads); results do not depend on it.
     keep_samples : bool
         Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
-        needed for ROS 2 bags at the sensors' rates; 4.0 MB per 80 s run).
+        needed for ROS 2 bags at the sensors' rates; 8.0 MB per 160 s run).
     """
     import numba
 
