@@ -211,11 +211,13 @@ def _deripple(ts: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     detrended signal, at least :data:`LINE` times its median, with at least one period per
     block) cancels that line and its harmonics and leaves a linear trend unchanged; the
     filtered signal is half a period shorter at each end. Without such a line (or with
-    non-uniform samples) ``x`` is returned unchanged.
+    non-uniform samples; a shorter last interval, as recorded at the end of a run, is fine)
+    ``x`` is returned unchanged.
     """
     n = x.size
-    dt = (ts[-1] - ts[0]) / (n - 1)
-    if not np.allclose(np.diff(ts), dt, rtol=1e-6, atol=1e-9 * max(1.0, abs(ts[-1]))):
+    steps = np.diff(ts)
+    dt = float(np.median(steps))
+    if not np.allclose(steps[:-1], dt, rtol=1e-6, atol=1e-9 * max(1.0, abs(ts[-1]))):
         return ts, x
     c = ts - ts.mean()
     amp = np.abs(np.fft.rfft(x - x.mean() - c * (float(c @ (x - x.mean())) / float(c @ c))))
@@ -224,12 +226,12 @@ def _deripple(ts: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if lo < 1 or amp.size - lo < 3:
         return ts, x
     k = lo + int(np.argmax(amp[lo:]))
-    line = k > lo and k < amp.size - 1 and amp[k] > LINE * np.median(amp[lo:])
-    if not (line and amp[k] >= amp[k - 1] and amp[k] >= amp[k + 1]):
+    if not (lo < k < amp.size - 1 and amp[k] > LINE * np.median(amp[lo:])):
         return ts, x
     a, b, g = amp[k - 1], amp[k], amp[k + 1]
-    peak = k + 0.5 * (a - g) / (a - 2.0 * b + g)  # parabolic interpolation of the line
-    period = max(int(round(n / peak)), 1)
+    curv = a - 2.0 * b + g  # < 0 at a strict maximum: parabolic interpolation of the line
+    peak = k + 0.5 * (a - g) / curv if curv < 0.0 else float(k)
+    period = round(n / peak)
     if period < 2 or n - period + 1 < 2 * BLOCKS:
         return ts, x
     smooth = np.convolve(x, np.ones(period) / period, mode="valid")
