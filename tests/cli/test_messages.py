@@ -50,7 +50,8 @@ def test_reproduce_show_config_is_toml_of_the_settings_with_set_applied():
     assert ReproduceConfig.model_validate(data) == expected
     assert data["scenario"]["human"]["m_h"] == 70.0
     # every settable key is listed, each after its description
-    assert "# run length [s] (assumption)\nduration = 90.0" in res.stdout
+    line = "# run length [s] (assumption: the subjects' pace settles before the window)"
+    assert f"{line}\nduration = 90.0" in res.stdout
 
 
 @pytest.mark.parametrize(

@@ -74,7 +74,8 @@ class ReproduceConfig(BaseModel):
         description='"reactive": realism.subject model; "passive": mass–damper b_H = ‖γ‖/v̄',
     )
     duration: Positive = Field(
-        160.0, description="run length [s] (assumption: warm-up of the subjects' pace, 80 s)"
+        160.0,
+        description="run length [s] (assumption: the subjects' pace settles before the window)",
     )
     window: Positive = Field(80.0, description="steady-state window at the end [s]")
     dt: Positive = Field(0.00125, description="physics step [s] (= 1/800 s, the force rate)")
