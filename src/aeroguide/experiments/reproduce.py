@@ -5,13 +5,14 @@ Three subjects × three instructed average walking speeds (0.075, 0.1, 0.2 m/s) 
 ‖γ_xy‖ = 3 N, M_A = 5 kg, b_A = 13 kg/s for Γ and 180 / 100 / 60 kg/s for Γ_H
 (Table ``tab:damping_summary``), rest length 1.5 m. The goal is far ahead (100 m) so that the
 guidance stays saturated, the regime of Theorems ``thm:stability:posCtrlSat`` and
-``thm:stability:posCtrlSat:Hvel``. Each run lasts 80 s; the metrics are over the last 60 s
-(the *steady-state window*). Each run's metrics carry the drift test of
-:mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled``): the subjects' oral pace
-feedback (``tau_oral`` = 10 s, an integral action on the speed) is still correcting the speed of
-some subjects after t = 20 s, and those runs are flagged (all pass with ``duration = 160``,
-``window = 80``). The robot starts at the steady-state cable angle (``start``, see
-:meth:`ReproduceConfig.base_scenario`).
+``thm:stability:posCtrlSat:Hvel``. Each run lasts 160 s; the metrics are over the last 80 s
+(the *steady-state window*), after an 80 s warm-up: the subjects start from standing, and
+their oral pace feedback (an integral action on the speed, :mod:`aeroguide.realism.subject`)
+brings the average speed to the instructed one with time constants of about 15–35 s against the
+robot (longer under the force oscillation of Γ_H at 0.2 m/s). Each run's metrics carry the
+drift test of :mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled``); with the
+defaults every run passes (seeds 0–5). The robot starts at the steady-state cable angle
+(``start``, see :meth:`ReproduceConfig.base_scenario`).
 
 Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
 run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
@@ -74,8 +75,11 @@ class ReproduceConfig(BaseModel):
         "reactive",
         description='"reactive": realism.subject model; "passive": mass–damper b_H = ‖γ‖/v̄',
     )
-    duration: Positive = Field(80.0, description="run length [s] (assumption)")
-    window: Positive = Field(60.0, description="steady-state window at the end [s]")
+    duration: Positive = Field(
+        160.0,
+        description="run length [s] (assumption: the subjects' pace settles before the window)",
+    )
+    window: Positive = Field(80.0, description="steady-state window at the end [s]")
     dt: Positive = Field(0.00125, description="physics step [s] (= 1/800 s, the force rate)")
     control_dt: Positive = Field(0.01, description="guidance-law period [s] (100 Hz)")
     goal_distance: Positive = Field(100.0, description="distance to the goal along x [m]")
@@ -266,7 +270,7 @@ def run_reproduction(
         numba threads); results do not depend on it.
     keep_samples : bool
         Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
-        needed for ROS 2 bags at the sensors' rates; 4.0 MB per 80 s run).
+        needed for ROS 2 bags at the sensors' rates; 8.0 MB per 160 s run).
     allow_coarse_step : bool
         Run even if the step is too coarse (:mod:`aeroguide.analysis.step_size`).
     """
