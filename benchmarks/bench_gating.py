@@ -14,20 +14,10 @@ adds at most ~0.5 s to a 10,000-member sweep.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from machine import best
 
 TARGET_S = 0.5
-
-
-def best(fn, repeat: int = 3) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:

@@ -22,16 +22,9 @@ import platform
 import tempfile
 import time
 
+from machine import best
+
 TARGET_S = 10.0
-
-
-def best(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
