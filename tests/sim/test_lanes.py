@@ -79,9 +79,10 @@ def test_work_array_rows_are_disjoint_and_complete():
         (LN.W_GOAL, 2),
         (LN.W_GI, 1),
         (LN.W_WIN, 1),
+        (LN.W_HALF, 1),
         (LN.W_TH, 32),
         (LN.W_CT, 13),
-        (LN.W_ACC, 7),
+        (LN.W_ACC, N_ACC),
     ]
     rows = np.concatenate([np.arange(r, r + n) for r, n in blocks])
     assert sorted(rows.tolist()) == list(range(LN.N_ROWS))

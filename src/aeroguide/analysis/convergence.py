@@ -76,6 +76,7 @@ __all__ = [
     "MetricConvergence",
     "Z",
     "check_convergence",
+    "metric_scales",
 ]
 
 BLOCKS = 10
@@ -189,6 +190,34 @@ class ConvergenceReport(Mapping[str, MetricConvergence]):
         return [f"unsettled: {c.describe()}" for c in self.checks.values() if not c.converged]
 
 
+def metric_scales(speed_mean, gamma_mean, felt_mean) -> dict[str, np.ndarray]:
+    """The scale of each signal's tolerance ``RTOL · scale`` (see the module notes).
+
+    Parameters
+    ----------
+    speed_mean, gamma_mean, felt_mean : float or array
+        Window means of ‖v_H,xy‖ [m/s], ‖γ_xy‖ [N] and ‖f_c,xy‖ [N].
+
+    Returns
+    -------
+    dict
+        For ``human_speed``, ``cable_force_planar``, ``force_error`` and ``slack_fraction``
+        (each metric uses the scale of its signal), elementwise for arrays.
+
+    Examples
+    --------
+    >>> {k: float(v) for k, v in metric_scales(0.0, 3.0, 2.5).items()}
+    {'human_speed': 0.01, 'cable_force_planar': 3.0, 'force_error': 3.0, 'slack_fraction': 1.0}
+    """
+    force = np.maximum(np.maximum(gamma_mean, felt_mean), FORCE_FLOOR)
+    return {
+        "human_speed": np.maximum(speed_mean, SPEED_FLOOR),
+        "cable_force_planar": force,
+        "force_error": force,
+        "slack_fraction": np.ones_like(force),
+    }
+
+
 def _line(centers: np.ndarray, values: np.ndarray) -> tuple[float, float, float]:
     """Least-squares slope and its standard error; the blocks' scatter about a parabola
     (noise without the smooth trend, for the curvature test)."""
@@ -297,13 +326,10 @@ def check_convergence(
         "force_error": np.hypot(g[sel, 0] - f[sel, 0], g[sel, 1] - f[sel, 1]),
         "slack_fraction": (ten[sel] <= 0.0).astype(float),
     }
-    force_scale = max(float(np.hypot(g[sel, 0], g[sel, 1]).mean()), float(felt.mean()))
-    scales = {
-        "human_speed": max(float(signals["human_speed"].mean()), SPEED_FLOOR),
-        "cable_force_planar": max(force_scale, FORCE_FLOOR),
-        "force_error": max(force_scale, FORCE_FLOOR),
-        "slack_fraction": 1.0,
-    }
+    scale_of = metric_scales(
+        signals["human_speed"].mean(), np.hypot(g[sel, 0], g[sel, 1]).mean(), felt.mean()
+    )
+    scales = {k: float(v) for k, v in scale_of.items()}
     span = float(ts[-1] - ts[0])
     blocks = np.array_split(np.arange(ts.size), BLOCKS)
     thirds = np.array_split(np.arange(ts.size), 3)

@@ -50,7 +50,15 @@ ACC_FORCE = 3  # Σ ‖f_c,xy‖
 ACC_ERR = 4  # Σ ‖γ_xy - f_c,xy‖
 ACC_ERR2 = 5  # Σ ‖γ_xy - f_c,xy‖²
 ACC_SLACK = 6  # samples with zero tension
-N_ACC = 7
+ACC_GAMMA = 7  # Σ ‖γ_xy‖ (the force scale of the convergence check)
+# The same over the second half of the window (from sample half_start on), for the
+# two-halves convergence check of a batch (aeroguide.sim.halves).
+ACC_H_N = 8
+ACC_H_SPEED = 9
+ACC_H_FORCE = 10
+ACC_H_ERR = 11
+ACC_H_SLACK = 12
+N_ACC = 13
 
 
 def tableau(method: str) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +204,7 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
         Scenario range.
     scen : tuple
         The per-scenario arrays ``(x0, theta, ctheta, goals, n_goals, radius, u_h, delta,
-        win_start)``, stacked along a leading axis of m scenarios
+        win_start, half_start)``, stacked along a leading axis of m scenarios
         (:func:`aeroguide.sim.simulate.scenario_arrays`):
     x0 : array, shape (m, 12)
         Initial states.
@@ -211,6 +219,8 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
         Constant human intent force and robot model error [N].
     win_start : int array, shape (m,)
         First sample index of each metrics window.
+    half_start : int array, shape (m,)
+        First sample index of the second half of each window (``ACC_H_*`` sums).
     grid : tuple
         The time grid ``(dt, substeps, n_ctrl, rk_a, rk_b, continuous)``
         (:meth:`aeroguide.sim.simulate.Grid.run_args`):
@@ -231,7 +241,7 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
     rec : array, shape (j1 - j0, n_rec, N_REC) or (0, 0, N_REC)
         Output: recorded samples of the block's scenarios; zero rows record nothing.
     """
-    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start = scen
+    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start = scen
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
@@ -244,7 +254,8 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
         g_held = (0.0, 0.0, 0.0)  # γ sampled at the last control tick
         gi = 0  # goal index
         last_goal = n_goals[j] - 1
-        n_win = s_speed = s_speed2 = s_force = s_err = s_err2 = n_slack = 0.0
+        n_win = s_speed = s_speed2 = s_force = s_err = s_err2 = n_slack = s_gamma = 0.0
+        h_n = h_speed = h_force = h_err = h_slack = 0.0
         row = next_rec = 0  # next row of rec, and the sample index it is for
         k = 0
         for _ in range(n_ctrl + 1):
@@ -285,13 +296,24 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
                     ex = g_held[0] - f[0]
                     ey = g_held[1] - f[1]
                     err2 = ex * ex + ey * ey
+                    speed = math.sqrt(speed2)
+                    force = math.sqrt(f[0] * f[0] + f[1] * f[1])
+                    err = math.sqrt(err2)
+                    slack = 1.0 if tension == 0.0 else 0.0
                     n_win += 1.0
-                    s_speed += math.sqrt(speed2)
+                    s_speed += speed
                     s_speed2 += speed2
-                    s_force += math.sqrt(f[0] * f[0] + f[1] * f[1])
-                    s_err += math.sqrt(err2)
+                    s_force += force
+                    s_err += err
                     s_err2 += err2
-                    n_slack += tension == 0.0
+                    n_slack += slack
+                    s_gamma += math.sqrt(g_held[0] * g_held[0] + g_held[1] * g_held[1])
+                    if k >= half_start[j]:
+                        h_n += 1.0
+                        h_speed += speed
+                        h_force += force
+                        h_err += err
+                        h_slack += slack
                 if k == n_steps:
                     break
                 x = x_next
@@ -305,3 +327,9 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
         acc[j, ACC_ERR] = s_err
         acc[j, ACC_ERR2] = s_err2
         acc[j, ACC_SLACK] = n_slack
+        acc[j, ACC_GAMMA] = s_gamma
+        acc[j, ACC_H_N] = h_n
+        acc[j, ACC_H_SPEED] = h_speed
+        acc[j, ACC_H_FORCE] = h_force
+        acc[j, ACC_H_ERR] = h_err
+        acc[j, ACC_H_SLACK] = h_slack

@@ -39,6 +39,12 @@ from aeroguide.sim.kernel import (
     ACC_ERR,
     ACC_ERR2,
     ACC_FORCE,
+    ACC_GAMMA,
+    ACC_H_ERR,
+    ACC_H_FORCE,
+    ACC_H_N,
+    ACC_H_SLACK,
+    ACC_H_SPEED,
     ACC_N,
     ACC_SLACK,
     ACC_SPEED,
@@ -63,7 +69,8 @@ W_T = W_F + 3  # cable tension at the sample
 W_GOAL = W_T + 1  # planar goal being tracked, 2 rows
 W_GI = W_GOAL + 2  # its index (as a float)
 W_WIN = W_GI + 1  # first sample of the metrics window (as a float)
-W_TH = W_WIN + 1  # plant parameters theta, N_THETA rows
+W_HALF = W_WIN + 1  # first sample of its second half (as a float)
+W_TH = W_HALF + 1  # plant parameters theta, N_THETA rows
 W_CT = W_TH + N_THETA  # controller parameters, N_CTHETA rows
 W_ACC = W_CT + N_CTHETA  # running metric sums, N_ACC rows
 N_ROWS = W_ACC + N_ACC
@@ -171,20 +178,32 @@ def _accumulate(w, k):
     definitions and order of operations as :func:`aeroguide.sim.kernel.run_block`)."""
     for ln in range(LANES):
         on = k >= w[W_WIN * LANES + ln]
+        on_h = k >= w[W_HALF * LANES + ln]
         vx, vy = w[(W_X + I_VH) * LANES + ln], w[(W_X + I_VH + 1) * LANES + ln]
         fx, fy = w[W_F * LANES + ln], w[(W_F + 1) * LANES + ln]
+        gx, gy = w[W_G * LANES + ln], w[(W_G + 1) * LANES + ln]
         speed2 = vx * vx + vy * vy
-        ex = w[W_G * LANES + ln] - fx
-        ey = w[(W_G + 1) * LANES + ln] - fy
+        ex = gx - fx
+        ey = gy - fy
         err2 = ex * ex + ey * ey
+        speed = math.sqrt(speed2)
+        force = math.sqrt(fx * fx + fy * fy)
+        err = math.sqrt(err2)
+        slack = 1.0 if w[W_T * LANES + ln] == 0.0 else 0.0
         a = W_ACC * LANES + ln
         w[a + ACC_N * LANES] += 1.0 if on else 0.0
-        w[a + ACC_SPEED * LANES] += math.sqrt(speed2) if on else 0.0
+        w[a + ACC_SPEED * LANES] += speed if on else 0.0
         w[a + ACC_SPEED2 * LANES] += speed2 if on else 0.0
-        w[a + ACC_FORCE * LANES] += math.sqrt(fx * fx + fy * fy) if on else 0.0
-        w[a + ACC_ERR * LANES] += math.sqrt(err2) if on else 0.0
+        w[a + ACC_FORCE * LANES] += force if on else 0.0
+        w[a + ACC_ERR * LANES] += err if on else 0.0
         w[a + ACC_ERR2 * LANES] += err2 if on else 0.0
-        w[a + ACC_SLACK * LANES] += 1.0 if (on and w[W_T * LANES + ln] == 0.0) else 0.0
+        w[a + ACC_SLACK * LANES] += slack if on else 0.0
+        w[a + ACC_GAMMA * LANES] += math.sqrt(gx * gx + gy * gy) if on else 0.0
+        w[a + ACC_H_N * LANES] += 1.0 if on_h else 0.0
+        w[a + ACC_H_SPEED * LANES] += speed if on_h else 0.0
+        w[a + ACC_H_FORCE * LANES] += force if on_h else 0.0
+        w[a + ACC_H_ERR * LANES] += err if on_h else 0.0
+        w[a + ACC_H_SLACK * LANES] += slack if on_h else 0.0
 
 
 @kernel
@@ -194,7 +213,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
     The arguments are those of :func:`aeroguide.sim.kernel.run_block` (without recording).
     Lanes past ``j1`` repeat the last scenario and are discarded.
     """
-    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start = scen
+    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start = scen
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     w = np.zeros(N_ROWS * LANES)
     n = j1 - j0
@@ -211,6 +230,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         for i in range(N_CTHETA):
             w[(W_CT + i) * LANES + ln] = ctheta[j, i]
         w[W_WIN * LANES + ln] = win_start[j]
+        w[W_HALF * LANES + ln] = half_start[j]
         first_win = min(first_win, win_start[j])
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0

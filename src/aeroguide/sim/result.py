@@ -15,6 +15,7 @@ from aeroguide.state import P_H, P_R, V_H, V_R
 
 if TYPE_CHECKING:
     from aeroguide.analysis.convergence import ConvergenceReport
+    from aeroguide.sim.halves import HalvesCheck
 
 METRIC_NAMES = _METRIC_NAMES
 """Steady-state metrics, each over the final window ``sim.window`` [s]:
@@ -167,11 +168,17 @@ class BatchResult:
     final_state : numpy.ndarray, shape (m, 12)
     metrics : dict of str to numpy.ndarray
         Each of :data:`METRIC_NAMES`, shape (m,).
+    convergence : aeroguide.sim.halves.HalvesCheck
+        The batch form of the convergence check of :attr:`SimResult.convergence`: the two
+        halves of each member's window compared (no noise estimate; see
+        :mod:`aeroguide.sim.halves`). ``.converged`` (shape (m,)), ``.flags``
+        (``{metric: array of bool}``), ``.describe(j)``.
     """
 
     scenarios: tuple[Scenario, ...]
     final_state: np.ndarray
     metrics: dict[str, np.ndarray] = field(repr=False)
+    convergence: HalvesCheck | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.scenarios)

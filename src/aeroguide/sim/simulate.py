@@ -28,6 +28,7 @@ from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
 from aeroguide.sim.gating import gate
+from aeroguide.sim.halves import halves_from_sums
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 
@@ -64,8 +65,10 @@ class Grid:
 
 def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | None]) -> tuple:
     """The ``scen`` tuple of the kernels: per-scenario arrays stacked along a leading axis
-    (``x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start``, documented at
-    :func:`aeroguide.sim.kernel.run_block`)."""
+    (``x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start``,
+    documented at :func:`aeroguide.sim.kernel.run_block`). The window's samples
+    ``win_start..n_steps`` are split in two halves, the second one the longer by one sample
+    if their number is odd."""
     g_max = max(len(s.reference.goals) for s in scenarios)
     m = len(scenarios)
     goals = np.zeros((m, g_max, 3))
@@ -73,6 +76,7 @@ def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | No
         gj = goals_array(s.reference.goals)
         goals[j, : gj.shape[0]] = gj
     win = [max(s.sim.n_steps - round(s.sim.window / s.sim.dt), 0) for s in scenarios]
+    half = [w + (s.sim.n_steps - w + 1) // 2 for s, w in zip(scenarios, win, strict=True)]
     return (
         np.array(
             [s.initial_state() if x0 is None else x0 for s, x0 in zip(scenarios, x0s, strict=True)]
@@ -85,6 +89,7 @@ def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | No
         np.array([s.human.u_h for s in scenarios], dtype=float),
         np.array([s.robot.delta for s in scenarios], dtype=float),
         np.array(win, dtype=np.int64),
+        np.array(half, dtype=np.int64),
     )
 
 
@@ -193,7 +198,12 @@ def simulate_batch(
         lanes.run_batch(scenario_arrays(members, [None] * len(idx)), grid.run_args(), xf, ac)
         x_final[idx] = xf
         acc[idx] = ac
-    return BatchResult(scenarios=scenarios, final_state=x_final, metrics=metrics_from_sums(acc))
+    return BatchResult(
+        scenarios=scenarios,
+        final_state=x_final,
+        metrics=metrics_from_sums(acc),
+        convergence=halves_from_sums(acc, [s.sim.window for s in scenarios]),
+    )
 
 
 def scenario_grid(base: Scenario, axes: Mapping[str, Sequence[object]]) -> list[Scenario]:
