@@ -75,6 +75,27 @@ def test_a_plot_that_cannot_be_drawn_writes_nothing(tmp_path):
     assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--plot", "slack_fraction"), "needs --out")
 
 
+UNSETTLED = ["-a", "robot.b_a=[13, 100]", "--set", "controller.law=gamma_h",
+             "--set", "reference.p_h=[100, 0, 0]"]  # fmt: skip
+
+
+def test_an_unsettled_member_is_marked_and_warned_about():
+    # issue #8: at b_A = 100 kg/s the Γ_H run ends mid-transient (2.45 N against 3 N)
+    res = run(*UNSETTLED)
+    assert res.exit_code == 0, res.stderr
+    lines = res.stdout.splitlines()
+    settled = next(line for line in lines if line.startswith("│ 13.0"))
+    drifting = next(line for line in lines if line.startswith("│ 100.0"))
+    assert "*" not in settled and "2.449* / 3" in drifting
+    assert "* still drifting in the window" in res.stdout
+    warned = [w for w in res.stderr.splitlines() if w.startswith("aeroguide: warning: unsettled:")]
+    assert len(warned) == 1 and "1 of 2 members" in warned[0]
+    assert "member 1 (robot.b_a=100.0): cable_force_planar_mean" in warned[0]
+    doc = json.loads(run(*UNSETTLED, "--json").stdout)
+    assert [w.split(" members")[0] for w in doc["warnings"]] == ["unsettled: 1 of 2"]
+    assert [r["settled"] for r in doc["rows"]] == [True, False] and doc["unsettled_members"] == 1
+
+
 def test_unstable_members_run_when_allowed():
     res = run(
         *SHORT, "-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]", "--allow-unstable",

@@ -56,6 +56,11 @@ def test_predictions_are_the_theorems_and_match_the_saturated_runs(sweep):
     law = np.array([s.controller.law for s in sweep.scenarios])
     felt = sweep.metrics["cable_force_planar_mean"]
     assert felt[law == "gamma"].max() < 2.5 < 2.95 < felt[law == "gamma_h"].min()  # shortfall
+    # Within 1 % of the theorems, but Γ_H at b_A = 40 kg/s (τ ∝ b_A) still drifts by more
+    # than 1 % over its window: unsettled, as its single run's drift test says.
+    slow = [s.controller.law == "gamma_h" and s.robot.b_a == 40.0 for s in sweep.scenarios]
+    assert [not r["settled"] for r in sweep.rows()] == slow
+    assert [not simulate(s).convergence.converged for s in sweep.scenarios] == slow
 
 
 def test_a_member_that_reached_its_goal_is_flagged():
@@ -98,6 +103,19 @@ def test_files_hold_the_rows(sweep, tmp_path):
     doc = json.loads(paths["json"].read_text())
     assert doc["format"] == SW.FORMAT and doc["members"] == 8 and doc["axes"] == AXES
     assert doc["rows"][3]["force_error_mean"] == rows[3]["force_error_mean"]
+    assert [g["settled"] for g in table] == [str(r["settled"]) for r in rows]
+    assert doc["unsettled_members"] == 2 and doc["rows"][3]["settled"] is False
+
+
+def test_an_unsettled_member_is_marked_in_its_row(tmp_path):
+    # Γ_H at b_A = 100 kg/s is still approaching Theorem 5's 3 N at 60 s (issue #8)
+    base = Scenario().with_updates({"controller.law": "gamma_h", "reference.p_h": (100, 0, 0)})
+    sw = SW.run_sweep(base, {"robot.b_a": [13.0, 100.0]})
+    assert [r["settled"] for r in sw.rows()] == [True, False]
+    paths = SW.write_sweep(sw, tmp_path)
+    assert [r["settled"] for r in csv.DictReader(paths["csv"].open())] == ["True", "False"]
+    doc = json.loads(paths["json"].read_text())
+    assert doc["unsettled_members"] == 1 and doc["rows"][1]["settled"] is False
 
 
 def test_unpredictable_and_list_valued_cells(tmp_path):

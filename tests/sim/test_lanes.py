@@ -10,7 +10,7 @@ import pytest
 from aeroguide import Scenario, _jit, simulate, simulate_batch
 from aeroguide.sim import METRIC_NAMES
 from aeroguide.sim import lanes as LN
-from aeroguide.sim.kernel import N_ACC
+from aeroguide.sim.kernel import ACC_H_N, ACC_N, N_ACC, N_REC, run_block
 from aeroguide.sim.simulate import Grid, scenario_arrays
 
 
@@ -56,6 +56,20 @@ def test_every_lane_equals_its_single_run_bitwise(mode, method):
             assert batch.metrics[name][j] == one.metrics[name], (j, name)
     switched = [simulate(s).goal_index[-1] for s in group[::3]]
     assert max(switched) > 0  # the waypoint lanes did switch goals
+
+
+def test_every_running_sum_equals_the_single_loop_bitwise():
+    # Also the sums the metrics do not use (the force scale and the half-window sums of the
+    # batch convergence check, aeroguide.sim.halves): the kernels' own outputs compared.
+    group = _mixed_group(np.random.default_rng(11))
+    args = scenario_arrays(group, [None] * len(group)), Grid.of(group[0]).run_args()
+    acc_lanes, acc_loop = np.zeros((len(group), N_ACC)), np.zeros((len(group), N_ACC))
+    LN.run_batch(*args, np.empty((len(group), 12)), acc_lanes)
+    run_block(
+        0, len(group), *args, 1, np.empty((len(group), 12)), acc_loop, np.empty((0, 0, N_REC))
+    )
+    np.testing.assert_array_equal(acc_lanes, acc_loop)
+    assert np.all(acc_loop[:, ACC_H_N] > 0) and np.all(acc_loop[:, ACC_H_N] < acc_loop[:, ACC_N])
 
 
 def test_a_lane_does_not_depend_on_its_neighbours():

@@ -17,6 +17,7 @@ import typer
 from aeroguide.cli.common import fail
 
 if TYPE_CHECKING:
+    from aeroguide.experiments.sweep import Sweep
     from aeroguide.params import Scenario
     from aeroguide.sim.result import SimResult
 
@@ -30,6 +31,7 @@ __all__ = [
     "settling_json",
     "settling_lines",
     "unsettled_names",
+    "unsettled_warning",
 ]
 
 UNSETTLED_MARK = "*"
@@ -160,4 +162,23 @@ def settling_lines(scenario: Scenario) -> list[str]:
         f"force ‖f_c,xy‖ goes from {d['felt_force_initial']:.3g} N to within 5 % / 1 % of "
         f"{d['felt_force_steady']:.3g} N after ≈ {d['time_to_within_5pct']:.3g} s / "
         f"{d['time_to_within_1pct']:.3g} s, {verdict} (t = {d['window_start']:g} s)"
+    ]
+
+
+def unsettled_warning(sweep: Sweep) -> list[str]:
+    """One ``unsettled: N of M members ...`` line for a sweep (empty when all settled), with
+    the first unsettled member as the example (:mod:`aeroguide.sim.halves`)."""
+    import numpy as np
+
+    conv = sweep.convergence
+    bad = [] if conv is None else np.flatnonzero(~conv.converged).tolist()
+    if not bad:
+        return []
+    j = bad[0]
+    lines = conv.describe(j)
+    more = f" (and {len(lines) - 1} more metrics)" if len(lines) > 1 else ""
+    return [
+        f"unsettled: {len(bad)} of {len(sweep)} members have metrics still drifting in their "
+        f"window (the two halves of the window compared; marked {UNSETTLED_MARK}, "
+        f"settled=false in the rows), e.g. member {j} ({sweep.label(j)}): {lines[0]}{more}"
     ]

@@ -36,6 +36,7 @@ from aeroguide.cli.options import (
     out_dir_opt,
 )
 from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse
+from aeroguide.cli.settled import UNSETTLED_MARK, unsettled_warning
 
 __all__ = ["register", "sweep"]
 
@@ -138,6 +139,7 @@ def sweep(
         f"coarse step: {len(coarse)} of {len(result)} members, e.g. {'; '.join(c)}"
         for c in coarse[:1]
     ]
+    warnings += unsettled_warning(result)
     if json_out:
         emit_json({**result.to_dict(), "outputs": outputs, "warnings": warnings})
         return
@@ -164,19 +166,26 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
         table.add_column(f"{name.replace('_', ' ')} [{unit}]", justify="right", no_wrap=True)
     table.add_column("force error mean [N]", justify="right", no_wrap=True)
     table.add_column("slack", justify="right", no_wrap=True)
-    for row in rows[:SHOWN_ROWS]:
+    flags = result.convergence.flags
+
+    def drift(j: int, m: str) -> str:
+        return "" if flags[m][j] else UNSETTLED_MARK
+
+    for j, row in enumerate(rows[:SHOWN_ROWS]):
         cells = [str(row[k]) for k in result.axes]
-        mark = "" if row["saturated_at_end"] else "*"
+        mark = "" if row["saturated_at_end"] else "†"
         for m in ("human_speed_mean", "cable_force_planar_mean", "force_error_mean"):
-            cells.append(f"{fmt(row[m])} / {fmt(row[f'predicted_{m}'])}{mark}")
-        cells.append(fmt(row["slack_fraction"]))
+            cells.append(f"{fmt(row[m])}{drift(j, m)} / {fmt(row[f'predicted_{m}'])}{mark}")
+        cells.append(fmt(row["slack_fraction"]) + drift(j, "slack_fraction"))
         table.add_row(*cells)
     con.print(table)
     if not all(row["saturated_at_end"] for row in rows):
         con.print(
-            "* the law is no longer saturated at the end (the human reached the goal): the "
+            "† the law is no longer saturated at the end (the human reached the goal): the "
             "prediction is that of the saturated regime"
         )
+    if not all(row["settled"] for row in rows):
+        con.print(f"{UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")
     if len(rows) > SHOWN_ROWS:
         con.print(f"... {len(rows) - SHOWN_ROWS} more rows" + (" in sweep.csv" if outputs else ""))
     if outputs:

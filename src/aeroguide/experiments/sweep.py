@@ -6,6 +6,8 @@ metric next to the value the paper's theorem predicts for it.
 step size (:mod:`aeroguide.sim.gating`) for each member, simulates them all with
 :func:`aeroguide.sim.simulate_batch` (vectorised over scenarios, parallel threads) and
 evaluates Theorem 2 or 5 (:func:`aeroguide.analysis.theory.saturated_steady_state`) for each.
+Each member's metrics carry the batch convergence check (the two halves of its window
+compared, :mod:`aeroguide.sim.halves`), reported as the ``settled`` column.
 :func:`write_sweep` writes ``sweep.csv`` (one row per member), optionally ``sweep.png``
 (:func:`aeroguide.plots.plot_sweep`), and ``sweep.json`` (the base scenario, the axes and the
 same rows), all or nothing.
@@ -31,7 +33,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -47,6 +49,9 @@ from aeroguide.sim.gating import (
     unstable_reasons_of,
 )
 from aeroguide.state import METRIC_NAMES, P_R
+
+if TYPE_CHECKING:
+    from aeroguide.sim.halves import HalvesCheck
 
 __all__ = [
     "FORMAT",
@@ -108,6 +113,8 @@ class Sweep:
     coarse : tuple of tuple of str
         The failed step-size rules per member (:mod:`aeroguide.analysis.step_size`; empty
         where the step is fine).
+    convergence : aeroguide.sim.halves.HalvesCheck or None
+        The batch convergence check of the members' metrics (``settled`` in :meth:`rows`).
     """
 
     base: Scenario
@@ -121,12 +128,18 @@ class Sweep:
     wall_s: float
     scenario_steps: int
     coarse: tuple[tuple[str, ...], ...] = ()
+    convergence: HalvesCheck | None = None
 
     def __len__(self) -> int:
         return len(self.scenarios)
 
+    def label(self, j: int) -> str:
+        """Member ``j`` by its axis values, ``"key=value, ..."``."""
+        return ", ".join(f"{k}={_value_at(self.scenarios[j], k)!r}" for k in self.axes)
+
     def rows(self) -> list[dict[str, Any]]:
-        """One dict per member: the axis values, ``stable``, the metrics, the predictions."""
+        """One dict per member: the axis values, ``stable``, the metrics, the predictions,
+        ``settled`` (every metric passed the batch convergence check)."""
         keys = list(self.axes)
         out = []
         for j, s in enumerate(self.scenarios):
@@ -136,6 +149,8 @@ class Sweep:
             row.update({f"predicted_{m}": float(self.predicted[m][j]) for m in PREDICTED})
             row["theorem"] = self.theorem[j]
             row["saturated_at_end"] = bool(self.saturated_at_end[j])
+            if self.convergence is not None:
+                row["settled"] = bool(self.convergence.converged[j])
             out.append(row)
         return out
 
@@ -160,6 +175,9 @@ class Sweep:
                 "axes": self.axes,
                 "members": len(self),
                 "unstable_members": sum(1 for u in self.unstable if u),
+                "unsettled_members": (
+                    None if self.convergence is None else int((~self.convergence.converged).sum())
+                ),
                 "wall_s": self.wall_s,
                 "scenario_steps": self.scenario_steps,
                 "scenario_steps_per_s": steps_per_s,
@@ -255,7 +273,7 @@ def run_sweep(
         if bad and not allowed:
             lines = [f"{len(bad)} of {n} members {what}:"]
             for j in bad[:5]:
-                where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)
+                where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)  # as label
                 lines.append(f"  member {j} ({where}): {'; '.join(reasons[j])}")
             if len(bad) > 5:
                 lines.append(f"  ... and {len(bad) - 5} more")
@@ -283,6 +301,7 @@ def run_sweep(
         wall_s=wall,
         scenario_steps=sum(s.sim.n_steps for s in scenarios),
         coarse=tuple(coarse),
+        convergence=batch.convergence,
     )
 
 

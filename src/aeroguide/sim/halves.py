@@ -31,7 +31,7 @@ Examples
 >>> batch = simulate_batch([base.with_updates({"robot.b_a": b}) for b in (13.0, 100.0)])
 >>> batch.convergence.converged.tolist()
 [True, False]
->>> batch.convergence.describe(1)[1][:72]
+>>> batch.convergence.describe(1)[0][:72]
 'cable_force_planar_mean: the second half of the 30 s window averages 2.6'
 """
 
@@ -48,12 +48,13 @@ from aeroguide.state import METRIC_NAMES
 __all__ = ["CHECKED", "HalvesCheck", "halves_from_sums"]
 
 CHECKED = {
-    "human_speed_mean": (K.ACC_SPEED, K.ACC_H_SPEED, "m/s"),
     "cable_force_planar_mean": (K.ACC_FORCE, K.ACC_H_FORCE, "N"),
+    "human_speed_mean": (K.ACC_SPEED, K.ACC_H_SPEED, "m/s"),
     "force_error_mean": (K.ACC_ERR, K.ACC_H_ERR, "N"),
     "slack_fraction": (K.ACC_SLACK, K.ACC_H_SLACK, ""),
 }
-"""The mean metrics compared between the halves: their sum, its second-half sum, the unit."""
+"""The mean metrics compared between the halves: their sum, its second-half sum, the unit
+(in the order :meth:`HalvesCheck.describe` lists them: the felt force first)."""
 
 
 @dataclass(frozen=True, eq=False)
