@@ -135,7 +135,7 @@ class Sweep:
 
     def label(self, j: int) -> str:
         """Member ``j`` by its axis values, ``"key=value, ..."``."""
-        return ", ".join(f"{k}={_value_at(self.scenarios[j], k)!r}" for k in self.axes)
+        return _label(self.scenarios[j], self.axes)
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per member: the axis values, ``stable``, the metrics, the predictions,
@@ -191,6 +191,10 @@ def _value_at(s: Scenario, key: str) -> Any:
     for part in key.split("."):
         node = node[part] if isinstance(node, Mapping) else getattr(node, part)
     return node.model_dump(mode="json") if hasattr(node, "model_dump") else node
+
+
+def _label(s: Scenario, axes: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={_value_at(s, k)!r}" for k in axes)
 
 
 def _csv_cell(v: Any) -> Any:
@@ -273,8 +277,9 @@ def run_sweep(
         if bad and not allowed:
             lines = [f"{len(bad)} of {n} members {what}:"]
             for j in bad[:5]:
-                where = ", ".join(f"{k}={_value_at(scenarios[j], k)!r}" for k in axes)  # as label
-                lines.append(f"  member {j} ({where}): {'; '.join(reasons[j])}")
+                lines.append(
+                    f"  member {j} ({_label(scenarios[j], axes)}): {'; '.join(reasons[j])}"
+                )
             if len(bad) > 5:
                 lines.append(f"  ... and {len(bad) - 5} more")
             raise error("\n".join(lines), hint, bad, list(reasons))
