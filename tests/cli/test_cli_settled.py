@@ -39,6 +39,26 @@ def test_issue_case_warns_unsettled_and_marks_the_metrics():
     assert "2.449*" in text.stdout and "still drifting in the window" in text.stdout
 
 
+def test_run_json_records_unsettled_metrics(tmp_path):
+    """`simulate --out` saves the convergence verdict; old files (without it) still read."""
+    from aeroguide.io.output import read_run
+
+    res = run("simulate", *ISSUE, "--out", str(tmp_path / "run"), "--json")
+    assert res.exit_code == 0, res.stderr
+    path = tmp_path / "run" / "run.json"
+    meta = json.loads(path.read_text("utf-8"))
+    conv = meta["convergence"]
+    assert conv["checked"] is True and conv["all_converged"] is False
+    assert conv["converged"]["cable_force_planar_mean"] is False
+    assert conv["converged"]["slack_fraction"] is True
+    unsettled = [w for w in json.loads(res.stdout)["warnings"] if w.startswith("unsettled")]
+    assert conv["warnings"] == unsettled
+    assert not read_run(tmp_path / "run").convergence.converged
+    del meta["convergence"]  # a run.json written before the block existed
+    path.write_text(json.dumps(meta), "utf-8")
+    assert read_run(tmp_path / "run").metrics == json.loads(res.stdout)["metrics"]
+
+
 def test_until_settled_matches_theorem_5():
     """With --until-settled the felt force is Theorem 5's γ (eqn:cableForce_posCtrlHVelSat)."""
     res = run("simulate", *ISSUE, *FAR, "--until-settled", "--json")

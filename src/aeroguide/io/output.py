@@ -5,8 +5,9 @@
   ``state_names`` of ``x`` (:data:`aeroguide.state.STATE_NAMES`) and the ``goals`` array.
   No pickled objects: ``numpy.load(path)`` reads it with the default ``allow_pickle=False``.
 - ``run.json``: strict JSON (no NaN/inf; a non-finite number is written as ``null`` and its
-  name listed under ``"non_finite"``) with the scenario, metrics, window, seed, versions and
-  the list of files.
+  name listed under ``"non_finite"``) with the scenario, metrics, window, seed, versions,
+  the list of files and a ``"convergence"`` block (:func:`convergence_metadata`: which
+  steady-state metrics still drift, with the ``unsettled: ...`` lines of the warnings).
 - ``trajectory.png``: :func:`aeroguide.plots.plot_run`.
 - ``top_side_view.gif`` (and ``top_side_view.mp4`` with ``imageio-ffmpeg``): the top and side
   view animation of :mod:`aeroguide.plots.anim`.
@@ -49,6 +50,7 @@ from aeroguide.state import STATE_NAMES
 __all__ = [
     "FILES",
     "FORMAT",
+    "convergence_metadata",
     "read_run",
     "run_metadata",
     "to_json_safe",
@@ -107,6 +109,32 @@ def to_json_safe(obj: Any, path: str = "", non_finite: list[str] | None = None) 
     return obj
 
 
+def convergence_metadata(result: SimResult) -> dict[str, Any]:
+    """The ``convergence`` block of ``run.json``: whether the steady-state metrics settled.
+
+    From :attr:`SimResult.convergence <aeroguide.sim.result.SimResult.convergence>`
+    (:func:`aeroguide.analysis.convergence.check_convergence`): ``checked`` (``False`` when the
+    window is too short for the check, the reason then in ``warnings``), ``all_converged``,
+    ``converged`` (``{metric: bool}``) and ``warnings`` (the ``unsettled: ...`` lines, empty
+    when every metric settled). Older files have no such block.
+    """
+    try:
+        conv = result.convergence
+    except ValueError as exc:
+        return {
+            "checked": False,
+            "all_converged": None,
+            "converged": None,
+            "warnings": [f"unsettled: convergence not checked: {exc}"],
+        }
+    return {
+        "checked": True,
+        "all_converged": conv.converged,
+        "converged": conv.flags,
+        "warnings": conv.warnings(),
+    }
+
+
 def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict[str, Any]:
     """The content of ``run.json`` for a result (strict-JSON-safe).
 
@@ -135,6 +163,7 @@ def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict
         "n_samples": int(result.t.size),
         "arrays": {name: list(getattr(result, name).shape) for name in ARRAYS},
         "files": dict(files or {}),
+        "convergence": convergence_metadata(result),
         "environment": {
             "python": platform.python_version(),
             "numpy": np.__version__,
@@ -260,7 +289,8 @@ def read_run(out_dir: str | os.PathLike) -> SimResult:
     """Read the files of :func:`write_run` back into a :class:`SimResult`.
 
     The scenario is re-validated from ``run.json``; metrics written as ``null`` (non-finite)
-    come back as NaN.
+    come back as NaN. Files with and without the ``convergence`` block (older files) are read
+    alike; the convergence is recomputed from the arrays.
     """
     out = Path(out_dir)
     meta = json.loads((out / FILES["run"]).read_text("utf-8"))
