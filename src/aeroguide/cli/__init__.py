@@ -79,10 +79,14 @@ def main(argv: list[str] | None = None) -> None:
 
     A module of an optional extra that a command imports without checking first
     (:func:`aeroguide.cli.extras.require_extra`) still ends in one line and exit status 2.
+    SIGTERM ends a command with status 143 after its clean-up (:mod:`aeroguide.cli.terminate`).
     """
+    from aeroguide.cli.terminate import sigterm_exits
+
     args = argv if argv is not None else sys.argv[1:]
     try:
-        app(args=args, prog_name="aeroguide")
+        with sigterm_exits():  # SIGTERM exits normally: staged outputs are removed
+            app(args=args, prog_name="aeroguide")
     except ModuleNotFoundError as exc:
         from aeroguide.cli.extras import extra_of, missing_extra_message
 
