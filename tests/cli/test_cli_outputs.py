@@ -258,3 +258,25 @@ def test_every_writing_command_documents_force():
     for cmd in ("simulate", "sweep", "reproduce"):
         text = flat(run(cmd, "--help").stdout)
         assert "--force" in text and "nothing else is touched" in text, cmd
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        [*SIM, "--out", ""],
+        [*SIM, "-o", ""],
+        [*SIM, "--bag", ""],
+        [*SWEEP, "--out", ""],
+        [*REPRODUCE, "--out", ""],
+        [*REPRODUCE, "--bag", ""],
+    ],
+    ids=["simulate-out", "simulate-o", "simulate-bag", "sweep-out", "reproduce-out", "repr-bag"],
+)
+def test_empty_output_path_is_refused(tmp_path, monkeypatch, args):
+    """`--out "$UNSET"` is not the current folder: one line, exit 2, nothing written."""
+    monkeypatch.chdir(tmp_path)
+    option = args[-2] if args[-2] != "-o" else "--out"
+    res = run(*args)
+    assert_bad_input(res, f"aeroguide: error: {option}: the path is empty")
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []

@@ -29,10 +29,20 @@ SetOpt = Annotated[
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print exactly one JSON object on stdout.")]
 
 
+def output_path(value: str | Path) -> Path | str:
+    """Parser of an output folder option (``parser=output_path``): a :class:`~pathlib.Path`,
+    except that an empty value stays ``""`` (``Path("")`` would be the current folder), so
+    that :func:`aeroguide.cli.outputs.preflight` refuses it."""
+    return Path(value) if str(value) else ""
+
+
 def out_dir_opt(help: str) -> Any:
     """``--out/-o DIR``, with the command's own description of what it writes into DIR."""
     return Annotated[
-        Path | None, typer.Option("--out", "-o", metavar="DIR", help=help, show_default=False)
+        Path | None,
+        typer.Option(
+            "--out", "-o", metavar="DIR", help=help, show_default=False, parser=output_path
+        ),
     ]
 
 

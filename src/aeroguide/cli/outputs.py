@@ -57,8 +57,13 @@ def preflight(
     """Exit 2 with one line unless ``files`` and ``bags`` can be written into ``path``.
 
     ``apart``: the command's other output folders (``None`` for an unused option); a bag
-    folder ``path`` (``bags=["."]``) may neither be one of them nor hold one.
+    folder ``path`` (``bags=["."]``) may neither be one of them nor hold one. An empty
+    ``path`` (an unset shell variable; :func:`aeroguide.cli.options.output_path` keeps it
+    empty) is refused rather than taken for the current folder.
     """
+    if os.fspath(path) == "":
+        fail([f"aeroguide: error: {option}: the path is empty (an unset shell variable?); "
+              f"give a folder, e.g. {option} results"])  # fmt: skip
     here = Path(path).absolute()
     for other in apart:
         if other is not None and here in (o := Path(other).absolute(), *o.parents):

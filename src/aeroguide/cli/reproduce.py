@@ -33,7 +33,7 @@ import typer
 
 from aeroguide.cli.common import console, fail
 from aeroguide.cli.extras import missing_extra, require_extra
-from aeroguide.cli.options import allow_coarse_step_opt, force_opt
+from aeroguide.cli.options import allow_coarse_step_opt, force_opt, output_path
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
 __all__ = ["register", "reproduce"]
@@ -83,7 +83,11 @@ def reproduce(
     out: Annotated[
         Path,
         typer.Option(
-            "--out", "-o", metavar="DIR", help="Write the report, tables and figures into DIR."
+            "--out",
+            "-o",
+            metavar="DIR",
+            help="Write the report, tables and figures into DIR.",
+            parser=output_path,
         ),
     ] = Path("aeroguide-reproduce"),
     json_out: Annotated[
@@ -128,6 +132,7 @@ def reproduce(
             help="Also write each run as a ROS 2 bag (MCAP) in DIR, one folder per run "
             "named <law>_v<speed>_s<n> (needs the ros2 extra).",
             show_default=False,
+            parser=output_path,
         ),
     ] = None,
     force: ForceOpt = False,

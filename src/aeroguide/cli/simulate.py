@@ -46,6 +46,7 @@ from aeroguide.cli.options import (
     allow_unstable_opt,
     force_opt,
     out_dir_opt,
+    output_path,
 )
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 from aeroguide.cli.settled import MaxDurationOpt, UntilSettledOpt
@@ -98,6 +99,7 @@ def simulate(
             help="Also write the run as a ROS 2 bag (MCAP storage) into the folder DIR "
             "(new or empty).",
             show_default=False,
+            parser=output_path,
         ),
     ] = None,
     bag_rate: Annotated[
