@@ -280,3 +280,14 @@ def test_empty_output_path_is_refused(tmp_path, monkeypatch, args):
     assert_bad_input(res, f"aeroguide: error: {option}: the path is empty")
     assert len(res.stderr.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_existing_folder_refusing_new_entries_is_not_writable(no_work):
+    """/proc exists but takes no new entries (ENOENT): not "a folder does not exist"."""
+    res = run(*SIM, "--out", "/proc/x")
+    assert_bad_input(
+        res,
+        "--out: cannot write into /proc: the folder is not writable (it accepts no new entries)",
+    )
+    assert "does not exist" not in res.stderr

@@ -181,9 +181,10 @@ def _probe(folder: Path) -> None:
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".aeroguide-probe-", dir=folder))
     except OSError as exc:
+        # ``folder`` exists: ENOENT here means it refuses new entries (e.g. /proc, /sys)
+        why = "it accepts no new entries" if exc.errno == errno.ENOENT else describe_os_error(exc)
         raise OutputPathError(
-            f"cannot write into {show(folder)}: the folder is not writable "
-            f"({describe_os_error(exc)})"
+            f"cannot write into {show(folder)}: the folder is not writable ({why})"
         ) from None
 
 
