@@ -69,10 +69,30 @@ def test_plot_is_written_with_the_other_files(tmp_path):
 
 def test_a_plot_that_cannot_be_drawn_writes_nothing(tmp_path):
     out = tmp_path / "sw"
-    bad = run(*SHORT, "-a", "controller.law=gamma,gamma_h", "--out", str(out), "--plot", "slack")
-    assert_bad_input(bad, "--plot slack", "plot metric 'slack'")
+    law = ["-a", "controller.law=gamma,gamma_h", "--out", str(out)]  # no numeric axis
+    bad = run(*SHORT, *law, "--plot", "slack_fraction")
+    assert_bad_input(bad, "--plot slack_fraction", "needs one or two numeric axes")
     assert not out.exists() or not list(out.iterdir())
     assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--plot", "slack_fraction"), "needs --out")
+
+
+@pytest.mark.parametrize(
+    ("metric", "hint"),
+    [("theorem", ""), ("cable_force_planar", "did you mean cable_force_planar_mean?")],
+)
+def test_plot_metric_is_checked_before_the_work(tmp_path, monkeypatch, metric, hint):
+    """`--plot theorem` (a text column) is refused before anything is simulated."""
+    import aeroguide.experiments.sweep as sweep_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("simulated before checking --plot")
+
+    monkeypatch.setattr(sweep_module, "run_sweep", never)
+    out = tmp_path / "sw"
+    res = run(*SHORT, "-a", "human.b_h=10,20", "--out", str(out), "--plot", metric)
+    listed = "(metrics: human_speed_mean, human_speed_std, cable_force_planar_mean"
+    assert_bad_input(res, f"--plot {metric}: not a metric of the sweep", hint, listed)
+    assert "could not convert" not in res.stderr and not out.exists()
 
 
 def test_unstable_members_run_when_allowed():

@@ -90,13 +90,18 @@ def sweep(
     from pydantic import ValidationError
 
     from aeroguide.cli.gating import refusal_lines
-    from aeroguide.experiments.sweep import run_sweep, write_sweep
+    from aeroguide.experiments.sweep import check_plot_metric, run_sweep, write_sweep
     from aeroguide.io.scenario_file import parse_axis
     from aeroguide.io.validation_errors import format_validation_error
     from aeroguide.sim.gating import RefusedScenarioError
 
     if plot is not None and out is None:
         fail(["aeroguide: error: --plot needs --out DIR (the figure is written as sweep.png)"])
+    try:
+        if plot is not None:
+            check_plot_metric(plot)  # before the work
+    except ValueError as exc:
+        fail([f"aeroguide: error: --plot {plot}: {exc}"])
     base = load(scenario_file, set_)
     if out is not None:
         names = ["sweep.csv", *(["sweep.png"] if plot is not None else []), "sweep.json"]

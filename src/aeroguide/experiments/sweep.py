@@ -54,6 +54,7 @@ __all__ = [
     "PREDICTED",
     "Sweep",
     "UnstableSweepError",
+    "check_plot_metric",
     "run_sweep",
     "write_sweep",
 ]
@@ -286,6 +287,27 @@ def run_sweep(
     )
 
 
+def check_plot_metric(metric: str) -> None:
+    """Raise :class:`ValueError` unless ``metric`` is one a sweep plot can draw (one of
+    :data:`aeroguide.state.METRIC_NAMES`), naming the closest one and the valid ones.
+
+    Examples
+    --------
+    >>> check_plot_metric("cable_force_planar_mean")
+    >>> check_plot_metric("cable_force")
+    Traceback (most recent call last):
+    ...
+    ValueError: not a metric of the sweep; did you mean cable_force_planar_mean? (metrics: ...)
+    """
+    if metric in METRIC_NAMES:
+        return
+    import difflib
+
+    close = difflib.get_close_matches(metric, METRIC_NAMES, n=1, cutoff=0.6)
+    hint = f"; did you mean {close[0]}?" if close else ""
+    raise ValueError(f"not a metric of the sweep{hint} (metrics: {', '.join(METRIC_NAMES)})")
+
+
 def write_sweep(
     sweep: Sweep, out_dir: str | Path, *, plot_metric: str | None = None, overwrite: bool = False
 ) -> dict[str, Path]:
@@ -294,6 +316,8 @@ def write_sweep(
     nothing (a plot that cannot be drawn raises :class:`ValueError` before any file is
     written); files of these names are replaced only with ``overwrite``
     (:func:`aeroguide.io.output.write_files`)."""
+    if plot_metric is not None:
+        check_plot_metric(plot_metric)
     files: dict[str, Callable[[IO[bytes]], object]] = {}
     csv_text = sweep.to_csv()
     files["sweep.csv"] = lambda f: f.write(csv_text.encode())
