@@ -110,3 +110,11 @@ def test_an_unwritable_output_is_an_error_and_leaves_no_file(tmp_path):
     res = run(*SHORT, "-a", "human.b_h=20", "--out", str(blocker))
     assert_bad_input(res, f"{blocker} is a file")
     assert blocker.read_text() == "x"
+
+
+@pytest.mark.parametrize("values", ["10:60", "10:60:6:2", "10:60:2.5"])
+def test_a_broken_range_names_the_axis_forms(values):
+    res = run("--axis", f"human.b_h={values}")
+    assert_bad_input(res, f"--axis 'human.b_h={values}': a range is KEY=START:STOP:COUNT",
+                     "a TOML array KEY=[v1, v2] and a comma list KEY=v1,v2")  # fmt: skip
+    assert "must be a number" not in res.stderr

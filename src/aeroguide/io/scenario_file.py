@@ -179,6 +179,10 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
     Traceback (most recent call last):
     ...
     ValueError: --axis 'human.b_h=10:30:0': COUNT must be in 1..1000000
+    >>> parse_axis("human.b_h=10:60")
+    Traceback (most recent call last):
+    ...
+    ValueError: --axis 'human.b_h=10:60': a range is KEY=START:STOP:COUNT with a whole COUNT ...
     """
     key, value = parse_override(text, "--axis", "human.b_h=10:60:6")
     raw = text.split("=", 1)[1].strip()
@@ -197,6 +201,12 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
         values = np.linspace(start, stop, count).tolist()
     elif isinstance(value, list):
         values = value
+    elif isinstance(value, str) and ":" in raw and raw[0] not in "\"'":  # a broken range
+        raise ValueError(
+            f"--axis {text!r}: a range is KEY=START:STOP:COUNT with a whole COUNT (e.g. "
+            "human.b_h=10:60:6); the other forms are a TOML array KEY=[v1, v2] and a comma "
+            "list KEY=v1,v2"
+        )
     elif isinstance(value, str) and "," in raw:
         if any(c in raw for c in "[]{}\"'"):
             raise ValueError(
