@@ -85,3 +85,13 @@ def test_realistic_uses_the_subjects_damping_and_the_tracking_modes():
     assert coarse_step_reasons(s) == []
     with pytest.raises(CoarseStepError):
         simulate_realistic(s, None, fast)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [lambda: aeroguide.simulate("default"), lambda: aeroguide.simulate_batch([SHORT, "s.toml"])],
+    ids=["simulate", "simulate_batch"],
+)
+def test_a_name_instead_of_a_scenario_is_a_type_error(call):
+    with pytest.raises(TypeError, match=r"expected a Scenario, got str '(default|s\.toml)'"):
+        call()

@@ -38,6 +38,8 @@ LAW_NAMES = {
 
 
 _BOOLS = {"true", "false", "yes", "no", "on", "off", "1", "0"}
+FLAG_VALUE_HINT = "(flags such as --json take no value)"
+"""Added when a word of :data:`_BOOLS` after a flag was read as an argument."""
 
 
 def version() -> str:
@@ -62,7 +64,7 @@ def load(path: Path | None, sets: list[str] | None) -> Scenario:
         return load_scenario(path, sets or [])
     except ScenarioError as exc:
         flag_value = path is not None and not path.exists() and path.name.lower() in _BOOLS
-        hint = ["(flags such as --json take no value)"] if flag_value else []
+        hint = [FLAG_VALUE_HINT] if flag_value else []
         fail([f"aeroguide: error: {exc}", *hint])
     except ValidationError as exc:  # defensive: load_scenario converts these
         fail(

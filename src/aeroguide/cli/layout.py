@@ -4,7 +4,9 @@
   help paragraphs are joined into one line each, so that the terminal rewraps them instead
   of keeping the docstring's hard line breaks (a paragraph that starts with ``\\b``, or a
   list of ``- `` items, keeps its lines), and a flag shows no value placeholder (typer's
-  ``<bool>`` invites ``--json true``: flags take no value).
+  ``<bool>`` invites ``--json true``: flags take no value, and a word such as ``true``
+  after a flag that ends up as an extra argument says so); a required argument shows as
+  ``BAG`` in the usage line, not typer's ``{BAG}``.
 - :func:`fit_tables` (a render hook of :func:`aeroguide.cli.common.console`): every rich
   table wraps its cells at spaces, keeping names and numbers whole wherever the columns'
   longest words fit side by side and folding them otherwise, instead of cutting them to
@@ -24,12 +26,13 @@ Second paragraph.
 from __future__ import annotations
 
 import inspect
+import itertools
 from typing import TYPE_CHECKING, Any
 
+import typer
 from typer.core import TyperCommand, TyperGroup
 
 if TYPE_CHECKING:
-    import typer
     from rich.console import Console
     from rich.table import Table
 
@@ -64,6 +67,32 @@ class Command(TyperCommand):
 
     def get_params(self, ctx: Any) -> list[Any]:
         return _flags_without_placeholder(super().get_params(ctx))
+
+    def parse_args(self, ctx: Any, args: list[str]) -> list[str]:
+        from aeroguide.cli.common import _BOOLS, FLAG_VALUE_HINT
+
+        UsageError = typer.BadParameter.__base__  # click's UsageError, in typer's own click
+
+        given = list(args)  # click consumes args
+        try:
+            return super().parse_args(ctx, args)
+        except UsageError as exc:  # e.g. `reproduce --json true`: "unexpected extra"
+            flags = {
+                o
+                for p in self.params
+                if getattr(p, "is_flag", False)
+                for o in (*p.opts, *getattr(p, "secondary_opts", ()))
+            }
+            if "unexpected extra" in exc.message and any(
+                a in flags and b.lower() in _BOOLS for a, b in itertools.pairwise(given)
+            ):
+                exc.message = f"{exc.message} {FLAG_VALUE_HINT}"
+            raise
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        # typer writes a required argument as {BAG}; the usage convention is a bare BAG
+        pieces = super().collect_usage_pieces(ctx)
+        return [p[1:-1] if p[:1] == "{" and p[-1:] == "}" else p for p in pieces]
 
 
 class Group(TyperGroup):

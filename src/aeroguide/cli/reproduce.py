@@ -115,7 +115,7 @@ def reproduce(
         bool,
         typer.Option(
             "--animation/--no-animation",
-            help="Write the animation of Γ and Γ_H (GIF; MP4 too with imageio-ffmpeg).",
+            help="Write the animation of Γ and Γ_H (GIF; MP4 too with the video extra).",
         ),
     ] = True,
     show_config: Annotated[

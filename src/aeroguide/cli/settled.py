@@ -48,7 +48,7 @@ MaxDurationOpt = Annotated[
     typer.Option(
         "--max-duration",
         metavar="MAX_S",
-        help="Longest duration --until-settled may use [s] (default 600).",
+        help="Longest duration --until-settled may use, in seconds (default 600).",
         show_default=False,
     ),
 ]

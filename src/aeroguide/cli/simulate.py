@@ -58,7 +58,7 @@ __all__ = ["register", "simulate"]
 
 OutOpt = out_dir_opt(
     "Write trajectory.npz, run.json, trajectory.png and the animation top_side_view.gif "
-    "(.mp4 too with imageio-ffmpeg) into DIR."
+    "(.mp4 too with the video extra) into DIR."
 )
 AllowUnstableOpt = allow_unstable_opt(
     "Run even if a stability condition of the paper fails (reported as warnings)."

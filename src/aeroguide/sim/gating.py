@@ -158,8 +158,18 @@ def gate(
         (checked first).
     CoarseStepError
         A member's step or control period is too coarse and ``allow_coarse_step`` is false.
+    TypeError
+        A member is not a :class:`~aeroguide.params.Scenario` (e.g. a scenario's name or a
+        file name).
     """
     scenarios = list(scenarios)
+    for s in scenarios:
+        if not isinstance(s, Scenario):
+            raise TypeError(
+                f"expected a Scenario, got {type(s).__name__} {s!r:.60}: build one with "
+                "aeroguide.Scenario() or, from a TOML file, "
+                "aeroguide.io.scenario_file.load_scenario(path)"
+            )
     none: list[tuple[str, ...]] = [()] * len(scenarios)
     unstable = unstable_reasons_of(scenarios) if warn or not allow_unstable else none
     coarse = coarse_reasons_of(scenarios, tracking) if warn or not allow_coarse_step else none
