@@ -258,3 +258,36 @@ def test_every_writing_command_documents_force():
     for cmd in ("simulate", "sweep", "reproduce"):
         text = flat(run(cmd, "--help").stdout)
         assert "--force" in text and "nothing else is touched" in text, cmd
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        [*SIM, "--out", ""],
+        [*SIM, "-o", ""],
+        [*SIM, "--bag", ""],
+        [*SWEEP, "--out", ""],
+        [*REPRODUCE, "--out", ""],
+        [*REPRODUCE, "--bag", ""],
+    ],
+    ids=["simulate-out", "simulate-o", "simulate-bag", "sweep-out", "reproduce-out", "repr-bag"],
+)
+def test_empty_output_path_is_refused(tmp_path, monkeypatch, args):
+    """`--out "$UNSET"` is not the current folder: one line, exit 2, nothing written."""
+    monkeypatch.chdir(tmp_path)
+    option = args[-2] if args[-2] != "-o" else "--out"
+    res = run(*args)
+    assert_bad_input(res, f"aeroguide: error: {option}: the path is empty")
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux's /proc")
+def test_existing_folder_refusing_new_entries_is_not_writable(no_work):
+    """/proc exists but takes no new entries (ENOENT): not "a folder does not exist"."""
+    res = run(*SIM, "--out", "/proc/x")
+    assert_bad_input(
+        res,
+        "--out: cannot write into /proc: the folder is not writable (it accepts no new entries)",
+    )
+    assert "does not exist" not in res.stderr

@@ -69,8 +69,9 @@ def test_plot_is_written_with_the_other_files(tmp_path):
 
 def test_a_plot_that_cannot_be_drawn_writes_nothing(tmp_path):
     out = tmp_path / "sw"
-    bad = run(*SHORT, "-a", "controller.law=gamma,gamma_h", "--out", str(out), "--plot", "slack")
-    assert_bad_input(bad, "--plot slack", "plot metric 'slack'")
+    law = ["-a", "controller.law=gamma,gamma_h", "--out", str(out)]  # no numeric axis
+    bad = run(*SHORT, *law, "--plot", "slack_fraction")
+    assert_bad_input(bad, "--plot slack_fraction", "needs one or two numeric axes")
     assert not out.exists() or not list(out.iterdir())
     assert_bad_input(run(*SHORT, "-a", "human.b_h=20", "--plot", "slack_fraction"), "needs --out")
 
@@ -96,6 +97,25 @@ def test_an_unsettled_member_is_marked_and_warned_about():
     assert [r["settled"] for r in doc["rows"]] == [True, False] and doc["unsettled_members"] == 1
 
 
+@pytest.mark.parametrize(
+    ("metric", "hint"),
+    [("theorem", ""), ("cable_force_planar", "did you mean cable_force_planar_mean?")],
+)
+def test_plot_metric_is_checked_before_the_work(tmp_path, monkeypatch, metric, hint):
+    """`--plot theorem` (a text column) is refused before anything is simulated."""
+    import aeroguide.experiments.sweep as sweep_module
+
+    def never(*args, **kwargs):
+        raise AssertionError("simulated before checking --plot")
+
+    monkeypatch.setattr(sweep_module, "run_sweep", never)
+    out = tmp_path / "sw"
+    res = run(*SHORT, "-a", "human.b_h=10,20", "--out", str(out), "--plot", metric)
+    listed = "(metrics: human_speed_mean, human_speed_std, cable_force_planar_mean"
+    assert_bad_input(res, f"--plot {metric}: not a metric of the sweep", hint, listed)
+    assert "could not convert" not in res.stderr and not out.exists()
+
+
 def test_unstable_members_run_when_allowed():
     res = run(
         *SHORT, "-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]", "--allow-unstable",
@@ -111,3 +131,11 @@ def test_an_unwritable_output_is_an_error_and_leaves_no_file(tmp_path):
     res = run(*SHORT, "-a", "human.b_h=20", "--out", str(blocker))
     assert_bad_input(res, f"{blocker} is a file")
     assert blocker.read_text() == "x"
+
+
+@pytest.mark.parametrize("values", ["10:60", "10:60:6:2", "10:60:2.5"])
+def test_a_broken_range_names_the_axis_forms(values):
+    res = run("--axis", f"human.b_h={values}")
+    assert_bad_input(res, f"--axis 'human.b_h={values}': a range is KEY=START:STOP:COUNT",
+                     "a TOML array KEY=[v1, v2] and a comma list KEY=v1,v2")  # fmt: skip
+    assert "must be a number" not in res.stderr
