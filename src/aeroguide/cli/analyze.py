@@ -22,13 +22,7 @@ from aeroguide.cli.settled import settling_json, settling_lines
 if TYPE_CHECKING:
     from aeroguide.params import Scenario
 
-__all__ = ["analyze", "predicted_metrics", "prediction", "register", "stability_reasons"]
-
-
-def stability_reasons(scenario: Scenario) -> list[str]:
-    from aeroguide.analysis.stability import unstable_reasons
-
-    return list(unstable_reasons(scenario))
+__all__ = ["analyze", "predicted_metrics", "prediction", "register"]
 
 
 def prediction(scenario: Scenario) -> tuple[Any | None, str | None]:
