@@ -6,11 +6,11 @@ Run from the repository root (not a pytest test)::
     python benchmarks/bench_sil.py --duration 30 --rates 800
 
 Two processes on this machine, Cyclone DDS pinned to 127.0.0.1 in a domain of their own
-(:func:`aeroguide.io.ros2.dds.loopback_config`): the plant publishes the wrench at 800 Hz and
+(:func:`aeroguide.ros2.dds.loopback_config`): the plant publishes the wrench at 800 Hz and
 the handle pose and odometry at 100 Hz, the node publishes set-points at ``--rates``. The
 scenario is the SIL test's (``tests/test_sil.py``: law Γ, f_z = 15 N). Reported per node rate:
 
-- latency, from the node's report (``aeroguide.experiments.node_loop``): newest input taken
+- latency, from the node's report (``aeroguide.ros2.node_loop``): newest input taken
   off DDS → set-point written (``input_to_setpoint``), wrench stamp → set-point written
   (``sensor_to_setpoint``, includes the transport and the wait for the tick), wrench stamp →
   taken (``transport``), and the ``node.step`` call;

@@ -22,8 +22,9 @@ TIER = {
     "sim": 4,
     "plots": 5,
     "io": 6,
-    "experiments": 7,
-    "cli": 8,
+    "ros2": 7,
+    "experiments": 8,
+    "cli": 9,
 }
 """Tier of each top-level module or subpackage; an import must go to a lower tier."""
 
@@ -76,4 +77,4 @@ def test_the_check_sees_function_level_imports(tmp_path, monkeypatch):
     (pkg / "model").mkdir(parents=True)
     (pkg / "model" / "bad.py").write_text("def f():\n    from aeroguide.cli import app\n")
     monkeypatch.setattr(__import__(__name__), "PACKAGE", pkg)
-    assert _violations() == ["model/bad.py:2: model (tier 1) imports cli (tier 8)"]
+    assert _violations() == ["model/bad.py:2: model (tier 1) imports cli (tier 9)"]

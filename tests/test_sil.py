@@ -31,7 +31,7 @@ import pytest
 
 from aeroguide import Scenario, simulate
 from aeroguide.analysis.theory import saturated_steady_state
-from aeroguide.experiments.plant import SimulatedPlant
+from aeroguide.sim.plant import SimulatedPlant
 from aeroguide.sim.result import METRIC_NAMES
 
 SIL = {"controller.f_z": 15.0, "sim.duration": 10.0, "sim.metrics_window": 4.0}
@@ -50,7 +50,7 @@ def offline(scenario):
 
 def drive_with(plant: SimulatedPlant, result, every: int = 8):
     """Feed ``plant`` the robot of ``result`` as set-points every ``every`` sensor ticks."""
-    from aeroguide.io.ros2.record import robot_acceleration
+    from aeroguide.ros2.record import robot_acceleration
 
     acc = robot_acceleration(result)
     dt = result.scenario.sim.dt
@@ -264,10 +264,10 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario, wrench_axes
 
     from scipy.spatial.transform import Rotation
 
-    from aeroguide.experiments.node_loop import run_node
-    from aeroguide.io.ros2 import dds_types as D
-    from aeroguide.io.ros2.dds import DdsBus, free_domain_id, loopback_config
-    from aeroguide.io.ros2.topics import TopicMap
+    from aeroguide.ros2 import dds_types as D
+    from aeroguide.ros2.dds import DdsBus, free_domain_id, loopback_config
+    from aeroguide.ros2.node_loop import run_node
+    from aeroguide.ros2.topics import TopicMap
     from aeroguide.runtime import NodeConfig
 
     d = free_domain_id()

@@ -80,7 +80,7 @@ def bag(tmp_path_factory):
 @pytest.fixture
 def domain(monkeypatch):
     pytest.importorskip("cyclonedds")
-    from aeroguide.io.ros2.dds import free_domain_id, loopback_config
+    from aeroguide.ros2.dds import free_domain_id, loopback_config
 
     monkeypatch.setenv("CYCLONEDDS_URI", loopback_config())
     monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)

@@ -1,6 +1,6 @@
 """The ROS 2 commands: ``simulate --bag``, ``evaluate``, ``plant`` and ``node``.
 
-Bags are checked against the library (:func:`aeroguide.io.ros2.evaluate_bag`) and the
+Bags are checked against the library (:func:`aeroguide.ros2.evaluate_bag`) and the
 simulator's own metrics; every bad input ends with exit status 2, a message that names the
 problem and no traceback. ``plant`` and ``node`` run briefly in-process on the loopback-only
 DDS configuration, each test in a domain of its own.
@@ -18,8 +18,8 @@ from typer.testing import CliRunner
 pytest.importorskip("rosbags")
 
 from aeroguide.cli import app
-from aeroguide.io.ros2 import METRICS, EvalOptions, bag_info, evaluate_bag
 from aeroguide.params import Scenario
+from aeroguide.ros2 import METRICS, EvalOptions, bag_info, evaluate_bag
 from aeroguide.sim import METRIC_NAMES, simulate
 
 SHORT = ["--set", "sim.duration=2"]
@@ -63,8 +63,8 @@ def test_simulate_bag_topics_are_at_their_documented_rates(bag):
     """Every topic at the rate of aeroguide.cli.bag's notes: force topics and the set-point at
     the recorded rate up to 1 kHz, the others at up to 100 Hz (header stamps, evenly spaced)."""
     from aeroguide.cli.bag import FAST_ROLES
-    from aeroguide.io.ros2.bag import read_bag
-    from aeroguide.io.ros2.topics import TopicMap
+    from aeroguide.ros2.bag import read_bag
+    from aeroguide.ros2.topics import TopicMap
 
     tm = TopicMap()
     got = read_bag(bag)
@@ -164,8 +164,8 @@ def test_evaluate_missing_or_broken_bag(tmp_path):
 def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
     """A real robot's bag has no γ topic: every metric but the force error, which --gamma-max
     gives; a wrench in a sensor frame without transforms needs --wrench-axes world."""
-    from aeroguide.io.ros2 import read_bag, write_streams
-    from aeroguide.io.ros2.bag import Stream
+    from aeroguide.ros2 import read_bag, write_streams
+    from aeroguide.ros2.bag import Stream
 
     src = tmp_path / "src"
     assert run("simulate", *SHORT, "--bag", src).exit_code == 0
@@ -190,7 +190,7 @@ def test_evaluate_a_bag_without_a_guidance_force_topic(tmp_path):
 @pytest.fixture
 def domain(monkeypatch):
     pytest.importorskip("cyclonedds")
-    from aeroguide.io.ros2.dds import free_domain_id, loopback_config
+    from aeroguide.ros2.dds import free_domain_id, loopback_config
 
     monkeypatch.setenv("CYCLONEDDS_URI", loopback_config())
     monkeypatch.delenv("ROS_DOMAIN_ID", raising=False)

@@ -88,7 +88,7 @@ def evaluate(
     """The paper's metrics from a ROS 2 bag with a wrench and a handle pose topic.
 
     Force error, human speed, slack fraction and stop-and-go cycles over a final window,
-    with the field names of `aeroguide simulate` (aeroguide.io.ros2.evaluate). Works on bags
+    with the field names of `aeroguide simulate` (aeroguide.ros2.evaluate). Works on bags
     of `aeroguide simulate --bag` and on bags recorded on a real robot: a role missing under
     its default name takes the only topic of its type (the output says which); with two
     candidates, name one with --topics ROLE=NAME. The force error needs the desired force
@@ -97,8 +97,8 @@ def evaluate(
     _need("rosbags", "evaluate")
     from pydantic import ValidationError
 
-    from aeroguide.io.ros2 import BagError, EvalOptions, evaluate_bag
-    from aeroguide.io.ros2.topic_choice import AmbiguousTopicError
+    from aeroguide.ros2 import BagError, EvalOptions, evaluate_bag
+    from aeroguide.ros2.topic_choice import AmbiguousTopicError
 
     tm = _topics(topics)
     win: float | tuple[float, float] | None = None
@@ -171,7 +171,7 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
     >>> r["wrench"], r["handle_pose"], r["tf"]
     (1000.0, 100.0, 100.0)
     """
-    from aeroguide.io.ros2.record import RATE_ROLES
+    from aeroguide.ros2.record import RATE_ROLES
 
     s = result.scenario.sim
     f_rec = 1.0 / (s.dt * s.record_every)
@@ -189,7 +189,7 @@ def write_sim_bag(
 
     ``force`` replaces a bag already in ``path`` (see :mod:`aeroguide.io.outdir`)."""
     _need("rosbags", "simulate --bag")
-    from aeroguide.io.ros2 import BagError, write_bag
+    from aeroguide.ros2 import BagError, write_bag
 
     rates = default_bag_rates(result)
     for item in rate_items or []:

@@ -151,7 +151,7 @@ def _throttle(rate: float) -> Callable[[], bool]:
 
 
 def plant_publisher(view: Any, scenario: Any) -> Callable[[Any], None]:
-    """``on_pose`` of :func:`~aeroguide.experiments.plant_loop.run_plant`: the plant's true
+    """``on_pose`` of :func:`~aeroguide.ros2.plant_loop.run_plant`: the plant's true
     state to ``view`` at :data:`MAX_RATE` (γ is the node's: not shown; no current goal)."""
     import numpy as np
 
@@ -174,7 +174,7 @@ def plant_publisher(view: Any, scenario: Any) -> Callable[[Any], None]:
 
 
 def node_publisher(view: Any, scenario: Any) -> Callable[[Any, Any, dict], None]:
-    """``on_tick`` of :func:`~aeroguide.experiments.node_loop.run_node`: what the node sees
+    """``on_tick`` of :func:`~aeroguide.ros2.node_loop.run_node`: what the node sees
     (the newest handle pose, odometry and wrench; its γ, velocity estimate and state) to
     ``view`` at :data:`MAX_RATE`, and its diagnostics once a second. The velocity arrow is the
     node's estimate (the node has no true v_H)."""

@@ -234,7 +234,7 @@ def write_bags(rep, target: Path, *, overwrite: bool = False) -> Path:
     """
     from aeroguide.cli.live import add_foxglove_channels
     from aeroguide.io.outdir import Staging
-    from aeroguide.io.ros2 import write_bag
+    from aeroguide.ros2 import write_bag
 
     names = [_bag_name(run) for run in rep.runs]
     with Staging(target, bags=names, overwrite=overwrite) as stage:

@@ -8,7 +8,7 @@ exit status 2, like every bad input (a message on stderr, no traceback).
 Network: ``plant`` and ``node`` join DDS domain ``--domain`` (default ``$ROS_DOMAIN_ID`` or
 0) with Cyclone's configuration from ``CYCLONEDDS_URI`` — by default that is multicast
 discovery on the network, as a ROS 2 robot expects. ``--loopback`` instead keeps every packet
-on this machine (:func:`aeroguide.io.ros2.dds.loopback_config`).
+on this machine (:func:`aeroguide.ros2.dds.loopback_config`).
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def _faults(exc: Any, model: Any = None) -> list[str]:
 def _topics(items: list[str] | None):
     from pydantic import ValidationError
 
-    from aeroguide.io.ros2.topics import TopicMap, parse_topic_overrides
+    from aeroguide.ros2.topics import TopicMap, parse_topic_overrides
 
     try:
         return parse_topic_overrides(items or [])
@@ -121,7 +121,7 @@ def _rpy_quaternion(text: str) -> tuple[float, float, float, float]:
 
 @contextmanager
 def _bus(domain: int | None, loopback: bool) -> Iterator[Any]:
-    from aeroguide.io.ros2.dds import MAX_DOMAIN_ID, DdsBus, loopback_config
+    from aeroguide.ros2.dds import MAX_DOMAIN_ID, DdsBus, loopback_config
 
     if domain is None:
         raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
@@ -236,7 +236,7 @@ def plant(
         _positive(name, v)
     sensor_rotation = _rpy_quaternion(sensor_rpy)
     t_run = scenario.sim.duration if duration is None else duration
-    from aeroguide.experiments.plant import SimulatedPlant
+    from aeroguide.sim.plant import SimulatedPlant
 
     try:  # check the options before joining the network
         SimulatedPlant(
@@ -250,7 +250,7 @@ def plant(
         names = r"\b(wrench_rate|pose_rate|setpoint_timeout|tracking)\b"
         msg = re.sub(names, lambda m: "--" + m[1].replace("_", "-"), str(exc))
         fail([f"aeroguide: error: {msg}"])
-    from aeroguide.experiments.plant_loop import run_plant
+    from aeroguide.ros2.plant_loop import run_plant
 
     view = open_view(foxglove_address, scenario.cable.l_c, "plant --foxglove") if foxglove else None
     with _bus(domain, loopback) as bus, _interruptible() as stop, closing_view(view):
@@ -341,8 +341,8 @@ def node(
     → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
     """
     _need("cyclonedds", "node")
-    from aeroguide.io.ros2.frames import MODES
     from aeroguide.io.settings import SettingsError, apply_overrides
+    from aeroguide.ros2.frames import MODES
     from aeroguide.runtime import NodeConfig
 
     scenario = load(scenario_file, set_)
@@ -368,7 +368,7 @@ def node(
             ]
         )
     if handle_velocity_topic is not None:
-        from aeroguide.io.ros2.topics import TopicMap
+        from aeroguide.ros2.topics import TopicMap
 
         try:  # the same name rules as --topics
             TopicMap(velocity_estimate=handle_velocity_topic)
@@ -379,7 +379,7 @@ def node(
                     "be an absolute ROS 2 name like '/a/b', distinct from the other topics"
                 ]
             )
-    from aeroguide.experiments.node_loop import run_node
+    from aeroguide.ros2.node_loop import run_node
 
     view = open_view(foxglove_address, scenario.cable.l_c, "node --foxglove") if foxglove else None
     with _bus(domain, loopback) as bus, _interruptible() as stop, closing_view(view):

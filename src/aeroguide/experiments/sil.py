@@ -3,7 +3,7 @@ processes over Cyclone DDS on loopback, optionally beside CPU-hogging processes.
 
 :func:`run_sil` starts the node, then the plant (``--wait-for-setpoint``: its clock starts at
 the node's first set-point), in a DDS domain of their own pinned to ``127.0.0.1``
-(:func:`aeroguide.io.ros2.dds.loopback_config`; no packet leaves the machine), waits for the
+(:func:`aeroguide.ros2.dds.loopback_config`; no packet leaves the machine), waits for the
 plant to finish, stops the node with SIGINT and returns both JSON reports. With ``hogs=n`` it
 runs ``n`` busy-loop Python processes beside them for the plant's run (:func:`cpu_hogs`),
 so that the scheduler pauses plant and node as a loaded computer does. Everything ends by
@@ -111,7 +111,7 @@ def run_sil(
     RuntimeError
         If either process fails, with its standard error.
     """
-    from aeroguide.io.ros2.dds import free_domain_id, loopback_config
+    from aeroguide.ros2.dds import free_domain_id, loopback_config
 
     env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
     env["CYCLONEDDS_URI"] = loopback_config()
@@ -167,8 +167,8 @@ def _interrupt(proc: subprocess.Popen, grace: float = 15.0) -> tuple[str, str]:
 
 def _first_setpoint(domain: int, timeout: float) -> bool:
     """Wait until a set-point of the node is on the bus (the plant starts its clock then)."""
-    from aeroguide.io.ros2.dds import DdsBus, loopback_config
-    from aeroguide.io.ros2.topics import TopicMap
+    from aeroguide.ros2.dds import DdsBus, loopback_config
+    from aeroguide.ros2.topics import TopicMap
 
     end = time.monotonic() + timeout
     with DdsBus(domain, config=loopback_config(domain)) as bus:

@@ -19,7 +19,7 @@ A stream is stale when its awake age exceeds its timeout. So an input that was f
 the node last ran, and whose newer messages are held up by the node's own pause, stays
 fresh; an input older than its timeout *before* the pause is stale as before; a stream that
 stops while the node runs on time is stale as before (no pause, no excuse). The messages
-queued in the transport are taken before each step (:mod:`aeroguide.experiments.node_loop`),
+queued in the transport are taken before each step (:mod:`aeroguide.ros2.node_loop`),
 so a stream the transport delivers at the wake-up is fresh by its own stamp; the excuse
 covers those still in flight, for as long as their stamps predate the pause.
 

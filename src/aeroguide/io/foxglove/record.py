@@ -37,7 +37,7 @@ def write_foxglove_mcap(
     """Write the scene and the signals of ``result`` at ``rate`` [Hz] of run time to a new MCAP
     file ``path`` (atomically: a temporary file in the same folder, renamed at the end).
 
-    Log times are ``start_ns + t`` [ns], as :func:`aeroguide.io.ros2.write_bag` stamps the
+    Log times are ``start_ns + t`` [ns], as :func:`aeroguide.ros2.write_bag` stamps the
     bag's messages. An existing ``path`` is refused (:class:`FileExistsError`).
     """
     if not rate > 0:

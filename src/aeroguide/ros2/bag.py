@@ -13,8 +13,8 @@ accepts a bag directory (``metadata.yaml`` + storage files) or a bare ``.mcap`` 
 Examples
 --------
 >>> import tempfile, pathlib
->>> from aeroguide.io.ros2.series import TopicSeries
->>> from aeroguide.io.ros2.topics import WRENCH_STAMPED
+>>> from aeroguide.ros2.series import TopicSeries
+>>> from aeroguide.ros2.topics import WRENCH_STAMPED
 >>> s = TopicSeries.build(WRENCH_STAMPED, [0, 1_000_000], "force_sensor",
 ...                       force=[[0.0, 0.0, -5.0], [0.1, 0.0, -5.0]])
 >>> out = pathlib.Path(tempfile.mkdtemp()) / "demo"
@@ -51,9 +51,9 @@ from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.serde import SerdeError
 
 from aeroguide.io.outdir import Staging
-from aeroguide.io.ros2.messages import TYPESTORE, Transform, serialize, transforms_of
-from aeroguide.io.ros2.series import FIELDS, TopicSeries, message_at, to_series
-from aeroguide.io.ros2.topics import TF_MESSAGE
+from aeroguide.ros2.messages import TYPESTORE, Transform, serialize, transforms_of
+from aeroguide.ros2.series import FIELDS, TopicSeries, message_at, to_series
+from aeroguide.ros2.topics import TF_MESSAGE
 
 
 class BagError(ValueError):
@@ -74,7 +74,7 @@ _DAMAGED = (
     MemoryError,  # a damaged size field claiming exabytes
     OSError,  # a seek to a negative offset (EINVAL)
 )
-"""What rosbags raises on a damaged bag, found by fuzzing (tests/io/ros2/test_bag_fuzz.py):
+"""What rosbags raises on a damaged bag, found by fuzzing (tests/ros2/test_bag_fuzz.py):
 its own errors, and Python's for a truncated record, a bad size field or broken text."""
 
 
@@ -390,7 +390,7 @@ def read_bag(
         Bag directory or ``.mcap`` file.
     topics : iterable of str, optional
         Topics to read; default every topic of a type in
-        :data:`aeroguide.io.ros2.series.FIELDS` (others, e.g. ``/tf``, are skipped).
+        :data:`aeroguide.ros2.series.FIELDS` (others, e.g. ``/tf``, are skipped).
 
     Returns
     -------

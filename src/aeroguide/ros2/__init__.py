@@ -2,12 +2,12 @@
 
 Needs the ``ros2`` extra (``rosbags``; ``mcap`` and ``mcap-ros2-support`` for the tests).
 
-- :mod:`~aeroguide.io.ros2.topics`: topic names, message types and frame ids (:class:`TopicMap`).
-- :mod:`~aeroguide.io.ros2.messages`: messages from NumPy values, CDR (de)serialisation.
-- :mod:`~aeroguide.io.ros2.series`: streams of messages as arrays (:class:`TopicSeries`).
-- :mod:`~aeroguide.io.ros2.bag`: atomic bag writing, reading topics into arrays.
-- :mod:`~aeroguide.io.ros2.record`: a simulated run as a bag (:func:`write_bag`).
-- :mod:`~aeroguide.io.ros2.evaluate`: the paper's metrics from any bag (:func:`evaluate_bag`).
+- :mod:`~aeroguide.ros2.topics`: topic names, message types and frame ids (:class:`TopicMap`).
+- :mod:`~aeroguide.ros2.messages`: messages from NumPy values, CDR (de)serialisation.
+- :mod:`~aeroguide.ros2.series`: streams of messages as arrays (:class:`TopicSeries`).
+- :mod:`~aeroguide.ros2.bag`: atomic bag writing, reading topics into arrays.
+- :mod:`~aeroguide.ros2.record`: a simulated run as a bag (:func:`write_bag`).
+- :mod:`~aeroguide.ros2.evaluate`: the paper's metrics from any bag (:func:`evaluate_bag`).
 """
 
 from __future__ import annotations
@@ -38,12 +38,12 @@ _EXPORTS = {
 }
 
 if TYPE_CHECKING:
-    from aeroguide.io.ros2.bag import BagError, BagInfo, Stream, bag_info, read_bag, write_streams
-    from aeroguide.io.ros2.evaluate import METRICS, BagMetrics, EvalOptions, evaluate_bag
-    from aeroguide.io.ros2.messages import deserialize, serialize
-    from aeroguide.io.ros2.record import write_bag
-    from aeroguide.io.ros2.series import TopicSeries
-    from aeroguide.io.ros2.topics import ROLE_TYPES, TopicMap, parse_topic_overrides
+    from aeroguide.ros2.bag import BagError, BagInfo, Stream, bag_info, read_bag, write_streams
+    from aeroguide.ros2.evaluate import METRICS, BagMetrics, EvalOptions, evaluate_bag
+    from aeroguide.ros2.messages import deserialize, serialize
+    from aeroguide.ros2.record import write_bag
+    from aeroguide.ros2.series import TopicSeries
+    from aeroguide.ros2.topics import ROLE_TYPES, TopicMap, parse_topic_overrides
 
 __all__ = [
     "METRICS",
@@ -70,7 +70,7 @@ def __getattr__(name: str):
     try:
         module = _EXPORTS[name]
     except KeyError:
-        raise AttributeError(f"module 'aeroguide.io.ros2' has no attribute {name!r}") from None
-    value = getattr(import_module(f"aeroguide.io.ros2.{module}"), name)
+        raise AttributeError(f"module 'aeroguide.ros2' has no attribute {name!r}") from None
+    value = getattr(import_module(f"aeroguide.ros2.{module}"), name)
     globals()[name] = value
     return value

@@ -1,4 +1,4 @@
-"""Signals derived from bag series for :func:`aeroguide.io.ros2.evaluate.evaluate_bag`: the
+"""Signals derived from bag series for :func:`aeroguide.ros2.evaluate.evaluate_bag`: the
 planar speed of the handle from its positions, and the measured wrench in world axes (through
 ``/tf_static`` and the robot odometry)."""
 
@@ -10,11 +10,11 @@ import numpy as np
 from scipy.signal import savgol_filter
 from scipy.spatial.transform import Rotation
 
-from aeroguide.io.ros2.bag import Bag, BagError
-from aeroguide.io.ros2.frames import static_chain
-from aeroguide.io.ros2.messages import NS_PER_S
-from aeroguide.io.ros2.series import TopicSeries
-from aeroguide.io.ros2.topics import ODOMETRY, TopicMap
+from aeroguide.ros2.bag import Bag, BagError
+from aeroguide.ros2.frames import static_chain
+from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.series import TopicSeries
+from aeroguide.ros2.topics import ODOMETRY, TopicMap
 
 __all__ = ["planar_speed", "require_finite", "world_force"]
 

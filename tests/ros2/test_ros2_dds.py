@@ -1,8 +1,8 @@
 """ROS 2 types on Cyclone DDS: names, CDR bytes equal to rosbags' ROS 2 encoding, transport.
 
 The reference encoder is rosbags' typestore of ROS 2 Jazzy (``Stores.ROS2_JAZZY``), fed by the
-:mod:`aeroguide.io.ros2.messages` builders; the DDS samples are built either from those
-messages (:func:`aeroguide.io.ros2.dds_convert.from_typestore`) or directly (the
+:mod:`aeroguide.ros2.messages` builders; the DDS samples are built either from those
+messages (:func:`aeroguide.ros2.dds_convert.from_typestore`) or directly (the
 ``dds_types`` builders the real-time loops use). Every DDS test runs on the loopback-only
 configuration in a domain of its own.
 """
@@ -21,17 +21,17 @@ pytest.importorskip("rosbags")
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aeroguide.io.ros2 import dds_convert as C
-from aeroguide.io.ros2 import dds_types as D
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2.dds import (
+from aeroguide.ros2 import dds_convert as C
+from aeroguide.ros2 import dds_types as D
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2.dds import (
     DdsBus,
     free_domain_id,
     loopback_config,
     ros_qos,
     ros_topic,
 )
-from aeroguide.io.ros2.topics import ROLE_TYPES, TopicMap
+from aeroguide.ros2.topics import ROLE_TYPES, TopicMap
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 vec3 = st.tuples(finite, finite, finite)

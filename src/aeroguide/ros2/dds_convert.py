@@ -1,7 +1,7 @@
 """Conversion between rosbags' typestore messages (bags) and Cyclone DDS samples (live
-topics), field by field, for every type of :data:`aeroguide.io.ros2.dds_types.TYPES`: e.g. to replay
+topics), field by field, for every type of :data:`aeroguide.ros2.dds_types.TYPES`: e.g. to replay
 a recorded bag onto DDS, or to store live samples with the rosbags writer. Both sides
-serialise to the same CDR bytes (``tests/io/ros2/test_ros2_dds.py``).
+serialise to the same CDR bytes (``tests/ros2/test_ros2_dds.py``).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from aeroguide.io.ros2.dds_types import TYPES, ros_type_of
+from aeroguide.ros2.dds_types import TYPES, ros_type_of
 
 __all__ = ["from_typestore", "to_typestore"]
 
@@ -23,8 +23,8 @@ def from_typestore(msg: Any) -> Any:
 
     Examples
     --------
-    >>> from aeroguide.io.ros2 import messages as M
-    >>> from aeroguide.io.ros2.dds_types import vec3
+    >>> from aeroguide.ros2 import messages as M
+    >>> from aeroguide.ros2.dds_types import vec3
     >>> s = from_typestore(M.pose_stamped(5, "world", (1.0, 2.0, 0.0)))
     >>> type(s).__name__, vec3(s.pose.position), s.header.frame_id
     ('PoseStamped', (1.0, 2.0, 0.0), 'world')
@@ -45,7 +45,7 @@ def from_typestore(msg: Any) -> Any:
 
 def to_typestore(sample: Any) -> Any:
     """rosbags typestore message of a DDS sample (the inverse of :func:`from_typestore`)."""
-    from aeroguide.io.ros2.messages import TYPESTORE
+    from aeroguide.ros2.messages import TYPESTORE
 
     msgtype = ros_type_of(type(sample))
     cls = TYPESTORE.types[msgtype]

@@ -1,9 +1,9 @@
 """Which topic of a bag plays which role, for bags of any origin (``aeroguide evaluate``).
 
-:func:`choose_topics` resolves each role :func:`~aeroguide.io.ros2.evaluate.evaluate_bag`
+:func:`choose_topics` resolves each role :func:`~aeroguide.ros2.evaluate.evaluate_bag`
 reads, in this order:
 
-1. **given**: a role whose name in the :class:`~aeroguide.io.ros2.topics.TopicMap` differs
+1. **given**: a role whose name in the :class:`~aeroguide.ros2.topics.TopicMap` differs
    from the default must exist with the role's type (else :class:`BagError`);
    (a ``lazy`` role, the odometry, only where it is used);
 2. **default name**: the default topic, if the bag has it with the role's type (a topic of that
@@ -19,7 +19,7 @@ present under its default name. A role that is optional and not found is reporte
 
 Examples
 --------
->>> from aeroguide.io.ros2.topics import POSE_STAMPED, WRENCH_STAMPED
+>>> from aeroguide.ros2.topics import POSE_STAMPED, WRENCH_STAMPED
 >>> have = {"/drone/cable_wrench": WRENCH_STAMPED, "/human/handle_pose": POSE_STAMPED}
 >>> tm, chosen = choose_topics(have, TopicMap(), EVALUATE_ROLES)
 >>> tm.wrench, chosen["wrench"].how
@@ -33,8 +33,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from aeroguide.io.ros2.bag import BagError
-from aeroguide.io.ros2.topics import ODOMETRY, POSE_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.ros2.bag import BagError
+from aeroguide.ros2.topics import ODOMETRY, POSE_STAMPED, WRENCH_STAMPED, TopicMap
 
 __all__ = [
     "EVALUATE_ROLES",
@@ -71,7 +71,7 @@ EVALUATE_ROLES: dict[str, RoleSpec] = {
     ),
     "robot_odometry": RoleSpec(ODOMETRY, "robot odometry", required=False, lazy=True),
 }
-"""The roles :func:`~aeroguide.io.ros2.evaluate.evaluate_bag` reads."""
+"""The roles :func:`~aeroguide.ros2.evaluate.evaluate_bag` reads."""
 
 
 @dataclass(frozen=True)

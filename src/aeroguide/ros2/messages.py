@@ -2,7 +2,7 @@
 
 The message classes, their definitions and the CDR (XCDR1, little endian) encoder are
 ``rosbags``' typestore of ROS 2 Jazzy (:data:`TYPESTORE`), whose type hashes (RIHS01) are those
-ROS 2 itself publishes. Arrays of many messages are :mod:`aeroguide.io.ros2.series`.
+ROS 2 itself publishes. Arrays of many messages are :mod:`aeroguide.ros2.series`.
 
 Quaternions are in ROS order (x, y, z, w). Stamps are ``builtin_interfaces/msg/Time``:
 ``sec = ns // 10**9`` (int32) and ``nanosec = ns % 10**9``, so a stamp is an exact integer
@@ -32,7 +32,7 @@ import numpy as np
 from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,
@@ -249,7 +249,7 @@ def deserialize(data: bytes | memoryview, msgtype: str) -> Any:
     Raises
     ------
     CdrError
-        ``data`` does not decode as ``msgtype`` (``tests/io/ros2/test_messages_fuzz.py``).
+        ``data`` does not decode as ``msgtype`` (``tests/ros2/test_messages_fuzz.py``).
     ValueError
         ``msgtype`` is not a type of :data:`TYPESTORE`.
 
@@ -258,7 +258,7 @@ def deserialize(data: bytes | memoryview, msgtype: str) -> Any:
     >>> deserialize(serialize(wrench_stamped(0, "f", (0, 0, 1)))[:30], WRENCH_STAMPED)
     Traceback (most recent call last):
     ...
-    aeroguide.io.ros2.messages.CdrError: 30 bytes are not a CDR geometry_msgs/msg/WrenchStamped: ...
+    aeroguide.ros2.messages.CdrError: 30 bytes are not a CDR geometry_msgs/msg/WrenchStamped: ...
     """
     if msgtype not in TYPESTORE.types:
         raise ValueError(f"unknown message type {msgtype!r}")

@@ -1,7 +1,7 @@
 """What the real-time processes behind ``aeroguide plant``
-(:mod:`aeroguide.experiments.plant_loop`) and ``aeroguide node``
-(:mod:`aeroguide.experiments.node_loop`) share: the time base, timing summaries and the
-garbage-collector set-up (frames: :mod:`aeroguide.io.ros2.frames`).
+(:mod:`aeroguide.ros2.plant_loop`) and ``aeroguide node``
+(:mod:`aeroguide.ros2.node_loop`) share: the time base, timing summaries and the
+garbage-collector set-up (frames: :mod:`aeroguide.ros2.frames`).
 
 Both run on the wall clock of this machine. Every message is stamped with the time its
 content refers to (``header.stamp``, Unix epoch nanoseconds, as ROS 2 time), and both sides

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate, static_chain, unit_quaternion
+from aeroguide.ros2.frames import WrenchAxes, quat_rotate, static_chain, unit_quaternion
 
 WORLD = ("world", "odom")
 

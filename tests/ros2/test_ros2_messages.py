@@ -18,9 +18,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap_ros2._dynamic import generate_dynamic, serialize_dynamic
 
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2 import series as S
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2 import series as S
+from aeroguide.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,

@@ -15,12 +15,12 @@ from pydantic import ValidationError
 
 from aeroguide import Scenario, simulate
 from aeroguide.analysis.metrics import METRIC_NAMES, steady_metrics, stop_and_go_cycles
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2 import series as S
-from aeroguide.io.ros2.bag import BagError, Stream, write_streams
-from aeroguide.io.ros2.evaluate import METRICS, EvalOptions, evaluate_bag
-from aeroguide.io.ros2.record import write_bag
-from aeroguide.io.ros2.topics import ODOMETRY, POSE_STAMPED, TF_MESSAGE, WRENCH_STAMPED, TopicMap
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2 import series as S
+from aeroguide.ros2.bag import BagError, Stream, write_streams
+from aeroguide.ros2.evaluate import METRICS, EvalOptions, evaluate_bag
+from aeroguide.ros2.record import write_bag
+from aeroguide.ros2.topics import ODOMETRY, POSE_STAMPED, TF_MESSAGE, WRENCH_STAMPED, TopicMap
 
 SHORT = {"sim.duration": 2.0, "sim.record_every": 10}  # as the conftest's sim_result
 EXACT = {"slack_tension": 0.0}  # simulated slack is exactly zero tension

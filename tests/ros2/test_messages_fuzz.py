@@ -1,10 +1,10 @@
 """Fuzzing the CDR decoders (docs/fuzzing.md): random bytes, truncated and bit-flipped valid
 messages of every type the package reads or writes.
 
-Properties: :func:`aeroguide.io.ros2.messages.deserialize` returns a message or raises
-:class:`~aeroguide.io.ros2.messages.CdrError` (a ``ValueError``); a decoded message becomes a
-:class:`~aeroguide.io.ros2.series.TopicSeries` or a ``ValueError``; and whatever the typestore
-decodes, the Cyclone DDS sample of it (:func:`~aeroguide.io.ros2.dds_convert.from_typestore`)
+Properties: :func:`aeroguide.ros2.messages.deserialize` returns a message or raises
+:class:`~aeroguide.ros2.messages.CdrError` (a ``ValueError``); a decoded message becomes a
+:class:`~aeroguide.ros2.series.TopicSeries` or a ``ValueError``; and whatever the typestore
+decodes, the Cyclone DDS sample of it (:func:`~aeroguide.ros2.dds_convert.from_typestore`)
 serialises to the same bytes as the typestore does, so bags and live topics agree on it.
 """
 
@@ -21,9 +21,9 @@ from fuzz_bags import mutate, mutations
 from hypothesis import event, example, given
 from hypothesis import strategies as st
 
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2.series import FIELDS, to_series
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2.series import FIELDS, to_series
+from aeroguide.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,
@@ -74,7 +74,7 @@ def _check_decoded(msg, msgtype: str) -> None:
         else:
             assert len(series) == 1
     pytest.importorskip("cyclonedds")
-    from aeroguide.io.ros2.dds_convert import from_typestore
+    from aeroguide.ros2.dds_convert import from_typestore
 
     assert from_typestore(msg).serialize() == M.serialize(msg)
 

@@ -14,10 +14,10 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from aeroguide import Scenario
-from aeroguide.io.ros2.bag import BagError, bag_info, read_bag
-from aeroguide.io.ros2.record import GROUND_TRUTH_ROLES, robot_acceleration, write_bag
-from aeroguide.io.ros2.topics import ROLE_TYPES, TopicMap
 from aeroguide.model import rhs
+from aeroguide.ros2.bag import BagError, bag_info, read_bag
+from aeroguide.ros2.record import GROUND_TRUTH_ROLES, robot_acceleration, write_bag
+from aeroguide.ros2.topics import ROLE_TYPES, TopicMap
 from aeroguide.state import V_R
 
 N = 201  # samples of the 2 s run recorded every 10 ms, t = 0..2 s

@@ -14,7 +14,7 @@ from fuzz_bags import examples, mcap_of, mutate, mutations, walk, write
 from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
-from aeroguide.io.ros2.bag import BagError, bag_info, read_bag
+from aeroguide.ros2.bag import BagError, bag_info, read_bag
 
 
 @pytest.fixture(scope="module")

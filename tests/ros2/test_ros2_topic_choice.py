@@ -1,13 +1,13 @@
-"""Choosing a bag's topic for each role (io.ros2.topic_choice): given names, default names,
+"""Choosing a bag's topic for each role (ros2.topic_choice): given names, default names,
 then the only topic of the role's type; ambiguity and wrong types are explained."""
 
 from __future__ import annotations
 
 import pytest
 
-from aeroguide.io.ros2.bag import BagError
-from aeroguide.io.ros2.topic_choice import EVALUATE_ROLES, AmbiguousTopicError, choose_topics
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2.bag import BagError
+from aeroguide.ros2.topic_choice import EVALUATE_ROLES, AmbiguousTopicError, choose_topics
+from aeroguide.ros2.topics import (
     ODOMETRY,
     POSE_STAMPED,
     WRENCH_STAMPED,

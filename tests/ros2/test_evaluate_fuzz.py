@@ -25,10 +25,10 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from typer.testing import CliRunner
 
 from aeroguide.cli import app
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2.bag import BagError, Stream, write_streams
-from aeroguide.io.ros2.evaluate import evaluate_bag
-from aeroguide.io.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2.bag import BagError, Stream, write_streams
+from aeroguide.ros2.evaluate import evaluate_bag
+from aeroguide.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED
 
 
 def _evaluate_or_bag_error(path) -> None:
@@ -160,7 +160,7 @@ def _foreign_wrench_bag(path):
 
 def test_regression_foreign_type_definition_is_a_bag_error(tmp_path):
     """Found by fuzzing (a flipped byte in the embedded definition): AttributeError."""
-    from aeroguide.io.ros2.bag import read_bag
+    from aeroguide.ros2.bag import read_bag
 
     bag = _foreign_wrench_bag(tmp_path / "foreign")
     with pytest.raises(BagError, match="definition of the type differs"):

@@ -16,11 +16,11 @@ from typer.testing import CliRunner
 
 from aeroguide.cli import app
 from aeroguide.experiments.reproduce import ReproduceConfig, build_runs, run_reproduction
-from aeroguide.io.ros2 import BagError, EvalOptions, evaluate_bag
-from aeroguide.io.ros2.bag import read_bag
-from aeroguide.io.ros2.messages import NS_PER_S
-from aeroguide.io.ros2.record import write_bag
-from aeroguide.io.ros2.topics import TopicMap
+from aeroguide.ros2 import BagError, EvalOptions, evaluate_bag
+from aeroguide.ros2.bag import read_bag
+from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.record import write_bag
+from aeroguide.ros2.topics import TopicMap
 
 SHORT = {"duration": 4.0, "window": 2.0, "n_subjects": 1, "speeds": [0.2], "b_a_gamma_h": [60.0]}
 TM = TopicMap()

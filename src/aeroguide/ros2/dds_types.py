@@ -4,13 +4,13 @@ ROS 2 (``rmw_cyclonedds``) maps ``pkg/msg/Name`` to the DDS type ``pkg::msg::dds
 encodes it as plain CDR (XCDR1, final extensibility, little endian). The classes below have
 the field names, field types and order of the ROS 2 Jazzy ``.msg`` definitions, so the bytes
 ``cyclonedds`` writes are the bytes a ROS 2 node writes (and rosbags stores in a bag; the
-tests compare them with :data:`aeroguide.io.ros2.messages.TYPESTORE`).
+tests compare them with :data:`aeroguide.ros2.messages.TYPESTORE`).
 
 The builders (:func:`wrench_stamped`, :func:`pose_stamped`, :func:`twist_stamped`,
 :func:`odometry`, :func:`multi_dof_setpoint`, :func:`tf_message`) take the arguments of their
-namesakes in :mod:`aeroguide.io.ros2.messages` (``tf_message``: one stamp and plain tuples)
+namesakes in :mod:`aeroguide.ros2.messages` (``tf_message``: one stamp and plain tuples)
 and make DDS samples directly, without the typestore (the real-time loops call them at
-800 Hz). :mod:`aeroguide.io.ros2.dds_convert` converts between the two representations field
+800 Hz). :mod:`aeroguide.ros2.dds_convert` converts between the two representations field
 by field.
 
 Examples
@@ -32,7 +32,7 @@ from typing import Any
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import array, float64, int32, sequence, uint32
 
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,
@@ -296,7 +296,7 @@ def odometry(
     angular: Any = (0, 0, 0),
 ) -> Odometry:
     """``nav_msgs/msg/Odometry`` with zero covariances: pose in ``frame_id``, twist in
-    ``child_frame_id`` (as :func:`aeroguide.io.ros2.messages.odometry`)."""
+    ``child_frame_id`` (as :func:`aeroguide.ros2.messages.odometry`)."""
     return Odometry(
         _h(stamp_ns, frame_id),
         child_frame_id,
@@ -330,7 +330,7 @@ def multi_dof_setpoint(
 def tf_message(stamp_ns: int, transforms: Any) -> TFMessage:
     """``tf2_msgs/msg/TFMessage`` of ``(parent, child, translation, rotation)`` tuples: the
     pose of each ``child`` frame in its ``parent`` (as
-    :func:`aeroguide.io.ros2.messages.tf_message`)."""
+    :func:`aeroguide.ros2.messages.tf_message`)."""
     return TFMessage(
         [
             TransformStamped(_h(stamp_ns, parent), child, Transform(_v(p), _q(q)))

@@ -1,7 +1,7 @@
 """A simulated run as a ROS 2 bag: sensor, controller and ground-truth topics.
 
 :func:`write_bag` turns a :class:`~aeroguide.sim.result.SimResult` into the streams a real
-flight would record (the topics of :class:`~aeroguide.io.ros2.topics.TopicMap`), stamped at the
+flight would record (the topics of :class:`~aeroguide.ros2.topics.TopicMap`), stamped at the
 simulation times (plus ``start_ns``), so that ``aeroguide evaluate`` computes the same metrics
 from it as from a real bag. A :class:`~aeroguide.sim.realistic_result.RealisticResult` (kept
 with ``keep_samples=True``) gives every topic at its own source's rate instead: each sensor
@@ -29,7 +29,7 @@ role                  frame            content (``eqn:`` labels of the paper)
 
 The simulated robot is a point mass (no attitude), so every frame is world-aligned. The bag's
 ``custom_data`` holds ``aeroguide.scenario`` (JSON), ``aeroguide.metrics_window`` [s] (used by
-:func:`~aeroguide.io.ros2.evaluate.evaluate_bag` as its default window) and
+:func:`~aeroguide.ros2.evaluate.evaluate_bag` as its default window) and
 ``aeroguide.wrench_convention``.
 """
 
@@ -46,10 +46,10 @@ from typing import Any
 import numpy as np
 
 import aeroguide
-from aeroguide.io.ros2.bag import BagError, Stream, write_streams
-from aeroguide.io.ros2.messages import NS_PER_S, Transform, seconds_to_ns, tf_message
-from aeroguide.io.ros2.series import TopicSeries, message_at
-from aeroguide.io.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
+from aeroguide.ros2.bag import BagError, Stream, write_streams
+from aeroguide.ros2.messages import NS_PER_S, Transform, seconds_to_ns, tf_message
+from aeroguide.ros2.series import TopicSeries, message_at
+from aeroguide.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
 from aeroguide.sim.realistic_result import RealisticResult
 from aeroguide.sim.result import SimResult
 
@@ -333,7 +333,7 @@ def write_bag(
     ground_truth : bool
         Also write the ``gt_*`` topics.
     overwrite : bool
-        Replace a bag already at ``path`` (see :func:`~aeroguide.io.ros2.bag.write_streams`).
+        Replace a bag already at ``path`` (see :func:`~aeroguide.ros2.bag.write_streams`).
     version : {9, 8}
         rosbag2 format version.
 

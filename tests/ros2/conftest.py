@@ -18,6 +18,6 @@ def sim_result():
 @pytest.fixture(scope="session")
 def sim_bag(sim_result, tmp_path_factory):
     pytest.importorskip("rosbags")
-    from aeroguide.io.ros2.record import write_bag
+    from aeroguide.ros2.record import write_bag
 
     return write_bag(sim_result, tmp_path_factory.mktemp("bags") / "short_run")

@@ -9,9 +9,9 @@ import numpy as np
 from hypothesis import settings
 from hypothesis import strategies as st
 
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2.bag import Stream, write_streams
-from aeroguide.io.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2.bag import Stream, write_streams
+from aeroguide.ros2.topics import POSE_STAMPED, TWIST_STAMPED, WRENCH_STAMPED, TopicMap
 
 TM = TopicMap()
 MS = 10_000_000  # 10 ms in ns

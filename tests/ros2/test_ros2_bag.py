@@ -12,9 +12,9 @@ from mcap.reader import make_reader
 from ruamel.yaml import YAML  # a dependency of rosbags
 
 from aeroguide.io.outdir import OutputPathError
-from aeroguide.io.ros2 import messages as M
-from aeroguide.io.ros2 import series as S
-from aeroguide.io.ros2.bag import (
+from aeroguide.ros2 import messages as M
+from aeroguide.ros2 import series as S
+from aeroguide.ros2.bag import (
     BagError,
     Stream,
     bag_info,
@@ -22,7 +22,7 @@ from aeroguide.io.ros2.bag import (
     read_transforms,
     write_streams,
 )
-from aeroguide.io.ros2.topics import POSE_STAMPED, TF_MESSAGE, WRENCH_STAMPED
+from aeroguide.ros2.topics import POSE_STAMPED, TF_MESSAGE, WRENCH_STAMPED
 
 
 def load_metadata(bag):

@@ -28,10 +28,10 @@
   in the window; ``stop_and_go_cycles`` uses
   :func:`aeroguide.analysis.metrics.stop_and_go_cycles` on them.
 
-**Topics** are chosen by :func:`aeroguide.io.ros2.topic_choice.choose_topics`: a name given
+**Topics** are chosen by :func:`aeroguide.ros2.topic_choice.choose_topics`: a name given
 in ``topics``, else the default name, else — for the wrench, the handle pose and the robot
 odometry — the only topic of the role's type (``BagMetrics.topics`` says which and how); two
-candidates raise :class:`~aeroguide.io.ros2.topic_choice.AmbiguousTopicError`, which lists
+candidates raise :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError`, which lists
 them. The odometry is read only to rotate a wrench from a sensor frame.
 
 Time is the header stamps (``stamps="header"``, the measurement times) or the bag log times.
@@ -43,7 +43,7 @@ Examples
 --------
 >>> import tempfile, pathlib
 >>> from aeroguide import Scenario, simulate
->>> from aeroguide.io.ros2.record import write_bag
+>>> from aeroguide.ros2.record import write_bag
 >>> res = simulate(Scenario().with_updates({"sim.duration": 2.0, "sim.record_every": 10}))
 >>> bag = write_bag(res, pathlib.Path(tempfile.mkdtemp()) / "run")
 >>> m = evaluate_bag(bag, options=EvalOptions(slack_tension=0.0))
@@ -54,7 +54,7 @@ True
 >>> evaluate_bag(bag, TopicMap(wrench="/ft"))
 Traceback (most recent call last):
 ...
-aeroguide.io.ros2.bag.BagError: no wrench topic '/ft' in the bag; it has:
+aeroguide.ros2.bag.BagError: no wrench topic '/ft' in the bag; it has:
   /aeroguide/controller/admittance_input (geometry_msgs/msg/WrenchStamped, 201 msgs)
 ...
 """
@@ -77,12 +77,12 @@ from aeroguide.analysis.metrics import (
     STOP_BELOW,
     stop_and_go_cycles,
 )
-from aeroguide.io.ros2.bag import Bag, BagError
-from aeroguide.io.ros2.bag_signals import planar_speed, require_finite, world_force
-from aeroguide.io.ros2.messages import NS_PER_S
-from aeroguide.io.ros2.topic_choice import EVALUATE_ROLES, choose_topics
-from aeroguide.io.ros2.topics import TWIST_STAMPED, TopicMap
 from aeroguide.params import NonNegative, Positive
+from aeroguide.ros2.bag import Bag, BagError
+from aeroguide.ros2.bag_signals import planar_speed, require_finite, world_force
+from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.topic_choice import EVALUATE_ROLES, choose_topics
+from aeroguide.ros2.topics import TWIST_STAMPED, TopicMap
 
 METRICS = (*METRIC_NAMES, "stop_and_go_cycles")
 """Keys of :class:`BagMetrics`, the field names of ``aeroguide reproduce``."""
@@ -148,7 +148,7 @@ class BagMetrics(Mapping[str, float]):
         Topics and methods used for the force, the desired force and the speed.
     topics : dict of str to dict
         Per role read, ``{"topic": name or None, "chosen": how}``
-        (:func:`aeroguide.io.ros2.topic_choice.choose_topics`).
+        (:func:`aeroguide.ros2.topic_choice.choose_topics`).
     unavailable : dict of str to str
         Metrics of :data:`METRICS` not computed, and why (the force error without γ).
     """
@@ -213,7 +213,7 @@ def evaluate_bag(
         A missing topic (the message lists the bag's topics), a topic of the wrong type, a
         wrench frame that cannot be rotated into world axes, non-finite samples or metrics
         (values so large that the metrics overflow), or an empty window;
-        :class:`~aeroguide.io.ros2.topic_choice.AmbiguousTopicError` (a subclass) for several
+        :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` (a subclass) for several
         candidates of a role.
     """
     tm = TopicMap() if topics is None else topics

@@ -1,6 +1,6 @@
 """``aeroguide plant``: the simulated system on the wall clock, over DDS.
 
-:func:`run_plant` paces a :class:`~aeroguide.experiments.plant.SimulatedPlant` to the wall
+:func:`run_plant` paces a :class:`~aeroguide.sim.plant.SimulatedPlant` to the wall
 clock: each force-sensor period it takes the set-points that arrived, advances the physics
 and publishes the wrench (``-f_c`` in the axes of ``sensor_frame``; the simulated robot has
 no attitude, so its body axes are the world's, and the sensor sits in the body with
@@ -8,7 +8,7 @@ no attitude, so its body axes are the world's, and the sensor sits in the body w
 pose, the odometry, ``/tf`` and the ground truth. If it falls behind, it catches up without
 skipping physics (the late samples keep their nominal stamps) and counts the late ticks.
 
-Time base and stamps: :mod:`aeroguide.experiments.realtime`.
+Time base and stamps: :mod:`aeroguide.ros2.realtime`.
 """
 
 from __future__ import annotations
@@ -21,12 +21,12 @@ from typing import Any
 
 import numpy as np
 
-from aeroguide.experiments.realtime import NS, never, quiet_gc
-from aeroguide.io.ros2 import dds_types as D
-from aeroguide.io.ros2.dds import DdsBus
-from aeroguide.io.ros2.frames import quat_rotate, unit_quaternion
-from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
+from aeroguide.ros2 import dds_types as D
+from aeroguide.ros2.dds import DdsBus
+from aeroguide.ros2.frames import quat_rotate, unit_quaternion
+from aeroguide.ros2.realtime import NS, never, quiet_gc
+from aeroguide.ros2.topics import TopicMap
 from aeroguide.sim.result import METRIC_NAMES
 
 __all__ = ["PlantReport", "plant_force", "run_plant"]
@@ -104,11 +104,11 @@ def run_plant(
     by the Foxglove live view (:func:`aeroguide.cli.live.plant_publisher`).
     The wrench is published in the sensor's axes, and ``tf_static`` (latched, once) carries
     this transform and ``world_frame`` → ``odom_frame`` (identity), so that a node can put
-    the wrench back into world axes (:class:`aeroguide.io.ros2.frames.WrenchAxes`). ``tf``
+    the wrench back into world axes (:class:`aeroguide.ros2.frames.WrenchAxes`). ``tf``
     carries ``odom_frame`` → ``base_frame`` (the robot position, identity attitude) at the
     pose rate.
     """
-    from aeroguide.experiments.plant import SimulatedPlant
+    from aeroguide.sim.plant import SimulatedPlant
 
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration}: must be a finite time > 0 s")

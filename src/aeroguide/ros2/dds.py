@@ -2,7 +2,7 @@
 
 A ROS 2 node on ``rmw_cyclonedds`` (the default RMW of ROS 2 Humble and Jazzy's alternative)
 publishes topic ``/a/b`` as the DDS topic ``rt/a/b`` with the type ``pkg::msg::dds_::Name_``
-(:mod:`aeroguide.io.ros2.dds_types`) in plain CDR (XCDR1). :class:`DdsBus` speaks exactly
+(:mod:`aeroguide.ros2.dds_types`) in plain CDR (XCDR1). :class:`DdsBus` speaks exactly
 that, so ``aeroguide node`` and ``aeroguide plant`` interoperate with ROS 2 nodes in the same
 DDS domain (``ROS_DOMAIN_ID``) and with each other.
 
@@ -18,7 +18,7 @@ loopback interface only (``127.0.0.1``), multicast off, unicast discovery of the
 
 Examples
 --------
->>> from aeroguide.io.ros2 import dds_types as D
+>>> from aeroguide.ros2 import dds_types as D
 >>> ros_topic("/aeroguide/force_sensor/wrench")
 'rt/aeroguide/force_sensor/wrench'
 >>> "<AllowMulticast>false</AllowMulticast>" in loopback_config(7)
@@ -59,8 +59,8 @@ from cyclonedds.qos import Policy, Qos
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 
-from aeroguide.io.ros2.dds_types import TYPES, ros_type_of
-from aeroguide.io.ros2.topics import TopicMap
+from aeroguide.ros2.dds_types import TYPES, ros_type_of
+from aeroguide.ros2.topics import TopicMap
 
 LOOPBACK = "127.0.0.1"
 MAX_DOMAIN_ID = 232
@@ -330,14 +330,14 @@ class DdsBus:
     def role_writer(self, topics: TopicMap, role: str) -> Writer:
         """A writer on the topic of ``role`` in ``topics`` with the role's message type
         (latched for ``tf_static``, as in ROS 2)."""
-        from aeroguide.io.ros2.topics import ROLE_TYPES
+        from aeroguide.ros2.topics import ROLE_TYPES
 
         return self.writer(getattr(topics, role), ROLE_TYPES[role], latched=role == "tf_static")
 
     def role_reader(self, topics: TopicMap, role: str) -> Reader:
         """A reader on the topic of ``role`` in ``topics`` with the role's message type
         (latched for ``tf_static``)."""
-        from aeroguide.io.ros2.topics import ROLE_TYPES
+        from aeroguide.ros2.topics import ROLE_TYPES
 
         return self.reader(getattr(topics, role), ROLE_TYPES[role], latched=role == "tf_static")
 

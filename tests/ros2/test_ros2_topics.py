@@ -8,7 +8,7 @@ pytest.importorskip("rosbags")
 
 from pydantic import ValidationError
 
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2.topics import (
     FRAME_FIELDS,
     ROLE_TYPES,
     TopicMap,

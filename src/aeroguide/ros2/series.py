@@ -18,7 +18,7 @@ Stamps are integer nanoseconds (int64), fields float64 arrays of shape ``(n, wid
 
 Examples
 --------
->>> from aeroguide.io.ros2.messages import deserialize, serialize
+>>> from aeroguide.ros2.messages import deserialize, serialize
 >>> s = TopicSeries.build(WRENCH_STAMPED, [0, 10_000_000], "force_sensor",
 ...                       force=[[1.0, 2.0, 3.0], [0.0, 0.0, 5.0]])
 >>> data = [serialize(m) for m in to_messages(s)]
@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from aeroguide.io.ros2.messages import (
+from aeroguide.ros2.messages import (
     IDENTITY,
     multi_dof_setpoint,
     odometry,
@@ -44,7 +44,7 @@ from aeroguide.io.ros2.messages import (
     twist_stamped,
     wrench_stamped,
 )
-from aeroguide.io.ros2.topics import (
+from aeroguide.ros2.topics import (
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,

@@ -11,9 +11,9 @@ and at each tick of ``config.rate_hz`` publishes ``node.step(t)``:
   forward velocity and acceleration);
 - ``velocity_estimate``: the law's v_H, ``TwistStamped`` in ``world_frame`` (when finite);
 - ``guidance_force`` (γ) and ``admittance_input`` (u_A): ``WrenchStamped`` in world axes, as
-  :func:`aeroguide.io.ros2.write_bag` records them (so a recorded run can be evaluated).
+  :func:`aeroguide.ros2.write_bag` records them (so a recorded run can be evaluated).
 
-The wrench is put into world axes by :class:`~aeroguide.io.ros2.frames.WrenchAxes`
+The wrench is put into world axes by :class:`~aeroguide.ros2.frames.WrenchAxes`
 (``wrench_axes``; the ``sensor`` and ``auto`` modes read the latched ``/tf_static``); a wrench
 whose frame is not resolved yet is dropped and counted. A set-point with a non-finite
 position (IDLE before any odometry) is not sent. Ticks are on a
@@ -34,7 +34,7 @@ Latency (from the node's point of view, per set-point that followed new input):
 Each is summarised (p50, p99, max in ms) over its most recent 2¹⁷ samples (memory stays
 bounded in long runs; 2.7 min at 800 Hz).
 
-Time base and stamps: :mod:`aeroguide.experiments.realtime`.
+Time base and stamps: :mod:`aeroguide.ros2.realtime`.
 """
 
 from __future__ import annotations
@@ -47,12 +47,12 @@ from typing import Any
 
 import numpy as np
 
-from aeroguide.experiments.realtime import NS, Samples, never, quiet_gc
-from aeroguide.io.ros2 import dds_types as D
-from aeroguide.io.ros2.dds import DdsBus
-from aeroguide.io.ros2.frames import WrenchAxes, quat_rotate, unit_quaternion
-from aeroguide.io.ros2.topics import TopicMap
 from aeroguide.params import Scenario
+from aeroguide.ros2 import dds_types as D
+from aeroguide.ros2.dds import DdsBus
+from aeroguide.ros2.frames import WrenchAxes, quat_rotate, unit_quaternion
+from aeroguide.ros2.realtime import NS, Samples, never, quiet_gc
+from aeroguide.ros2.topics import TopicMap
 
 __all__ = ["NodeReport", "run_node"]
 
@@ -105,7 +105,7 @@ def run_node(
     Parameters
     ----------
     wrench_axes : {"auto", "world", "body", "sensor"}
-        How the wrench's ``frame_id`` is put into world axes (:class:`aeroguide.io.ros2.
+        How the wrench's ``frame_id`` is put into world axes (:class:`aeroguide.ros2.
         frames.WrenchAxes`): ``"sensor"`` and ``"auto"`` follow ``/tf_static`` (latched) to
         the robot body and rotate by the newest odometry orientation. A wrench whose frame
         cannot be resolved yet is dropped and counted as ``wrench_unresolved``.
