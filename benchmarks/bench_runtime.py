@@ -56,7 +56,7 @@ def feed(ticks: int, source: str) -> dict[str, np.ndarray]:
         }
     )
     res = simulate(s, allow_unstable=True)  # b_A = 60 = 4 b_H: the paper's gain, on the bound
-    node = GuidanceNode(s, NodeConfig(velocity_source=source))
+    node = GuidanceNode(s, NodeConfig(estimator={"method": source}))
     node.start(0.0)
     t_all, x_all, w_all = res.t, res.x, -res.f_c
     n = min(ticks, t_all.size)

@@ -305,7 +305,7 @@ def test_node_loop_reads_body_axes_and_a_measured_velocity(scenario, wrench_axes
         feeder = threading.Thread(target=feed, daemon=True)
         feeder.start()
         try:
-            cfg = NodeConfig(rate_hz=100.0, velocity_source="measured").with_updates(
+            cfg = NodeConfig(rate_hz=100.0, estimator={"method": "measured"}).with_updates(
                 {"timeouts.wrench": 0.5, "timeouts.handle_pose": 0.5, "timeouts.odometry": 0.5,
                  "timeouts.handle_velocity": 0.5}
             )  # fmt: skip

@@ -321,6 +321,9 @@ def with_dotted_updates(model: M, updates: dict[str, object]) -> M:
 
     ``{"a.b": 1}`` sets field ``b`` of section ``a``; an unknown key is left to the model's
     validation (which rejects it with its path), a path through a plain value is an error.
+    Setting the discriminator of a union section to another member (``estimator.method`` of
+    :mod:`aeroguide.estimation.spec`) starts that section afresh from the new member's
+    defaults, with the other updates of the same call applied to it.
 
     Examples
     --------
@@ -328,15 +331,34 @@ def with_dotted_updates(model: M, updates: dict[str, object]) -> M:
     2.0
     """
     data = model.model_dump(mode="python")
-    for path, value in updates.items():
+    switches = {p for p, v in updates.items() if _switches_member(model, p, v)}
+    for path in sorted(updates, key=lambda p: p not in switches):  # switches first
         node = data
         *parents, leaf = path.split(".")
         for key in parents:
             node = node.setdefault(key, {})
             if not isinstance(node, dict):
                 raise ValueError(f"{path}: {key!r} is a value, not a section")
-        node[leaf] = value
+        if path in switches:
+            node.clear()
+        node[leaf] = updates[path]
     return type(model).model_validate(data)
+
+
+def _switches_member(model: BaseModel, path: str, value: object) -> bool:
+    """Whether ``path`` sets a union section's discriminator to a value other than its own."""
+    *parents, leaf = path.split(".")
+    obj, field = model, None
+    for key in parents:
+        if not isinstance(obj, BaseModel) or key not in type(obj).model_fields:
+            return False
+        field, obj = type(obj).model_fields[key], getattr(obj, key)
+    return (
+        field is not None
+        and field.discriminator == leaf
+        and isinstance(obj, BaseModel)
+        and getattr(obj, leaf, None) != value
+    )
 
 
 def dotted_grid(model: M, axes: Mapping[str, Sequence[object]]) -> list[M]:

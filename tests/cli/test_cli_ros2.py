@@ -266,11 +266,11 @@ def test_default_bag_rates_follow_the_recording_grid():
 def test_node_measured_velocity_needs_its_topic(domain):
     base = ["node", "--domain", domain, "--loopback", "--duration", "0.05", "--json"]
     assert_bad_input(
-        run(*base, "--node-set", "velocity_source=measured"), "--handle-velocity-topic"
+        run(*base, "--node-set", "estimator.method=measured"), "--handle-velocity-topic"
     )
-    assert_bad_input(run(*base, "--handle-velocity-topic", "/v"), "velocity_source=measured")
+    assert_bad_input(run(*base, "--handle-velocity-topic", "/v"), "estimator.method=measured")
     res = run(
-        *base, "--node-set", "velocity_source=measured", "--handle-velocity-topic", "/vicon/v"
+        *base, "--node-set", "estimator.method=measured", "--handle-velocity-topic", "/vicon/v"
     )
     assert res.exit_code == 0, res.stderr
     assert json.loads(res.stdout)["received"]["handle_velocity"] == 0

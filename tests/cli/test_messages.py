@@ -64,7 +64,7 @@ def test_reproduce_show_config_is_toml_of_the_settings_with_set_applied():
         ("wrench=0.1", "wrench: value=0.1: unknown key; did you mean timeouts.wrench?"),
         ("rate_hz=-3", "rate_hz: value=-3: must be > 0"),
         ("timeouts=3", "timeouts: value=3: must be a table"),
-        ("estimator.order=20", "estimator.order: value=20: must be < estimator.window = 11"),
+        ("estimator.order=20", "estimator.order: value=20: must be < window = 15"),
     ],
 )  # fmt: skip
 def test_node_set_faults_talk_about_node_keys(item, line):

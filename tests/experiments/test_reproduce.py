@@ -101,7 +101,7 @@ def test_paper_model_variant_follows_theory():
     v* = γ/(b_A + b_H) (eqn:equilibria:positionControllerSat:velocity); Γ_H's error ≈ 0."""
     cfg = ReproduceConfig().with_updates(
         {"subjects": "passive", "realism.sensing.mode": "ideal",
-         "realism.estimator.method": "ideal", "realism.tracking.mode": "ideal",
+         "realism.estimator.method": "measured", "realism.tracking.mode": "ideal",
          "n_subjects": 1, "duration": 40.0, "window": 10.0}
     )  # fmt: skip
     agg = aggregate(run_reproduction(cfg).runs)

@@ -16,10 +16,10 @@ def test_defaults_are_the_papers_rates():
     c = NodeConfig()
     # sec:experimental_validation: force at 800 Hz, motion capture and EKF at 100 Hz
     assert c.rate_hz == 800.0 and c.period == 1.0 / 800.0
-    assert c.estimator.handle_rate_hz == 100.0
+    assert c.handle_rate_hz == 100.0
     assert (c.timeouts.wrench, c.timeouts.handle_pose, c.timeouts.odometry) == (0.05, 0.1, 0.1)
     assert c.required_streams == ("wrench", "handle_pose", "odometry")
-    assert NodeConfig(velocity_source="measured").required_streams[-1] == "handle_velocity"
+    assert NodeConfig(estimator={"method": "measured"}).required_streams[-1] == "handle_velocity"
 
 
 @pytest.mark.parametrize(
@@ -27,8 +27,9 @@ def test_defaults_are_the_papers_rates():
     [
         ({"rate_hz": 0.0}, "rate_hz", "greater than 0"),
         ({"timeouts": {"odometry": float("nan")}}, "timeouts.odometry", "finite"),
-        ({"velocity_source": "vicon"}, "velocity_source", "savgol"),
-        ({"estimator": {"window": 5, "order": 5}}, "estimator", "must be < estimator.window"),
+        ({"estimator": {"method": "vicon"}}, "estimator", "'savgol', 'finite_difference'"),
+        ({"estimator": {"window": 5, "order": 5}}, "estimator", "must be < window = 5"),
+        ({"estimator": {"method": "kalman", "window": 5}}, "estimator.kalman.window", "Extra"),
         ({"limits": {"max_speed": -1.0}}, "limits.max_speed", "greater than 0"),
         ({"input_limits": {"workspace_min": (0, 0, 0), "workspace_max": (1, 1, 0)}},
          "input_limits", "not on ['z']"),
@@ -46,15 +47,15 @@ def test_config_is_frozen_and_updates_by_dotted_path():
     c = NodeConfig()
     with pytest.raises(ValidationError):
         c.rate_hz = 100.0  # type: ignore[misc]
-    d = c.with_updates({"timeouts.wrench": 0.02, "velocity_source": "kalman"})
-    assert (d.timeouts.wrench, d.velocity_source, c.timeouts.wrench) == (0.02, "kalman", 0.05)
+    d = c.with_updates({"timeouts.wrench": 0.02, "estimator.method": "kalman"})
+    assert (d.timeouts.wrench, d.estimator.method, c.timeouts.wrench) == (0.02, "kalman", 0.05)
     with pytest.raises(ValueError, match="is a value"):
         c.with_updates({"rate_hz.x": 1.0})
 
 
 def test_pack_node_layout():
     s = Scenario().with_updates({"reference.waypoints": [(1.0, 1.0, 0.0)]})
-    c = NodeConfig(velocity_source="measured", law_position="reference")
+    c = NodeConfig(estimator={"method": "measured"}, law_position="reference")
     par = pack_node(c, s)
     assert par.shape == (L.N_PAR,)
     assert par[L.PAR_TIMEOUT0 + L.WRENCH] == 0.05
@@ -65,7 +66,7 @@ def test_pack_node_layout():
 
 
 @pytest.mark.parametrize(
-    ("source", "size"), [("savgol", 5 + 11**2), ("finite_difference", 1), ("kalman", 28)]
+    ("source", "size"), [("savgol", 5 + 15**2), ("finite_difference", 1), ("kalman", 28)]
 )
 def test_estimator_params_per_source(source, size):
-    assert estimator_params(NodeConfig(velocity_source=source)).shape == (size,)
+    assert estimator_params(NodeConfig(estimator={"method": source})).shape == (size,)

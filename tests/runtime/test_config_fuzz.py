@@ -5,6 +5,8 @@ node builds, steps and guides on a clean feed with finite set-points."""
 
 from __future__ import annotations
 
+from typing import get_args
+
 import numpy as np
 import pytest
 from hypothesis import event, example, given
@@ -20,8 +22,10 @@ def _keys(model: type[BaseModel], prefix: str = "") -> list[str]:
     out = []
     for name, field in model.model_fields.items():
         sub = field.annotation
-        if isinstance(sub, type) and issubclass(sub, BaseModel):
-            out += _keys(sub, f"{prefix}{name}.")
+        members = get_args(sub) if field.discriminator else (sub,)  # the estimator union
+        if all(isinstance(m, type) and issubclass(m, BaseModel) for m in members):
+            for m in members:
+                out += [k for k in _keys(m, f"{prefix}{name}.") if k not in out]
         else:
             out.append(prefix + name)
     return out
@@ -33,7 +37,17 @@ numbers = st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from(
     [5e-324, 1e-300, 1e-9, 0.5, 2.0, 1e9, 1e300, 1e308, 0, -1, 3, 10**5, 10**19, 10**400]
 )
 values = numbers.map(repr) | st.sampled_from(
-    ["true", '"kalman"', '"measured"', '"ca"', "[1, 2, 3]", "[-1e308, 0, 0]", "{}", "x"]
+    [
+        "true",
+        '"kalman"',
+        '"measured"',
+        '"finite_difference"',
+        '"ca"',
+        "[1, 2, 3]",
+        "{}",
+        "x",
+        "[-1e308, 0, 0]",
+    ]
 )
 items = st.tuples(st.sampled_from(KEYS), values).map("=".join)
 
@@ -77,7 +91,7 @@ def test_node_config_is_refused_or_runs(node_set):
         ("estimator.window=100000", "less than or equal to 1001"),
         ("rate_hz=5e-324", "period 1/rate_hz is not finite"),
         ("rate_hz=1e308", "less than or equal to 1000000000"),
-        ("estimator.handle_rate_hz=5e-324", "estimator settings for 'savgol'"),
+        ("handle_rate_hz=5e-324", "estimator settings for 'savgol'"),
     ],
 )
 def test_regression_configs_that_broke_the_node(item, needle):

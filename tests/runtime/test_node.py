@@ -43,7 +43,8 @@ def replay(scenario: Scenario, rate_hz: float, config: NodeConfig | None = None)
     res = simulate(
         s, allow_unstable=True
     )  # Γ_H at b_A = 60 = 4 b_H: the paper's gain, on the bound
-    cfg = NodeConfig(velocity_source="measured", rate_hz=rate_hz) if config is None else config
+    measured = NodeConfig(estimator={"method": "measured"}, rate_hz=rate_hz)
+    cfg = measured if config is None else config
     node = GuidanceNode(s, cfg)
     node.start(0.0)
     out = []
@@ -106,8 +107,9 @@ def test_reference_difference_is_first_order_in_the_period():
 
 
 def test_savgol_estimate_converges_to_the_walking_speed():
-    """velocity_source="savgol" on the handle positions at 100 Hz (every 8th tick of 800 Hz),
-    as in sec:experimental_validation; with and without 0.5 mm motion-capture noise."""
+    """Savitzky–Golay (11 samples, order 2) on the handle positions at 100 Hz (every 8th
+    tick of 800 Hz), as in sec:experimental_validation; with and without 0.5 mm
+    motion-capture noise."""
     s = WALK.with_updates(
         {"controller.law": "gamma_h", "robot.b_a": 60.0, "sim.duration": 8.0}
     ).with_updates({"sim.dt": 6.25e-4, "sim.control_dt": 1.25e-3, "sim.record_every": 2})
@@ -115,7 +117,7 @@ def test_savgol_estimate_converges_to_the_walking_speed():
     rng = np.random.default_rng(7)
     sigma = 5e-4
     for noise in (0.0, sigma):
-        node = GuidanceNode(s, NodeConfig())
+        node = GuidanceNode(s, NodeConfig(estimator={"window": 11, "order": 2}))
         node.start(0.0)
         est, true = [], []
         for k in range(res.t.size):

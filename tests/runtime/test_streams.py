@@ -157,7 +157,7 @@ def test_each_estimator_differentiates_a_walk(make_feeder, source):
     """A handle walking at 0.2 m/s along x: each estimator gives 0.2 m/s (exact on ramps, the
     Kalman filter converging), and Γ_H adds B_A v_H (eqn:controllerVelFeedback)."""
     s = Scenario().with_updates({"controller.law": "gamma_h", "robot.b_a": 60.0})
-    f = make_feeder(s, NodeConfig(velocity_source=source))
+    f = make_feeder(s, NodeConfig(estimator={"method": source}))
     node = f.node
     for k in range(800 * 3):
         t = k / 800
@@ -171,7 +171,7 @@ def test_each_estimator_differentiates_a_walk(make_feeder, source):
 
 
 def test_measured_velocity_needs_its_stream(make_feeder):
-    f = make_feeder(config=NodeConfig(velocity_source="measured"))
+    f = make_feeder(config=NodeConfig(estimator={"method": "measured"}))
     sp = f.run(0.1)[-1]
     assert sp.state is NodeState.IDLE and sp.reasons == ("waiting:handle_velocity",)
     sp = f.run(0.2, hvel=True)[-1]

@@ -6,9 +6,15 @@ import pytest
 
 from aeroguide import Scenario, simulate
 from aeroguide.analysis.theory import saturated_steady_state
-from aeroguide.estimation import FiniteDifferenceVelocity, SavitzkyGolayVelocity
+from aeroguide.estimation import (
+    FiniteDifference,
+    FiniteDifferenceVelocity,
+    Kalman,
+    SavitzkyGolay,
+    SavitzkyGolayVelocity,
+)
 from aeroguide.experiments.reproduce import ReproduceConfig, build_runs
-from aeroguide.realism import Realism, Sensing, Sensor, Subject, Tracking, VelocityEstimate
+from aeroguide.realism import Realism, Sensing, Sensor, Subject, Tracking
 from aeroguide.sim.realistic import simulate_realistic, simulate_realistic_batch
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun
 
@@ -16,7 +22,7 @@ DT = 0.00125
 PAPER_MODEL = {
     "subjects": "passive",
     "realism.sensing.mode": "ideal",
-    "realism.estimator.method": "ideal",
+    "realism.estimator.method": "measured",
     "realism.tracking.mode": "ideal",
     "duration": 40.0,
     "window": 10.0,
@@ -76,11 +82,11 @@ def _measured_delay(res, period, latency_steps):
 @pytest.mark.parametrize(
     ("estimate", "theory"),
     [
-        (VelocityEstimate(method="savgol", window=15, order=1),
+        (SavitzkyGolay(window=15, order=1),
          SavitzkyGolayVelocity(15, 1, 0.01).delay()),
-        (VelocityEstimate(method="savgol", window=9, order=1),
+        (SavitzkyGolay(window=9, order=1),
          SavitzkyGolayVelocity(9, 1, 0.01).delay()),
-        (VelocityEstimate(method="fd", tau=0.0), FiniteDifferenceVelocity(0.0, 0.01).delay()),
+        (FiniteDifference(tau=0.0), FiniteDifferenceVelocity(0.0, 0.01).delay()),
     ],
 )  # fmt: skip
 def test_estimator_in_loop_delay(estimate, theory):
@@ -93,7 +99,7 @@ def test_estimator_in_loop_delay(estimate, theory):
 
 
 def test_kalman_in_loop_tracks_the_velocity():
-    res = simulate_realistic(WALK, GAIT, Realism(estimator=VelocityEstimate(method="kalman")))
+    res = simulate_realistic(WALK, GAIT, Realism(estimator=Kalman()))
     assert np.all(np.isfinite(res.v_h_est))
     assert res.metrics["velocity_estimate_rmse"] < 0.05
 

@@ -324,7 +324,7 @@ def node(
         typer.Option(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
-            "--node-set velocity_source=measured.",
+            "--node-set estimator.method=measured.",
             show_default=False,
         ),
     ] = None,
@@ -360,11 +360,11 @@ def node(
             ["aeroguide: error: invalid node settings (--node-set, --rate):"]
             + [f"  {f}" for f in exc.errors]
         )
-    if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
+    if (config.estimator.method == "measured") != (handle_velocity_topic is not None):
         fail(
             [
                 "aeroguide: error: --handle-velocity-topic and --node-set "
-                "velocity_source=measured go together (the law's v_H is then that topic)"
+                "estimator.method=measured go together (the law's v_H is then that topic)"
             ]
         )
     if handle_velocity_topic is not None:

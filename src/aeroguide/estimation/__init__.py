@@ -9,6 +9,9 @@ status codes) and as a thin class:
   experiment (``sec:experimental_validation``);
 - :class:`FiniteDifferenceVelocity`: backward difference with optional low-pass;
 - :class:`KalmanVelocity`: constant-velocity or constant-acceleration Kalman filter.
+
+Which one the node and the realistic simulation run, and its settings, is one spec
+(:mod:`aeroguide.estimation.spec`: :data:`EstimatorSpec`, :data:`ESTIMATOR_CODES`).
 """
 
 from aeroguide.estimation.base import (
@@ -56,28 +59,63 @@ from aeroguide.estimation.savgol import (
     savgol_run,
     savgol_update,
 )
+from aeroguide.estimation.spec import (
+    DEFAULT_KALMAN_R,
+    EST_FINITE_DIFFERENCE,
+    EST_KALMAN,
+    EST_MEASURED,
+    EST_SAVGOL,
+    ESTIMATOR_CODES,
+    MAX_WINDOW,
+    CompiledEstimator,
+    EstimatorSpec,
+    EstimatorSpecBase,
+    FiniteDifference,
+    Kalman,
+    Measured,
+    SavitzkyGolay,
+    estimator_update,
+    initial_state,
+    parse_estimator,
+)
 
 __all__ = [
     "BAD_TIME",
+    "DEFAULT_KALMAN_R",
+    "ESTIMATOR_CODES",
+    "EST_FINITE_DIFFERENCE",
+    "EST_KALMAN",
+    "EST_MEASURED",
+    "EST_SAVGOL",
     "GAP_RESET",
+    "MAX_WINDOW",
     "NOT_READY",
     "OK",
     "REJECTED",
     "STATUS_NAMES",
     "WARMUP",
+    "CompiledEstimator",
+    "EstimatorSpec",
+    "EstimatorSpecBase",
+    "FiniteDifference",
     "FiniteDifferenceVelocity",
     "FrequencyResponse",
+    "Kalman",
     "KalmanVelocity",
+    "Measured",
+    "SavitzkyGolay",
     "SavitzkyGolayVelocity",
     "SteadyState",
     "VelocityEstimator",
     "VelocityTrace",
     "derivative_response",
+    "estimator_update",
     "fd_init",
     "fd_params",
     "fd_reset",
     "fd_run",
     "fd_update",
+    "initial_state",
     "kalman_init",
     "kalman_params",
     "kalman_reset",
@@ -87,6 +125,7 @@ __all__ = [
     "kf_predict",
     "kf_transition",
     "kf_update",
+    "parse_estimator",
     "savgol_coefficients",
     "savgol_init",
     "savgol_params",

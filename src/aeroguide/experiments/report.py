@@ -46,7 +46,7 @@ SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
         {
             "subjects": "passive",
             "realism.sensing.mode": "ideal",
-            "realism.estimator.method": "ideal",
+            "realism.estimator.method": "measured",
             "realism.tracking.mode": "ideal",
         },
     ),
@@ -60,7 +60,7 @@ SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
     ("no_gait_ripple", "no gait ripple of the handle velocity (α = 0)",
      {"population.gait_ratio": 0.0}),
     ("estimator_fd", "finite-difference velocity estimate (τ = 50 ms) instead of SG",
-     {"realism.estimator.method": "fd"}),
+     {"realism.estimator.method": "finite_difference"}),
     ("estimator_kalman", "constant-velocity Kalman filter instead of SG",
      {"realism.estimator.method": "kalman"}),
     ("from_rest", "the robot starts straight above the standing subject (vertical cable, as "
@@ -195,8 +195,7 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         "",
         f"Sensing: {rz.sensing.mode}; force {rz.sensing.force.rate:g} Hz, handle "
         f"{rz.sensing.handle.rate:g} Hz, robot pose {rz.sensing.robot.rate:g} Hz. Human "
-        f"velocity: {rz.estimator.method} (window {rz.estimator.window}, order "
-        f"{rz.estimator.order}); delay of the estimate behind the true velocity "
+        f"velocity: {rz.estimator.summary()}; delay of the estimate behind the true velocity "
         f"{1000 * rep.estimator_delay:.1f} ms (estimator group delay at 0 Hz plus handle "
         f"latency). Tracking: {rz.tracking.mode}, ω_n = {rz.tracking.omega_n / (2 * math.pi):g} "
         f"Hz, ζ = {rz.tracking.zeta:g}. Subjects: {c.subjects} (aeroguide.realism.subject).",

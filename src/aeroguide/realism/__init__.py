@@ -19,6 +19,7 @@ Examples
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from aeroguide.estimation import EstimatorSpec, Measured, SavitzkyGolay
 from aeroguide.realism.sensing import ESTIMATOR_CODES, PoseSensor, Sensing, Sensor, VelocityEstimate
 from aeroguide.realism.subject import (
     Subject,
@@ -36,15 +37,26 @@ class Realism(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     sensing: Sensing = Field(default_factory=Sensing)
-    estimator: VelocityEstimate = Field(default_factory=VelocityEstimate)
+    estimator: EstimatorSpec = Field(
+        default_factory=SavitzkyGolay,
+        description="human-velocity estimator on the handle samples (aeroguide.estimation."
+        "spec; sampled at the handle sensor's rate; Kalman r default: its noise_std²)",
+    )
     tracking: Tracking = Field(default_factory=Tracking)
+
+    @property
+    def kalman_r_default(self) -> float:
+        """The Kalman ``r`` when not set: the handle sensor's noise variance [m²] (0 in ideal
+        sensing, floored at 1e-10 m² so that the filter is defined)."""
+        std = 0.0 if self.sensing.is_ideal else self.sensing.handle.noise_std
+        return max(std**2, 1e-10)
 
     @classmethod
     def ideal(cls) -> "Realism":
         """True-state sensing, ideal estimator, vehicle = reference: the paper's model."""
         return cls(
             sensing=Sensing(mode="ideal"),
-            estimator=VelocityEstimate(method="ideal"),
+            estimator=Measured(),
             tracking=Tracking(mode="ideal"),
         )
 

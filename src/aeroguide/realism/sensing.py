@@ -6,7 +6,8 @@ The paper's setup (``sec:experimental_validation``):
 - handle position p_H from a motion-capture system, **100 Hz**;
 - robot position and velocity p_R, v_R from an EKF fusing motion capture and IMU, **100 Hz**;
 - human velocity v_H for Γ_H (``eqn:controllerVelFeedback``) from a Savitzky–Golay filter of
-  the handle positions (window and order not given).
+  the handle positions (window and order not given): the estimator spec of
+  :mod:`aeroguide.estimation.spec`, shared with the node (``Realism.estimator``).
 
 Each sensor here is a sample-and-hold with its own rate, a constant bias, white Gaussian noise
 and a pure latency: the sample taken at ``t_i = i / rate`` is ``true(t_i) + bias + noise_i`` and
@@ -25,16 +26,17 @@ Examples
 (800.0, 100.0, 100.0)
 >>> Sensing(mode="ideal").is_ideal
 True
->>> round(VelocityEstimate().delay(0.01), 6)  # causal SG, order 1, 15 samples: 7 samples
+>>> round(SavitzkyGolay().delay(0.01), 6)  # causal SG, order 1, 15 samples: 7 samples
 0.07
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field
 
+from aeroguide.estimation import ESTIMATOR_CODES, EstimatorSpecBase, parse_estimator
 from aeroguide.params import Finite, NonNegative, Positive
 
 Vec3 = tuple[Finite, Finite, Finite]
@@ -116,63 +118,11 @@ class Sensing(_Frozen):
         return self.mode == "ideal"
 
 
-ESTIMATOR_CODES = {"ideal": 0, "savgol": 1, "fd": 2, "kalman": 3}
-"""Integer code of each human-velocity estimator in the compiled loop."""
+def VelocityEstimate(**settings) -> EstimatorSpecBase:
+    """The estimator spec of ``settings`` (:func:`aeroguide.estimation.parse_estimator`).
 
-
-class VelocityEstimate(_Frozen):
-    """Human-velocity estimator fed with the handle samples (:mod:`aeroguide.estimation`).
-
-    ``"savgol"`` (the paper's choice): causal Savitzky–Golay differentiator
-    (:func:`aeroguide.estimation.savgol_update`); ``"fd"``: backward difference with low-pass
-    ``tau`` (:func:`~aeroguide.estimation.fd_update`); ``"kalman"``: constant-velocity Kalman
-    filter (:func:`~aeroguide.estimation.kalman_update`); ``"ideal"``: the true handle velocity
-    (for checks). The paper gives neither window nor order; the default (15 samples, order 1,
-    i.e. 0.15 s of 100 Hz data with a 70 ms delay) is an assumption.
+    Kept for code written against 0.1, where this was the realism's own estimator class; new
+    code uses :class:`~aeroguide.estimation.SavitzkyGolay`, ``FiniteDifference``, ``Kalman``
+    or ``Measured`` (the realism's ``"ideal"``) directly.
     """
-
-    method: Literal["savgol", "fd", "kalman", "ideal"] = Field("savgol", description="estimator")
-    window: Annotated[int, Field(ge=2)] = Field(15, description="SG window [samples]")
-    order: Annotated[int, Field(ge=1)] = Field(1, description="SG polynomial order, < window")
-    tau: NonNegative = Field(0.05, description="FD low-pass time constant [s] (0: none)")
-    q: Positive = Field(0.05, description="Kalman white-acceleration density [m²/s³] (assumption)")
-    r: Positive | None = Field(
-        None, description="Kalman position noise variance [m²]; default: handle noise_std²"
-    )
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.order >= self.window:
-            raise ValueError(
-                f"order = {self.order} must be < window = {self.window} (Savitzky–Golay fit)"
-            )
-        return self
-
-    def estimator(self, dt: float, r_default: float = 2.5e-7):
-        """The thin-class estimator of :mod:`aeroguide.estimation` for sample period ``dt`` [s].
-
-        ``None`` for ``"ideal"``.
-        """
-        from aeroguide.estimation import (
-            FiniteDifferenceVelocity,
-            KalmanVelocity,
-            SavitzkyGolayVelocity,
-        )
-
-        if self.method == "savgol":
-            return SavitzkyGolayVelocity(self.window, self.order, dt)
-        if self.method == "fd":
-            return FiniteDifferenceVelocity(self.tau, dt)
-        if self.method == "kalman":
-            r = self.r if self.r is not None else max(r_default, 1e-12)
-            return KalmanVelocity(self.q, r, dt=dt, steady_state=False)
-        return None
-
-    def delay(self, dt: float, r_default: float = 2.5e-7) -> float:
-        """Group delay at 0 Hz of the estimator [s] (sampling latency not included).
-
-        Computed by :mod:`aeroguide.estimation` (``delay()`` of the estimator class); 0 for
-        ``"ideal"``.
-        """
-        est = self.estimator(dt, r_default)
-        return 0.0 if est is None else float(est.delay())
+    return parse_estimator(settings)

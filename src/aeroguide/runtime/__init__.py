@@ -11,7 +11,6 @@ and :class:`~aeroguide.runtime.diagnostics.Diagnostics`. Semantics: :mod:`aerogu
 """
 
 from aeroguide.runtime.config import (
-    EstimatorConfig,
     InputLimits,
     NodeConfig,
     OutputLimits,
@@ -27,7 +26,6 @@ __all__ = [
     "REASON_NAMES",
     "STREAM_NAMES",
     "Diagnostics",
-    "EstimatorConfig",
     "GuidanceNode",
     "InputLimits",
     "NodeConfig",

@@ -8,17 +8,24 @@ is built with; the config only says how the node runs them.
 
 Defaults follow the paper's experiment (section ``sec:experimental_validation``): set-points at
 the 800 Hz rate of the force sensor, the handle pose from motion capture at 100 Hz
-differentiated by a Savitzky–Golay filter, robot state estimates at 100 Hz. The paper gives no
-window or order; 11 samples of order 2 at 100 Hz are this project's choice (exact on
-quadratics, zero delay at f = 0, see :mod:`aeroguide.estimation.savgol`).
+differentiated by a Savitzky–Golay filter, robot state estimates at 100 Hz. The estimator is
+the one spec of :mod:`aeroguide.estimation.spec` with its defaults, the same as the realistic
+simulation's (15 samples of order 1 at 100 Hz: the paper gives no window or order). Since 0.2
+``velocity_source`` is ``estimator.method`` and ``estimator.handle_rate_hz`` is
+``handle_rate_hz``; the old keys are refused with the new name.
 
 Examples
 --------
 >>> c = NodeConfig()
->>> c.rate_hz, c.timeouts.wrench, c.velocity_source, c.estimator.window
-(800.0, 0.05, 'savgol', 11)
->>> NodeConfig(velocity_source="kalman").with_updates({"limits.max_speed": 1.0}).limits.max_speed
-1.0
+>>> c.rate_hz, c.timeouts.wrench, c.estimator.method, c.estimator.window
+(800.0, 0.05, 'savgol', 15)
+>>> c.with_updates({"estimator.method": "kalman"}).estimator
+Kalman(method='kalman', q=0.05, r=None, model='cv')
+>>> NodeConfig.model_validate({"velocity_source": "kalman"})
+Traceback (most recent call last):
+...
+pydantic_core._pydantic_core.ValidationError: 1 validation error for NodeConfig
+  Value error, velocity_source = 'kalman' was replaced: use estimator.method = 'kalman' ...
 >>> NodeConfig.model_validate({"timeouts": {"wrench": -1}})
 Traceback (most recent call last):
 ...
@@ -29,13 +36,13 @@ timeouts.wrench
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from aeroguide.control.waypoints import goals_array
-from aeroguide.estimation import fd_params, kalman_params, savgol_params
+from aeroguide.estimation import EstimatorSpec, SavitzkyGolay
 from aeroguide.params import Finite, NonNegative, Positive, Scenario, with_dotted_updates
 from aeroguide.runtime import layout as L
 
@@ -45,10 +52,6 @@ Vec3 = tuple[Finite, Finite, Finite]
 MAX_RATE_HZ = 1e9
 """Highest set-point rate [Hz]: a 1 ns period, the resolution of ROS 2 stamps (found by
 fuzzing: rate_hz = 1e308 gave a period that no step time resolves)."""
-
-MAX_WINDOW = 1001
-"""Largest Savitzky–Golay window [samples] (10 s at 100 Hz); the estimator's table holds w²
-numbers, so a larger w fails for memory (found by fuzzing: w = 10⁵ asked for 75 GiB)."""
 
 
 class _Section(BaseModel):
@@ -63,35 +66,8 @@ class Timeouts(_Section):
     handle_pose: Positive = Field(0.1, description="handle pose (100 Hz motion capture) [s]")
     odometry: Positive = Field(0.1, description="robot state estimate (100 Hz EKF) [s]")
     handle_velocity: Positive = Field(
-        0.1, description='measured handle velocity, used with velocity_source="measured" [s]'
+        0.1, description='measured handle velocity, used with estimator.method="measured" [s]'
     )
-
-
-class EstimatorConfig(_Section):
-    """Settings of the human-velocity estimators (:mod:`aeroguide.estimation`)."""
-
-    handle_rate_hz: Positive = Field(
-        100.0, description="nominal handle-pose rate [Hz]; Savitzky–Golay assumes this grid"
-    )
-    window: Annotated[int, Field(ge=2, le=MAX_WINDOW)] = Field(
-        11, description=f"Savitzky–Golay window w (≤ {MAX_WINDOW}: the node keeps w² coefficients)"
-    )
-    order: Annotated[int, Field(ge=1)] = Field(2, description="Savitzky–Golay order p < w")
-    gap_tol: Annotated[float, Field(gt=0, lt=1)] = Field(
-        0.5, description="Savitzky–Golay: interval deviation from 1/handle_rate_hz that restarts"
-    )
-    fd_tau: NonNegative = Field(0.05, description="finite difference low-pass τ [s] (0: none)")
-    kalman_q: Positive = Field(1.0, description="Kalman white-acceleration density q [m²/s³]")
-    kalman_r: Positive = Field(1e-6, description="Kalman position noise variance r [m²]")
-    kalman_model: Literal["cv", "ca"] = Field("cv", description="Kalman motion model")
-
-    @model_validator(mode="after")
-    def _order_below_window(self):
-        if self.order >= self.window:
-            raise ValueError(
-                f"estimator.order = {self.order} must be < estimator.window = {self.window}"
-            )
-        return self
 
 
 class OutputLimits(_Section):
@@ -148,11 +124,14 @@ class NodeConfig(_Section):
         800.0, description="set-point rate [Hz] (paper: force at 800 Hz)"
     )
     timeouts: Timeouts = Timeouts()
-    velocity_source: Literal["savgol", "finite_difference", "kalman", "measured"] = Field(
-        "savgol",
-        description="v_H for Γ_H: an estimator on the handle pose, or on_handle_velocity",
+    estimator: EstimatorSpec = Field(
+        default_factory=SavitzkyGolay,
+        description="v_H for Γ_H: an estimator on the handle pose (method savgol, "
+        "finite_difference, kalman), or on_handle_velocity (measured)",
     )
-    estimator: EstimatorConfig = EstimatorConfig()
+    handle_rate_hz: Positive = Field(
+        100.0, description="nominal handle-pose rate [Hz]; the estimator's sample period"
+    )
     planar_velocity: bool = Field(
         True, description="zero the vertical v_H before the law (ground constraint, eqn:humanModel)"
     )
@@ -169,6 +148,16 @@ class NodeConfig(_Section):
     input_limits: InputLimits = InputLimits()
     self_pause: SelfPause = SelfPause()
 
+    @model_validator(mode="before")
+    @classmethod
+    def _renamed(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "velocity_source" in data:
+            raise ValueError(
+                f"velocity_source = {data['velocity_source']!r} was replaced: use "
+                f"estimator.method = {data['velocity_source']!r} (aeroguide 0.2)"
+            )
+        return data
+
     @model_validator(mode="after")
     def _finite_period_and_estimator(self):
         if not 0.0 < self.period < float("inf"):  # found by fuzzing: rate_hz = 5e-324
@@ -176,9 +165,9 @@ class NodeConfig(_Section):
         try:  # the estimator's own checks, at validation rather than when the node starts
             estimator_params(self)
         except ValueError as exc:  # found by fuzzing: handle_rate_hz = 5e-324, kalman_q = 1e308
-            dt = 1.0 / self.estimator.handle_rate_hz
+            dt = 1.0 / self.handle_rate_hz
             raise ValueError(
-                f"estimator settings for {self.velocity_source!r} (dt = 1/handle_rate_hz = "
+                f"estimator settings for {self.estimator.method!r} (dt = 1/handle_rate_hz = "
                 f"{dt:g} s): {exc}"
             ) from None
         return self
@@ -189,11 +178,16 @@ class NodeConfig(_Section):
         return 1.0 / self.rate_hz
 
     @property
+    def velocity_source(self) -> str:
+        """``estimator.method`` (read-only; the name of that setting before 0.2)."""
+        return self.estimator.method
+
+    @property
     def required_streams(self) -> tuple[str, ...]:
         """Streams that gate guidance: wrench, handle pose, odometry (+ handle velocity when
-        ``velocity_source == "measured"``)."""
+        ``estimator.method == "measured"``)."""
         base = ("wrench", "handle_pose", "odometry")
-        return (*base, "handle_velocity") if self.velocity_source == "measured" else base
+        return (*base, "handle_velocity") if self.estimator.method == "measured" else base
 
     def with_updates(self, updates: dict[str, object]) -> NodeConfig:
         """A new validated config with dotted-path updates, e.g. ``{"timeouts.wrench": 0.1}``."""
@@ -215,7 +209,7 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> np.ndarray:
     for i, name in enumerate(L.STREAM_NAMES):
         par[L.PAR_TIMEOUT0 + i] = getattr(config.timeouts, name)
         par[L.PAR_REQUIRED0 + i] = float(name in required)
-    par[L.PAR_SOURCE] = L.SOURCE_CODES[config.velocity_source]
+    par[L.PAR_SOURCE] = config.estimator.code
     par[L.PAR_LAW_POSITION] = float(config.law_position == "reference")
     par[L.PAR_PLANAR] = float(config.planar_velocity)
     par[L.PAR_RECOVERY] = config.recovery_time
@@ -241,21 +235,14 @@ def pack_goals(scenario: Scenario) -> np.ndarray:
 
 
 def estimator_params(config: NodeConfig) -> np.ndarray:
-    """Parameter vector of the configured estimator (:mod:`aeroguide.estimation`).
+    """Parameter vector of the configured estimator, at the sample period
+    ``1 / handle_rate_hz`` (:meth:`aeroguide.estimation.EstimatorSpecBase.params`).
 
     ``"measured"`` uses none: a one-element placeholder (the compiled code never reads it).
 
     Examples
     --------
-    >>> estimator_params(NodeConfig()).shape  # Savitzky–Golay, w = 11: 5 + w²
-    (126,)
+    >>> estimator_params(NodeConfig()).shape  # Savitzky–Golay, w = 15: 5 + w²
+    (230,)
     """
-    e = config.estimator
-    dt = 1.0 / e.handle_rate_hz
-    if config.velocity_source == "savgol":
-        return savgol_params(e.window, e.order, dt, gap_tol=e.gap_tol, warmup="reduced")
-    if config.velocity_source == "finite_difference":
-        return fd_params(e.fd_tau)
-    if config.velocity_source == "kalman":
-        return kalman_params(e.kalman_q, e.kalman_r, model=e.kalman_model, dt=dt)
-    return np.zeros(1)
+    return config.estimator.params(1.0 / config.handle_rate_hz)

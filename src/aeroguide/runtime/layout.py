@@ -18,6 +18,14 @@ Stream rows, in order: :data:`WRENCH`, :data:`HANDLE_POSE`, :data:`ODOMETRY`,
 
 from __future__ import annotations
 
+from aeroguide.estimation.spec import (
+    EST_FINITE_DIFFERENCE,
+    EST_KALMAN,
+    EST_MEASURED,
+    EST_SAVGOL,
+    ESTIMATOR_CODES,
+)
+
 # ---------------------------------------------------------------------------------------------
 # Streams
 WRENCH = 0
@@ -58,24 +66,19 @@ INGEST_NAMES = (
 )
 
 # ---------------------------------------------------------------------------------------------
-# Velocity sources
-SRC_SAVGOL = 0
-SRC_FINITE_DIFFERENCE = 1
-SRC_KALMAN = 2
-SRC_MEASURED = 3
-SOURCE_CODES = {
-    "savgol": SRC_SAVGOL,
-    "finite_difference": SRC_FINITE_DIFFERENCE,
-    "kalman": SRC_KALMAN,
-    "measured": SRC_MEASURED,
-}
+# Velocity sources: the one code table of aeroguide.estimation.spec (names kept here)
+SRC_SAVGOL = EST_SAVGOL
+SRC_FINITE_DIFFERENCE = EST_FINITE_DIFFERENCE
+SRC_KALMAN = EST_KALMAN
+SRC_MEASURED = EST_MEASURED
+SOURCE_CODES = ESTIMATOR_CODES
 
 # ---------------------------------------------------------------------------------------------
 # Node parameters
 PAR_PERIOD = 0  # set-point period 1/rate_hz [s]
 PAR_TIMEOUT0 = 1  # per-stream timeout [s], N_STREAMS entries
 PAR_REQUIRED0 = 5  # 1 if the stream gates guidance, N_STREAMS entries
-PAR_SOURCE = 9  # velocity source code (SRC_*)
+PAR_SOURCE = 9  # velocity source code (SRC_* = aeroguide.estimation.ESTIMATOR_CODES)
 PAR_LAW_POSITION = 10  # 0: the law reads p_R from odometry, 1: from the reference
 PAR_PLANAR = 11  # 1: zero the vertical component of the v_H estimate
 PAR_RECOVERY = 12  # all streams fresh for this long before DEGRADED → GUIDING [s]

@@ -20,7 +20,7 @@ INGEST_NAMES`):
    outside the workspace box; ``‖v‖ > input_limits.max_speed`` (odometry, handle velocity);
 6. else ``accepted``: the value becomes the stream's newest. A handle pose is also fed to the
    configured velocity estimator (:mod:`aeroguide.estimation`, compiled ``*_update``); a
-   handle velocity is taken as the estimate when ``velocity_source == "measured"``.
+   handle velocity is taken as the estimate when ``estimator.method == "measured"``.
 
 Rejected messages never reach the law, the estimator or the admittance filter.
 
@@ -37,28 +37,17 @@ import math
 import numpy as np
 
 from aeroguide._jit import inner, kernel
-from aeroguide.estimation import (
-    GAP_RESET,
-    fd_init,
-    fd_update,
-    kalman_init,
-    kalman_update,
-    savgol_init,
-    savgol_update,
-)
+from aeroguide.estimation import GAP_RESET, estimator_update, initial_state
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.pause import excuse
 
 
-def estimator_state(source: str, est_par: np.ndarray) -> np.ndarray:
-    """A fresh state vector for the estimator of ``source`` (a placeholder for "measured")."""
-    if source == "savgol":
-        return savgol_init(est_par)
-    if source == "finite_difference":
-        return fd_init(est_par)
-    if source == "kalman":
-        return kalman_init(est_par)
-    return np.zeros(1)
+def estimator_state(source, est_par: np.ndarray) -> np.ndarray:
+    """A fresh state vector for the estimator ``source`` (a method name of
+    :data:`~aeroguide.estimation.ESTIMATOR_CODES` or its code) with parameters ``est_par``
+    (a placeholder for "measured"); :func:`aeroguide.estimation.initial_state`."""
+    code = L.SOURCE_CODES[source] if isinstance(source, str) else int(source)
+    return initial_state(code, est_par)
 
 
 def new_streams() -> np.ndarray:
@@ -105,13 +94,7 @@ def update_estimate(ns, par, est_state, est_par, t, x, y, z):
     zv[0] = x
     zv[1] = y
     zv[2] = z
-    v = ns[L.NS_VH0 : L.NS_VH0 + 3]
-    if src == L.SRC_SAVGOL:
-        status = savgol_update(est_state, est_par, zv, t, v)
-    elif src == L.SRC_FINITE_DIFFERENCE:
-        status = fd_update(est_state, est_par, zv, t, v)
-    else:
-        status = kalman_update(est_state, est_par, zv, t, v)
+    status = estimator_update(src, est_state, est_par, zv, t, ns[L.NS_VH0 : L.NS_VH0 + 3])
     ns[L.NS_EST_STATUS] = status
     if status == GAP_RESET:
         ns[L.NS_GAP_RESETS] += 1.0

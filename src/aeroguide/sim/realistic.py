@@ -40,12 +40,9 @@ import numpy as np
 from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.control.guidance import pack_controller
 from aeroguide.control.waypoints import goals_array
-from aeroguide.estimation.finite_difference import fd_params
-from aeroguide.estimation.kalman import kalman_params
-from aeroguide.estimation.savgol import savgol_params
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
-from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
+from aeroguide.realism import Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
@@ -112,20 +109,15 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         npose = bias + scale * rng_p.standard_normal((counts["robot"], 6))
     est = rz.estimator
     dt_m = per["handle"] * dt
-    r_var = max((0.0 if sen.is_ideal else sen.handle.noise_std) ** 2, 1e-10)
-    if est.method == "savgol":
-        epar = savgol_params(est.window, est.order, dt_m)
-    elif est.method == "kalman":
-        epar = kalman_params(est.q, est.r if est.r is not None else r_var, dt=dt_m)
-    else:
-        epar = fd_params(est.tau if est.method == "fd" else 0.0)
+    r_var = rz.kalman_r_default
+    epar = est.params(dt_m, r_var)
     trk = rz.tracking
     react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
     rp = np.zeros(RL.N_RP)
     rp[RL.RP_F_PER], rp[RL.RP_F_LAT] = per["force"], lat["force"]
     rp[RL.RP_M_PER], rp[RL.RP_M_LAT] = per["handle"], lat["handle"]
     rp[RL.RP_P_PER], rp[RL.RP_P_LAT] = per["robot"], lat["robot"]
-    rp[RL.RP_EST] = ESTIMATOR_CODES[est.method]
+    rp[RL.RP_EST] = est.code
     rp[RL.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
     rp[RL.RP_KP], rp[RL.RP_KV] = trk.k_p, trk.k_v
     rp[RL.RP_AMAX], rp[RL.RP_VMAX] = trk.a_max, trk.v_max
