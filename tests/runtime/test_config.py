@@ -27,7 +27,7 @@ def test_defaults_are_the_papers_rates():
     [
         ({"rate_hz": 0.0}, "rate_hz", "greater than 0"),
         ({"timeouts": {"odometry": float("nan")}}, "timeouts.odometry", "finite"),
-        ({"estimator": {"method": "vicon"}}, "estimator", "'savgol', 'finite_difference'"),
+        ({"estimator": {"method": "vicon"}}, "estimator", "must be one of measured, savgol"),
         ({"estimator": {"window": 5, "order": 5}}, "estimator", "must be < window = 5"),
         ({"estimator": {"method": "kalman", "window": 5}}, "estimator.kalman.window", "Extra"),
         ({"limits": {"max_speed": -1.0}}, "limits.max_speed", "greater than 0"),

@@ -123,9 +123,12 @@ MAX_WINDOW = 1001
 """Largest Savitzky–Golay window [samples] (10 s at 100 Hz); the estimator's table holds w²
 numbers, so a larger w fails for memory (found by fuzzing: w = 10⁵ asked for 75 GiB)."""
 
-DEFAULT_KALMAN_R = 2.5e-7
+DEFAULT_KALMAN_R = 0.0005**2
 """Kalman position noise variance [m²] used when ``r`` is not set and no sensor model says
 otherwise (the node): (0.5 mm)², the realism's default handle noise (assumption)."""
+
+
+_METHOD_DOC = "v_H: savgol, finite_difference, kalman (handle-pose estimators) or measured"
 
 
 class CompiledEstimator(NamedTuple):
@@ -190,7 +193,7 @@ class SavitzkyGolay(EstimatorSpecBase):
     """Causal Savitzky–Golay differentiator (:func:`aeroguide.estimation.savgol_update`),
     the paper's choice; window and order are assumptions (the paper gives neither)."""
 
-    method: Literal["savgol"] = "savgol"
+    method: Literal["savgol"] = Field("savgol", description=_METHOD_DOC)
     window: Annotated[int, Field(ge=2, le=MAX_WINDOW)] = Field(
         15,
         description=f"window w [samples] (assumption: 0.15 s at 100 Hz; ≤ {MAX_WINDOW}: the "
@@ -225,7 +228,7 @@ class FiniteDifference(EstimatorSpecBase):
     """Backward difference with a first-order low-pass (:func:`~aeroguide.estimation.
     fd_update`)."""
 
-    method: Literal["finite_difference"] = "finite_difference"
+    method: Literal["finite_difference"] = Field("finite_difference", description=_METHOD_DOC)
     tau: NonNegative = Field(0.05, description="low-pass time constant τ [s] (0: none)")
 
     def params(self, dt, r_default=DEFAULT_KALMAN_R):
@@ -242,7 +245,7 @@ class Kalman(EstimatorSpecBase):
     """Kalman filter on the handle positions (:func:`~aeroguide.estimation.kalman_update`),
     covariance propagated at each sample."""
 
-    method: Literal["kalman"] = "kalman"
+    method: Literal["kalman"] = Field("kalman", description=_METHOD_DOC)
     q: Positive = Field(
         0.05,
         description="white-noise density: acceleration (cv) [m²/s³] or jerk (ca) "
@@ -275,7 +278,7 @@ class Measured(EstimatorSpecBase):
     """No estimator: v_H is measured (the node's ``handle_velocity`` stream) or, in the
     realistic simulation, the true handle velocity (no delay; for checks)."""
 
-    method: Literal["measured"] = "measured"
+    method: Literal["measured"] = Field("measured", description=_METHOD_DOC)
 
 
 def _check_spelling(data: Any) -> Any:
@@ -288,6 +291,8 @@ def _check_spelling(data: Any) -> Any:
             f"method = {method!r} was renamed: use method = {RENAMED_METHODS[method]!r} "
             "(aeroguide 0.2)"
         )
+    if method not in ESTIMATOR_CODES:
+        raise ValueError(f"method = {method!r} must be one of {', '.join(ESTIMATOR_CODES)}")
     for old, new in RENAMED_KEYS.items():
         if old in data:
             raise ValueError(f"{old} = {data[old]!r} was renamed: use {new} (aeroguide 0.2)")

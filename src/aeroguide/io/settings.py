@@ -30,7 +30,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from aeroguide.io.scenario_file import _toml_literal, parse_override
-from aeroguide.io.validation_errors import _field_model, format_validation_error
+from aeroguide.io.validation_errors import _field_models, format_validation_error
 from aeroguide.params import with_dotted_updates
 
 __all__ = ["SettingsError", "apply_overrides", "settings_toml"]
@@ -124,7 +124,7 @@ def _table(model: BaseModel, name: str) -> list[str]:
     data = model.model_dump(mode="json")
     for key, field in type(model).model_fields.items():
         value = getattr(model, key)
-        if isinstance(value, BaseModel) and _field_model(field.annotation) is not None:
+        if isinstance(value, BaseModel) and _field_models(field.annotation):
             sections.append((key, value))
             continue
         if field.description:

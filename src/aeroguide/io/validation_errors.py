@@ -54,12 +54,29 @@ def fmt_value(v: Any, limit: int = 80) -> str:
 
 def _field_model(annotation: Any) -> type[BaseModel] | None:
     """The pydantic model class behind a field annotation, if any (``X`` or ``X | None``)."""
+    models = _field_models(annotation)
+    return models[0] if len(models) == 1 else None
+
+
+def _field_models(annotation: Any) -> list[type[BaseModel]]:
+    """The pydantic model classes of a field annotation: ``[X]`` for ``X`` or ``X | None``,
+    the members of a union of models (the estimator spec, discriminated by ``method``)."""
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
+        return [annotation]
     if get_origin(annotation) is not None:
-        models = [m for a in get_args(annotation) if (m := _field_model(a)) is not None]
-        if len(models) == 1:
-            return models[0]
+        models = [m for a in get_args(annotation) for m in _field_models(a)]
+        if len(models) == 1 or all(len(_field_models(a)) == 1 for a in get_args(annotation)):
+            return models
+    return []
+
+
+def _tagged_member(field: Any, tag: Any) -> type[BaseModel] | None:
+    """The member of a discriminated-union field whose tag is ``tag`` (a loc part), if any."""
+    if not isinstance(tag, str) or not field.discriminator:
+        return None
+    for m in _field_models(field.annotation):
+        if m.model_fields[field.discriminator].default == tag:
+            return m
     return None
 
 
@@ -81,12 +98,13 @@ def dotted_keys(model: type[BaseModel], sections: bool = False) -> list[str]:
     """
     out: list[str] = []
     for name, field in model.model_fields.items():
-        sub = _field_model(field.annotation)
-        if sub is None:
+        subs = _field_models(field.annotation)
+        if not subs:
             out.append(name)
         else:
             out += [name] if sections else []
-            out += [f"{name}.{key}" for key in dotted_keys(sub, sections)]
+            keys = [f"{name}.{key}" for sub in subs for key in dotted_keys(sub, sections)]
+            out += list(dict.fromkeys(keys))  # a union's members share keys (``method``)
     return out
 
 
@@ -140,16 +158,34 @@ def _flatten(path: str, value: Any) -> list[tuple[str, Any]]:
     return out
 
 
-def _unknown_key_lines(path: str, value: Any, model: type[BaseModel] | None) -> list[str]:
-    """``key: value=<v>: unknown key; did you mean <closest>?`` for each leaf given."""
+def _unknown_key_lines(
+    path: str, value: Any, model: type[BaseModel] | None, note: str = ""
+) -> list[str]:
+    """``key: value=<v>: unknown key[note]; did you mean <closest>?`` for each leaf given."""
     lines = []
     for key, v in _flatten(path, value):
         hint = closest_key(key, model) if model is not None else None
         lines.append(
-            f"{key}: value={fmt_value(v)}: unknown key"
+            f"{key}: value={fmt_value(v)}: unknown key{note}"
             + (f"; did you mean {hint}?" if hint else "")
         )
     return lines
+
+
+def _member_note(loc: tuple[Any, ...], root: type[BaseModel] | None) -> str:
+    """For an unknown key inside a member of a discriminated union: which member, and its
+    keys (``estimator.window`` is a key of ``method = "savgol"``, not of ``"kalman"``)."""
+    model = root
+    for i, part in enumerate(loc[:-1]):
+        if model is None or not isinstance(part, str) or part not in model.model_fields:
+            return ""
+        field = model.model_fields[part]
+        member = _tagged_member(field, loc[i + 1])
+        if member is not None:
+            keys = ", ".join(k for k in member.model_fields if k != field.discriminator)
+            return f" for {field.discriminator} = {loc[i + 1]!r} (its keys: {keys or 'none'})"
+        model = _field_model(field.annotation)
+    return ""
 
 
 def _split_loc(
@@ -163,7 +199,10 @@ def _split_loc(
     """
     model: type[BaseModel] | None = root
     path = ""
+    skip = -1
     for i, part in enumerate(loc):
+        if i == skip:
+            continue
         if isinstance(part, int):
             path += f"[{part}]"
             continue
@@ -175,7 +214,11 @@ def _split_loc(
             return path, False, ()
         if model is not None and part in model.model_fields:
             path += ("." if path else "") + part
-            model = _field_model(model.model_fields[part].annotation)
+            field = model.model_fields[part]
+            model = _field_model(field.annotation)
+            member = _tagged_member(field, loc[i + 1]) if i + 1 < len(loc) else None
+            if member is not None:  # a discriminated union: its tag is not part of the path
+                model, skip = member, i + 1
             continue
         return path, True, loc[i:]
     return path, False, ()
@@ -253,7 +296,8 @@ def format_validation_error(
         loc = tuple(err["loc"])
         path, in_union, rest = _split_loc(loc, model)
         if err["type"] == "extra_forbidden":
-            order += [("line", line) for line in _unknown_key_lines(path, err.get("input"), model)]
+            note = _member_note(loc, model)
+            order += [("line", x) for x in _unknown_key_lines(path, err.get("input"), model, note)]
             continue
         if in_union:
             if path not in unions:
