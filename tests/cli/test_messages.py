@@ -65,6 +65,12 @@ def test_reproduce_show_config_is_toml_of_the_settings_with_set_applied():
         ("rate_hz=-3", "rate_hz: value=-3: must be > 0"),
         ("timeouts=3", "timeouts: value=3: must be a table"),
         ("estimator.order=20", "estimator.order: value=20: must be < window = 15"),
+        ("velocity_source=kalman", "velocity_source: value='kalman': was replaced: use "
+                                   "estimator.method = 'kalman'"),
+        ("estimator.method=fd", "estimator.method: value='fd': was renamed: use method = "
+                                "'finite_difference'"),
+        ("estimator.tau=0.1", "estimator.tau: value=0.1: unknown key for method = 'savgol' "
+                              "(its keys: window, order, gap_tol)"),
     ],
 )  # fmt: skip
 def test_node_set_faults_talk_about_node_keys(item, line):

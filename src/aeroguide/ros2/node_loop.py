@@ -113,7 +113,7 @@ def run_node(
         Also publish ``velocity_estimate``, ``guidance_force`` and ``admittance_input``.
     handle_velocity_topic : str, optional
         A ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``: the law's v_H
-        with ``velocity_source="measured"``.
+        with ``estimator.method="measured"``.
     on_tick : callable ``(setpoint, node, latest)``, optional
         Called after every node step with the set-point, the node and the newest inputs in
         world axes (``latest``: ``p_h``, ``p_r``, ``v_r``, ``force`` on the robot, once

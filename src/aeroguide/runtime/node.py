@@ -23,8 +23,9 @@ sampled at steps and held in between (zero-order hold, as the simulator's ``"zoh
 
 **What the law reads.** ``y = [p_R, v_H]``: p_R from the newest odometry (the paper's EKF
 state estimate; ``law_position="reference"`` takes the admittance reference instead); v_H from
-the estimator on the handle pose (``velocity_source`` ``"savgol"``, ``"finite_difference"``,
-``"kalman"``) or from ``on_handle_velocity`` (``"measured"``), with its vertical component
+the estimator on the handle pose (``estimator.method`` ``"savgol"``, ``"finite_difference"``,
+``"kalman"``, :mod:`aeroguide.estimation.spec`) or from ``on_handle_velocity``
+(``"measured"``), with its vertical component
 zeroed by default (the human stays on the ground, ``eqn:humanModel``).
 
 **Admittance reference.** ``M_A a = −B_A v − f_c + u_A`` with ``f_c = −(force on the robot)``,
@@ -201,7 +202,7 @@ class GuidanceNode:
         self._ns[L.NS_VH0 : L.NS_VH0 + 3] = math.nan
         self._ns[L.NS_PAUSE0 : L.NS_PAUSE0 + 2 * L.PAUSE_RING] = math.nan  # no pauses
         self._ns[L.NS_EST_STATUS] = -1.0
-        self._est_state = estimator_state(self.config.velocity_source, self._est_par)
+        self._est_state = estimator_state(self.config.estimator.method, self._est_par)
         self._out = np.full(L.N_OUT, math.nan)
         self._overruns = 0
         self._newest_arrival = math.nan
@@ -276,7 +277,7 @@ class GuidanceNode:
         return self._take(L.ODOMETRY, t, _vec3(p_r, "p_r"), _vec3(v_r, "v_r"), now=now)
 
     def on_handle_velocity(self, t: float, v: ArrayLike, now: float | None = None) -> bool:
-        """Measured handle velocity v_H [m/s]; the law's v_H when ``velocity_source`` is
+        """Measured handle velocity v_H [m/s]; the law's v_H when ``estimator.method`` is
         ``"measured"`` (otherwise only counted)."""
         return self._take(L.HANDLE_VELOCITY, t, _vec3(v, "v"), now=now)
 
@@ -375,7 +376,7 @@ class GuidanceNode:
             u_a_limited=int(ns[L.NS_LIM_U]),
             speed_limited=int(ns[L.NS_LIM_SPEED]),
             accel_limited=int(ns[L.NS_LIM_ACCEL]),
-            velocity_source=self.config.velocity_source,
+            velocity_source=self.config.estimator.method,
             estimator_status=STATUS_NAMES.get(status, "none"),
             gap_resets=int(ns[L.NS_GAP_RESETS]),
             goal_index=int(ns[L.NS_GOAL]),
