@@ -157,6 +157,16 @@ def test_compiled_dispatch_equals_the_thin_class(spec):
         np.testing.assert_allclose(v, trace.v[k], rtol=0, atol=1e-12)
 
 
+def test_resolved_makes_the_sensor_default_explicit():
+    rz = Realism(estimator=Kalman(q=0.3))
+    node = NodeConfig(estimator=rz.estimator.resolved(rz.kalman_r_default))
+    assert node.estimator == Kalman(q=0.3, r=rz.kalman_r_default)
+    np.testing.assert_array_equal(
+        estimator_params(node), rz.estimator.params(DT, rz.kalman_r_default)
+    )
+    assert Kalman(r=1e-6).resolved(1.0).r == 1e-6 and SavitzkyGolay().resolved(1.0).window == 15
+
+
 def test_measured_has_no_estimator_and_no_delay():
     m = Measured()
     c = m.compile(DT)

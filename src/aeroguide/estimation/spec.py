@@ -188,6 +188,12 @@ class EstimatorSpecBase(BaseModel):
         """One line for reports, e.g. ``savgol (window 15, order 1)``."""
         return self.method
 
+    def resolved(self, r_default: float = DEFAULT_KALMAN_R):
+        """The same spec with the sensor-dependent default made explicit (Kalman ``r`` =
+        ``r_default`` when not set), e.g. to give the node a realism's estimator:
+        ``NodeConfig(estimator=rz.estimator.resolved(rz.kalman_r_default))``."""
+        return self
+
 
 class SavitzkyGolay(EstimatorSpecBase):
     """Causal Savitzky–Golay differentiator (:func:`aeroguide.estimation.savgol_update`),
@@ -268,6 +274,9 @@ class Kalman(EstimatorSpecBase):
 
     def estimator(self, dt, r_default=DEFAULT_KALMAN_R):
         return KalmanVelocity(self.q, self._r(r_default), model=self.model, dt=dt)
+
+    def resolved(self, r_default: float = DEFAULT_KALMAN_R):
+        return self if self.r is not None else Kalman(q=self.q, r=r_default, model=self.model)
 
     def summary(self) -> str:
         r = "handle noise²" if self.r is None else f"{self.r:g} m²"
