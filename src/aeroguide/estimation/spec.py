@@ -4,20 +4,15 @@
 (``sec:experimental_validation``) it is "numerically computed using a Savitzky-Golay filter"
 from the 100 Hz motion-capture positions of the handle; window and order are not given. The
 same spec configures the node (:class:`aeroguide.runtime.NodeConfig` ``estimator``) and the
-realistic simulation (:class:`aeroguide.realism.Realism` ``estimator``):
+realistic simulation (:class:`aeroguide.realism.Realism` ``estimator``).
 
-:data:`EstimatorSpec` is a pydantic union discriminated by ``method``:
+:data:`EstimatorSpec` is a pydantic union discriminated by ``method`` (code in brackets):
 
-==================== ===================== ==== ===========================================
-``method``           class                 code what v_H is
-==================== ===================== ==== ===========================================
-``"measured"``       :class:`Measured`     0    a velocity measurement (the node's
-                                                ``handle_velocity`` stream; the realism's
-                                                true handle velocity, no delay)
-``"savgol"``         :class:`SavitzkyGolay` 1   causal Savitzky–Golay differentiator
-``"finite_difference"`` :class:`FiniteDifference` 2 backward difference with low-pass τ
-``"kalman"``         :class:`Kalman`       3    constant-velocity (or -acceleration) Kalman
-==================== ===================== ==== ===========================================
+- ``"measured"`` (0), :class:`Measured`: v_H is measured: the node's ``handle_velocity``
+  stream; in the realistic simulation the true handle velocity, without delay;
+- ``"savgol"`` (1), :class:`SavitzkyGolay`: causal Savitzky–Golay differentiator;
+- ``"finite_difference"`` (2), :class:`FiniteDifference`: backward difference, low-pass τ;
+- ``"kalman"`` (3), :class:`Kalman`: constant-velocity (or -acceleration) Kalman filter.
 
 :data:`ESTIMATOR_CODES` is the one code table of the compiled code (the runtime's
 ``par[PAR_SOURCE]``, the realistic simulator's estimator code), :func:`estimator_update` the
