@@ -26,6 +26,7 @@ Examples
 (800.0, 100.0, 100.0)
 >>> Sensing(mode="ideal").is_ideal
 True
+>>> from aeroguide.estimation import SavitzkyGolay  # the estimator spec, shared with the node
 >>> round(SavitzkyGolay().delay(0.01), 6)  # causal SG, order 1, 15 samples: 7 samples
 0.07
 """
