@@ -1,16 +1,22 @@
-"""ROS 2 message types as Cyclone DDS ``IdlStruct`` classes, named as ROS 2 names them on DDS.
+"""ROS 2 message types as Cyclone DDS ``IdlStruct`` classes, generated from the typestore.
 
 ROS 2 (``rmw_cyclonedds``) maps ``pkg/msg/Name`` to the DDS type ``pkg::msg::dds_::Name_`` and
-encodes it as plain CDR (XCDR1, final extensibility, little endian). The classes below have
-the field names, field types and order of the ROS 2 Jazzy ``.msg`` definitions, so the bytes
-``cyclonedds`` writes are the bytes a ROS 2 node writes (and rosbags stores in a bag; the
-tests compare them with :data:`aeroguide.ros2.messages.TYPESTORE`).
+encodes it as plain CDR (XCDR1, final extensibility, little endian). The message definitions
+exist once, in rosbags' typestore of ROS 2 Jazzy (:data:`aeroguide.ros2.messages.TYPESTORE`,
+which also writes the bags): :func:`dds_struct` turns a type's field definitions (names,
+order, types, fixed arrays and sequences) into a dataclass ``IdlStruct`` with cyclonedds'
+:func:`~cyclonedds.idl.make_idl_struct`, so the bytes ``cyclonedds`` writes are the bytes a
+ROS 2 node writes and rosbags stores in a bag (``tests/ros2/test_ros2_types_once.py``).
+:data:`TYPES` holds the struct of every message type of :data:`aeroguide.ros2.topics.ROLE_TYPES`
+and of the types nested in them, generated at import. The fields' defaults are zeros, empty
+strings and sequences, except the one default of a ``.msg`` file that rosbags' definitions do
+not carry: ``geometry_msgs/msg/Quaternion`` ``w = 1`` (identity).
 
 The builders (:func:`wrench_stamped`, :func:`pose_stamped`, :func:`twist_stamped`,
 :func:`odometry`, :func:`multi_dof_setpoint`, :func:`tf_message`) take the arguments of their
 namesakes in :mod:`aeroguide.ros2.messages` (``tf_message``: one stamp and plain tuples)
-and make DDS samples directly, without the typestore (the real-time loops call them at
-800 Hz). :mod:`aeroguide.ros2.dds_convert` converts between the two representations field
+and make DDS samples directly, without the typestore's classes (the real-time loops call them
+at 800 Hz). :mod:`aeroguide.ros2.dds_convert` converts between the two representations field
 by field.
 
 Examples
@@ -23,26 +29,45 @@ Examples
 (10000000, (0.0, 0.0, 5.0))
 >>> ros_type_of(Odometry)
 'nav_msgs/msg/Odometry'
+>>> dds_struct("geometry_msgs/msg/PoseWithCovariance").__annotations__["covariance"]
+typing.Annotated[typing.Sequence[typing.Annotated[float, 'float64']], array[float64, 36]]
 """
 
-# No ``from __future__ import annotations``: cyclonedds reads the field annotations as types.
-from dataclasses import dataclass, field
+# No ``from __future__ import annotations``: the builders' annotations name generated classes.
+import dataclasses
 from typing import Any
 
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import array, float64, int32, sequence, uint32
+from cyclonedds.idl import make_idl_struct
+from cyclonedds.idl import types as T
+from rosbags.interfaces import Nodetype
 
-from aeroguide.ros2.topics import (
-    MULTI_DOF_TRAJECTORY,
-    ODOMETRY,
-    POSE_STAMPED,
-    TF_MESSAGE,
-    TWIST_STAMPED,
-    WRENCH_STAMPED,
-)
+from aeroguide.ros2.messages import NS_PER_S, TYPESTORE
+from aeroguide.ros2.topics import ROLE_TYPES
 
-NS_PER_S = 1_000_000_000
 IDENTITY = (0.0, 0.0, 0.0, 1.0)
+
+_BASE: dict[str, Any] = {
+    "bool": bool,
+    "byte": T.byte,
+    "char": T.uint8,  # rosidl maps ROS 2 ``char`` to IDL ``uint8``
+    "int8": T.int8,
+    "uint8": T.uint8,
+    "int16": T.int16,
+    "uint16": T.uint16,
+    "int32": T.int32,
+    "uint32": T.uint32,
+    "int64": T.int64,
+    "uint64": T.uint64,
+    "float32": T.float32,
+    "float64": T.float64,
+    "string": str,
+}
+"""cyclonedds annotation of each ROS 2 primitive type (``wstring`` has none here)."""
+
+_MSG_DEFAULTS = {"geometry_msgs/msg/Quaternion": {"w": 1.0}}
+"""Non-zero defaults of the ``.msg`` files, which rosbags' field definitions leave out."""
+
+_STRUCTS: dict[str, type] = {}
 
 
 def _dds(ros_type: str) -> str:
@@ -50,172 +75,92 @@ def _dds(ros_type: str) -> str:
     return f"{pkg}::{kind}::dds_::{name}_"
 
 
-@dataclass
-class Time(IdlStruct, typename=_dds("builtin_interfaces/msg/Time")):
-    sec: int32 = 0
-    nanosec: uint32 = 0
+def _element(desc: tuple) -> tuple[Any, Any]:
+    """cyclonedds annotation and zero-argument default factory of a non-array field."""
+    kind, arg = desc
+    if kind == Nodetype.NAME:
+        cls = dds_struct(arg)
+        return cls, cls
+    name, bound = arg
+    if name not in _BASE:
+        raise ValueError(f"ROS 2 type {name!r} has no Cyclone DDS mapping here")
+    if name == "string":
+        return (T.bounded_str[bound] if bound else str), str
+    return _BASE[name], _BASE[name]  # bool() is False, int() is 0, float() is 0.0
 
 
-@dataclass
-class Duration(IdlStruct, typename=_dds("builtin_interfaces/msg/Duration")):
-    sec: int32 = 0
-    nanosec: uint32 = 0
+def _field(msgtype: str, name: str, desc: tuple) -> tuple[Any, dataclasses.Field]:
+    """cyclonedds annotation and dataclass field (with its default) of one message field."""
+    kind, arg = desc
+    if kind == Nodetype.ARRAY:
+        (ann, make), length = _element(arg[0]), arg[1]
+        return T.array[ann, length], dataclasses.field(
+            default_factory=lambda: [make() for _ in range(length)]
+        )
+    if kind == Nodetype.SEQUENCE:
+        (ann, _), bound = _element(arg[0]), arg[1]
+        seq = T.sequence[ann, bound] if bound else T.sequence[ann]
+        return seq, dataclasses.field(default_factory=list)
+    ann, make = _element(desc)
+    default = _MSG_DEFAULTS.get(msgtype, {}).get(name)
+    if default is not None:
+        return ann, dataclasses.field(default=default)
+    if kind == Nodetype.NAME:
+        return ann, dataclasses.field(default_factory=make)
+    return ann, dataclasses.field(default=make())
 
 
-@dataclass
-class Header(IdlStruct, typename=_dds("std_msgs/msg/Header")):
-    stamp: Time = field(default_factory=Time)
-    frame_id: str = ""
+def dds_struct(msgtype: str) -> type:
+    """The Cyclone DDS struct of the typestore's message type ``msgtype`` (``pkg/msg/Name``).
 
+    Field names, order and types are those of :data:`~aeroguide.ros2.messages.TYPESTORE`'s
+    definition; nested message types become nested structs (generated once, cached).
 
-@dataclass
-class Vector3(IdlStruct, typename=_dds("geometry_msgs/msg/Vector3")):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Point(IdlStruct, typename=_dds("geometry_msgs/msg/Point")):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Quaternion(IdlStruct, typename=_dds("geometry_msgs/msg/Quaternion")):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-    w: float64 = 1.0
-
-
-@dataclass
-class Pose(IdlStruct, typename=_dds("geometry_msgs/msg/Pose")):
-    position: Point = field(default_factory=Point)
-    orientation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class Twist(IdlStruct, typename=_dds("geometry_msgs/msg/Twist")):
-    linear: Vector3 = field(default_factory=Vector3)
-    angular: Vector3 = field(default_factory=Vector3)
-
-
-@dataclass
-class Wrench(IdlStruct, typename=_dds("geometry_msgs/msg/Wrench")):
-    force: Vector3 = field(default_factory=Vector3)
-    torque: Vector3 = field(default_factory=Vector3)
-
-
-@dataclass
-class Transform(IdlStruct, typename=_dds("geometry_msgs/msg/Transform")):
-    translation: Vector3 = field(default_factory=Vector3)
-    rotation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class TransformStamped(IdlStruct, typename=_dds("geometry_msgs/msg/TransformStamped")):
-    header: Header = field(default_factory=Header)
-    child_frame_id: str = ""
-    transform: Transform = field(default_factory=Transform)
-
-
-@dataclass
-class TFMessage(IdlStruct, typename=_dds(TF_MESSAGE)):
-    transforms: sequence[TransformStamped] = field(default_factory=list)
-
-
-def _zeros36() -> list[float]:
-    return [0.0] * 36
-
-
-@dataclass
-class PoseWithCovariance(IdlStruct, typename=_dds("geometry_msgs/msg/PoseWithCovariance")):
-    pose: Pose = field(default_factory=Pose)
-    covariance: array[float64, 36] = field(default_factory=_zeros36)
-
-
-@dataclass
-class TwistWithCovariance(IdlStruct, typename=_dds("geometry_msgs/msg/TwistWithCovariance")):
-    twist: Twist = field(default_factory=Twist)
-    covariance: array[float64, 36] = field(default_factory=_zeros36)
-
-
-@dataclass
-class WrenchStamped(IdlStruct, typename=_dds(WRENCH_STAMPED)):
-    header: Header = field(default_factory=Header)
-    wrench: Wrench = field(default_factory=Wrench)
-
-
-@dataclass
-class PoseStamped(IdlStruct, typename=_dds(POSE_STAMPED)):
-    header: Header = field(default_factory=Header)
-    pose: Pose = field(default_factory=Pose)
-
-
-@dataclass
-class TwistStamped(IdlStruct, typename=_dds(TWIST_STAMPED)):
-    header: Header = field(default_factory=Header)
-    twist: Twist = field(default_factory=Twist)
-
-
-@dataclass
-class Odometry(IdlStruct, typename=_dds(ODOMETRY)):
-    header: Header = field(default_factory=Header)
-    child_frame_id: str = ""
-    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
-    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
-
-
-@dataclass
-class MultiDOFJointTrajectoryPoint(
-    IdlStruct, typename=_dds("trajectory_msgs/msg/MultiDOFJointTrajectoryPoint")
-):
-    transforms: sequence[Transform] = field(default_factory=list)
-    velocities: sequence[Twist] = field(default_factory=list)
-    accelerations: sequence[Twist] = field(default_factory=list)
-    time_from_start: Duration = field(default_factory=Duration)
-
-
-@dataclass
-class MultiDOFJointTrajectory(IdlStruct, typename=_dds(MULTI_DOF_TRAJECTORY)):
-    header: Header = field(default_factory=Header)
-    joint_names: sequence[str] = field(default_factory=list)
-    points: sequence[MultiDOFJointTrajectoryPoint] = field(default_factory=list)
-
-
-def _ros_name(cls: type) -> str:
-    pkg, kind, _, name = cls.__idl_typename__.split("::")
-    return f"{pkg}/{kind}/{name[:-1]}"
-
-
-TYPES: dict[str, type] = {
-    _ros_name(c): c
-    for c in (
-        Time,
-        Duration,
-        Header,
-        Vector3,
-        Point,
-        Quaternion,
-        Pose,
-        Twist,
-        Wrench,
-        Transform,
-        TransformStamped,
-        TFMessage,
-        PoseWithCovariance,
-        TwistWithCovariance,
-        WrenchStamped,
-        PoseStamped,
-        TwistStamped,
-        Odometry,
-        MultiDOFJointTrajectoryPoint,
-        MultiDOFJointTrajectory,
+    Raises
+    ------
+    ValueError
+        ``msgtype`` is not a type of the typestore, or has a field type without a mapping.
+    """
+    if msgtype in _STRUCTS:
+        return _STRUCTS[msgtype]
+    if msgtype not in TYPESTORE.fielddefs:
+        raise ValueError(f"unknown message type {msgtype!r}: not in the rosbags typestore")
+    fields = {name: _field(msgtype, name, desc) for name, desc in TYPESTORE.fielddefs[msgtype][1]}
+    if not fields:
+        raise ValueError(f"message type {msgtype!r} has no fields (no DDS mapping here)")
+    name = msgtype.rsplit("/", 1)[1]
+    cls = make_idl_struct(
+        name, _dds(msgtype), {k: ann for k, (ann, _) in fields.items()}, dataclassify=False
     )
-}
-"""DDS class of each ROS 2 message type name (``pkg/msg/Name``), nested types included."""
+    for k, (_, default) in fields.items():
+        setattr(cls, k, default)
+    cls.__module__ = __name__
+    cls.__doc__ = f"``{msgtype}`` on DDS as ``{_dds(msgtype)}`` (generated from the typestore)."
+    _STRUCTS[msgtype] = cls = dataclasses.dataclass(cls)
+    return cls
+
+
+def _closure(msgtypes: Any) -> list[str]:
+    """``msgtypes`` and every type nested in them, each after the types it contains."""
+    order: list[str] = []
+
+    def visit(t: str) -> None:
+        if t in order:
+            return
+        for _, (kind, arg) in TYPESTORE.fielddefs[t][1]:
+            sub = arg[0] if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE) else (kind, arg)
+            if sub[0] == Nodetype.NAME:
+                visit(sub[1])
+        order.append(t)
+
+    for t in msgtypes:
+        visit(t)
+    return order
+
+
+TYPES: dict[str, type] = {t: dds_struct(t) for t in _closure(dict.fromkeys(ROLE_TYPES.values()))}
+"""DDS struct of each ROS 2 message type name (``pkg/msg/Name``) of the topics, nested types
+included: the types :class:`aeroguide.ros2.dds.DdsBus` reads and writes."""
 
 _ROS_TYPE = {cls: name for name, cls in TYPES.items()}
 
@@ -223,6 +168,29 @@ _ROS_TYPE = {cls: name for name, cls in TYPES.items()}
 def ros_type_of(cls: type) -> str:
     """ROS 2 type name (``pkg/msg/Name``) of a class of :data:`TYPES`."""
     return _ROS_TYPE[cls]
+
+
+# Names for the structs the builders and the loops use (``D.WrenchStamped``, ...).
+Time = TYPES["builtin_interfaces/msg/Time"]
+Duration = TYPES["builtin_interfaces/msg/Duration"]
+Header = TYPES["std_msgs/msg/Header"]
+Vector3 = TYPES["geometry_msgs/msg/Vector3"]
+Point = TYPES["geometry_msgs/msg/Point"]
+Quaternion = TYPES["geometry_msgs/msg/Quaternion"]
+Pose = TYPES["geometry_msgs/msg/Pose"]
+Twist = TYPES["geometry_msgs/msg/Twist"]
+Wrench = TYPES["geometry_msgs/msg/Wrench"]
+Transform = TYPES["geometry_msgs/msg/Transform"]
+TransformStamped = TYPES["geometry_msgs/msg/TransformStamped"]
+TFMessage = TYPES["tf2_msgs/msg/TFMessage"]
+PoseWithCovariance = TYPES["geometry_msgs/msg/PoseWithCovariance"]
+TwistWithCovariance = TYPES["geometry_msgs/msg/TwistWithCovariance"]
+WrenchStamped = TYPES["geometry_msgs/msg/WrenchStamped"]
+PoseStamped = TYPES["geometry_msgs/msg/PoseStamped"]
+TwistStamped = TYPES["geometry_msgs/msg/TwistStamped"]
+Odometry = TYPES["nav_msgs/msg/Odometry"]
+MultiDOFJointTrajectoryPoint = TYPES["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"]
+MultiDOFJointTrajectory = TYPES["trajectory_msgs/msg/MultiDOFJointTrajectory"]
 
 
 # ------------------------------------------------------------------------------ builders
@@ -361,6 +329,7 @@ __all__ = [
     "Vector3",
     "Wrench",
     "WrenchStamped",
+    "dds_struct",
     "multi_dof_setpoint",
     "odometry",
     "pose_stamped",
