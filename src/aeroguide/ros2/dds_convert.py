@@ -1,21 +1,52 @@
 """Conversion between rosbags' typestore messages (bags) and Cyclone DDS samples (live
 topics), field by field, for every type of :data:`aeroguide.ros2.dds_types.TYPES`: e.g. to replay
-a recorded bag onto DDS, or to store live samples with the rosbags writer. Both sides
-serialise to the same CDR bytes (``tests/ros2/test_ros2_dds.py``).
+a recorded bag onto DDS, or to store live samples with the rosbags writer.
+
+Both directions follow the one definition of each type, the typestore's field definitions
+(:data:`aeroguide.ros2.messages.TYPESTORE`, from which the DDS structs are generated): nested
+messages are converted recursively, arrays and sequences of numbers are NumPy arrays of the
+field's dtype in rosbags and lists in cyclonedds, everything else is copied. Both sides
+serialise to the same CDR bytes (``tests/ros2/test_ros2_types_once.py``).
 """
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
+from rosbags.interfaces import Nodetype
 
-from aeroguide.ros2.dds_types import TYPES, ros_type_of
+from aeroguide.ros2.dds_types import TYPES
+from aeroguide.ros2.messages import TYPESTORE
 
 __all__ = ["from_typestore", "to_typestore"]
 
-_CLASSES = frozenset(TYPES.values())
+_NUMPY = {"bool": np.bool_, "byte": np.uint8, "char": np.uint8}
+"""NumPy dtype of the ROS 2 primitives whose name is not a NumPy dtype name."""
+
+_COPY, _MESSAGE, _MESSAGES, _NUMBERS = range(4)
+
+
+def _plan(msgtype: str) -> list[tuple[str, int, Any]]:
+    """(field name, how to convert it, dtype of a numeric array) of every field of a type."""
+    plan = []
+    for name, (kind, arg) in TYPESTORE.fielddefs[msgtype][1]:
+        how, dtype = _COPY, None
+        if kind == Nodetype.NAME:
+            how = _MESSAGE
+        elif kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+            sub_kind, sub = arg[0]
+            if sub_kind == Nodetype.NAME:
+                how = _MESSAGES
+            elif sub[0] != "string":
+                how, dtype = _NUMBERS, np.dtype(_NUMPY.get(sub[0], sub[0]))
+        plan.append((name, how, dtype))
+    return plan
+
+
+_PLANS = {t: _plan(t) for t in TYPES}
+_TS_TYPES = {t: TYPESTORE.types[t] for t in TYPES}
+_ROS_TYPE = {cls: t for t, cls in TYPES.items()}
 
 
 def from_typestore(msg: Any) -> Any:
@@ -29,36 +60,38 @@ def from_typestore(msg: Any) -> Any:
     >>> type(s).__name__, vec3(s.pose.position), s.header.frame_id
     ('PoseStamped', (1.0, 2.0, 0.0), 'world')
     """
-    cls = TYPES[msg.__msgtype__]
     values = {}
-    for f in dataclasses.fields(cls):
-        v = getattr(msg, f.name)
-        if hasattr(v, "__msgtype__"):
+    for name, how, _ in _PLANS[msg.__msgtype__]:
+        v = getattr(msg, name)
+        if how == _MESSAGE:
             v = from_typestore(v)
-        elif isinstance(v, np.ndarray):
-            v = [float(x) for x in v]
-        elif isinstance(v, list):
-            v = [from_typestore(e) if hasattr(e, "__msgtype__") else e for e in v]
-        values[f.name] = v
-    return cls(**values)
+        elif how == _MESSAGES:
+            v = [from_typestore(e) for e in v]
+        elif how == _NUMBERS:
+            v = np.asarray(v).tolist()
+        values[name] = v
+    return TYPES[msg.__msgtype__](**values)
 
 
 def to_typestore(sample: Any) -> Any:
-    """rosbags typestore message of a DDS sample (the inverse of :func:`from_typestore`)."""
-    from aeroguide.ros2.messages import TYPESTORE
+    """rosbags typestore message of a DDS sample (the inverse of :func:`from_typestore`).
 
-    msgtype = ros_type_of(type(sample))
-    cls = TYPESTORE.types[msgtype]
+    Examples
+    --------
+    >>> from aeroguide.ros2.dds_types import odometry
+    >>> m = to_typestore(odometry(7, "odom", "base_link", (1.0, 2.0, 3.0), (0.5, 0.0, 0.0)))
+    >>> m.__msgtype__, m.pose.pose.position.z, m.pose.covariance.dtype, m.pose.covariance.shape
+    ('nav_msgs/msg/Odometry', 3.0, dtype('float64'), (36,))
+    """
+    msgtype = _ROS_TYPE[type(sample)]
     values = {}
-    for f in dataclasses.fields(cls):
-        if f.name.startswith("__"):  # rosbags' __msgtype__
-            continue
-        v = getattr(sample, f.name)
-        if type(v) in _CLASSES:
+    for name, how, dtype in _PLANS[msgtype]:
+        v = getattr(sample, name)
+        if how == _MESSAGE:
             v = to_typestore(v)
-        elif isinstance(v, list) and v and type(v[0]) in _CLASSES:
+        elif how == _MESSAGES:
             v = [to_typestore(e) for e in v]
-        elif f.name == "covariance":
-            v = np.asarray(v, dtype=np.float64)
-        values[f.name] = v
-    return cls(**values)
+        elif how == _NUMBERS:
+            v = np.asarray(v, dtype=dtype)
+        values[name] = v
+    return _TS_TYPES[msgtype](**values)
