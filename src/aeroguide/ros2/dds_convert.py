@@ -21,10 +21,10 @@ from aeroguide.ros2.messages import TYPESTORE
 
 __all__ = ["from_typestore", "to_typestore"]
 
-_NUMPY = {"bool": np.bool_, "byte": np.uint8, "char": np.uint8}
+_NUMPY = {"bool": np.bool_, "byte": np.int8, "char": np.uint8}
 """NumPy dtype of the ROS 2 primitives whose name is not a NumPy dtype name."""
 
-_COPY, _MESSAGE, _MESSAGES, _NUMBERS = range(4)
+_COPY, _MESSAGE, _MESSAGES, _NUMBERS, _OCTETS = range(5)
 
 
 def _plan(msgtype: str) -> list[tuple[str, int, Any]]:
@@ -39,7 +39,9 @@ def _plan(msgtype: str) -> list[tuple[str, int, Any]]:
             if sub_kind == Nodetype.NAME:
                 how = _MESSAGES
             elif sub[0] != "string":
-                how, dtype = _NUMBERS, np.dtype(_NUMPY.get(sub[0], sub[0]))
+                dtype = np.dtype(_NUMPY.get(sub[0], sub[0]))
+                # cyclonedds holds fixed arrays of uint8 as ``bytes``
+                how = _OCTETS if kind == Nodetype.ARRAY and dtype == np.uint8 else _NUMBERS
         plan.append((name, how, dtype))
     return plan
 
@@ -69,6 +71,8 @@ def from_typestore(msg: Any) -> Any:
             v = [from_typestore(e) for e in v]
         elif how == _NUMBERS:
             v = np.asarray(v).tolist()
+        elif how == _OCTETS:
+            v = np.asarray(v).tobytes()
         values[name] = v
     return TYPES[msg.__msgtype__](**values)
 
@@ -93,5 +97,7 @@ def to_typestore(sample: Any) -> Any:
             v = [to_typestore(e) for e in v]
         elif how == _NUMBERS:
             v = np.asarray(v, dtype=dtype)
+        elif how == _OCTETS:
+            v = np.frombuffer(v, dtype=dtype).copy()
         values[name] = v
     return _TS_TYPES[msgtype](**values)

@@ -48,7 +48,7 @@ IDENTITY = (0.0, 0.0, 0.0, 1.0)
 
 _BASE: dict[str, Any] = {
     "bool": bool,
-    "byte": T.byte,
+    "byte": T.int8,  # a signed octet, as rosbags holds it (cyclonedds' ``byte`` is unsigned)
     "char": T.uint8,  # rosidl maps ROS 2 ``char`` to IDL ``uint8``
     "int8": T.int8,
     "uint8": T.uint8,
@@ -63,6 +63,7 @@ _BASE: dict[str, Any] = {
     "string": str,
 }
 """cyclonedds annotation of each ROS 2 primitive type (``wstring`` has none here)."""
+
 
 _MSG_DEFAULTS = {"geometry_msgs/msg/Quaternion": {"w": 1.0}}
 """Non-zero defaults of the ``.msg`` files, which rosbags' field definitions leave out."""
@@ -94,6 +95,8 @@ def _field(msgtype: str, name: str, desc: tuple) -> tuple[Any, dataclasses.Field
     kind, arg = desc
     if kind == Nodetype.ARRAY:
         (ann, make), length = _element(arg[0]), arg[1]
+        if ann == T.uint8:  # cyclonedds holds fixed arrays of uint8 as ``bytes``
+            return T.array[ann, length], dataclasses.field(default=bytes(length))
         return T.array[ann, length], dataclasses.field(
             default_factory=lambda: [make() for _ in range(length)]
         )
