@@ -1,13 +1,39 @@
-"""ROS 2 interop without ROS: messages (CDR), bags in MCAP storage, and bag evaluation.
+"""ROS 2 without ROS: messages, DDS topics, bags, the node and plant loops, bag evaluation.
 
-Needs the ``ros2`` extra (``rosbags``; ``mcap`` and ``mcap-ros2-support`` for the tests).
+Tier 7 (above :mod:`aeroguide.io`, below :mod:`aeroguide.experiments` and the CLI). Needs the
+``ros2`` extra: ``rosbags`` (messages, CDR, bags), ``cyclonedds`` (live topics), ``mcap`` and
+``mcap-ros2-support`` (the tests read bags with them too).
 
-- :mod:`~aeroguide.ros2.topics`: topic names, message types and frame ids (:class:`TopicMap`).
-- :mod:`~aeroguide.ros2.messages`: messages from NumPy values, CDR (de)serialisation.
-- :mod:`~aeroguide.ros2.series`: streams of messages as arrays (:class:`TopicSeries`).
-- :mod:`~aeroguide.ros2.bag`: atomic bag writing, reading topics into arrays.
-- :mod:`~aeroguide.ros2.record`: a simulated run as a bag (:func:`write_bag`).
-- :mod:`~aeroguide.ros2.evaluate`: the paper's metrics from any bag (:func:`evaluate_bag`).
+Messages, defined once
+    - :mod:`~aeroguide.ros2.topics`: topic names, message types and frame ids
+      (:class:`TopicMap`, :data:`ROLE_TYPES`).
+    - :mod:`~aeroguide.ros2.messages`: the message definitions (rosbags' typestore of
+      ROS 2 Jazzy, :data:`~aeroguide.ros2.messages.TYPESTORE`), messages from NumPy values,
+      CDR (de)serialisation.
+    - :mod:`~aeroguide.ros2.series`: streams of messages as arrays (:class:`TopicSeries`).
+
+DDS (live topics, as ``rmw_cyclonedds`` puts them on the wire)
+    - :mod:`~aeroguide.ros2.dds_types`: Cyclone DDS structs generated from the typestore's
+      definitions, and the builders the real-time loops use.
+    - :mod:`~aeroguide.ros2.dds_convert`: typestore message ↔ DDS sample.
+    - :mod:`~aeroguide.ros2.dds`: participants, readers and writers (``DdsBus``), ROS 2 QoS
+      and topic names, a loopback-only configuration.
+
+Bags (MCAP storage)
+    - :mod:`~aeroguide.ros2.bag`: atomic bag writing, reading topics into arrays.
+    - :mod:`~aeroguide.ros2.record`: a simulated run as a bag (:func:`write_bag`).
+    - :mod:`~aeroguide.ros2.evaluate`: the paper's metrics from any bag (:func:`evaluate_bag`),
+      with :mod:`~aeroguide.ros2.topic_choice` and :mod:`~aeroguide.ros2.bag_signals`.
+
+Real-time loops (on the wall clock, over DDS)
+    - :mod:`~aeroguide.ros2.node_loop`: ``aeroguide node``, the controller
+      (:class:`~aeroguide.runtime.GuidanceNode`) on live topics.
+    - :mod:`~aeroguide.ros2.plant_loop`: ``aeroguide plant``, the simulated system
+      (:class:`~aeroguide.sim.plant.SimulatedPlant`) on live topics.
+    - :mod:`~aeroguide.ros2.realtime` (time base, timing summaries) and
+      :mod:`~aeroguide.ros2.frames` (a wrench's sensor axes to world axes).
+
+The names below are importable from ``aeroguide.ros2`` itself, each loaded on first use.
 """
 
 from __future__ import annotations

@@ -2,7 +2,12 @@
 
 The message classes, their definitions and the CDR (XCDR1, little endian) encoder are
 ``rosbags``' typestore of ROS 2 Jazzy (:data:`TYPESTORE`), whose type hashes (RIHS01) are those
-ROS 2 itself publishes. Arrays of many messages are :mod:`aeroguide.ros2.series`.
+ROS 2 itself publishes. It is the one definition of every message type: the Cyclone DDS structs
+of the live topics are generated from it (:func:`aeroguide.ros2.dds_types.dds_struct`). A
+message type of our own would be registered here, below :data:`TYPESTORE`, from its ``.msg``
+text (``TYPESTORE.register(get_types_from_msg(text, "pkg/msg/Name"))``, rosbags), and its
+topic's role added to :data:`aeroguide.ros2.topics.ROLE_TYPES`. Arrays of many messages are
+:mod:`aeroguide.ros2.series`.
 
 Quaternions are in ROS order (x, y, z, w). Stamps are ``builtin_interfaces/msg/Time``:
 ``sec = ns // 10**9`` (int32) and ``nanosec = ns % 10**9``, so a stamp is an exact integer
