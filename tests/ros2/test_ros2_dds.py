@@ -9,7 +9,6 @@ configuration in a domain of its own.
 
 from __future__ import annotations
 
-import dataclasses
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -86,12 +85,7 @@ def test_every_topic_type_has_a_dds_type_named_as_ros2_names_it():
         assert D.ros_type_of(cls) == msgtype
 
 
-@pytest.mark.parametrize("msgtype", sorted(D.TYPES))
-def test_fields_match_the_ros2_definition_in_name_and_order(msgtype):
-    ros_fields = [
-        f.name for f in dataclasses.fields(M.TYPESTORE.types[msgtype]) if f.name[:2] != "__"
-    ]
-    assert [f.name for f in dataclasses.fields(D.TYPES[msgtype])] == ros_fields
+# Field names, types and order against the typestore: tests/ros2/test_ros2_types_once.py
 
 
 @pytest.mark.parametrize("msgtype", sorted(D.TYPES))
