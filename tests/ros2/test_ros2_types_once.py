@@ -282,6 +282,6 @@ def test_own_message_samples_cross_both_encoders(sample_type, data):
     _crosses(SAMPLE, data.draw(_values(SAMPLE)))
 
 
-def test_unknown_and_unmapped_types_are_reported():
+def test_unknown_types_are_reported():
     with pytest.raises(ValueError, match="unknown message type 'std_msgs/msg/Nope'"):
         D.dds_struct("std_msgs/msg/Nope")
