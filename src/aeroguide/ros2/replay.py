@@ -1,0 +1,501 @@
+"""Replay a bag's measurements through the guidance node: :func:`replay_bag`.
+
+The bag's measurement topics — the ``wrench``, the ``handle_pose``, the ``robot_odometry``
+and, with ``velocity_source="measured"``, a handle velocity (``TwistStamped``, world axes) —
+are fed to :class:`~aeroguide.runtime.GuidanceNode` as the node would have received them, and
+the set-points it produces are returned (and written as a bag by :func:`write_setpoints`).
+When the bag holds set-points too (bags written by aeroguide do), they are compared.
+
+**Timing** (the contract of the realistic simulator, issue #9):
+
+- node time ``t = (stamp_ns − start_ns) / 1e9``; ``start_ns`` is the bag's
+  ``aeroguide.start_ns`` (custom data) if it has one, else its first log time — which is the
+  ``start_ns`` of :func:`aeroguide.ros2.write_bag` (the ``t = 0`` samples are logged there);
+- ``node.start(0.0)``; a message is ingested with ``t`` = its header stamp at its bag *log
+  time* (when it became available): before each step at ``t_k`` every message logged at
+  ``≤ t_k`` is ingested, in log-time order, ties in stream order wrench, handle_pose,
+  odometry, handle_velocity (then bag order);
+- steps at the stamps of the bag's set-point topic when it has one, else every
+  ``1 / config.rate_hz`` from ``t = 0`` to the last log time.
+
+**Topics** are chosen as ``evaluate`` chooses them (:func:`aeroguide.ros2.topic_choice.
+choose_topics`): a given name, else the default name, else the only topic of the role's type;
+two candidates are an :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError`.
+
+**Frames.** The wrench is put into world axes as ``aeroguide node`` does
+(:class:`~aeroguide.ros2.frames.WrenchAxes`, ``/tf_static`` of the bag); where the attitude is
+needed it is the orientation of the newest odometry *stamped* at or before the wrench (the
+first odometry for earlier wrenches: offline, the whole bag is known). The odometry twist is
+rotated from its child frame by its own orientation; an odometry without a valid orientation
+is skipped and counted.
+
+**Scenario and node settings.** The scenario (law, gains, goals) is the bag's
+``aeroguide.scenario`` unless one is given; the node settings are the bag's
+``aeroguide.node_config`` if it has one, else the defaults of
+:class:`~aeroguide.runtime.NodeConfig` — with ``rate_hz`` set to the bag's set-point rate
+(1 / median interval) when the set-points give the steps, so that the node's period (deadline
+misses, integration sub-steps) matches the recorded loop; then ``node_set`` overrides.
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from aeroguide import Scenario, simulate
+>>> from aeroguide.ros2.record import write_bag
+>>> res = simulate(Scenario().with_updates({"sim.duration": 0.5, "sim.record_every": 10}))
+>>> bag = write_bag(res, pathlib.Path(tempfile.mkdtemp()) / "run")
+>>> r = replay_bag(bag)
+>>> r.steps, r.setpoints_compared, r.node_config.rate_hz
+(51, 51, 100.0)
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aeroguide.params import Scenario
+from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
+from aeroguide.ros2.frames import MODES, WrenchAxes, quat_rotate, unit_quaternion
+from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.series import TopicSeries
+from aeroguide.ros2.topic_choice import AmbiguousTopicError, RoleSpec, choose_topics
+from aeroguide.ros2.topics import (
+    MULTI_DOF_TRAJECTORY,
+    ODOMETRY,
+    POSE_STAMPED,
+    TWIST_STAMPED,
+    WRENCH_STAMPED,
+    TopicMap,
+)
+from aeroguide.runtime import GuidanceNode, NodeConfig
+
+__all__ = ["REPLAY_ROLES", "ReplayResult", "replay_bag", "write_setpoints"]
+
+REPLAY_ROLES: dict[str, RoleSpec] = {
+    "wrench": RoleSpec(WRENCH_STAMPED, "wrench"),
+    "handle_pose": RoleSpec(POSE_STAMPED, "handle pose"),
+    "robot_odometry": RoleSpec(ODOMETRY, "robot odometry"),
+    "setpoint": RoleSpec(MULTI_DOF_TRAJECTORY, "set-point", required=False),
+}
+"""The roles :func:`replay_bag` reads (the set-point: to step at and compare with)."""
+
+_ORDER = ("wrench", "handle_pose", "odometry", "handle_velocity")
+"""Stream order of messages logged at the same time (the contract)."""
+
+
+@dataclass(frozen=True, eq=False)
+class ReplayResult:
+    """What :func:`replay_bag` produced.
+
+    Attributes
+    ----------
+    t, stamp_ns : numpy.ndarray, shape (n,)
+        Step times [s] (node clock) and their stamps [ns].
+    p, v, a, u_a, gamma, v_h_estimate : numpy.ndarray, shape (n, 3)
+        Set-points [m], [m/s], [m/s²], u_A and γ [N], the v_H read by the law [m/s]
+        (as :class:`~aeroguide.runtime.node.Setpoint`; NaN position while IDLE without odometry).
+    state : numpy.ndarray of int, shape (n,)
+        :class:`~aeroguide.runtime.NodeState` codes.
+    valid : numpy.ndarray of bool, shape (n,)
+        Set-points the node would send (:attr:`Setpoint.valid`).
+    setpoints_compared : int
+        Steps where both the bag's set-point and the produced one are finite.
+    setpoint_max_abs_diff : dict or None
+        Largest absolute component difference ``{"position": m, "velocity": m/s}``, and
+        ``setpoint_max_abs_diff_at`` the node time [s] of each; ``None`` without set-points in
+        the bag.
+    """
+
+    path: Path
+    scenario: Scenario
+    node_config: NodeConfig
+    sources: dict[str, str]
+    topics: dict[str, dict[str, str | None]]
+    start_ns: int
+    t: np.ndarray
+    stamp_ns: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    u_a: np.ndarray
+    gamma: np.ndarray
+    v_h_estimate: np.ndarray
+    state: np.ndarray
+    valid: np.ndarray
+    messages: dict[str, dict[str, int]]
+    diagnostics: dict[str, Any] = field(repr=False)
+    setpoints_recorded: int = 0
+    setpoints_compared: int = 0
+    setpoint_max_abs_diff: dict[str, float] | None = None
+    setpoint_max_abs_diff_at: dict[str, float] | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def steps(self) -> int:
+        """Number of node steps."""
+        return int(self.t.shape[0])
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no per-step arrays)."""
+        from aeroguide.runtime import NodeState
+
+        states: dict[str, int] = {}
+        for code, n in zip(*np.unique(self.state, return_counts=True), strict=True):
+            states[str(NodeState(int(code)))] = int(n)
+        return {
+            "bag": str(self.path),
+            "sources": dict(self.sources),
+            "topics": {k: dict(v) for k, v in self.topics.items()},
+            "start_ns": self.start_ns,
+            "steps": self.steps,
+            "setpoints_produced": int(self.valid.sum()),
+            "setpoints_recorded": self.setpoints_recorded,
+            "setpoints_compared": self.setpoints_compared,
+            "setpoint_max_abs_diff": self.setpoint_max_abs_diff,
+            "setpoint_max_abs_diff_at": self.setpoint_max_abs_diff_at,
+            "states": states,
+            "messages": {k: dict(v) for k, v in self.messages.items()},
+            "node_config": self.node_config.model_dump(mode="json"),
+            "diagnostics": self.diagnostics,
+            "warnings": list(self.warnings),
+        }
+
+
+def _choose(bag: Bag, tm: TopicMap) -> tuple[TopicMap, dict[str, Any]]:
+    tm, chosen = choose_topics(bag.info.topics, tm, REPLAY_ROLES, bag.info.counts)
+    how = chosen["setpoint"].how
+    if chosen["setpoint"].topic is None and "candidates" in how:
+        cands = sorted(t for t, m in bag.info.topics.items() if m == MULTI_DOF_TRAJECTORY)
+        raise AmbiguousTopicError("setpoint", REPLAY_ROLES["setpoint"], cands)
+    return tm, chosen
+
+
+def _start_ns(bag: Bag) -> tuple[int, str]:
+    raw = bag.info.custom_data.get("aeroguide.start_ns")
+    if raw is not None:
+        try:
+            return int(raw), "bag custom data aeroguide.start_ns"
+        except ValueError:
+            raise BagError(f"aeroguide.start_ns = {raw!r} in the bag: not an integer") from None
+    return int(bag.info.start_ns), "the bag's first log time"
+
+
+def _scenario(bag: Bag, scenario: Scenario | None) -> tuple[Scenario, str]:
+    if scenario is not None:
+        return scenario, "given"
+    raw = bag.info.custom_data.get("aeroguide.scenario")
+    if raw is None:
+        raise BagError(
+            f"bag {str(bag.path)!r} holds no aeroguide.scenario (it was not written by "
+            "aeroguide); give the scenario (goals, gains) with --scenario FILE"
+        )
+    try:
+        return Scenario.model_validate_json(raw), "bag (aeroguide.scenario)"
+    except ValueError as exc:
+        raise BagError(f"the bag's aeroguide.scenario is not a valid scenario: {exc}") from None
+
+
+def _node_config(
+    bag: Bag, setpoints: TopicSeries | None, node_set: Mapping[str, Any]
+) -> tuple[NodeConfig, str]:
+    raw = bag.info.custom_data.get("aeroguide.node_config")
+    if raw is not None:
+        try:
+            base, source = NodeConfig.model_validate_json(raw), "bag (aeroguide.node_config)"
+        except ValueError as exc:
+            raise BagError(f"the bag's aeroguide.node_config is not valid: {exc}") from None
+    else:
+        base, source = NodeConfig(), "defaults"
+        if setpoints is not None and len(setpoints) > 1 and "rate_hz" not in node_set:
+            period_ns = float(np.median(np.diff(np.sort(setpoints.stamp_ns))))
+            if period_ns > 0:
+                base = base.with_updates({"rate_hz": NS_PER_S / period_ns})
+                source += f", rate_hz = {base.rate_hz:g} Hz from the bag's set-points"
+    if node_set:
+        source += " with overrides"
+    return base.with_updates(dict(node_set)), source
+
+
+def _rotated_odometry(odo: TopicSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Odometry velocity in world axes, the unit orientations, and which rows are usable."""
+    n = len(odo)
+    q = np.full((n, 4), np.nan)
+    v = np.full((n, 3), np.nan)
+    ok = np.zeros(n, dtype=bool)
+    for i in range(n):
+        u = unit_quaternion(odo["orientation"][i])
+        if u is not None:
+            q[i], ok[i] = u, True
+            v[i] = quat_rotate(u, odo["linear"][i])
+    return v, q, ok
+
+
+def _world_wrench(
+    bag: Bag, tm: TopicMap, w: TopicSeries, odo: TopicSeries, q: np.ndarray, ok: np.ndarray,
+    mode: str,
+) -> tuple[np.ndarray, str]:  # fmt: skip
+    """The wrench forces in world axes (rows NaN where unresolved) and how."""
+    axes = WrenchAxes(mode, tm.world_frames, tm.base_frame)  # type: ignore[arg-type]
+    for tr in bag.transforms(tm.tf_static):
+        axes.add_static(tr.parent, tr.child, tr.rotation)
+    if odo.child_frame_ids:
+        axes.set_body_frame(odo.child_frame_ids[0])
+    frame = w.frame_id
+    f = w["force"]
+    t_o = odo.stamp_ns[ok]
+    q_ok = q[ok]
+    out = np.full(f.shape, np.nan)
+    for i in range(f.shape[0]):
+        j = int(np.searchsorted(t_o, w.stamp_ns[i], side="right")) - 1
+        att = q_ok[max(j, 0)] if q_ok.shape[0] else None
+        r = axes.to_world(frame, f[i], att)
+        if r is not None:
+            out[i] = r
+    return out, axes.describe().get(frame, f"{frame}: unresolved")
+
+
+def replay_bag(
+    path: str | os.PathLike[str],
+    *,
+    topics: TopicMap | None = None,
+    scenario: Scenario | None = None,
+    node_set: Mapping[str, Any] | None = None,
+    wrench_axes: str = "auto",
+    handle_velocity_topic: str | None = None,
+) -> ReplayResult:
+    """Feed a bag's measurements through :class:`~aeroguide.runtime.GuidanceNode` (module notes).
+
+    Parameters
+    ----------
+    path : path-like
+        Bag directory or ``.mcap`` file.
+    topics : TopicMap, optional
+        Topic names (roles of :data:`REPLAY_ROLES`; the others by default name or type).
+    scenario : Scenario, optional
+        Law, gains and goals; default the bag's ``aeroguide.scenario``.
+    node_set : mapping of str to object, optional
+        Dotted-path overrides of the node settings, e.g. ``{"limits.max_speed": 1.0}``.
+    wrench_axes : {"auto", "world", "body", "sensor"}
+        As ``aeroguide node --wrench-axes`` (:class:`~aeroguide.ros2.frames.WrenchAxes`).
+    handle_velocity_topic : str, optional
+        ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``; needed, and only
+        read, with ``velocity_source="measured"``.
+
+    Returns
+    -------
+    ReplayResult
+
+    Raises
+    ------
+    BagError
+        No such bag, not a bag, a missing or empty topic, no scenario, a handle-velocity topic
+        without ``velocity_source="measured"`` (or the reverse), a topic mixing frames;
+        :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` for two candidates.
+    pydantic.ValidationError
+        Invalid ``node_set``.
+    """
+    if wrench_axes not in MODES:
+        raise BagError(f"wrench_axes = {wrench_axes!r}: must be one of {', '.join(MODES)}")
+    node_set = dict(node_set or {})
+    with Bag(path) as bag:
+        tm, chosen = _choose(bag, TopicMap() if topics is None else topics)
+        names = {"wrench": tm.wrench, "handle_pose": tm.handle_pose, "odometry": tm.robot_odometry}
+        if chosen["setpoint"].topic is not None:
+            names["setpoint"] = tm.setpoint
+        if handle_velocity_topic is not None:
+            bag.require(handle_velocity_topic, TWIST_STAMPED, "handle velocity")
+            names["handle_velocity"] = handle_velocity_topic
+        data = bag.read(list(names.values()))
+        series = {k: data[t] for k, t in names.items()}
+        for k in ("wrench", "handle_pose", "odometry"):
+            if len(series[k]) == 0:
+                raise BagError(f"topic {names[k]!r} ({k}) has no messages")
+        sp_in = series.get("setpoint")
+        if sp_in is not None and len(sp_in) == 0:
+            sp_in = None
+        scen, scen_src = _scenario(bag, scenario)
+        config, cfg_src = _node_config(bag, sp_in, node_set)
+        if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
+            raise BagError(
+                "a handle-velocity topic and velocity_source = 'measured' go together (the "
+                "law's v_H is then that topic)"
+            )
+        start_ns, start_src = _start_ns(bag)
+        v_odo, q_odo, ok_odo = _rotated_odometry(series["odometry"])
+        try:
+            f_world, frame_note = _world_wrench(
+                bag, tm, series["wrench"], series["odometry"], q_odo, ok_odo, wrench_axes
+            )
+        except ValueError as exc:  # a topic that mixes frames
+            raise BagError(str(exc)) from None
+        if "handle_velocity" in series:
+            hv = series["handle_velocity"]
+            if len(hv) and hv.frame_id not in tm.world_frames:
+                raise BagError(
+                    f"handle velocity {handle_velocity_topic!r} is in frame {hv.frame_id!r};"
+                    f" world axes ({sorted(tm.world_frames)}) are needed"
+                )
+    node = GuidanceNode(scen, config)
+    return _run(
+        node, series, f_world, v_odo, ok_odo, sp_in, start_ns, Path(path), scen, config,
+        {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note},
+        {role: c.to_dict() for role, c in chosen.items()},
+    )  # fmt: skip
+
+
+def _run(
+    node: GuidanceNode, series: dict[str, TopicSeries], f_world: np.ndarray, v_odo: np.ndarray,
+    ok_odo: np.ndarray, sp_in: TopicSeries | None, start_ns: int, path: Path, scen: Scenario,
+    config: NodeConfig, sources: dict[str, str], topics: dict[str, Any],
+) -> ReplayResult:  # fmt: skip
+    streams = [k for k in _ORDER if k in series]
+    log = np.concatenate([series[k].log_ns for k in streams])
+    sid = np.concatenate([np.full(len(series[k]), _ORDER.index(k)) for k in streams])
+    idx = np.concatenate([np.arange(len(series[k])) for k in streams])
+    order = np.lexsort((idx, sid, log))
+    log, sid, idx = log[order], sid[order], idx[order]
+    stamps = {k: (series[k].stamp_ns - start_ns) / NS_PER_S for k in streams}
+    if sp_in is not None:
+        step_ns = np.sort(sp_in.stamp_ns)
+    else:
+        n = int((int(log[-1]) - start_ns) / NS_PER_S * config.rate_hz) + 1
+        step_ns = start_ns + np.round(np.arange(n) * (NS_PER_S / config.rate_hz)).astype(np.int64)
+    t_steps = (step_ns - start_ns) / NS_PER_S
+    n_steps = t_steps.shape[0]
+    out = {k: np.full((n_steps, 3), np.nan) for k in ("p", "v", "a", "u_a", "gamma", "vh")}
+    state = np.zeros(n_steps, dtype=np.int64)
+    valid = np.zeros(n_steps, dtype=bool)
+    counts = {k: {"read": len(series[k]), "accepted": 0, "rejected": 0} for k in streams}
+    counts["wrench"]["unresolved"] = int((~np.isfinite(f_world).all(axis=1)).sum())
+    counts["odometry"]["bad_attitude"] = int((~ok_odo).sum())
+    counts.setdefault("handle_velocity", {"read": 0, "accepted": 0, "rejected": 0})
+    w_res = np.isfinite(f_world).all(axis=1)
+    p_h = series["handle_pose"]["position"]
+    p_o = series["odometry"]["position"]
+    hv = series["handle_velocity"]["linear"] if "handle_velocity" in series else None
+    node.start(0.0)
+    j, n_msg = 0, log.shape[0]
+    log_s = (log - start_ns) / NS_PER_S
+    w, hp, od, hvel = (_ORDER.index(k) for k in _ORDER)
+    for k in range(n_steps):
+        limit = step_ns[k]
+        while j < n_msg and log[j] <= limit:
+            s, i, now = int(sid[j]), int(idx[j]), float(log_s[j])
+            j += 1
+            if s == w:
+                if not w_res[i]:
+                    continue
+                ok = node.on_wrench(stamps["wrench"][i], f_world[i], now)
+                name = "wrench"
+            elif s == hp:
+                ok = node.on_handle_pose(stamps["handle_pose"][i], p_h[i], now)
+                name = "handle_pose"
+            elif s == od:
+                if not ok_odo[i]:
+                    continue
+                ok = node.on_odometry(stamps["odometry"][i], p_o[i], v_odo[i], now)
+                name = "odometry"
+            else:
+                assert s == hvel and hv is not None
+                ok = node.on_handle_velocity(stamps["handle_velocity"][i], hv[i], now)
+                name = "handle_velocity"
+            counts[name]["accepted" if ok else "rejected"] += 1
+        sp = node.step(t_steps[k], float(t_steps[k]))
+        for key, val in (("p", sp.p), ("v", sp.v), ("a", sp.a), ("u_a", sp.u_a),
+                         ("gamma", sp.gamma), ("vh", sp.v_h_estimate)):  # fmt: skip
+            out[key][k] = val
+        state[k], valid[k] = int(sp.state), sp.valid
+    result = {
+        "path": path, "scenario": scen, "node_config": config, "sources": sources,
+        "topics": topics, "start_ns": int(start_ns), "t": t_steps, "stamp_ns": step_ns,
+        "p": out["p"], "v": out["v"], "a": out["a"], "u_a": out["u_a"], "gamma": out["gamma"],
+        "v_h_estimate": out["vh"], "state": state, "valid": valid, "messages": counts,
+        "diagnostics": node.diagnostics.to_dict(),
+    }  # fmt: skip
+    if sp_in is not None:
+        result.update(_compare(sp_in, out["p"], out["v"], valid, t_steps))
+    return ReplayResult(**result)
+
+
+def _compare(
+    sp_in: TopicSeries, p: np.ndarray, v: np.ndarray, valid: np.ndarray, t: np.ndarray
+) -> dict[str, Any]:
+    """Compare the recorded set-points (in stamp order, one per step) with the produced."""
+    order = np.argsort(sp_in.stamp_ns, kind="stable")
+    p_rec, v_rec = sp_in["position"][order], sp_in["linear"][order]
+    both = valid & np.isfinite(p_rec).all(axis=1) & np.isfinite(v_rec).all(axis=1)
+    n = int(both.sum())
+    warnings = []
+    if n < len(sp_in):
+        warnings.append(
+            f"{len(sp_in) - n} of the bag's {len(sp_in)} set-points were not compared (the "
+            "replayed node sent none there, e.g. IDLE before the first odometry, or the "
+            "recorded one is not finite)"
+        )
+    if n == 0:
+        return {"setpoints_recorded": len(sp_in), "setpoints_compared": 0, "warnings": warnings}
+    diff, at = {}, {}
+    for name, a, b in (("position", p, p_rec), ("velocity", v, v_rec)):
+        d = np.where(both[:, None], np.abs(a - b), -np.inf).max(axis=1)
+        k = int(np.argmax(d))
+        diff[name], at[name] = float(d[k]), float(t[k])
+    return {
+        "setpoints_recorded": len(sp_in),
+        "setpoints_compared": n,
+        "setpoint_max_abs_diff": diff,
+        "setpoint_max_abs_diff_at": at,
+        "warnings": warnings,
+    }
+
+
+def write_setpoints(
+    result: ReplayResult,
+    path: str | os.PathLike[str],
+    topics: TopicMap | None = None,
+    *,
+    overwrite: bool = False,
+) -> Path:
+    """Write the produced set-points as a bag, as ``aeroguide node`` publishes them.
+
+    ``setpoint`` (``MultiDOFJointTrajectory`` in ``odom_frame``, joint ``base_frame``: p, v,
+    a) for every valid set-point; ``guidance_force`` (γ) and ``admittance_input`` (u_A) in
+    ``world_frame`` at every step; ``velocity_estimate`` where finite. Stamped and logged at
+    the step stamps. ``custom_data``: ``aeroguide.scenario``, ``aeroguide.node_config``,
+    ``aeroguide.start_ns`` and ``aeroguide.replay_of`` (the source bag). Atomic and
+    refusing as :func:`aeroguide.ros2.bag.write_streams`.
+    """
+    import aeroguide
+    from aeroguide.ros2.topics import ROLE_TYPES
+
+    tm = TopicMap() if topics is None else topics
+    ok = result.valid
+    fin = np.isfinite(result.v_h_estimate).all(axis=1)
+
+    def stream(role: str, rows: np.ndarray, frame: str, child: str | None = None, **f):
+        s = TopicSeries.build(
+            ROLE_TYPES[role], result.stamp_ns[rows], frame, child,
+            **{k: v[rows] for k, v in f.items()},
+        )  # fmt: skip
+        return Stream.of_series(getattr(tm, role), s)
+
+    streams: Sequence[Stream] = [
+        stream("setpoint", ok, tm.odom_frame, tm.base_frame, position=result.p,
+               linear=result.v, linear_acceleration=result.a),  # fmt: skip
+        stream("guidance_force", np.ones_like(ok), tm.world_frame, force=result.gamma),
+        stream("admittance_input", np.ones_like(ok), tm.world_frame, force=result.u_a),
+        stream("velocity_estimate", fin, tm.world_frame, linear=result.v_h_estimate),
+    ]
+    custom = {
+        "aeroguide.version": aeroguide.__version__,
+        "aeroguide.scenario": result.scenario.model_dump_json(),
+        "aeroguide.node_config": result.node_config.model_dump_json(),
+        "aeroguide.start_ns": str(result.start_ns),
+        "aeroguide.replay_of": str(result.path),
+    }
+    return write_streams(path, streams, custom_data=custom, overwrite=overwrite)
+
