@@ -1,6 +1,6 @@
 """Command-line interface: ``aeroguide simulate | analyze | sweep | scenario show | check``,
-and the ROS 2 commands ``plant | node | evaluate`` (:mod:`aeroguide.cli.ros2`,
-:mod:`aeroguide.cli.bag`).
+and the ROS 2 commands ``plant | node | evaluate | replay`` (:mod:`aeroguide.cli.ros2`,
+:mod:`aeroguide.cli.bag`, :mod:`aeroguide.cli.replay`).
 
 Every command reads a scenario from an optional TOML file plus ``--set KEY=VALUE`` overrides
 (:mod:`aeroguide.io.scenario_file`). Bad input ends with exit status 2 and a message on stderr
@@ -35,7 +35,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli import analyze, layout, reproduce, ros2, scenario, simulate, sweep
+from aeroguide.cli import analyze, layout, replay, reproduce, ros2, scenario, simulate, sweep
 from aeroguide.cli.common import METRIC_INFO, version
 
 __all__ = ["METRIC_INFO", "app", "main"]
@@ -69,7 +69,7 @@ def _root(
     """Force-based guidance of a walking human by a tethered aerial robot."""
 
 
-for _module in (simulate, analyze, sweep, scenario, ros2, reproduce):
+for _module in (simulate, analyze, sweep, scenario, ros2, reproduce, replay):
     _module.register(app)
 layout.finish(app)  # help rewrapped to the terminal, flags without a value placeholder
 

@@ -74,7 +74,7 @@ from aeroguide.ros2.topics import (
 )
 from aeroguide.runtime import GuidanceNode, NodeConfig
 
-__all__ = ["REPLAY_ROLES", "ReplayResult", "replay_bag", "write_setpoints"]
+__all__ = ["REPLAY_ROLES", "ReplayResult", "bag_scenario", "replay_bag", "write_setpoints"]
 
 REPLAY_ROLES: dict[str, RoleSpec] = {
     "wrench": RoleSpec(WRENCH_STAMPED, "wrench"),
@@ -198,6 +198,13 @@ def _scenario(bag: Bag, scenario: Scenario | None) -> tuple[Scenario, str]:
         return Scenario.model_validate_json(raw), "bag (aeroguide.scenario)"
     except ValueError as exc:
         raise BagError(f"the bag's aeroguide.scenario is not a valid scenario: {exc}") from None
+
+
+def bag_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """The scenario a bag of aeroguide holds (``aeroguide.scenario``); :class:`BagError`
+    for a bag without one."""
+    with Bag(path) as bag:
+        return _scenario(bag, None)[0]
 
 
 def _node_config(
