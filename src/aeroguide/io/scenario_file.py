@@ -34,6 +34,7 @@ import math
 import re
 import tomllib
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -46,14 +47,19 @@ from aeroguide import __version__
 from aeroguide.io.validation_errors import fmt_value as _fmt
 from aeroguide.io.validation_errors import format_validation_error
 from aeroguide.params import Scenario
+from aeroguide.realism.settings import RealismSettings
 
 __all__ = [
     "DEFAULT_SCENARIO_RESOURCE",
+    "REALISTIC_CONTROL_DT",
+    "REALISTIC_DT",
+    "LoadedScenario",
     "ScenarioError",
     "default_scenario_text",
     "dump_scenario",
     "format_validation_error",
     "load_scenario",
+    "load_scenario_file",
     "parse_override",
 ]
 
@@ -260,6 +266,28 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ScenarioError([f"{where}: invalid TOML: {msg}"], str(path)) from None
 
 
+class _FileModel(Scenario):
+    """What a scenario file may hold: the scenario and an optional ``[realism]`` section
+    (validated together, so that an error or a closest-key hint may point into either)."""
+
+    realism: RealismSettings | None = None
+
+
+REALISTIC_DT, REALISTIC_CONTROL_DT = 0.00125, 0.01
+"""Time grid of a realistic run when the scenario sets neither ``sim.dt`` nor
+``sim.control_dt`` (:func:`load_scenario_file` with ``realistic=True``): the reproduction's,
+1/800 s (the force sensor's period) and 100 Hz control (``aeroguide reproduce``)."""
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A scenario file's content: the scenario and its ``[realism]`` section (``None`` if
+    it has none, unless loaded with ``realistic=True``: then the defaults)."""
+
+    scenario: Scenario
+    realism: RealismSettings | None
+
+
 def load_scenario(path: str | Path | None = None, overrides: Iterable[str] = ()) -> Scenario:
     """Read and validate a scenario from a TOML file and ``KEY=VALUE`` overrides.
 
@@ -286,6 +314,30 @@ def load_scenario(path: str | Path | None = None, overrides: Iterable[str] = ())
     >>> load_scenario(None, ["sim.duration=2", "reference.p_h=[3.0, 4.0, 0.0]"]).reference.p_h
     (3.0, 4.0, 0.0)
     """
+    return load_scenario_file(path, overrides).scenario
+
+
+def load_scenario_file(
+    path: str | Path | None = None, overrides: Iterable[str] = (), *, realistic: bool = False
+) -> LoadedScenario:
+    """:func:`load_scenario`, with the file's ``[realism]`` section
+    (:class:`~aeroguide.realism.settings.RealismSettings`, ``realism.*`` overrides).
+
+    A ``[realism]`` section is always validated (its faults are reported as the scenario's,
+    ``realism.sensing.force.rate: value=-1: must be > 0``); only ``simulate --realistic``
+    uses it. With ``realistic=True`` a missing section is the defaults, and a scenario that
+    sets neither ``sim.dt`` nor ``sim.control_dt`` gets :data:`REALISTIC_DT` and
+    :data:`REALISTIC_CONTROL_DT` (the default 1 ms step is no whole fraction of the 800 Hz
+    force sensor's period).
+
+    Examples
+    --------
+    >>> f = load_scenario_file(None, ["realism.subject.kind=reactive"], realistic=True)
+    >>> f.realism.subject.kind, f.scenario.sim.dt, f.scenario.sim.control_dt
+    ('reactive', 0.00125, 0.01)
+    >>> load_scenario_file(None).realism is None
+    True
+    """
     overrides = list(overrides)
     source = "built-in default scenario" if path is None else str(path)
     if overrides:
@@ -308,13 +360,35 @@ def load_scenario(path: str | Path | None = None, overrides: Iterable[str] = ())
             _apply(data, key, value)
         except ValueError as exc:
             errors.append(str(exc))
+    rz = data.get("realism")
+    if isinstance(rz, dict) and isinstance(rz.get("sensing"), dict):
+        # a sensor given in part keeps its other defaults (they are not field defaults)
+        rz["sensing"] = _merged(RealismSettings().sensing.model_dump(mode="json"), rz["sensing"])
+    sim = data.get("sim")
+    if realistic and (sim is None or isinstance(sim, dict)):
+        sim = data.setdefault("sim", {})
+        if "dt" not in sim and "control_dt" not in sim:
+            sim.update(dt=REALISTIC_DT, control_dt=REALISTIC_CONTROL_DT)
     try:
-        scenario = Scenario.model_validate(data)
+        model = _FileModel.model_validate(data)
     except ValidationError as exc:
-        errors.extend(format_validation_error(exc))
+        errors.extend(format_validation_error(exc, _FileModel))
     if errors:
         raise ScenarioError(errors, source)
-    return scenario
+    realism = model.realism
+    if realistic and realism is None:
+        realism = RealismSettings()
+    scenario = Scenario.model_validate({k: v for k, v in data.items() if k != "realism"})
+    return LoadedScenario(scenario, realism)
+
+
+def _merged(base: dict[str, Any], given: dict[str, Any]) -> dict[str, Any]:
+    """``given`` over ``base``, table by table."""
+    out = dict(base)
+    for k, v in given.items():
+        b = out.get(k)
+        out[k] = _merged(b, v) if isinstance(b, dict) and isinstance(v, dict) else v
+    return out
 
 
 def _toml_literal(value: Any) -> str:
@@ -337,9 +411,10 @@ def _toml_table(data: dict[str, Any], name: str = "") -> list[str]:
     return lines
 
 
-def dump_scenario(scenario: Scenario) -> str:
+def dump_scenario(scenario: Scenario, realism: RealismSettings | None = None) -> str:
     """The full scenario as TOML text (``None`` values omitted) that :func:`load_scenario` reads
-    back to an equal scenario.
+    back to an equal scenario; with ``realism``, its ``[realism]`` section too (read back by
+    :func:`load_scenario_file`).
 
     Examples
     --------
@@ -354,6 +429,8 @@ def dump_scenario(scenario: Scenario) -> str:
     {'k_c': 500.0, 'l_c': 1.5}
     """
     data = scenario.model_dump(mode="json", exclude_none=True)
+    if realism is not None:
+        data["realism"] = realism.model_dump(mode="json", exclude_none=True)
     head = [
         f"# aeroguide {__version__} scenario; run it with `aeroguide simulate FILE`.",
         "# SI units; the packaged scenarios/default.toml explains every key.",
