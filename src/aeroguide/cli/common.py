@@ -54,14 +54,29 @@ def fail(lines: list[str], code: int = EXIT_BAD_INPUT) -> NoReturn:
     raise typer.Exit(code)
 
 
-def load(path: Path | None, sets: list[str] | None) -> Scenario:
-    """Load a scenario or exit 2 with every fault on stderr."""
+def load(path: Path | None, sets: list[str] | None, realism_note: str = "") -> Scenario:
+    """Load a scenario or exit 2 with every fault on stderr.
+
+    A ``[realism]`` section is checked and ignored; with ``realism_note`` (the command that
+    would use it) a note on stderr says so.
+    """
     from pydantic import ValidationError
 
-    from aeroguide.io.scenario_file import ScenarioError, format_validation_error, load_scenario
+    from aeroguide.io.scenario_file import (
+        ScenarioError,
+        format_validation_error,
+        load_scenario_file,
+    )
 
     try:
-        return load_scenario(path, sets or [])
+        loaded = load_scenario_file(path, sets or [])
+        if loaded.realism is not None and realism_note:
+            typer.echo(
+                f"aeroguide: note: the [realism] section is used only by {realism_note}; "
+                "ignored here",
+                err=True,
+            )
+        return loaded.scenario
     except ScenarioError as exc:
         flag_value = path is not None and not path.exists() and path.name.lower() in _BOOLS
         hint = [FLAG_VALUE_HINT] if flag_value else []

@@ -68,6 +68,14 @@ ForceOpt = force_opt(
     ".mp4) in the --out folder and a bag in the --bag folder left by an earlier run; "
     "nothing else is touched (a --bag folder that holds other files is refused)."
 )
+RealisticOpt = Annotated[
+    bool,
+    typer.Option(
+        "--realistic",
+        help="Simulate with realistic sensors, velocity estimator, vehicle tracking and "
+        "subject (the [realism] section; see below).",
+    ),
+]
 AllowCoarseStepOpt = allow_coarse_step_opt(
     "Run even if sim.dt or sim.control_dt is too coarse for the scenario's fastest modes "
     "(reported as a warning; `aeroguide analyze` shows the limits)."
@@ -118,12 +126,32 @@ def simulate(
     live: LiveOpt = False,
     speed: SpeedOpt = 1.0,
     foxglove_address: FoxgloveAddressOpt = DEFAULT_FOXGLOVE,
+    realistic: RealisticOpt = False,
 ) -> None:
-    """Simulate a scenario and report the steady-state metrics over the final window."""
+    """Simulate a scenario and report the steady-state metrics over the final window.
+
+    --realistic: one run with the realism of `aeroguide reproduce` (sensors, velocity
+    estimator, vehicle tracking) from the scenario's [realism] section (--set realism.KEY=V);
+    default subject: the scenario's [human] as the paper's passive mass–damper
+    (--set realism.subject.kind=reactive: the reproduction's subject 1 at 0.1 m/s); without
+    sim.dt and sim.control_dt set, the reproduction's 1/800 s and 0.01 s. Without
+    --realistic a [realism] section is checked and ignored (a note says so).
+    """
+    if realistic:
+        from aeroguide.cli.realistic import simulate_realistic_cli
+
+        for flag, used in (("--until-settled", until_settled), ("--max-duration",
+                           max_duration is not None), ("--live", live)):  # fmt: skip
+            if used:
+                fail([f"aeroguide: error: {flag} is not available with --realistic"])
+        return simulate_realistic_cli(
+            scenario_file, set_, json_out=json_out, out=out, bag=bag, bag_rate=bag_rate,
+            allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, force=force,
+        )  # fmt: skip
     play_live = live_player(live, speed, foxglove_address)  # options checked before the run
     if bag is not None:
         require_extra("simulate --bag", "ros2", "rosbags")
-    scenario = load(scenario_file, set_)
+    scenario = load(scenario_file, set_, realism_note="simulate --realistic")
     if out is not None:
         from aeroguide.io.output import FILES
 

@@ -29,8 +29,11 @@ role                  frame            content (``eqn:`` labels of the paper)
 
 The simulated robot is a point mass (no attitude), so every frame is world-aligned. The bag's
 ``custom_data`` holds ``aeroguide.scenario`` (JSON), ``aeroguide.metrics_window`` [s] (used by
-:func:`~aeroguide.ros2.evaluate.evaluate_bag` as its default window) and
-``aeroguide.wrench_convention``.
+:func:`~aeroguide.ros2.evaluate.evaluate_bag` as its default window),
+``aeroguide.wrench_convention``, ``aeroguide.start_ns`` (the stamp of ``t = 0``) and, for a
+result with a ``node_config`` attribute (the :class:`~aeroguide.runtime.NodeConfig` its
+controller ran), ``aeroguide.node_config`` (JSON); :func:`aeroguide.ros2.replay.replay_bag`
+reads the last two.
 """
 
 from __future__ import annotations
@@ -367,7 +370,11 @@ def write_bag(
         "aeroguide.scenario": result.scenario.model_dump_json(),
         "aeroguide.metrics_window": repr(float(result.window)),
         "aeroguide.wrench_convention": "force the cable applies to the robot, -f_c",
+        "aeroguide.start_ns": str(int(start_ns)),
     }
+    node_config = getattr(result, "node_config", None)  # the node settings the run used
+    if node_config is not None:
+        custom["aeroguide.node_config"] = node_config.model_dump_json()
     return write_streams(path, streams, custom_data=custom, overwrite=overwrite, version=version)
 
 

@@ -1,0 +1,230 @@
+"""``aeroguide simulate --realistic``: one run with the realism of ``aeroguide reproduce``.
+
+Called by :func:`aeroguide.cli.simulate.simulate`. The scenario file's ``[realism]`` section
+(:class:`~aeroguide.realism.settings.RealismSettings`; ``--set realism.KEY=VALUE``) gives the
+sensors, the velocity estimator, the vehicle tracking and the subject; without it, the
+reproduction's defaults and a passive subject (the scenario's ``[human]``). A scenario that
+sets neither ``sim.dt`` nor ``sim.control_dt`` runs on the reproduction's grid, 1/800 s and
+0.01 s (:data:`aeroguide.io.scenario_file.REALISTIC_DT`). Gated as ``simulate``
+(:func:`aeroguide.sim.realistic.gate_runs`: the subject's m_H and b_H, the tracking model's
+modes). Outputs as ``simulate``: ``--out`` (:mod:`aeroguide.io.realistic_output`), ``--bag``
+with every topic at its own sensor's or the law's rate (as ``reproduce --bag``; ``--bag-rate``
+lowers a role by an integer factor), ``--json``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import typer
+
+from aeroguide.cli.common import METRIC_INFO, console, emit_json, fail, fmt, json_safe, version
+from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
+
+__all__ = ["REALISTIC_METRIC_INFO", "load_realistic", "simulate_realistic_cli"]
+
+REALISTIC_METRIC_INFO = {
+    **METRIC_INFO,
+    "near_zero_force_fraction": ("1", "share ‖f_c,xy‖ < 0.3 N"),
+    "stop_and_go_cycles": ("1", "stop-and-go cycles"),
+    "tracking_error_mean": ("m", "mean ‖p_V − p_ref‖"),
+    "velocity_estimate_rmse": ("m/s", "RMS error of v_H read"),
+}
+"""Unit and meaning of each realistic metric (:data:`aeroguide.sim.realistic_result.
+REALISTIC_METRIC_NAMES`)."""
+
+
+def load_realistic(path: Path | None, sets: list[str] | None):
+    """The scenario and its realism settings for a realistic run, or exit 2 with every fault."""
+    from aeroguide.io.scenario_file import ScenarioError, load_scenario_file
+
+    try:
+        return load_scenario_file(path, sets or [], realistic=True)
+    except ScenarioError as exc:
+        fail([f"aeroguide: error: {exc}"])
+
+
+def _rates(items: list[str] | None) -> dict[str, float] | None:
+    rates = {}
+    for item in items or []:
+        role, sep, value = item.partition("=")
+        try:
+            hz = float(value)
+        except ValueError:
+            hz = math.nan
+        if not sep or not math.isfinite(hz):
+            fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=400"])
+        rates[role.strip()] = hz
+    return rates or None
+
+
+def simulate_realistic_cli(
+    scenario_file: Path | None,
+    set_: list[str] | None,
+    *,
+    json_out: bool,
+    out: Path | None,
+    bag: Path | None,
+    bag_rate: list[str] | None,
+    allow_unstable: bool,
+    allow_coarse_step: bool,
+    force: bool,
+) -> None:
+    """The body of ``simulate --realistic`` (module notes)."""
+    from aeroguide.cli.extras import require_extra
+
+    if bag is not None:
+        require_extra("simulate --bag", "ros2", "rosbags")
+    loaded = load_realistic(scenario_file, set_)
+    scenario, settings = loaded.scenario, loaded.realism
+    rates = _rates(bag_rate)
+    if out is not None:
+        from aeroguide.io.output import FILES
+
+        preflight("--out", out, files=FILES.values(), force=force)
+    if bag is not None:
+        preflight("--bag", bag, bags=["."], force=force, apart=[out])
+    from aeroguide.cli.gating import refusal_lines
+    from aeroguide.sim.gating import RefusedScenarioError
+    from aeroguide.sim.realistic import gate_runs, simulate_realistic
+    from aeroguide.sim.realistic_result import RealisticRun
+
+    subject = settings.subject.build(scenario)
+    realism = settings.realism()
+    try:
+        warnings = gate_runs(
+            [RealisticRun(scenario, subject, realism)],
+            allow_unstable=allow_unstable,
+            allow_coarse_step=allow_coarse_step,
+        )
+        result = simulate_realistic(
+            scenario, subject, realism, record_every=scenario.sim.record_every,
+            keep_samples=bag is not None, allow_unstable=True, allow_coarse_step=True,
+        )  # fmt: skip
+    except RefusedScenarioError as exc:
+        fail(refusal_lines(exc))
+    except MemoryError:
+        fail(["aeroguide: error: not enough memory for the run; raise sim.record_every, or "
+              "shorten sim.duration"])  # fmt: skip
+    except ValueError as exc:  # the simulator rejecting an input the schema allowed
+        fail([f"aeroguide: error: {exc}"])
+    import numpy as np
+
+    from aeroguide.io.realistic_output import convergence_of
+
+    if not np.all(np.isfinite(result.final_state)):
+        warnings.append("the state became non-finite during the run (diverged)")
+    conv, why = convergence_of(result)
+    warnings += [why] if conv is None else conv.warnings()
+    ss, why_not = None, "a reactive subject (speed keeping, gait) is not the paper's mass–damper"
+    if subject is None:
+        from aeroguide.cli.analyze import prediction
+
+        ss, why_not = prediction(result.scenario)
+    outputs: dict[str, Any] = {}
+    if out is not None:
+        from aeroguide.io.realistic_output import write_realistic_run
+
+        try:
+            paths = write_realistic_run(result, out, steady_state=ss, overwrite=force)
+            outputs = {k: str(p) for k, p in paths.items()}
+        except WRITE_ERRORS as exc:
+            refuse("--out", out, exc)
+    if bag is not None:
+        outputs["bag"] = _write_bag(result, bag, rates, force)
+        outputs["bag_bytes"] = tree_size(bag)
+    non_finite: list[str] = []
+    metrics = json_safe(dict(result.metrics), non_finite, "metrics")
+    if non_finite:
+        warnings.append(f"non-finite values reported as null: {', '.join(non_finite)}")
+    if json_out:
+        from aeroguide.cli.analyze import predicted_metrics
+
+        emit_json(
+            {
+                "aeroguide_version": version(),
+                "realistic": True,
+                "scenario": scenario.model_dump(mode="json"),
+                "realism": settings.model_dump(mode="json"),
+                "subject": result.subject.model_dump(mode="json"),
+                "metrics": metrics,
+                "window": result.window,
+                "effective": json_safe(dict(result.effective)),
+                "convergence": json_safe(
+                    {
+                        "checked": conv is not None,
+                        "converged": None if conv is None else conv.flags,
+                        "all_converged": None if conv is None else conv.converged,
+                    }
+                ),
+                "predicted": None
+                if ss is None
+                else json_safe(
+                    {"theorem": ss.theorem, "equations": list(ss.equations),
+                     "metrics": predicted_metrics(ss)}  # fmt: skip
+                ),
+                "warnings": warnings,
+                "outputs": outputs,
+            }
+        )
+        return
+    for w in warnings:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
+    _print_summary(result, settings, ss, why_not, outputs)
+
+
+def _write_bag(result: Any, path: Path, rates: dict[str, float] | None, force: bool) -> str:
+    from aeroguide.cli.live import add_foxglove_channels
+    from aeroguide.ros2 import BagError, write_bag
+
+    try:
+        written = write_bag(result, path, rates=rates, overwrite=force)
+        add_foxglove_channels(result, written)
+        return str(written)
+    except WRITE_ERRORS as exc:
+        refuse("--bag", path, exc)
+    except BagError as exc:
+        fail([f"aeroguide: error: --bag: {exc}"])
+
+
+def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, outputs) -> None:
+    from rich.table import Table
+
+    from aeroguide.cli.common import LAW_NAMES
+
+    s, sub, rz = result.scenario, result.subject, settings
+    con = console()
+    con.print(f"scenario {s.name!r} (realistic): law {LAW_NAMES[s.controller.law]}")
+    kind = "passive" if not sub.is_reactive else f"reactive, v̄_H = {sub.v_target:g} m/s"
+    con.print(
+        f"subject {rz.subject.kind} ({kind}): m_H = {sub.m_h:.4g} kg, b_H = {sub.b_h:.4g} kg/s;"
+        f" sensing {rz.sensing.mode}, estimator {rz.estimator.method}, tracking "
+        f"{rz.tracking.mode}; T = {s.sim.duration:g} s, dt = {s.sim.dt:g} s, control "
+        f"{s.sim.control_period:g} s"
+    )
+    from aeroguide.cli.analyze import predicted_metrics
+
+    pred = predicted_metrics(ss) if ss is not None else {}
+    table = Table(title=f"steady-state metrics over the final {result.window:g} s window")
+    for name, kw in (("metric", {}), ("quantity", {}), ("simulated", {"justify": "right"}),
+                     ("predicted", {"justify": "right"}), ("unit", {})):  # fmt: skip
+        table.add_column(name, no_wrap=True, **kw)
+    for name, value in result.metrics.items():
+        unit, meaning = REALISTIC_METRIC_INFO.get(name, ("", ""))
+        table.add_row(name, meaning, fmt(value), fmt(pred.get(name)), unit)
+    con.print(table)
+    if ss is not None:
+        con.print(
+            f"predicted (ideal sensing): v* = {fmt(ss.human_speed, 'm/s')}, ‖f_c,xy‖ = "
+            f"{fmt(ss.felt_force_planar, 'N')} ({ss.theorem})"
+        )
+    elif why_not:
+        con.print(f"no predicted steady state: {why_not}")
+    files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
+    if files:
+        where = Path(next(iter(files.values()))).parent
+        con.print(f"results written to {where}/: " + ", ".join(Path(p).name for p in files.values()))
+    if "bag" in outputs:
+        con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
