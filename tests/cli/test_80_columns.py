@@ -95,6 +95,8 @@ OUTPUTS = {
     "reproduce": lambda c: run("reproduce", "--out", c["tmp"] / "r", *REPRO),
     "reproduce --show-config": lambda c: run("reproduce", "--show-config"),
     "evaluate": lambda c: run("evaluate", c["bag"]),
+    "replay": lambda c: run("replay", c["bag"]),
+    "simulate --realistic": lambda c: run("simulate", "--realistic", *SHORT),
     "plant": lambda c: run("plant", "--loopback", "--domain", c["domain"], "--duration", "0.05"),
     "node": lambda c: run("node", "--loopback", "--domain", c["domain"], "--duration", "0.05"),
 }
@@ -112,7 +114,7 @@ def test_every_command_has_a_typical_output_here():
 @pytest.mark.parametrize("name", list(OUTPUTS))
 def test_typical_output_fits_80_columns(name, tmp_path, request):
     ctx = {"tmp": tmp_path}
-    if name == "evaluate":
+    if name in ("evaluate", "replay"):
         ctx["bag"] = request.getfixturevalue("bag")
     if name in ("plant", "node"):
         ctx["domain"] = request.getfixturevalue("domain")

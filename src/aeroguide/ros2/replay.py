@@ -57,10 +57,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from aeroguide.params import Scenario
 from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
-from aeroguide.ros2.frames import MODES, WrenchAxes, quat_rotate, unit_quaternion
+from aeroguide.ros2.frames import MODES, WrenchAxes
 from aeroguide.ros2.messages import NS_PER_S
 from aeroguide.ros2.series import TopicSeries
 from aeroguide.ros2.topic_choice import AmbiguousTopicError, RoleSpec, choose_topics
@@ -229,17 +230,18 @@ def _node_config(
 
 
 def _rotated_odometry(odo: TopicSeries) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Odometry velocity in world axes, the unit orientations, and which rows are usable."""
-    n = len(odo)
-    q = np.full((n, 4), np.nan)
-    v = np.full((n, 3), np.nan)
-    ok = np.zeros(n, dtype=bool)
-    for i in range(n):
-        u = unit_quaternion(odo["orientation"][i])
-        if u is not None:
-            q[i], ok[i] = u, True
-            v[i] = quat_rotate(u, odo["linear"][i])
-    return v, q, ok
+    """Odometry velocity in world axes, the unit orientations, and which rows are usable
+    (an orientation that is finite and non-zero, as :func:`~aeroguide.ros2.frames.
+    unit_quaternion`)."""
+    q = odo["orientation"]
+    norm = np.linalg.norm(q, axis=1)
+    ok = np.isfinite(norm) & (norm > 0.0)
+    q_unit = np.full(q.shape, np.nan)
+    q_unit[ok] = q[ok] / norm[ok, None]
+    v = np.full((len(odo), 3), np.nan)
+    if ok.any():
+        v[ok] = Rotation.from_quat(q_unit[ok]).apply(odo["linear"][ok])
+    return v, q_unit, ok
 
 
 def _world_wrench(
@@ -254,16 +256,18 @@ def _world_wrench(
         axes.set_body_frame(odo.child_frame_ids[0])
     frame = w.frame_id
     f = w["force"]
-    t_o = odo.stamp_ns[ok]
-    q_ok = q[ok]
-    out = np.full(f.shape, np.nan)
-    for i in range(f.shape[0]):
-        j = int(np.searchsorted(t_o, w.stamp_ns[i], side="right")) - 1
-        att = q_ok[max(j, 0)] if q_ok.shape[0] else None
-        r = axes.to_world(frame, f[i], att)
-        if r is not None:
-            out[i] = r
-    return out, axes.describe().get(frame, f"{frame}: unresolved")
+    found = axes._resolve(frame)  # the rule of WrenchAxes.to_world, applied to all rows
+    if found is None:
+        return np.full(f.shape, np.nan), f"{frame}: unresolved (no tf_static chain)"
+    needs_attitude, q_static, note = found
+    out = f if q_static is None else Rotation.from_quat(q_static).apply(f)
+    if needs_attitude:
+        if not ok.any():
+            return np.full(f.shape, np.nan), f"{frame}: unresolved (no odometry attitude)"
+        t_o, q_ok = odo.stamp_ns[ok], q[ok]
+        j = np.clip(np.searchsorted(t_o, w.stamp_ns, side="right") - 1, 0, t_o.shape[0] - 1)
+        out = Rotation.from_quat(q_ok[j]).apply(out)
+    return np.asarray(out, dtype=float).reshape(f.shape), note
 
 
 def replay_bag(
