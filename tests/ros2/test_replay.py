@@ -22,12 +22,12 @@ from aeroguide.cli import app
 
 pytest.importorskip("rosbags")
 
-from aeroguide.ros2.bag import BagError, Stream, write_streams  # noqa: E402
-from aeroguide.ros2.record import write_bag  # noqa: E402
-from aeroguide.ros2.replay import replay_bag, write_setpoints  # noqa: E402
-from aeroguide.ros2.series import TopicSeries  # noqa: E402
-from aeroguide.ros2.topics import POSE_STAMPED, WRENCH_STAMPED, TopicMap  # noqa: E402
-from aeroguide.runtime import GuidanceNode, NodeConfig  # noqa: E402
+from aeroguide.ros2.bag import BagError, Stream, write_streams
+from aeroguide.ros2.record import write_bag
+from aeroguide.ros2.replay import replay_bag, write_setpoints
+from aeroguide.ros2.series import TopicSeries
+from aeroguide.ros2.topics import ODOMETRY, POSE_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.runtime import GuidanceNode, NodeConfig
 
 START_NS = 1_700_000_000_123_456_789
 """A wall-clock epoch as the bag's t = 0 (node times are relative to it)."""
@@ -188,6 +188,13 @@ def _pose(topic, n=3):
     return Stream.of_series(topic, s)
 
 
+def _odometry(topic, n=3):
+    s = TopicSeries.build(
+        ODOMETRY, np.arange(n) * 10**7, "odom", "base_link", position=np.tile([0, 0, 1.5], (n, 1))
+    )
+    return Stream.of_series(topic, s)
+
+
 @pytest.mark.parametrize(
     "case, needle",
     [
@@ -216,11 +223,7 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
     elif case == "ambiguous":
         _bag(bag, [_wrench("/w1"), _wrench("/w2"), _pose("/p")])
     elif case == "no_scenario":
-        from aeroguide.ros2.messages import odometry
-
-        odo = [odometry(i * 10**7, "odom", "base_link", (0, 0, 1.5), (0, 0, 0)) for i in range(3)]
-        _bag(bag, [_wrench("/w"), _pose("/p"),
-                   Stream.of_messages("/o", "nav_msgs/msg/Odometry", [0, 10**7, 2 * 10**7], odo)])  # fmt: skip
+        _bag(bag, [_wrench("/w"), _pose("/p"), _odometry("/o")])
     else:
         bag = node_bag[0]
         args = (
@@ -235,16 +238,12 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
 
 
 def test_scenario_file_stands_in_for_a_foreign_bag(tmp_path):
-    from aeroguide.ros2.messages import odometry
-
     bag = tmp_path / "foreign"
     n = 50
-    odo = [odometry(i * 10**7, "odom", "base_link", (0, 0, 1.5), (0, 0, 0)) for i in range(n)]
-    _bag(bag, [_wrench("/ft", n), _pose("/vicon", n),
-               Stream.of_messages("/odo", "nav_msgs/msg/Odometry", np.arange(n) * 10**7, odo)])  # fmt: skip
+    _bag(bag, [_wrench("/ft", n), _pose("/vicon", n), _odometry("/odo", n)])
     scen = tmp_path / "s.toml"
     scen.write_text('[controller]\nlaw = "gamma"\n')
-    with pytest.raises(BagError, match="aeroguide.scenario"):
+    with pytest.raises(BagError, match=r"aeroguide\.scenario"):
         replay_bag(bag)
     r = replay_bag(bag, scenario=Scenario())
     assert r.setpoint_max_abs_diff is None and r.steps == 393  # 800 Hz over 0.49 s

@@ -162,8 +162,11 @@ def simulate_realistic_cli(
                 "predicted": None
                 if ss is None
                 else json_safe(
-                    {"theorem": ss.theorem, "equations": list(ss.equations),
-                     "metrics": predicted_metrics(ss)}  # fmt: skip
+                    {
+                        "theorem": ss.theorem,
+                        "equations": list(ss.equations),
+                        "metrics": predicted_metrics(ss),
+                    }
                 ),
                 "warnings": warnings,
                 "outputs": outputs,
@@ -225,6 +228,7 @@ def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, out
     files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
     if files:
         where = Path(next(iter(files.values()))).parent
-        con.print(f"results written to {where}/: " + ", ".join(Path(p).name for p in files.values()))
+        names = ", ".join(Path(p).name for p in files.values())
+        con.print(f"results written to {where}/: {names}")
     if "bag" in outputs:
         con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))

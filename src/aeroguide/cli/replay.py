@@ -121,8 +121,8 @@ def replay(
             try:
                 scenario = apply_overrides(bag_scenario(bag), set_)
             except SettingsError as exc:
-                fail(["aeroguide: error: invalid scenario (--set):", *map("  {}".format,
-                                                                           exc.errors)])  # fmt: skip
+                lines = [f"  {e}" for e in exc.errors]
+                fail(["aeroguide: error: invalid scenario (--set):", *lines])
         result = replay_bag(
             bag, topics=tm, scenario=scenario, node_set=updates, wrench_axes=wrench_axes,
             handle_velocity_topic=handle_velocity_topic,
@@ -167,12 +167,8 @@ def _print(d: dict[str, Any], outputs: dict[str, Any]) -> None:
         con.print(f"  topic {role}: {c['topic'] or 'none'} ({c['chosen']})")
     for k, v in d["sources"].items():
         con.print(f"  {k}: {v}")
-    con.print(
-        "  messages: "
-        + "; ".join(
-            f"{k} {c['accepted']}/{c['read']} accepted" for k, c in d["messages"].items() if c["read"]
-        )
-    )
+    counts = [f"{k} {c['accepted']}/{c['read']}" for k, c in d["messages"].items() if c["read"]]
+    con.print("  messages accepted: " + "; ".join(counts))
     if d["setpoint_max_abs_diff"] is not None:
         diff, at = d["setpoint_max_abs_diff"], d["setpoint_max_abs_diff_at"]
         con.print(

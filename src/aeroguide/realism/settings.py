@@ -46,7 +46,7 @@ class SubjectChoice(BaseModel):
 
     kind: Literal["passive", "reactive"] = Field(
         "passive",
-        description='"passive": the scenario\'s [human] as the paper\'s mass–damper; '
+        description="\"passive\": the scenario's [human] as the paper's mass–damper; "
         '"reactive": subject `index` of the reproduction (speed keeping, gait, reactions)',
     )
     index: Annotated[int, Field(ge=1)] = Field(

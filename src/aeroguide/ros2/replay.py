@@ -495,8 +495,15 @@ def write_setpoints(
         return Stream.of_series(getattr(tm, role), s)
 
     streams: Sequence[Stream] = [
-        stream("setpoint", ok, tm.odom_frame, tm.base_frame, position=result.p,
-               linear=result.v, linear_acceleration=result.a),  # fmt: skip
+        stream(
+            "setpoint",
+            ok,
+            tm.odom_frame,
+            tm.base_frame,
+            position=result.p,
+            linear=result.v,
+            linear_acceleration=result.a,
+        ),
         stream("guidance_force", np.ones_like(ok), tm.world_frame, force=result.gamma),
         stream("admittance_input", np.ones_like(ok), tm.world_frame, force=result.u_a),
         stream("velocity_estimate", fin, tm.world_frame, linear=result.v_h_estimate),
@@ -509,4 +516,3 @@ def write_setpoints(
         "aeroguide.replay_of": str(result.path),
     }
     return write_streams(path, streams, custom_data=custom, overwrite=overwrite)
-
