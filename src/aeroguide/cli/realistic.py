@@ -23,7 +23,12 @@ import typer
 from aeroguide.cli.common import METRIC_INFO, console, emit_json, fail, fmt, json_safe, version
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 
-__all__ = ["REALISTIC_METRIC_INFO", "load_realistic", "simulate_realistic_cli"]
+__all__ = [
+    "REALISTIC_METRIC_INFO",
+    "load_realistic",
+    "realistic_refusals",
+    "simulate_realistic_cli",
+]
 
 REALISTIC_METRIC_INFO = {
     **METRIC_INFO,
@@ -44,6 +49,16 @@ def load_realistic(path: Path | None, sets: list[str] | None):
         return load_scenario_file(path, sets or [], realistic=True)
     except ScenarioError as exc:
         fail([f"aeroguide: error: {exc}"])
+
+
+def realistic_refusals(scenario: Any, settings: Any) -> list[str]:
+    """What ``simulate --realistic`` would refuse the run for (tagged lines, as
+    :func:`aeroguide.cli.gating.refusals`); empty if it accepts it."""
+    from aeroguide.sim.realistic import gate_runs
+    from aeroguide.sim.realistic_result import RealisticRun
+
+    run = RealisticRun(scenario, settings.subject.build(scenario), settings.realism())
+    return gate_runs([run], allow_unstable=True, allow_coarse_step=True)
 
 
 def _rates(items: list[str] | None) -> dict[str, float] | None:
