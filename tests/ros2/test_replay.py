@@ -254,9 +254,11 @@ def test_scenario_file_stands_in_for_a_foreign_bag(tmp_path):
 
 
 @pytest.mark.xfail(strict=False, reason="needs the one-controller merge")
-def test_simulate_realistic_bag_replays_to_the_same_setpoints(tmp_path):
+@pytest.mark.parametrize("law", ["gamma", "gamma_h"])
+def test_simulate_realistic_bag_replays_to_the_same_setpoints(law, tmp_path):
     bag = tmp_path / "run"
-    res = run("simulate", "--realistic", "--set", "sim.duration=10", "--bag", bag)
+    law_set = ["--set", f"controller.law={law}", "--set", "robot.b_a=60"]
+    res = run("simulate", "--realistic", "--set", "sim.duration=10", *law_set, "--bag", bag)
     assert res.exit_code == 0, res.stderr
     out = run("replay", bag, "--json")
     assert out.exit_code == 0, out.stderr

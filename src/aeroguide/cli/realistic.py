@@ -41,12 +41,13 @@ REALISTIC_METRIC_INFO = {
 REALISTIC_METRIC_NAMES`)."""
 
 
-def load_realistic(path: Path | None, sets: list[str] | None):
-    """The scenario and its realism settings for a realistic run, or exit 2 with every fault."""
+def load_realistic(path: Path | None, sets: list[str] | None, realistic: bool = True):
+    """The scenario and its realism settings
+    (:func:`aeroguide.io.scenario_file.load_scenario_file`), or exit 2 with every fault."""
     from aeroguide.io.scenario_file import ScenarioError, load_scenario_file
 
     try:
-        return load_scenario_file(path, sets or [], realistic=True)
+        return load_scenario_file(path, sets or [], realistic=realistic)
     except ScenarioError as exc:
         fail([f"aeroguide: error: {exc}"])
 

@@ -46,18 +46,8 @@ def scenario_show(
     from aeroguide.cli.realistic import load_realistic
     from aeroguide.io.scenario_file import dump_scenario
 
-    if realistic:
-        f = load_realistic(scenario_file, set_)
-        typer.echo(dump_scenario(f.scenario, f.realism), nl=False)
-        return
-    s = load(scenario_file, set_)
-    typer.echo(dump_scenario(s, _realism_section(scenario_file, set_)), nl=False)
-
-
-def _realism_section(path, sets):
-    from aeroguide.io.scenario_file import load_scenario_file
-
-    return load_scenario_file(path, sets or []).realism  # valid: load() passed
+    f = load_realistic(scenario_file, set_, realistic)
+    typer.echo(dump_scenario(f.scenario, f.realism), nl=False)
 
 
 def scenario_check(

@@ -140,10 +140,9 @@ def simulate(
     if realistic:
         from aeroguide.cli.realistic import simulate_realistic_cli
 
-        for flag, used in (("--until-settled", until_settled), ("--max-duration",
-                           max_duration is not None), ("--live", live)):  # fmt: skip
-            if used:
-                fail([f"aeroguide: error: {flag} is not available with --realistic"])
+        extra = {"--until-settled": until_settled, "--max-duration": max_duration, "--live": live}
+        if flags := [f for f, v in extra.items() if v not in (None, False)]:
+            fail([f"aeroguide: error: {flags[0]} is not available with --realistic"])
         return simulate_realistic_cli(
             scenario_file, set_, json_out=json_out, out=out, bag=bag, bag_rate=bag_rate,
             allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, force=force,

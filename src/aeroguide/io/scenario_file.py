@@ -2,11 +2,12 @@
 
 A scenario file is the TOML form of :class:`aeroguide.params.Scenario`: top-level ``name`` and
 one table per section (``[human]``, ``[cable]``, ``[robot]``, ``[controller]``, ``[reference]``,
-``[initial]``, ``[sim]``), and optionally ``[realism]`` (:class:`~aeroguide.realism.settings.
-RealismSettings`, read by ``aeroguide simulate --realistic`` through
-:func:`load_scenario_file`; every command validates it, the others ignore it). Missing keys
-take their defaults, so an empty file is the default scenario. The packaged ``scenarios/default.toml`` lists every parameter with a comment saying
-where its value comes from (the paper or an assumption).
+``[initial]``, ``[sim]``), and optionally ``[realism]``
+(:class:`~aeroguide.realism.settings.RealismSettings`, read by ``aeroguide simulate
+--realistic`` through :func:`load_scenario_file`; every command validates it, the others
+ignore it). Missing keys take their defaults, so an empty file is the default scenario. The
+packaged ``scenarios/default.toml`` lists every parameter with a comment saying where its
+value comes from (the paper or an assumption).
 
 An override ``KEY=VALUE`` sets the dotted path ``KEY`` to ``VALUE`` parsed as a TOML value
 (``reference.p_h=[10.0, 0.0, 0.0]``, ``human.b_h=15``, ``human.m_h=nan``); a ``VALUE`` that is
