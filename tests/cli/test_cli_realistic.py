@@ -35,13 +35,14 @@ def test_json_matches_the_api_run_with_the_same_settings():
 def test_realism_section_and_set_change_the_run(tmp_path):
     toml = tmp_path / "r.toml"
     toml.write_text(
-        '[realism.estimator]\nmethod = "fd"\n[realism.subject]\nkind = "reactive"\nspeed = 0.2\n'
+        '[realism.estimator]\nmethod = "finite_difference"\n'
+        '[realism.subject]\nkind = "reactive"\nspeed = 0.2\n'
     )
     res = run("simulate", toml, "--realistic", *SHORT, "--set", "realism.sensing.force.rate=400",
               "--json")  # fmt: skip
     assert res.exit_code == 0, res.stderr
     d = json.loads(res.stdout)
-    assert d["realism"]["estimator"]["method"] == "fd"
+    assert d["realism"]["estimator"]["method"] == "finite_difference"
     assert d["realism"]["sensing"]["force"]["rate"] == 400.0
     assert d["realism"]["sensing"]["force"]["noise_std"] == 0.05  # the other defaults kept
     assert d["subject"]["v_target"] == 0.2 and d["predicted"] is None

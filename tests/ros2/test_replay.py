@@ -127,7 +127,7 @@ def test_a_modified_node_setting_changes_the_setpoints(node_bag):
 
 
 def test_the_bags_node_config_is_used(realistic, tmp_path):
-    config = NodeConfig(rate_hz=1.0 / CONTROL_DT, velocity_source="kalman")
+    config = NodeConfig(rate_hz=1.0 / CONTROL_DT, estimator={"method": "kalman"})
     sp = node_setpoints(realistic, config)
     res = dataclasses.replace(realistic, samples=dataclasses.replace(realistic.samples, **sp))
     object.__setattr__(res, "node_config", config)  # as a run that records its node settings
@@ -229,7 +229,7 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
         args = (
             ["--node-set", "limits.max_sped=1"]
             if case == "bad_node_set"
-            else ["--node-set", "velocity_source=measured"]
+            else ["--node-set", "estimator.method=measured"]
         )
     res = run("replay", bag, *args)
     assert res.exit_code == 2, (res.stdout, res.stderr)

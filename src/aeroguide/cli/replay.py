@@ -81,7 +81,7 @@ def replay(
         typer.Option(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
-            "--node-set velocity_source=measured.",
+            "--node-set estimator.method=measured.",
             show_default=False,
         ),
     ] = None,

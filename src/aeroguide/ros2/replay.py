@@ -1,7 +1,7 @@
 """Replay a bag's measurements through the guidance node: :func:`replay_bag`.
 
 The bag's measurement topics — the ``wrench``, the ``handle_pose``, the ``robot_odometry``
-and, with ``velocity_source="measured"``, a handle velocity (``TwistStamped``, world axes) —
+and, with ``estimator.method="measured"``, a handle velocity (``TwistStamped``, world axes) —
 are fed to :class:`~aeroguide.runtime.GuidanceNode` as the node would have received them, and
 the set-points it produces are returned (and written as a bag by :func:`write_setpoints`).
 When the bag holds set-points too (bags written by aeroguide do), they are compared.
@@ -295,7 +295,7 @@ def replay_bag(
         As ``aeroguide node --wrench-axes`` (:class:`~aeroguide.ros2.frames.WrenchAxes`).
     handle_velocity_topic : str, optional
         ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``; needed, and only
-        read, with ``velocity_source="measured"``.
+        read, with ``estimator.method="measured"``.
 
     Returns
     -------
@@ -305,7 +305,7 @@ def replay_bag(
     ------
     BagError
         No such bag, not a bag, a missing or empty topic, no scenario, a handle-velocity topic
-        without ``velocity_source="measured"`` (or the reverse), a topic mixing frames;
+        without ``estimator.method="measured"`` (or the reverse), a topic mixing frames;
         :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` for two candidates.
     pydantic.ValidationError
         Invalid ``node_set``.
@@ -331,9 +331,9 @@ def replay_bag(
             sp_in = None
         scen, scen_src = _scenario(bag, scenario)
         config, cfg_src = _node_config(bag, sp_in, node_set)
-        if (config.velocity_source == "measured") != (handle_velocity_topic is not None):
+        if (config.estimator.method == "measured") != (handle_velocity_topic is not None):
             raise BagError(
-                "a handle-velocity topic and velocity_source = 'measured' go together (the "
+                "a handle-velocity topic and estimator.method = 'measured' go together (the "
                 "law's v_H is then that topic)"
             )
         start_ns, start_src = _start_ns(bag)
