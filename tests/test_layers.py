@@ -13,6 +13,7 @@ TIER = {
     "params": 0,
     "state": 0,
     "_jit": 0,
+    "layout": 0,
     "model": 1,
     "control": 2,
     "estimation": 2,

@@ -70,3 +70,45 @@ _OPTIONS = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 inner = njit(inline="always", **_OPTIONS)
 kernel = njit(**_OPTIONS)
 parallel_kernel = njit(parallel=True, **_OPTIONS)
+
+
+def _generated(name: str, source: str):
+    """Compile ``source`` (defining ``name``) into an ``inner`` function; not cached on its
+    own (it has no file), it is cached as part of every kernel it is inlined into."""
+    namespace: dict = {}
+    exec(compile(source, f"<aeroguide._jit generated {name}>", "exec"), namespace)
+    return njit(inline="always", **{**_OPTIONS, "cache": False})(namespace[name])
+
+
+def unrolled_tuple(name: str, params: str, item: str, n: int):
+    """An ``inner`` function ``name(params)`` returning the ``n``-tuple of ``item`` for
+    ``i = 0..n-1`` (``item`` is a format string in ``{i}``), generated from the size.
+
+    Tuples of the compiled loops are indexed by constants only (a loop over a tuple compiles
+    to a switch), so code that moves a layout's ``n`` fields into a tuple is unrolled; this
+    writes it for any ``n`` instead of by hand.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> get3 = unrolled_tuple("get3", "a, r", "a[r + {i}]", 3)
+    >>> get3(np.arange(5.0), 1)
+    (1.0, 2.0, 3.0)
+    """
+    items = ", ".join(item.format(i=i) for i in range(n))
+    return _generated(name, f"def {name}({params}):\n    return ({items},)\n")
+
+
+def unrolled_stores(name: str, params: str, statement: str, n: int):
+    """An ``inner`` function ``name(params)`` running ``statement`` for ``i = 0..n-1``,
+    unrolled (``statement`` is a format string in ``{i}``), as :func:`unrolled_tuple`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> put2 = unrolled_stores("put2", "a, t", "a[{i}] = t[{i}]", 2)
+    >>> a = np.zeros(2); put2(a, (4.0, 5.0)); a.tolist()
+    [4.0, 5.0]
+    """
+    body = "".join(f"    {statement.format(i=i)}\n" for i in range(n))
+    return _generated(name, f"def {name}({params}):\n{body}")

@@ -1,13 +1,26 @@
 """The guidance laws Γ (eqn:controller, saturated) and Γ_H (eqn:controllerVelFeedback)."""
 
+import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from aeroguide.control import guidance, pack_controller, robot_reference
-from aeroguide.control.guidance import CT_B_A, CT_F_Z, CT_GAMMA_MAX, CT_K_H, CT_LAW, guidance_into
+from aeroguide.control.guidance import (
+    CT_B_A,
+    CT_F_Z,
+    CT_GAMMA_MAX,
+    CT_K_H,
+    CT_LAW,
+    LAW_GAMMA_H,
+    apply_law,
+    guidance_into,
+    guidance_law,
+    pack_controllers,
+)
 from aeroguide.model import cable_force
+from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 
 coord = st.floats(-50.0, 50.0, allow_nan=False)
@@ -126,22 +139,45 @@ def test_robot_reference_holds_f_z_in_the_cable(f_z, k_c, l_c):
     assert t_c == pytest.approx(f_z, rel=1e-12)
 
 
-def test_pack_controller_layout():
+def test_pack_controllers_layout():
+    s = _scenario(k_h=2.5, f_z=7.0, gamma_max=4.0, law="gamma_h", b_a=[10.0, 11.0, 12.0])
+    ct, law = pack_controllers([s])
+    assert ct.shape == (1, 3) and law.dtype == np.int64 and law.tolist() == [LAW_GAMMA_H]
+    assert (ct[0, CT_K_H], ct[0, CT_F_Z], ct[0, CT_GAMMA_MAX]) == (2.5, 7.0, 4.0)
+
+
+def test_the_node_vector_gives_the_same_law_as_the_simulators():
+    # pack_controller / guidance_law: the compatibility form read by runtime.step.
     s = _scenario(k_h=2.5, f_z=7.0, gamma_max=4.0, law="gamma_h", b_a=[10.0, 11.0, 12.0])
     ct = pack_controller(s)
-    assert ct.shape == (13,)
     assert (ct[CT_LAW], ct[CT_K_H], ct[CT_F_Z], ct[CT_GAMMA_MAX]) == (1.0, 2.5, 7.0, 4.0)
     np.testing.assert_array_equal(ct[CT_B_A].reshape(3, 3), np.diag([10.0, 11.0, 12.0]))
+    y = (0.3, -0.2, 1.5, 0.4, 0.1, 0.0)
+    node = _node_law(y, 2.0, 1.0, ct)
+    ct2, law = pack_controllers([s])
+    sim = _sim_law(y, 2.0, 1.0, law[0], ct2[0], pack_plant(s))
+    assert node == sim
+
+
+@numba.njit
+def _node_law(y, gx, gy, ct):
+    return guidance_law(y, gx, gy, ct)
+
+
+@numba.njit
+def _sim_law(y, gx, gy, law, ct, theta):
+    return apply_law(y, gx, gy, law, ct, theta)
 
 
 def test_compiled_entry_point_reports_saturation_and_leaves_other_inputs():
     s = _scenario()
-    ct = pack_controller(s)
+    (ct,), (law,) = pack_controllers([s])
+    theta = pack_plant(s)
     goals = np.array([[10.0, 0.0, 0.0], [0.5, 0.0, 0.0]])
     y = np.array([0.0, 0.0, 1.5, 0.0, 0.0, 0.0])  # [p_R, v_H]
     gamma, u = np.empty(3), np.full(9, 7.0)
-    assert guidance_into(y, goals, 0, ct, gamma, u)  # 1.5 * 10 = 15 N > 3 N: saturated
+    assert guidance_into(y, goals, 0, law, ct, theta, gamma, u)  # 1.5 * 10 = 15 N > 3 N: saturated
     np.testing.assert_array_equal(u[3:], 7.0)  # u_H and δ entries untouched
     np.testing.assert_allclose(gamma, [3.0, 0.0, 5.0])
-    assert not guidance_into(y, goals, 1, ct, gamma, u)  # 0.75 N: not saturated
+    assert not guidance_into(y, goals, 1, law, ct, theta, gamma, u)  # 0.75 N: not saturated
     np.testing.assert_allclose(gamma, [0.75, 0.0, 5.0])

@@ -8,10 +8,13 @@ import numpy as np
 import pytest
 
 from aeroguide import Scenario, _jit, simulate, simulate_batch
+from aeroguide.control.guidance import N_CTHETA
+from aeroguide.model.layout import N_THETA
 from aeroguide.sim import METRIC_NAMES
 from aeroguide.sim import lanes as LN
 from aeroguide.sim.kernel import ACC_H_N, ACC_N, N_ACC, N_REC, run_block
-from aeroguide.sim.simulate import Grid, scenario_arrays
+from aeroguide.sim.packing import scenario_arrays
+from aeroguide.sim.simulate import Grid
 
 
 def _mixed_group(rng: np.random.Generator) -> list[Scenario]:
@@ -62,7 +65,7 @@ def test_every_running_sum_equals_the_single_loop_bitwise():
     # Also the sums the metrics do not use (the force scale and the half-window sums of the
     # batch convergence check, aeroguide.sim.halves): the kernels' own outputs compared.
     group = _mixed_group(np.random.default_rng(11))
-    args = scenario_arrays(group, [None] * len(group)), Grid.of(group[0]).run_args()
+    args = scenario_arrays(group), Grid.of(group[0]).run_args()
     acc_lanes, acc_loop = np.zeros((len(group), N_ACC)), np.zeros((len(group), N_ACC))
     LN.run_batch(*args, np.empty((len(group), 12)), acc_lanes)
     run_block(
@@ -81,25 +84,20 @@ def test_a_lane_does_not_depend_on_its_neighbours():
     np.testing.assert_array_equal(shuffled.final_state[::-1], together.final_state)
 
 
-def test_work_array_rows_are_disjoint_and_complete():
-    blocks = [
-        (LN.W_X, 12),
-        (LN.W_XN, 12),
-        (LN.W_K, 12),
-        (LN.W_U, 9),
-        (LN.W_G, 3),
-        (LN.W_F, 3),
-        (LN.W_T, 1),
-        (LN.W_GOAL, 2),
-        (LN.W_GI, 1),
-        (LN.W_WIN, 1),
-        (LN.W_HALF, 1),
-        (LN.W_TH, 32),
-        (LN.W_CT, 13),
-        (LN.W_ACC, N_ACC),
-    ]
-    rows = np.concatenate([np.arange(r, r + n) for r, n in blocks])
-    assert sorted(rows.tolist()) == list(range(LN.N_ROWS))
+def test_work_arrays_hold_every_lane_quantity_once():
+    # The layouts derive the rows from their field lists (aeroguide.layout): rows are
+    # disjoint and cover the arrays by construction; what is checked here is that the
+    # blocks have the sizes of what they hold.
+    sizes = dict(LN.WORK.fields)
+    assert (sizes["x"], sizes["u"], sizes["th"], sizes["ct"], sizes["acc"]) == (
+        12,
+        9,
+        N_THETA,
+        N_CTHETA,
+        N_ACC,
+    )
+    assert LN.N_ROWS == sum(sizes.values())
+    assert LN.IWORK.dtype == np.int64 and LN.N_IROWS == len(LN.IWORK.fields)
 
 
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86 assembly")

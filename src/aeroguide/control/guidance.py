@@ -18,10 +18,14 @@ Human-state-aware law (Theorem ``thm:stability:velFeedback``)::
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 from aeroguide._jit import inner, kernel
+from aeroguide.layout import Layout
+from aeroguide.model.layout import TH_B_A0, mat3_vec
+from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.state import I_Y_PR, I_Y_VH, P_R, V_H
 
@@ -31,37 +35,92 @@ LAW_GAMMA_H = 1
 """Integer code of the human-state-aware law Γ_H."""
 LAW_CODES = {"gamma": LAW_GAMMA, "gamma_h": LAW_GAMMA_H}
 
-# Layout of the flat controller parameter vector.
-CT_LAW = 0
-CT_K_H = 1  # k_H [N/m]
-CT_F_Z = 2  # f_z [N]
-CT_GAMMA_MAX = 3  # bound on ‖γ_xy‖ [N]
-CT_B_A0 = 4  # B_A, row-major in 9 entries [kg/s]
-CT_B_A = slice(CT_B_A0, CT_B_A0 + 9)
-N_CTHETA = 13
+CTHETA = Layout(
+    "ctheta",
+    [
+        ("k_h", 1),  # k_H [N/m]
+        ("f_z", 1),  # f_z [N]
+        ("gamma_max", 1),  # bound on ‖γ_xy‖ [N]
+    ],
+)
+"""The controller's real parameters. The law is an integer code (:data:`LAW_CODES`) passed
+on its own, and B_A is read from the plant vector ``theta`` (packed once, ``TH_B_A``)."""
+CT_K_H = CTHETA.offset("k_h")
+CT_F_Z = CTHETA.offset("f_z")
+CT_GAMMA_MAX = CTHETA.offset("gamma_max")
+N_CTHETA = CTHETA.size
+
+CTHETA_NODE = Layout("ctheta_node", [*CTHETA.fields, ("law", 1), ("b_a", 9)])
+"""Compatibility layout for the callers of :func:`guidance_law` (``runtime.step``,
+``sim.realistic_kernel``): :data:`CTHETA` followed by the law code and a copy of B_A.
+To be removed once they call :func:`apply_law` with ``(law, ctheta, theta)``."""
+CT_LAW = CTHETA_NODE.offset("law")
+CT_B_A0 = CTHETA_NODE.offset("b_a")
+CT_B_A = CTHETA_NODE.slice("b_a")
 _TINY = 1e-300  # guards the saturation ratio at zero error
 
 
+def law_code(scenario: Scenario) -> int:
+    """The integer code of ``scenario.controller.law`` (:data:`LAW_CODES`)."""
+    return LAW_CODES[scenario.controller.law]
+
+
+def pack_controllers(scenarios: Sequence[Scenario]) -> tuple[np.ndarray, np.ndarray]:
+    """Controller parameters ``ctheta`` (m, N_CTHETA) and law codes (m,) int64.
+
+    Examples
+    --------
+    >>> ct, law = pack_controllers([Scenario()])
+    >>> ct[0].tolist(), law.tolist()
+    ([1.5, 5.0, 3.0], [0])
+    """
+    c = [s.controller for s in scenarios]
+    ct = CTHETA.pack(
+        {
+            "k_h": [x.k_h for x in c],
+            "f_z": [x.f_z for x in c],
+            "gamma_max": [x.gamma_max for x in c],
+        },
+        rows=len(c),
+    )
+    return ct, np.array([law_code(s) for s in scenarios], dtype=np.int64)
+
+
 def pack_controller(scenario: Scenario) -> np.ndarray:
-    """Flat controller parameter vector of shape (13,) for the compiled kernels.
+    """The :data:`CTHETA_NODE` vector of shape (13,) read by :func:`guidance_law`.
+
+    Compatibility packer for ``runtime`` and ``sim.realistic`` (see :data:`CTHETA_NODE`); the
+    simulators use :func:`pack_controllers`.
 
     Examples
     --------
     >>> pack_controller(Scenario())[:4].tolist()
-    [0.0, 1.5, 5.0, 3.0]
+    [1.5, 5.0, 3.0, 0.0]
     """
-    c = scenario.controller
-    ct = np.empty(N_CTHETA)
-    ct[CT_LAW] = LAW_CODES[c.law]
-    ct[CT_K_H] = c.k_h
-    ct[CT_F_Z] = c.f_z
-    ct[CT_GAMMA_MAX] = c.gamma_max
-    ct[CT_B_A] = scenario.robot.B_A.ravel()
-    return ct
+    ct, law = pack_controllers([scenario])
+    fields = CTHETA.unpack(ct[0])
+    return CTHETA_NODE.pack({**fields, "law": law[0], "b_a": scenario.robot.B_A})
 
 
 @inner
-def guidance_law(y, goal_x, goal_y, ctheta):
+def _law(y, goal_x, goal_y, ctheta, w, b_a, o):
+    """The law with the Γ_H weight ``w`` (0 or 1) and B_A at ``b_a[o:o + 9]``."""
+    k_h = ctheta[CT_K_H]
+    gx = k_h * (goal_x - y[I_Y_PR])
+    gy = k_h * (goal_y - y[I_Y_PR + 1])
+    gmax = ctheta[CT_GAMMA_MAX]
+    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
+    gx *= scale
+    gy *= scale
+    gz = ctheta[CT_F_Z]
+    v = I_Y_VH
+    fb = mat3_vec(b_a, o, y[v], y[v + 1], y[v + 2])
+    u_a = (gx + w * fb[0], gy + w * fb[1], gz + w * fb[2])
+    return (gx, gy, gz), u_a
+
+
+@inner
+def apply_law(y, goal_x, goal_y, law, ctheta, theta):
     """The guidance law on scalars: ``(γ, u_A)``, two 3-tuples [N].
 
     Parameters
@@ -71,8 +130,12 @@ def guidance_law(y, goal_x, goal_y, ctheta):
         robot position [m] and, for Γ_H, the human velocity [m/s].
     goal_x, goal_y : float
         Planar human goal p_H^r [m] (its z is 0 and ``K_H`` has no z gain).
-    ctheta : array, shape (13,)
-        From :func:`pack_controller`.
+    law : int
+        :data:`LAW_GAMMA` or :data:`LAW_GAMMA_H`.
+    ctheta : array or tuple, shape (N_CTHETA,)
+        From :func:`pack_controllers`.
+    theta : array or tuple, shape (N_THETA,)
+        The plant vector (:func:`aeroguide.model.system.pack_plant`): B_A of Γ_H.
 
     Returns
     -------
@@ -84,35 +147,29 @@ def guidance_law(y, goal_x, goal_y, ctheta):
     Notes
     -----
     Branch-free and array-free (see :func:`aeroguide.model.cable.cable_force_of`): the law
-    code (0 for Γ, 1 for Γ_H) weights the velocity feedback term.
+    code selects the weight (0 or 1) of the velocity feedback term.
     """
-    k_h = ctheta[CT_K_H]
-    gx = k_h * (goal_x - y[I_Y_PR])
-    gy = k_h * (goal_y - y[I_Y_PR + 1])
-    gmax = ctheta[CT_GAMMA_MAX]
-    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
-    gx *= scale
-    gy *= scale
-    gz = ctheta[CT_F_Z]
-    w = ctheta[CT_LAW]
-    b, v = CT_B_A0, I_Y_VH
-    vx, vy, vz = y[v], y[v + 1], y[v + 2]
-    u_a = (
-        gx + w * (ctheta[b] * vx + ctheta[b + 1] * vy + ctheta[b + 2] * vz),
-        gy + w * (ctheta[b + 3] * vx + ctheta[b + 4] * vy + ctheta[b + 5] * vz),
-        gz + w * (ctheta[b + 6] * vx + ctheta[b + 7] * vy + ctheta[b + 8] * vz),
-    )
-    return (gx, gy, gz), u_a
+    w = 1.0 if law == LAW_GAMMA_H else 0.0
+    return _law(y, goal_x, goal_y, ctheta, w, theta, TH_B_A0)
+
+
+@inner
+def guidance_law(y, goal_x, goal_y, ctheta):
+    """:func:`apply_law` on a :data:`CTHETA_NODE` vector (from :func:`pack_controller`).
+
+    Compatibility form for ``runtime.step`` and ``sim.realistic_kernel``.
+    """
+    return _law(y, goal_x, goal_y, ctheta, ctheta[CT_LAW], ctheta, CT_B_A0)
 
 
 @kernel
-def guidance_into(y, goals, gi, ctheta, gamma, u):
-    """Array form of :func:`guidance_law`: γ into ``gamma`` (3,), u_A into ``u[0:3]``.
+def guidance_into(y, goals, gi, law, ctheta, theta, gamma, u):
+    """Array form of :func:`apply_law`: γ into ``gamma`` (3,), u_A into ``u[0:3]``.
 
     ``goals`` has shape (n, 3) and ``goals[gi]`` is tracked; other entries of ``u`` are
     left alone. Returns whether the planar error is saturated.
     """
-    g, u_a = guidance_law(y, goals[gi, 0], goals[gi, 1], ctheta)
+    g, u_a = apply_law(y, goals[gi, 0], goals[gi, 1], law, ctheta, theta)
     for i in range(3):
         gamma[i] = g[i]
         u[i] = u_a[i]
@@ -151,7 +208,8 @@ def guidance(x: np.ndarray, goal, params: Scenario) -> tuple[np.ndarray, np.ndar
     y = np.concatenate([x[P_R], x[V_H]])
     gamma, u_a = np.empty(3), np.empty(3)
     goals = np.asarray(goal, dtype=float).reshape(1, 3)
-    guidance_into(y, goals, 0, pack_controller(params), gamma, u_a)
+    ct, law = pack_controllers([params])
+    guidance_into(y, goals, 0, law[0], ct[0], pack_plant(params), gamma, u_a)
     return gamma, u_a
 
 

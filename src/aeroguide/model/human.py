@@ -9,7 +9,7 @@ while the cable and the human's own vertical force do not lift the human off the
 from __future__ import annotations
 
 from aeroguide._jit import inner
-from aeroguide.model.layout import TH_B_H0, TH_G, TH_M_H, TH_M_H_INV
+from aeroguide.model.layout import TH_B_H0, TH_G, TH_M_H, TH_M_H_INV, mat3_vec
 from aeroguide.state import I_UH, I_VH
 
 
@@ -28,11 +28,10 @@ def human_accel(x, f, u, theta):
     theta : array, shape (32,)
         Plant parameters (:func:`aeroguide.model.system.pack_plant`).
     """
-    vx, vy, vz = x[I_VH], x[I_VH + 1], x[I_VH + 2]
-    b = TH_B_H0
+    damping = mat3_vec(theta, TH_B_H0, x[I_VH], x[I_VH + 1], x[I_VH + 2])
     inv_m = theta[TH_M_H_INV]
-    fx = f[0] + u[I_UH] - (theta[b] * vx + theta[b + 1] * vy + theta[b + 2] * vz)
-    fy = f[1] + u[I_UH + 1] - (theta[b + 3] * vx + theta[b + 4] * vy + theta[b + 5] * vz)
+    fx = f[0] + u[I_UH] - damping[0]
+    fy = f[1] + u[I_UH + 1] - damping[1]
     return inv_m * fx, inv_m * fy, 0.0  # ground constraint: f_g cancels the vertical balance
 
 
@@ -42,7 +41,5 @@ def ground_reaction_of(x, f, u, theta):
 
     A negative value means the constraint would need the ground to pull: the human is lifted.
     """
-    vx, vy, vz = x[I_VH], x[I_VH + 1], x[I_VH + 2]
-    b = TH_B_H0
-    damping_z = theta[b + 6] * vx + theta[b + 7] * vy + theta[b + 8] * vz
+    damping_z = mat3_vec(theta, TH_B_H0, x[I_VH], x[I_VH + 1], x[I_VH + 2])[2]
     return theta[TH_M_H] * theta[TH_G] - (f[2] + u[I_UH + 2] - damping_z)

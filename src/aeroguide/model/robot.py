@@ -8,7 +8,7 @@ guidance law) and the bounded tracking error δ.
 from __future__ import annotations
 
 from aeroguide._jit import inner
-from aeroguide.model.layout import TH_B_A0, TH_M_A_INV0
+from aeroguide.model.layout import TH_B_A0, TH_M_A_INV0, mat3_vec
 from aeroguide.state import I_DELTA, I_UA, I_VR
 
 
@@ -27,23 +27,8 @@ def robot_accel(x, f, u, theta):
     theta : array, shape (32,)
         Plant parameters (:func:`aeroguide.model.system.pack_plant`).
     """
-    vx, vy, vz = x[I_VR], x[I_VR + 1], x[I_VR + 2]
-    b, m = TH_B_A0, TH_M_A_INV0
-    w0 = u[I_UA] + u[I_DELTA] - f[0] - (theta[b] * vx + theta[b + 1] * vy + theta[b + 2] * vz)
-    w1 = (
-        u[I_UA + 1]
-        + u[I_DELTA + 1]
-        - f[1]
-        - (theta[b + 3] * vx + theta[b + 4] * vy + theta[b + 5] * vz)
-    )
-    w2 = (
-        u[I_UA + 2]
-        + u[I_DELTA + 2]
-        - f[2]
-        - (theta[b + 6] * vx + theta[b + 7] * vy + theta[b + 8] * vz)
-    )
-    return (
-        theta[m] * w0 + theta[m + 1] * w1 + theta[m + 2] * w2,
-        theta[m + 3] * w0 + theta[m + 4] * w1 + theta[m + 5] * w2,
-        theta[m + 6] * w0 + theta[m + 7] * w1 + theta[m + 8] * w2,
-    )
+    damping = mat3_vec(theta, TH_B_A0, x[I_VR], x[I_VR + 1], x[I_VR + 2])
+    w0 = u[I_UA] + u[I_DELTA] - f[0] - damping[0]
+    w1 = u[I_UA + 1] + u[I_DELTA + 1] - f[1] - damping[1]
+    w2 = u[I_UA + 2] + u[I_DELTA + 2] - f[2] - damping[2]
+    return mat3_vec(theta, TH_M_A_INV0, w0, w1, w2)

@@ -17,17 +17,7 @@ import numpy as np
 from aeroguide._jit import inner, kernel
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import ground_reaction_of, human_accel
-from aeroguide.model.layout import (
-    N_THETA,
-    TH_B_A,
-    TH_B_H,
-    TH_G,
-    TH_K_C,
-    TH_L_C,
-    TH_M_A_INV,
-    TH_M_H,
-    TH_M_H_INV,
-)
+from aeroguide.model.layout import TH_K_C, TH_L_C, THETA
 from aeroguide.model.robot import robot_accel
 from aeroguide.params import G, Scenario
 from aeroguide.state import I_VH, I_VR, NU, NX
@@ -48,17 +38,20 @@ def pack_plant(scenario: Scenario) -> np.ndarray:
 def pack_plants(scenarios: Sequence[Scenario]) -> np.ndarray:
     """:func:`pack_plant` for many scenarios at once, shape (m, 32) (one batched inverse)."""
     m = len(scenarios)
-    theta = np.empty((m, N_THETA))
-    theta[:, TH_G] = G
-    for j, s in enumerate(scenarios):
-        theta[j, TH_M_H] = s.human.m_h
-        theta[j, TH_M_H_INV] = 1.0 / s.human.m_h
-        theta[j, TH_K_C] = s.cable.k_c
-        theta[j, TH_L_C] = s.cable.l_c
-    theta[:, TH_B_H] = np.array([s.human.B_H for s in scenarios]).reshape(m, 9)
-    theta[:, TH_M_A_INV] = np.linalg.inv(np.array([s.robot.M_A for s in scenarios])).reshape(m, 9)
-    theta[:, TH_B_A] = np.array([s.robot.B_A for s in scenarios]).reshape(m, 9)
-    return theta
+    m_h = np.array([s.human.m_h for s in scenarios], dtype=float)
+    return THETA.pack(
+        {
+            "m_h": m_h,
+            "g": G,
+            "k_c": [s.cable.k_c for s in scenarios],
+            "l_c": [s.cable.l_c for s in scenarios],
+            "b_h": np.array([s.human.B_H for s in scenarios]),
+            "m_a_inv": np.linalg.inv(np.array([s.robot.M_A for s in scenarios])),
+            "b_a": np.array([s.robot.B_A for s in scenarios]),
+            "m_h_inv": 1.0 / m_h,
+        },
+        rows=m,
+    )
 
 
 def pack_input(u_a, scenario: Scenario) -> np.ndarray:

@@ -18,10 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from aeroguide.control.guidance import CT_GAMMA_MAX, guidance_into, pack_controller
+from aeroguide.control.guidance import CT_GAMMA_MAX, guidance_into
 from aeroguide.control.waypoints import advance_goal, goals_array
-from aeroguide.model.system import pack_plant, plant_rhs_into
+from aeroguide.model.system import plant_rhs_into
 from aeroguide.params import Scenario
+from aeroguide.sim.packing import scenario_arrays
 from aeroguide.state import I_DELTA, I_UH, NU, NX, NY, P_H, P_R, V_H, Y_P_R, Y_V_H
 
 MAX_EVENTS = 1_000_000
@@ -35,6 +36,7 @@ class LoopArgs:
     x0: np.ndarray
     theta: np.ndarray
     ctheta: np.ndarray
+    law: int
     goals: np.ndarray
     radius: float
     u_h: np.ndarray
@@ -47,22 +49,23 @@ class LoopArgs:
 
     @classmethod
     def from_scenario(cls, s: Scenario, x0: np.ndarray | None = None) -> LoopArgs:
+        a = scenario_arrays([s], [None if x0 is None else np.array(x0, dtype=float)])
         sim = s.sim
-        n_steps = sim.n_steps
         return cls(
-            x0=s.initial_state() if x0 is None else np.array(x0, dtype=float),
-            theta=pack_plant(s),
-            ctheta=pack_controller(s),
+            x0=a.x0[0],
+            theta=a.theta[0],
+            ctheta=a.ctheta[0],
+            law=int(a.law[0]),
             goals=goals_array(s.reference.goals),
-            radius=s.reference.arrival_radius,
-            u_h=np.asarray(s.human.u_h, dtype=float),
-            delta=np.asarray(s.robot.delta, dtype=float),
+            radius=float(a.radius[0]),
+            u_h=a.u_h[0],
+            delta=a.delta[0],
             dt=sim.dt,
             substeps=sim.substeps,
-            n_ctrl=n_steps // sim.substeps,
+            n_ctrl=sim.n_steps // sim.substeps,
             continuous=sim.control_mode == "continuous",
             # metrics window: the samples t_k >= T - window (sim.result.METRIC_NAMES)
-            win_start=max(n_steps - round(sim.window / sim.dt), 0),
+            win_start=int(a.win_start[0]),
         )
 
     @property
@@ -105,7 +108,8 @@ class ClosedLoop:
         y[Y_P_R] = x[P_R]
         y[Y_V_H] = x[V_H]
         ct = self.args.ctheta if ctheta is None else ctheta
-        guidance_into(y, self.args.goals, gi, ct, self._gamma, self._u)
+        a = self.args
+        guidance_into(y, a.goals, gi, a.law, ct, a.theta, self._gamma, self._u)
         return self._gamma.copy(), self._u[:3].copy()
 
     def input_with(self, u_a: np.ndarray) -> np.ndarray:
@@ -117,6 +121,7 @@ class ClosedLoop:
     def continuous_rhs(self, gi: int) -> Callable[[float, np.ndarray], np.ndarray]:
         """``f(t, x) = plant(x, Γ(x))`` for goal ``gi``."""
         theta, ctheta, goals = self.args.theta, self.args.ctheta, self.args.goals
+        law = self.args.law
         y, gamma, u, f_c = np.empty(NY), np.empty(3), self._u.copy(), np.empty(3)
         out = np.empty(NX)
 
@@ -124,7 +129,7 @@ class ClosedLoop:
             x = np.ascontiguousarray(x, dtype=float)
             y[Y_P_R] = x[P_R]
             y[Y_V_H] = x[V_H]
-            guidance_into(y, goals, gi, ctheta, gamma, u)
+            guidance_into(y, goals, gi, law, ctheta, theta, gamma, u)
             plant_rhs_into(x, u, theta, f_c, out)
             return out.copy()
 

@@ -3,7 +3,7 @@
 Nothing here calls back into Python per step, and nothing inside a step touches an array
 but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
 of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
-guidance_law`), so the values stay in registers and the cost per step is that of the
+apply_law`), so the values stay in registers and the cost per step is that of the
 arithmetic. The batch kernel, :mod:`aeroguide.sim.lanes`, inlines the same equations and
 follows :func:`rk_step`'s order of operations stage by stage (keep the two in step: a test
 compares their results bitwise).
@@ -18,87 +18,78 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from aeroguide._jit import inner, kernel
-from aeroguide.control.guidance import guidance_law
+from aeroguide._jit import inner, kernel, unrolled_tuple
+from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal
+from aeroguide.layout import Layout
 from aeroguide.model.system import plant_rhs
+from aeroguide.sim.integrator import explicit_rk
+from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
 from aeroguide.state import I_PH, I_PR, I_UA, I_VH, NX
 
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
-# Columns of a recorded sample row: first column of each block, then the blocks as slices.
-REC_T = 0  # time [s]
-REC_X0 = 1  # state, 12 columns
-REC_U0 = 13  # applied admittance input u_A [N], 3 columns
-REC_G0 = 16  # saturated robot-state law γ [N], 3 columns
-REC_F0 = 19  # cable force on the human f_c [N], 3 columns
-REC_TENSION = 22  # cable tension t_c [N]
-REC_GOAL = 23  # index of the goal being tracked
-N_REC = 24
-REC_X = slice(REC_X0, REC_X0 + 12)
-REC_U_A = slice(REC_U0, REC_U0 + 3)
-REC_GAMMA = slice(REC_G0, REC_G0 + 3)
-REC_F_C = slice(REC_F0, REC_F0 + 3)
+REC = Layout(
+    "rec",
+    [
+        ("t", 1),  # time [s]
+        ("x", NX),  # state
+        ("u_a", 3),  # applied admittance input u_A [N]
+        ("gamma", 3),  # saturated robot-state law γ [N]
+        ("f_c", 3),  # cable force on the human f_c [N]
+        ("tension", 1),  # cable tension t_c [N]
+        ("goal", 1),  # index of the goal being tracked (an integer value)
+    ],
+)
+"""Columns of a recorded sample row."""
+REC_T = REC.offset("t")
+REC_X0 = REC.offset("x")
+REC_U0 = REC.offset("u_a")
+REC_G0 = REC.offset("gamma")
+REC_F0 = REC.offset("f_c")
+REC_TENSION = REC.offset("tension")
+REC_GOAL = REC.offset("goal")
+N_REC = REC.size
+REC_X = REC.slice("x")
+REC_U_A = REC.slice("u_a")
+REC_GAMMA = REC.slice("gamma")
+REC_F_C = REC.slice("f_c")
 
-# Running sums over the metrics window (definitions: aeroguide.sim.result.METRIC_NAMES).
-ACC_N = 0  # samples in the window
-ACC_SPEED = 1  # Σ ‖v_H,xy‖
-ACC_SPEED2 = 2  # Σ ‖v_H,xy‖²
-ACC_FORCE = 3  # Σ ‖f_c,xy‖
-ACC_ERR = 4  # Σ ‖γ_xy - f_c,xy‖
-ACC_ERR2 = 5  # Σ ‖γ_xy - f_c,xy‖²
-ACC_SLACK = 6  # samples with zero tension
-ACC_GAMMA = 7  # Σ ‖γ_xy‖ (the force scale of the convergence check)
-# The same over the second half of the window (from sample half_start on), for the
-# two-halves convergence check of a batch (aeroguide.sim.halves).
-ACC_H_N = 8
-ACC_H_SPEED = 9
-ACC_H_FORCE = 10
-ACC_H_ERR = 11
-ACC_H_SLACK = 12
-N_ACC = 13
-
-
-def tableau(method: str) -> tuple[np.ndarray, np.ndarray]:
-    """Coefficients ``(a, b)`` of a fixed-step explicit Runge–Kutta method of the form
-    ``k_1 = f(x)``, ``k_s = f(x + a_s dt k_{s-1})``, ``x⁺ = x + dt Σ b_s k_s``.
-
-    Euler, the explicit midpoint rule (RK2) and the classical RK4 all have this form, so one
-    stage loop serves all three (and the equations are compiled into it once).
-
-    Examples
-    --------
-    >>> a, b = tableau("rk4")
-    >>> a.tolist(), float(b.sum())
-    ([0.0, 0.5, 0.5, 1.0], 1.0)
-    """
-    a, b = {
-        "euler": ([0.0], [1.0]),
-        "rk2": ([0.0, 0.5], [0.0, 1.0]),
-        "rk4": ([0.0, 0.5, 0.5, 1.0], [1 / 6, 1 / 3, 1 / 3, 1 / 6]),
-    }[method]
-    return np.array(a), np.array(b)
-
-
-@inner
-def _axpy(x, h, k):
-    """``x + h·k`` for 12-tuples."""
-    return (
-        x[0] + h * k[0],
-        x[1] + h * k[1],
-        x[2] + h * k[2],
-        x[3] + h * k[3],
-        x[4] + h * k[4],
-        x[5] + h * k[5],
-        x[6] + h * k[6],
-        x[7] + h * k[7],
-        x[8] + h * k[8],
-        x[9] + h * k[9],
-        x[10] + h * k[10],
-        x[11] + h * k[11],
-    )
+ACC = Layout(
+    "acc",
+    [
+        ("n", 1),  # samples in the window
+        ("speed", 1),  # Σ ‖v_H,xy‖
+        ("speed2", 1),  # Σ ‖v_H,xy‖²
+        ("force", 1),  # Σ ‖f_c,xy‖
+        ("err", 1),  # Σ ‖γ_xy - f_c,xy‖
+        ("err2", 1),  # Σ ‖γ_xy - f_c,xy‖²
+        ("slack", 1),  # samples with zero tension
+        ("gamma", 1),  # Σ ‖γ_xy‖ (the force scale of the convergence check)
+        # The same over the second half of the window (from sample half_start on), for the
+        # two-halves convergence check of a batch (aeroguide.sim.halves).
+        ("h_n", 1),
+        ("h_speed", 1),
+        ("h_force", 1),
+        ("h_err", 1),
+        ("h_slack", 1),
+    ],
+)
+"""Running sums over the metrics window (definitions: aeroguide.sim.result.METRIC_NAMES)."""
+ACC_N = ACC.offset("n")
+ACC_SPEED = ACC.offset("speed")
+ACC_SPEED2 = ACC.offset("speed2")
+ACC_FORCE = ACC.offset("force")
+ACC_ERR = ACC.offset("err")
+ACC_ERR2 = ACC.offset("err2")
+ACC_SLACK = ACC.offset("slack")
+ACC_GAMMA = ACC.offset("gamma")
+ACC_H_N = ACC.offset("h_n")
+ACC_H_SPEED = ACC.offset("h_speed")
+ACC_H_FORCE = ACC.offset("h_force")
+ACC_H_ERR = ACC.offset("h_err")
+ACC_H_SLACK = ACC.offset("h_slack")
+N_ACC = ACC.size
 
 
 @inner
@@ -128,8 +119,21 @@ def _blend(u_held, c, u_a):
 
 
 @inner
-def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta, theta):
-    """One explicit Runge–Kutta step (coefficients of :func:`tableau`) from the sample ``x``.
+def _later_stage(xt, tau, args):
+    """A later stage: the law at the stage point (continuous mode) or the held input."""
+    u_held, c, goal_x, goal_y, law, ctheta, theta = args
+    _, u_a = apply_law(_ideal_measurement(xt), goal_x, goal_y, law, ctheta, theta)
+    k, _, _ = plant_rhs(xt, _blend(u_held, c, u_a), theta)
+    return k
+
+
+_step = explicit_rk(_later_stage)
+
+
+@inner
+def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, theta):
+    """One explicit Runge–Kutta step (:func:`aeroguide.sim.integrator.explicit_rk`) of the
+    closed loop from the sample ``x``.
 
     Parameters
     ----------
@@ -160,35 +164,15 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta, theta
     tension it computes are the sample's: the loop records them instead of evaluating them
     twice.
     """
-    gamma, u_a = guidance_law(_ideal_measurement(x), goal_x, goal_y, ctheta)
+    gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
     u_held = _blend(u_held, c_first, u_a)
     k, tension, f_c = plant_rhs(x, u_held, theta)
-    x_next = _axpy(x, rk_b[0] * dt, k)
-    for st in range(1, rk_b.shape[0]):
-        xt = _axpy(x, rk_a[st] * dt, k)
-        _, u_a = guidance_law(_ideal_measurement(xt), goal_x, goal_y, ctheta)
-        k, _, _ = plant_rhs(xt, _blend(u_held, c, u_a), theta)
-        x_next = _axpy(x_next, rk_b[st] * dt, k)
-    return x_next, u_held, gamma, f_c, tension
+    args = (u_held, c, goal_x, goal_y, law, ctheta, theta)
+    return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, f_c, tension
 
 
-@inner
-def _row12(a, j):
-    """Row ``j`` of an (m, 12) array as a 12-tuple."""
-    return (
-        a[j, 0],
-        a[j, 1],
-        a[j, 2],
-        a[j, 3],
-        a[j, 4],
-        a[j, 5],
-        a[j, 6],
-        a[j, 7],
-        a[j, 8],
-        a[j, 9],
-        a[j, 10],
-        a[j, 11],
-    )
+_row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)
+"""Row ``j`` of an (m, 12) array as a 12-tuple."""
 
 
 @kernel
@@ -202,25 +186,9 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
     ----------
     j0, j1 : int
         Scenario range.
-    scen : tuple
-        The per-scenario arrays ``(x0, theta, ctheta, goals, n_goals, radius, u_h, delta,
-        win_start, half_start)``, stacked along a leading axis of m scenarios
-        (:func:`aeroguide.sim.simulate.scenario_arrays`):
-    x0 : array, shape (m, 12)
-        Initial states.
-    theta, ctheta : array, shape (m, 32), (m, 13)
-        Plant and controller parameter vectors (``pack_plant``, ``pack_controller``).
-    goals : array, shape (m, g, 3)
-        Goals per scenario; ``n_goals[j]`` rows are valid.
-    n_goals : int array, shape (m,)
-    radius : array, shape (m,)
-        Arrival radius [m].
-    u_h, delta : array, shape (m, 3)
-        Constant human intent force and robot model error [N].
-    win_start : int array, shape (m,)
-        First sample index of each metrics window.
-    half_start : int array, shape (m,)
-        First sample index of the second half of each window (``ACC_H_*`` sums).
+    scen : aeroguide.sim.packing.ScenarioArrays
+        The per-scenario arrays, stacked along a leading axis of m scenarios
+        (:func:`aeroguide.sim.packing.scenario_arrays`; fields documented there).
     grid : tuple
         The time grid ``(dt, substeps, n_ctrl, rk_a, rk_b, continuous)``
         (:meth:`aeroguide.sim.simulate.Grid.run_args`):
@@ -241,7 +209,9 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
     rec : array, shape (j1 - j0, n_rec, N_REC) or (0, 0, N_REC)
         Output: recorded samples of the block's scenarios; zero rows record nothing.
     """
-    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start = scen
+    x0, theta, ctheta, law = scen.x0, scen.theta, scen.ctheta, scen.law
+    goals, n_goals, radius = scen.goals, scen.n_goals, scen.radius
+    u_h, delta, win_start, half_start = scen.u_h, scen.delta, scen.win_start, scen.half_start
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
@@ -271,7 +241,18 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
                 # reference-counted at every step.)
                 c_first = 1.0 if (s == 0 or continuous) else 0.0
                 x_next, u_held, g, f, tension = rk_step(
-                    x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, ctheta[j], theta[j]
+                    x,
+                    dt,
+                    rk_a,
+                    rk_b,
+                    u_held,
+                    c_first,
+                    c,
+                    goal_x,
+                    goal_y,
+                    law[j],
+                    ctheta[j],
+                    theta[j],
                 )
                 g_held = (
                     g_held[0] + c_first * (g[0] - g_held[0]),

@@ -30,11 +30,13 @@ import math
 import numpy as np
 from numba import prange
 
-from aeroguide._jit import inner, kernel, parallel_kernel
-from aeroguide.control.guidance import N_CTHETA, guidance_law
+from aeroguide._jit import inner, kernel, parallel_kernel, unrolled_stores, unrolled_tuple
+from aeroguide.control.guidance import N_CTHETA, apply_law
 from aeroguide.control.waypoints import advance_goal
+from aeroguide.layout import Layout
 from aeroguide.model.layout import N_THETA
 from aeroguide.model.system import plant_rhs
+from aeroguide.sim.integrator import axpy
 from aeroguide.sim.kernel import (
     ACC_ERR,
     ACC_ERR2,
@@ -50,7 +52,6 @@ from aeroguide.sim.kernel import (
     ACC_SPEED,
     ACC_SPEED2,
     N_ACC,
-    _axpy,
     _blend,
     _ideal_measurement,
 )
@@ -59,96 +60,98 @@ from aeroguide.state import I_PH, I_VH, NU, NX
 LANES = 16
 """Scenarios per work array (a multiple of the vector width; 8–64 measure the same)."""
 
-W_X = 0  # state at the sample, 12 rows
-W_XN = W_X + NX  # next state, accumulated over the stages, 12 rows
-W_K = W_XN + NX  # derivative of the last stage, 12 rows
-W_U = W_K + NX  # held input [u_A, u_H, δ], 9 rows
-W_G = W_U + NU  # γ held since the last control tick, 3 rows
-W_F = W_G + 3  # cable force on the human at the sample, 3 rows
-W_T = W_F + 3  # cable tension at the sample
-W_GOAL = W_T + 1  # planar goal being tracked, 2 rows
-W_GI = W_GOAL + 2  # its index (as a float)
-W_WIN = W_GI + 1  # first sample of the metrics window (as a float)
-W_HALF = W_WIN + 1  # first sample of its second half (as a float)
-W_TH = W_HALF + 1  # plant parameters theta, N_THETA rows
-W_CT = W_TH + N_THETA  # controller parameters, N_CTHETA rows
-W_ACC = W_CT + N_CTHETA  # running metric sums, N_ACC rows
-N_ROWS = W_ACC + N_ACC
-assert (N_THETA, N_CTHETA) == (32, 13), "update _theta and _ctheta to the parameter layout"
+WORK = Layout(
+    "lanes work array",
+    [
+        ("x", NX),  # state at the sample
+        ("xn", NX),  # next state, accumulated over the stages
+        ("k", NX),  # derivative of the last stage
+        ("u", NU),  # held input [u_A, u_H, δ]
+        ("g", 3),  # γ held since the last control tick
+        ("f", 3),  # cable force on the human at the sample
+        ("t", 1),  # cable tension at the sample
+        ("goal", 2),  # planar goal being tracked
+        ("th", N_THETA),  # plant parameters theta
+        ("ct", N_CTHETA),  # controller parameters
+        ("acc", N_ACC),  # running metric sums
+    ],
+)
+"""Rows of the float work array (``w[row * LANES + lane]``)."""
+W_X = WORK.offset("x")
+W_XN = WORK.offset("xn")
+W_K = WORK.offset("k")
+W_U = WORK.offset("u")
+W_G = WORK.offset("g")
+W_F = WORK.offset("f")
+W_T = WORK.offset("t")
+W_GOAL = WORK.offset("goal")
+W_TH = WORK.offset("th")
+W_CT = WORK.offset("ct")
+W_ACC = WORK.offset("acc")
+N_ROWS = WORK.size
+
+IWORK = Layout(
+    "lanes integer work array",
+    [
+        ("gi", 1),  # index of the goal being tracked
+        ("law", 1),  # law code (aeroguide.control.guidance.LAW_CODES)
+        ("win", 1),  # first sample of the metrics window
+        ("half", 1),  # first sample of its second half
+    ],
+    dtype=np.int64,
+)
+"""Rows of the integer work array, laid out as the float one."""
+I_GI = IWORK.offset("gi")
+I_LAW = IWORK.offset("law")
+I_WIN = IWORK.offset("win")
+I_HALF = IWORK.offset("half")
+N_IROWS = IWORK.size
 
 
-@inner
-def _get4(w, r, ln):
-    """Rows ``r..r+3`` of lane ``ln`` as a 4-tuple."""
-    return (
-        w[r * LANES + ln],
-        w[(r + 1) * LANES + ln],
-        w[(r + 2) * LANES + ln],
-        w[(r + 3) * LANES + ln],
-    )
+def _lane_getter(name: str, n: int):
+    """``name(w, r, ln)``: rows ``r..r+n-1`` of lane ``ln`` as an n-tuple (generated)."""
+    return unrolled_tuple(name, "w, r, ln", f"w[(r + {{i}}) * {LANES} + ln]", n)
 
 
-@inner
-def _get12(w, r, ln):
-    """Rows ``r..r+11`` of lane ``ln`` as a 12-tuple (a state)."""
-    return _get4(w, r, ln) + _get4(w, r + 4, ln) + _get4(w, r + 8, ln)
-
-
-@inner
-def _get9(w, r, ln):
-    """Rows ``r..r+8`` of lane ``ln`` as a 9-tuple (an input)."""
-    return _get4(w, r, ln) + _get4(w, r + 4, ln) + (w[(r + 8) * LANES + ln],)
+_get12 = _lane_getter("_get12", NX)
+_get9 = _lane_getter("_get9", NU)
+_theta_of = _lane_getter("_theta_of", N_THETA)
+_ctheta_of = _lane_getter("_ctheta_of", N_CTHETA)
+_put12 = unrolled_stores("_put12", "w, r, ln, t", f"w[(r + {{i}}) * {LANES} + ln] = t[{{i}}]", NX)
+"""``_put12(w, r, ln, t)``: store the 12-tuple ``t`` in rows ``r..r+11`` of lane ``ln``."""
 
 
 @inner
 def _theta(w, ln):
     """The plant parameters of lane ``ln`` as an ``N_THETA``-tuple."""
-    r = W_TH
-    return _get12(w, r, ln) + _get12(w, r + 12, ln) + _get4(w, r + 24, ln) + _get4(w, r + 28, ln)
+    return _theta_of(w, W_TH, ln)
 
 
 @inner
 def _ctheta(w, ln):
     """The controller parameters of lane ``ln`` as an ``N_CTHETA``-tuple."""
-    return _get12(w, W_CT, ln) + (w[(W_CT + 12) * LANES + ln],)  # noqa: RUF005 (numba)
+    return _ctheta_of(w, W_CT, ln)
 
 
 @inner
-def _law(w, ln, x):
+def _law(w, iw, ln, x):
     """The guidance law of lane ``ln`` at the state ``x``: ``(γ, u_A)``, ideal sensing."""
     goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
-    return guidance_law(_ideal_measurement(x), goal_x, goal_y, _ctheta(w, ln))
+    law = iw[I_LAW * LANES + ln]
+    return apply_law(_ideal_measurement(x), goal_x, goal_y, law, _ctheta(w, ln), _theta(w, ln))
 
 
 @inner
-def _put12(w, r, ln, t):
-    """Store the 12-tuple ``t`` in rows ``r..r+11`` of lane ``ln``."""
-    i0 = r * LANES + ln
-    w[i0] = t[0]
-    w[i0 + LANES] = t[1]
-    w[i0 + 2 * LANES] = t[2]
-    w[i0 + 3 * LANES] = t[3]
-    w[i0 + 4 * LANES] = t[4]
-    w[i0 + 5 * LANES] = t[5]
-    w[i0 + 6 * LANES] = t[6]
-    w[i0 + 7 * LANES] = t[7]
-    w[i0 + 8 * LANES] = t[8]
-    w[i0 + 9 * LANES] = t[9]
-    w[i0 + 10 * LANES] = t[10]
-    w[i0 + 11 * LANES] = t[11]
-
-
-@inner
-def _first_stage(w, h_b, c_first):
+def _first_stage(w, iw, h_b, c_first):
     """Stage 1 at the sample, every lane: the law (sampled if ``c_first`` is 1), the cable,
     ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input)."""
     for ln in range(LANES):
         x = _get12(w, W_X, ln)
-        g, u_a = _law(w, ln, x)
+        g, u_a = _law(w, iw, ln, x)
         u = _blend(_get9(w, W_U, ln), c_first, u_a)
         k, tension, f = plant_rhs(x, u, _theta(w, ln))
         _put12(w, W_K, ln, k)
-        _put12(w, W_XN, ln, _axpy(x, h_b, k))
+        _put12(w, W_XN, ln, axpy(x, h_b, k))
         w[W_U * LANES + ln] = u[0]  # the applied u_A becomes the held one
         w[(W_U + 1) * LANES + ln] = u[1]
         w[(W_U + 2) * LANES + ln] = u[2]
@@ -162,23 +165,23 @@ def _first_stage(w, h_b, c_first):
 
 
 @inner
-def _later_stage(w, h_a, h_b, c):
+def _later_stage(w, iw, h_a, h_b, c):
     """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k``."""
     for ln in range(LANES):
-        xt = _axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
-        _, u_a = _law(w, ln, xt)
+        xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
+        _, u_a = _law(w, iw, ln, xt)
         k, _, _ = plant_rhs(xt, _blend(_get9(w, W_U, ln), c, u_a), _theta(w, ln))
         _put12(w, W_K, ln, k)
-        _put12(w, W_XN, ln, _axpy(_get12(w, W_XN, ln), h_b, k))
+        _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
 
 
 @inner
-def _accumulate(w, k):
+def _accumulate(w, iw, k):
     """Add sample ``k`` to the metric sums of the lanes whose window has begun (the same
     definitions and order of operations as :func:`aeroguide.sim.kernel.run_block`)."""
     for ln in range(LANES):
-        on = k >= w[W_WIN * LANES + ln]
-        on_h = k >= w[W_HALF * LANES + ln]
+        on = k >= iw[I_WIN * LANES + ln]
+        on_h = k >= iw[I_HALF * LANES + ln]
         vx, vy = w[(W_X + I_VH) * LANES + ln], w[(W_X + I_VH + 1) * LANES + ln]
         fx, fy = w[W_F * LANES + ln], w[(W_F + 1) * LANES + ln]
         gx, gy = w[W_G * LANES + ln], w[(W_G + 1) * LANES + ln]
@@ -213,9 +216,15 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
     The arguments are those of :func:`aeroguide.sim.kernel.run_block` (without recording).
     Lanes past ``j1`` repeat the last scenario and are discarded.
     """
-    x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start = scen
+    x0, theta, ctheta, law = scen.x0, scen.theta, scen.ctheta, scen.law
+    goals, n_goals, radius = scen.goals, scen.n_goals, scen.radius
+    u_h, delta, win_start, half_start = scen.u_h, scen.delta, scen.win_start, scen.half_start
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
-    w = np.zeros(N_ROWS * LANES)
+    # One buffer for both work arrays, so that the compiler sees that their rows are
+    # disjoint (two allocations would need run-time alias checks in every lane loop).
+    buf = np.zeros((N_ROWS + N_IROWS) * LANES)
+    w = buf[: N_ROWS * LANES]
+    iw = buf[N_ROWS * LANES :].view(np.int64)
     n = j1 - j0
     first_win = win_start[j0]
     for ln in range(LANES):
@@ -229,8 +238,9 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
             w[(W_TH + i) * LANES + ln] = theta[j, i]
         for i in range(N_CTHETA):
             w[(W_CT + i) * LANES + ln] = ctheta[j, i]
-        w[W_WIN * LANES + ln] = win_start[j]
-        w[W_HALF * LANES + ln] = half_start[j]
+        iw[I_LAW * LANES + ln] = law[j]
+        iw[I_WIN * LANES + ln] = win_start[j]
+        iw[I_HALF * LANES + ln] = half_start[j]
         first_win = min(first_win, win_start[j])
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
@@ -238,7 +248,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
     for _ in range(n_ctrl + 1):
         for ln in range(LANES):  # goals advance on arrival at control ticks
             j = j0 + min(ln, n - 1)
-            gi = int(w[W_GI * LANES + ln])
+            gi = iw[I_GI * LANES + ln]
             gi = advance_goal(
                 w[(W_X + I_PH) * LANES + ln],
                 w[(W_X + I_PH + 1) * LANES + ln],
@@ -248,16 +258,16 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
                 n_goals[j] - 1,
                 radius[j],
             )
-            w[W_GI * LANES + ln] = gi
+            iw[I_GI * LANES + ln] = gi
             w[W_GOAL * LANES + ln] = goals[j, gi, 0]
             w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
         for s in range(substeps):
             c_first = 1.0 if (s == 0 or continuous) else 0.0
-            _first_stage(w, rk_b[0] * dt, c_first)
+            _first_stage(w, iw, rk_b[0] * dt, c_first)
             for st in range(1, rk_b.shape[0]):
-                _later_stage(w, rk_a[st] * dt, rk_b[st] * dt, c)
+                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
             if k >= first_win:
-                _accumulate(w, k)
+                _accumulate(w, iw, k)
             if k == n_steps:
                 break
             for ln in range(LANES):

@@ -50,21 +50,39 @@ from typing import Literal
 import numpy as np
 
 from aeroguide._jit import inner, kernel
-from aeroguide.control.guidance import guidance_law, pack_controller
+from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal, goals_array
+from aeroguide.layout import Layout
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.layout import TH_K_C, TH_L_C
-from aeroguide.model.system import pack_input, pack_plant, plant_rhs
+from aeroguide.model.system import pack_input, plant_rhs
 from aeroguide.params import Scenario
+from aeroguide.sim.integrator import explicit_rk, tableau
+from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.result import METRIC_NAMES
 from aeroguide.state import P_H, P_R, V_H, V_R
 
-# Columns of the per-physics-step log.
-ROW_T, ROW_SPEED, ROW_FORCE, ROW_ERR, ROW_TENSION = range(5)
-N_ROW = 5
-# Layout of the set-point vector read by the kernel.
-SP_T, SP_P, SP_V, SP_A, SP_TIMEOUT = 0, 1, 4, 7, 10
-N_SP = 11
+ROW = Layout(
+    "plant log row",
+    [("t", 1), ("speed", 1), ("force", 1), ("err", 1), ("tension", 1)],
+)
+"""Columns of the per-physics-step log: time [s], ‖v_H,xy‖ [m/s], ‖f_c,xy‖ [N],
+‖γ_xy − f_c,xy‖ [N], tension [N]."""
+ROW_T = ROW.offset("t")
+ROW_SPEED = ROW.offset("speed")
+ROW_FORCE = ROW.offset("force")
+ROW_ERR = ROW.offset("err")
+ROW_TENSION = ROW.offset("tension")
+N_ROW = ROW.size
+SETPOINT = Layout("set-point", [("t", 1), ("p", 3), ("v", 3), ("a", 3), ("timeout", 1)])
+"""The set-point vector read by the kernel: stamp [s], p [m], v [m/s], a [m/s²], timeout [s]."""
+SP_T = SETPOINT.offset("t")
+SP_P = SETPOINT.offset("p")
+SP_V = SETPOINT.offset("v")
+SP_A = SETPOINT.offset("a")
+SP_TIMEOUT = SETPOINT.offset("timeout")
+N_SP = SETPOINT.size
+_RK4_A, _RK4_B = tableau("rk4")
 
 
 @inner
@@ -85,28 +103,25 @@ def _robot_at(t, sp):
 
 
 @inner
-def _human_rate(h, t, sp, u, theta):
-    """``(ṗ_H, v̇_H)`` from the full model with the robot prescribed at ``t``."""
-    r = _robot_at(t, sp)
-    x = (h[0], h[1], h[2], h[3], h[4], h[5], r[0], r[1], r[2], r[3], r[4], r[5])
-    xd, _, _ = plant_rhs(x, u, theta)
-    return (xd[0], xd[1], xd[2], xd[3], xd[4], xd[5])
+def _with_robot(h, r):
+    """The 12-state of the human part of ``h`` and the robot ``r = (p_R, v_R)``."""
+    return (h[0], h[1], h[2], h[3], h[4], h[5], r[0], r[1], r[2], r[3], r[4], r[5])
 
 
 @inner
-def _ax6(h, c, k):
-    return (
-        h[0] + c * k[0],
-        h[1] + c * k[1],
-        h[2] + c * k[2],
-        h[3] + c * k[3],
-        h[4] + c * k[4],
-        h[5] + c * k[5],
-    )
+def _human_stage(x, tau, args):
+    """``(ṗ_H, v̇_H)`` from the full model with the robot prescribed at ``t + tau`` (the
+    robot part of the derivative is zero: the robot is not integrated, it is placed)."""
+    t, sp, u, theta = args
+    xd, _, _ = plant_rhs(_with_robot(x, _robot_at(t + tau, sp)), u, theta)
+    return (xd[0], xd[1], xd[2], xd[3], xd[4], xd[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+_human_step = explicit_rk(_human_stage)
 
 
 @kernel
-def advance(x, t0, n, dt, sp, u, theta, ctheta, goals, gi, radius, rows, r0):
+def advance(x, t0, n, dt, sp, u, law, theta, ctheta, goals, gi, radius, rows, r0):
     """Integrate ``n`` RK4 steps of the human from ``t0``; robot from ``sp``; log rows.
 
     ``x`` (12,) is updated in place (its robot part set to the prescribed robot at the end
@@ -114,15 +129,15 @@ def advance(x, t0, n, dt, sp, u, theta, ctheta, goals, gi, radius, rows, r0):
     ‖v_H,xy‖, ‖f_c,xy‖, ‖γ_xy − f_c,xy‖ and the tension. Returns the goal index.
     """
     last = goals.shape[0] - 1
-    h = (x[0], x[1], x[2], x[3], x[4], x[5])
+    h = _with_robot(x, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
     for i in range(n):
         t = t0 + i * dt
         r = _robot_at(t, sp)
-        xt = (h[0], h[1], h[2], h[3], h[4], h[5], r[0], r[1], r[2], r[3], r[4], r[5])
+        xt = _with_robot(h, r)
         fx, fy, _, ten = cable_force_of(xt, theta[TH_K_C], theta[TH_L_C])
         gi = advance_goal(h[0], h[1], goals[gi, 0], goals[gi, 1], gi, last, radius)
-        g, _ = guidance_law(
-            (r[0], r[1], r[2], h[3], h[4], h[5]), goals[gi, 0], goals[gi, 1], ctheta
+        g, _ = apply_law(
+            (r[0], r[1], r[2], h[3], h[4], h[5]), goals[gi, 0], goals[gi, 1], law, ctheta, theta
         )
         j = r0 + i
         rows[j, ROW_T] = t
@@ -130,18 +145,8 @@ def advance(x, t0, n, dt, sp, u, theta, ctheta, goals, gi, radius, rows, r0):
         rows[j, ROW_FORCE] = math.sqrt(fx * fx + fy * fy)
         rows[j, ROW_ERR] = math.sqrt((g[0] - fx) ** 2 + (g[1] - fy) ** 2)
         rows[j, ROW_TENSION] = ten
-        k1 = _human_rate(h, t, sp, u, theta)
-        k2 = _human_rate(_ax6(h, 0.5 * dt, k1), t + 0.5 * dt, sp, u, theta)
-        k3 = _human_rate(_ax6(h, 0.5 * dt, k2), t + 0.5 * dt, sp, u, theta)
-        k4 = _human_rate(_ax6(h, dt, k3), t + dt, sp, u, theta)
-        h = (
-            h[0] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            h[1] + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            h[2] + dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            h[3] + dt / 6.0 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            h[4] + dt / 6.0 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            h[5] + dt / 6.0 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-        )
+        args = (t, sp, u, theta)
+        h = _human_step(h, _human_stage(h, 0.0, args), dt, _RK4_A, _RK4_B, args)
     r = _robot_at(t0 + n * dt, sp)
     for i in range(6):
         x[i] = h[i]
@@ -220,8 +225,8 @@ class SimulatedPlant:
         self._sp[SP_TIMEOUT] = setpoint_timeout
         self._sp_t = -math.inf
         self._u = pack_input(np.zeros(3), scenario)
-        self._theta = pack_plant(scenario)
-        self._ctheta = pack_controller(scenario)
+        packed = scenario_arrays([scenario])
+        self._theta, self._ctheta, self._law = packed.theta[0], packed.ctheta[0], packed.law[0]
         self._goals = goals_array(scenario.reference.goals)
         self._gi = 0
         self.history = history
@@ -233,8 +238,8 @@ class SimulatedPlant:
         self.first_setpoint_t: float | None = None
         # Compile (or load from the cache) before any real-time use: zero steps.
         advance(
-            self._x.copy(), 0.0, 0, self.dt, self._sp, self._u, self._theta, self._ctheta,
-            self._goals, 0, scenario.reference.arrival_radius, self._rows, 0,
+            self._x.copy(), 0.0, 0, self.dt, self._sp, self._u, self._law, self._theta,
+            self._ctheta, self._goals, 0, scenario.reference.arrival_radius, self._rows, 0,
         )  # fmt: skip
 
     @property
@@ -283,7 +288,7 @@ class SimulatedPlant:
             if self.t - self._sp_t > self._sp[SP_TIMEOUT]:
                 sp[SP_V : SP_V + 3] = 0.0
         self._gi = advance(
-            self._x, self.t, n, self.dt, sp, self._u, self._theta, self._ctheta,
+            self._x, self.t, n, self.dt, sp, self._u, self._law, self._theta, self._ctheta,
             self._goals, self._gi, self.scenario.reference.arrival_radius, self._rows, r0,
         )  # fmt: skip
         self._k += 1

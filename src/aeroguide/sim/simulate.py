@@ -21,14 +21,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aeroguide.control.guidance import pack_controller
-from aeroguide.control.waypoints import goals_array
-from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
 from aeroguide.sim.gating import gate
 from aeroguide.sim.halves import halves_from_sums
+from aeroguide.sim.integrator import tableau
+from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 
@@ -59,38 +58,8 @@ class Grid:
 
     def run_args(self) -> tuple:
         """The ``grid`` tuple of ``kernel.run_block`` and ``lanes.run_batch``."""
-        rk_a, rk_b = K.tableau(self.method)
+        rk_a, rk_b = tableau(self.method)
         return self.dt, self.substeps, self.n_ctrl, rk_a, rk_b, self.continuous
-
-
-def scenario_arrays(scenarios: Sequence[Scenario], x0s: Sequence[np.ndarray | None]) -> tuple:
-    """The ``scen`` tuple of the kernels: per-scenario arrays stacked along a leading axis
-    (``x0, theta, ctheta, goals, n_goals, radius, u_h, delta, win_start, half_start``,
-    documented at :func:`aeroguide.sim.kernel.run_block`). The window's samples
-    ``win_start..n_steps`` are split in two halves, the second one the longer by one sample
-    if their number is odd."""
-    g_max = max(len(s.reference.goals) for s in scenarios)
-    m = len(scenarios)
-    goals = np.zeros((m, g_max, 3))
-    for j, s in enumerate(scenarios):
-        gj = goals_array(s.reference.goals)
-        goals[j, : gj.shape[0]] = gj
-    win = [max(s.sim.n_steps - round(s.sim.window / s.sim.dt), 0) for s in scenarios]
-    half = [w + (s.sim.n_steps - w + 1) // 2 for s, w in zip(scenarios, win, strict=True)]
-    return (
-        np.array(
-            [s.initial_state() if x0 is None else x0 for s, x0 in zip(scenarios, x0s, strict=True)]
-        ),
-        pack_plants(scenarios),
-        np.array([pack_controller(s) for s in scenarios]),
-        goals,
-        np.array([len(s.reference.goals) for s in scenarios], dtype=np.int64),
-        np.array([s.reference.arrival_radius for s in scenarios]),
-        np.array([s.human.u_h for s in scenarios], dtype=float),
-        np.array([s.robot.delta for s in scenarios], dtype=float),
-        np.array(win, dtype=np.int64),
-        np.array(half, dtype=np.int64),
-    )
 
 
 def simulate(
@@ -195,7 +164,7 @@ def simulate_batch(
         members = [scenarios[j] for j in idx]
         xf = np.empty((len(idx), 12))
         ac = np.zeros((len(idx), K.N_ACC))
-        lanes.run_batch(scenario_arrays(members, [None] * len(idx)), grid.run_args(), xf, ac)
+        lanes.run_batch(scenario_arrays(members), grid.run_args(), xf, ac)
         x_final[idx] = xf
         acc[idx] = ac
     return BatchResult(
