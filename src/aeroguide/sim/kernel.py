@@ -145,6 +145,8 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, 
         1 if the law is sampled at ``x`` (a control tick, or continuous mode), else 0.
     c : float
         1 in continuous mode (the law is evaluated inside every stage), 0 for zero-order hold.
+    goal_x, goal_y, law, ctheta, theta
+        The goal [m] and the law's arguments (:func:`aeroguide.control.guidance.apply_law`).
 
     Returns
     -------

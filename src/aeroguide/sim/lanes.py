@@ -5,7 +5,7 @@ of dependent operations (square roots and divisions in the cable and the saturat
 core spends most of its time waiting on latencies. Here ``LANES`` scenarios of a group (one
 time grid) are advanced together: for every integrator stage, an innermost loop over the
 lanes runs the same inlined equations (:func:`aeroguide.model.system.plant_rhs`,
-:func:`aeroguide.control.guidance.guidance_law`) as the single-run loop. The body of that
+:func:`aeroguide.control.guidance.apply_law`) as the single-run loop. The body of that
 loop is straight-line code over one work array, so LLVM compiles it to vector instructions
 (four lanes per AVX2 instruction) and the independent lanes fill the pipelines.
 
@@ -15,9 +15,11 @@ operation, so a batch member equals its single run bitwise (``tests/sim/test_lan
 Work array
 ----------
 One flat float array ``w`` of ``N_ROWS * LANES`` entries, lane-major: row ``r`` of lane
-``ln`` is ``w[r * LANES + ln]``. Because ``LANES`` is a compile-time constant, the rows are
-provably disjoint, which is what lets the loop vectorise without run-time alias checks. The
-``W_*`` constants below name the first row of each block.
+``ln`` is ``w[r * LANES + ln]``, and an integer one ``iw`` of ``N_IROWS * LANES`` entries laid
+out the same way (goal index, law code, window starts). Because ``LANES`` is a compile-time
+constant and both arrays are views of one buffer, the rows are provably disjoint, which is
+what lets the loop vectorise without run-time alias checks. The rows are the fields of the
+layouts :data:`WORK` and :data:`IWORK`; ``W_*`` and ``I_*`` name the first row of each.
 
 Tuples are read and written with explicit indices only: indexing a tuple with a loop
 variable compiles to a switch, which stops the vectoriser.
