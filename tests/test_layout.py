@@ -49,7 +49,7 @@ def test_the_named_constants_are_the_layouts_offsets():
         ML.THETA.size,
     )
     assert (CG.CT_F_Z, CG.CT_LAW) == (CG.CTHETA.offset("f_z"), CG.CTHETA_NODE.offset("law"))
-    assert (K.ACC_H_SLACK, K.N_ACC, K.REC_GOAL) == (K.ACC.size - 1, K.ACC.size, K.REC.size - 1)
+    assert (K.ACC_H_SLACK, K.N_ACC, K.REC_TENSION) == (K.ACC.size - 1, K.ACC.size, K.REC.size - 1)
     assert LN.W_ACC + K.N_ACC == LN.N_ROWS
     # The node's vector extends the simulators' one: the shared fields sit at the same place.
     assert CG.CTHETA_NODE.fields[: len(CG.CTHETA.fields)] == CG.CTHETA.fields

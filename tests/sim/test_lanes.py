@@ -69,7 +69,14 @@ def test_every_running_sum_equals_the_single_loop_bitwise():
     acc_lanes, acc_loop = np.zeros((len(group), N_ACC)), np.zeros((len(group), N_ACC))
     LN.run_batch(*args, np.empty((len(group), 12)), acc_lanes)
     run_block(
-        0, len(group), *args, 1, np.empty((len(group), 12)), acc_loop, np.empty((0, 0, N_REC))
+        0,
+        len(group),
+        *args,
+        1,
+        np.empty((len(group), 12)),
+        acc_loop,
+        np.empty((0, 0, N_REC)),
+        np.empty((0, 0), dtype=np.int64),
     )
     np.testing.assert_array_equal(acc_lanes, acc_loop)
     assert np.all(acc_loop[:, ACC_H_N] > 0) and np.all(acc_loop[:, ACC_H_N] < acc_loop[:, ACC_N])

@@ -24,7 +24,7 @@ import numpy as np
 from aeroguide._jit import inner, unrolled_tuple
 from aeroguide.state import NX
 
-__all__ = ["axpy", "explicit_rk", "tableau"]
+__all__ = ["axpy", "axpy_of", "explicit_rk", "tableau"]
 
 TABLEAUX = {
     "euler": ([0.0], [1.0]),
@@ -41,18 +41,30 @@ def tableau(method: str) -> tuple[np.ndarray, np.ndarray]:
     return np.array(a), np.array(b)
 
 
-axpy = unrolled_tuple("axpy", "x, h, k", "x[{i}] + h * k[{i}]", NX)
+_AXPY = {}
+
+
+def axpy_of(n: int):
+    """``axpy(x, h, k) = x + h·k`` for tuples of ``n`` floats (one per size, generated)."""
+    if n not in _AXPY:
+        _AXPY[n] = unrolled_tuple("axpy", "x, h, k", "x[{i}] + h * k[{i}]", n)
+    return _AXPY[n]
+
+
+axpy = axpy_of(NX)
 """``x + h·k`` for state tuples (12 entries)."""
 
 
-def explicit_rk(stage):
+def explicit_rk(stage, n: int = NX):
     """The step of an explicit Runge–Kutta method of :func:`tableau` for ``stage``.
 
     Parameters
     ----------
     stage : inner function ``stage(x, tau, args) -> k``
-        The right-hand side at the stage point ``x`` (a 12-tuple), a time ``tau`` [s] after
-        the step's start, with the caller's ``args``; returns the derivative (12-tuple).
+        The right-hand side at the stage point ``x`` (an ``n``-tuple), a time ``tau`` [s]
+        after the step's start, with the caller's ``args``; returns the derivative.
+    n : int, default 12
+        Length of the state tuple (the closed loop's ``NX``; another size for another ODE).
 
     Returns
     -------
@@ -61,6 +73,8 @@ def explicit_rk(stage):
         evaluates the first stage itself, at the sample, where it also takes what it
         records (the law, the cable force).
     """
+
+    axpy = axpy_of(n)
 
     @inner
     def step(x, k1, h, rk_a, rk_b, args):

@@ -38,17 +38,15 @@ REC = Layout(
         ("gamma", 3),  # saturated robot-state law γ [N]
         ("f_c", 3),  # cable force on the human f_c [N]
         ("tension", 1),  # cable tension t_c [N]
-        ("goal", 1),  # index of the goal being tracked (an integer value)
     ],
 )
-"""Columns of a recorded sample row."""
+"""Columns of a recorded sample row (the goal index is recorded apart, as an integer)."""
 REC_T = REC.offset("t")
 REC_X0 = REC.offset("x")
 REC_U0 = REC.offset("u_a")
 REC_G0 = REC.offset("gamma")
 REC_F0 = REC.offset("f_c")
 REC_TENSION = REC.offset("tension")
-REC_GOAL = REC.offset("goal")
 N_REC = REC.size
 REC_X = REC.slice("x")
 REC_U_A = REC.slice("u_a")
@@ -178,7 +176,7 @@ _row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)
 
 
 @kernel
-def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
+def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
     """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, one after another.
 
     A single run is a block of one. Batches run in :func:`aeroguide.sim.lanes.run_batch`,
@@ -210,6 +208,8 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
         Output: running sums over the metrics window.
     rec : array, shape (j1 - j0, n_rec, N_REC) or (0, 0, N_REC)
         Output: recorded samples of the block's scenarios; zero rows record nothing.
+    rec_goal : int64 array, shape (j1 - j0, n_rec) or (0, 0)
+        Output: index of the goal tracked at each recorded sample.
     """
     x0, theta, ctheta, law = scen.x0, scen.theta, scen.ctheta, scen.law
     goals, n_goals, radius = scen.goals, scen.n_goals, scen.radius
@@ -273,7 +273,7 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec):
                         rec[j - j0, r, REC_G0 + i] = g_held[i]
                         rec[j - j0, r, REC_F0 + i] = f[i]
                     rec[j - j0, r, REC_TENSION] = tension
-                    rec[j - j0, r, REC_GOAL] = gi
+                    rec_goal[j - j0, r] = gi
                 if k >= win_start[j]:
                     speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
                     ex = g_held[0] - f[0]

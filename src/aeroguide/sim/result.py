@@ -94,9 +94,12 @@ class SimResult:
     seed: int = 0
 
     @classmethod
-    def from_record(cls, scenario: Scenario, rec: np.ndarray, x_final, acc) -> SimResult:
-        """Build a result from the kernel's sample rows (``kernel.REC_*`` columns)."""
-        for a in (rec, x_final):
+    def from_record(
+        cls, scenario: Scenario, rec: np.ndarray, goal_index: np.ndarray, x_final, acc
+    ) -> SimResult:
+        """Build a result from the kernel's sample rows (``kernel.REC_*`` columns) and the
+        goal index at each sample."""
+        for a in (rec, goal_index, x_final):
             a.flags.writeable = False
         return cls(
             scenario=scenario,
@@ -106,7 +109,7 @@ class SimResult:
             gamma=rec[:, K.REC_GAMMA],
             f_c=rec[:, K.REC_F_C],
             tension=rec[:, K.REC_TENSION],
-            goal_index=rec[:, K.REC_GOAL].astype(np.int64),
+            goal_index=goal_index,
             final_state=x_final,
             metrics=metrics_from_sums(acc),
             seed=scenario.sim.seed,

@@ -108,12 +108,14 @@ def simulate(
     n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
     try:
         rec = np.empty((1, n_rec, K.N_REC))
+        rec_goal = np.empty((1, n_rec), dtype=np.int64)
     except ValueError:  # more samples than numpy can index (found by fuzzing: duration 1e300)
         raise MemoryError(f"{n_rec} samples cannot be allocated") from None
     acc = np.zeros((1, K.N_ACC))
     x_final = np.empty((1, 12))
-    K.run_block(0, 1, scenario_arrays([scenario], [x0]), grid.run_args(), every, x_final, acc, rec)
-    return SimResult.from_record(scenario, rec[0], x_final[0], acc[0])
+    packed = scenario_arrays([scenario], [x0])
+    K.run_block(0, 1, packed, grid.run_args(), every, x_final, acc, rec, rec_goal)
+    return SimResult.from_record(scenario, rec[0], rec_goal[0], x_final[0], acc[0])
 
 
 def simulate_batch(
