@@ -19,7 +19,7 @@ One flat float array ``w`` of ``N_ROWS * LANES`` entries, lane-major: row ``r`` 
 out the same way (goal index, law code, window starts). Because ``LANES`` is a compile-time
 constant and both arrays are views of one buffer, the rows are provably disjoint, which is
 what lets the loop vectorise without run-time alias checks. The rows are the fields of the
-layouts :data:`WORK` and :data:`IWORK`; ``W_*`` and ``I_*`` name the first row of each.
+layouts :data:`WORK` and :data:`IWORK`; ``W_*`` and ``IW_*`` name the first row of each.
 
 Tuples are read and written with explicit indices only: indexing a tuple with a loop
 variable compiles to a switch, which stops the vectoriser.
@@ -103,10 +103,10 @@ IWORK = Layout(
     dtype=np.int64,
 )
 """Rows of the integer work array, laid out as the float one."""
-I_GI = IWORK.offset("gi")
-I_LAW = IWORK.offset("law")
-I_WIN = IWORK.offset("win")
-I_HALF = IWORK.offset("half")
+IW_GI = IWORK.offset("gi")
+IW_LAW = IWORK.offset("law")
+IW_WIN = IWORK.offset("win")
+IW_HALF = IWORK.offset("half")
 N_IROWS = IWORK.size
 
 
@@ -139,7 +139,7 @@ def _ctheta(w, ln):
 def _law(w, iw, ln, x):
     """The guidance law of lane ``ln`` at the state ``x``: ``(γ, u_A)``, ideal sensing."""
     goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
-    law = iw[I_LAW * LANES + ln]
+    law = iw[IW_LAW * LANES + ln]
     return apply_law(_ideal_measurement(x), goal_x, goal_y, law, _ctheta(w, ln), _theta(w, ln))
 
 
@@ -182,8 +182,8 @@ def _accumulate(w, iw, k):
     """Add sample ``k`` to the metric sums of the lanes whose window has begun (the same
     definitions and order of operations as :func:`aeroguide.sim.kernel.run_block`)."""
     for ln in range(LANES):
-        on = k >= iw[I_WIN * LANES + ln]
-        on_h = k >= iw[I_HALF * LANES + ln]
+        on = k >= iw[IW_WIN * LANES + ln]
+        on_h = k >= iw[IW_HALF * LANES + ln]
         vx, vy = w[(W_X + I_VH) * LANES + ln], w[(W_X + I_VH + 1) * LANES + ln]
         fx, fy = w[W_F * LANES + ln], w[(W_F + 1) * LANES + ln]
         gx, gy = w[W_G * LANES + ln], w[(W_G + 1) * LANES + ln]
@@ -240,9 +240,9 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
             w[(W_TH + i) * LANES + ln] = theta[j, i]
         for i in range(N_CTHETA):
             w[(W_CT + i) * LANES + ln] = ctheta[j, i]
-        iw[I_LAW * LANES + ln] = law[j]
-        iw[I_WIN * LANES + ln] = win_start[j]
-        iw[I_HALF * LANES + ln] = half_start[j]
+        iw[IW_LAW * LANES + ln] = law[j]
+        iw[IW_WIN * LANES + ln] = win_start[j]
+        iw[IW_HALF * LANES + ln] = half_start[j]
         first_win = min(first_win, win_start[j])
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
@@ -250,7 +250,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
     for _ in range(n_ctrl + 1):
         for ln in range(LANES):  # goals advance on arrival at control ticks
             j = j0 + min(ln, n - 1)
-            gi = iw[I_GI * LANES + ln]
+            gi = iw[IW_GI * LANES + ln]
             gi = advance_goal(
                 w[(W_X + I_PH) * LANES + ln],
                 w[(W_X + I_PH + 1) * LANES + ln],
@@ -260,7 +260,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
                 n_goals[j] - 1,
                 radius[j],
             )
-            iw[I_GI * LANES + ln] = gi
+            iw[IW_GI * LANES + ln] = gi
             w[W_GOAL * LANES + ln] = goals[j, gi, 0]
             w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
         for s in range(substeps):
