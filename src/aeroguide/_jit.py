@@ -68,6 +68,11 @@ drop_stale_cache()
 
 _OPTIONS = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 inner = njit(inline="always", **_OPTIONS)
+leaf = njit(**_OPTIONS)
+"""For tiny helpers of scalars and tuples called many times from the inlined equations
+(``model.layout.mat3_vec``): compiled as functions, which LLVM then inlines into the loop
+(same machine code, vectorised alike), instead of an IR-level inline at every call site,
+which costs compilation time."""
 kernel = njit(**_OPTIONS)
 parallel_kernel = njit(parallel=True, **_OPTIONS)
 

@@ -5,7 +5,7 @@ Built by :func:`aeroguide.model.system.pack_plant`; declared here once as a fiel
 row-major in 9 consecutive entries starting at the ``*0`` offset.
 """
 
-from aeroguide._jit import inner
+from aeroguide._jit import leaf
 from aeroguide.layout import Layout
 
 THETA = Layout(
@@ -46,11 +46,12 @@ TH_M_A_INV = THETA.slice("m_a_inv")
 TH_B_A = THETA.slice("b_a")
 
 
-@inner
+@leaf
 def mat3_vec(a, o, vx, vy, vz):
     """``A v`` as a 3-tuple for the row-major 3×3 matrix stored in ``a[o:o + 9]``.
 
-    ``o`` is a layout offset (a constant once compiled), so every index is static.
+    ``o`` is a layout offset: a constant once LLVM has inlined the call, so every index is
+    static (tuples included).
     """
     return (
         a[o] * vx + a[o + 1] * vy + a[o + 2] * vz,
