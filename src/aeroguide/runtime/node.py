@@ -75,12 +75,11 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aeroguide.control.guidance import pack_controller
 from aeroguide.estimation import STATUS_NAMES
-from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.runtime import layout as L
-from aeroguide.runtime.config import NodeConfig, estimator_params, pack_goals, pack_node
+from aeroguide.runtime.arrays import arm, fresh_state, pack
+from aeroguide.runtime.config import NodeConfig
 from aeroguide.runtime.diagnostics import (
     Diagnostics,
     StreamStats,
@@ -88,7 +87,7 @@ from aeroguide.runtime.diagnostics import (
     Transition,
 )
 from aeroguide.runtime.step import NodeState, node_step
-from aeroguide.runtime.streams import estimator_state, ingest, new_streams
+from aeroguide.runtime.streams import ingest
 
 _perf = time.perf_counter
 _STATES = tuple(NodeState)
@@ -170,11 +169,9 @@ class GuidanceNode:
     def __init__(self, scenario: Scenario, config: NodeConfig | None = None) -> None:
         self.scenario = scenario
         self.config = NodeConfig() if config is None else config
-        self._par = pack_node(self.config, scenario)
-        self._ctheta = pack_controller(scenario)
-        self._theta = pack_plant(scenario)
-        self._goals = pack_goals(scenario)
-        self._est_par = estimator_params(self.config)
+        self._par, self._ctheta, self._theta, self._goals, self._est_par = pack(
+            scenario, self.config
+        )
         self._period = self.config.period
         self._reason_cache: dict[int, tuple[str, ...]] = {}
         self.latency = TimingBuffer()
@@ -194,15 +191,9 @@ class GuidanceNode:
     # -- lifecycle -----------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget everything: state IDLE (not started), no messages, counters and timing zero."""
-        self._streams = new_streams()
-        self._ns = np.zeros(L.N_NS)
-        for i in (L.NS_CLOCK, L.NS_FRESH_SINCE, L.NS_START_T, *range(L.NS_P0, L.NS_P0 + 6)):
-            self._ns[i] = math.nan
-        self._ns[L.NS_VH0 : L.NS_VH0 + 3] = math.nan
-        self._ns[L.NS_PAUSE0 : L.NS_PAUSE0 + 2 * L.PAUSE_RING] = math.nan  # no pauses
-        self._ns[L.NS_EST_STATUS] = -1.0
-        self._est_state = estimator_state(self.config.velocity_source, self._est_par)
-        self._out = np.full(L.N_OUT, math.nan)
+        self._streams, self._ns, self._est_state, self._out = fresh_state(
+            self.config.velocity_source, self._est_par
+        )
         self._overruns = 0
         self._newest_arrival = math.nan
         self._pending = False
@@ -214,15 +205,8 @@ class GuidanceNode:
         """Arm the node at time ``t`` [s]: it guides from the first step at which every required
         stream has delivered (IDLE until then). Also restarts after :meth:`stop`; the reference
         is then re-initialised from the newest odometry."""
-        ns = self._ns
         previous = self.state
-        ns[L.NS_ARMED] = 1.0
-        ns[L.NS_STOPPED] = 0.0
-        ns[L.NS_REF_INIT] = 0.0
-        ns[L.NS_MODE] = L.MODE_HOLD
-        ns[L.NS_FRESH_SINCE] = math.nan
-        ns[L.NS_START_T] = float(t)
-        ns[L.NS_STATE] = NodeState.IDLE
+        arm(self._ns, t)
         self._log(float(t), previous, ("started",))
 
     def stop(self, t: float) -> None:
