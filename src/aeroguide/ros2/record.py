@@ -154,11 +154,11 @@ def realistic_streams(
     ``handle_pose`` the motion-capture handle position and ``robot_odometry`` (and ``tf``) the
     robot state estimate (100 Hz). The law's topics are published at every control tick
     (``sim.control_dt``): ``velocity_estimate`` the v_H it read, ``guidance_force``,
-    ``admittance_input``, ``goal`` and the set-point, the admittance reference with
-    ``M_A a = −B_A v_ref + f_meas + u_A + δ`` (``eqn:admittance``, from the force available at
-    the tick). The ground truth (the handle, the *vehicle*, which tracks the set-point, and
-    the true f_c) is the recorded trajectory, every ``record_every`` physics steps. ``rates``
-    lowers a role's rate by an integer factor of its own rate.
+    ``admittance_input``, ``goal`` and the set-point ``(p, v, a)``: the guidance node's outputs
+    at the tick (the realistic simulator runs the node, :mod:`aeroguide.sim.realistic_kernel`).
+    The ground truth (the handle, the *vehicle*, which tracks the set-point, and the true f_c)
+    is the recorded trajectory, every ``record_every`` physics steps. ``rates`` lowers a
+    role's rate by an integer factor of its own rate.
 
     Raises
     ------
@@ -172,8 +172,6 @@ def realistic_streams(
             "a bag of a realistic run needs its sensor samples: simulate with "
             "keep_samples=True (aeroguide.sim.realistic.simulate_realistic)"
         )
-    robot = result.scenario.robot
-    force = -sm.v_ref @ robot.B_A.T + sm.f_meas + sm.u_a + np.asarray(robot.delta)
     arrays = {
         "wrench": sm.force,
         "handle_pose": sm.handle,
@@ -182,7 +180,7 @@ def realistic_streams(
         "velocity_estimate": sm.v_h_est,
         "setpoint_position": sm.p_ref,
         "setpoint_velocity": sm.v_ref,
-        "setpoint_acceleration": np.linalg.solve(robot.M_A, force.T).T,
+        "setpoint_acceleration": sm.a_ref,
         "guidance_force": sm.gamma,
         "admittance_input": sm.u_a,
         "goal": result.scenario.reference.goals[sm.goal_index],

@@ -39,17 +39,14 @@ import numpy as np
 
 from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.control.guidance import pack_controller
-from aeroguide.control.waypoints import goals_array
-from aeroguide.estimation.finite_difference import fd_params
-from aeroguide.estimation.kalman import kalman_params
-from aeroguide.estimation.savgol import savgol_params
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
-from aeroguide.realism import ESTIMATOR_CODES, Realism, Subject
+from aeroguide.realism import Realism, Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
+from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import RealisticResult, RealisticRun, SensorSamples
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
@@ -74,6 +71,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     sub = run.subject or Subject.passive(float(s.human.B_H[0, 0]), s.human.m_h, tuple(s.human.u_h))
     if run.subject is None and not np.allclose(s.human.B_H, s.human.B_H[0, 0] * np.eye(3)):
         raise ValueError("human.b_h must be a scalar for the realistic simulator (passive subject)")
+    node_config = node_config_for(s, rz)
     s = s.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
     dt = s.sim.dt
     sen = rz.sensing
@@ -113,19 +111,13 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     est = rz.estimator
     dt_m = per["handle"] * dt
     r_var = max((0.0 if sen.is_ideal else sen.handle.noise_std) ** 2, 1e-10)
-    if est.method == "savgol":
-        epar = savgol_params(est.window, est.order, dt_m)
-    elif est.method == "kalman":
-        epar = kalman_params(est.q, est.r if est.r is not None else r_var, dt=dt_m)
-    else:
-        epar = fd_params(est.tau if est.method == "fd" else 0.0)
     trk = rz.tracking
     react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
     rp = np.zeros(RL.N_RP)
     rp[RL.RP_F_PER], rp[RL.RP_F_LAT] = per["force"], lat["force"]
     rp[RL.RP_M_PER], rp[RL.RP_M_LAT] = per["handle"], lat["handle"]
     rp[RL.RP_P_PER], rp[RL.RP_P_LAT] = per["robot"], lat["robot"]
-    rp[RL.RP_EST] = ESTIMATOR_CODES[est.method]
+    rp[RL.RP_VH_TRUE] = 1.0 if node_config.velocity_source == "measured" else 0.0
     rp[RL.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
     rp[RL.RP_KP], rp[RL.RP_KV] = trk.k_p, trk.k_v
     rp[RL.RP_AMAX], rp[RL.RP_VMAX] = trk.a_max, trk.v_max
@@ -145,7 +137,6 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     rp[RL.RP_LEAK] = 1.0 / sub.gait_leak
     rp[RL.RP_UI0 : RL.RP_UI0 + 3] = sub.u_intent
     rp[RL.RP_FNEAR] = f_near
-    rp[RL.RP_M_DT] = dt_m
     rp[RL.RP_ORAL] = sub.oral_gain * dt
     effective = {
         "force_period_steps": per["force"],
@@ -161,8 +152,8 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     return {
         "scenario": s,
         "subject": sub,
+        "node_config": node_config,
         "rp": rp,
-        "epar": epar,
         "noise": (nf, nm, npose),
         "effective": effective,
     }
@@ -256,11 +247,7 @@ def simulate_realistic_batch(
     m = len(runs)
     s0 = packed[0]["scenario"]
     n_steps, dt = s0.sim.n_steps, s0.sim.dt
-    g_max = max(len(p["scenario"].reference.goals) for p in packed)
-    goals = np.zeros((m, g_max, 3))
-    for j, p in enumerate(packed):
-        gj = goals_array(p["scenario"].reference.goals)
-        goals[j, : gj.shape[0]] = gj
+    node = node_batch([r.scenario for r in runs], [p["node_config"] for p in packed])
 
     def stack(arrs, width):
         n = max(a.shape[0] for a in arrs)
@@ -269,10 +256,6 @@ def simulate_realistic_batch(
             out[j, : a.shape[0]] = a
         return out
 
-    e_len = np.array([p["epar"].size for p in packed], dtype=np.int64)
-    epar = np.zeros((m, int(e_len.max())))
-    for j, p in enumerate(packed):
-        epar[j, : e_len[j]] = p["epar"]
     n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
     rec = np.zeros((m, n_rec, RL.N_RR))
     acc = np.zeros((m, RL.N_RA))
@@ -284,13 +267,15 @@ def simulate_realistic_batch(
         np.array([p["scenario"].initial_state() for p in packed]),
         np.array([pack_plant(p["scenario"]) for p in packed]),
         np.array([pack_controller(p["scenario"]) for p in packed]),
-        goals,
-        np.array([len(p["scenario"].reference.goals) for p in packed], dtype=np.int64),
-        np.array([p["scenario"].reference.arrival_radius for p in packed]),
+        node["goals"],
         np.array([p["scenario"].robot.delta for p in packed], dtype=float),
         np.array([p["rp"] for p in packed]),
-        epar,
-        e_len,
+        node["par"],
+        node["est_par"],
+        node["est_state"],
+        node["streams"],
+        node["ns"],
+        node["out"],
         stack([p["noise"][0] for p in packed], 3),
         stack([p["noise"][1] for p in packed], 3),
         stack([p["noise"][2] for p in packed], 6),
@@ -306,6 +291,8 @@ def simulate_realistic_batch(
         rec,
         *smp,
     )
+    for p, streams, ns in zip(packed, node["streams"], node["ns"], strict=True):
+        p["node"] = node_counters(streams, ns)
     return [
         _result(runs[j], packed[j], rec[j], s_final[j], acc[j], smp if keep_samples else None, j)
         for j in range(m)
@@ -340,6 +327,7 @@ def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
     t_f, t_m = ticks(e["force_period_steps"]), ticks(e["handle_period_steps"])
     t_p, t_c = ticks(e["robot_period_steps"]), ticks(s.sim.substeps)
     c = sc[j, : t_c.size]
+    measured = p["node_config"].velocity_source == "measured"
     out = SensorSamples(
         t_force=t_f,
         force=sf[j, : t_f.size],
@@ -357,8 +345,12 @@ def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
         v_h_est=c[:, RL.SC_VE : RL.SC_VE + 3],
         p_ref=c[:, RL.SC_PREF : RL.SC_PREF + 3],
         v_ref=c[:, RL.SC_VREF : RL.SC_VREF + 3],
+        a_ref=c[:, RL.SC_AREF : RL.SC_AREF + 3],
         f_meas=c[:, RL.SC_FM : RL.SC_FM + 3],
         goal_index=c[:, RL.SC_GOAL].astype(np.int64),
+        node_state=c[:, RL.SC_STATE].astype(np.int64),
+        t_handle_velocity=t_c if measured else t_c[:0],
+        handle_velocity=c[:, RL.SC_VHT : RL.SC_VHT + 3] if measured else c[:0, :3],
     )
     for v in vars(out).values():
         if isinstance(v, np.ndarray):
@@ -396,7 +388,7 @@ def simulate_realistic(
 
 
 def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> RealisticResult:
-    s = p["scenario"]
+    s = p["scenario"]  # with the subject's m_H, b_H: what the loop simulated
     rec.flags.writeable = False
 
     def cols(c, w=3):
@@ -419,13 +411,17 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
         "near_zero_force_fraction": float(acc[RL.RA_NEAR] / n),
         "stop_and_go_cycles": int(cycles),
         "tracking_error_mean": float(acc[RL.RA_TRACK] / n),
-        "velocity_estimate_rmse": float(np.sqrt(acc[RL.RA_VERR2] / n)),
+        "velocity_estimate_rmse": float(np.sqrt(acc[RL.RA_VERR2] / acc[RL.RA_NVE]))
+        if acc[RL.RA_NVE]
+        else float("nan"),
     }
     s_final.flags.writeable = False
     return RealisticResult(
-        scenario=s,
+        scenario=run.scenario,
+        simulated_scenario=s,
         subject=p["subject"],
         realism=run.realism,
+        node_config=p["node_config"],
         t=t,
         p_h=cols(RL.RR_PH),
         v_h=v_h,
@@ -449,9 +445,11 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
         force_rms=cols(RL.RR_OSC, 1),
         est_status=cols(RL.RR_EST, 1).astype(np.int64),
         goal_index=cols(RL.RR_GOAL, 1).astype(np.int64),
+        node_state=cols(RL.RR_STATE, 1).astype(np.int64),
         final_state=s_final,
         metrics=metrics,
         effective=p["effective"],
+        node=p["node"],
         seed=s.sim.seed,
         samples=None if smp is None else _samples(p, smp, j),
     )

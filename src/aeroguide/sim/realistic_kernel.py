@@ -1,25 +1,43 @@
-"""The compiled realistic loop: sensors, estimator, admittance filter, tracking, subject.
+"""The compiled realistic loop: sensors, the guidance node, vehicle tracking, subject.
 
 Same patterns as :mod:`aeroguide.sim.kernel`: the continuous state is a tuple in registers, the
 equations are the inlined model functions (:func:`~aeroguide.model.cable.cable_force_of`,
-:func:`~aeroguide.model.human.human_accel`, :func:`~aeroguide.model.robot.robot_accel`,
-:func:`~aeroguide.control.guidance.guidance_law`, the estimators' ``*_update``), arrays are
-indexed element-wise, and nothing calls back into Python. Runs are independent and go to
+:func:`~aeroguide.model.human.human_accel`, :func:`~aeroguide.model.robot.robot_accel`), arrays
+are indexed element-wise, and nothing calls back into Python. Runs are independent and go to
 threads (``prange``), so a batch is deterministic.
 
-Continuous state (21-tuple, offsets ``S_*``): body position and velocity ``p_B, v_B``, vehicle
-``p_V, v_V``, admittance reference ``p_ref, v_ref`` and the handle offset ``d``
-(:mod:`aeroguide.realism.subject`). The handle is ``p_H = p_B + d``; the cable
-(``eqn:cableForce``) joins the handle and the vehicle (or the reference, with ideal tracking).
+**The controller is the node.** The loop has no controller of its own: it runs the runtime's
+compiled functions, :func:`aeroguide.runtime.streams.ingest` for every sensor sample and
+:func:`aeroguide.runtime.step.node_step` at every control tick, on the node's own arrays
+(:mod:`aeroguide.runtime.arrays`, built as :class:`~aeroguide.runtime.GuidanceNode` builds
+them, armed at t = 0). Estimator, goal switching, law, output limits, state machine and the
+admittance reference are the node's, with its hold semantics (force and u_A sampled at the
+set-point and held, :mod:`aeroguide.runtime.admittance`). Fed the same samples,
+:class:`~aeroguide.runtime.GuidanceNode` returns the same set-points bit for bit
+(``tests/sim/test_realistic_node.py``).
 
-Per physics step ``k`` (time ``t_k = k dt``), in order: the true cable force at the sample;
-every sensor whose tick it is samples (``true + bias + noise``) into its latency buffer and the
-available (delayed, held) values are read; a newly available handle sample is fed to the
-velocity estimator with its own time stamp; the subject perceives the delayed felt force; at
-control ticks the guidance law reads ``y = [p_R measured, v_H estimated]``; the sample is
-recorded and the metrics summed; then one Runge–Kutta step of the continuous state with the
-held inputs (the admittance filter ``eqn:admittance`` driven by the measured force, the law's
-u_A and the model error δ).
+Continuous state (21-tuple, offsets ``S_*``): body position and velocity ``p_B, v_B``, vehicle
+``p_V, v_V``, the admittance's rendering error ``p_e, v_e`` driven by the robot model error δ
+(``M_A v̇_e = −B_A v_e + δ``, ``eqn:closedLoopSystemDynPassivity``: superposed on the node's
+reference it renders ``M_A a = −B_A v − f_c + u_A + δ``, as the ideal simulator's plant) and
+the handle offset ``d`` (:mod:`aeroguide.realism.subject`). The handle is ``p_H = p_B + d``;
+the cable (``eqn:cableForce``) joins the handle and the robot.
+
+**Set-point between ticks.** The node's set-point ``(p, v, a)`` at tick ``t_k`` is
+extrapolated with its own velocity and acceleration, ``p(t) = p + v τ + a τ²/2``,
+``v(t) = v + a τ`` (``τ = t − t_k``), as an MPC does with a reference; the vehicle's target is
+this plus ``(p_e, v_e)``. Tracking ``"model"``: the second-order model of
+:mod:`aeroguide.realism.tracking` follows the target; ``"ideal"``: the robot *is* the target.
+Before the node's first valid set-point (IDLE, no odometry yet: NaN position) the set-point is
+the vehicle's initial state with zero acceleration: the vehicle holds its state.
+
+Per physics step ``k`` (time ``t_k = k dt``), in order: the true state and cable force; every
+sensor whose tick it is samples (``true + bias + noise``) into its latency buffer; every sample
+that becomes available at this step (taken at ``k − latency``) is ingested by the node with its
+own stamp, in the order wrench, handle pose, odometry; at a control tick, with the estimator
+``"ideal"``, the true handle velocity (stamp ``t_k``), then ``node_step(t_k)``; the subject
+perceives the delayed felt force; the sample is recorded and the metrics summed; then one
+Runge–Kutta step of the continuous state.
 """
 
 from __future__ import annotations
@@ -30,17 +48,15 @@ import numpy as np
 from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel
-from aeroguide.control.guidance import guidance_law
-from aeroguide.control.waypoints import advance_goal
-from aeroguide.estimation.finite_difference import fd_init, fd_update
-from aeroguide.estimation.kalman import kalman_init, kalman_update
-from aeroguide.estimation.savgol import savgol_init, savgol_update
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
 from aeroguide.model.robot import robot_accel
+from aeroguide.runtime import layout as NL
+from aeroguide.runtime.step import node_step
+from aeroguide.runtime.streams import ingest
 from aeroguide.sim import realistic_layout as L
-from aeroguide.sim.realistic_layout import S_D, S_PB, S_PREF, S_PV, S_VB, S_VREF, S_VV
+from aeroguide.sim.realistic_layout import S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
 
 _TINY = 1e-12
 
@@ -57,23 +73,45 @@ def _axpy21(x, h, k):
 
 
 @inner
-def _truth(s, t, rp, theta):
-    """Handle position/velocity, effective robot state, cable force and tension at ``t``."""
+def _target(s, t, sp):
+    """The vehicle's target at ``t``: the set-point ``sp = (p, v, a, t_k)`` extrapolated
+    (module docstring) plus the rendering error ``(p_e, v_e)``; returns a 6-tuple."""
+    tau = t - sp[9]
+    h = 0.5 * tau * tau
+    return (
+        sp[0] + tau * sp[3] + h * sp[6] + s[S_PE],
+        sp[1] + tau * sp[4] + h * sp[7] + s[S_PE + 1],
+        sp[2] + tau * sp[5] + h * sp[8] + s[S_PE + 2],
+        sp[3] + tau * sp[6] + s[S_VE],
+        sp[4] + tau * sp[7] + s[S_VE + 1],
+        sp[5] + tau * sp[8] + s[S_VE + 2],
+    )
+
+
+@inner
+def _robot(s, tg, rp):
+    """Robot position and velocity: the target (ideal tracking) or the vehicle state."""
+    if rp[L.RP_TRK_IDEAL] != 0.0:
+        return tg
+    return (s[S_PV], s[S_PV + 1], s[S_PV + 2], s[S_VV], s[S_VV + 1], s[S_VV + 2])
+
+
+@inner
+def _truth(s, t, sp, rp, theta):
+    """Handle and robot state, offset rate, cable force, tension and target at ``t``."""
     sn = rp[L.RP_ALPHA] * math.sin(rp[L.RP_OMEGA] * t + rp[L.RP_PHASE])
     il = rp[L.RP_LEAK]
     dd = (sn * s[S_VB] - il * s[S_D], sn * s[S_VB + 1] - il * s[S_D + 1],
           sn * s[S_VB + 2] - il * s[S_D + 2])  # fmt: skip
-    c = rp[L.RP_TRK_IDEAL]
+    tg = _target(s, t, sp)
+    r = _robot(s, tg, rp)
     x12 = (
         s[S_PB] + s[S_D], s[S_PB + 1] + s[S_D + 1], s[S_PB + 2] + s[S_D + 2],
         s[S_VB] + dd[0], s[S_VB + 1] + dd[1], s[S_VB + 2] + dd[2],
-        s[S_PV] + c * (s[S_PREF] - s[S_PV]), s[S_PV + 1] + c * (s[S_PREF + 1] - s[S_PV + 1]),
-        s[S_PV + 2] + c * (s[S_PREF + 2] - s[S_PV + 2]),
-        s[S_VV] + c * (s[S_VREF] - s[S_VV]), s[S_VV + 1] + c * (s[S_VREF + 1] - s[S_VV + 1]),
-        s[S_VV + 2] + c * (s[S_VREF + 2] - s[S_VV + 2]),
+        r[0], r[1], r[2], r[3], r[4], r[5],
     )  # fmt: skip
     fx, fy, fz, ten = cable_force_of(x12, theta[TH_K_C], theta[TH_L_C])
-    return x12, dd, (fx, fy, fz), ten
+    return x12, dd, (fx, fy, fz), ten, tg
 
 
 @inner
@@ -93,47 +131,52 @@ def _subject_force(s, sub, rp):
 
 
 @inner
-def _deriv(s, t, fm, ua, de, sub, rp, theta):
-    """Time derivative of the 21-state (module docstring), the cable force and tension."""
-    x12, dd, f, ten = _truth(s, t, rp, theta)
+def _deriv(s, t, sp, de, sub, rp, theta):
+    """Time derivative of the 21-state (module docstring)."""
+    _, dd, f, _, tg = _truth(s, t, sp, rp, theta)
     uh = _subject_force(s, sub, rp)
-    u9 = (ua[0], ua[1], ua[2], uh[0], uh[1], uh[2], de[0], de[1], de[2])
+    u9 = (0.0, 0.0, 0.0, uh[0], uh[1], uh[2], de[0], de[1], de[2])
     xb = (0.0, 0.0, 0.0, s[S_VB], s[S_VB + 1], s[S_VB + 2], 0.0, 0.0, 0.0,
-          s[S_VREF], s[S_VREF + 1], s[S_VREF + 2])  # fmt: skip
+          s[S_VE], s[S_VE + 1], s[S_VE + 2])  # fmt: skip
     ab = human_accel(xb, f, u9, theta)  # eqn:humanModel, on the body velocity
-    ar = robot_accel(xb, fm, u9, theta)  # eqn:admittance, from the measured force
-    kp, kv = rp[L.RP_KP], rp[L.RP_KV]
-    cx = s[S_VREF] + kp * (s[S_PREF] - s[S_PV])
-    cy = s[S_VREF + 1] + kp * (s[S_PREF + 1] - s[S_PV + 1])
-    cz = s[S_VREF + 2] + kp * (s[S_PREF + 2] - s[S_PV + 2])
-    sc = min(1.0, rp[L.RP_VMAX] / max(math.sqrt(cx * cx + cy * cy + cz * cz), _TINY))
-    ax = kv * (sc * cx - s[S_VV])
-    ay = kv * (sc * cy - s[S_VV + 1])
-    az = kv * (sc * cz - s[S_VV + 2])
-    sa = min(1.0, rp[L.RP_AMAX] / max(math.sqrt(ax * ax + ay * ay + az * az), _TINY))
-    k = (
+    ae = robot_accel(xb, (0.0, 0.0, 0.0), u9, theta)  # M_A v̇_e = −B_A v_e + δ
+    if rp[L.RP_TRK_IDEAL] != 0.0:
+        av = (0.0, 0.0, 0.0)  # the robot is the target; the vehicle state is not used
+        vv = (0.0, 0.0, 0.0)
+    else:
+        kp, kv = rp[L.RP_KP], rp[L.RP_KV]
+        cx = tg[3] + kp * (tg[0] - s[S_PV])
+        cy = tg[4] + kp * (tg[1] - s[S_PV + 1])
+        cz = tg[5] + kp * (tg[2] - s[S_PV + 2])
+        sc = min(1.0, rp[L.RP_VMAX] / max(math.sqrt(cx * cx + cy * cy + cz * cz), _TINY))
+        ax = kv * (sc * cx - s[S_VV])
+        ay = kv * (sc * cy - s[S_VV + 1])
+        az = kv * (sc * cz - s[S_VV + 2])
+        sa = min(1.0, rp[L.RP_AMAX] / max(math.sqrt(ax * ax + ay * ay + az * az), _TINY))
+        av = (sa * ax, sa * ay, sa * az)
+        vv = (s[S_VV], s[S_VV + 1], s[S_VV + 2])
+    return (
         s[S_VB], s[S_VB + 1], s[S_VB + 2], ab[0], ab[1], ab[2],
-        s[S_VV], s[S_VV + 1], s[S_VV + 2], sa * ax, sa * ay, sa * az,
-        s[S_VREF], s[S_VREF + 1], s[S_VREF + 2], ar[0], ar[1], ar[2],
+        vv[0], vv[1], vv[2], av[0], av[1], av[2],
+        s[S_VE], s[S_VE + 1], s[S_VE + 2], ae[0], ae[1], ae[2],
         dd[0], dd[1], dd[2],
     )  # fmt: skip
-    return k, f, ten, uh, x12
 
 
 @inner
-def _rk(s, t, dt, rk_a, rk_b, fm, ua, de, sub, rp, theta):
-    k, _, _, _, _ = _deriv(s, t, fm, ua, de, sub, rp, theta)
+def _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, theta):
+    k = _deriv(s, t, sp, de, sub, rp, theta)
     s_next = _axpy21(s, rk_b[0] * dt, k)
     for st in range(1, rk_b.shape[0]):
         st_x = _axpy21(s, rk_a[st] * dt, k)
-        k, _, _, _, _ = _deriv(st_x, t + rk_a[st] * dt, fm, ua, de, sub, rp, theta)
+        k = _deriv(st_x, t + rk_a[st] * dt, sp, de, sub, rp, theta)
         s_next = _axpy21(s_next, rk_b[st] * dt, k)
     return s_next
 
 
 @kernel
 def run_one(
-    j, x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par, n_est_par,
+    j, x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
     s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
@@ -143,22 +186,14 @@ def run_one(
     rp = rparams[j]
     th = theta[j]
     ct = ctheta[j]
+    # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
+    npar, nep, nes = par[j], est_par[j], est_state[j]
+    nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
     pf, lf = int(rp[L.RP_F_PER]), int(rp[L.RP_F_LAT])
     pm, lm = int(rp[L.RP_M_PER]), int(rp[L.RP_M_LAT])
     pp, lp = int(rp[L.RP_P_PER]), int(rp[L.RP_P_LAT])
     lr = int(rp[L.RP_REACT])
-    code = int(rp[L.RP_EST])
-    epar = np.empty(n_est_par[j])
-    for i in range(n_est_par[j]):
-        epar[i] = est_par[j, i]
-    if code == 1:
-        est = savgol_init(epar)
-    elif code == 3:
-        est = kalman_init(epar)
-    else:
-        est = fd_init(epar)
-    z = np.empty(3)
-    vout = np.empty(3)
+    vh_true = rp[L.RP_VH_TRUE] != 0.0
     fbuf = np.empty((lf + 1, 3))
     mbuf = np.empty((lm + 1, 3))
     pbuf = np.empty((lp + 1, 6))
@@ -166,29 +201,31 @@ def run_one(
     s = (
         x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
         x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
-        x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
+        0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
         0.0, 0.0, 0.0,
     )  # fmt: skip
     de = (delta[j, 0], delta[j, 1], delta[j, 2])
-    # Held values: sensor samples, law outputs, subject perception.
+    # the set-point (p, v, a, t_k) the vehicle tracks; before the first: the initial state
+    sp = (x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11], 0.0, 0.0, 0.0, 0.0)
+    # Held values: sensor samples, the node's last output, subject perception.
     hf = (0.0, 0.0, 0.0)
     hm = (0.0, 0.0, 0.0)
     hp = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     ua = (0.0, 0.0, 0.0)
     gam = (0.0, 0.0, 0.0)
-    ve = (0.0, 0.0, 0.0)
+    ve = (math.nan, math.nan, math.nan)
+    state = 0.0
     sub = (0.0, 0.0, 0.0, 0.0, rp[L.RP_VT])
     oral = 0.0  # the oral feedback's correction of the commanded speed [m/s]
     mean_f = 0.0
     walking = False  # the subject stands at t = 0 and walks once it feels a pull
     var_f = 0.0
-    status = 2
     gi = 0
     row = 0
     next_rec = 0
     for k in range(n_steps + 1):
         t = k * dt
-        x12, _, f, ten = _truth(s, t, rp, th)
+        x12, _, f, ten, tg = _truth(s, t, sp, rp, th)
         # --- sensors: sample on their ticks, write the held value, read the delayed one
         if k % pf == 0:
             i = k // pf
@@ -212,7 +249,7 @@ def run_one(
             if keep_smp:
                 for a in range(6):
                     smp_p[j, i, a] = hp[a]
-        if k == 0:  # before t = 0 the system rested in its initial state
+        if k == 0:  # before t = 0 the system rested in its initial state (recorded values)
             for q in range(lf + 1):
                 for a in range(3):
                     fbuf[q, a] = hf[a]
@@ -240,19 +277,49 @@ def run_one(
         for a in range(6):
             pbuf[w, a] = hp[a]
         pa = (pbuf[r, 0], pbuf[r, 1], pbuf[r, 2], pbuf[r, 3], pbuf[r, 4], pbuf[r, 5])
-        # --- velocity estimator: a handle sample becomes available
-        if k >= lm and (k - lm) % pm == 0 and code != 0:
-            for a in range(3):
-                z[a] = ma[a]
-            ts = (k - lm) * dt
-            if code == 1:
-                status = savgol_update(est, epar, z, ts, vout)
-            elif code == 2:
-                status = fd_update(est, epar, z, ts, vout)
-            else:
-                status = kalman_update(est, epar, z, ts, vout)
-            if math.isfinite(vout[0]) and math.isfinite(vout[1]) and math.isfinite(vout[2]):
-                ve = (vout[0], vout[1], vout[2])
+        # --- the node takes the samples that become available now, stamped when taken
+        if k >= lf and (k - lf) % pf == 0:
+            ingest(nst, nns, npar, nes, nep, NL.WRENCH, (k - lf) * dt,
+                   fa[0], fa[1], fa[2], 0.0, 0.0, 0.0)  # fmt: skip
+        if k >= lm and (k - lm) % pm == 0:
+            ingest(nst, nns, npar, nes, nep, NL.HANDLE_POSE, (k - lm) * dt,
+                   ma[0], ma[1], ma[2], 0.0, 0.0, 0.0)  # fmt: skip
+        if k >= lp and (k - lp) % pp == 0:
+            ingest(nst, nns, npar, nes, nep, NL.ODOMETRY, (k - lp) * dt,
+                   pa[0], pa[1], pa[2], pa[3], pa[4], pa[5])  # fmt: skip
+        # --- control tick: the node's set-point
+        if k % substeps == 0:
+            if vh_true:
+                ingest(nst, nns, npar, nes, nep, NL.HANDLE_VELOCITY, t,
+                       x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)  # fmt: skip
+            node_step(nst, nns, npar, ngoals, ct, th, t, nout)
+            if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
+                sp = (
+                    nout[NL.O_P0], nout[NL.O_P0 + 1], nout[NL.O_P0 + 2],
+                    nout[NL.O_V0], nout[NL.O_V0 + 1], nout[NL.O_V0 + 2],
+                    nout[NL.O_A0], nout[NL.O_A0 + 1], nout[NL.O_A0 + 2], t,
+                )  # fmt: skip
+                # ideal tracking: the robot moves to the new set-point (sensors sampled before)
+                x12, _, f, ten, tg = _truth(s, t, sp, rp, th)
+            ua = (nout[NL.O_U0], nout[NL.O_U0 + 1], nout[NL.O_U0 + 2])
+            gam = (nout[NL.O_G0], nout[NL.O_G0 + 1], nout[NL.O_G0 + 2])
+            ve = (nout[NL.O_VH0], nout[NL.O_VH0 + 1], nout[NL.O_VH0 + 2])
+            gi = int(nout[NL.O_GOAL_INDEX])
+            state = nout[NL.O_STATE]
+            if keep_smp:
+                i = k // substeps
+                ws = NL.SC_VAL0
+                for a in range(3):
+                    smp_c[j, i, L.SC_G + a] = gam[a]
+                    smp_c[j, i, L.SC_UA + a] = ua[a]
+                    smp_c[j, i, L.SC_VE + a] = ve[a]
+                    smp_c[j, i, L.SC_PREF + a] = nout[NL.O_P0 + a]
+                    smp_c[j, i, L.SC_VREF + a] = nout[NL.O_V0 + a]
+                    smp_c[j, i, L.SC_AREF + a] = nout[NL.O_A0 + a]
+                    smp_c[j, i, L.SC_FM + a] = nst[NL.WRENCH, ws + a]
+                    smp_c[j, i, L.SC_VHT + a] = x12[3 + a]
+                smp_c[j, i, L.SC_GOAL] = gi
+                smp_c[j, i, L.SC_STATE] = state
         # --- subject: delayed felt planar force, cue gate, oscillation detector
         w = k % (lr + 1)
         r = (k + 1) % (lr + 1)
@@ -285,34 +352,16 @@ def run_one(
             rp[L.RP_DBMAX] * o,
             (v_bar + oral) * (1.0 - rp[L.RP_SLOW] * o),
         )
-        # --- control tick: goal and guidance law on measurements and estimates
-        if k % substeps == 0:
-            gi = advance_goal(ma[0], ma[1], goals[j, gi, 0], goals[j, gi, 1], gi,
-                              n_goals[j] - 1, radius[j])  # fmt: skip
-            if code == 0:
-                ve = (x12[3], x12[4], x12[5])
-            y = (pa[0], pa[1], pa[2], ve[0], ve[1], ve[2])
-            gam, ua = guidance_law(y, goals[j, gi, 0], goals[j, gi, 1], ct)
-            if keep_smp:
-                i = k // substeps
-                for a in range(3):
-                    smp_c[j, i, L.SC_G + a] = gam[a]
-                    smp_c[j, i, L.SC_UA + a] = ua[a]
-                    smp_c[j, i, L.SC_VE + a] = ve[a]
-                    smp_c[j, i, L.SC_PREF + a] = s[S_PREF + a]
-                    smp_c[j, i, L.SC_VREF + a] = s[S_VREF + a]
-                    smp_c[j, i, L.SC_FM + a] = fa[a]
-                smp_c[j, i, L.SC_GOAL] = gi
         # --- record and metrics
         if record and (k == next_rec or k == n_steps):
             rec[j, row, L.RR_T] = t
             for a in range(3):
                 rec[j, row, L.RR_PH + a] = x12[a]
                 rec[j, row, L.RR_VH + a] = x12[3 + a]
-                rec[j, row, L.RR_PV + a] = s[S_PV + a]
-                rec[j, row, L.RR_VV + a] = s[S_VV + a]
-                rec[j, row, L.RR_PREF + a] = s[S_PREF + a]
-                rec[j, row, L.RR_VREF + a] = s[S_VREF + a]
+                rec[j, row, L.RR_PV + a] = x12[6 + a]
+                rec[j, row, L.RR_VV + a] = x12[9 + a]
+                rec[j, row, L.RR_PREF + a] = tg[a] - s[S_PE + a]
+                rec[j, row, L.RR_VREF + a] = tg[3 + a] - s[S_VE + a]
                 rec[j, row, L.RR_UA + a] = ua[a]
                 rec[j, row, L.RR_G + a] = gam[a]
                 rec[j, row, L.RR_F + a] = f[a]
@@ -329,8 +378,9 @@ def run_one(
             rec[j, row, L.RR_VT] = sub[4]
             rec[j, row, L.RR_GATE] = sub[2]
             rec[j, row, L.RR_OSC] = osc
-            rec[j, row, L.RR_EST] = status
+            rec[j, row, L.RR_EST] = nns[NL.NS_EST_STATUS]
             rec[j, row, L.RR_GOAL] = gi
+            rec[j, row, L.RR_STATE] = state
             row += 1
             next_rec += record_every
         if k >= win_start[j]:
@@ -339,11 +389,9 @@ def run_one(
             ex = gam[0] - f[0]
             ey = gam[1] - f[1]
             e2 = ex * ex + ey * ey
-            tx = s[S_PV] - s[S_PREF]
-            ty = s[S_PV + 1] - s[S_PREF + 1]
-            tz = s[S_PV + 2] - s[S_PREF + 2]
-            vx = ve[0] - x12[3]
-            vy = ve[1] - x12[4]
+            tx = x12[6] - tg[0]
+            ty = x12[7] - tg[1]
+            tz = x12[8] - tg[2]
             acc[j, L.RA_N] += 1.0
             acc[j, L.RA_SPEED] += math.sqrt(sp2)
             acc[j, L.RA_SPEED2] += sp2
@@ -353,17 +401,23 @@ def run_one(
             acc[j, L.RA_SLACK] += ten == 0.0
             acc[j, L.RA_NEAR] += fxy < rp[L.RP_FNEAR]
             acc[j, L.RA_TRACK] += math.sqrt(tx * tx + ty * ty + tz * tz)
-            acc[j, L.RA_VERR2] += vx * vx + vy * vy
+            if math.isfinite(ve[0]) and math.isfinite(ve[1]):
+                vx = ve[0] - x12[3]
+                vy = ve[1] - x12[4]
+                acc[j, L.RA_VERR2] += vx * vx + vy * vy
+                acc[j, L.RA_NVE] += 1.0
         if k < n_steps:
-            fm = (-fa[0], -fa[1], -fa[2])  # force on the human as the sensor reports it
-            s = _rk(s, t, dt, rk_a, rk_b, fm, ua, de, sub, rp, th)
+            s = _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, th)
+    x12, _, _, _, _ = _truth(s, n_steps * dt, sp, rp, th)
     for i in range(L.N_S):
         s_final[j, i] = s[i]
+    for a in range(6):  # the robot as simulated (with ideal tracking: the target)
+        s_final[j, S_PV + a] = x12[6 + a]
 
 
 @parallel_kernel
 def run_realistic(
-    x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par, n_est_par,
+    x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
     s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
@@ -372,17 +426,20 @@ def run_realistic(
     Parameters
     ----------
     x0 : array, shape (m, 12)
-        Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), vehicle
-        and reference at the robot.
+        Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), the
+        vehicle at the robot.
     theta, ctheta : arrays, shape (m, 32), (m, 13)
-        Plant (subject mass and damping) and controller parameters.
-    goals, n_goals, radius : goals per run (as :func:`aeroguide.sim.kernel.run_block`).
+        Plant (subject mass and damping; the node reads only M_A, B_A) and law parameters.
+    goals : array, shape (m, g, 3)
+        The node's goals (:func:`aeroguide.runtime.config.pack_goals`, zero-padded).
     delta : array, shape (m, 3)
-        Robot model error δ [N] added to the admittance input.
+        Robot model error δ [N] (module docstring).
     rparams : array, shape (m, L.N_RP)
         Realism parameters (``RP_*``).
-    est_par : array, shape (m, p); n_est_par : int array, shape (m,)
-        Estimator parameter vectors, ``n_est_par[j]`` valid entries.
+    par, est_par, est_state, streams, ns, out : arrays, shapes (m, N_PAR), (m, p), (m, q),
+        (m, N_STREAMS, N_SC), (m, N_NS), (m, N_OUT)
+        The node of each run (:mod:`aeroguide.runtime.arrays`, zero-padded rows), armed;
+        changed in place (the node's final state and counters).
     noise_f, noise_m, noise_p : arrays, shape (m, n, 3), (m, n, 3), (m, n, 6)
         Bias plus white noise of every sample of the force, handle and pose sensors.
     win_start : int array, shape (m,)
@@ -391,16 +448,18 @@ def run_realistic(
     rk_a, rk_b : integrator tableau (:func:`aeroguide.sim.kernel.tableau`).
     record_every : int
     s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
-        Outputs; ``m_rec = 0`` records nothing.
+        Outputs (``s_final``'s vehicle slots: the robot as simulated); ``m_rec = 0`` records
+        nothing.
     smp_f, smp_m, smp_p, smp_c : arrays, shape (m_s, n_f, 3), (m_s, n_m, 3), (m_s, n_p, 6),
         (m_s, n_c, L.N_SC)
         Outputs: every force, handle and pose sample as taken (``true + bias + noise``, before
-        latency) and the law's outputs at every control tick (``SC_*``); ``m_s = 0`` keeps none.
+        latency) and the node's output at every control tick (``SC_*``); ``m_s = 0`` keeps
+        none.
     """
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
-            np.int64(j), x0, theta, ctheta, goals, n_goals, radius, delta, rparams, est_par,
-            n_est_par, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
-            record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+            np.int64(j), x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state,
+            streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a,
+            rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
         )  # fmt: skip

@@ -1,0 +1,164 @@
+"""The guidance node of a realistic run: its :class:`~aeroguide.runtime.NodeConfig` and arrays.
+
+The realistic simulator (:mod:`aeroguide.sim.realistic`) has no controller of its own; it runs
+the runtime's compiled node (:mod:`aeroguide.sim.realistic_kernel`). :func:`node_config_for`
+is the one mapping from a :class:`~aeroguide.realism.Realism` to the node's settings, so that
+a :class:`~aeroguide.runtime.GuidanceNode` built with the same scenario and config reproduces
+the simulator's set-points bit for bit:
+
+- ``rate_hz`` = 1 / ``sim.control_dt`` (the control ticks);
+- the velocity estimate, from ``realism.estimator`` with its own window / order / τ / q / r:
+  ``savgol`` → ``"savgol"``, ``fd`` → ``"finite_difference"``, ``kalman`` → ``"kalman"``
+  (``r`` defaults to the handle sensor's noise variance, at least 1e-10 m²), ``ideal`` →
+  ``"measured"`` (the simulator feeds the true handle velocity at every control tick);
+  ``handle_rate_hz`` = the handle sensor's rate (every physics step with ideal sensing);
+- timeouts: the node's defaults (50 ms wrench, 100 ms others), raised for slow or late sensors
+  to ``2 (period + latency)``: a sample is at most ``period + latency`` old at a tick in a
+  nominal run, so a stream goes stale only after it missed a sample;
+- output limits: ``max_speed`` and ``max_accel`` are the vehicle's (``realism.tracking``
+  ``v_max``, ``a_max``: the set-point never asks for more than the tracking model can do);
+  ``max_force`` = max(100 N, |f_z| + γ_max + ‖B_A‖ v_max), above any u_A of a law that reads
+  a v_H the vehicle could follow. Limits that act are counted (``RealisticResult.node``);
+- input limits: the node's force and speed bounds, and the workspace box of the scenario's
+  initial positions and goals widened on every axis by ``10 m + v_max · duration`` (the
+  farthest the robot can get), so a nominal run never leaves it.
+
+Examples
+--------
+>>> from aeroguide import Scenario
+>>> from aeroguide.realism import Realism, VelocityEstimate
+>>> s = Scenario().with_updates({"sim.dt": 0.00125, "sim.control_dt": 0.01})
+>>> c = node_config_for(s, Realism(estimator=VelocityEstimate(method="fd", tau=0.02)))
+>>> c.rate_hz, c.velocity_source, c.estimator.fd_tau, c.limits.max_speed
+(100.0, 'finite_difference', 0.02, 1.5)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from aeroguide.params import Scenario
+from aeroguide.realism import Realism
+from aeroguide.runtime import arrays
+from aeroguide.runtime.config import NodeConfig
+
+__all__ = ["NODE_COUNTERS", "node_batch", "node_config_for", "node_counters"]
+
+_SOURCES = {"savgol": "savgol", "fd": "finite_difference", "kalman": "kalman", "ideal": "measured"}
+
+
+def _sensor_timing(scenario: Scenario, realism: Realism) -> dict[str, tuple[float, float]]:
+    """(period, latency) [s] of the handle, force and pose sensors as simulated."""
+    sen, dt = realism.sensing, scenario.sim.dt
+    if sen.is_ideal:
+        return dict.fromkeys(("wrench", "handle_pose", "odometry"), (dt, 0.0))
+    return {
+        "wrench": (1.0 / sen.force.rate, sen.force.latency),
+        "handle_pose": (1.0 / sen.handle.rate, sen.handle.latency),
+        "odometry": (1.0 / sen.robot.rate, sen.robot.latency),
+    }
+
+
+def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
+    """The node configuration a realistic run of ``scenario`` with ``realism`` flies with
+    (the mapping in the module docstring)."""
+    est, trk, sen = realism.estimator, realism.tracking, realism.sensing
+    timing = _sensor_timing(scenario, realism)
+    base = NodeConfig()
+    timeouts = {
+        name: max(getattr(base.timeouts, name), 2.0 * (per + lat))
+        for name, (per, lat) in timing.items()
+    }
+    control = scenario.sim.control_period
+    timeouts["handle_velocity"] = max(base.timeouts.handle_velocity, 2.0 * control)
+    noise = 0.0 if sen.is_ideal else sen.handle.noise_std
+    r = est.r if est.r is not None else max(noise**2, 1e-10)
+    b_a = float(np.linalg.norm(scenario.robot.B_A, 2))
+    c = scenario.controller
+    max_force = max(base.limits.max_force, abs(c.f_z) + c.gamma_max + b_a * trk.v_max)
+    points = np.array(
+        [scenario.initial_state()[0:3], scenario.initial_state()[6:9]]
+        + [list(g) for g in scenario.reference.goals]
+    )
+    margin = 10.0 + trk.v_max * scenario.sim.duration
+    return NodeConfig.model_validate(
+        {
+            "rate_hz": 1.0 / control,
+            "timeouts": timeouts,
+            "velocity_source": _SOURCES[est.method],
+            "estimator": {
+                "handle_rate_hz": 1.0 / timing["handle_pose"][0],
+                "window": est.window,
+                "order": est.order,
+                "fd_tau": est.tau,
+                "kalman_q": est.q,
+                "kalman_r": r,
+                "kalman_model": "cv",
+            },
+            "limits": {"max_force": max_force, "max_speed": trk.v_max, "max_accel": trk.a_max},
+            "input_limits": {
+                "workspace_min": tuple(float(v) for v in points.min(axis=0) - margin),
+                "workspace_max": tuple(float(v) for v in points.max(axis=0) + margin),
+            },
+        }
+    )
+
+
+def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str, np.ndarray]:
+    """The node arrays of every run, stacked (rows zero-padded), each node armed at t = 0:
+    the keyword arguments ``goals, par, est_par, est_state, streams, ns, out`` of
+    :func:`aeroguide.sim.realistic_kernel.run_realistic`."""
+    m = len(scenarios)
+    packed = [arrays.pack(s, c) for s, c in zip(scenarios, configs, strict=True)]
+    pairs = zip(configs, packed, strict=True)
+    states = [arrays.fresh_state(c.velocity_source, p.est_par) for c, p in pairs]
+
+    def stack(rows: list[np.ndarray]) -> np.ndarray:
+        shape = tuple(max(r.shape[d] for r in rows) for d in range(rows[0].ndim))
+        out = np.zeros((m, *shape))
+        for j, r in enumerate(rows):
+            out[(j, *(slice(0, n) for n in r.shape))] = r
+        return out
+
+    out = {
+        "goals": stack([p.goals for p in packed]),
+        "par": stack([p.par for p in packed]),
+        "est_par": stack([p.est_par for p in packed]),
+        "est_state": stack([st[2] for st in states]),
+        "streams": stack([st[0] for st in states]),
+        "ns": stack([st[1] for st in states]),
+        "out": stack([st[3] for st in states]),
+    }
+    for ns in out["ns"]:
+        arrays.arm(ns, 0.0)
+    return out
+
+
+NODE_COUNTERS = (
+    "u_a_limited",
+    "speed_limited",
+    "accel_limited",
+    "deadline_misses",
+    "stale_events",
+    "rejected",
+    "gap_resets",
+)
+"""Counters of the node after a run (``RealisticResult.node``): steps at which an output limit
+acted, skipped set-points, fresh → stale transitions of any stream, messages not accepted
+(non-finite, out of range, future, out of order, duplicate) and estimator restarts."""
+
+
+def node_counters(streams: np.ndarray, ns: np.ndarray) -> dict[str, int]:
+    """:data:`NODE_COUNTERS` from a node's final stream table and state."""
+    from aeroguide.runtime import layout as L
+
+    rejected = streams[:, [L.SC_NONFINITE, L.SC_RANGE, L.SC_OLD, L.SC_DUPLICATE, L.SC_FUTURE]]
+    return {
+        "u_a_limited": int(ns[L.NS_LIM_U]),
+        "speed_limited": int(ns[L.NS_LIM_SPEED]),
+        "accel_limited": int(ns[L.NS_LIM_ACCEL]),
+        "deadline_misses": int(ns[L.NS_MISSES]),
+        "stale_events": int(streams[:, L.SC_STALE_EVENTS].sum()),
+        "rejected": int(rejected.sum()),
+        "gap_resets": int(ns[L.NS_GAP_RESETS]),
+    }
