@@ -112,9 +112,9 @@ def test_samples_are_what_the_controller_held(rep):
     f_true = -res.f_c
     assert not np.array_equal(sm.force[k], f_true)
     assert np.abs(sm.force[k] - f_true).max() < 1.0
-    # the memory documented in simulate_realistic_batch: 8 (4 n_f + 4 n_m + 7 n_p + 20 n_c)
+    # the memory documented in simulate_realistic_batch: 8 (4 n_f + 4 n_m + 7 n_p + 24 n_c)
     n_f, n_100 = 4 * 800 + 1, 4 * 100 + 1
-    assert sm.nbytes == 8 * (4 * n_f + (4 + 7 + 20) * n_100)
+    assert sm.nbytes == 8 * (4 * n_f + (4 + 7 + 24) * n_100)
 
 
 def test_evaluating_the_bag_gives_the_runs_metrics(rep, bag):

@@ -94,7 +94,10 @@ def test_estimator_in_loop_delay(estimate, theory):
 
 def test_kalman_in_loop_tracks_the_velocity():
     res = simulate_realistic(WALK, GAIT, Realism(estimator=VelocityEstimate(method="kalman")))
-    assert np.all(np.isfinite(res.v_h_est))
+    # no estimate before the second handle sample reaches the node (one position gives no
+    # velocity): sampled at 10 ms, available 10 ms later
+    first = res.t >= 0.02
+    assert np.isnan(res.v_h_est[~first]).all() and np.all(np.isfinite(res.v_h_est[first]))
     assert res.metrics["velocity_estimate_rmse"] < 0.05
 
 

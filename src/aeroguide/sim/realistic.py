@@ -6,6 +6,18 @@ a :class:`~aeroguide.realism.Realism` (sensors, estimator, tracking) in the comp
 :mod:`aeroguide.sim.realistic_kernel`; :func:`simulate_realistic_batch` runs many in parallel
 threads. The ideal simulator (:func:`aeroguide.sim.simulate`) is untouched.
 
+**The controller is the guidance node.** The loop runs the compiled functions of
+:class:`~aeroguide.runtime.GuidanceNode` (:mod:`aeroguide.runtime.streams`,
+:mod:`aeroguide.runtime.step`), configured by
+:func:`~aeroguide.sim.realistic_node.node_config_for` (``RealisticResult.node_config``) and
+started at t = 0, with the node's hold semantics: the force and u_A are sampled at each
+set-point (``sim.control_dt``) and held, the admittance reference is integrated with them
+and the output limits apply. That is the right semantics for a flight, because it is what
+the onboard computer does: it acts at its ticks on the newest measurement it holds and may not
+ask the vehicle for more than it can do (``docs/conventions.md``, "One controller"). The
+node is IDLE until every stream has delivered (the first samples arrive after their
+latency), then guides; ``RealisticResult.node`` counts the limits that acted.
+
 Randomness: the sensor noise of a run is drawn up front from three generators spawned from
 ``numpy.random.SeedSequence(scenario.sim.seed)`` (force, handle, pose), so a run is a
 deterministic function of its inputs; threads do not change it.
@@ -17,7 +29,7 @@ those of the tracking model (:mod:`aeroguide.analysis.step_size`), unless
 ``allow_unstable=True`` / ``allow_coarse_step=True``.
 
 Time grid: ``sim.dt`` is the physics step; every sensor period and latency must be a whole
-number of steps (checked); the guidance law runs every ``sim.control_dt``; the subject's
+number of steps (checked); the node steps every ``sim.control_dt``; the subject's
 reaction delay is rounded to the nearest step (reported in ``RealisticResult.effective``).
 
 Examples
@@ -216,9 +228,10 @@ def simulate_realistic_batch(
     keep_samples : bool
         Also keep every sensor sample and control tick at their own rates
         (``RealisticResult.samples``, e.g. for ROS 2 bags at the sensors' rates), with their
-        times: ``8 · (4 f_force + 4 f_handle + 7 f_pose + 20 f_control)`` bytes per second of
-        run (rates in Hz), 4.0 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and
-        pose and 100 Hz control.
+        times: ``8 · (4 f_force + 4 f_handle + 7 f_pose + 24 f_control)`` bytes per second of
+        run (rates in Hz; ``+ 4 f_control`` with the estimator ``"ideal"``, the true v_H fed
+        to the node), 4.3 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and pose
+        and 100 Hz control.
     allow_unstable, allow_coarse_step : bool
         As :func:`aeroguide.sim.simulate` (module notes, "Gating").
 
