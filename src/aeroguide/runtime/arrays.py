@@ -47,14 +47,15 @@ class NodeParams(NamedTuple):
     est_par: np.ndarray
 
 
-def pack(scenario: Scenario, config: NodeConfig) -> NodeParams:
-    """The node's parameters for ``scenario`` (law, admittance, goals) run as ``config``."""
+def pack(scenario: Scenario, config: NodeConfig, est_par: np.ndarray | None = None) -> NodeParams:
+    """The node's parameters for ``scenario`` (law, admittance, goals) run as ``config``;
+    ``est_par``: the estimator's parameters if already built for ``config`` (read-only)."""
     return NodeParams(
         pack_node(config, scenario),
         pack_controller(scenario),
         pack_plant(scenario),
         pack_goals(scenario),
-        estimator_params(config),
+        estimator_params(config) if est_par is None else est_par,
     )
 
 

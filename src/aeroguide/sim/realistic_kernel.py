@@ -26,10 +26,12 @@ the cable (``eqn:cableForce``) joins the handle and the robot.
 **Set-point between ticks.** The node's set-point ``(p, v, a)`` at tick ``t_k`` is
 extrapolated with its own velocity and acceleration, ``p(t) = p + v τ + a τ²/2``,
 ``v(t) = v + a τ`` (``τ = t − t_k``), as an MPC does with a reference; the vehicle's target is
-this plus ``(p_e, v_e)``. Tracking ``"model"``: the second-order model of
-:mod:`aeroguide.realism.tracking` follows the target; ``"ideal"``: the robot *is* the target.
-Before the node's first valid set-point (IDLE, no odometry yet: NaN position) the set-point is
-the vehicle's initial state with zero acceleration: the vehicle holds its state.
+this plus ``(p_e, v_e)``. It acts from ``t_k`` on (the integration step from ``t_k``); what
+is recorded at ``t_k`` is the state the sensors sampled, before the new set-point. Tracking
+``"model"``: the second-order model of :mod:`aeroguide.realism.tracking` follows the target;
+``"ideal"``: the robot *is* the target. Before the node's first valid set-point (IDLE, no
+odometry yet: NaN position) the set-point is the vehicle's initial state with zero
+acceleration: the vehicle holds its state.
 
 Per physics step ``k`` (time ``t_k = k dt``), in order: the true state and cable force; every
 sensor whose tick it is samples (``true + bias + noise``) into its latency buffer; every sample
@@ -299,8 +301,6 @@ def run_one(
                     nout[NL.O_V0], nout[NL.O_V0 + 1], nout[NL.O_V0 + 2],
                     nout[NL.O_A0], nout[NL.O_A0 + 1], nout[NL.O_A0 + 2], t,
                 )  # fmt: skip
-                # ideal tracking: the robot moves to the new set-point (sensors sampled before)
-                x12, _, f, ten, tg = _truth(s, t, sp, rp, th)
             ua = (nout[NL.O_U0], nout[NL.O_U0 + 1], nout[NL.O_U0 + 2])
             gam = (nout[NL.O_G0], nout[NL.O_G0 + 1], nout[NL.O_G0 + 2])
             ve = (nout[NL.O_VH0], nout[NL.O_VH0 + 1], nout[NL.O_VH0 + 2])
@@ -408,11 +408,11 @@ def run_one(
                 acc[j, L.RA_NVE] += 1.0
         if k < n_steps:
             s = _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, th)
-    x12, _, _, _, _ = _truth(s, n_steps * dt, sp, rp, th)
+    r6 = _robot(s, _target(s, n_steps * dt, sp), rp)
     for i in range(L.N_S):
         s_final[j, i] = s[i]
     for a in range(6):  # the robot as simulated (with ideal tracking: the target)
-        s_final[j, S_PV + a] = x12[6 + a]
+        s_final[j, S_PV + a] = r6[a]
 
 
 @parallel_kernel

@@ -35,21 +35,23 @@ Examples
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism
 from aeroguide.runtime import arrays
-from aeroguide.runtime.config import NodeConfig
+from aeroguide.runtime.config import NodeConfig, OutputLimits
 
 __all__ = ["NODE_COUNTERS", "node_batch", "node_config_for", "node_counters"]
 
 _SOURCES = {"savgol": "savgol", "fd": "finite_difference", "kalman": "kalman", "ideal": "measured"}
 
 
-def _sensor_timing(scenario: Scenario, realism: Realism) -> dict[str, tuple[float, float]]:
+def _sensor_timing(dt: float, realism: Realism) -> dict[str, tuple[float, float]]:
     """(period, latency) [s] of the handle, force and pose sensors as simulated."""
-    sen, dt = realism.sensing, scenario.sim.dt
+    sen = realism.sensing
     if sen.is_ideal:
         return dict.fromkeys(("wrench", "handle_pose", "odometry"), (dt, 0.0))
     return {
@@ -59,28 +61,20 @@ def _sensor_timing(scenario: Scenario, realism: Realism) -> dict[str, tuple[floa
     }
 
 
-def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
-    """The node configuration a realistic run of ``scenario`` with ``realism`` flies with
-    (the mapping in the module docstring)."""
-    est, trk, sen = realism.estimator, realism.tracking, realism.sensing
-    timing = _sensor_timing(scenario, realism)
+@functools.lru_cache(maxsize=64)
+def _timing_config(realism: Realism, dt: float, control: float) -> NodeConfig:
+    """The part of the mapping that depends on the realism and the time grid only (validated
+    once: the validation builds the estimator, e.g. a Savitzky–Golay table)."""
+    est, sen = realism.estimator, realism.sensing
+    timing = _sensor_timing(dt, realism)
     base = NodeConfig()
     timeouts = {
         name: max(getattr(base.timeouts, name), 2.0 * (per + lat))
         for name, (per, lat) in timing.items()
     }
-    control = scenario.sim.control_period
     timeouts["handle_velocity"] = max(base.timeouts.handle_velocity, 2.0 * control)
     noise = 0.0 if sen.is_ideal else sen.handle.noise_std
     r = est.r if est.r is not None else max(noise**2, 1e-10)
-    b_a = float(np.linalg.norm(scenario.robot.B_A, 2))
-    c = scenario.controller
-    max_force = max(base.limits.max_force, abs(c.f_z) + c.gamma_max + b_a * trk.v_max)
-    points = np.array(
-        [scenario.initial_state()[0:3], scenario.initial_state()[6:9]]
-        + [list(g) for g in scenario.reference.goals]
-    )
-    margin = 10.0 + trk.v_max * scenario.sim.duration
     return NodeConfig.model_validate(
         {
             "rate_hz": 1.0 / control,
@@ -95,13 +89,29 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
                 "kalman_r": r,
                 "kalman_model": "cv",
             },
-            "limits": {"max_force": max_force, "max_speed": trk.v_max, "max_accel": trk.a_max},
-            "input_limits": {
-                "workspace_min": tuple(float(v) for v in points.min(axis=0) - margin),
-                "workspace_max": tuple(float(v) for v in points.max(axis=0) + margin),
-            },
         }
     )
+
+
+def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
+    """The node configuration a realistic run of ``scenario`` with ``realism`` flies with
+    (the mapping in the module docstring)."""
+    config = _timing_config(realism, scenario.sim.dt, scenario.sim.control_period)
+    trk, c = realism.tracking, scenario.controller
+    b_a = float(np.linalg.norm(scenario.robot.B_A, 2))
+    max_force = max(config.limits.max_force, abs(c.f_z) + c.gamma_max + b_a * trk.v_max)
+    x0 = scenario.initial_state()
+    points = np.array([x0[0:3], x0[6:9], *(list(g) for g in scenario.reference.goals)])
+    margin = 10.0 + trk.v_max * scenario.sim.duration
+    limits = OutputLimits(max_force=max_force, max_speed=trk.v_max, max_accel=trk.a_max)
+    inputs = config.input_limits.model_copy(
+        update={
+            "workspace_min": tuple(float(v) for v in points.min(axis=0) - margin),
+            "workspace_max": tuple(float(v) for v in points.max(axis=0) + margin),
+        }
+    )
+    # the sections are validated models and the rest was validated once: copy, do not redo
+    return config.model_copy(update={"limits": limits, "input_limits": inputs})
 
 
 def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str, np.ndarray]:
@@ -109,7 +119,12 @@ def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str
     the keyword arguments ``goals, par, est_par, est_state, streams, ns, out`` of
     :func:`aeroguide.sim.realistic_kernel.run_realistic`."""
     m = len(scenarios)
-    packed = [arrays.pack(s, c) for s, c in zip(scenarios, configs, strict=True)]
+    tables: dict = {}  # one estimator table per distinct estimator (a batch shares one)
+    packed = []
+    for s, c in zip(scenarios, configs, strict=True):
+        key = (c.velocity_source, c.estimator)
+        packed.append(arrays.pack(s, c, tables.get(key)))
+        tables[key] = packed[-1].est_par
     pairs = zip(configs, packed, strict=True)
     states = [arrays.fresh_state(c.velocity_source, p.est_par) for c, p in pairs]
 
