@@ -152,9 +152,14 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         h_held = h
         if not braking and stale != 0:
             h_held = min(h, max(0.0, valid_until(streams, ns, par, stale) - clock))
-        p, v, flags = integrate(p, v, f, u, theta, h_held, period, max_accel, max_speed, braking)
-        if h_held < h:
-            p, v, _ = integrate(p, v, f, u, theta, h - h_held, period, max_accel, max_speed, True)
+        # the held motion over h_held, then braking for the rest (one call site: the
+        # integrator is compiled once)
+        for seg in range(2 if h_held < h else 1):
+            hs = h_held if seg == 0 else h - h_held
+            br = braking or seg == 1
+            p, v, fl = integrate(p, v, f, u, theta, hs, period, max_accel, max_speed, br)
+            if seg == 0:
+                flags = fl
 
     # 4. state
     prev = int(ns[L.NS_STATE])
