@@ -50,7 +50,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from aeroguide.analysis.metrics import stop_and_go_cycles
-from aeroguide.control.guidance import pack_controller
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
@@ -279,7 +278,8 @@ def simulate_realistic_batch(
     RK.run_realistic(
         np.array([p["scenario"].initial_state() for p in packed]),
         np.array([pack_plant(p["scenario"]) for p in packed]),
-        np.array([pack_controller(p["scenario"]) for p in packed]),
+        node["ctheta"],
+        node["theta"],
         node["goals"],
         np.array([p["scenario"].robot.delta for p in packed], dtype=float),
         np.array([p["rp"] for p in packed]),

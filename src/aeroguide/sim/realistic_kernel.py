@@ -178,7 +178,7 @@ def _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, theta):
 
 @kernel
 def run_one(
-    j, x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
+    j, x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
     s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
@@ -187,7 +187,7 @@ def run_one(
     keep_smp = smp_f.shape[0] > 0
     rp = rparams[j]
     th = theta[j]
-    ct = ctheta[j]
+    ct, nth = ctheta[j], ntheta[j]
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
     npar, nep, nes = par[j], est_par[j], est_state[j]
     nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
@@ -294,7 +294,7 @@ def run_one(
             if vh_true:
                 ingest(nst, nns, npar, nes, nep, NL.HANDLE_VELOCITY, t,
                        x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)  # fmt: skip
-            node_step(nst, nns, npar, ngoals, ct, th, t, nout)
+            node_step(nst, nns, npar, ngoals, ct, nth, t, nout)
             if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
                 sp = (
                     nout[NL.O_P0], nout[NL.O_P0 + 1], nout[NL.O_P0 + 2],
@@ -417,7 +417,7 @@ def run_one(
 
 @parallel_kernel
 def run_realistic(
-    x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
+    x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
     s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
@@ -428,8 +428,11 @@ def run_realistic(
     x0 : array, shape (m, 12)
         Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), the
         vehicle at the robot.
-    theta, ctheta : arrays, shape (m, 32), (m, 13)
-        Plant (subject mass and damping; the node reads only M_A, B_A) and law parameters.
+    theta : array, shape (m, 32)
+        Plant parameters (with the subject's mass and damping).
+    ctheta, ntheta : arrays, shape (m, 13), (m, 32)
+        The node's law and admittance parameters (:func:`aeroguide.runtime.arrays.pack` of
+        the scenario passed in).
     goals : array, shape (m, g, 3)
         The node's goals (:func:`aeroguide.runtime.config.pack_goals`, zero-padded).
     delta : array, shape (m, 3)
@@ -459,7 +462,7 @@ def run_realistic(
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
-            np.int64(j), x0, theta, ctheta, goals, delta, rparams, par, est_par, est_state,
+            np.int64(j), x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state,
             streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a,
             rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
         )  # fmt: skip

@@ -116,7 +116,8 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
 
 def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str, np.ndarray]:
     """The node arrays of every run, stacked (rows zero-padded), each node armed at t = 0:
-    the keyword arguments ``goals, par, est_par, est_state, streams, ns, out`` of
+    the node's arguments ``ctheta``, ``theta`` (its ``ntheta``), ``goals``, ``par``,
+    ``est_par``, ``est_state``, ``streams``, ``ns``, ``out`` of
     :func:`aeroguide.sim.realistic_kernel.run_realistic`."""
     m = len(scenarios)
     tables: dict = {}  # one estimator table per distinct estimator (a batch shares one)
@@ -136,6 +137,8 @@ def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str
         return out
 
     out = {
+        "ctheta": stack([p.ctheta for p in packed]),
+        "theta": stack([p.theta for p in packed]),
         "goals": stack([p.goals for p in packed]),
         "par": stack([p.par for p in packed]),
         "est_par": stack([p.est_par for p in packed]),
