@@ -176,6 +176,20 @@ def _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, theta):
     return s_next
 
 
+@inner
+def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
+    """Append one message to the step's queue ``msg``; returns the new length."""
+    msg[nq, 0] = stream
+    msg[nq, 1] = t
+    msg[nq, 2] = a0
+    msg[nq, 3] = a1
+    msg[nq, 4] = a2
+    msg[nq, 5] = a3
+    msg[nq, 6] = a4
+    msg[nq, 7] = a5
+    return nq + 1
+
+
 @kernel
 def run_one(
     j, x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
@@ -200,6 +214,7 @@ def run_one(
     mbuf = np.empty((lm + 1, 3))
     pbuf = np.empty((lp + 1, 6))
     rbuf = np.empty((lr + 1, 2))
+    msg = np.empty((NL.N_STREAMS, 8))  # messages of one step: stream, stamp, value
     s = (
         x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
         x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
@@ -279,21 +294,24 @@ def run_one(
         for a in range(6):
             pbuf[w, a] = hp[a]
         pa = (pbuf[r, 0], pbuf[r, 1], pbuf[r, 2], pbuf[r, 3], pbuf[r, 4], pbuf[r, 5])
-        # --- the node takes the samples that become available now, stamped when taken
+        # --- the node takes the samples that become available now, stamped when taken, in
+        # stream order (one call site of ingest: it is compiled into the loop once)
+        nq = 0
         if k >= lf and (k - lf) % pf == 0:
-            ingest(nst, nns, npar, nes, nep, NL.WRENCH, (k - lf) * dt,
-                   fa[0], fa[1], fa[2], 0.0, 0.0, 0.0)  # fmt: skip
+            nq = _queue(msg, nq, NL.WRENCH, (k - lf) * dt, fa[0], fa[1], fa[2], 0.0, 0.0, 0.0)
         if k >= lm and (k - lm) % pm == 0:
-            ingest(nst, nns, npar, nes, nep, NL.HANDLE_POSE, (k - lm) * dt,
-                   ma[0], ma[1], ma[2], 0.0, 0.0, 0.0)  # fmt: skip
+            nq = _queue(msg, nq, NL.HANDLE_POSE, (k - lm) * dt, ma[0], ma[1], ma[2], 0.0, 0.0, 0.0)
         if k >= lp and (k - lp) % pp == 0:
-            ingest(nst, nns, npar, nes, nep, NL.ODOMETRY, (k - lp) * dt,
-                   pa[0], pa[1], pa[2], pa[3], pa[4], pa[5])  # fmt: skip
+            nq = _queue(msg, nq, NL.ODOMETRY, (k - lp) * dt,
+                        pa[0], pa[1], pa[2], pa[3], pa[4], pa[5])  # fmt: skip
+        tick = k % substeps == 0
+        if tick and vh_true:
+            nq = _queue(msg, nq, NL.HANDLE_VELOCITY, t, x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)
+        for q in range(nq):
+            ingest(nst, nns, npar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2], msg[q, 3],
+                   msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
         # --- control tick: the node's set-point
-        if k % substeps == 0:
-            if vh_true:
-                ingest(nst, nns, npar, nes, nep, NL.HANDLE_VELOCITY, t,
-                       x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)  # fmt: skip
+        if tick:
             node_step(nst, nns, npar, ngoals, ct, nth, t, nout)
             if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
                 sp = (
