@@ -253,7 +253,6 @@ def test_scenario_file_stands_in_for_a_foreign_bag(tmp_path):
     assert d["topics"]["wrench"]["topic"] == "/ft" and d["setpoints_compared"] == 0
 
 
-@pytest.mark.xfail(strict=False, reason="needs the one-controller merge")
 @pytest.mark.parametrize("law", ["gamma", "gamma_h"])
 def test_simulate_realistic_bag_replays_to_the_same_setpoints(law, tmp_path):
     bag = tmp_path / "run"
