@@ -214,7 +214,7 @@ def spectrum(
     (:func:`translation`), the translation is removed (module notes) and the lateral share of
     every mode computed; ``direction=None``: nothing is removed, no mode is lateral.
     """
-    m, n, _ = M.shape
+    m = M.shape[0]
     T = np.broadcast_to(np.asarray(period, dtype=float), (m,)).copy()
     if direction is None or t is None:
         lam = np.linalg.eigvals(M)

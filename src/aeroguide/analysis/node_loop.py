@@ -86,7 +86,10 @@ class Timing:
 def _steps(name: str, seconds: float, dt: float) -> int:
     k = round(seconds / dt)
     if abs(seconds / dt - k) > 1e-6 * max(1.0, k):
-        raise ValueError(f"{name} = {seconds!r} s must be a whole number of sim.dt = {dt!r} s")
+        raise ValueError(
+            f"{name} = {seconds!r} s must be a whole number of sim.dt = {dt!r} s "
+            "(the paper's 800 Hz and 100 Hz sensors need e.g. sim.dt = 0.00125)"
+        )
     return k
 
 
@@ -105,7 +108,10 @@ def timing(scenario: Scenario, realism: Realism) -> Timing:
     def lag(name, rate, latency):
         if sen.is_ideal:
             return 1, 0
-        per, lat = _steps(f"{name}.rate⁻¹", 1.0 / rate, dt), _steps(f"{name}.latency", latency, dt)
+        per, lat = (
+            _steps(f"realism.sensing.{name} period", 1.0 / rate, dt),
+            _steps(f"realism.sensing.{name}.latency", latency, dt),
+        )
         if per < 1 or n % per:
             raise ValueError(
                 f"realism.sensing.{name}: period {per} steps must divide the control period "

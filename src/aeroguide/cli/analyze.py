@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import typer
 
 from aeroguide.cli.common import LAW_NAMES, console, emit_json, json_safe, load, version
+from aeroguide.cli.linear_view import RealisticOpt, linear_block, linear_lines
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
 from aeroguide.cli.settled import settling_json, settling_lines
 
@@ -51,6 +52,7 @@ def analyze(
     scenario_file: ScenarioArg = None,
     set_: SetOpt = None,
     json_out: JsonOpt = False,
+    realistic: RealisticOpt = False,
 ) -> None:
     """Predicted steady state, the paper's stability conditions and the step-size check.
 
@@ -71,6 +73,7 @@ def analyze(
     x_eq = regulation_equilibrium(scenario)
     law = scenario.controller.law
     reg_theorem = "thm:stability" if law == "gamma" else "thm:stability:velFeedback"
+    linear = linear_block(scenario, realistic)
     if json_out:
         emit_json(
             json_safe(
@@ -85,6 +88,7 @@ def analyze(
                     "saturated_steady_state": (json_safe(ss) if ss is not None else None),
                     "saturated_steady_state_unavailable": why_not,
                     "settling": settling_json(scenario),
+                    "linear": linear,
                     "regulation_equilibrium": {
                         "theorem": reg_theorem,
                         "equations": ["eqn:regulation:pRRef"],
@@ -99,6 +103,8 @@ def analyze(
     else:
         _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theorem)
         print_step_size(console(), step)
+        for line in linear_lines(linear):
+            console().print(line)
     if status:
         raise typer.Exit(status)
 

@@ -1,0 +1,167 @@
+"""Exact linear stability of one scenario, as ``aeroguide analyze`` reports it (``"linear"``).
+
+:func:`linear_report` chooses the model the scenario runs with: the ideal loop sampled at its
+control period (``sim.control_mode = "zoh"``, what ``aeroguide simulate`` integrates), the
+paper's continuous ODE (``"continuous"``), or, with a :class:`~aeroguide.realism.Realism`, the
+guidance node's sampled loop with sensors, estimator and tracking
+(:mod:`aeroguide.analysis.node_loop`, what the realistic simulator runs). It linearises about
+the saturated trajectory (Theorems ``thm:stability:posCtrlSat``,
+``thm:stability:posCtrlSat:Hvel``) when the scenario starts saturated, else about Theorem
+``thm:stability``'s regulation equilibrium, and always reports the continuous spectral abscissa
+next to the model's own verdict.
+
+``max_stable_b_a`` / ``min_stable_b_a``: the largest and smallest isotropic ``B_A = b_A I`` for
+which the same model (everything else fixed) is stable, found on a log grid of
+:data:`B_A_GRID` points in ``[B_A_FLOOR, B_A_CAP]`` in one vectorised pass, then refined by
+bisection on the exact criterion to a relative 1e-4. ``None`` when the loop is still stable at
+the cap (the floor). The paper's sufficient bound ``4 λ_min(B_H,xy)`` of Γ_H
+(``B_H − B_A/4 ≻ 0``, ``thm:stability:velFeedback:diagonalDamping``) is given next to it.
+
+``settling_time_s``: the dominant in-plane mode's estimate ``τ ln(|f₀ − f*| / (0.05 f*))`` of
+the time until the felt force stays within 5 % of its steady value f*, from the scenario's
+initial felt force f₀ (:class:`aeroguide.analysis.settling.Settling` with the exact τ).
+
+Examples
+--------
+>>> from aeroguide import Scenario
+>>> r = linear_report(Scenario().with_updates({"controller.law": "gamma_h", "robot.b_a": 60.0}))
+>>> r.model, r.stable, round(r.dominant_time_constant_s, 1), r.max_stable_b_a
+('zoh', True, 11.6, None)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from aeroguide.analysis.linear_loop import Spectrum, spectrum_of
+from aeroguide.params import Scenario
+from aeroguide.realism import Realism
+
+__all__ = ["B_A_CAP", "B_A_FLOOR", "B_A_GRID", "LinearReport", "b_a_limits", "linear_report"]
+
+B_A_CAP = 2000.0
+"""Largest b_A [kg/s] searched by :func:`b_a_limits` (50× the paper's 4·b_H = 160 at 40 kg/s)."""
+B_A_FLOOR = 0.1
+"""Smallest b_A [kg/s] searched."""
+B_A_GRID = 40
+"""Points of the log grid of the first pass."""
+
+
+@dataclass(frozen=True)
+class LinearReport:
+    """The ``"linear"`` block of ``aeroguide analyze`` (module notes); times in s, b_A in kg/s."""
+
+    model: str
+    operating_point: str
+    stable: bool
+    spectral_abscissa: float
+    spectral_radius: float | None
+    control_period_s: float | None
+    dominant_time_constant_s: float
+    dominant_frequency_rad_s: float
+    settling_time_s: float | None
+    max_stable_b_a: float | None
+    min_stable_b_a: float | None
+    b_a_search: tuple[float, float]
+    paper_bound_b_a: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready dictionary (``inf`` as given; the CLI maps it)."""
+        return asdict(self)
+
+
+def _point(scenario: Scenario) -> str:
+    x0 = scenario.initial_state()
+    c = scenario.controller
+    d = float(np.hypot(*(scenario.reference.goals[0][:2] - x0[6:8])))
+    return "saturated" if c.k_h * d > c.gamma_max else "regulation"
+
+
+def _evaluator(model: str, point: str, realism: Realism | None) -> Callable:
+    def ev(scenarios) -> Spectrum:
+        if realism is not None:
+            from aeroguide.analysis.node_loop import node_spectrum
+
+            return node_spectrum(scenarios, realism, point)
+        return spectrum_of(scenarios, model, point)
+
+    return ev
+
+
+def b_a_limits(
+    scenario: Scenario, evaluate: Callable, floor: float = B_A_FLOOR, cap: float = B_A_CAP
+) -> tuple[float | None, float | None]:
+    """``(max, min)`` stable isotropic b_A [kg/s] of ``evaluate`` (list of scenarios →
+    :class:`Spectrum`) with everything else fixed; ``None`` where still stable at the cap /
+    floor (module notes)."""
+
+    def stable(values) -> np.ndarray:
+        return evaluate([scenario.with_updates({"robot.b_a": float(b)}) for b in values]).stable
+
+    grid = np.geomspace(floor, cap, B_A_GRID)
+    ok = stable(grid)
+    if not ok.any():
+        return None, None
+
+    def refine(lo, hi, lo_stable):  # boundary between lo and hi, lo_stable tells which side
+        while hi / lo > 1.0 + 1e-4:
+            mid = math.sqrt(lo * hi)
+            if bool(stable([mid])[0]) == lo_stable:
+                lo = mid
+            else:
+                hi = mid
+        return lo if lo_stable else hi
+
+    i_hi, i_lo = int(np.flatnonzero(ok)[-1]), int(np.flatnonzero(ok)[0])
+    b_max = None if i_hi == len(grid) - 1 else refine(grid[i_hi], grid[i_hi + 1], True)
+    b_min = None if i_lo == 0 else refine(grid[i_lo - 1], grid[i_lo], False)
+    return b_max, b_min
+
+
+def linear_report(scenario: Scenario, realism: Realism | None = None) -> LinearReport:
+    """The linear analysis of ``scenario`` (module notes); ``realism`` for the node's loop.
+
+    Raises
+    ------
+    ValueError
+        No operating point (e.g. a slack steady cable), or a realism timing that does not fit
+        the scenario's grid (:func:`aeroguide.analysis.node_loop.timing`).
+    """
+    from aeroguide.analysis.settling import settling_estimate
+    from aeroguide.analysis.stability import gamma_h_damping_limit
+
+    point = _point(scenario)
+    if realism is not None:
+        model = "node"
+    else:
+        sampled = scenario.sim.control_mode == "zoh"
+        model = "zoh" if sampled else "continuous"
+    ev = _evaluator(model, point, realism)
+    sp = ev([scenario])
+    cont = spectrum_of([scenario], "continuous", point)
+    tau = float(sp.time_constant()[0])
+    settle = None
+    if point == "saturated" and math.isfinite(tau):
+        est = settling_estimate(scenario)
+        gap, tol = abs(est.felt_force_initial - est.felt_force_steady), 0.05 * est.felt_force_steady
+        settle = 0.0 if gap <= tol else tau * math.log(gap / tol)
+    b_max, b_min = b_a_limits(scenario, ev)
+    return LinearReport(
+        model=model,
+        operating_point=point,
+        stable=bool(sp.stable[0]),
+        spectral_abscissa=float(cont.abscissa[0]),
+        spectral_radius=float(sp.radius[0]) if sp.discrete else None,
+        control_period_s=float(sp.period[0]) if sp.discrete else None,
+        dominant_time_constant_s=tau,
+        dominant_frequency_rad_s=float(sp.frequency()[0]),
+        settling_time_s=settle,
+        max_stable_b_a=b_max,
+        min_stable_b_a=b_min,
+        b_a_search=(B_A_FLOOR, B_A_CAP),
+        paper_bound_b_a=gamma_h_damping_limit(scenario),
+    )
