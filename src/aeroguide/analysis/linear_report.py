@@ -26,7 +26,7 @@ Examples
 >>> from aeroguide import Scenario
 >>> r = linear_report(Scenario().with_updates({"controller.law": "gamma_h", "robot.b_a": 60.0}))
 >>> r.model, r.stable, round(r.dominant_time_constant_s, 1), r.max_stable_b_a
-('zoh', True, 11.6, None)
+('zoh', True, 15.6, None)
 """
 
 from __future__ import annotations

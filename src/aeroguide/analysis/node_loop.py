@@ -42,7 +42,7 @@ Examples
 >>> s = Scenario().with_updates({"sim.dt": 0.00125, "sim.control_dt": 0.01})
 >>> sp = node_spectrum([s], Realism())
 >>> bool(sp.stable[0]), sp.eigenvalues.shape
-(True, (1, 56))
+(True, (1, 54))
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ with ``f_c = k_c (L − l̄_c) n``, whose Jacobian is::
 
 — stiff along the cable, soft (``‖f_c‖/L`` ≈ 3.9 N/m at the defaults) across it: the cable
 *angle* is the slow coordinate. Neglect the inertias (``M_A/B_A`` and ``m_H/B_H`` small
-against the result): the robot moves with ``v_R = B_A⁻¹ (u_A − f_c)`` (``eqn:admittance``), the
+against the result; under Γ only the robot's, below): the robot moves with ``v_R = B_A⁻¹ (u_A − f_c)`` (``eqn:admittance``), the
 human with ``v_H,xy = B_H⁻¹ f_c,xy`` (``eqn:humanModel``). Then ``ṙ = v_R − v_H`` is
 
 - under Γ_H (``u_A = γ + B_A v_H``): ``ṙ = B_A⁻¹ (γ − f_c)``, the human cancels. Across the
@@ -22,14 +22,27 @@ human with ``v_H,xy = B_H⁻¹ f_c,xy`` (``eqn:humanModel``). Then ``ṙ = v_R �
 
   With ``b_A = 100 kg/s``, ``L ≈ 1.51 m``, ``‖f_c‖ = ‖(3, 0, 5)‖ N``: τ_H ≈ 26 s — the
   "time constant proportional to b_A" of the issue;
-- under Γ (``u_A = γ``): ``ṙ = B_A⁻¹ (γ − f_c) − P B_H⁻¹ P f_c`` (P: the horizontal axis of
-  the plane). With the mobility ``A = diag(1/b_A + 1/b_H, 1/b_A)`` (horizontal, vertical) the
-  slow eigenvalue of ``A ∂f_c/∂r`` for ``k_c → ∞`` is ``det(A) (‖f_c‖/L) / (nᵀ A n)``::
+- under Γ (``u_A = γ``) the human does not cancel, and its inertia is not negligible
+  (``m_H/b_H`` ≈ 1.75 s against τ of a few seconds). Keep it, neglect only the robot's
+  (``M_A/B_A``) and stretch the cable not at all: with the cable angle φ from the vertical,
+  ``n = (sin φ, cos φ)``, the robot moving with ``v_R = B_A⁻¹ (γ − f_c)``, the length
+  constraint ``nᵀ(δv_R − δv_H e_d) = 0`` gives ``δT = −b_A sin φ δv_H``, and the angle and the
+  human speed obey::
 
-      τ = (b_A L / ‖f_c‖) · (b_H + b_A sin²φ) / (b_H + b_A)     (Γ)
+      L δφ̇     = −(T / b_A) δφ − cos φ δv_H
+      m_H δv̇_H =  T cos φ δφ − (b_H + b_A sin²φ) δv_H
 
-  with φ the cable angle from the vertical at the steady state (``sin φ = ‖f_c,xy‖/‖f_c‖``).
-  The human walking along shortens it: at the defaults (b_A = 13, b_H = 30 kg/s) τ ≈ 2.7 s.
+  (T = ‖f_c‖). The slow root of ``s² − tr s + det`` with ``tr = −T/(b_A L) − (b_H + b_A
+  sin²φ)/m_H`` and ``det = T (b_H + b_A)/(b_A L m_H)`` gives τ = −1/Re(s); for ``m_H → 0``
+  it is the quasi-static::
+
+      τ = (b_A L / ‖f_c‖) · (b_H + b_A sin²φ) / (b_H + b_A)     (Γ, m_H → 0)
+
+  (the human walking along shortens it). Against the exact eigenvalues of the whole loop
+  (:mod:`aeroguide.analysis.linear_loop`) the root is within 5 % for b_A ≥ 13 kg/s at b_H =
+  20–80 kg/s (the quasi-static form was 20–30 % long there); below, the robot's inertia
+  matters. The mode is complex (an oscillation of the felt force) when ``tr² < 4 det``:
+  at low b_H, e.g. b_H = 20 kg/s, b_A ≥ 13 kg/s.
 
 :func:`settling_estimate` returns this closed form (:attr:`Settling.tau_quasi_static`) and the
 slowest mode of the same plane linearised *with* the inertias M_A and m_H and the finite k_c
@@ -77,7 +90,8 @@ class Settling:
     tau : float
         Time constant of the slowest mode of the linearised loop (with inertias) [s].
     tau_quasi_static : float
-        The closed form of the module notes (inertias neglected, stiff cable) [s].
+        The closed form of the module notes (stiff cable, robot inertia neglected; under Γ_H
+        the human's too) [s].
     felt_force_initial : float
         ‖f_c,xy‖ at the scenario's initial state [N].
     felt_force_steady : float
@@ -139,11 +153,13 @@ def settling_estimate(scenario: Scenario) -> Settling:
     n = np.array([f_xy, f_z]) / ten
     jac = scenario.cable.k_c * np.outer(n, n) + (ten / big_l) * (np.eye(2) - np.outer(n, n))
     gamma_h = scenario.controller.law == "gamma_h"
-    # Quasi-static closed form (module notes), stiff-cable limit.
+    # Closed form (module notes), stiff-cable limit, robot inertia neglected.
     sin2 = (f_xy / ten) ** 2
     tau_qs = b_d * big_l / ten
     if not gamma_h:
-        tau_qs *= (b_h + b_d * sin2) / (b_h + b_d)
+        tr = -ten / (b_d * big_l) - (b_h + b_d * sin2) / m_h
+        det = ten * (b_h + b_d) / (b_d * big_l * m_h)
+        tau_qs = -2.0 / (tr + np.sqrt(complex(tr * tr - 4.0 * det))).real
     # Linearised plane with inertias: x = (r_d, r_z, v_H, v_Rd, v_Rz).
     a = np.zeros((5, 5))
     a[0, 3], a[0, 2], a[1, 4] = 1.0, -1.0, 1.0
