@@ -12,8 +12,9 @@ with ``f_c = k_c (L − l̄_c) n``, whose Jacobian is::
 
 — stiff along the cable, soft (``‖f_c‖/L`` ≈ 3.9 N/m at the defaults) across it: the cable
 *angle* is the slow coordinate. Neglect the inertias (``M_A/B_A`` and ``m_H/B_H`` small
-against the result; under Γ only the robot's, below): the robot moves with ``v_R = B_A⁻¹ (u_A − f_c)`` (``eqn:admittance``), the
-human with ``v_H,xy = B_H⁻¹ f_c,xy`` (``eqn:humanModel``). Then ``ṙ = v_R − v_H`` is
+against the result; under Γ only the robot's, below): the robot moves with
+``v_R = B_A⁻¹ (u_A − f_c)`` (``eqn:admittance``), the human with ``v_H,xy = B_H⁻¹ f_c,xy``
+(``eqn:humanModel``). Then ``ṙ = v_R − v_H`` is
 
 - under Γ_H (``u_A = γ + B_A v_H``): ``ṙ = B_A⁻¹ (γ − f_c)``, the human cancels. Across the
   cable the linearised rate is ``‖f_c‖ / (b_A L)``, hence::
