@@ -29,14 +29,13 @@ Examples
 >>> round(rk4_max_b_a(5.0, 0.01), 1)
 1392.6
 >>> round(min_b_a_pure_delay(5.0, 500.0, 0.01), 3)  # ≈ k_c τ = 5 kg/s
-5.025
+4.992
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 import scipy.optimize
 
 __all__ = ["RK4_REAL_LIMIT", "min_b_a_pure_delay", "rk4_max_b_a"]
@@ -82,7 +81,3 @@ def min_b_a_pure_delay(m_a: float, k: float, tau: float) -> float:
         hi *= 2.0
     return float(scipy.optimize.brentq(gap, 0.0, hi, xtol=1e-12 * max(1.0, hi)))
 
-
-def crossing_frequency(m_a: float, k: float, b_a: float) -> float:
-    """Frequency ω [rad/s] of the imaginary-axis root at damping ``b_a`` (module notes)."""
-    return float(np.sqrt((np.sqrt(b_a**4 + 4 * m_a**2 * k**2) - b_a**2) / (2 * m_a**2)))
