@@ -1,0 +1,65 @@
+"""``aeroguide analyze``'s ``"linear"`` block (aeroguide.analysis.linear_report) as the user
+calls it."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from cli_checks import assert_bad_input
+from typer.testing import CliRunner
+
+from aeroguide.analysis.delay_bounds import rk4_max_b_a
+from aeroguide.analysis.linear_loop import spectrum_of
+from aeroguide.cli import app
+from aeroguide.params import Scenario
+
+REALISTIC_GRID = ["--set", "sim.dt=0.00125", "--set", "sim.control_dt=0.01"]
+
+
+def _json(*args: str, code: int = 0) -> dict:
+    res = CliRunner().invoke(app, ["analyze", *args, "--json"])
+    assert res.exit_code == code, res.stderr
+
+    def no_constant(name):
+        raise AssertionError(f"non-strict JSON constant {name}")
+
+    return json.loads(res.stdout, parse_constant=no_constant)["linear"]
+
+
+def test_default_scenario_is_stable_with_the_exact_time_constant():
+    lin = _json()
+    assert lin["model"] == "zoh" and lin["operating_point"] == "saturated"
+    assert lin["stable"] is True and lin["spectral_radius"] < 1.0
+    assert lin["spectral_abscissa"] < 0.0
+    exact = spectrum_of([Scenario()], "continuous").time_constant()[0]
+    assert lin["dominant_time_constant_s"] == pytest.approx(exact, rel=1e-3)  # ZOH at 1 ms
+    assert lin["settling_time_s"] > lin["dominant_time_constant_s"]
+    assert lin["max_stable_b_a"] is None and lin["b_a_search"] == [0.1, 2000.0]
+    assert lin["paper_bound_b_a"] == pytest.approx(120.0)  # 4 b_H
+
+
+def test_beyond_the_paper_bound_is_refused_but_linearly_stable():
+    """b_A = 150 > 4 b_H: the theorems do not certify Γ_H (exit 1), the exact linear loop is
+    stable all the same: the bound is sufficient, not necessary."""
+    lin = _json("--set", "controller.law=gamma_h", "--set", "robot.b_a=150", code=1)
+    assert lin["stable"] is True and lin["paper_bound_b_a"] == pytest.approx(120.0)
+
+
+def test_realistic_limits_of_b_a():
+    lin = _json("--realistic", *REALISTIC_GRID)
+    assert lin["model"] == "node" and lin["control_period_s"] == pytest.approx(0.01)
+    assert lin["max_stable_b_a"] == pytest.approx(rk4_max_b_a(5.0, 0.01), rel=1e-3)
+    assert 5.0 < lin["min_stable_b_a"] < 13.0
+
+
+def test_realistic_needs_a_grid_that_fits_the_sensors():
+    res = CliRunner().invoke(app, ["analyze", "--realistic"])
+    assert_bad_input(res, "--realistic", "sim.dt", "0.00125")
+
+
+def test_text_output_has_the_linear_lines():
+    res = CliRunner().invoke(app, ["analyze", "--set", "controller.law=gamma_h"])
+    assert res.exit_code == 0, res.stderr
+    assert "linear (zoh model, about the saturated point): stable" in res.stdout
+    assert "dominant time constant" in res.stdout and "4·b_H = 120" in res.stdout
