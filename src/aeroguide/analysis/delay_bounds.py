@@ -80,4 +80,3 @@ def min_b_a_pure_delay(m_a: float, k: float, tau: float) -> float:
     while gap(hi) > 0:
         hi *= 2.0
     return float(scipy.optimize.brentq(gap, 0.0, hi, xtol=1e-12 * max(1.0, hi)))
-

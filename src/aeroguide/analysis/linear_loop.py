@@ -207,12 +207,15 @@ def spectrum(
     direction: np.ndarray | None,
     discrete: bool,
     period: np.ndarray | float = 0.0,
+    vectors: bool = True,
 ) -> Spectrum:
     """Eigen-analysis of closed loops ``M`` (m, n, n) with state axes ``axes`` (n,).
 
     With the motion ``direction`` d̂ (m, 2) and its translation vector ``t`` (m, n)
     (:func:`translation`), the translation is removed (module notes) and the lateral share of
     every mode computed; ``direction=None``: nothing is removed, no mode is lateral.
+    ``vectors=False`` skips the eigenvectors (about 3× faster; every lateral share is then 0,
+    so :meth:`Spectrum.time_constant` is over all modes): enough for :attr:`Spectrum.stable`.
     """
     m = M.shape[0]
     T = np.broadcast_to(np.asarray(period, dtype=float), (m,)).copy()
@@ -222,6 +225,9 @@ def spectrum(
     q, _ = np.linalg.qr(t[:, :, None], mode="complete")
     Q = q[:, :, 1:]
     Mq = np.swapaxes(Q, 1, 2) @ M @ Q
+    if not vectors:
+        lam = np.linalg.eigvals(Mq)
+        return Spectrum(lam, np.zeros(lam.shape), discrete, T)
     lam, vec = np.linalg.eig(Mq)
     v = Q @ vec  # eigenvectors in the original coordinates (modulo t)
     xs = np.flatnonzero(axes == 0)

@@ -154,9 +154,11 @@ class NodeLoop:
     direction: np.ndarray | None
     period: float
 
-    def spectrum(self) -> Spectrum:
-        """Eigenvalues per control period, the translation mode removed."""
-        return _spectrum(self.M, self.axes, self.translation, self.direction, True, self.period)
+    def spectrum(self, vectors: bool = True) -> Spectrum:
+        """Eigenvalues per control period, the translation mode removed (``vectors``: as
+        :func:`aeroguide.analysis.linear_loop.spectrum`)."""
+        t, d = self.translation, self.direction
+        return _spectrum(self.M, self.axes, t, d, True, self.period, vectors)
 
 
 class _Z:
@@ -327,7 +329,10 @@ def node_loop(
 
 
 def node_spectrum(
-    scenarios: Sequence[Scenario], realism: Realism, point: Point = "saturated"
+    scenarios: Sequence[Scenario],
+    realism: Realism,
+    point: Point = "saturated",
+    vectors: bool = True,
 ) -> Spectrum:
     """:meth:`NodeLoop.spectrum` of :func:`node_loop`."""
-    return node_loop(scenarios, realism, point).spectrum()
+    return node_loop(scenarios, realism, point).spectrum(vectors)
