@@ -5,7 +5,11 @@
   from walking speed (Table ``tab:damping_summary``);
 - :mod:`~aeroguide.analysis.stability`: the theorems' sufficient conditions on a scenario;
 - :mod:`~aeroguide.analysis.lyapunov`: the Lyapunov functions and their closed-form rates;
-- :mod:`~aeroguide.analysis.metrics`: steady-state and stop-and-go metrics on any arrays.
+- :mod:`~aeroguide.analysis.metrics`: steady-state and stop-and-go metrics on any arrays;
+- :mod:`~aeroguide.analysis.linear_loop`, :mod:`~aeroguide.analysis.node_loop`,
+  :mod:`~aeroguide.analysis.linear_report`, :mod:`~aeroguide.analysis.delay_bounds`: exact
+  linear stability of the ideal and of the node's sampled loop, limits of b_A
+  (``docs/stability.md``).
 """
 
 from aeroguide.analysis.lyapunov import (
