@@ -34,12 +34,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
 from aeroguide.analysis.linear_loop import Spectrum, spectrum_of
 from aeroguide.params import Scenario
-from aeroguide.realism import Realism
 
 __all__ = ["B_A_CAP", "B_A_FLOOR", "B_A_GRID", "LinearReport", "b_a_limits", "linear_report"]
 
@@ -81,7 +81,7 @@ def _point(scenario: Scenario) -> str:
     return "saturated" if c.k_h * d > c.gamma_max else "regulation"
 
 
-def _evaluator(model: str, point: str, realism: Realism | None) -> Callable:
+def _evaluator(model: str, point: str, realism: Any | None) -> Callable:
     def ev(scenarios) -> Spectrum:
         if realism is not None:
             from aeroguide.analysis.node_loop import node_spectrum
@@ -122,7 +122,7 @@ def b_a_limits(
     return b_max, b_min
 
 
-def linear_report(scenario: Scenario, realism: Realism | None = None) -> LinearReport:
+def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearReport:
     """The linear analysis of ``scenario`` (module notes); ``realism`` for the node's loop.
 
     Raises

@@ -49,6 +49,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg
@@ -58,7 +59,6 @@ from aeroguide.analysis.linear_loop import Point, Spectrum, motion_direction, op
 from aeroguide.analysis.linear_loop import spectrum as _spectrum
 from aeroguide.analysis.linearisation import LoopParams, jacobians
 from aeroguide.params import Scenario
-from aeroguide.realism import Realism
 
 __all__ = ["NodeLoop", "Timing", "estimator_filter", "node_loop", "node_spectrum", "timing"]
 
@@ -93,7 +93,7 @@ def _steps(name: str, seconds: float, dt: float) -> int:
     return k
 
 
-def timing(scenario: Scenario, realism: Realism) -> Timing:
+def timing(scenario: Scenario, realism: Any) -> Timing:
     """Sensor lags of ``realism`` on the scenario's grid (module notes, item 2).
 
     Raises
@@ -126,7 +126,7 @@ def timing(scenario: Scenario, realism: Realism) -> Timing:
     return Timing(dt, n, d_f, d_o, handle, p_h)
 
 
-def estimator_filter(scenario: Scenario, realism: Realism, sample_dt: float):
+def estimator_filter(scenario: Scenario, realism: Any, sample_dt: float):
     """State space ``(A, B, C, D)`` of the velocity estimator per axis, handle position
     samples → velocity [1/s], or ``None`` for ``"ideal"`` (module notes, item 3)."""
     est = realism.estimator
@@ -176,12 +176,11 @@ class _Z:
         self.shift += list(shift)
 
 
-def node_loop(
-    scenarios: Sequence[Scenario], realism: Realism, point: Point = "saturated"
-) -> NodeLoop:
+def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "saturated") -> NodeLoop:
     """The lifted tick map of the node loop of each scenario (module notes).
 
-    All scenarios share ``sim.dt``, ``sim.control_dt`` and ``realism``; the physical
+    ``realism`` is an :class:`aeroguide.realism.Realism` (the same tier as this package: taken,
+    not imported). All scenarios share ``sim.dt``, ``sim.control_dt`` and ``realism``; the physical
     parameters (b_A, b_H, m_H, k_c, gains, law) may differ: one vectorised pass.
 
     Raises
@@ -330,7 +329,7 @@ def node_loop(
 
 def node_spectrum(
     scenarios: Sequence[Scenario],
-    realism: Realism,
+    realism: Any,
     point: Point = "saturated",
     vectors: bool = True,
 ) -> Spectrum:
