@@ -40,10 +40,10 @@ against the result; under Γ only the robot's, below): the robot moves with
       τ = (b_A L / ‖f_c‖) · (b_H + b_A sin²φ) / (b_H + b_A)     (Γ, m_H → 0)
 
   (the human walking along shortens it). Against the exact eigenvalues of the whole loop
-  (:mod:`aeroguide.analysis.linear_loop`) the root is within 5 % for b_A ≥ 13 kg/s at b_H =
-  20–80 kg/s (the quasi-static form was 20–30 % long there); below, the robot's inertia
-  matters. The mode is complex (an oscillation of the felt force) when ``tr² < 4 det``:
-  at low b_H, e.g. b_H = 20 kg/s, b_A ≥ 13 kg/s.
+  (:mod:`aeroguide.analysis.linear_loop`) the root is within 5 % for b_A ≥ 60 kg/s at b_H =
+  20–80 kg/s (tested; 1–6 % at 13 kg/s; the quasi-static form was 20–30 % long there);
+  below, the robot's inertia matters. The mode is complex (an oscillation of the felt
+  force) when ``tr² < 4 det``: at low b_H, e.g. b_H = 20 kg/s, b_A ≥ 13 kg/s.
 
 :func:`settling_estimate` returns this closed form (:attr:`Settling.tau_quasi_static`) and the
 slowest mode of the same plane linearised *with* the inertias M_A and m_H and the finite k_c
