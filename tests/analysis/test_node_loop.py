@@ -16,7 +16,8 @@ from aeroguide.analysis.linear_report import b_a_limits
 from aeroguide.analysis.linearisation import LoopParams
 from aeroguide.analysis.node_loop import node_loop, node_spectrum
 from aeroguide.params import Scenario
-from aeroguide.realism import PoseSensor, Realism, Sensing, Sensor, Tracking, VelocityEstimate
+from aeroguide.estimation import parse_estimator
+from aeroguide.realism import PoseSensor, Realism, Sensing, Sensor, Tracking
 
 GRID = {"sim.dt": 0.00125, "sim.control_dt": 0.01}  # the paper's 800 Hz / 100 Hz sensors
 
@@ -43,7 +44,7 @@ def test_lower_limit_is_the_pure_delay_boundary(latency):
     rz = Realism(
         sensing=_quiet(latency, rate=1 / dt),
         tracking=Tracking(mode="ideal"),
-        estimator=VelocityEstimate(method="ideal"),
+        estimator=parse_estimator({"method": "measured"}),
     )
     s = Scenario().with_updates({"sim.dt": dt, "sim.control_dt": dt, "reference.p_h": (0, 0, 0)})
     b_max, b_min = b_a_limits(s, lambda sc: node_spectrum(sc, rz, "regulation"))
@@ -60,11 +61,11 @@ def test_upper_limit_is_the_node_rk4_step():
     assert 5.0 < b_min < 13.0  # the paper's 13 kg/s for Γ is just inside
 
 
-@pytest.mark.parametrize("method", ["savgol", "fd", "kalman", "ideal"])
+@pytest.mark.parametrize("method", ["savgol", "finite_difference", "kalman", "measured"])
 @pytest.mark.parametrize("tracking", ["model", "ideal"])
 def test_translation_is_an_exact_eigenvector(method, tracking):
     s = Scenario().with_updates({**GRID, "controller.law": "gamma_h", "robot.b_a": 60.0})
-    rz = Realism(estimator=VelocityEstimate(method=method), tracking=Tracking(mode=tracking))
+    rz = Realism(estimator=parse_estimator({"method": method}), tracking=Tracking(mode=tracking))
     loop = node_loop([s], rz)
     t = loop.translation[0]
     np.testing.assert_allclose(loop.M[0] @ t, t, atol=1e-9 * np.abs(t).max())

@@ -21,7 +21,7 @@ mass–damper human). Per control tick ``t_k`` (period ``T = N dt``, ``dt`` the 
 3. **Estimator**: its own linear filter from handle positions to velocity (the ``(b, a)`` of
    :mod:`aeroguide.estimation`: the Savitzky–Golay FIR, the low-passed finite difference, the
    Kalman filter at its steady-state gain) as a state-space realisation per planar axis;
-   ``"ideal"``: the true handle velocity at the tick (the node's ``measured`` source).
+   ``"measured"``: the true handle velocity at the tick (the node's ``measured`` source).
 4. **Node step**: the reference ``(p_ref, v_ref)`` advanced over the period by one RK4 step
    with the force and u_A held since the previous tick (the exact linear RK4 map
    ``P₄(GT) x + T Q₃(GT) H e``, :mod:`aeroguide.runtime.admittance`); the newest wrench held;
@@ -128,10 +128,8 @@ def timing(scenario: Scenario, realism: Any) -> Timing:
 
 def estimator_filter(scenario: Scenario, realism: Any, sample_dt: float):
     """State space ``(A, B, C, D)`` of the velocity estimator per axis, handle position
-    samples → velocity [1/s], or ``None`` for ``"ideal"`` (module notes, item 3)."""
-    est = realism.estimator
-    noise = 0.0 if realism.sensing.is_ideal else realism.sensing.handle.noise_std
-    obj = est.estimator(sample_dt, r_default=max(noise**2, 1e-10))
+    samples → velocity [1/s], or ``None`` for ``"measured"`` (module notes, item 3)."""
+    obj = realism.estimator.estimator(sample_dt, r_default=realism.kalman_r_default)
     if obj is None:
         return None
     if hasattr(obj, "coefficients"):  # Savitzky–Golay FIR, oldest sample first
