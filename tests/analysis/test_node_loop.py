@@ -15,8 +15,8 @@ from aeroguide.analysis.linear_loop import operating_points
 from aeroguide.analysis.linear_report import b_a_limits
 from aeroguide.analysis.linearisation import LoopParams
 from aeroguide.analysis.node_loop import node_loop, node_spectrum
-from aeroguide.params import Scenario
 from aeroguide.estimation import parse_estimator
+from aeroguide.params import Scenario
 from aeroguide.realism import PoseSensor, Realism, Sensing, Sensor, Tracking
 
 GRID = {"sim.dt": 0.00125, "sim.control_dt": 0.01}  # the paper's 800 Hz / 100 Hz sensors

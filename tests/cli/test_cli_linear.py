@@ -54,7 +54,12 @@ def test_realistic_limits_of_b_a():
 
 
 def test_realistic_needs_a_grid_that_fits_the_sensors():
-    res = CliRunner().invoke(app, ["analyze", "--realistic"])
+    # without sim.dt / sim.control_dt the realistic grid of simulate --realistic is taken;
+    # a step that is no whole fraction of the 800 Hz force sensor's period is refused
+    ok = CliRunner().invoke(app, ["analyze", "--realistic", "--json"])
+    assert ok.exit_code == 0, ok.stderr
+    assert json.loads(ok.stdout)["linear"]["control_period_s"] == 0.01
+    res = CliRunner().invoke(app, ["analyze", "--realistic", "--set", "sim.dt=0.001"])
     assert_bad_input(res, "--realistic", "sim.dt", "0.00125")
 
 
