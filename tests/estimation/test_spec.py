@@ -30,8 +30,6 @@ from aeroguide.runtime import NodeConfig
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.config import estimator_params, pack_node
 from aeroguide.runtime.streams import estimator_state
-from aeroguide.sim.realistic import _pack_run
-from aeroguide.sim.realistic_result import RealisticRun
 
 DT = 0.01
 
@@ -130,12 +128,20 @@ def test_the_node_and_the_realism_compile_the_same_parameters(spec):
 
 
 @pytest.mark.parametrize("spec", SPECS, ids=repr)
-def test_the_realistic_packer_compiles_what_the_node_does(spec):
-    """The realistic simulator's packer (sim.realistic, 800 Hz physics, 100 Hz handle) gives
-    the node's parameter vector for the same spec."""
+def test_the_realistic_simulator_gives_its_node_the_same_spec(spec):
+    """The realistic simulator's node (sim.realistic_node: 800 Hz physics, 100 Hz handle) runs
+    the realism's spec, with the Kalman r made explicit, and packs the parameter vector a
+    node configured directly with that spec packs."""
+    from aeroguide.sim.realistic_node import node_batch, node_config_for
+
     s = Scenario().with_updates({"sim.dt": 0.00125, "sim.duration": 0.1})
-    packed = _pack_run(RealisticRun(s, None, Realism(estimator=spec)), 1.0)
-    np.testing.assert_array_equal(packed["epar"], estimator_params(NodeConfig(estimator=spec)))
+    rz = Realism(estimator=spec)
+    config = node_config_for(s, rz)
+    resolved = spec.resolved(rz.kalman_r_default)
+    assert config.estimator == resolved
+    direct = estimator_params(NodeConfig(estimator=resolved, handle_rate_hz=rz.sensing.handle.rate))
+    packed = node_batch([s], [config])["est_par"][0]
+    np.testing.assert_array_equal(packed[: direct.size], direct)
 
 
 @pytest.mark.parametrize("spec", SPECS[:-1], ids=repr)
