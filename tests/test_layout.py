@@ -20,7 +20,6 @@ CG = sys.modules["aeroguide.control.guidance"]  # (the package exports a functio
 LAYOUTS = {
     "theta": ML.THETA,
     "ctheta": CG.CTHETA,
-    "ctheta_node": CG.CTHETA_NODE,
     "rec": K.REC,
     "acc": K.ACC,
     "lanes": LN.WORK,
@@ -48,11 +47,9 @@ def test_the_named_constants_are_the_layouts_offsets():
         ML.THETA.offset("b_a"),
         ML.THETA.size,
     )
-    assert (CG.CT_F_Z, CG.CT_LAW) == (CG.CTHETA.offset("f_z"), CG.CTHETA_NODE.offset("law"))
+    assert (CG.CT_F_Z, CG.N_CTHETA) == (CG.CTHETA.offset("f_z"), CG.CTHETA.size)
     assert (K.ACC_H_SLACK, K.N_ACC, K.REC_TENSION) == (K.ACC.size - 1, K.ACC.size, K.REC.size - 1)
     assert LN.W_ACC + K.N_ACC == LN.N_ROWS
-    # The node's vector extends the simulators' one: the shared fields sit at the same place.
-    assert CG.CTHETA_NODE.fields[: len(CG.CTHETA.fields)] == CG.CTHETA.fields
 
 
 def test_pack_refuses_a_missing_an_unknown_or_a_misshapen_field():
@@ -98,6 +95,3 @@ def test_the_packers_fill_every_field_with_the_scenario_values():
     assert a.law.dtype == np.int64 and a.law.tolist() == [CG.LAW_GAMMA_H, CG.LAW_GAMMA]
     ct = CG.CTHETA.unpack(a.ctheta)
     assert ct["k_h"].tolist() == [2.5, 1.5] and ct["f_z"].tolist() == [5.0, 5.0]
-    node = CG.CTHETA_NODE.unpack(CG.pack_controller(s))
-    assert node["law"] == 1.0 and node["k_h"] == 2.5
-    np.testing.assert_array_equal(node["b_a"], s.robot.B_A.ravel())

@@ -6,17 +6,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aeroguide.control import guidance, pack_controller, robot_reference
+from aeroguide.control import guidance, robot_reference
 from aeroguide.control.guidance import (
-    CT_B_A,
     CT_F_Z,
     CT_GAMMA_MAX,
     CT_K_H,
-    CT_LAW,
     LAW_GAMMA_H,
-    apply_law,
     guidance_into,
-    guidance_law,
     pack_controllers,
 )
 from aeroguide.model import cable_force
@@ -144,29 +140,6 @@ def test_pack_controllers_layout():
     ct, law = pack_controllers([s])
     assert ct.shape == (1, 3) and law.dtype == np.int64 and law.tolist() == [LAW_GAMMA_H]
     assert (ct[0, CT_K_H], ct[0, CT_F_Z], ct[0, CT_GAMMA_MAX]) == (2.5, 7.0, 4.0)
-
-
-def test_the_node_vector_gives_the_same_law_as_the_simulators():
-    # pack_controller / guidance_law: the compatibility form read by runtime.step.
-    s = _scenario(k_h=2.5, f_z=7.0, gamma_max=4.0, law="gamma_h", b_a=[10.0, 11.0, 12.0])
-    ct = pack_controller(s)
-    assert (ct[CT_LAW], ct[CT_K_H], ct[CT_F_Z], ct[CT_GAMMA_MAX]) == (1.0, 2.5, 7.0, 4.0)
-    np.testing.assert_array_equal(ct[CT_B_A].reshape(3, 3), np.diag([10.0, 11.0, 12.0]))
-    y = (0.3, -0.2, 1.5, 0.4, 0.1, 0.0)
-    node = _node_law(y, 2.0, 1.0, ct)
-    ct2, law = pack_controllers([s])
-    sim = _sim_law(y, 2.0, 1.0, law[0], ct2[0], pack_plant(s))
-    assert node == sim
-
-
-@numba.njit
-def _node_law(y, gx, gy, ct):
-    return guidance_law(y, gx, gy, ct)
-
-
-@numba.njit
-def _sim_law(y, gx, gy, law, ct, theta):
-    return apply_law(y, gx, gy, law, ct, theta)
 
 
 def test_compiled_entry_point_reports_saturation_and_leaves_other_inputs():

@@ -95,8 +95,8 @@ def test_one_code_table_for_the_node_and_the_compiled_dispatch():
     assert L.SOURCE_CODES is ESTIMATOR_CODES
     assert sorted(ESTIMATOR_CODES.values()) == list(range(len(ESTIMATOR_CODES)))
     for spec in SPECS:
-        par = pack_node(NodeConfig(estimator=spec), Scenario())
-        assert par[L.PAR_SOURCE] == spec.code == L.SOURCE_CODES[spec.method]
+        _, ipar = pack_node(NodeConfig(estimator=spec), Scenario())
+        assert ipar[L.IP_SOURCE] == spec.code == L.SOURCE_CODES[spec.method]
 
 
 def test_one_set_of_defaults_for_the_node_and_the_realism():

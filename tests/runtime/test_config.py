@@ -9,7 +9,10 @@ from pydantic import ValidationError
 from aeroguide import Scenario
 from aeroguide.runtime import NodeConfig
 from aeroguide.runtime import layout as L
+from aeroguide.control.guidance import LAW_GAMMA, LAW_GAMMA_H, guidance_into
+from aeroguide.runtime import arrays
 from aeroguide.runtime.config import estimator_params, pack_goals, pack_node
+from aeroguide.sim.packing import scenario_arrays
 
 
 def test_defaults_are_the_papers_rates():
@@ -56,13 +59,32 @@ def test_config_is_frozen_and_updates_by_dotted_path():
 def test_pack_node_layout():
     s = Scenario().with_updates({"reference.waypoints": [(1.0, 1.0, 0.0)]})
     c = NodeConfig(estimator={"method": "measured"}, law_position="reference")
-    par = pack_node(c, s)
-    assert par.shape == (L.N_PAR,)
-    assert par[L.PAR_TIMEOUT0 + L.WRENCH] == 0.05
-    assert par[L.PAR_REQUIRED0 + L.HANDLE_VELOCITY] == 1.0
-    assert par[L.PAR_SOURCE] == L.SRC_MEASURED and par[L.PAR_LAW_POSITION] == 1.0
-    assert par[L.PAR_N_GOALS] == 2 and par[L.PAR_RADIUS] == 0.25
+    par, ipar = pack_node(c, s)
+    assert par.shape == (L.N_PAR,) and ipar.shape == (L.N_IPAR,) and ipar.dtype == np.int64
+    assert par[L.PAR_TIMEOUT0 + L.WRENCH] == 0.05 and par[L.PAR_RADIUS] == 0.25
+    assert ipar[L.IP_REQUIRED0 + L.HANDLE_VELOCITY] == 1
+    assert ipar[L.IP_SOURCE] == L.SRC_MEASURED and ipar[L.IP_LAW_POSITION] == 1
+    assert ipar[L.IP_N_GOALS] == 2 and ipar[L.IP_LAW] == LAW_GAMMA
     np.testing.assert_array_equal(pack_goals(s), [[1.0, 1.0, 0.0], [10.0, 0.0, 0.0]])
+
+
+def test_the_node_arrays_give_the_simulators_law():
+    # The node packs the law code once (ipar), the simulators' ctheta and B_A in theta: the
+    # same apply_law on the same arrays gives Γ_H = Γ + B_A v_H (eqn:controllerVelFeedback).
+    s = Scenario().with_updates(
+        {"controller.law": "gamma_h", "controller.k_h": 2.5, "robot.b_a": [10.0, 11.0, 12.0]}
+    )
+    node = arrays.pack(s, NodeConfig())
+    sim = scenario_arrays([s])
+    assert node.ipar[L.IP_LAW] == sim.law[0] == LAW_GAMMA_H
+    np.testing.assert_array_equal(node.ctheta, sim.ctheta[0])
+    np.testing.assert_array_equal(node.theta, sim.theta[0])
+    y = np.array([0.3, -0.2, 1.5, 0.4, 0.1, 0.0])  # [p_R, v_H]
+    goals = np.array([[0.5, 0.1, 0.0]])
+    g, u = np.empty(3), np.empty(3)
+    guidance_into(y, goals, 0, node.ipar[L.IP_LAW], node.ctheta, node.theta, g, u)
+    np.testing.assert_allclose(g, [2.5 * 0.2, 2.5 * 0.3, 5.0], rtol=1e-15)  # unsaturated Γ
+    np.testing.assert_allclose(u, g + np.diag([10.0, 11.0, 12.0]) @ y[3:], rtol=1e-15)
 
 
 @pytest.mark.parametrize(

@@ -4,7 +4,7 @@ from aeroguide.control.guidance import (
     LAW_GAMMA,
     LAW_GAMMA_H,
     guidance,
-    pack_controller,
+    pack_controllers,
     robot_reference,
 )
 from aeroguide.control.waypoints import advance_goal
@@ -14,6 +14,6 @@ __all__ = [
     "LAW_GAMMA_H",
     "advance_goal",
     "guidance",
-    "pack_controller",
+    "pack_controllers",
     "robot_reference",
 ]

@@ -50,13 +50,6 @@ CT_F_Z = CTHETA.offset("f_z")
 CT_GAMMA_MAX = CTHETA.offset("gamma_max")
 N_CTHETA = CTHETA.size
 
-CTHETA_NODE = Layout("ctheta_node", [*CTHETA.fields, ("law", 1), ("b_a", 9)])
-"""Compatibility layout for the callers of :func:`guidance_law` (``runtime.step``,
-``sim.realistic_kernel``): :data:`CTHETA` followed by the law code and a copy of B_A.
-To be removed once they call :func:`apply_law` with ``(law, ctheta, theta)``."""
-CT_LAW = CTHETA_NODE.offset("law")
-CT_B_A0 = CTHETA_NODE.offset("b_a")
-CT_B_A = CTHETA_NODE.slice("b_a")
 _TINY = 1e-300  # guards the saturation ratio at zero error
 
 
@@ -84,39 +77,6 @@ def pack_controllers(scenarios: Sequence[Scenario]) -> tuple[np.ndarray, np.ndar
         rows=len(c),
     )
     return ct, np.array([law_code(s) for s in scenarios], dtype=np.int64)
-
-
-def pack_controller(scenario: Scenario) -> np.ndarray:
-    """The :data:`CTHETA_NODE` vector of shape (13,) read by :func:`guidance_law`.
-
-    Compatibility packer for ``runtime`` and ``sim.realistic`` (see :data:`CTHETA_NODE`); the
-    simulators use :func:`pack_controllers`.
-
-    Examples
-    --------
-    >>> pack_controller(Scenario())[:4].tolist()
-    [1.5, 5.0, 3.0, 0.0]
-    """
-    ct, law = pack_controllers([scenario])
-    fields = CTHETA.unpack(ct[0])
-    return CTHETA_NODE.pack({**fields, "law": law[0], "b_a": scenario.robot.B_A})
-
-
-@inner
-def _law(y, goal_x, goal_y, ctheta, w, b_a, o):
-    """The law with the Γ_H weight ``w`` (0 or 1) and B_A at ``b_a[o:o + 9]``."""
-    k_h = ctheta[CT_K_H]
-    gx = k_h * (goal_x - y[I_Y_PR])
-    gy = k_h * (goal_y - y[I_Y_PR + 1])
-    gmax = ctheta[CT_GAMMA_MAX]
-    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
-    gx *= scale
-    gy *= scale
-    gz = ctheta[CT_F_Z]
-    v = I_Y_VH
-    fb = mat3_vec(b_a, o, y[v], y[v + 1], y[v + 2])
-    u_a = (gx + w * fb[0], gy + w * fb[1], gz + w * fb[2])
-    return (gx, gy, gz), u_a
 
 
 @inner
@@ -150,16 +110,18 @@ def apply_law(y, goal_x, goal_y, law, ctheta, theta):
     code selects the weight (0 or 1) of the velocity feedback term.
     """
     w = 1.0 if law == LAW_GAMMA_H else 0.0
-    return _law(y, goal_x, goal_y, ctheta, w, theta, TH_B_A0)
-
-
-@inner
-def guidance_law(y, goal_x, goal_y, ctheta):
-    """:func:`apply_law` on a :data:`CTHETA_NODE` vector (from :func:`pack_controller`).
-
-    Compatibility form for ``runtime.step`` and ``sim.realistic_kernel``.
-    """
-    return _law(y, goal_x, goal_y, ctheta, ctheta[CT_LAW], ctheta, CT_B_A0)
+    k_h = ctheta[CT_K_H]
+    gx = k_h * (goal_x - y[I_Y_PR])
+    gy = k_h * (goal_y - y[I_Y_PR + 1])
+    gmax = ctheta[CT_GAMMA_MAX]
+    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
+    gx *= scale
+    gy *= scale
+    gz = ctheta[CT_F_Z]
+    v = I_Y_VH
+    fb = mat3_vec(theta, TH_B_A0, y[v], y[v + 1], y[v + 2])
+    u_a = (gx + w * fb[0], gy + w * fb[1], gz + w * fb[2])
+    return (gx, gy, gz), u_a
 
 
 @kernel

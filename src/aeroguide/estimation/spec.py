@@ -15,7 +15,7 @@ realistic simulation (:class:`aeroguide.realism.Realism` ``estimator``).
 - ``"kalman"`` (3), :class:`Kalman`: constant-velocity (or -acceleration) Kalman filter.
 
 :data:`ESTIMATOR_CODES` is the one code table of the compiled code (the runtime's
-``par[PAR_SOURCE]``, the realistic simulator's estimator code), :func:`estimator_update` the
+``ipar[IP_SOURCE]``, the realistic simulator's estimator code), :func:`estimator_update` the
 one compiled dispatch on it. :meth:`EstimatorSpecBase.compile` turns a spec and the handle
 sample period into the compiled parameter vector and initial state
 (:class:`CompiledEstimator`); :meth:`~EstimatorSpecBase.delay` and

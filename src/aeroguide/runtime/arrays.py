@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from aeroguide.control.guidance import pack_controller
+from aeroguide.control.guidance import pack_controllers
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.runtime import layout as L
@@ -37,10 +37,12 @@ __all__ = ["NodeParams", "arm", "fresh_state", "pack"]
 
 class NodeParams(NamedTuple):
     """The node's read-only arrays (the arguments of ``ingest`` and ``node_step`` that no call
-    changes): ``par`` (``PAR_*``), ``ctheta`` (law), ``theta`` (admittance M_A, B_A),
-    ``goals`` (n, 3) and ``est_par`` (estimator)."""
+    changes): ``par`` (``PAR_*``), ``ipar`` (``IP_*``, int64: codes, flags, the law code),
+    ``ctheta`` (the law's real parameters, ``control.guidance.CTHETA``), ``theta``
+    (admittance M_A, B_A; the B_A of Γ_H), ``goals`` (n, 3) and ``est_par`` (estimator)."""
 
     par: np.ndarray
+    ipar: np.ndarray
     ctheta: np.ndarray
     theta: np.ndarray
     goals: np.ndarray
@@ -50,9 +52,12 @@ class NodeParams(NamedTuple):
 def pack(scenario: Scenario, config: NodeConfig, est_par: np.ndarray | None = None) -> NodeParams:
     """The node's parameters for ``scenario`` (law, admittance, goals) run as ``config``;
     ``est_par``: the estimator's parameters if already built for ``config`` (read-only)."""
+    par, ipar = pack_node(config, scenario)
+    ctheta, _ = pack_controllers([scenario])  # the law code is ipar's
     return NodeParams(
-        pack_node(config, scenario),
-        pack_controller(scenario),
+        par,
+        ipar,
+        ctheta[0],
         pack_plant(scenario),
         pack_goals(scenario),
         estimator_params(config) if est_par is None else est_par,

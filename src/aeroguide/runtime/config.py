@@ -41,6 +41,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from aeroguide.control.guidance import law_code
 from aeroguide.control.waypoints import goals_array
 from aeroguide.estimation import EstimatorSpec, SavitzkyGolay
 from aeroguide.params import Finite, NonNegative, Positive, Scenario, with_dotted_updates
@@ -194,39 +195,49 @@ class NodeConfig(_Section):
         return with_dotted_updates(self, updates)
 
 
-def pack_node(config: NodeConfig, scenario: Scenario) -> np.ndarray:
-    """Flat node parameter vector of shape (:data:`~aeroguide.runtime.layout.N_PAR`,).
+def pack_node(config: NodeConfig, scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """The node's parameters ``(par, ipar)``: the real ones (:data:`~aeroguide.runtime.layout.
+    PAR`, float) and the codes, flags and counts (:data:`~aeroguide.runtime.layout.IPAR`,
+    int64), each packed once; the law code is ``scenario.controller.law``'s.
 
     Examples
     --------
-    >>> par = pack_node(NodeConfig(), Scenario())
-    >>> float(par[L.PAR_PERIOD]), par[L.PAR_REQUIRED0 : L.PAR_REQUIRED0 + 4].tolist()
-    (0.00125, [1.0, 1.0, 1.0, 0.0])
+    >>> par, ipar = pack_node(NodeConfig(), Scenario())
+    >>> float(par[L.PAR_PERIOD]), ipar[L.IPAR.slice("required")].tolist(), ipar.dtype.name
+    (0.00125, [1, 1, 1, 0], 'int64')
     """
-    par = np.zeros(L.N_PAR)
-    par[L.PAR_PERIOD] = config.period
     required = config.required_streams
-    for i, name in enumerate(L.STREAM_NAMES):
-        par[L.PAR_TIMEOUT0 + i] = getattr(config.timeouts, name)
-        par[L.PAR_REQUIRED0 + i] = float(name in required)
-    par[L.PAR_SOURCE] = config.estimator.code
-    par[L.PAR_LAW_POSITION] = float(config.law_position == "reference")
-    par[L.PAR_PLANAR] = float(config.planar_velocity)
-    par[L.PAR_RECOVERY] = config.recovery_time
-    par[L.PAR_SKEW] = config.max_clock_skew
-    par[L.PAR_MAX_U] = config.limits.max_force
-    par[L.PAR_MAX_SPEED] = config.limits.max_speed
-    par[L.PAR_MAX_ACCEL] = config.limits.max_accel
-    par[L.PAR_IN_MAX_FORCE] = config.input_limits.max_force
-    par[L.PAR_IN_MAX_SPEED] = config.input_limits.max_speed
-    par[L.PAR_WS_MIN0 : L.PAR_WS_MIN0 + 3] = config.input_limits.workspace_min
-    par[L.PAR_WS_MAX0 : L.PAR_WS_MAX0 + 3] = config.input_limits.workspace_max
-    par[L.PAR_RADIUS] = scenario.reference.arrival_radius
-    par[L.PAR_N_GOALS] = len(scenario.reference.goals)
-    par[L.PAR_SP_ENABLED] = float(config.self_pause.enabled)
-    par[L.PAR_SP_MAX] = config.self_pause.max_pause
-    par[L.PAR_SP_MIN_TENSION] = config.self_pause.min_tension
-    return par
+    lim, inp, sp = config.limits, config.input_limits, config.self_pause
+    par = L.PAR.pack(
+        {
+            "period": config.period,
+            "timeout": [getattr(config.timeouts, name) for name in L.STREAM_NAMES],
+            "recovery": config.recovery_time,
+            "skew": config.max_clock_skew,
+            "max_u": lim.max_force,
+            "max_speed": lim.max_speed,
+            "max_accel": lim.max_accel,
+            "in_max_force": inp.max_force,
+            "in_max_speed": inp.max_speed,
+            "ws_min": inp.workspace_min,
+            "ws_max": inp.workspace_max,
+            "radius": scenario.reference.arrival_radius,
+            "sp_max": sp.max_pause,
+            "sp_min_tension": sp.min_tension,
+        }
+    )
+    ipar = L.IPAR.pack(
+        {
+            "required": [name in required for name in L.STREAM_NAMES],
+            "source": config.estimator.code,
+            "law": law_code(scenario),
+            "law_position": config.law_position == "reference",
+            "planar": config.planar_velocity,
+            "n_goals": len(scenario.reference.goals),
+            "sp_enabled": sp.enabled,
+        }
+    )
+    return par, ipar
 
 
 def pack_goals(scenario: Scenario) -> np.ndarray:

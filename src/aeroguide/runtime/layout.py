@@ -1,22 +1,29 @@
 """Layout of the flat arrays the runtime's compiled functions share, named here and nowhere else.
 
-The node keeps all its mutable state in four float64 arrays owned by
+The node keeps all its mutable state in float64 arrays owned by
 :class:`aeroguide.runtime.node.GuidanceNode` (so that one compiled call per message and one per
 set-point does all the work, see :mod:`aeroguide.runtime.node`):
 
-- ``par`` (:data:`N_PAR`): node parameters packed from :class:`~aeroguide.runtime.config.NodeConfig`
-  (``PAR_*``), read-only;
-- ``ns`` (:data:`N_NS`): node state (``NS_*``): clock, state machine, the admittance reference,
+- ``par`` (:data:`PAR`): real node parameters packed from
+  :class:`~aeroguide.runtime.config.NodeConfig` (``PAR_*``), read-only;
+- ``ipar`` (:data:`IPAR`, ``int64``): the node's codes, flags and counts (``IP_*``: which
+  streams are required, the estimator code, the law code, the law's position source, planar
+  v_H, the number of goals, the self-pause switch), read-only;
+- ``ns`` (:data:`NS`): node state (``NS_*``): clock, state machine, the admittance reference,
   the held input, the estimate and the counters;
-- ``streams`` (:data:`N_STREAMS` × :data:`N_SC`): one row per input stream (``SC_*``): the newest
-  accepted message and the per-stream counters;
-- ``out`` (:data:`N_OUT`): the set-point of the last step (``O_*``).
+- ``streams`` (:data:`N_STREAMS` × :data:`N_SC`): one row per input stream (:data:`STREAMS`),
+  columns :data:`SC`: the newest accepted message and the per-stream counters;
+- ``out`` (:data:`OUT`): the set-point of the last step (``O_*``).
 
-Stream rows, in order: :data:`WRENCH`, :data:`HANDLE_POSE`, :data:`ODOMETRY`,
-:data:`HANDLE_VELOCITY` (names in :data:`STREAM_NAMES`).
+Every offset is derived from a :class:`aeroguide.layout.Layout` field list
+(``docs/conventions.md``, "Named layouts"). Stream rows, in order: :data:`WRENCH`,
+:data:`HANDLE_POSE`, :data:`ODOMETRY`, :data:`HANDLE_VELOCITY` (names in
+:data:`STREAM_NAMES`).
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from aeroguide.estimation.spec import (
     EST_FINITE_DIFFERENCE,
@@ -25,37 +32,49 @@ from aeroguide.estimation.spec import (
     EST_SAVGOL,
     ESTIMATOR_CODES,
 )
+from aeroguide.layout import Layout
 
 # ---------------------------------------------------------------------------------------------
 # Streams
-WRENCH = 0
-HANDLE_POSE = 1
-ODOMETRY = 2
-HANDLE_VELOCITY = 3
-N_STREAMS = 4
 STREAM_NAMES = ("wrench", "handle_pose", "odometry", "handle_velocity")
 """Stream names, in row order; also the ``on_<name>`` methods and the timeout fields."""
+STREAMS = Layout("streams", [(name, 1) for name in STREAM_NAMES])
+"""The rows of the stream table."""
+WRENCH = STREAMS.offset("wrench")
+HANDLE_POSE = STREAMS.offset("handle_pose")
+ODOMETRY = STREAMS.offset("odometry")
+HANDLE_VELOCITY = STREAMS.offset("handle_velocity")
+N_STREAMS = STREAMS.size
 
-# Columns of a stream row.
-SC_STAMP = 0  # stamp of the newest accepted message [s], NaN before the first
-SC_VAL0 = 1  # its value, 6 entries (odometry: p_R then v_R; the others: 3 used)
-SC_ACCEPTED = 7
-SC_NONFINITE = 8  # rejected: NaN or inf in the stamp or the value
-SC_RANGE = 9  # rejected: value outside the input limits
-SC_OLD = 10  # dropped: stamp older than the newest accepted one (out of order)
-SC_DUPLICATE = 11  # dropped: stamp equal to the newest accepted one
-SC_FUTURE = 12  # rejected: stamp beyond the node clock + max_clock_skew
-SC_STALE_EVENTS = 13  # fresh → stale transitions seen by step()
-SC_STALE = 14  # 1 while the stream is stale (edge detection)
-N_SC = 15
+SC = Layout(
+    "stream_row",
+    [
+        ("stamp", 1),  # stamp of the newest accepted message [s], NaN before the first
+        ("value", 6),  # its value (odometry: p_R then v_R; the others: 3 used)
+        ("accepted", 1),
+        ("nonfinite", 1),  # rejected: NaN or inf in the stamp or the value
+        ("range", 1),  # rejected: value outside the input limits
+        ("old", 1),  # dropped: stamp older than the newest accepted one (out of order)
+        ("duplicate", 1),  # dropped: stamp equal to the newest accepted one
+        ("future", 1),  # rejected: stamp beyond the node clock + max_clock_skew
+        ("stale_events", 1),  # fresh → stale transitions seen by step()
+        ("stale", 1),  # 1 while the stream is stale (edge detection)
+    ],
+)
+"""Columns of a stream row (counters are float state: they only count)."""
+SC_STAMP = SC.offset("stamp")
+SC_VAL0 = SC.offset("value")
+SC_ACCEPTED = SC.offset("accepted")
+SC_NONFINITE = SC.offset("nonfinite")
+SC_RANGE = SC.offset("range")
+SC_OLD = SC.offset("old")
+SC_DUPLICATE = SC.offset("duplicate")
+SC_FUTURE = SC.offset("future")
+SC_STALE_EVENTS = SC.offset("stale_events")
+SC_STALE = SC.offset("stale")
+N_SC = SC.size
 
-# Return codes of ingest().
-ACCEPTED = 0
-REJECTED_NONFINITE = 1
-REJECTED_RANGE = 2
-OUT_OF_ORDER = 3
-DUPLICATE = 4
-REJECTED_FUTURE = 5
+# Return codes of ingest(): the index of the name.
 INGEST_NAMES = (
     "accepted",
     "rejected_nonfinite",
@@ -64,6 +83,12 @@ INGEST_NAMES = (
     "duplicate",
     "rejected_future",
 )
+ACCEPTED = INGEST_NAMES.index("accepted")
+REJECTED_NONFINITE = INGEST_NAMES.index("rejected_nonfinite")
+REJECTED_RANGE = INGEST_NAMES.index("rejected_range")
+OUT_OF_ORDER = INGEST_NAMES.index("out_of_order")
+DUPLICATE = INGEST_NAMES.index("duplicate")
+REJECTED_FUTURE = INGEST_NAMES.index("rejected_future")
 
 # ---------------------------------------------------------------------------------------------
 # Velocity sources: the one code table of aeroguide.estimation.spec (names kept here)
@@ -75,113 +100,213 @@ SOURCE_CODES = ESTIMATOR_CODES
 
 # ---------------------------------------------------------------------------------------------
 # Node parameters
-PAR_PERIOD = 0  # set-point period 1/rate_hz [s]
-PAR_TIMEOUT0 = 1  # per-stream timeout [s], N_STREAMS entries
-PAR_REQUIRED0 = 5  # 1 if the stream gates guidance, N_STREAMS entries
-PAR_SOURCE = 9  # velocity source code (SRC_* = aeroguide.estimation.ESTIMATOR_CODES)
-PAR_LAW_POSITION = 10  # 0: the law reads p_R from odometry, 1: from the reference
-PAR_PLANAR = 11  # 1: zero the vertical component of the v_H estimate
-PAR_RECOVERY = 12  # all streams fresh for this long before DEGRADED → GUIDING [s]
-PAR_SKEW = 13  # stamps later than clock + skew are rejected [s]
-PAR_MAX_U = 14  # bound on ‖u_A‖ [N]
-PAR_MAX_SPEED = 15  # bound on the set-point speed [m/s]
-PAR_MAX_ACCEL = 16  # bound on the set-point acceleration [m/s²]
-PAR_IN_MAX_FORCE = 17  # bound on ‖wrench force‖ [N]
-PAR_IN_MAX_SPEED = 18  # bound on ‖v_R‖ and ‖v_H‖ of the inputs [m/s]
-PAR_WS_MIN0 = 19  # workspace box lower corner [m], 3 entries
-PAR_WS_MAX0 = 22  # workspace box upper corner [m], 3 entries
-PAR_RADIUS = 25  # waypoint arrival radius [m]
-PAR_N_GOALS = 26  # number of goals
-PAR_SP_ENABLED = 27  # 1: the self-pause rule is on (aeroguide.runtime.pause)
-PAR_SP_MAX = 28  # longest own pause the rule bridges, and bound on a stream's excuse [s]
-PAR_SP_MIN_TENSION = 29  # ‖wrench‖ below this before a pause: slack, not bridged [N]
-N_PAR = 30
+PAR = Layout(
+    "node_par",
+    [
+        ("period", 1),  # set-point period 1/rate_hz [s]
+        ("timeout", N_STREAMS),  # per-stream timeout [s]
+        ("recovery", 1),  # all streams fresh for this long before DEGRADED → GUIDING [s]
+        ("skew", 1),  # stamps later than clock + skew are rejected [s]
+        ("max_u", 1),  # bound on ‖u_A‖ [N]
+        ("max_speed", 1),  # bound on the set-point speed [m/s]
+        ("max_accel", 1),  # bound on the set-point acceleration [m/s²]
+        ("in_max_force", 1),  # bound on ‖wrench force‖ [N]
+        ("in_max_speed", 1),  # bound on ‖v_R‖ and ‖v_H‖ of the inputs [m/s]
+        ("ws_min", 3),  # workspace box lower corner [m]
+        ("ws_max", 3),  # workspace box upper corner [m]
+        ("radius", 1),  # waypoint arrival radius [m]
+        ("sp_max", 1),  # longest own pause the rule bridges, and bound on an excuse [s]
+        ("sp_min_tension", 1),  # ‖wrench‖ below this before a pause: slack, not bridged [N]
+    ],
+)
+"""The node's real parameters (``par``)."""
+PAR_PERIOD = PAR.offset("period")
+PAR_TIMEOUT0 = PAR.offset("timeout")
+PAR_RECOVERY = PAR.offset("recovery")
+PAR_SKEW = PAR.offset("skew")
+PAR_MAX_U = PAR.offset("max_u")
+PAR_MAX_SPEED = PAR.offset("max_speed")
+PAR_MAX_ACCEL = PAR.offset("max_accel")
+PAR_IN_MAX_FORCE = PAR.offset("in_max_force")
+PAR_IN_MAX_SPEED = PAR.offset("in_max_speed")
+PAR_WS_MIN0 = PAR.offset("ws_min")
+PAR_WS_MAX0 = PAR.offset("ws_max")
+PAR_RADIUS = PAR.offset("radius")
+PAR_SP_MAX = PAR.offset("sp_max")
+PAR_SP_MIN_TENSION = PAR.offset("sp_min_tension")
+N_PAR = PAR.size
+
+IPAR = Layout(
+    "node_ipar",
+    [
+        ("required", N_STREAMS),  # 1 if the stream gates guidance
+        ("source", 1),  # velocity source code (SRC_* = aeroguide.estimation.ESTIMATOR_CODES)
+        ("law", 1),  # guidance law code (aeroguide.control.guidance.LAW_CODES)
+        ("law_position", 1),  # 0: the law reads p_R from odometry, 1: from the reference
+        ("planar", 1),  # 1: zero the vertical component of the v_H estimate
+        ("n_goals", 1),  # number of goals
+        ("sp_enabled", 1),  # 1: the self-pause rule is on (aeroguide.runtime.pause)
+    ],
+    dtype=np.int64,
+)
+"""The node's integer parameters (``ipar``): codes, flags and counts."""
+IP_REQUIRED0 = IPAR.offset("required")
+IP_SOURCE = IPAR.offset("source")
+IP_LAW = IPAR.offset("law")
+IP_LAW_POSITION = IPAR.offset("law_position")
+IP_PLANAR = IPAR.offset("planar")
+IP_N_GOALS = IPAR.offset("n_goals")
+IP_SP_ENABLED = IPAR.offset("sp_enabled")
+N_IPAR = IPAR.size
 
 # ---------------------------------------------------------------------------------------------
 # Node state
-NS_CLOCK = 0  # time of the last step [s] (monotone), NaN before the first
-NS_STATE = 1  # NodeState code
-NS_ARMED = 2  # 1 after start()
-NS_STOPPED = 3  # 1 after stop()
-NS_REF_INIT = 4  # 1 once the reference has been initialised from odometry
-NS_MODE = 5  # motion of the reference over the interval after the last step (MODE_*)
-NS_GOAL = 6  # index of the goal tracked
-NS_FRESH_SINCE = 7  # step time since which every required input is usable, NaN if not
-NS_EST_STATUS = 8  # status of the last estimator update (aeroguide.estimation codes)
-NS_P0 = 9  # reference position p_ref [m], 3 entries
-NS_V0 = 12  # reference velocity v_ref [m/s], 3 entries
-NS_A0 = 15  # set-point acceleration at the last step [m/s²], 3 entries
-NS_F0 = 18  # held cable force on the human f_c = −(measured force on the robot) [N], 3
-NS_U0 = 21  # held admittance input u_A [N], 3 entries
-NS_G0 = 24  # guidance force γ of the last step [N], 3 entries
-NS_VH0 = 27  # latest human velocity estimate (or measurement) [m/s], 3 entries
-NS_STEPS = 30  # step() calls
-NS_MISSES = 31  # set-point periods skipped between steps (deadline misses)
-NS_CLOCK_ERRORS = 32  # steps stamped before the previous one
-NS_LIM_U = 33  # steps where ‖u_A‖ was scaled to max_force
-NS_LIM_SPEED = 34  # steps where the set-point speed was scaled to max_speed
-NS_LIM_ACCEL = 35  # steps where the set-point acceleration was limited to max_accel
-NS_GAP_RESETS = 36  # estimator restarts on sampling gaps (GAP_RESET)
-NS_START_T = 37  # time given to the last start() [s], NaN if none
-# Self-pause rule (aeroguide.runtime.pause)
-NS_SELF_PAUSES = 38  # episodes of steps at which the rule kept a required stream fresh
-NS_SELF_PAUSE_STEPS = 39  # steps at which it did
-NS_SELF_PAUSE_MAX = 40  # longest own pause seen at a step (gap − one period) [s]
-NS_LONG_PAUSES = 41  # own pauses longer than self_pause.max_pause (not bridged)
-NS_PAUSE_NEXT = 42  # ring index of the next pause to record
-NS_PAUSE_ACTIVE = 43  # 1 if the rule kept a required stream fresh at the last step
 PAUSE_RING = 8  # pauses remembered (older ones are forgotten: a smaller excuse, safe side)
-NS_PAUSE0 = 44  # bridged pauses as (start, wake-up) [s], PAUSE_RING pairs, NaN when empty
-N_NS = NS_PAUSE0 + 2 * PAUSE_RING
+NS = Layout(
+    "node_state",
+    [
+        ("clock", 1),  # time of the last step [s] (monotone), NaN before the first
+        ("state", 1),  # NodeState code
+        ("armed", 1),  # 1 after start()
+        ("stopped", 1),  # 1 after stop()
+        ("ref_init", 1),  # 1 once the reference has been initialised from odometry
+        ("mode", 1),  # motion of the reference over the interval after the last step (MODE_*)
+        ("goal", 1),  # index of the goal tracked
+        ("fresh_since", 1),  # step time since which every required input is usable, NaN if not
+        ("est_status", 1),  # status of the last estimator update (aeroguide.estimation codes)
+        ("p", 3),  # reference position p_ref [m]
+        ("v", 3),  # reference velocity v_ref [m/s]
+        ("a", 3),  # set-point acceleration at the last step [m/s²]
+        ("f", 3),  # held cable force on the human f_c = −(measured force on the robot) [N]
+        ("u", 3),  # held admittance input u_A [N]
+        ("g", 3),  # guidance force γ of the last step [N]
+        ("vh", 3),  # latest human velocity estimate (or measurement) [m/s]
+        ("steps", 1),  # step() calls
+        ("misses", 1),  # set-point periods skipped between steps (deadline misses)
+        ("clock_errors", 1),  # steps stamped before the previous one
+        ("lim_u", 1),  # steps where ‖u_A‖ was scaled to max_force
+        ("lim_speed", 1),  # steps where the set-point speed was scaled to max_speed
+        ("lim_accel", 1),  # steps where the set-point acceleration was limited to max_accel
+        ("gap_resets", 1),  # estimator restarts on sampling gaps (GAP_RESET)
+        ("start_t", 1),  # time given to the last start() [s], NaN if none
+        # Self-pause rule (aeroguide.runtime.pause)
+        ("self_pauses", 1),  # episodes of steps at which the rule kept a required stream fresh
+        ("self_pause_steps", 1),  # steps at which it did
+        ("self_pause_max", 1),  # longest own pause seen at a step (gap − one period) [s]
+        ("long_pauses", 1),  # own pauses longer than self_pause.max_pause (not bridged)
+        ("pause_next", 1),  # ring index of the next pause to record
+        ("pause_active", 1),  # 1 if the rule kept a required stream fresh at the last step
+        ("pauses", 2 * PAUSE_RING),  # bridged pauses as (start, wake-up) [s], NaN when empty
+    ],
+)
+"""The node's mutable state (``ns``): the one state array the compiled step changes."""
+NS_CLOCK = NS.offset("clock")
+NS_STATE = NS.offset("state")
+NS_ARMED = NS.offset("armed")
+NS_STOPPED = NS.offset("stopped")
+NS_REF_INIT = NS.offset("ref_init")
+NS_MODE = NS.offset("mode")
+NS_GOAL = NS.offset("goal")
+NS_FRESH_SINCE = NS.offset("fresh_since")
+NS_EST_STATUS = NS.offset("est_status")
+NS_P0 = NS.offset("p")
+NS_V0 = NS.offset("v")
+NS_A0 = NS.offset("a")
+NS_F0 = NS.offset("f")
+NS_U0 = NS.offset("u")
+NS_G0 = NS.offset("g")
+NS_VH0 = NS.offset("vh")
+NS_STEPS = NS.offset("steps")
+NS_MISSES = NS.offset("misses")
+NS_CLOCK_ERRORS = NS.offset("clock_errors")
+NS_LIM_U = NS.offset("lim_u")
+NS_LIM_SPEED = NS.offset("lim_speed")
+NS_LIM_ACCEL = NS.offset("lim_accel")
+NS_GAP_RESETS = NS.offset("gap_resets")
+NS_START_T = NS.offset("start_t")
+NS_SELF_PAUSES = NS.offset("self_pauses")
+NS_SELF_PAUSE_STEPS = NS.offset("self_pause_steps")
+NS_SELF_PAUSE_MAX = NS.offset("self_pause_max")
+NS_LONG_PAUSES = NS.offset("long_pauses")
+NS_PAUSE_NEXT = NS.offset("pause_next")
+NS_PAUSE_ACTIVE = NS.offset("pause_active")
+NS_PAUSE0 = NS.offset("pauses")
+N_NS = NS.size
 
-MODE_HOLD = 0  # the reference does not move (IDLE, STOPPED)
-MODE_ADMITTANCE = 1  # integrate eqn:admittance with the held force and u_A (GUIDING)
-MODE_BRAKE = 2  # decelerate to rest at max_accel, then hold (DEGRADED)
+MODE_NAMES = ("hold", "admittance", "brake")
+MODE_HOLD = MODE_NAMES.index("hold")  # the reference does not move (IDLE, STOPPED)
+MODE_ADMITTANCE = MODE_NAMES.index("admittance")  # eqn:admittance, held f and u_A (GUIDING)
+MODE_BRAKE = MODE_NAMES.index("brake")  # decelerate to rest at max_accel, then hold (DEGRADED)
 
 # ---------------------------------------------------------------------------------------------
 # Set-point output
-O_T = 0
-O_P0 = 1  # position [m]
-O_V0 = 4  # velocity [m/s]
-O_A0 = 7  # acceleration [m/s²]
-O_U0 = 10  # admittance input u_A [N]
-O_G0 = 13  # guidance force γ [N]
-O_VH0 = 16  # human velocity read by the law [m/s]
-O_GOAL0 = 19  # goal tracked p_H^r [m]
-O_STATE = 22  # NodeState code
-O_GOAL_INDEX = 23
-N_OUT = 24
+OUT = Layout(
+    "setpoint",
+    [
+        ("t", 1),
+        ("p", 3),  # position [m]
+        ("v", 3),  # velocity [m/s]
+        ("a", 3),  # acceleration [m/s²]
+        ("u", 3),  # admittance input u_A [N]
+        ("g", 3),  # guidance force γ [N]
+        ("vh", 3),  # human velocity read by the law [m/s]
+        ("goal", 3),  # goal tracked p_H^r [m]
+        ("state", 1),  # NodeState code
+        ("goal_index", 1),
+    ],
+)
+"""The set-point of the last step (``out``)."""
+O_T = OUT.offset("t")
+O_P0 = OUT.offset("p")
+O_V0 = OUT.offset("v")
+O_A0 = OUT.offset("a")
+O_U0 = OUT.offset("u")
+O_G0 = OUT.offset("g")
+O_VH0 = OUT.offset("vh")
+O_GOAL0 = OUT.offset("goal")
+O_STATE = OUT.offset("state")
+O_GOAL_INDEX = OUT.offset("goal_index")
+N_OUT = OUT.size
 
 # ---------------------------------------------------------------------------------------------
 # Reasons: bits of the mask step() returns, and their names (bit i is REASON_NAMES[i]).
-R_NOT_STARTED = 0
-R_WAITING0 = 1  # "waiting:<stream>", N_STREAMS bits: never received
-R_STALE0 = 5  # "stale:<stream>", N_STREAMS bits: older than its timeout
-R_VH_UNAVAILABLE = 9
-R_RECOVERING = 10
-R_LIMIT_U = 11
-R_LIMIT_SPEED = 12
-R_LIMIT_ACCEL = 13
-R_STOPPED = 14
-R_DEADLINE_MISS = 15
-R_CLOCK_BACKWARDS = 16
-R_BRAKING = 17
-R_HOLDING = 18
-R_SELF_PAUSE = 19  # a required stream is fresh only because the node's own pause is excused
-REASON_NAMES = (
-    "not_started",
-    *(f"waiting:{s}" for s in STREAM_NAMES),
-    *(f"stale:{s}" for s in STREAM_NAMES),
-    "v_h_unavailable",
-    "recovering",
-    "limit:u_a",
-    "limit:speed",
-    "limit:accel",
-    "stopped",
-    "deadline_miss",
-    "clock_backwards",
-    "braking",
-    "holding",
-    "self_pause",
+REASONS = Layout(
+    "reasons",
+    [
+        ("not_started", 1),
+        ("waiting", N_STREAMS),  # "waiting:<stream>": never received
+        ("stale", N_STREAMS),  # "stale:<stream>": older than its timeout
+        ("v_h_unavailable", 1),
+        ("recovering", 1),
+        ("limit:u_a", 1),
+        ("limit:speed", 1),
+        ("limit:accel", 1),
+        ("stopped", 1),
+        ("deadline_miss", 1),
+        ("clock_backwards", 1),
+        ("braking", 1),
+        ("holding", 1),
+        ("self_pause", 1),  # a required stream is fresh only because of the node's own pause
+    ],
+)
+"""Bit positions of the reason mask."""
+R_NOT_STARTED = REASONS.offset("not_started")
+R_WAITING0 = REASONS.offset("waiting")
+R_STALE0 = REASONS.offset("stale")
+R_VH_UNAVAILABLE = REASONS.offset("v_h_unavailable")
+R_RECOVERING = REASONS.offset("recovering")
+R_LIMIT_U = REASONS.offset("limit:u_a")
+R_LIMIT_SPEED = REASONS.offset("limit:speed")
+R_LIMIT_ACCEL = REASONS.offset("limit:accel")
+R_STOPPED = REASONS.offset("stopped")
+R_DEADLINE_MISS = REASONS.offset("deadline_miss")
+R_CLOCK_BACKWARDS = REASONS.offset("clock_backwards")
+R_BRAKING = REASONS.offset("braking")
+R_HOLDING = REASONS.offset("holding")
+R_SELF_PAUSE = REASONS.offset("self_pause")
+REASON_NAMES = tuple(
+    f"{name}:{s}" if n > 1 else name
+    for name, n in REASONS.fields
+    for s in (STREAM_NAMES if n > 1 else (None,))
 )
 """Name of each reason bit; :attr:`aeroguide.runtime.node.Setpoint.reasons` lists the set ones."""

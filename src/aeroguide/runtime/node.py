@@ -7,7 +7,7 @@ estimates the human velocity, evaluates the guidance law and integrates the admi
 and returns the set-point of the position controller (an MPC) at a fixed rate. It knows no
 transport: ``aeroguide node`` wires it to DDS topics, tests feed it directly.
 
-**Same code as the simulator.** The law is :func:`aeroguide.control.guidance.guidance_law`
+**Same code as the simulator.** The law is :func:`aeroguide.control.guidance.apply_law`
 (Γ, ``eqn:controller``, or Γ_H, ``eqn:controllerVelFeedback``, with the planar saturation),
 goals switch by :func:`aeroguide.control.waypoints.advance_goal` on the measured handle
 position, the admittance is :func:`aeroguide.model.robot.robot_accel` (``eqn:admittance``),
@@ -170,7 +170,7 @@ class GuidanceNode:
     def __init__(self, scenario: Scenario, config: NodeConfig | None = None) -> None:
         self.scenario = scenario
         self.config = NodeConfig() if config is None else config
-        self._par, self._ctheta, self._theta, self._goals, self._est_par = pack(
+        self._par, self._ipar, self._ctheta, self._theta, self._goals, self._est_par = pack(
             scenario, self.config
         )
         self._period = self.config.period
@@ -185,9 +185,10 @@ class GuidanceNode:
         """Run each compiled function once on scratch copies (loads or compiles the machine
         code now rather than at the first message); the node's state is untouched."""
         streams, ns, est = self._streams.copy(), self._ns.copy(), self._est_state.copy()
-        ingest(streams, ns, self._par, est, self._est_par, L.WRENCH, 0.0, *(0.0,) * 6)
-        node_step(streams, ns, self._par, self._goals, self._ctheta, self._theta, 0.0,
-                  self._out.copy())  # fmt: skip
+        ingest(streams, ns, self._par, self._ipar, est, self._est_par, L.WRENCH, 0.0,
+               *(0.0,) * 6)  # fmt: skip
+        node_step(streams, ns, self._par, self._ipar, self._goals, self._ctheta, self._theta,
+                  0.0, self._out.copy())  # fmt: skip
 
     # -- lifecycle -----------------------------------------------------------------------------
     def reset(self) -> None:
@@ -233,8 +234,8 @@ class GuidanceNode:
     def _take(self, stream: int, t: float, a, b=(0.0, 0.0, 0.0), now: float | None = None):
         c0 = _perf()
         code = ingest(
-            self._streams, self._ns, self._par, self._est_state, self._est_par, stream,
-            _time(t), a[0], a[1], a[2], b[0], b[1], b[2],
+            self._streams, self._ns, self._par, self._ipar, self._est_state, self._est_par,
+            stream, _time(t), a[0], a[1], a[2], b[0], b[1], b[2],
         )  # fmt: skip
         if code == L.ACCEPTED:
             self._newest_arrival = c0 if now is None else now
@@ -289,8 +290,8 @@ class GuidanceNode:
             )
         previous = self._ns[L.NS_STATE]
         mask = node_step(
-            self._streams, self._ns, self._par, self._goals, self._ctheta, self._theta, t,
-            self._out,
+            self._streams, self._ns, self._par, self._ipar, self._goals, self._ctheta,
+            self._theta, t, self._out,
         )  # fmt: skip
         o = self._out.copy()
         o.flags.writeable = False
@@ -333,7 +334,7 @@ class GuidanceNode:
             row = s[i]
             streams[name] = StreamStats(
                 name=name,
-                required=bool(self._par[L.PAR_REQUIRED0 + i]),
+                required=bool(self._ipar[L.IP_REQUIRED0 + i]),
                 accepted=int(row[L.SC_ACCEPTED]),
                 rejected_nonfinite=int(row[L.SC_NONFINITE]),
                 rejected_range=int(row[L.SC_RANGE]),

@@ -82,7 +82,7 @@ def _forget(ns):
 
 
 @inner
-def record_pause(ns, streams, par, clock, t, was_guiding):
+def record_pause(ns, streams, par, ipar, clock, t, was_guiding):
     """Classify the own pause between the previous step at ``clock`` and this one at ``t``
     [s], a gap of more than 1.5 periods: remember it if safe (module notes), count it if
     long. ``was_guiding``: the state of the previous step was GUIDING.
@@ -95,7 +95,7 @@ def record_pause(ns, streams, par, clock, t, was_guiding):
         ns[L.NS_LONG_PAUSES] += 1.0
         _forget(ns)
         return
-    if par[L.PAR_SP_ENABLED] == 0.0 or not was_guiding:
+    if ipar[L.IP_SP_ENABLED] == 0 or not was_guiding:
         return
     w = L.SC_VAL0
     fx, fy, fz = streams[L.WRENCH, w], streams[L.WRENCH, w + 1], streams[L.WRENCH, w + 2]

@@ -38,7 +38,7 @@ Called by :meth:`aeroguide.runtime.node.GuidanceNode.step` at the set-point rate
 
    - GUIDING: goal switching on the measured handle position
      (:func:`aeroguide.control.waypoints.advance_goal`), then the law
-     (:func:`aeroguide.control.guidance.guidance_law`, the simulator's code) on
+     (:func:`aeroguide.control.guidance.apply_law`, the simulator's code) on
      ``y = [p_R, v_H]``; ``‖u_A‖`` is scaled to ``limits.max_force`` if above it. The newest
      wrench gives ``f_c = −(force on the robot)``; ``a_ref`` is ``eqn:admittance`` at the new
      input. Force and u_A are held until the next step. Goals advance only while GUIDING
@@ -64,7 +64,7 @@ import enum
 import math
 
 from aeroguide._jit import kernel
-from aeroguide.control.guidance import CT_F_Z, CT_LAW, guidance_law
+from aeroguide.control.guidance import CT_F_Z, LAW_GAMMA, apply_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.admittance import (
@@ -99,7 +99,7 @@ class NodeState(enum.IntEnum):
 
 
 @kernel
-def node_step(streams, ns, par, goals, ctheta, theta, t, out):
+def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
     """One set-point at time ``t`` [s]; see the module docstring. Returns the reason mask."""
     mask = 0
     period = par[L.PAR_PERIOD]
@@ -118,22 +118,23 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
         elif h > 1.5 * period:
             ns[L.NS_MISSES] += round(h / period) - 1.0
             mask |= 1 << L.R_DEADLINE_MISS
-            record_pause(ns, streams, par, clock, t, int(ns[L.NS_STATE]) == GUIDING)
+            record_pause(ns, streams, par, ipar, clock, t, int(ns[L.NS_STATE]) == GUIDING)
     ns[L.NS_CLOCK] = t
     ns[L.NS_STEPS] += 1.0
 
     # 2. inputs
-    waiting, stale, excused = freshness(streams, ns, par, t)
+    waiting, stale, excused = freshness(streams, ns, par, ipar, t)
     mask |= waiting << L.R_WAITING0
     mask |= stale << L.R_STALE0
     count_bridged(ns, excused)
     if excused != 0:
         mask |= 1 << L.R_SELF_PAUSE
     vh = (ns[L.NS_VH0], ns[L.NS_VH0 + 1], ns[L.NS_VH0 + 2])
-    if par[L.PAR_PLANAR] != 0.0:
+    if ipar[L.IP_PLANAR] != 0:
         vh = (vh[0], vh[1], 0.0)
     vh_ok = math.isfinite(vh[0]) and math.isfinite(vh[1]) and math.isfinite(vh[2])
-    needs_vh = ctheta[CT_LAW] != 0.0
+    law = ipar[L.IP_LAW]
+    needs_vh = law != LAW_GAMMA
     if not vh_ok:
         vh = (math.nan, math.nan, math.nan)
         if needs_vh:
@@ -204,16 +205,16 @@ def node_step(streams, ns, par, goals, ctheta, theta, t, out):
     if state == GUIDING:
         p_hx = streams[L.HANDLE_POSE, L.SC_VAL0]
         p_hy = streams[L.HANDLE_POSE, L.SC_VAL0 + 1]
-        last = int(par[L.PAR_N_GOALS]) - 1
+        last = ipar[L.IP_N_GOALS] - 1
         gi = advance_goal(p_hx, p_hy, goals[gi, 0], goals[gi, 1], gi, last, par[L.PAR_RADIUS])
-        if par[L.PAR_LAW_POSITION] != 0.0:
+        if ipar[L.IP_LAW_POSITION] != 0:
             pr = p
         else:
             pr = (streams[L.ODOMETRY, odo], streams[L.ODOMETRY, odo + 1],
                   streams[L.ODOMETRY, odo + 2])  # fmt: skip
         vl = vh if vh_ok else (0.0, 0.0, 0.0)
         y = (pr[0], pr[1], pr[2], vl[0], vl[1], vl[2])
-        gamma, u = guidance_law(y, goals[gi, 0], goals[gi, 1], ctheta)
+        gamma, u = apply_law(y, goals[gi, 0], goals[gi, 1], law, ctheta, theta)
         n = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
         if n > par[L.PAR_MAX_U]:
             c = par[L.PAR_MAX_U] / n

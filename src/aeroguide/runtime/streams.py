@@ -85,9 +85,9 @@ def in_range(par, stream, a0, a1, a2, a3, a4, a5):
 
 
 @inner
-def update_estimate(ns, par, est_state, est_par, t, x, y, z):
+def update_estimate(ns, ipar, est_state, est_par, t, x, y, z):
     """Feed an accepted handle position to the configured estimator; estimate into ``ns``."""
-    src = int(par[L.PAR_SOURCE])
+    src = ipar[L.IP_SOURCE]
     if src == L.SRC_MEASURED:
         return
     zv = np.empty(3)
@@ -101,7 +101,7 @@ def update_estimate(ns, par, est_state, est_par, t, x, y, z):
 
 
 @kernel
-def ingest(streams, ns, par, est_state, est_par, stream, t, a0, a1, a2, a3, a4, a5):
+def ingest(streams, ns, par, ipar, est_state, est_par, stream, t, a0, a1, a2, a3, a4, a5):
     """Check and take one message of ``stream`` stamped ``t`` [s] with value ``a0..a5``.
 
     Returns the code (:data:`~aeroguide.runtime.layout.ACCEPTED`, ``REJECTED_NONFINITE``,
@@ -145,8 +145,8 @@ def ingest(streams, ns, par, est_state, est_par, stream, t, a0, a1, a2, a3, a4, 
     streams[stream, L.SC_VAL0 + 5] = a5
     streams[stream, L.SC_ACCEPTED] += 1.0
     if stream == L.HANDLE_POSE:
-        update_estimate(ns, par, est_state, est_par, t, a0, a1, a2)
-    elif stream == L.HANDLE_VELOCITY and int(par[L.PAR_SOURCE]) == L.SRC_MEASURED:
+        update_estimate(ns, ipar, est_state, est_par, t, a0, a1, a2)
+    elif stream == L.HANDLE_VELOCITY and ipar[L.IP_SOURCE] == L.SRC_MEASURED:
         ns[L.NS_VH0] = a0
         ns[L.NS_VH0 + 1] = a1
         ns[L.NS_VH0 + 2] = a2
@@ -154,7 +154,7 @@ def ingest(streams, ns, par, est_state, est_par, stream, t, a0, a1, a2, a3, a4, 
 
 
 @inner
-def freshness(streams, ns, par, t):
+def freshness(streams, ns, par, ipar, t):
     """Bit masks ``(waiting, stale, excused)`` of the *required* streams at step time ``t`` [s].
 
     Bit ``i`` is stream row ``i``. ``excused``: older than the timeout on the wall clock but
@@ -166,7 +166,7 @@ def freshness(streams, ns, par, t):
     excused = 0
     for i in range(L.N_STREAMS):
         stamp = streams[i, L.SC_STAMP]
-        required = par[L.PAR_REQUIRED0 + i] != 0.0
+        required = ipar[L.IP_REQUIRED0 + i] != 0
         if not math.isfinite(stamp):
             if required:
                 waiting |= 1 << i

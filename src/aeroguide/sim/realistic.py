@@ -124,31 +124,44 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     r_var = rz.kalman_r_default
     trk = rz.tracking
     react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
-    rp = np.zeros(RL.N_RP)
-    rp[RL.RP_F_PER], rp[RL.RP_F_LAT] = per["force"], lat["force"]
-    rp[RL.RP_M_PER], rp[RL.RP_M_LAT] = per["handle"], lat["handle"]
-    rp[RL.RP_P_PER], rp[RL.RP_P_LAT] = per["robot"], lat["robot"]
-    rp[RL.RP_VH_TRUE] = 1.0 if node_config.estimator.method == "measured" else 0.0
-    rp[RL.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
-    rp[RL.RP_KP], rp[RL.RP_KV] = trk.k_p, trk.k_v
-    rp[RL.RP_AMAX], rp[RL.RP_VMAX] = trk.a_max, trk.v_max
-    rp[RL.RP_REACTIVE] = 1.0 if sub.is_reactive else 0.0
-    rp[RL.RP_KKEEP] = sub.k_keep
-    rp[RL.RP_VT] = sub.v_target or 0.0
-    rp[RL.RP_REACT] = react
-    rp[RL.RP_FPER], rp[RL.RP_FFOL] = sub.f_perceive, sub.f_follow
-    rp[RL.RP_KSTOP] = sub.k_stop
-    rp[RL.RP_DBMAX] = sub.stiffening * sub.b_h if sub.is_reactive else 0.0
-    rp[RL.RP_SLOW] = sub.slowing if sub.is_reactive else 0.0
-    rp[RL.RP_OSCREF] = sub.osc_ref
-    rp[RL.RP_OSCBETA] = 1.0 - math.exp(-dt / sub.osc_tau)
-    rp[RL.RP_ALPHA] = sub.gait_ratio
-    rp[RL.RP_OMEGA] = 2.0 * math.pi * sub.step_frequency
-    rp[RL.RP_PHASE] = sub.gait_phase
-    rp[RL.RP_LEAK] = 1.0 / sub.gait_leak
-    rp[RL.RP_UI0 : RL.RP_UI0 + 3] = sub.u_intent
-    rp[RL.RP_FNEAR] = f_near
-    rp[RL.RP_ORAL] = sub.oral_gain * dt
+    rip = RL.RIPAR.pack(
+        {
+            "f_per": per["force"],
+            "f_lat": lat["force"],
+            "m_per": per["handle"],
+            "m_lat": lat["handle"],
+            "p_per": per["robot"],
+            "p_lat": lat["robot"],
+            "react": react,
+            "vh_true": node_config.estimator.method == "measured",
+            "trk_ideal": trk.is_ideal,
+        }
+    )
+    rp = RL.RPAR.pack(
+        {
+            "kp": trk.k_p,
+            "kv": trk.k_v,
+            "amax": trk.a_max,
+            "vmax": trk.v_max,
+            "reactive": 1.0 if sub.is_reactive else 0.0,
+            "kkeep": sub.k_keep,
+            "vt": sub.v_target or 0.0,
+            "fper": sub.f_perceive,
+            "ffol": sub.f_follow,
+            "kstop": sub.k_stop,
+            "dbmax": sub.stiffening * sub.b_h if sub.is_reactive else 0.0,
+            "slow": sub.slowing if sub.is_reactive else 0.0,
+            "oscref": sub.osc_ref,
+            "oscbeta": 1.0 - math.exp(-dt / sub.osc_tau),
+            "alpha": sub.gait_ratio,
+            "omega": 2.0 * math.pi * sub.step_frequency,
+            "phase": sub.gait_phase,
+            "leak": 1.0 / sub.gait_leak,
+            "ui": sub.u_intent,
+            "fnear": f_near,
+            "oral": sub.oral_gain * dt,
+        }
+    )
     effective = {
         "force_period_steps": per["force"],
         "force_latency_steps": lat["force"],
@@ -165,6 +178,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         "subject": sub,
         "node_config": node_config,
         "rp": rp,
+        "rip": rip,
         "noise": (nf, nm, npose),
         "effective": effective,
     }
@@ -280,9 +294,11 @@ def simulate_realistic_batch(
         np.array([pack_plant(p["scenario"]) for p in packed]),
         node["ctheta"],
         node["theta"],
+        node["ipar"],
         node["goals"],
         np.array([p["scenario"].robot.delta for p in packed], dtype=float),
         np.array([p["rp"] for p in packed]),
+        np.array([p["rip"] for p in packed]),
         node["par"],
         node["est_par"],
         node["est_state"],

@@ -58,20 +58,10 @@ from aeroguide.runtime import layout as NL
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
 from aeroguide.sim import realistic_layout as L
-from aeroguide.sim.realistic_layout import S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
+from aeroguide.sim.integrator import explicit_rk
+from aeroguide.sim.realistic_layout import N_S, S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
 
 _TINY = 1e-12
-
-
-@inner
-def _axpy21(x, h, k):
-    return (
-        x[0] + h * k[0], x[1] + h * k[1], x[2] + h * k[2], x[3] + h * k[3], x[4] + h * k[4],
-        x[5] + h * k[5], x[6] + h * k[6], x[7] + h * k[7], x[8] + h * k[8], x[9] + h * k[9],
-        x[10] + h * k[10], x[11] + h * k[11], x[12] + h * k[12], x[13] + h * k[13],
-        x[14] + h * k[14], x[15] + h * k[15], x[16] + h * k[16], x[17] + h * k[17],
-        x[18] + h * k[18], x[19] + h * k[19], x[20] + h * k[20],
-    )  # fmt: skip
 
 
 @inner
@@ -91,22 +81,22 @@ def _target(s, t, sp):
 
 
 @inner
-def _robot(s, tg, rp):
+def _robot(s, tg, ri):
     """Robot position and velocity: the target (ideal tracking) or the vehicle state."""
-    if rp[L.RP_TRK_IDEAL] != 0.0:
+    if ri[L.RI_TRK_IDEAL] != 0:
         return tg
     return (s[S_PV], s[S_PV + 1], s[S_PV + 2], s[S_VV], s[S_VV + 1], s[S_VV + 2])
 
 
 @inner
-def _truth(s, t, sp, rp, theta):
+def _truth(s, t, sp, rp, ri, theta):
     """Handle and robot state, offset rate, cable force, tension and target at ``t``."""
     sn = rp[L.RP_ALPHA] * math.sin(rp[L.RP_OMEGA] * t + rp[L.RP_PHASE])
     il = rp[L.RP_LEAK]
     dd = (sn * s[S_VB] - il * s[S_D], sn * s[S_VB + 1] - il * s[S_D + 1],
           sn * s[S_VB + 2] - il * s[S_D + 2])  # fmt: skip
     tg = _target(s, t, sp)
-    r = _robot(s, tg, rp)
+    r = _robot(s, tg, ri)
     x12 = (
         s[S_PB] + s[S_D], s[S_PB + 1] + s[S_D + 1], s[S_PB + 2] + s[S_D + 2],
         s[S_VB] + dd[0], s[S_VB + 1] + dd[1], s[S_VB + 2] + dd[2],
@@ -133,16 +123,16 @@ def _subject_force(s, sub, rp):
 
 
 @inner
-def _deriv(s, t, sp, de, sub, rp, theta):
+def _deriv(s, t, sp, de, sub, rp, ri, theta):
     """Time derivative of the 21-state (module docstring)."""
-    _, dd, f, _, tg = _truth(s, t, sp, rp, theta)
+    _, dd, f, _, tg = _truth(s, t, sp, rp, ri, theta)
     uh = _subject_force(s, sub, rp)
     u9 = (0.0, 0.0, 0.0, uh[0], uh[1], uh[2], de[0], de[1], de[2])
     xb = (0.0, 0.0, 0.0, s[S_VB], s[S_VB + 1], s[S_VB + 2], 0.0, 0.0, 0.0,
           s[S_VE], s[S_VE + 1], s[S_VE + 2])  # fmt: skip
     ab = human_accel(xb, f, u9, theta)  # eqn:humanModel, on the body velocity
     ae = robot_accel(xb, (0.0, 0.0, 0.0), u9, theta)  # M_A v̇_e = −B_A v_e + δ
-    if rp[L.RP_TRK_IDEAL] != 0.0:
+    if ri[L.RI_TRK_IDEAL] != 0:
         av = (0.0, 0.0, 0.0)  # the robot is the target; the vehicle state is not used
         vv = (0.0, 0.0, 0.0)
     else:
@@ -166,14 +156,13 @@ def _deriv(s, t, sp, de, sub, rp, theta):
 
 
 @inner
-def _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, theta):
-    k = _deriv(s, t, sp, de, sub, rp, theta)
-    s_next = _axpy21(s, rk_b[0] * dt, k)
-    for st in range(1, rk_b.shape[0]):
-        st_x = _axpy21(s, rk_a[st] * dt, k)
-        k = _deriv(st_x, t + rk_a[st] * dt, sp, de, sub, rp, theta)
-        s_next = _axpy21(s_next, rk_b[st] * dt, k)
-    return s_next
+def _later_stage(x, tau, args):
+    """A later Runge–Kutta stage: the derivative at ``t + tau`` (inputs held over the step)."""
+    t, sp, de, sub, rp, ri, theta = args
+    return _deriv(x, t + tau, sp, de, sub, rp, ri, theta)
+
+
+_rk_step = explicit_rk(_later_stage, n=N_S)
 
 
 @inner
@@ -192,24 +181,24 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
 
 @kernel
 def run_one(
-    j, x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
-    noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+    j, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
+    streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
+    record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
     """Simulate run ``j`` (the arguments of :func:`run_realistic`)."""
     record = rec.shape[0] > 0
     keep_smp = smp_f.shape[0] > 0
-    rp = rparams[j]
+    rp, ri = rparams[j], riparams[j]
     th = theta[j]
     ct, nth = ctheta[j], ntheta[j]
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
-    npar, nep, nes = par[j], est_par[j], est_state[j]
+    npar, nipar, nep, nes = par[j], ipar[j], est_par[j], est_state[j]
     nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
-    pf, lf = int(rp[L.RP_F_PER]), int(rp[L.RP_F_LAT])
-    pm, lm = int(rp[L.RP_M_PER]), int(rp[L.RP_M_LAT])
-    pp, lp = int(rp[L.RP_P_PER]), int(rp[L.RP_P_LAT])
-    lr = int(rp[L.RP_REACT])
-    vh_true = rp[L.RP_VH_TRUE] != 0.0
+    pf, lf = ri[L.RI_F_PER], ri[L.RI_F_LAT]
+    pm, lm = ri[L.RI_M_PER], ri[L.RI_M_LAT]
+    pp, lp = ri[L.RI_P_PER], ri[L.RI_P_LAT]
+    lr = ri[L.RI_REACT]
+    vh_true = ri[L.RI_VH_TRUE] != 0
     fbuf = np.empty((lf + 1, 3))
     mbuf = np.empty((lm + 1, 3))
     pbuf = np.empty((lp + 1, 6))
@@ -242,7 +231,7 @@ def run_one(
     next_rec = 0
     for k in range(n_steps + 1):
         t = k * dt
-        x12, _, f, ten, tg = _truth(s, t, sp, rp, th)
+        x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
         # --- sensors: sample on their ticks, write the held value, read the delayed one
         if k % pf == 0:
             i = k // pf
@@ -308,11 +297,11 @@ def run_one(
         if tick and vh_true:
             nq = _queue(msg, nq, NL.HANDLE_VELOCITY, t, x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)
         for q in range(nq):
-            ingest(nst, nns, npar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2], msg[q, 3],
-                   msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
+            ingest(nst, nns, npar, nipar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2],
+                   msg[q, 3], msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
         # --- control tick: the node's set-point
         if tick:
-            node_step(nst, nns, npar, ngoals, ct, nth, t, nout)
+            node_step(nst, nns, npar, nipar, ngoals, ct, nth, t, nout)
             if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
                 sp = (
                     nout[NL.O_P0], nout[NL.O_P0 + 1], nout[NL.O_P0 + 2],
@@ -425,8 +414,9 @@ def run_one(
                 acc[j, L.RA_VERR2] += vx * vx + vy * vy
                 acc[j, L.RA_NVE] += 1.0
         if k < n_steps:
-            s = _rk(s, t, dt, rk_a, rk_b, sp, de, sub, rp, th)
-    r6 = _robot(s, _target(s, n_steps * dt, sp), rp)
+            k1 = _deriv(s, t, sp, de, sub, rp, ri, th)
+            s = _rk_step(s, k1, dt, rk_a, rk_b, (t, sp, de, sub, rp, ri, th))
+    r6 = _robot(s, _target(s, n_steps * dt, sp), ri)
     for i in range(L.N_S):
         s_final[j, i] = s[i]
     for a in range(6):  # the robot as simulated (with ideal tracking: the target)
@@ -435,9 +425,9 @@ def run_one(
 
 @parallel_kernel
 def run_realistic(
-    x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
-    noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+    x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
+    streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
+    record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
     """Simulate independent runs ``j`` in parallel threads (module docstring).
 
@@ -446,17 +436,17 @@ def run_realistic(
     x0 : array, shape (m, 12)
         Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), the
         vehicle at the robot.
-    theta : array, shape (m, 32)
+    theta : array, shape (m, N_THETA)
         Plant parameters (with the subject's mass and damping).
-    ctheta, ntheta : arrays, shape (m, 13), (m, 32)
-        The node's law and admittance parameters (:func:`aeroguide.runtime.arrays.pack` of
-        the scenario passed in).
+    ctheta, ntheta, ipar : arrays, shape (m, N_CTHETA), (m, N_THETA), (m, N_IPAR) int64
+        The node's law and admittance parameters and its codes and flags (the law code among
+        them) (:func:`aeroguide.runtime.arrays.pack` of the scenario passed in).
     goals : array, shape (m, g, 3)
         The node's goals (:func:`aeroguide.runtime.config.pack_goals`, zero-padded).
     delta : array, shape (m, 3)
         Robot model error δ [N] (module docstring).
-    rparams : array, shape (m, L.N_RP)
-        Realism parameters (``RP_*``).
+    rparams, riparams : arrays, shape (m, L.N_RP), (m, L.N_RI) int64
+        Realism parameters: real ones (``RP_*``), periods, latencies and flags (``RI_*``).
     par, est_par, est_state, streams, ns, out : arrays, shapes (m, N_PAR), (m, p), (m, q),
         (m, N_STREAMS, N_SC), (m, N_NS), (m, N_OUT)
         The node of each run (:mod:`aeroguide.runtime.arrays`, zero-padded rows), armed;
@@ -480,7 +470,8 @@ def run_realistic(
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
-            np.int64(j), x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state,
-            streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a,
-            rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+            np.int64(j), x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par,
+            est_par, est_state, streams, ns, out, noise_f, noise_m, noise_p, win_start, dt,
+            substeps, n_steps, rk_a, rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p,
+            smp_c,
         )  # fmt: skip

@@ -1,100 +1,223 @@
 """Layouts of the realistic loop's arrays (:mod:`aeroguide.sim.realistic_kernel`), named here
-and nowhere else: the continuous state (``S_*``), the per-run realism parameter vector
-(``RP_*``, built by :mod:`aeroguide.sim.realistic`), the recorded columns (``RR_*``), the
-columns of the control-tick samples (``SC_*``) and the running sums over the metrics window
-(``RA_*``). Periods, latencies and delays are in physics steps. The node's own arrays (the
-controller) have their layout in :mod:`aeroguide.runtime.layout`.
+and nowhere else: the continuous state (:data:`STATE`, ``S_*``), the per-run realism parameters
+(real ones :data:`RPAR`, ``RP_*``; integer ones :data:`RIPAR`, ``RI_*``, both packed by
+:mod:`aeroguide.sim.realistic`), the recorded columns (:data:`REC`, ``RR_*``), the columns of
+the control-tick samples (:data:`SAMPLE`, ``SC_*``) and the running sums over the metrics
+window (:data:`ACC`, ``RA_*``). Periods, latencies and delays are in physics steps. Every offset
+is derived from a :class:`aeroguide.layout.Layout` field list (``docs/conventions.md``, "Named
+layouts"). The node's own arrays (the controller) have their layout in
+:mod:`aeroguide.runtime.layout`.
 """
 
-# Offsets of the continuous state: body, vehicle, the rendering error of the admittance
-# driven by the model error δ (p_e, v_e) and the handle offset d.
-S_PB, S_VB, S_PV, S_VV, S_PE, S_VE, S_D = 0, 3, 6, 9, 12, 15, 18
-N_S = 21
+import numpy as np
 
-# Layout of the per-run realism parameter vector.
-RP_F_PER = 0  # force sensor period [steps]
-RP_F_LAT = 1  # force sensor latency [steps]
-RP_M_PER = 2  # handle (motion capture) period [steps]
-RP_M_LAT = 3
-RP_P_PER = 4  # robot pose estimate period [steps]
-RP_P_LAT = 5
-RP_VH_TRUE = 6  # 1: the true handle velocity goes to the node at control ticks ("ideal")
-RP_TRK_IDEAL = 7  # 1: vehicle = set-point (plus the δ rendering error)
-RP_KP = 8  # tracking outer gain [1/s]
-RP_KV = 9  # tracking inner gain [1/s]
-RP_AMAX = 10  # [m/s²]
-RP_VMAX = 11  # [m/s]
-RP_REACTIVE = 12  # 1: subject keeps speed and reacts
-RP_KKEEP = 13  # speed-keeping gain [kg/s]
-RP_VT = 14  # instructed speed [m/s]
-RP_REACT = 15  # reaction delay [steps]
-RP_FPER = 16  # perception threshold [N]
-RP_FFOL = 17  # full-cue force [N]
-RP_KSTOP = 18  # braking gain [kg/s]
-RP_DBMAX = 19  # extra damping at full oscillation [kg/s]
-RP_SLOW = 20  # slowing fraction
-RP_OSCREF = 21  # [N]
-RP_OSCBETA = 22  # 1 − exp(−dt/τ_osc)
-RP_ALPHA = 23  # gait ripple ratio
-RP_OMEGA = 24  # 2π f_step [rad/s]
-RP_PHASE = 25  # [rad]
-RP_LEAK = 26  # 1/τ_leak [1/s]
-RP_UI0 = 27  # intent force, 3 entries [N]
-RP_FNEAR = 30  # near-zero planar force threshold [N]
-RP_ORAL = 31  # dt · k_oral, the oral feedback's integral gain (0: none)
-N_RP = 32
+from aeroguide.layout import Layout
+
+# Continuous state: body, vehicle, the rendering error of the admittance driven by the model
+# error δ (p_e, v_e) and the handle offset d.
+STATE = Layout(
+    "realistic_state",
+    [("p_b", 3), ("v_b", 3), ("p_v", 3), ("v_v", 3), ("p_e", 3), ("v_e", 3), ("d", 3)],
+)
+S_PB = STATE.offset("p_b")
+S_VB = STATE.offset("v_b")
+S_PV = STATE.offset("p_v")
+S_VV = STATE.offset("v_v")
+S_PE = STATE.offset("p_e")
+S_VE = STATE.offset("v_e")
+S_D = STATE.offset("d")
+N_S = STATE.size
+
+# Integer realism parameters of a run: sensor periods and latencies, the reaction delay, flags.
+RIPAR = Layout(
+    "realistic_ipar",
+    [
+        ("f_per", 1),  # force sensor period [steps]
+        ("f_lat", 1),  # force sensor latency [steps]
+        ("m_per", 1),  # handle (motion capture) period [steps]
+        ("m_lat", 1),
+        ("p_per", 1),  # robot pose estimate period [steps]
+        ("p_lat", 1),
+        ("react", 1),  # subject reaction delay [steps]
+        ("vh_true", 1),  # 1: the true handle velocity goes to the node at control ticks
+        ("trk_ideal", 1),  # 1: vehicle = set-point (plus the δ rendering error)
+    ],
+    dtype=np.int64,
+)
+RI_F_PER = RIPAR.offset("f_per")
+RI_F_LAT = RIPAR.offset("f_lat")
+RI_M_PER = RIPAR.offset("m_per")
+RI_M_LAT = RIPAR.offset("m_lat")
+RI_P_PER = RIPAR.offset("p_per")
+RI_P_LAT = RIPAR.offset("p_lat")
+RI_REACT = RIPAR.offset("react")
+RI_VH_TRUE = RIPAR.offset("vh_true")
+RI_TRK_IDEAL = RIPAR.offset("trk_ideal")
+N_RI = RIPAR.size
+
+# Real realism parameters of a run: tracking and the subject.
+RPAR = Layout(
+    "realistic_par",
+    [
+        ("kp", 1),  # tracking outer gain [1/s]
+        ("kv", 1),  # tracking inner gain [1/s]
+        ("amax", 1),  # [m/s²]
+        ("vmax", 1),  # [m/s]
+        # 0/1 weight of the subject's reaction (keeps speed and reacts); a multiplier in
+        # the subject's force, owned by the subject block with the fields below
+        ("reactive", 1),
+        ("kkeep", 1),  # speed-keeping gain [kg/s]
+        ("vt", 1),  # instructed speed [m/s]
+        ("fper", 1),  # perception threshold [N]
+        ("ffol", 1),  # full-cue force [N]
+        ("kstop", 1),  # braking gain [kg/s]
+        ("dbmax", 1),  # extra damping at full oscillation [kg/s]
+        ("slow", 1),  # slowing fraction
+        ("oscref", 1),  # [N]
+        ("oscbeta", 1),  # 1 − exp(−dt/τ_osc)
+        ("alpha", 1),  # gait ripple ratio
+        ("omega", 1),  # 2π f_step [rad/s]
+        ("phase", 1),  # [rad]
+        ("leak", 1),  # 1/τ_leak [1/s]
+        ("ui", 3),  # intent force [N]
+        ("fnear", 1),  # near-zero planar force threshold [N]
+        ("oral", 1),  # dt · k_oral, the oral feedback's integral gain (0: none)
+    ],
+)
+RP_KP = RPAR.offset("kp")
+RP_KV = RPAR.offset("kv")
+RP_AMAX = RPAR.offset("amax")
+RP_VMAX = RPAR.offset("vmax")
+RP_REACTIVE = RPAR.offset("reactive")
+RP_KKEEP = RPAR.offset("kkeep")
+RP_VT = RPAR.offset("vt")
+RP_FPER = RPAR.offset("fper")
+RP_FFOL = RPAR.offset("ffol")
+RP_KSTOP = RPAR.offset("kstop")
+RP_DBMAX = RPAR.offset("dbmax")
+RP_SLOW = RPAR.offset("slow")
+RP_OSCREF = RPAR.offset("oscref")
+RP_OSCBETA = RPAR.offset("oscbeta")
+RP_ALPHA = RPAR.offset("alpha")
+RP_OMEGA = RPAR.offset("omega")
+RP_PHASE = RPAR.offset("phase")
+RP_LEAK = RPAR.offset("leak")
+RP_UI0 = RPAR.offset("ui")
+RP_FNEAR = RPAR.offset("fnear")
+RP_ORAL = RPAR.offset("oral")
+N_RP = RPAR.size
 
 # Recorded columns.
-RR_T = 0
-RR_PH = 1  # handle position (true)
-RR_VH = 4  # handle velocity (true)
-RR_PV = 7  # vehicle position
-RR_VV = 10
-RR_PREF = 13  # set-point of the node (admittance reference) as the vehicle tracks it
-RR_VREF = 16
-RR_UA = 19  # admittance input u_A of the node's last set-point
-RR_G = 22  # γ of the node's last set-point
-RR_F = 25  # cable force on the human (true)
-RR_TEN = 28
-RR_FM = 29  # force on the robot as available to the controller
-RR_MH = 32  # handle position as available
-RR_MP = 35  # robot position estimate as available
-RR_MV = 38  # robot velocity estimate as available
-RR_VE = 41  # human velocity read by the law (the node's; NaN: none yet)
-RR_UH = 44  # subject force u_H
-RR_DB = 47  # subject extra damping [kg/s]
-RR_VT = 48  # subject target speed [m/s]
-RR_GATE = 49  # subject walking (1) or stopped (0)
-RR_OSC = 50  # perceived force RMS [N]
-RR_EST = 51  # last estimator status
-RR_GOAL = 52
-RR_STATE = 53  # node state (aeroguide.runtime.NodeState)
-N_RR = 54
+REC = Layout(
+    "realistic_rec",
+    [
+        ("t", 1),
+        ("ph", 3),  # handle position (true)
+        ("vh", 3),  # handle velocity (true)
+        ("pv", 3),  # vehicle position
+        ("vv", 3),
+        ("pref", 3),  # set-point of the node (admittance reference) as the vehicle tracks it
+        ("vref", 3),
+        ("ua", 3),  # admittance input u_A of the node's last set-point
+        ("g", 3),  # γ of the node's last set-point
+        ("f", 3),  # cable force on the human (true)
+        ("ten", 1),
+        ("fm", 3),  # force on the robot as available to the controller
+        ("mh", 3),  # handle position as available
+        ("mp", 3),  # robot position estimate as available
+        ("mv", 3),  # robot velocity estimate as available
+        ("ve", 3),  # human velocity read by the law (the node's; NaN: none yet)
+        ("uh", 3),  # subject force u_H
+        ("db", 1),  # subject extra damping [kg/s]
+        ("vt", 1),  # subject target speed [m/s]
+        ("gate", 1),  # subject walking (1) or stopped (0)
+        ("osc", 1),  # perceived force RMS [N]
+        ("est", 1),  # last estimator status
+        ("goal", 1),
+        ("state", 1),  # node state (aeroguide.runtime.NodeState)
+    ],
+)
+RR_T = REC.offset("t")
+RR_PH = REC.offset("ph")
+RR_VH = REC.offset("vh")
+RR_PV = REC.offset("pv")
+RR_VV = REC.offset("vv")
+RR_PREF = REC.offset("pref")
+RR_VREF = REC.offset("vref")
+RR_UA = REC.offset("ua")
+RR_G = REC.offset("g")
+RR_F = REC.offset("f")
+RR_TEN = REC.offset("ten")
+RR_FM = REC.offset("fm")
+RR_MH = REC.offset("mh")
+RR_MP = REC.offset("mp")
+RR_MV = REC.offset("mv")
+RR_VE = REC.offset("ve")
+RR_UH = REC.offset("uh")
+RR_DB = REC.offset("db")
+RR_VT = REC.offset("vt")
+RR_GATE = REC.offset("gate")
+RR_OSC = REC.offset("osc")
+RR_EST = REC.offset("est")
+RR_GOAL = REC.offset("goal")
+RR_STATE = REC.offset("state")
+N_RR = REC.size
 
 # Columns of the control-tick samples (kept with ``keep_samples``): the node's output at the
 # tick (aeroguide.runtime.layout O_*), the wrench it holds and the true v_H.
-SC_G = 0  # γ [N]
-SC_UA = 3  # u_A [N]
-SC_VE = 6  # v_H read by the law [m/s] (NaN: none)
-SC_PREF = 9  # set-point position p [m]
-SC_VREF = 12  # set-point velocity v [m/s]
-SC_AREF = 15  # set-point acceleration a [m/s²]
-SC_FM = 18  # force on the robot the node holds (newest accepted wrench) [N]
-SC_VHT = 21  # true handle velocity at the tick (fed to the node with estimator "ideal") [m/s]
-SC_GOAL = 24
-SC_STATE = 25  # node state code
-N_SC = 26
+SAMPLE = Layout(
+    "realistic_sample",
+    [
+        ("g", 3),  # γ [N]
+        ("ua", 3),  # u_A [N]
+        ("ve", 3),  # v_H read by the law [m/s] (NaN: none)
+        ("pref", 3),  # set-point position p [m]
+        ("vref", 3),  # set-point velocity v [m/s]
+        ("aref", 3),  # set-point acceleration a [m/s²]
+        ("fm", 3),  # force on the robot the node holds (newest accepted wrench) [N]
+        ("vht", 3),  # true handle velocity at the tick (fed to the node with "ideal") [m/s]
+        ("goal", 1),
+        ("state", 1),  # node state code
+    ],
+)
+SC_G = SAMPLE.offset("g")
+SC_UA = SAMPLE.offset("ua")
+SC_VE = SAMPLE.offset("ve")
+SC_PREF = SAMPLE.offset("pref")
+SC_VREF = SAMPLE.offset("vref")
+SC_AREF = SAMPLE.offset("aref")
+SC_FM = SAMPLE.offset("fm")
+SC_VHT = SAMPLE.offset("vht")
+SC_GOAL = SAMPLE.offset("goal")
+SC_STATE = SAMPLE.offset("state")
+N_SC = SAMPLE.size
 
 # Running sums over the metrics window.
-RA_N = 0
-RA_SPEED = 1
-RA_SPEED2 = 2
-RA_FORCE = 3
-RA_ERR = 4
-RA_ERR2 = 5
-RA_SLACK = 6
-RA_NEAR = 7  # samples with ‖f_c,xy‖ < f_near
-RA_TRACK = 8  # Σ ‖p_V − vehicle target‖ (set-point plus the δ rendering error)
-RA_VERR2 = 9  # Σ ‖v_H,xy read by the law − v_H,xy true‖² over steps with an estimate
-RA_NVE = 10  # steps with an estimate
-N_RA = 11
+ACC = Layout(
+    "realistic_acc",
+    [
+        ("n", 1),
+        ("speed", 1),
+        ("speed2", 1),
+        ("force", 1),
+        ("err", 1),
+        ("err2", 1),
+        ("slack", 1),
+        ("near", 1),  # samples with ‖f_c,xy‖ < f_near
+        ("track", 1),  # Σ ‖p_V − vehicle target‖ (set-point plus the δ rendering error)
+        ("verr2", 1),  # Σ ‖v_H,xy read by the law − v_H,xy true‖² over steps with an estimate
+        ("nve", 1),  # steps with an estimate
+    ],
+)
+RA_N = ACC.offset("n")
+RA_SPEED = ACC.offset("speed")
+RA_SPEED2 = ACC.offset("speed2")
+RA_FORCE = ACC.offset("force")
+RA_ERR = ACC.offset("err")
+RA_ERR2 = ACC.offset("err2")
+RA_SLACK = ACC.offset("slack")
+RA_NEAR = ACC.offset("near")
+RA_TRACK = ACC.offset("track")
+RA_VERR2 = ACC.offset("verr2")
+RA_NVE = ACC.offset("nve")
+N_RA = ACC.size

@@ -103,7 +103,7 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
 
 def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str, np.ndarray]:
     """The node arrays of every run, stacked (rows zero-padded), each node armed at t = 0:
-    the node's arguments ``ctheta``, ``theta`` (its ``ntheta``), ``goals``, ``par``,
+    the node's arguments ``ctheta``, ``theta`` (its ``ntheta``), ``goals``, ``par``, ``ipar``,
     ``est_par``, ``est_state``, ``streams``, ``ns``, ``out`` of
     :func:`aeroguide.sim.realistic_kernel.run_realistic`."""
     m = len(scenarios)
@@ -118,7 +118,7 @@ def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str
 
     def stack(rows: list[np.ndarray]) -> np.ndarray:
         shape = tuple(max(r.shape[d] for r in rows) for d in range(rows[0].ndim))
-        out = np.zeros((m, *shape))
+        out = np.zeros((m, *shape), dtype=rows[0].dtype)
         for j, r in enumerate(rows):
             out[(j, *(slice(0, n) for n in r.shape))] = r
         return out
@@ -128,6 +128,7 @@ def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str
         "theta": stack([p.theta for p in packed]),
         "goals": stack([p.goals for p in packed]),
         "par": stack([p.par for p in packed]),
+        "ipar": stack([p.ipar for p in packed]),
         "est_par": stack([p.est_par for p in packed]),
         "est_state": stack([st[2] for st in states]),
         "streams": stack([st[0] for st in states]),
