@@ -1,6 +1,5 @@
 """The guidance laws Γ (eqn:controller, saturated) and Γ_H (eqn:controllerVelFeedback)."""
 
-import numba
 import numpy as np
 import pytest
 from hypothesis import given, settings

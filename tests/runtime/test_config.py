@@ -7,10 +7,9 @@ import pytest
 from pydantic import ValidationError
 
 from aeroguide import Scenario
-from aeroguide.runtime import NodeConfig
-from aeroguide.runtime import layout as L
 from aeroguide.control.guidance import LAW_GAMMA, LAW_GAMMA_H, guidance_into
-from aeroguide.runtime import arrays
+from aeroguide.runtime import NodeConfig, arrays
+from aeroguide.runtime import layout as L
 from aeroguide.runtime.config import estimator_params, pack_goals, pack_node
 from aeroguide.sim.packing import scenario_arrays
 
