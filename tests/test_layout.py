@@ -10,9 +10,11 @@ from aeroguide import Scenario
 from aeroguide.layout import Layout
 from aeroguide.model import layout as ML
 from aeroguide.model.system import pack_plants
+from aeroguide.runtime import layout as RTL
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes as LN
 from aeroguide.sim import plant as SP
+from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.packing import scenario_arrays
 
 CG = sys.modules["aeroguide.control.guidance"]  # (the package exports a function of that name)
@@ -26,6 +28,18 @@ LAYOUTS = {
     "lanes_int": LN.IWORK,
     "plant_row": SP.ROW,
     "setpoint": SP.SETPOINT,
+    "node_par": RTL.PAR,
+    "node_ipar": RTL.IPAR,
+    "node_state": RTL.NS,
+    "stream_row": RTL.SC,
+    "node_out": RTL.OUT,
+    "reasons": RTL.REASONS,
+    "realistic_state": RL.STATE,
+    "realistic_par": RL.RPAR,
+    "realistic_ipar": RL.RIPAR,
+    "realistic_rec": RL.REC,
+    "realistic_sample": RL.SAMPLE,
+    "realistic_acc": RL.ACC,
 }
 
 
@@ -50,6 +64,11 @@ def test_the_named_constants_are_the_layouts_offsets():
     assert (CG.CT_F_Z, CG.N_CTHETA) == (CG.CTHETA.offset("f_z"), CG.CTHETA.size)
     assert (K.ACC_H_SLACK, K.N_ACC, K.REC_TENSION) == (K.ACC.size - 1, K.ACC.size, K.REC.size - 1)
     assert LN.W_ACC + K.N_ACC == LN.N_ROWS
+    # Codes and flags are int64 parameters; the reason names follow the bit layout.
+    assert RTL.IPAR.dtype == RL.RIPAR.dtype == np.int64
+    assert len(RTL.REASON_NAMES) == RTL.REASONS.size
+    assert RTL.REASON_NAMES[RTL.R_STALE0 + RTL.ODOMETRY] == "stale:odometry"
+    assert RTL.REASON_NAMES[RTL.R_SELF_PAUSE] == "self_pause"
 
 
 def test_pack_refuses_a_missing_an_unknown_or_a_misshapen_field():

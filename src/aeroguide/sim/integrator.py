@@ -4,8 +4,9 @@ Euler, the explicit midpoint rule (RK2) and the classical RK4 all have the form
 ``k_1 = f(x)``, ``k_s = f(x + a_s h k_{s-1})``, ``x⁺ = x + h Σ b_s k_s`` (:func:`tableau`),
 so one stage loop, :func:`explicit_rk`, serves all three. It is specialised at import time
 for a right-hand side (a factory: numba inlines the right-hand side into the loop) and used
-by the single-run loop (:func:`aeroguide.sim.kernel.rk_step`) and the SIL plant
-(:func:`aeroguide.sim.plant.advance`). The batch kernel (:mod:`aeroguide.sim.lanes`) runs the
+by the single-run loop (:func:`aeroguide.sim.kernel.rk_step`), the SIL plant
+(:func:`aeroguide.sim.plant.advance`) and the realistic loop's 21-state
+(:mod:`aeroguide.sim.realistic_kernel`). The batch kernel (:mod:`aeroguide.sim.lanes`) runs the
 same stages in the same order of operations over its lanes, stage by stage (a loop over
 lanes inside each stage is what vectorises), with the same :func:`axpy`.
 
