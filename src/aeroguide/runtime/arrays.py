@@ -70,10 +70,8 @@ def fresh_state(
     """``(streams, ns, est_state, out)`` of a node that has seen nothing: IDLE, not started,
     no messages, counters zero, no estimate (NaN), no pauses remembered."""
     ns = np.zeros(L.N_NS)
-    for i in (L.NS_CLOCK, L.NS_FRESH_SINCE, L.NS_START_T, *range(L.NS_P0, L.NS_P0 + 6)):
-        ns[i] = math.nan
-    ns[L.NS_VH0 : L.NS_VH0 + 3] = math.nan
-    ns[L.NS_PAUSE0 : L.NS_PAUSE0 + 2 * L.PAUSE_RING] = math.nan  # no pauses
+    for field in ("clock", "fresh_since", "start_t", "p", "v", "vh", "pauses"):  # pauses: none
+        ns[L.NS.slice(field)] = math.nan
     ns[L.NS_EST_STATUS] = -1.0
     est_state = estimator_state(velocity_source, est_par)
     return new_streams(), ns, est_state, np.full(L.N_OUT, math.nan)
