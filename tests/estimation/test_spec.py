@@ -31,6 +31,7 @@ from aeroguide.runtime import layout as L
 from aeroguide.runtime.config import estimator_params, pack_node
 from aeroguide.runtime.streams import estimator_state
 from aeroguide.sim.realistic import _pack_run
+from aeroguide.sim.realistic_node import node_batch
 from aeroguide.sim.realistic_result import RealisticRun
 
 DT = 0.01
@@ -132,10 +133,14 @@ def test_the_node_and_the_realism_compile_the_same_parameters(spec):
 @pytest.mark.parametrize("spec", SPECS, ids=repr)
 def test_the_realistic_packer_compiles_what_the_node_does(spec):
     """The realistic simulator's packer (sim.realistic, 800 Hz physics, 100 Hz handle) gives
-    the node's parameter vector for the same spec."""
+    the node the parameter vector a NodeConfig of the same spec compiles."""
     s = Scenario().with_updates({"sim.dt": 0.00125, "sim.duration": 0.1})
-    packed = _pack_run(RealisticRun(s, None, Realism(estimator=spec)), 1.0)
-    np.testing.assert_array_equal(packed["epar"], estimator_params(NodeConfig(estimator=spec)))
+    rz = Realism(estimator=spec)
+    packed = _pack_run(RealisticRun(s, None, rz), 1.0)
+    cfg = packed["node_config"]  # the realism's spec, its sensor-dependent default resolved
+    assert cfg.estimator == spec.resolved(rz.kalman_r_default)
+    node = node_batch([packed["scenario"]], [cfg])
+    np.testing.assert_array_equal(node["est_par"][0], estimator_params(cfg))
 
 
 @pytest.mark.parametrize("spec", SPECS[:-1], ids=repr)
