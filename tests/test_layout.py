@@ -10,9 +10,11 @@ from aeroguide import Scenario
 from aeroguide.layout import Layout
 from aeroguide.model import layout as ML
 from aeroguide.model.system import pack_plants
+from aeroguide.runtime import layout as RTL
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes as LN
 from aeroguide.sim import plant as SP
+from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.packing import scenario_arrays
 
 CG = sys.modules["aeroguide.control.guidance"]  # (the package exports a function of that name)
@@ -20,13 +22,24 @@ CG = sys.modules["aeroguide.control.guidance"]  # (the package exports a functio
 LAYOUTS = {
     "theta": ML.THETA,
     "ctheta": CG.CTHETA,
-    "ctheta_node": CG.CTHETA_NODE,
     "rec": K.REC,
     "acc": K.ACC,
     "lanes": LN.WORK,
     "lanes_int": LN.IWORK,
     "plant_row": SP.ROW,
     "setpoint": SP.SETPOINT,
+    "node_par": RTL.PAR,
+    "node_ipar": RTL.IPAR,
+    "node_state": RTL.NS,
+    "stream_row": RTL.SC,
+    "node_out": RTL.OUT,
+    "reasons": RTL.REASONS,
+    "realistic_state": RL.STATE,
+    "realistic_par": RL.RPAR,
+    "realistic_ipar": RL.RIPAR,
+    "realistic_rec": RL.REC,
+    "realistic_sample": RL.SAMPLE,
+    "realistic_acc": RL.ACC,
 }
 
 
@@ -48,11 +61,14 @@ def test_the_named_constants_are_the_layouts_offsets():
         ML.THETA.offset("b_a"),
         ML.THETA.size,
     )
-    assert (CG.CT_F_Z, CG.CT_LAW) == (CG.CTHETA.offset("f_z"), CG.CTHETA_NODE.offset("law"))
+    assert (CG.CT_F_Z, CG.N_CTHETA) == (CG.CTHETA.offset("f_z"), CG.CTHETA.size)
     assert (K.ACC_H_SLACK, K.N_ACC, K.REC_TENSION) == (K.ACC.size - 1, K.ACC.size, K.REC.size - 1)
     assert LN.W_ACC + K.N_ACC == LN.N_ROWS
-    # The node's vector extends the simulators' one: the shared fields sit at the same place.
-    assert CG.CTHETA_NODE.fields[: len(CG.CTHETA.fields)] == CG.CTHETA.fields
+    # Codes and flags are int64 parameters; the reason names follow the bit layout.
+    assert RTL.IPAR.dtype == RL.RIPAR.dtype == np.int64
+    assert len(RTL.REASON_NAMES) == RTL.REASONS.size
+    assert RTL.REASON_NAMES[RTL.R_STALE0 + RTL.ODOMETRY] == "stale:odometry"
+    assert RTL.REASON_NAMES[RTL.R_SELF_PAUSE] == "self_pause"
 
 
 def test_pack_refuses_a_missing_an_unknown_or_a_misshapen_field():
@@ -98,6 +114,3 @@ def test_the_packers_fill_every_field_with_the_scenario_values():
     assert a.law.dtype == np.int64 and a.law.tolist() == [CG.LAW_GAMMA_H, CG.LAW_GAMMA]
     ct = CG.CTHETA.unpack(a.ctheta)
     assert ct["k_h"].tolist() == [2.5, 1.5] and ct["f_z"].tolist() == [5.0, 5.0]
-    node = CG.CTHETA_NODE.unpack(CG.pack_controller(s))
-    assert node["law"] == 1.0 and node["k_h"] == 2.5
-    np.testing.assert_array_equal(node["b_a"], s.robot.B_A.ravel())
