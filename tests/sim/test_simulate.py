@@ -190,19 +190,12 @@ def test_result_fields_and_shapes():
     res = simulate(s)
     n = s.sim.n_steps
     assert n == 1010  # whole control periods: ceil(1.005 / 0.01) · 10
-    assert [f.name for f in dataclasses.fields(SimResult)] == [
-        "scenario",
-        "t",
-        "x",
-        "u_a",
-        "gamma",
-        "f_c",
-        "tension",
-        "goal_index",
-        "final_state",
-        "metrics",
-        "seed",
-    ]
+    assert isinstance(res, SimResult) and not res.is_realistic
+    assert res.labels == {
+        "states": ("p_h", "v_h", "p_r", "v_r"),
+        "inputs": ("u_a", "gamma"),
+        "outputs": ("f_c", "tension", "goal_index"),
+    }
     assert res.t.shape == (n + 1,) and res.x.shape == (n + 1, 12)
     np.testing.assert_array_equal(res.t, np.arange(n + 1) * s.sim.dt)
     for f in ("u_a", "gamma", "f_c"):

@@ -299,7 +299,7 @@ def read_run(out_dir: str | os.PathLike) -> SimResult:
     with np.load(out / FILES["trajectory"]) as z:
         arrays = {name: z[name] for name in ARRAYS}
     x = arrays["x"]
-    return SimResult(
+    return SimResult.ideal(
         scenario=Scenario.model_validate(meta["scenario"]),
         **arrays,
         final_state=x[-1].copy(),

@@ -3,7 +3,7 @@
 :func:`write_bag` turns a :class:`~aeroguide.sim.result.SimResult` into the streams a real
 flight would record (the topics of :class:`~aeroguide.ros2.topics.TopicMap`), stamped at the
 simulation times (plus ``start_ns``), so that ``aeroguide evaluate`` computes the same metrics
-from it as from a real bag. A :class:`~aeroguide.sim.realistic_result.RealisticResult` (kept
+from it as from a real bag. A realistic result (``result.is_realistic``, kept
 with ``keep_samples=True``) gives every topic at its own source's rate instead: each sensor
 sample stamped at its sampling time and logged at its arrival (:func:`realistic_streams`).
 Ideal runs:
@@ -53,7 +53,6 @@ from aeroguide.ros2.bag import BagError, Stream, write_streams
 from aeroguide.ros2.messages import NS_PER_S, Transform, seconds_to_ns, tf_message
 from aeroguide.ros2.series import TopicSeries, message_at
 from aeroguide.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
-from aeroguide.sim.realistic_result import RealisticResult
 from aeroguide.sim.result import SimResult
 
 GROUND_TRUTH_ROLES = ("gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench")
@@ -141,7 +140,7 @@ def sim_streams(
 
 
 def realistic_streams(
-    result: RealisticResult,
+    result: SimResult,
     topics: TopicMap | None = None,
     rates: Mapping[str, float] | None = None,
     *,
@@ -300,7 +299,7 @@ def streams_of(
 
 
 def write_bag(
-    result: SimResult | RealisticResult,
+    result: SimResult,
     path: str | os.PathLike[str],
     topics: TopicMap | None = None,
     rates: Mapping[str, float] | None = None,
@@ -314,7 +313,7 @@ def write_bag(
 
     Parameters
     ----------
-    result : SimResult or RealisticResult
+    result : SimResult
         A run of :func:`aeroguide.simulate` (ideal sensing: sensor topics carry the truth) or
         of :func:`aeroguide.sim.realistic.simulate_realistic` with ``keep_samples=True``
         (sensor topics carry every measurement, see :func:`realistic_streams`).
@@ -361,7 +360,7 @@ def write_bag(
     """
     if isinstance(start_ns, bool) or not isinstance(start_ns, int | np.integer) or start_ns < 0:
         raise BagError(f"start_ns = {start_ns!r}: must be an integer >= 0 [ns]")
-    make = realistic_streams if isinstance(result, RealisticResult) else sim_streams
+    make = realistic_streams if result.is_realistic else sim_streams
     streams = make(result, topics, rates, start_ns=int(start_ns), ground_truth=ground_truth)
     custom = {
         "aeroguide.version": aeroguide.__version__,

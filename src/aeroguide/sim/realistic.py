@@ -9,14 +9,14 @@ threads. The ideal simulator (:func:`aeroguide.sim.simulate`) is untouched.
 **The controller is the guidance node.** The loop runs the compiled functions of
 :class:`~aeroguide.runtime.GuidanceNode` (:mod:`aeroguide.runtime.streams`,
 :mod:`aeroguide.runtime.step`), configured by
-:func:`~aeroguide.sim.realistic_node.node_config_for` (``RealisticResult.node_config``) and
+:func:`~aeroguide.sim.realistic_node.node_config_for` (``SimResult.node_config``) and
 started at t = 0, with the node's hold semantics: the force and u_A are sampled at each
 set-point (``sim.control_dt``) and held, the admittance reference is integrated with them
 and the output limits apply. That is the right semantics for a flight, because it is what
 the onboard computer does: it acts at its ticks on the newest measurement it holds and may not
 ask the vehicle for more than it can do (``docs/conventions.md``, "One controller"). The
 node is IDLE until every stream has delivered (the first samples arrive after their
-latency), then guides; ``RealisticResult.node`` counts the limits that acted.
+latency), then guides; ``SimResult.node`` counts the limits that acted.
 
 Randomness: the sensor noise of a run is drawn up front from three generators spawned from
 ``numpy.random.SeedSequence(scenario.sim.seed)`` (force, handle, pose), so a run is a
@@ -30,7 +30,7 @@ those of the tracking model (:mod:`aeroguide.analysis.step_size`), unless
 
 Time grid: ``sim.dt`` is the physics step; every sensor period and latency must be a whole
 number of steps (checked); the node steps every ``sim.control_dt``; the subject's
-reaction delay is rounded to the nearest step (reported in ``RealisticResult.effective``).
+reaction delay is rounded to the nearest step (reported in ``SimResult.effective``).
 
 Examples
 --------
@@ -58,7 +58,8 @@ from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
-from aeroguide.sim.realistic_result import RealisticResult, RealisticRun, SensorSamples
+from aeroguide.sim.realistic_result import RealisticRun, SensorSamples
+from aeroguide.sim.response import SimResult, signals
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
 
@@ -213,7 +214,7 @@ def simulate_realistic_batch(
     keep_samples: bool = False,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
-) -> list[RealisticResult]:
+) -> list[SimResult]:
     """Simulate runs sharing one time grid in parallel threads (``numba.set_num_threads``).
 
     Parameters
@@ -226,7 +227,7 @@ def simulate_realistic_batch(
         Threshold of ``near_zero_force_fraction`` [N], > 0.
     keep_samples : bool
         Also keep every sensor sample and control tick at their own rates
-        (``RealisticResult.samples``, e.g. for ROS 2 bags at the sensors' rates), with their
+        (``SimResult.samples``, e.g. for ROS 2 bags at the sensors' rates), with their
         times: ``8 · (4 f_force + 4 f_handle + 7 f_pose + 24 f_control)`` bytes per second of
         run (rates in Hz; ``+ 4 f_control`` with the estimator ``"ideal"``, the true v_H fed
         to the node), 4.3 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and pose
@@ -236,7 +237,7 @@ def simulate_realistic_batch(
 
     Returns
     -------
-    list of RealisticResult
+    list of SimResult
         In the order of ``runs``.
 
     Raises
@@ -381,7 +382,7 @@ def simulate_realistic(
     keep_samples: bool = False,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
-) -> RealisticResult:
+) -> SimResult:
     """Simulate one scenario with a subject and a realism model (module docstring).
 
     ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
@@ -400,7 +401,7 @@ def simulate_realistic(
     )[0]
 
 
-def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> RealisticResult:
+def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> SimResult:
     s = p["scenario"]  # with the subject's m_H, b_H: what the loop simulated
     rec.flags.writeable = False
 
@@ -429,40 +430,48 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
         else float("nan"),
     }
     s_final.flags.writeable = False
-    return RealisticResult(
+    return SimResult(
         scenario=run.scenario,
+        t=t,
+        states=signals(
+            t,
+            p_h=cols(RL.RR_PH),
+            v_h=v_h,
+            p_v=cols(RL.RR_PV),
+            v_v=cols(RL.RR_VV),
+            p_ref=cols(RL.RR_PREF),
+            v_ref=cols(RL.RR_VREF),
+            extra_damping=cols(RL.RR_DB, 1),
+            target_speed=cols(RL.RR_VT, 1),
+            cue_gate=cols(RL.RR_GATE, 1),
+            force_rms=cols(RL.RR_OSC, 1),
+        ),
+        inputs=signals(t, u_a=cols(RL.RR_UA), gamma=cols(RL.RR_G), u_h=cols(RL.RR_UH)),
+        outputs=signals(
+            t,
+            f_c=cols(RL.RR_F),
+            tension=cols(RL.RR_TEN, 1),
+            goal_index=cols(RL.RR_GOAL, 1).astype(np.int64),
+            node_state=cols(RL.RR_STATE, 1).astype(np.int64),
+        ),
+        measurements=signals(
+            t,
+            f_meas=cols(RL.RR_FM),
+            p_h_meas=cols(RL.RR_MH),
+            p_r_meas=cols(RL.RR_MP),
+            v_r_meas=cols(RL.RR_MV),
+        ),
+        estimates=signals(
+            t, v_h_est=cols(RL.RR_VE), est_status=cols(RL.RR_EST, 1).astype(np.int64)
+        ),
+        final_state=s_final,
+        metrics=metrics,
+        seed=s.sim.seed,
         simulated_scenario=s,
         subject=p["subject"],
         realism=run.realism,
         node_config=p["node_config"],
-        t=t,
-        p_h=cols(RL.RR_PH),
-        v_h=v_h,
-        p_v=cols(RL.RR_PV),
-        v_v=cols(RL.RR_VV),
-        p_ref=cols(RL.RR_PREF),
-        v_ref=cols(RL.RR_VREF),
-        u_a=cols(RL.RR_UA),
-        gamma=cols(RL.RR_G),
-        f_c=cols(RL.RR_F),
-        tension=cols(RL.RR_TEN, 1),
-        f_meas=cols(RL.RR_FM),
-        p_h_meas=cols(RL.RR_MH),
-        p_r_meas=cols(RL.RR_MP),
-        v_r_meas=cols(RL.RR_MV),
-        v_h_est=cols(RL.RR_VE),
-        u_h=cols(RL.RR_UH),
-        extra_damping=cols(RL.RR_DB, 1),
-        target_speed=cols(RL.RR_VT, 1),
-        cue_gate=cols(RL.RR_GATE, 1),
-        force_rms=cols(RL.RR_OSC, 1),
-        est_status=cols(RL.RR_EST, 1).astype(np.int64),
-        goal_index=cols(RL.RR_GOAL, 1).astype(np.int64),
-        node_state=cols(RL.RR_STATE, 1).astype(np.int64),
-        final_state=s_final,
-        metrics=metrics,
         effective=p["effective"],
         node=p["node"],
-        seed=s.sim.seed,
         samples=None if smp is None else _samples(p, smp, j),
     )

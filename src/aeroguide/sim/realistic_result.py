@@ -1,5 +1,6 @@
 """What the realistic simulator (:mod:`aeroguide.sim.realistic`) takes and returns: a run
-(scenario, subject, realism), its recorded trajectory and its metrics."""
+(scenario, subject, realism), its metrics' names and the samples at the sensors' own rates; it
+returns a :class:`~aeroguide.sim.response.SimResult`, the one result type."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
-from aeroguide.runtime.config import NodeConfig
+from aeroguide.sim.response import Signals, SimResult, signals
 from aeroguide.state import METRIC_NAMES
 
 __all__ = ["REALISTIC_METRIC_NAMES", "RealisticResult", "RealisticRun", "SensorSamples"]
@@ -99,90 +100,27 @@ class SensorSamples:
         """Memory held by the arrays [bytes]."""
         return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
 
+    def sensors(self) -> dict[str, Signals]:
+        """The samples as :class:`~aeroguide.sim.response.Signals`, each on its own time
+        vector: ``force``, ``handle``, ``pose`` (``position``, ``velocity``),
+        ``handle_velocity`` (empty unless the estimator is ``"ideal"``) and ``control`` (the
+        set-points at the control ticks)."""
+        return {
+            "force": signals(self.t_force, force=self.force),
+            "handle": signals(self.t_handle, handle=self.handle),
+            "pose": signals(self.t_pose, position=self.pose_position, velocity=self.pose_velocity),
+            "handle_velocity": signals(
+                self.t_handle_velocity, handle_velocity=self.handle_velocity
+            ),
+            "control": signals(
+                self.t_control,
+                **{k: getattr(self, k) for k in ("gamma", "u_a", "v_h_est", "p_ref", "v_ref")},
+                **{k: getattr(self, k) for k in ("a_ref", "f_meas", "goal_index", "node_state")},
+            ),
+        }
 
-@dataclass(frozen=True, eq=False)
-class RealisticResult:
-    """One realistic trajectory (arrays of shape (n,) or (n, 3), sampled every
-    ``record_every`` physics steps and at the end).
 
-    Attributes
-    ----------
-    scenario : the scenario passed in (unchanged)
-    simulated_scenario : the scenario the loop simulated: ``scenario`` with the subject's
-        (effective) human mass and damping, ``human.m_h = subject.m_h``,
-        ``human.b_h = subject.b_h``
-    subject : the subject (the effective human)
-    node_config : the guidance node's settings (:func:`aeroguide.sim.realistic_node.
-        node_config_for`); ``GuidanceNode(scenario, node_config)`` is the run's controller
-    t : sample times [s]
-    p_h, v_h : true handle position [m] and velocity [m/s]
-    p_v, v_v : robot (vehicle) position [m] and velocity [m/s]
-    p_ref, v_ref : the node's set-point (admittance reference, ``eqn:admittance``) as the
-        vehicle tracks it, extrapolated from the last tick [m], [m/s]
-    u_a, gamma : admittance input and saturated law γ of the node's last set-point [N]
-    f_c, tension : true cable force on the human [N] and tension [N]
-    f_meas : force on the robot as available to the controller (``-f_c`` + error) [N]
-    p_h_meas, p_r_meas, v_r_meas : handle / robot measurements as available [m], [m/s]
-    v_h_est : human velocity read by the law [m/s] (NaN before the node's first estimate)
-    u_h : subject force [N]; extra_damping [kg/s]; target_speed [m/s]; cue_gate: 1 walking,
-        0 stopped;
-    force_rms : perceived force oscillation [N]
-    est_status : last estimator status code; goal_index; node_state (``NodeState`` code)
-    final_state : the 21-state at the end (:mod:`aeroguide.sim.realistic_layout` ``S_*``)
-    metrics : :data:`REALISTIC_METRIC_NAMES`
-    effective : the integer step counts and delays actually used
-    node : the node's counters at the end (:data:`aeroguide.sim.realistic_node.NODE_COUNTERS`)
-    samples : SensorSamples or None
-        Every sensor sample and control tick (only with ``keep_samples=True``).
-    """
-
-    scenario: Scenario
-    simulated_scenario: Scenario
-    subject: Subject
-    realism: Realism
-    node_config: NodeConfig
-    t: np.ndarray
-    p_h: np.ndarray
-    v_h: np.ndarray
-    p_v: np.ndarray
-    v_v: np.ndarray
-    p_ref: np.ndarray
-    v_ref: np.ndarray
-    u_a: np.ndarray
-    gamma: np.ndarray
-    f_c: np.ndarray
-    tension: np.ndarray
-    f_meas: np.ndarray
-    p_h_meas: np.ndarray
-    p_r_meas: np.ndarray
-    v_r_meas: np.ndarray
-    v_h_est: np.ndarray
-    u_h: np.ndarray
-    extra_damping: np.ndarray
-    target_speed: np.ndarray
-    cue_gate: np.ndarray
-    force_rms: np.ndarray
-    est_status: np.ndarray
-    goal_index: np.ndarray
-    node_state: np.ndarray
-    final_state: np.ndarray
-    metrics: dict[str, float] = field(repr=False)
-    effective: dict[str, float] = field(repr=False)
-    node: dict[str, int] = field(repr=False)
-    seed: int = 0
-    samples: SensorSamples | None = field(default=None, repr=False)
-
-    @property
-    def window(self) -> float:
-        """Length of the metrics window [s]."""
-        return self.scenario.sim.window
-
-    @property
-    def speed(self) -> np.ndarray:
-        """Planar handle speed ‖v_H,xy‖ [m/s]."""
-        return np.hypot(self.v_h[:, 0], self.v_h[:, 1])
-
-    @property
-    def force_error(self) -> np.ndarray:
-        """‖γ_xy − f_c,xy‖ [N]."""
-        return np.hypot(self.gamma[:, 0] - self.f_c[:, 0], self.gamma[:, 1] - self.f_c[:, 1])
+RealisticResult = SimResult
+"""Alias of :class:`aeroguide.sim.response.SimResult`, the one result type (a realistic run's
+has ``is_realistic``, the groups ``measurements`` and ``estimates`` and the run's ``subject``,
+``realism``, ``node_config``, ``effective``, ``node``, ``samples``); kept for one release."""

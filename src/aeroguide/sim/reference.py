@@ -169,7 +169,7 @@ def simulate_reference(
     x, u_a, gamma, f_c, tension, gidx = rec
     for a in (x, u_a, gamma, f_c, tension, gidx, t_rec, x_final):
         a.flags.writeable = False
-    return SimResult(
+    return SimResult.ideal(
         scenario=scenario,
         t=t_rec,
         x=x,

@@ -1,20 +1,22 @@
-"""Immutable simulation results with named fields."""
+"""Simulation results: the metrics of the ideal loop, :class:`BatchResult`, and
+:class:`~aeroguide.sim.response.SimResult` (defined in :mod:`aeroguide.sim.response`, the one
+result type of every simulator)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
+from aeroguide.sim.response import SimResult
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
-from aeroguide.state import P_H, P_R, V_H, V_R
+
+__all__ = ["METRIC_NAMES", "BatchResult", "SimResult", "metrics_from_sums"]
 
 if TYPE_CHECKING:
-    from aeroguide.analysis.convergence import ConvergenceReport
     from aeroguide.sim.halves import HalvesCheck
 
 METRIC_NAMES = _METRIC_NAMES
@@ -50,115 +52,6 @@ def metrics_from_sums(acc: np.ndarray) -> dict[str, float] | dict[str, np.ndarra
     if acc.ndim == 1:
         return {k: float(v) for k, v in out.items()}
     return out
-
-
-@dataclass(frozen=True, eq=False)
-class SimResult:
-    """One simulated trajectory.
-
-    Attributes
-    ----------
-    scenario : Scenario
-        The parameters it ran with.
-    t : numpy.ndarray, shape (n,)
-        Sample times [s].
-    x : numpy.ndarray, shape (n, 12)
-        States, see :mod:`aeroguide.state`.
-    u_a : numpy.ndarray, shape (n, 3)
-        Admittance input applied from each sample on [N].
-    gamma : numpy.ndarray, shape (n, 3)
-        Saturated robot-state law γ, the desired guidance force [N].
-    f_c : numpy.ndarray, shape (n, 3)
-        Cable force on the human [N].
-    tension : numpy.ndarray, shape (n,)
-        Cable tension [N]; zero when slack.
-    goal_index : numpy.ndarray, shape (n,)
-        Index into ``scenario.reference.goals`` of the goal tracked.
-    final_state : numpy.ndarray, shape (12,)
-    metrics : dict of str to float
-        :data:`METRIC_NAMES` over the final window, computed in the compiled loop from every
-        physics step (independently of ``record_every``).
-    seed : int
-    """
-
-    scenario: Scenario
-    t: np.ndarray
-    x: np.ndarray
-    u_a: np.ndarray
-    gamma: np.ndarray
-    f_c: np.ndarray
-    tension: np.ndarray
-    goal_index: np.ndarray
-    final_state: np.ndarray
-    metrics: dict[str, float] = field(repr=False)
-    seed: int = 0
-
-    @classmethod
-    def from_record(
-        cls, scenario: Scenario, rec: np.ndarray, goal_index: np.ndarray, x_final, acc
-    ) -> SimResult:
-        """Build a result from the kernel's sample rows (``kernel.REC_*`` columns) and the
-        goal index at each sample."""
-        for a in (rec, goal_index, x_final):
-            a.flags.writeable = False
-        return cls(
-            scenario=scenario,
-            t=rec[:, K.REC_T],
-            x=rec[:, K.REC_X],
-            u_a=rec[:, K.REC_U_A],
-            gamma=rec[:, K.REC_GAMMA],
-            f_c=rec[:, K.REC_F_C],
-            tension=rec[:, K.REC_TENSION],
-            goal_index=goal_index,
-            final_state=x_final,
-            metrics=metrics_from_sums(acc),
-            seed=scenario.sim.seed,
-        )
-
-    @property
-    def p_h(self) -> np.ndarray:
-        """Human positions, shape (n, 3) [m]."""
-        return self.x[:, P_H]
-
-    @property
-    def v_h(self) -> np.ndarray:
-        """Human velocities, shape (n, 3) [m/s]."""
-        return self.x[:, V_H]
-
-    @property
-    def p_r(self) -> np.ndarray:
-        """Robot positions, shape (n, 3) [m]."""
-        return self.x[:, P_R]
-
-    @property
-    def v_r(self) -> np.ndarray:
-        """Robot velocities, shape (n, 3) [m/s]."""
-        return self.x[:, V_R]
-
-    @cached_property
-    def slack(self) -> np.ndarray:
-        """Whether the cable is slack (zero tension) at each sample, shape (n,)."""
-        return self.tension == 0.0
-
-    @property
-    def window(self) -> float:
-        """Length of the final window of :attr:`metrics` [s]."""
-        return self.scenario.sim.window
-
-    @cached_property
-    def convergence(self) -> ConvergenceReport:
-        """Drift test of each of :attr:`metrics` over its window, on the recorded samples
-        (:func:`aeroguide.analysis.convergence.check_convergence`): ``.converged``,
-        ``.flags`` (``{metric: bool}``), ``.warnings()``.
-
-        Raises
-        ------
-        ValueError
-            If the window holds too few recorded samples (lower ``sim.record_every``).
-        """
-        from aeroguide.analysis.convergence import check_convergence
-
-        return check_convergence(self.t, self.v_h, self.f_c, self.gamma, self.tension, self.window)
 
 
 @dataclass(frozen=True, eq=False)
