@@ -33,7 +33,8 @@ _EXPORTS = {
     "RobotParams": "aeroguide.params",
     "Scenario": "aeroguide.params",
     "SimParams": "aeroguide.params",
-    "SimResult": "aeroguide.sim.result",
+    "SimResult": "aeroguide.sim.response",
+    "Signals": "aeroguide.sim.response",
     "BatchResult": "aeroguide.sim.result",
     "CoarseStepError": "aeroguide.sim.gating",
     "UnstableScenarioError": "aeroguide.sim.gating",
@@ -52,6 +53,7 @@ __all__ = [
     "ReferenceParams",
     "RobotParams",
     "Scenario",
+    "Signals",
     "SimParams",
     "SimResult",
     "UnstableScenarioError",
@@ -74,7 +76,8 @@ if TYPE_CHECKING:
     )
     from aeroguide.sim.gating import CoarseStepError, UnstableScenarioError
     from aeroguide.sim.reference import simulate_reference
-    from aeroguide.sim.result import BatchResult, SimResult
+    from aeroguide.sim.response import Signals, SimResult
+    from aeroguide.sim.result import BatchResult
     from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch
 
 

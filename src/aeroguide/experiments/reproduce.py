@@ -42,7 +42,6 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from aeroguide.analysis.convergence import check_convergence
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
@@ -232,7 +231,7 @@ class Reproduction:
         Group delay at 0 Hz of the velocity estimator plus the handle latency [s].
     elapsed : float
         Wall time of the simulations [s].
-    results : list of RealisticResult
+    results : list of aeroguide.sim.response.SimResult
         The recorded runs, in the order of ``runs`` (e.g. for ROS 2 bags).
     """
 
@@ -269,7 +268,7 @@ def run_reproduction(
         Runs per parallel call (default: all at once without ``progress``, else the number of
         numba threads); results do not depend on it.
     keep_samples : bool
-        Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
+        Keep every sensor sample and control tick of each run (``SimResult.samples``,
         needed for ROS 2 bags at the sensors' rates; 8.0 MB per 160 s run).
     allow_coarse_step : bool
         Run even if the step is too coarse (:mod:`aeroguide.analysis.step_size`).
@@ -296,7 +295,7 @@ def run_reproduction(
     elapsed = time.perf_counter() - t0
     out, series = [], []
     for d, res in zip(info, results, strict=True):
-        conv = check_convergence(res.t, res.v_h, res.f_c, res.gamma, res.tension, res.window)
+        conv = res.convergence
         unsettled = [k for k, ok in conv.flags.items() if not ok]
         out.append({**d, **res.metrics, "converged": not unsettled, "unsettled": unsettled})
         sel = res.t >= res.t[-1] - res.window - 1e-9

@@ -4,7 +4,7 @@ The names of :data:`aeroguide.io.output.FILES` (``trajectory.npz``, ``run.json``
 ``trajectory.png``, ``top_side_view.gif`` and ``.mp4`` with the video extra), written all or
 nothing by :func:`aeroguide.io.output.write_files`:
 
-- ``trajectory.npz``: the arrays of :class:`~aeroguide.sim.realistic_result.RealisticResult`
+- ``trajectory.npz``: the arrays of :class:`~aeroguide.sim.response.SimResult`
   (:data:`ARRAYS`: true states, the vehicle, the admittance reference, the measurements as
   available, the estimate, the subject's signals) and the ``goals``; no pickled objects;
 - ``run.json`` (format :data:`FORMAT`): scenario, realism settings, subject, metrics
@@ -40,7 +40,7 @@ import numpy as np
 
 from aeroguide import __version__
 from aeroguide.io.output import FILES, to_json_safe, write_files
-from aeroguide.sim.realistic_result import RealisticResult
+from aeroguide.sim.response import SimResult
 
 __all__ = ["ARRAYS", "FORMAT", "convergence_of", "realistic_metadata", "write_realistic_run"]
 
@@ -52,22 +52,19 @@ ARRAYS = (
     "f_meas", "p_h_meas", "p_r_meas", "v_r_meas", "v_h_est", "u_h", "extra_damping",
     "target_speed", "cue_gate", "force_rms", "est_status", "goal_index",
 )  # fmt: skip
-"""Arrays of :class:`RealisticResult` stored in ``trajectory.npz`` (its attribute names)."""
+"""Arrays of :class:`SimResult` stored in ``trajectory.npz`` (its attribute names)."""
 
 
-def convergence_of(result: RealisticResult) -> tuple[Any, str | None]:
+def convergence_of(result: SimResult) -> tuple[Any, str | None]:
     """The drift test of :mod:`aeroguide.analysis.convergence` on the run's window, or
     ``(None, reason)`` when the window is too short for it."""
-    from aeroguide.analysis.convergence import check_convergence
-
-    r = result
     try:
-        return check_convergence(r.t, r.v_h, r.f_c, r.gamma, r.tension, r.window), None
+        return result.convergence, None
     except ValueError as exc:
         return None, f"unsettled: convergence not checked: {exc}"
 
 
-def realistic_metadata(result: RealisticResult, files: dict[str, str] | None = None) -> dict:
+def realistic_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict:
     """The content of ``run.json`` (strict-JSON-safe)."""
     import numba
 
@@ -102,7 +99,7 @@ def realistic_metadata(result: RealisticResult, files: dict[str, str] | None = N
     return meta
 
 
-def _plottable(result: RealisticResult) -> Any:
+def _plottable(result: SimResult) -> Any:
     """The attributes :func:`aeroguide.plots.plot_run` reads, the vehicle as the robot."""
     return SimpleNamespace(
         scenario=result.scenario, t=result.t, p_h=result.p_h, p_r=result.p_v, v_h=result.v_h,
@@ -112,7 +109,7 @@ def _plottable(result: RealisticResult) -> Any:
 
 
 def write_realistic_run(
-    result: RealisticResult,
+    result: SimResult,
     out_dir: str | os.PathLike,
     *,
     figure: bool = True,

@@ -16,7 +16,8 @@ from importlib import import_module
 from typing import TYPE_CHECKING
 
 from aeroguide.sim.gating import CoarseStepError, UnstableScenarioError
-from aeroguide.sim.result import METRIC_NAMES, BatchResult, SimResult
+from aeroguide.sim.response import Signals, SimResult
+from aeroguide.sim.result import METRIC_NAMES, BatchResult
 from aeroguide.sim.simulate import scenario_grid, simulate, simulate_batch
 
 if TYPE_CHECKING:
@@ -34,6 +35,7 @@ __all__ = [
     "METRIC_NAMES",
     "BatchResult",
     "CoarseStepError",
+    "Signals",
     "SimResult",
     "UnstableScenarioError",
     "closed_loop_rhs",

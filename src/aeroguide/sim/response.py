@@ -329,6 +329,8 @@ class SimResult:
                 s = self.__dict__.get(g)
                 if s is not None and name in s:
                     return s[name]
+        if name == "x":  # the property below raised: a realistic run
+            raise AttributeError("a realistic result has no 12-state x; see result.states")
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @cached_property
@@ -336,7 +338,7 @@ class SimResult:
         """Ideal runs: the stacked state ``[p_H, v_H, p_R, v_R]``, shape (n, 12)
         (:mod:`aeroguide.state`)."""
         if self.is_realistic:
-            raise AttributeError("a realistic result has no 12-state x; see result.states")
+            raise AttributeError("x")
         x = np.empty((self.t.size, NX))
         for sl, name in ((P_H, "p_h"), (V_H, "v_h"), (P_R, "p_r"), (V_R, "v_r")):
             x[:, sl] = self.states[name]
