@@ -68,12 +68,12 @@ def fig_time_force_vel(rep, max_points: int = 600) -> Figure:
             idx = groups.get((law, v), [])
             if not idx:
                 continue
-            n = min(rep.series[i]["t"].size for i in idx)
+            n = min(rep.series[i].t.size for i in idx)
             step = max(1, n // max_points)
-            t = rep.series[idx[0]]["t"][:n:step]
+            t = rep.series[idx[0]].t[:n:step]
             style = LAW_STYLE[law]
             for row, key in ((0, "force_error"), (1, "speed")):
-                data = np.array([rep.series[i][key][:n:step] for i in idx])
+                data = np.array([getattr(rep.series[i], key)[:n:step] for i in idx])
                 mu, sd = data.mean(axis=0), data.std(axis=0)
                 ax = axes[row, c]
                 ax.plot(t, mu, color=style["color"], ls=style["ls"], lw=1.2,

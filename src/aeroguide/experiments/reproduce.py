@@ -47,8 +47,16 @@ from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
 from aeroguide.sim.realistic import gate_runs, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
+from aeroguide.sim.response import SimResult
 
-__all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
+__all__ = [
+    "LAWS",
+    "ReproduceConfig",
+    "Reproduction",
+    "WindowSeries",
+    "build_runs",
+    "run_reproduction",
+]
 
 LAWS = ("gamma", "gamma_h")
 """Guidance laws compared: Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``)."""
@@ -213,6 +221,39 @@ def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]
 
 
 @dataclass(frozen=True, eq=False)
+class WindowSeries:
+    """One run's signals over its steady-state window ``t ≥ T − window``, each shape (n,).
+
+    Attributes
+    ----------
+    t : time from the window start [s]
+    force_error : ‖γ_xy − f_c,xy‖ [N]
+    speed : ‖v_H,xy‖ [m/s]
+    felt_force : ‖f_c,xy‖ [N]
+    tension : cable tension [N]
+    """
+
+    t: np.ndarray
+    force_error: np.ndarray
+    speed: np.ndarray
+    felt_force: np.ndarray
+    tension: np.ndarray
+
+    @classmethod
+    def of(cls, res: SimResult) -> WindowSeries:
+        """The window of a result (its recorded samples)."""
+        sel = res.t >= res.t[-1] - res.window - 1e-9
+        f_c = res.outputs["f_c"][sel]
+        return cls(
+            t=res.t[sel] - res.t[sel][0],
+            force_error=res.force_error[sel],
+            speed=res.speed[sel],
+            felt_force=np.hypot(f_c[:, 0], f_c[:, 1]),
+            tension=res.outputs["tension"][sel],
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class Reproduction:
     """Outcome of :func:`run_reproduction`.
 
@@ -224,9 +265,8 @@ class Reproduction:
         :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`, ``converged`` (bool)
         and ``unsettled`` (the metrics that fail the drift test of
         :mod:`aeroguide.analysis.convergence`).
-    series : list of dict
-        Per run, window time series: ``t`` [s] (from the window start), ``force_error`` [N],
-        ``speed`` [m/s], ``felt_force`` [N]; and full ``p_h``, ``p_v`` [m] for animation.
+    series : list of WindowSeries
+        Per run, its signals over the steady-state window.
     estimator_delay : float
         Group delay at 0 Hz of the velocity estimator plus the handle latency [s].
     elapsed : float
@@ -237,10 +277,10 @@ class Reproduction:
 
     config: ReproduceConfig
     runs: list[dict]
-    series: list[dict] = field(repr=False)
+    series: list[WindowSeries] = field(repr=False)
     estimator_delay: float
     elapsed: float
-    results: list = field(default_factory=list, repr=False)
+    results: list[SimResult] = field(default_factory=list, repr=False)
 
 
 def run_reproduction(
@@ -298,18 +338,6 @@ def run_reproduction(
         conv = res.convergence
         unsettled = [k for k, ok in conv.flags.items() if not ok]
         out.append({**d, **res.metrics, "converged": not unsettled, "unsettled": unsettled})
-        sel = res.t >= res.t[-1] - res.window - 1e-9
-        series.append(
-            {
-                "t": res.t[sel] - res.t[sel][0],
-                "force_error": res.force_error[sel],
-                "speed": res.speed[sel],
-                "felt_force": np.hypot(res.f_c[sel, 0], res.f_c[sel, 1]),
-                "tension": res.tension[sel],
-                "p_h": res.p_h,
-                "p_v": res.p_v,
-                "t_full": res.t,
-            }
-        )
+        series.append(WindowSeries.of(res))
     delay = results[0].effective["estimator_delay"] + results[0].effective["handle_latency"]
     return Reproduction(config, out, series, float(delay), float(elapsed), results)
