@@ -10,7 +10,7 @@ import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
-from aeroguide.sim.response import Signals, SimResult, signals
+from aeroguide.sim.response import Signals, SimResult
 from aeroguide.state import METRIC_NAMES
 
 __all__ = ["REALISTIC_METRIC_NAMES", "RealisticResult", "RealisticRun", "SensorSamples"]
@@ -57,8 +57,8 @@ class SensorSamples:
     force_latency, handle_latency, pose_latency : float
         Time from sampling to availability [s].
     t_handle_velocity, handle_velocity : the true handle velocity fed to the node [m/s],
-        (n_v, 3): at every control tick (latency 0) with the estimator ``"ideal"`` (the node's
-        ``velocity_source="measured"``), else none (n_v = 0)
+        (n_v, 3): at every control tick (latency 0) with the estimator ``"measured"``, else
+        none (n_v = 0)
     t_control : control tick times [s], shape (n_c,)
 
     The node's set-point at each tick (:class:`aeroguide.runtime.Setpoint`, what the vehicle
@@ -103,20 +103,20 @@ class SensorSamples:
     def sensors(self) -> dict[str, Signals]:
         """The samples as :class:`~aeroguide.sim.response.Signals`, each on its own time
         vector: ``force``, ``handle``, ``pose`` (``position``, ``velocity``),
-        ``handle_velocity`` (empty unless the estimator is ``"ideal"``) and ``control`` (the
+        ``handle_velocity`` (empty unless the estimator is ``"measured"``) and ``control`` (the
         set-points at the control ticks)."""
+        control = ("gamma", "u_a", "v_h_est", "p_ref", "v_ref", "a_ref", "f_meas")
+        control += ("goal_index", "node_state")
         return {
-            "force": signals(self.t_force, force=self.force),
-            "handle": signals(self.t_handle, handle=self.handle),
-            "pose": signals(self.t_pose, position=self.pose_position, velocity=self.pose_velocity),
-            "handle_velocity": signals(
-                self.t_handle_velocity, handle_velocity=self.handle_velocity
+            "force": Signals(self.t_force, {"force": self.force}),
+            "handle": Signals(self.t_handle, {"handle": self.handle}),
+            "pose": Signals(
+                self.t_pose, {"position": self.pose_position, "velocity": self.pose_velocity}
             ),
-            "control": signals(
-                self.t_control,
-                **{k: getattr(self, k) for k in ("gamma", "u_a", "v_h_est", "p_ref", "v_ref")},
-                **{k: getattr(self, k) for k in ("a_ref", "f_meas", "goal_index", "node_state")},
+            "handle_velocity": Signals(
+                self.t_handle_velocity, {"handle_velocity": self.handle_velocity}
             ),
+            "control": Signals(self.t_control, {k: getattr(self, k) for k in control}),
         }
 
 
