@@ -4,19 +4,19 @@ In the spirit of python-control's ``TimeResponseData``, a :class:`SimResult` hol
 times ``t`` and the signals in named groups, each a :class:`Signals` (name → array, with its
 unit and meaning from :data:`SIGNALS`):
 
-============== ============================================================================
-group          signals
-============== ============================================================================
-``states``     ideal: ``p_h, v_h, p_r, v_r`` (the paper's ``x``, :mod:`aeroguide.state`);
-               realistic: ``p_h, v_h`` (true handle), ``p_v, v_v`` (vehicle), ``p_ref,
-               v_ref`` (the node's admittance reference), ``extra_damping, target_speed,
-               cue_gate, force_rms`` (the subject)
-``inputs``     ``u_a, gamma``; realistic also ``u_h`` (subject force)
-``outputs``    ``f_c, tension`` (true cable), ``goal_index``; realistic also ``node_state``
+================ ============================================================================
+group            signals
+================ ============================================================================
+``states``       ideal: ``p_h, v_h, p_r, v_r`` (the paper's ``x``, :mod:`aeroguide.state`);
+                 realistic: ``p_h, v_h`` (true handle), ``p_v, v_v`` (vehicle), ``p_ref,
+                 v_ref`` (the node's admittance reference), ``extra_damping, target_speed,
+                 cue_gate, force_rms`` (the subject)
+``inputs``       ``u_a, gamma``; realistic also ``u_h`` (subject force)
+``outputs``      ``f_c, tension`` (true cable), ``goal_index``; realistic also ``node_state``
 ``measurements`` realistic only: ``f_meas, p_h_meas, p_r_meas, v_r_meas`` as available to the
-               controller (``None`` for the ideal loop, which measures exactly)
-``estimates``  realistic only: ``v_h_est`` (the v_H read by the law), ``est_status``
-============== ============================================================================
+                 controller (``None`` for the ideal loop, which measures exactly)
+``estimates``    realistic only: ``v_h_est`` (the v_H read by the law), ``est_status``
+================ ============================================================================
 
 Realistic runs also carry ``samples`` (:class:`~aeroguide.sim.realistic_result.SensorSamples`,
 with ``keep_samples=True``): every sensor sample and control tick at its own rate, each with
