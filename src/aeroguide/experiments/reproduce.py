@@ -42,14 +42,21 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from aeroguide.analysis.convergence import check_convergence
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
 from aeroguide.sim.realistic import gate_runs, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
+from aeroguide.sim.response import SimResult
 
-__all__ = ["LAWS", "ReproduceConfig", "Reproduction", "build_runs", "run_reproduction"]
+__all__ = [
+    "LAWS",
+    "ReproduceConfig",
+    "Reproduction",
+    "WindowSeries",
+    "build_runs",
+    "run_reproduction",
+]
 
 LAWS = ("gamma", "gamma_h")
 """Guidance laws compared: Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``)."""
@@ -214,6 +221,39 @@ def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]
 
 
 @dataclass(frozen=True, eq=False)
+class WindowSeries:
+    """One run's signals over its steady-state window ``t ≥ T − window``, each shape (n,).
+
+    Attributes
+    ----------
+    t : time from the window start [s]
+    force_error : ‖γ_xy − f_c,xy‖ [N]
+    speed : ‖v_H,xy‖ [m/s]
+    felt_force : ‖f_c,xy‖ [N]
+    tension : cable tension [N]
+    """
+
+    t: np.ndarray
+    force_error: np.ndarray
+    speed: np.ndarray
+    felt_force: np.ndarray
+    tension: np.ndarray
+
+    @classmethod
+    def of(cls, res: SimResult) -> WindowSeries:
+        """The window of a result (its recorded samples)."""
+        sel = res.t >= res.t[-1] - res.window - 1e-9
+        f_c = res.outputs["f_c"][sel]
+        return cls(
+            t=res.t[sel] - res.t[sel][0],
+            force_error=res.force_error[sel],
+            speed=res.speed[sel],
+            felt_force=np.hypot(f_c[:, 0], f_c[:, 1]),
+            tension=res.outputs["tension"][sel],
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class Reproduction:
     """Outcome of :func:`run_reproduction`.
 
@@ -225,23 +265,22 @@ class Reproduction:
         :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`, ``converged`` (bool)
         and ``unsettled`` (the metrics that fail the drift test of
         :mod:`aeroguide.analysis.convergence`).
-    series : list of dict
-        Per run, window time series: ``t`` [s] (from the window start), ``force_error`` [N],
-        ``speed`` [m/s], ``felt_force`` [N]; and full ``p_h``, ``p_v`` [m] for animation.
+    series : list of WindowSeries
+        Per run, its signals over the steady-state window.
     estimator_delay : float
         Group delay at 0 Hz of the velocity estimator plus the handle latency [s].
     elapsed : float
         Wall time of the simulations [s].
-    results : list of RealisticResult
+    results : list of aeroguide.sim.response.SimResult
         The recorded runs, in the order of ``runs`` (e.g. for ROS 2 bags).
     """
 
     config: ReproduceConfig
     runs: list[dict]
-    series: list[dict] = field(repr=False)
+    series: list[WindowSeries] = field(repr=False)
     estimator_delay: float
     elapsed: float
-    results: list = field(default_factory=list, repr=False)
+    results: list[SimResult] = field(default_factory=list, repr=False)
 
 
 def run_reproduction(
@@ -269,7 +308,7 @@ def run_reproduction(
         Runs per parallel call (default: all at once without ``progress``, else the number of
         numba threads); results do not depend on it.
     keep_samples : bool
-        Keep every sensor sample and control tick of each run (``RealisticResult.samples``,
+        Keep every sensor sample and control tick of each run (``SimResult.samples``,
         needed for ROS 2 bags at the sensors' rates; 8.0 MB per 160 s run).
     allow_coarse_step : bool
         Run even if the step is too coarse (:mod:`aeroguide.analysis.step_size`).
@@ -296,21 +335,9 @@ def run_reproduction(
     elapsed = time.perf_counter() - t0
     out, series = [], []
     for d, res in zip(info, results, strict=True):
-        conv = check_convergence(res.t, res.v_h, res.f_c, res.gamma, res.tension, res.window)
+        conv = res.convergence
         unsettled = [k for k, ok in conv.flags.items() if not ok]
         out.append({**d, **res.metrics, "converged": not unsettled, "unsettled": unsettled})
-        sel = res.t >= res.t[-1] - res.window - 1e-9
-        series.append(
-            {
-                "t": res.t[sel] - res.t[sel][0],
-                "force_error": res.force_error[sel],
-                "speed": res.speed[sel],
-                "felt_force": np.hypot(res.f_c[sel, 0], res.f_c[sel, 1]),
-                "tension": res.tension[sel],
-                "p_h": res.p_h,
-                "p_v": res.p_v,
-                "t_full": res.t,
-            }
-        )
+        series.append(WindowSeries.of(res))
     delay = results[0].effective["estimator_delay"] + results[0].effective["handle_latency"]
     return Reproduction(config, out, series, float(delay), float(elapsed), results)
