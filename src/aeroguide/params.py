@@ -139,10 +139,21 @@ class RobotParams(_Section):
         return _read_only(as_matrix(self.b_a))
 
 
+LAWS: dict[str, str] = {
+    "gamma": "Γ, robot-state law (eqn:controller)",
+    "gamma_h": "Γ_H = Γ + B_A v_H, human-state-aware law (eqn:controllerVelFeedback)",
+}
+"""The guidance laws by name, with their meaning: the one list. Each name's integer code and
+equation are in :mod:`aeroguide.control.guidance` (``LAW_CODES``, ``apply_law``); how to add
+a law is in docs/conventions.md ("How to extend")."""
+
+LawName = Literal[tuple(LAWS)]  # type: ignore[valid-type]
+
+
 class ControllerParams(_Section):
     """Guidance law Γ (``eqn:controller``) or Γ_H (``eqn:controllerVelFeedback``)."""
 
-    law: Literal["gamma", "gamma_h"] = Field(
+    law: LawName = Field(
         "gamma", description='"gamma" (robot-state law Γ) or "gamma_h" (Γ_H = Γ + B_A v_H)'
     )
     k_h: Positive = Field(1.5, description="planar position gain k_H of K_H [N/m] (assumption)")

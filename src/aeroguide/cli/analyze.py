@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import typer
 
-from aeroguide.cli.common import LAW_NAMES, console, emit_json, json_safe, load, version
+from aeroguide.cli.common import console, emit_json, json_safe, law_name, load, version
 from aeroguide.cli.linear_view import RealisticOpt, linear_block, linear_lines
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
 from aeroguide.cli.settled import settling_json, settling_lines
@@ -120,7 +120,7 @@ def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theore
     from rich.table import Table
 
     con = console()
-    con.print(f"scenario {scenario.name!r}: law {LAW_NAMES[scenario.controller.law]}")
+    con.print(f"scenario {scenario.name!r}: law {law_name(scenario.controller.law)}")
     table = Table(title="stability conditions (sufficient)")
     for col, kw in (
         ("condition", {}),

@@ -31,10 +31,12 @@ METRIC_INFO = {
 }
 """Unit and meaning of each of :data:`aeroguide.sim.result.METRIC_NAMES`."""
 
-LAW_NAMES = {
-    "gamma": "Γ, robot-state law (eqn:controller)",
-    "gamma_h": "Γ_H = Γ + B_A v_H, human-state-aware law (eqn:controllerVelFeedback)",
-}
+
+def law_name(law: str) -> str:
+    """The meaning of a law name (:data:`aeroguide.params.LAWS`, imported when needed)."""
+    from aeroguide.params import LAWS
+
+    return LAWS[law]
 
 
 _BOOLS = {"true", "false", "yes", "no", "on", "off", "1", "0"}

@@ -211,11 +211,11 @@ def _write_bag(result: Any, path: Path, rates: dict[str, float] | None, force: b
 def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, outputs) -> None:
     from rich.table import Table
 
-    from aeroguide.cli.common import LAW_NAMES
+    from aeroguide.cli.common import law_name
 
     s, sub, rz = result.scenario, result.subject, settings
     con = console()
-    con.print(f"scenario {s.name!r} (realistic): law {LAW_NAMES[s.controller.law]}")
+    con.print(f"scenario {s.name!r} (realistic): law {law_name(s.controller.law)}")
     kind = "passive" if not sub.is_reactive else f"reactive, v̄_H = {sub.v_target:g} m/s"
     con.print(
         f"subject {rz.subject.kind} ({kind}): m_H = {sub.m_h:.4g} kg, b_H = {sub.b_h:.4g} kg/s;"

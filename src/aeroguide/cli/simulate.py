@@ -20,13 +20,13 @@ import typer
 from aeroguide.cli import settled
 from aeroguide.cli.analyze import predicted_metrics, prediction
 from aeroguide.cli.common import (
-    LAW_NAMES,
     METRIC_INFO,
     console,
     emit_json,
     fail,
     fmt,
     json_safe,
+    law_name,
     load,
     version,
 )
@@ -254,7 +254,7 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
 
     s = result.scenario
     con = console()
-    con.print(f"scenario {s.name!r}: law {LAW_NAMES[s.controller.law]}")
+    con.print(f"scenario {s.name!r}: law {law_name(s.controller.law)}")
     con.print(
         f"b_H = {s.human.B_H[0, 0]:g} kg/s, b_A = {s.robot.B_A[0, 0]:g} kg/s, "
         f"‖γ_xy‖ ≤ {s.controller.gamma_max:g} N, T = {s.sim.duration:g} s, "

@@ -26,14 +26,20 @@ from aeroguide._jit import inner, kernel
 from aeroguide.layout import Layout
 from aeroguide.model.layout import TH_B_A0, mat3_vec
 from aeroguide.model.system import pack_plant
-from aeroguide.params import Scenario
+from aeroguide.params import LAWS, Scenario
 from aeroguide.state import I_Y_PR, I_Y_VH, P_R, V_H
 
-LAW_GAMMA = 0
+LAW_CODES = {name: code for code, name in enumerate(LAWS)}
+"""Integer code of each law of :data:`aeroguide.params.LAWS` (its position there)."""
+LAW_GAMMA = LAW_CODES["gamma"]
 """Integer code of the robot-state law Γ."""
-LAW_GAMMA_H = 1
+LAW_GAMMA_H = LAW_CODES["gamma_h"]
 """Integer code of the human-state-aware law Γ_H."""
-LAW_CODES = {"gamma": LAW_GAMMA, "gamma_h": LAW_GAMMA_H}
+LAW_READS_V_H = (False, True)
+"""Whether each law (by code) reads the human velocity v_H: the node then waits for an
+estimate before it guides (:mod:`aeroguide.runtime.step`)."""
+if len(LAW_READS_V_H) != len(LAWS):
+    raise ImportError(f"LAW_READS_V_H needs one entry per law of aeroguide.params.LAWS {LAWS}")
 
 CTHETA = Layout(
     "ctheta",

@@ -64,7 +64,7 @@ import enum
 import math
 
 from aeroguide._jit import kernel
-from aeroguide.control.guidance import CT_F_Z, LAW_GAMMA, apply_law
+from aeroguide.control.guidance import CT_F_Z, LAW_READS_V_H, apply_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.admittance import (
@@ -134,7 +134,7 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
         vh = (vh[0], vh[1], 0.0)
     vh_ok = math.isfinite(vh[0]) and math.isfinite(vh[1]) and math.isfinite(vh[2])
     law = ipar[L.IP_LAW]
-    needs_vh = law != LAW_GAMMA
+    needs_vh = LAW_READS_V_H[law]
     if not vh_ok:
         vh = (math.nan, math.nan, math.nan)
         if needs_vh:
