@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner, kernel, unrolled_tuple
+from aeroguide._jit import inner, kernel, unrolled_stores, unrolled_tuple
+from aeroguide.analysis.metrics_table import N_SUMS, SUMS, add_terms, sample_terms
 from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
@@ -56,24 +57,14 @@ REC_F_C = REC.slice("f_c")
 ACC = Layout(
     "acc",
     [
-        ("n", 1),  # samples in the window
-        ("speed", 1),  # Σ ‖v_H,xy‖
-        ("speed2", 1),  # Σ ‖v_H,xy‖²
-        ("force", 1),  # Σ ‖f_c,xy‖
-        ("err", 1),  # Σ ‖γ_xy - f_c,xy‖
-        ("err2", 1),  # Σ ‖γ_xy - f_c,xy‖²
-        ("slack", 1),  # samples with zero tension
+        *SUMS.fields,  # the metrics table's sums (aeroguide.analysis.metrics_table.SUMS)
         ("gamma", 1),  # Σ ‖γ_xy‖ (the force scale of the convergence check)
-        # The same over the second half of the window (from sample half_start on), for the
-        # two-halves convergence check of a batch (aeroguide.sim.halves).
-        ("h_n", 1),
-        ("h_speed", 1),
-        ("h_force", 1),
-        ("h_err", 1),
-        ("h_slack", 1),
+        # The same sums over the second half of the window (from sample half_start on), for
+        # the two-halves convergence check of a batch (aeroguide.sim.halves).
+        *(("h_" + f, n) for f, n in SUMS.fields),
     ],
 )
-"""Running sums over the metrics window (definitions: aeroguide.sim.result.METRIC_NAMES)."""
+"""Running sums over the metrics window (definitions: aeroguide.analysis.metrics_table)."""
 ACC_N = ACC.offset("n")
 ACC_SPEED = ACC.offset("speed")
 ACC_SPEED2 = ACC.offset("speed2")
@@ -88,6 +79,8 @@ ACC_H_FORCE = ACC.offset("h_force")
 ACC_H_ERR = ACC.offset("h_err")
 ACC_H_SLACK = ACC.offset("h_slack")
 N_ACC = ACC.size
+_store_sums = unrolled_stores("_store_sums", "acc, j, o, sums", "acc[j, o + {i}] = sums[{i}]", N_SUMS)
+"""Write a tuple of :data:`~aeroguide.analysis.metrics_table.SUMS` to ``acc[j, o:o + 7]``."""
 
 
 @inner
@@ -226,8 +219,8 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
         g_held = (0.0, 0.0, 0.0)  # γ sampled at the last control tick
         gi = 0  # goal index
         last_goal = n_goals[j] - 1
-        n_win = s_speed = s_speed2 = s_force = s_err = s_err2 = n_slack = s_gamma = 0.0
-        h_n = h_speed = h_force = h_err = h_slack = 0.0
+        sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metrics_table.SUMS order
+        s_gamma = 0.0
         row = next_rec = 0  # next row of rec, and the sample index it is for
         k = 0
         for _ in range(n_ctrl + 1):
@@ -275,44 +268,19 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
                     rec[j - j0, r, REC_TENSION] = tension
                     rec_goal[j - j0, r] = gi
                 if k >= win_start[j]:
-                    speed2 = x[I_VH] * x[I_VH] + x[I_VH + 1] * x[I_VH + 1]
-                    ex = g_held[0] - f[0]
-                    ey = g_held[1] - f[1]
-                    err2 = ex * ex + ey * ey
-                    speed = math.sqrt(speed2)
-                    force = math.sqrt(f[0] * f[0] + f[1] * f[1])
-                    err = math.sqrt(err2)
-                    slack = 1.0 if tension == 0.0 else 0.0
-                    n_win += 1.0
-                    s_speed += speed
-                    s_speed2 += speed2
-                    s_force += force
-                    s_err += err
-                    s_err2 += err2
-                    n_slack += slack
+                    terms = sample_terms(
+                        x[I_VH], x[I_VH + 1], f[0], f[1], g_held[0], g_held[1], tension
+                    )
+                    sums = add_terms(sums, terms)
                     s_gamma += math.sqrt(g_held[0] * g_held[0] + g_held[1] * g_held[1])
                     if k >= half_start[j]:
-                        h_n += 1.0
-                        h_speed += speed
-                        h_force += force
-                        h_err += err
-                        h_slack += slack
+                        h_sums = add_terms(h_sums, terms)
                 if k == n_steps:
                     break
                 x = x_next
                 k += 1
         for i in range(NX):
             x_final[j, i] = x[i]
-        acc[j, ACC_N] = n_win
-        acc[j, ACC_SPEED] = s_speed
-        acc[j, ACC_SPEED2] = s_speed2
-        acc[j, ACC_FORCE] = s_force
-        acc[j, ACC_ERR] = s_err
-        acc[j, ACC_ERR2] = s_err2
-        acc[j, ACC_SLACK] = n_slack
+        _store_sums(acc, j, ACC_N, sums)
         acc[j, ACC_GAMMA] = s_gamma
-        acc[j, ACC_H_N] = h_n
-        acc[j, ACC_H_SPEED] = h_speed
-        acc[j, ACC_H_FORCE] = h_force
-        acc[j, ACC_H_ERR] = h_err
-        acc[j, ACC_H_SLACK] = h_slack
+        _store_sums(acc, j, ACC_H_N, h_sums)

@@ -39,20 +39,11 @@ from aeroguide.layout import Layout
 from aeroguide.model.layout import N_THETA
 from aeroguide.model.system import plant_rhs
 from aeroguide.sim.integrator import axpy
+from aeroguide.analysis.metrics_table import N_SUMS, sample_terms
 from aeroguide.sim.kernel import (
-    ACC_ERR,
-    ACC_ERR2,
-    ACC_FORCE,
     ACC_GAMMA,
-    ACC_H_ERR,
-    ACC_H_FORCE,
     ACC_H_N,
-    ACC_H_SLACK,
-    ACC_H_SPEED,
     ACC_N,
-    ACC_SLACK,
-    ACC_SPEED,
-    ACC_SPEED2,
     N_ACC,
     _blend,
     _ideal_measurement,
@@ -108,6 +99,12 @@ IW_LAW = IWORK.offset("law")
 IW_WIN = IWORK.offset("win")
 IW_HALF = IWORK.offset("half")
 N_IROWS = IWORK.size
+
+_add_lane = unrolled_stores(
+    "_add_lane", "w, a, terms, on", "w[a + {i} * %d] += terms[{i}] if on else 0.0" % LANES, N_SUMS
+)
+"""Add a sample's :func:`~aeroguide.analysis.metrics_table.sample_terms` to one lane's sums
+from row ``a`` on (in the metrics table's ``SUMS`` order) when ``on``."""
 
 
 def _lane_getter(name: str, n: int):
@@ -184,31 +181,20 @@ def _accumulate(w, iw, k):
     for ln in range(LANES):
         on = k >= iw[IW_WIN * LANES + ln]
         on_h = k >= iw[IW_HALF * LANES + ln]
-        vx, vy = w[(W_X + I_VH) * LANES + ln], w[(W_X + I_VH + 1) * LANES + ln]
-        fx, fy = w[W_F * LANES + ln], w[(W_F + 1) * LANES + ln]
         gx, gy = w[W_G * LANES + ln], w[(W_G + 1) * LANES + ln]
-        speed2 = vx * vx + vy * vy
-        ex = gx - fx
-        ey = gy - fy
-        err2 = ex * ex + ey * ey
-        speed = math.sqrt(speed2)
-        force = math.sqrt(fx * fx + fy * fy)
-        err = math.sqrt(err2)
-        slack = 1.0 if w[W_T * LANES + ln] == 0.0 else 0.0
+        terms = sample_terms(
+            w[(W_X + I_VH) * LANES + ln],
+            w[(W_X + I_VH + 1) * LANES + ln],
+            w[W_F * LANES + ln],
+            w[(W_F + 1) * LANES + ln],
+            gx,
+            gy,
+            w[W_T * LANES + ln],
+        )
         a = W_ACC * LANES + ln
-        w[a + ACC_N * LANES] += 1.0 if on else 0.0
-        w[a + ACC_SPEED * LANES] += speed if on else 0.0
-        w[a + ACC_SPEED2 * LANES] += speed2 if on else 0.0
-        w[a + ACC_FORCE * LANES] += force if on else 0.0
-        w[a + ACC_ERR * LANES] += err if on else 0.0
-        w[a + ACC_ERR2 * LANES] += err2 if on else 0.0
-        w[a + ACC_SLACK * LANES] += slack if on else 0.0
+        _add_lane(w, a + ACC_N * LANES, terms, on)
         w[a + ACC_GAMMA * LANES] += math.sqrt(gx * gx + gy * gy) if on else 0.0
-        w[a + ACC_H_N * LANES] += 1.0 if on_h else 0.0
-        w[a + ACC_H_SPEED * LANES] += speed if on_h else 0.0
-        w[a + ACC_H_FORCE * LANES] += force if on_h else 0.0
-        w[a + ACC_H_ERR * LANES] += err if on_h else 0.0
-        w[a + ACC_H_SLACK * LANES] += slack if on_h else 0.0
+        _add_lane(w, a + ACC_H_N * LANES, terms, on_h)
 
 
 @kernel

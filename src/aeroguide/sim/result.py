@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from aeroguide.analysis.metrics_table import finalise, sums_of
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
@@ -31,25 +32,12 @@ Means are over the physics-step samples ``t_k ≥ T − window`` (uniform, so eq
 
 
 def metrics_from_sums(acc: np.ndarray) -> dict[str, float] | dict[str, np.ndarray]:
-    """Turn the kernel's running sums (``kernel.ACC_*``) into :data:`METRIC_NAMES`.
+    """Turn the kernel's running sums (``kernel.ACC``) into :data:`METRIC_NAMES`, by the
+    finalisation of the metrics table (:func:`aeroguide.analysis.metrics_table.finalise`).
 
     ``acc`` of shape (N_ACC,) gives floats; of shape (m, N_ACC), arrays of shape (m,).
     """
-    acc = np.asarray(acc, dtype=float)
-    n = acc[..., K.ACC_N]
-    speed = acc[..., K.ACC_SPEED] / n
-    err = acc[..., K.ACC_ERR] / n
-    out = {
-        "human_speed_mean": speed,
-        "human_speed_std": np.sqrt(np.maximum(acc[..., K.ACC_SPEED2] / n - speed**2, 0.0)),
-        "cable_force_planar_mean": acc[..., K.ACC_FORCE] / n,
-        "force_error_mean": err,
-        "force_error_std": np.sqrt(np.maximum(acc[..., K.ACC_ERR2] / n - err**2, 0.0)),
-        "slack_fraction": acc[..., K.ACC_SLACK] / n,
-    }
-    if acc.ndim == 1:
-        return {k: float(v) for k, v in out.items()}
-    return out
+    return finalise(sums_of(acc, K.ACC), METRIC_NAMES)
 
 
 @dataclass(frozen=True, eq=False)
