@@ -14,6 +14,7 @@ TIER = {
     "state": 0,
     "_jit": 0,
     "layout": 0,
+    "metrics_table": 0,
     "model": 1,
     "control": 2,
     "estimation": 2,

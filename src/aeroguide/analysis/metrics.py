@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aeroguide.analysis.metric_sums import finalise, sample_sums
 from aeroguide.state import METRIC_NAMES
 
 __all__ = [
@@ -71,8 +72,10 @@ def steady_metrics(
     - ``force_error_mean`` / ``_std``: ‖γ_xy − f_c,xy‖ [N];
     - ``slack_fraction``: share of samples with zero tension.
 
-    For a simulation recorded every physics step (``sim.record_every = 1``) these equal
-    ``SimResult.metrics``. Means are over samples: for unevenly sampled logs, resample first
+    The sums of these samples are finalised by the metrics table
+    (:mod:`aeroguide.analysis.metric_sums`), as in every simulator: for a simulation recorded
+    every physics step (``sim.record_every = 1``) these equal ``SimResult.metrics`` to
+    round-off. Means are over samples: for unevenly sampled logs, resample first
     if time means are wanted.
 
     Parameters
@@ -128,16 +131,13 @@ def steady_metrics(
         raise ValueError(f"window must be finite and > 0 [s], got {window}")
     tol = 1e-9 * max(1.0, abs(tt[-1]))
     sel = tt >= tt[-1] - w - tol
-    speed = np.hypot(v[sel, 0], v[sel, 1])
-    err = np.hypot(g[sel, 0] - f[sel, 0], g[sel, 1] - f[sel, 1])
-    out = {
-        "human_speed_mean": float(speed.mean()),
-        "human_speed_std": float(speed.std()),
-        "cable_force_planar_mean": float(np.hypot(f[sel, 0], f[sel, 1]).mean()),
-        "force_error_mean": float(err.mean()),
-        "force_error_std": float(err.std()),
-        "slack_fraction": float(np.mean(ten[sel] <= 0.0)),
-    }
+    sums = sample_sums(
+        speed=np.hypot(v[sel, 0], v[sel, 1]),
+        force=np.hypot(f[sel, 0], f[sel, 1]),
+        err=np.hypot(g[sel, 0] - f[sel, 0], g[sel, 1] - f[sel, 1]),
+        slack=ten[sel] <= 0.0,
+    )
+    out = finalise(sums, METRIC_NAMES)
     return out
 
 

@@ -15,21 +15,16 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 import typer
 
+from aeroguide.metrics_table import info
+
 if TYPE_CHECKING:
     from aeroguide.params import Scenario
 
 EXIT_BAD_INPUT = 2
 """Exit status for invalid input (scenario, options, files) and refused unstable scenarios."""
 
-METRIC_INFO = {
-    "human_speed_mean": ("m/s", "mean ‖v_H,xy‖"),
-    "human_speed_std": ("m/s", "std ‖v_H,xy‖"),
-    "cable_force_planar_mean": ("N", "mean ‖f_c,xy‖"),
-    "force_error_mean": ("N", "mean ‖γ_xy−f_c,xy‖"),
-    "force_error_std": ("N", "std ‖γ_xy−f_c,xy‖"),
-    "slack_fraction": ("1", "slack time share"),
-}
-"""Unit and meaning of each of :data:`aeroguide.sim.result.METRIC_NAMES`."""
+METRIC_INFO = info()
+"""Unit and meaning of every metric (:data:`aeroguide.metrics_table.METRICS`)."""
 
 LAW_NAMES = {
     "gamma": "Γ, robot-state law (eqn:controller)",

@@ -30,15 +30,8 @@ __all__ = [
     "simulate_realistic_cli",
 ]
 
-REALISTIC_METRIC_INFO = {
-    **METRIC_INFO,
-    "near_zero_force_fraction": ("1", "share ‖f_c,xy‖ < 0.3 N"),
-    "stop_and_go_cycles": ("1", "stop-and-go cycles"),
-    "tracking_error_mean": ("m", "mean ‖p_V − p_ref‖"),
-    "velocity_estimate_rmse": ("m/s", "RMS error of v_H read"),
-}
-"""Unit and meaning of each realistic metric (:data:`aeroguide.sim.realistic_result.
-REALISTIC_METRIC_NAMES`)."""
+REALISTIC_METRIC_INFO = METRIC_INFO
+"""Unit and meaning of each realistic metric (the metrics table's, as every metric)."""
 
 
 def load_realistic(path: Path | None, sets: list[str] | None, realistic: bool = True):

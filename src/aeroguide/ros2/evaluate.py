@@ -70,6 +70,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from aeroguide.analysis.metric_sums import finalise, sample_sums
 from aeroguide.analysis.metrics import (
     GO_ABOVE,
     METRIC_NAMES,
@@ -346,13 +347,14 @@ def _evaluate(
 
     s_win = speed[sel_s]
     tension = np.linalg.norm(f_c, axis=1)
+    # The metrics table's finalisation, on each stream's own samples (speed: odometry/pose;
+    # forces: the wrench), so the counts of the two may differ.
+    errs = {} if err is None else {"err": err}
+    force_sums = sample_sums(force=np.hypot(*fxy.T), slack=tension <= opts.slack_tension, **errs)
+    known = [m for m in METRIC_NAMES[2:] if err is not None or m not in FORCE_ERROR_METRICS]
     metrics = {
-        "human_speed_mean": float(s_win.mean()),
-        "human_speed_std": float(s_win.std()),
-        "cable_force_planar_mean": float(np.hypot(*fxy.T).mean()),
-        **({} if err is None else {"force_error_mean": float(err.mean())}),
-        **({} if err is None else {"force_error_std": float(err.std())}),
-        "slack_fraction": float(np.mean(tension <= opts.slack_tension)),
+        **finalise(sample_sums(speed=s_win), METRIC_NAMES[:2]),
+        **finalise(force_sums, known),
         "stop_and_go_cycles": stop_and_go_cycles(
             (t_s[sel_s] - origin) / NS_PER_S,
             s_win,

@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner, kernel, unrolled_stores, unrolled_tuple
-from aeroguide.analysis.metrics_table import N_SUMS, SUMS, add_terms, sample_terms
+from aeroguide._jit import inner, kernel, unrolled_tuple
+from aeroguide.analysis.metric_sums import SUMS, add_terms, sample_terms, store_sums
 from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
@@ -57,14 +57,14 @@ REC_F_C = REC.slice("f_c")
 ACC = Layout(
     "acc",
     [
-        *SUMS.fields,  # the metrics table's sums (aeroguide.analysis.metrics_table.SUMS)
+        *SUMS.fields,  # the metrics table's sums (aeroguide.analysis.metric_sums.SUMS)
         ("gamma", 1),  # Σ ‖γ_xy‖ (the force scale of the convergence check)
         # The same sums over the second half of the window (from sample half_start on), for
         # the two-halves convergence check of a batch (aeroguide.sim.halves).
         *(("h_" + f, n) for f, n in SUMS.fields),
     ],
 )
-"""Running sums over the metrics window (definitions: aeroguide.analysis.metrics_table)."""
+"""Running sums over the metrics window (definitions: aeroguide.analysis.metric_sums)."""
 ACC_N = ACC.offset("n")
 ACC_SPEED = ACC.offset("speed")
 ACC_SPEED2 = ACC.offset("speed2")
@@ -79,8 +79,6 @@ ACC_H_FORCE = ACC.offset("h_force")
 ACC_H_ERR = ACC.offset("h_err")
 ACC_H_SLACK = ACC.offset("h_slack")
 N_ACC = ACC.size
-_store_sums = unrolled_stores("_store_sums", "acc, j, o, sums", "acc[j, o + {i}] = sums[{i}]", N_SUMS)
-"""Write a tuple of :data:`~aeroguide.analysis.metrics_table.SUMS` to ``acc[j, o:o + 7]``."""
 
 
 @inner
@@ -219,7 +217,7 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
         g_held = (0.0, 0.0, 0.0)  # γ sampled at the last control tick
         gi = 0  # goal index
         last_goal = n_goals[j] - 1
-        sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metrics_table.SUMS order
+        sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metric_sums.SUMS order
         s_gamma = 0.0
         row = next_rec = 0  # next row of rec, and the sample index it is for
         k = 0
@@ -281,6 +279,6 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
                 k += 1
         for i in range(NX):
             x_final[j, i] = x[i]
-        _store_sums(acc, j, ACC_N, sums)
+        store_sums(acc, j, ACC_N, sums)
         acc[j, ACC_GAMMA] = s_gamma
-        _store_sums(acc, j, ACC_H_N, h_sums)
+        store_sums(acc, j, ACC_H_N, h_sums)

@@ -33,13 +33,13 @@ import numpy as np
 from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel, unrolled_stores, unrolled_tuple
+from aeroguide.analysis.metric_sums import N_SUMS, sample_terms
 from aeroguide.control.guidance import N_CTHETA, apply_law
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
 from aeroguide.model.layout import N_THETA
 from aeroguide.model.system import plant_rhs
 from aeroguide.sim.integrator import axpy
-from aeroguide.analysis.metrics_table import N_SUMS, sample_terms
 from aeroguide.sim.kernel import (
     ACC_GAMMA,
     ACC_H_N,
@@ -101,9 +101,9 @@ IW_HALF = IWORK.offset("half")
 N_IROWS = IWORK.size
 
 _add_lane = unrolled_stores(
-    "_add_lane", "w, a, terms, on", "w[a + {i} * %d] += terms[{i}] if on else 0.0" % LANES, N_SUMS
+    "_add_lane", "w, a, terms, on", f"w[a + {{i}} * {LANES}] += terms[{{i}}] if on else 0.0", N_SUMS
 )
-"""Add a sample's :func:`~aeroguide.analysis.metrics_table.sample_terms` to one lane's sums
+"""Add a sample's :func:`~aeroguide.analysis.metric_sums.sample_terms` to one lane's sums
 from row ``a`` on (in the metrics table's ``SUMS`` order) when ``on``."""
 
 

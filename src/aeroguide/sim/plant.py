@@ -50,6 +50,7 @@ from typing import Literal
 import numpy as np
 
 from aeroguide._jit import inner, kernel
+from aeroguide.analysis.metric_sums import finalise, sample_sums, sample_terms
 from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal, goals_array
 from aeroguide.layout import Layout
@@ -141,9 +142,10 @@ def advance(x, t0, n, dt, sp, u, law, theta, ctheta, goals, gi, radius, rows, r0
         )
         j = r0 + i
         rows[j, ROW_T] = t
-        rows[j, ROW_SPEED] = math.sqrt(h[3] * h[3] + h[4] * h[4])
-        rows[j, ROW_FORCE] = math.sqrt(fx * fx + fy * fy)
-        rows[j, ROW_ERR] = math.sqrt((g[0] - fx) ** 2 + (g[1] - fy) ** 2)
+        terms = sample_terms(h[3], h[4], fx, fy, g[0], g[1], ten)  # the metrics table's
+        rows[j, ROW_SPEED] = terms[1]
+        rows[j, ROW_FORCE] = terms[3]
+        rows[j, ROW_ERR] = terms[4]
         rows[j, ROW_TENSION] = ten
         args = (t, sp, u, theta)
         h = _human_step(h, _human_stage(h, 0.0, args), dt, _RK4_A, _RK4_B, args)
@@ -331,16 +333,13 @@ class SimulatedPlant:
         if not (math.isfinite(w) and w > 0):
             raise ValueError(f"window = {window}: must be a finite length > 0 s")
         sel = rows[rows[:, ROW_T] >= self.t - w - 1e-9]
-        speed, err = sel[:, ROW_SPEED], sel[:, ROW_ERR]
-        out = {
-            "human_speed_mean": float(speed.mean()),
-            "human_speed_std": float(speed.std()),
-            "cable_force_planar_mean": float(sel[:, ROW_FORCE].mean()),
-            "force_error_mean": float(err.mean()),
-            "force_error_std": float(err.std()),
-            "slack_fraction": float(np.mean(sel[:, ROW_TENSION] == 0.0)),
-        }
-        return {k: out[k] for k in METRIC_NAMES}
+        sums = sample_sums(
+            speed=sel[:, ROW_SPEED],
+            force=sel[:, ROW_FORCE],
+            err=sel[:, ROW_ERR],
+            tension=sel[:, ROW_TENSION],
+        )
+        return finalise(sums, METRIC_NAMES)
 
 
 __all__ = ["PlantSample", "SimulatedPlant", "advance"]

@@ -49,6 +49,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from aeroguide.analysis.metric_sums import SUMS, finalise, sums_of
 from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
@@ -58,7 +59,12 @@ from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
-from aeroguide.sim.realistic_result import RealisticResult, RealisticRun, SensorSamples
+from aeroguide.sim.realistic_result import (
+    REALISTIC_METRIC_NAMES,
+    RealisticResult,
+    RealisticRun,
+    SensorSamples,
+)
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
 
@@ -400,6 +406,14 @@ def simulate_realistic(
     )[0]
 
 
+REALISTIC_SUMS = {
+    f: getattr(RL, "RA_" + f.upper())
+    for f in (*(f for f, _ in SUMS.fields), "near", "track", "verr2", "nve")
+}
+"""Offsets of the realistic kernel's running sums (``realistic_layout.RA_*``) by the names of
+the metrics table: its ``SUMS`` first, in order, then the realistic ones."""
+
+
 def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> RealisticResult:
     s = p["scenario"]  # with the subject's m_H, b_H: what the loop simulated
     rec.flags.writeable = False
@@ -408,25 +422,12 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
         return rec[:, c : c + w] if w > 1 else rec[:, c]
 
     t = cols(RL.RR_T, 1)
-    n = acc[RL.RA_N]
-    speed = acc[RL.RA_SPEED] / n
-    err = acc[RL.RA_ERR] / n
     v_h = cols(RL.RR_VH)
     sel = t >= t[-1] - s.sim.window - 1e-9
     cycles = stop_and_go_cycles(t[sel], np.hypot(v_h[sel, 0], v_h[sel, 1])) if sel.sum() else 0
+    sums = finalise(sums_of(acc, REALISTIC_SUMS))
     metrics = {
-        "human_speed_mean": float(speed),
-        "human_speed_std": float(np.sqrt(max(acc[RL.RA_SPEED2] / n - speed**2, 0.0))),
-        "cable_force_planar_mean": float(acc[RL.RA_FORCE] / n),
-        "force_error_mean": float(err),
-        "force_error_std": float(np.sqrt(max(acc[RL.RA_ERR2] / n - err**2, 0.0))),
-        "slack_fraction": float(acc[RL.RA_SLACK] / n),
-        "near_zero_force_fraction": float(acc[RL.RA_NEAR] / n),
-        "stop_and_go_cycles": int(cycles),
-        "tracking_error_mean": float(acc[RL.RA_TRACK] / n),
-        "velocity_estimate_rmse": float(np.sqrt(acc[RL.RA_VERR2] / acc[RL.RA_NVE]))
-        if acc[RL.RA_NVE]
-        else float("nan"),
+        k: int(cycles) if k == "stop_and_go_cycles" else sums[k] for k in REALISTIC_METRIC_NAMES
     }
     s_final.flags.writeable = False
     return RealisticResult(

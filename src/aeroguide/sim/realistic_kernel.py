@@ -50,6 +50,7 @@ import numpy as np
 from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel
+from aeroguide.analysis.metric_sums import add_sums, sample_terms
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
@@ -401,23 +402,13 @@ def run_one(
             rec[j, row, L.RR_STATE] = state
             row += 1
             next_rec += record_every
-        if k >= win_start[j]:
-            sp2 = x12[3] * x12[3] + x12[4] * x12[4]
-            fxy = math.sqrt(f[0] * f[0] + f[1] * f[1])
-            ex = gam[0] - f[0]
-            ey = gam[1] - f[1]
-            e2 = ex * ex + ey * ey
+        if k >= win_start[j]:  # the metrics table's sums, then the realistic ones
+            terms = sample_terms(x12[3], x12[4], f[0], f[1], gam[0], gam[1], ten)
+            add_sums(acc, j, L.RA_N, terms)
+            acc[j, L.RA_NEAR] += terms[3] < rp[L.RP_FNEAR]
             tx = x12[6] - tg[0]
             ty = x12[7] - tg[1]
             tz = x12[8] - tg[2]
-            acc[j, L.RA_N] += 1.0
-            acc[j, L.RA_SPEED] += math.sqrt(sp2)
-            acc[j, L.RA_SPEED2] += sp2
-            acc[j, L.RA_FORCE] += fxy
-            acc[j, L.RA_ERR] += math.sqrt(e2)
-            acc[j, L.RA_ERR2] += e2
-            acc[j, L.RA_SLACK] += ten == 0.0
-            acc[j, L.RA_NEAR] += fxy < rp[L.RP_FNEAR]
             acc[j, L.RA_TRACK] += math.sqrt(tx * tx + ty * ty + tz * tz)
             if math.isfinite(ve[0]) and math.isfinite(ve[1]):
                 vx = ve[0] - x12[3]

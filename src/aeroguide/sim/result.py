@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from aeroguide.analysis.metrics_table import finalise, sums_of
+from aeroguide.analysis.metric_sums import finalise, sums_of
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
 from aeroguide.state import METRIC_NAMES as _METRIC_NAMES
@@ -33,7 +33,7 @@ Means are over the physics-step samples ``t_k ≥ T − window`` (uniform, so eq
 
 def metrics_from_sums(acc: np.ndarray) -> dict[str, float] | dict[str, np.ndarray]:
     """Turn the kernel's running sums (``kernel.ACC``) into :data:`METRIC_NAMES`, by the
-    finalisation of the metrics table (:func:`aeroguide.analysis.metrics_table.finalise`).
+    finalisation of the metrics table (:func:`aeroguide.analysis.metric_sums.finalise`).
 
     ``acc`` of shape (N_ACC,) gives floats; of shape (m, N_ACC), arrays of shape (m,).
     """
