@@ -72,17 +72,17 @@ METRICS: dict[str, Metric] = {
     m.name: m
     for m in (
         Metric("human_speed_mean", "m/s", "mean ‖v_H,xy‖",
-               "mean of the human's planar speed ‖v_H,xy‖",
+               "mean of the human's planar speed ‖v_H,xy‖ (`eqn:humanModel`)",
                "mean", ("n", "speed")),
         Metric("human_speed_std", "m/s", "std ‖v_H,xy‖",
                "population standard deviation of ‖v_H,xy‖",
                "std", ("n", "speed", "speed2")),
         Metric("cable_force_planar_mean", "N", "mean ‖f_c,xy‖",
-               "mean planar cable force the human feels, ‖f_c,xy‖ (`eqn:cable`)",
+               "mean planar cable force the human feels, ‖f_c,xy‖ (`eqn:cableForce`)",
                "mean", ("n", "force")),
         Metric("force_error_mean", "N", "mean ‖γ_xy−f_c,xy‖",
                "mean gap ‖γ_xy − f_c,xy‖ between the desired (saturated) guidance force γ "
-               "and the felt one",
+               "(`eqn:controller`, `eqn:controllerVelFeedback`) and the felt one",
                "mean", ("n", "err")),
         Metric("force_error_std", "N", "std ‖γ_xy−f_c,xy‖",
                "population standard deviation of ‖γ_xy − f_c,xy‖",

@@ -98,6 +98,8 @@ Sums = Mapping[str, "np.ndarray | float"]
 
 
 def _finalise(m: Metric, a: Sums) -> np.ndarray:
+    if m.kind == "events":
+        raise KeyError(f"metric {m.name!r} is an event count, not finalised from running sums")
     n, x = (np.asarray(a[f], dtype=float) for f in m.sums[:2])
     with np.errstate(divide="ignore", invalid="ignore"):
         if m.kind == "mean":
@@ -107,7 +109,7 @@ def _finalise(m: Metric, a: Sums) -> np.ndarray:
             return np.sqrt(np.maximum(np.asarray(a[m.sums[2]], dtype=float) / n - mean * mean, 0))
         if m.kind == "rms":
             return np.where(n > 0, np.sqrt(x / n), np.nan)
-    raise KeyError(f"metric {m.name!r} is not finalised from running sums ({m.kind})")
+    raise ValueError(f"metric {m.name!r}: unknown kind {m.kind!r}")
 
 
 def finalise(sums: Sums, names: Iterable[str] | None = None) -> dict[str, float | np.ndarray]:
