@@ -35,7 +35,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal
 
-__all__ = ["METRICS", "Metric", "info", "markdown_table"]
+__all__ = ["METRICS", "STEADY", "Metric", "help_text", "info", "markdown_table"]
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,9 @@ METRICS: dict[str, Metric] = {
 (``aeroguide.state.METRIC_NAMES``), the rest the realistic simulator's and the bag
 evaluator's."""
 
+STEADY = tuple(METRICS)[:6]
+"""The six metrics of every simulator (equal to ``aeroguide.state.METRIC_NAMES``)."""
+
 
 def info(names: Iterable[str] | None = None) -> dict[str, tuple[str, str]]:
     """``{name: (unit, short meaning)}`` of ``names`` (default all), for the CLI's tables."""
@@ -126,3 +129,10 @@ def markdown_table() -> str:
         src = f"{how}, sums {', '.join(m.sums)}" if how else "event count on the speed"
         rows.append(f"| `{m.name}` | {m.unit} | {m.definition} | {src} |")
     return "\n".join(rows) + "\n"
+
+
+def help_text(names: Iterable[str] | None = None) -> str:
+    """The metrics ``names`` (default all) with unit and meaning in one paragraph, for a
+    command's ``--help`` (a typer epilog)."""
+    items = "; ".join(f"{n} ({u}) {short}" for n, (u, short) in info(names).items())
+    return f"Metrics over the final window sim.window (docs/conventions.md, Metrics): {items}."

@@ -43,6 +43,7 @@ from aeroguide.cli.live import (
     plant_publisher,
 )
 from aeroguide.cli.options import JsonOpt, ScenarioArg, SetOpt
+from aeroguide.metrics_table import STEADY, help_text
 
 __all__ = ["node", "plant", "register"]
 
@@ -422,4 +423,4 @@ def register(app: typer.Typer) -> None:
 
     app.command()(plant)
     app.command()(node)
-    app.command()(evaluate)
+    app.command(epilog=help_text((*STEADY, "stop_and_go_cycles")))(evaluate)

@@ -50,6 +50,7 @@ from aeroguide.cli.options import (
 )
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 from aeroguide.cli.settled import MaxDurationOpt, UntilSettledOpt
+from aeroguide.metrics_table import help_text
 
 if TYPE_CHECKING:
     from aeroguide.sim.result import SimResult
@@ -294,4 +295,4 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
 
 def register(app: typer.Typer) -> None:
     """Add the ``simulate`` command to ``app``."""
-    app.command()(simulate)
+    app.command(epilog=help_text())(simulate)
