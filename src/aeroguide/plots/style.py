@@ -20,6 +20,8 @@ from __future__ import annotations
 import re
 from typing import Any
 
+from aeroguide.metrics_table import METRICS
+
 __all__ = [
     "LAW_STYLE",
     "METRIC_LABELS",
@@ -48,19 +50,22 @@ LAW_STYLE: dict[str, dict[str, Any]] = {
 """Matplotlib style of each guidance law: ``color``, line style ``ls`` and ``marker``."""
 
 METRIC_LABELS = {
-    "human_speed_mean": (r"mean human speed $\Vert v_{H,xy}\Vert$", "m/s"),
-    "human_speed_std": (r"std of human speed $\Vert v_{H,xy}\Vert$", "m/s"),
-    "cable_force_planar_mean": (r"mean felt planar force $\Vert f_{c,xy}\Vert$", "N"),
-    "force_error_mean": (r"mean force error $\Vert\gamma_{xy}-f_{c,xy}\Vert$", "N"),
-    "force_error_std": (r"std of force error $\Vert\gamma_{xy}-f_{c,xy}\Vert$", "N"),
-    "slack_fraction": ("slack time share", "-"),
-    "near_zero_force_fraction": ("near-zero felt force time share", "-"),
-    "stop_and_go_cycles": ("stop-and-go cycles", "-"),
-    "tracking_error_mean": ("mean tracking error", "m"),
-    "velocity_estimate_rmse": ("velocity estimate RMSE", "m/s"),
+    name: (label, "-" if METRICS[name].unit == "1" else METRICS[name].unit)
+    for name, label in {
+        "human_speed_mean": r"mean human speed $\Vert v_{H,xy}\Vert$",
+        "human_speed_std": r"std of human speed $\Vert v_{H,xy}\Vert$",
+        "cable_force_planar_mean": r"mean felt planar force $\Vert f_{c,xy}\Vert$",
+        "force_error_mean": r"mean force error $\Vert\gamma_{xy}-f_{c,xy}\Vert$",
+        "force_error_std": r"std of force error $\Vert\gamma_{xy}-f_{c,xy}\Vert$",
+        "slack_fraction": "slack time share",
+        "near_zero_force_fraction": "near-zero felt force time share",
+        "stop_and_go_cycles": "stop-and-go cycles",
+        "tracking_error_mean": "mean tracking error",
+        "velocity_estimate_rmse": "velocity estimate RMSE",
+    }.items()
 }
-"""Readable name and unit of each metric (:data:`aeroguide.sim.result.METRIC_NAMES` and the
-realistic ones); ``"-"`` marks a dimensionless share or count."""
+"""Readable name and unit (from :data:`aeroguide.metrics_table.METRICS`) of each metric;
+``"-"`` marks a dimensionless share or count."""
 
 _SYMBOLS = {
     "human.b_h": "$b_H$",

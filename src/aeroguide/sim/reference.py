@@ -48,6 +48,7 @@ from typing import Literal
 
 import numpy as np
 
+from aeroguide.analysis.metric_sums import N_SUMS, SUMS, sample_sums
 from aeroguide.model.cable import cable_force
 from aeroguide.params import Scenario
 from aeroguide.sim import kernel as K
@@ -289,15 +290,14 @@ def _evaluate(integ: EventIntegrator, ts: np.ndarray, t_final: float, x_final, g
 
 
 def _window_sums(x, u_a, gamma, f_c, tension, gidx) -> np.ndarray:
-    """The compiled loop's running sums (``kernel.ACC_*``) over the window samples."""
-    speed2 = x[:, V_H.start] ** 2 + x[:, V_H.start + 1] ** 2
-    err2 = (gamma[:, 0] - f_c[:, 0]) ** 2 + (gamma[:, 1] - f_c[:, 1]) ** 2
+    """The compiled loop's running sums (``kernel.ACC``; the metrics table's ``SUMS``, from
+    the arrays) over the window samples."""
+    sums = sample_sums(
+        speed=np.hypot(x[:, V_H.start], x[:, V_H.start + 1]),
+        force=np.hypot(f_c[:, 0], f_c[:, 1]),
+        err=np.hypot(gamma[:, 0] - f_c[:, 0], gamma[:, 1] - f_c[:, 1]),
+        tension=tension,
+    )
     acc = np.zeros(K.N_ACC)
-    acc[K.ACC_N] = x.shape[0]
-    acc[K.ACC_SPEED] = np.sqrt(speed2).sum()
-    acc[K.ACC_SPEED2] = speed2.sum()
-    acc[K.ACC_FORCE] = np.hypot(f_c[:, 0], f_c[:, 1]).sum()
-    acc[K.ACC_ERR] = np.sqrt(err2).sum()
-    acc[K.ACC_ERR2] = err2.sum()
-    acc[K.ACC_SLACK] = np.count_nonzero(tension == 0.0)
+    acc[K.ACC_N : K.ACC_N + N_SUMS] = SUMS.pack(sums)
     return acc
