@@ -76,9 +76,10 @@ METRIC_NAMES: tuple[str, ...] = (
     "force_error_std",
     "slack_fraction",
 )
-"""Names of the steady-state metrics, shared by the simulator (:mod:`aeroguide.sim.result`,
-where they are defined), :func:`aeroguide.analysis.metrics.steady_metrics`, the bag evaluator
-and the CLI."""
+"""Names of the six steady-state metrics of every simulator, shared by the simulators,
+:func:`aeroguide.analysis.metrics.steady_metrics`, the bag evaluator and the CLI; defined (unit,
+definition, finalisation) in :data:`aeroguide.metrics_table.METRICS`, whose first six they are
+(``metrics_table.STEADY``; a test checks)."""
 
 
 def pack_state(p_h, v_h, p_r, v_r) -> np.ndarray:
