@@ -137,8 +137,7 @@ def steady_metrics(
         err=np.hypot(g[sel, 0] - f[sel, 0], g[sel, 1] - f[sel, 1]),
         slack=ten[sel] <= 0.0,
     )
-    out = finalise(sums, METRIC_NAMES)
-    return out
+    return finalise(sums, METRIC_NAMES)
 
 
 def _stop_episodes(

@@ -425,9 +425,9 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
     v_h = cols(RL.RR_VH)
     sel = t >= t[-1] - s.sim.window - 1e-9
     cycles = stop_and_go_cycles(t[sel], np.hypot(v_h[sel, 0], v_h[sel, 1])) if sel.sum() else 0
-    sums = finalise(sums_of(acc, REALISTIC_SUMS))
+    table = finalise(sums_of(acc, REALISTIC_SUMS))  # every metric but the event count
     metrics = {
-        k: int(cycles) if k == "stop_and_go_cycles" else sums[k] for k in REALISTIC_METRIC_NAMES
+        k: int(cycles) if k == "stop_and_go_cycles" else table[k] for k in REALISTIC_METRIC_NAMES
     }
     s_final.flags.writeable = False
     return RealisticResult(
