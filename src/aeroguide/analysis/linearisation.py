@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aeroguide.analysis.theory import v_h_weight
 from aeroguide.params import Scenario
 
 __all__ = ["NX", "LoopParams", "jacobians", "linearise"]
@@ -65,7 +66,7 @@ class LoopParams:
             l_c=np.array([x.cable.l_c for x in s]),
             k_h=np.array([x.controller.k_h for x in s]),
             g_max=np.array([x.controller.gamma_max for x in s]),
-            w=np.array([1.0 if x.controller.law == "gamma_h" else 0.0 for x in s]),
+            w=np.array([v_h_weight(x) for x in s]),
             f_z=np.array([x.controller.f_z for x in s]),
             goal=np.array([x.reference.goals[0] for x in s]),
             x0=np.array([x.initial_state() for x in s]),

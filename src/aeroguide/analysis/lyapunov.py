@@ -48,7 +48,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aeroguide.analysis.theory import _goal, saturated_steady_state
+from aeroguide.analysis.theory import _goal, saturated_steady_state, v_h_weight
 from aeroguide.model.cable import cable_potential
 from aeroguide.params import Scenario
 from aeroguide.state import NX, P_H, P_R, V_H, V_R
@@ -121,7 +121,7 @@ def dissipation_matrix(scenario: Scenario) -> np.ndarray:
     [30.0, -10.0]
     """
     B_H, B_A = scenario.human.B_H, scenario.robot.B_A
-    off = -0.5 * B_A if scenario.controller.law == "gamma_h" else np.zeros((3, 3))
+    off = -0.5 * v_h_weight(scenario) * B_A
     return np.block([[B_H, off], [off.T, B_A]])
 
 

@@ -76,6 +76,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aeroguide.analysis.theory import v_h_weight
 from aeroguide.model.cable import cable_force
 from aeroguide.params import Scenario
 
@@ -153,7 +154,13 @@ def settling_estimate(scenario: Scenario) -> Settling:
     big_l, ten = ss.cable_length, ss.tension
     n = np.array([f_xy, f_z]) / ten
     jac = scenario.cable.k_c * np.outer(n, n) + (ten / big_l) * (np.eye(2) - np.outer(n, n))
-    gamma_h = scenario.controller.law == "gamma_h"
+    w = v_h_weight(scenario)
+    if w not in (0.0, 1.0):
+        raise ValueError(
+            f"controller.law = {scenario.controller.law!r}: the closed-form settling time "
+            "covers Γ and Γ_H only (aeroguide.analysis.settling)"
+        )
+    gamma_h = w == 1.0
     # Closed form (module notes), stiff-cable limit, robot inertia neglected.
     sin2 = (f_xy / ten) ** 2
     tau_qs = b_d * big_l / ten

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aeroguide.analysis.theory import v_h_weight
 from aeroguide.params import G, Scenario
 
 __all__ = [
@@ -161,7 +162,22 @@ def stability_conditions(scenario: Scenario) -> list[Condition]:
                 note="" if sym else f"{name} is not symmetric",
             )
         )
-    if c.law == "gamma_h":
+    w = v_h_weight(scenario)
+    if w not in (0.0, 1.0):  # a law of the family Γ + w B_A v_H that the paper does not treat
+        lam_w = _min_eig(B_H[:2, :2] - 0.25 * w * w * B_A[:2, :2])
+        conds.append(
+            Condition(
+                f"B_H,xy − w² B_A,xy/4 ≻ 0 (w = {w:g})",
+                _VEL_FEEDBACK,
+                "min eigenvalue of B_H,xy − w² B_A,xy/4 [kg/s]",
+                lam_w,
+                lam_w > 0,
+                required=False,
+                note="not in the paper: its Lyapunov argument with the cross term scaled by w "
+                "(aeroguide.analysis.lyapunov.dissipation_matrix); no theorem certifies it",
+            )
+        )
+    if w == 1.0:
         lam_xy = _min_eig(B_H[:2, :2] - 0.25 * B_A[:2, :2])
         conds.append(
             Condition(

@@ -42,7 +42,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aeroguide.control.guidance import robot_reference
+from aeroguide.control.guidance import LAW_CODES, LAW_V_H_WEIGHT, robot_reference
 from aeroguide.params import G, Scenario
 
 __all__ = [
@@ -240,6 +240,16 @@ class SteadyState:
         return np.concatenate([p, self.v_star, p + self.cable_vector, self.v_star])
 
 
+def v_h_weight(scenario: Scenario) -> float:
+    """The weight w of the scenario's law in the family ``u_A = Γ + w B_A v_H``
+    (:data:`aeroguide.control.guidance.LAW_V_H_WEIGHT`): 0 for Γ, 1 for Γ_H.
+
+    >>> v_h_weight(Scenario()), v_h_weight(Scenario().with_updates({"controller.law": "gamma_h"}))
+    (0.0, 1.0)
+    """
+    return LAW_V_H_WEIGHT[LAW_CODES[scenario.controller.law]]
+
+
 def saturated_steady_state(scenario: Scenario, gamma_xy: ArrayLike | None = None) -> SteadyState:
     """Steady state of Theorem ``thm:stability:posCtrlSat`` (Γ) or ``...:Hvel`` (Γ_H).
 
@@ -284,15 +294,15 @@ def saturated_steady_state(scenario: Scenario, gamma_xy: ArrayLike | None = None
     >>> round(ss.human_speed, 5), round(ss.felt_force_planar, 4), round(ss.force_error, 4)
     (0.1, 3.0, 0.0)
     """
-    law = scenario.controller.law
+    c = 1.0 - v_h_weight(scenario)  # the share of B_A v* the law does not compensate
     gamma = saturated_guidance(scenario, gamma_xy)
     B_H, B_A = scenario.human.B_H, scenario.robot.B_A
     u_h = np.asarray(scenario.human.u_h, dtype=float)
     delta = np.asarray(scenario.robot.delta, dtype=float)
-    a = B_H[:2, :2] + B_A[:2, :2] if law == "gamma" else B_H[:2, :2]
+    a = B_H[:2, :2] + c * B_A[:2, :2]
     v = np.zeros(3)
     v[:2] = np.linalg.solve(a, gamma[:2] + delta[:2] + u_h[:2])
-    f_c = gamma + delta - B_A @ v if law == "gamma" else gamma + delta
+    f_c = gamma + delta - c * (B_A @ v)
     tension = float(np.linalg.norm(f_c))
     if tension == 0.0:
         raise ValueError(
@@ -301,12 +311,14 @@ def saturated_steady_state(scenario: Scenario, gamma_xy: ArrayLike | None = None
         )
     length = scenario.cable.l_c + tension / scenario.cable.k_c
     ground = scenario.human.m_h * G - f_c[2] - u_h[2] + float((B_H @ v)[2])
-    theorem, equations = _LABELS[law]
+    theorem, equations = _LABELS.get(  # a law of the family the paper does not treat
+        scenario.controller.law, ("(Γ + w B_A v_H, not in the paper)", ("", ""))
+    )
     arrays = [gamma, v, f_c, f_c * (length / tension)]
     for arr in arrays:
         arr.flags.writeable = False
     return SteadyState(
-        law=law,
+        law=scenario.controller.law,
         theorem=theorem,
         equations=equations,
         gamma=arrays[0],
@@ -338,7 +350,7 @@ def saturated_velocity_paper(scenario: Scenario, gamma_xy: ArrayLike | None = No
     ([0.1042, 0.0, -0.0208], [0.1, 0.0, 0.0])
     """
     gamma = saturated_guidance(scenario, gamma_xy)
-    B = scenario.human.B_H + (scenario.robot.B_A if scenario.controller.law == "gamma" else 0.0)
+    B = scenario.human.B_H + (1.0 - v_h_weight(scenario)) * scenario.robot.B_A
     return np.linalg.solve(B, np.array([gamma[0], gamma[1], 0.0]))
 
 

@@ -35,11 +35,14 @@ LAW_GAMMA = LAW_CODES["gamma"]
 """Integer code of the robot-state law Γ."""
 LAW_GAMMA_H = LAW_CODES["gamma_h"]
 """Integer code of the human-state-aware law Γ_H."""
-LAW_READS_V_H = (False, True)
+LAW_V_H_WEIGHT = (0.0, 1.0)
+"""Weight w of each law (by code) in the family ``u_A = Γ + w B_A v_H``: 0 for Γ, 1 for Γ_H.
+:func:`apply_law` and the analysis (:func:`aeroguide.analysis.theory.v_h_weight`) read it."""
+LAW_READS_V_H = tuple(w != 0.0 for w in LAW_V_H_WEIGHT)
 """Whether each law (by code) reads the human velocity v_H: the node then waits for an
 estimate before it guides (:mod:`aeroguide.runtime.step`)."""
-if len(LAW_READS_V_H) != len(LAWS):
-    raise ImportError(f"LAW_READS_V_H needs one entry per law of aeroguide.params.LAWS {LAWS}")
+if len(LAW_V_H_WEIGHT) != len(LAWS):
+    raise ImportError(f"LAW_V_H_WEIGHT needs one entry per law of aeroguide.params.LAWS {LAWS}")
 
 CTHETA = Layout(
     "ctheta",
@@ -113,9 +116,11 @@ def apply_law(y, goal_x, goal_y, law, ctheta, theta):
     Notes
     -----
     Branch-free and array-free (see :func:`aeroguide.model.cable.cable_force_of`): the law
-    code selects the weight (0 or 1) of the velocity feedback term.
+    code selects the weight w of the velocity feedback term (:data:`LAW_V_H_WEIGHT`), as a
+    select of constants: a table lookup here would let the SIMD lanes and the single run
+    fuse the products differently (``tests/sim/test_lanes.py`` checks their bits).
     """
-    w = 1.0 if law == LAW_GAMMA_H else 0.0
+    w = LAW_V_H_WEIGHT[LAW_GAMMA_H] if law == LAW_GAMMA_H else LAW_V_H_WEIGHT[LAW_GAMMA]
     k_h = ctheta[CT_K_H]
     gx = k_h * (goal_x - y[I_Y_PR])
     gy = k_h * (goal_y - y[I_Y_PR + 1])
