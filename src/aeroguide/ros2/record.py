@@ -159,6 +159,9 @@ def realistic_streams(
     (``sim.control_dt``): ``velocity_estimate`` the v_H it read, ``guidance_force``,
     ``admittance_input``, ``goal`` and the set-point ``(p, v, a)``: the guidance node's outputs
     at the tick (the realistic simulator runs the node, :mod:`aeroguide.sim.realistic_kernel`).
+    With the estimator ``"measured"`` (and only then), ``handle_velocity`` carries the true
+    v_H the node was fed at each tick (world axes, stamped at the tick, logged at ``stamp + 0``),
+    so that :func:`~aeroguide.ros2.replay.replay_bag` can feed it again.
     The ground truth (the handle, the *vehicle*, which tracks the set-point, and the true f_c)
     is the recorded trajectory, every ``record_every`` physics steps. ``rates`` lowers a
     role's rate by an integer factor of its own rate.
@@ -193,6 +196,8 @@ def realistic_streams(
         "gt_robot_velocity": result.v_v,
         "gt_cable_force": result.f_c,
     }
+    if sm.t_handle_velocity.shape[0]:  # estimator "measured": the v_H fed to the node
+        arrays["handle_velocity"] = sm.handle_velocity
     control = (sm.t_control, 0.0)
     clocks = {
         "wrench": (sm.t_force, sm.force_latency),
@@ -202,6 +207,7 @@ def realistic_streams(
             ("velocity_estimate", "setpoint", "guidance_force", "admittance_input", "goal"),
             control,
         ),
+        "handle_velocity": (sm.t_handle_velocity, 0.0),
     }
     return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
                       ground_truth=ground_truth, clocks=clocks)  # fmt: skip
@@ -220,7 +226,8 @@ def streams_of(
     """Streams of the module table from sample times ``t`` [s] and arrays ``a`` of shape
     (n, 3): ``wrench`` (force on the robot), ``handle_pose``, ``odom_position``,
     ``odom_velocity``, ``velocity_estimate``, ``setpoint_{position,velocity,acceleration}``,
-    ``guidance_force``, ``admittance_input``, ``goal`` and the ``gt_*`` arrays.
+    ``guidance_force``, ``admittance_input``, ``goal``, the ``gt_*`` arrays and, optionally,
+    ``handle_velocity`` (a measured v_H, world axes; the topic is written only when given).
 
     ``clocks`` maps a role to its own sample times [s] and latency [s]: its arrays have one
     row per own sample, stamped at the sample time and logged at ``stamp + latency``; the
@@ -262,6 +269,8 @@ def streams_of(
         "admittance_input": series("admittance_input", world, force=a["admittance_input"]),
         "goal": series("goal", world, position=a["goal"]),
     }
+    if "handle_velocity" in a:
+        built["handle_velocity"] = series("handle_velocity", world, linear=a["handle_velocity"])
     if ground_truth:
         built |= {
             "gt_human_pose": series("gt_human_pose", world, position=a["gt_human_position"]),

@@ -1,9 +1,10 @@
 """Replay a bag's measurements through the guidance node: :func:`replay_bag`.
 
 The bag's measurement topics — the ``wrench``, the ``handle_pose``, the ``robot_odometry``
-and, with ``estimator.method="measured"``, a handle velocity (``TwistStamped``, world axes) —
-are fed to :class:`~aeroguide.runtime.GuidanceNode` as the node would have received them, and
-the set-points it produces are returned (and written as a bag by :func:`write_setpoints`).
+and, with ``estimator.method="measured"``, the ``handle_velocity`` (``TwistStamped``, world
+axes; given or default name, never chosen by type; its absence is an error) — are fed to
+:class:`~aeroguide.runtime.GuidanceNode` as the node would have received them, and the
+set-points it produces are returned (and written as a bag by :func:`write_setpoints`).
 When the bag holds set-points too (bags written by aeroguide do), they are compared.
 
 **Timing** (the contract of the realistic simulator, issue #9):
@@ -75,7 +76,14 @@ from aeroguide.ros2.topics import (
 )
 from aeroguide.runtime import GuidanceNode, NodeConfig
 
-__all__ = ["REPLAY_ROLES", "ReplayResult", "bag_scenario", "replay_bag", "write_setpoints"]
+__all__ = [
+    "HANDLE_VELOCITY_ROLE",
+    "REPLAY_ROLES",
+    "ReplayResult",
+    "bag_scenario",
+    "replay_bag",
+    "write_setpoints",
+]
 
 REPLAY_ROLES: dict[str, RoleSpec] = {
     "wrench": RoleSpec(WRENCH_STAMPED, "wrench"),
@@ -84,6 +92,16 @@ REPLAY_ROLES: dict[str, RoleSpec] = {
     "setpoint": RoleSpec(MULTI_DOF_TRAJECTORY, "set-point", required=False),
 }
 """The roles :func:`replay_bag` reads (the set-point: to step at and compare with)."""
+
+HANDLE_VELOCITY_ROLE = RoleSpec(
+    TWIST_STAMPED,
+    "handle velocity",
+    by_type=False,
+    hint=" (estimator.method = 'measured' reads it)",
+)
+"""The role read in addition with ``estimator.method = "measured"``: the given or default
+name only, never by type (a velocity estimate or a ground truth would silently become the
+law's v_H)."""
 
 _ORDER = ("wrench", "handle_pose", "odometry", "handle_velocity")
 """Stream order of messages logged at the same time (the contract)."""
@@ -167,8 +185,18 @@ class ReplayResult:
         }
 
 
-def _choose(bag: Bag, tm: TopicMap) -> tuple[TopicMap, dict[str, Any]]:
-    tm, chosen = choose_topics(bag.info.topics, tm, REPLAY_ROLES, bag.info.counts)
+def _choose(bag: Bag, tm: TopicMap, measured: bool) -> tuple[TopicMap, dict[str, Any]]:
+    roles = {**REPLAY_ROLES, "handle_velocity": HANDLE_VELOCITY_ROLE} if measured else REPLAY_ROLES
+    tm, chosen = choose_topics(bag.info.topics, tm, roles, bag.info.counts)
+    if measured and chosen["handle_velocity"].topic is None:
+        twists = sorted(t for t, m in bag.info.topics.items() if m == TWIST_STAMPED)
+        raise BagError(
+            f"estimator.method = 'measured' reads the handle velocity, and the bag has no "
+            f"{TWIST_STAMPED} topic {tm.handle_velocity!r}; name one with --topics "
+            f"handle_velocity=NAME (the bag's {TWIST_STAMPED} topics: "
+            f"{', '.join(twists) or 'none'}), or replay with another estimator "
+            "(--node-set estimator.method=...)"
+        )
     how = chosen["setpoint"].how
     if chosen["setpoint"].topic is None and "candidates" in how:
         cands = sorted(t for t, m in bag.info.topics.items() if m == MULTI_DOF_TRAJECTORY)
@@ -286,7 +314,8 @@ def replay_bag(
     path : path-like
         Bag directory or ``.mcap`` file.
     topics : TopicMap, optional
-        Topic names (roles of :data:`REPLAY_ROLES`; the others by default name or type).
+        Topic names (roles of :data:`REPLAY_ROLES`, and ``handle_velocity`` with
+        ``estimator.method="measured"``; the others by default name or type).
     scenario : Scenario, optional
         Law, gains and goals; default the bag's ``aeroguide.scenario``.
     node_set : mapping of str to object, optional
@@ -294,8 +323,11 @@ def replay_bag(
     wrench_axes : {"auto", "world", "body", "sensor"}
         As ``aeroguide node --wrench-axes`` (:class:`~aeroguide.ros2.frames.WrenchAxes`).
     handle_velocity_topic : str, optional
-        ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``; needed, and only
-        read, with ``estimator.method="measured"``.
+        Same as ``topics.handle_velocity`` (kept for ``--handle-velocity-topic``): the
+        ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``; only read, and
+        only allowed, with ``estimator.method="measured"``, which reads the ``handle_velocity``
+        role (default name ``/aeroguide/human/handle_velocity``, written by
+        :func:`~aeroguide.ros2.record.write_bag` for such runs).
 
     Returns
     -------
@@ -304,8 +336,9 @@ def replay_bag(
     Raises
     ------
     BagError
-        No such bag, not a bag, a missing or empty topic, no scenario, a handle-velocity topic
-        without ``estimator.method="measured"`` (or the reverse), a topic mixing frames;
+        No such bag, not a bag, a missing or empty topic, no scenario,
+        ``handle_velocity_topic`` without ``estimator.method="measured"``, that estimator
+        without a handle-velocity topic, a topic mixing frames;
         :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` for two candidates.
     pydantic.ValidationError
         Invalid ``node_set``.
@@ -313,14 +346,22 @@ def replay_bag(
     if wrench_axes not in MODES:
         raise BagError(f"wrench_axes = {wrench_axes!r}: must be one of {', '.join(MODES)}")
     node_set = dict(node_set or {})
+    tm = TopicMap() if topics is None else topics
+    if handle_velocity_topic is not None:
+        tm = TopicMap.model_validate({**tm.model_dump(), "handle_velocity": handle_velocity_topic})
     with Bag(path) as bag:
-        tm, chosen = _choose(bag, TopicMap() if topics is None else topics)
+        measured = _node_config(bag, None, node_set)[0].estimator.method == "measured"
+        if handle_velocity_topic is not None and not measured:
+            raise BagError(
+                f"a handle-velocity topic ({handle_velocity_topic!r}) is read only with "
+                "estimator.method = 'measured' (the law's v_H is then that topic)"
+            )
+        tm, chosen = _choose(bag, tm, measured)
         names = {"wrench": tm.wrench, "handle_pose": tm.handle_pose, "odometry": tm.robot_odometry}
         if chosen["setpoint"].topic is not None:
             names["setpoint"] = tm.setpoint
-        if handle_velocity_topic is not None:
-            bag.require(handle_velocity_topic, TWIST_STAMPED, "handle velocity")
-            names["handle_velocity"] = handle_velocity_topic
+        if measured:
+            names["handle_velocity"] = tm.handle_velocity
         data = bag.read(list(names.values()))
         series = {k: data[t] for k, t in names.items()}
         for k in ("wrench", "handle_pose", "odometry"):
@@ -331,11 +372,6 @@ def replay_bag(
             sp_in = None
         scen, scen_src = _scenario(bag, scenario)
         config, cfg_src = _node_config(bag, sp_in, node_set)
-        if (config.estimator.method == "measured") != (handle_velocity_topic is not None):
-            raise BagError(
-                "a handle-velocity topic and estimator.method = 'measured' go together (the "
-                "law's v_H is then that topic)"
-            )
         start_ns, start_src = _start_ns(bag)
         v_odo, q_odo, ok_odo = _rotated_odometry(series["odometry"])
         try:
@@ -348,7 +384,7 @@ def replay_bag(
             hv = series["handle_velocity"]
             if len(hv) and hv.frame_id not in tm.world_frames:
                 raise BagError(
-                    f"handle velocity {handle_velocity_topic!r} is in frame {hv.frame_id!r};"
+                    f"handle velocity {tm.handle_velocity!r} is in frame {hv.frame_id!r};"
                     f" world axes ({sorted(tm.world_frames)}) are needed"
                 )
     node = GuidanceNode(scen, config)

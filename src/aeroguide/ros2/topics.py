@@ -9,6 +9,7 @@ role                default topic                             type
 =================== ========================================= =========================
 wrench              /aeroguide/force_sensor/wrench            WrenchStamped
 handle_pose         /aeroguide/human/handle_pose              PoseStamped
+handle_velocity     /aeroguide/human/handle_velocity          TwistStamped
 robot_odometry      /aeroguide/robot/odometry                 Odometry
 velocity_estimate   /aeroguide/human/velocity_estimate        TwistStamped
 setpoint            /aeroguide/robot/setpoint                 MultiDOFJointTrajectory
@@ -65,6 +66,7 @@ TF_MESSAGE = "tf2_msgs/msg/TFMessage"
 ROLE_TYPES: dict[str, str] = {
     "wrench": WRENCH_STAMPED,
     "handle_pose": POSE_STAMPED,
+    "handle_velocity": TWIST_STAMPED,
     "robot_odometry": ODOMETRY,
     "velocity_estimate": TWIST_STAMPED,
     "setpoint": MULTI_DOF_TRAJECTORY,
@@ -103,6 +105,10 @@ class TopicMap(BaseModel):
 
     wrench: str = _topic("/aeroguide/force_sensor/wrench", "force sensor, force on the robot")
     handle_pose: str = _topic("/aeroguide/human/handle_pose", "human handle pose p_H")
+    handle_velocity: str = _topic(
+        "/aeroguide/human/handle_velocity",
+        "measured human handle velocity v_H, world axes (for estimator.method = measured)",
+    )
     robot_odometry: str = _topic("/aeroguide/robot/odometry", "robot state p_R, v_R")
     velocity_estimate: str = _topic(
         "/aeroguide/human/velocity_estimate", "human velocity as read by the law"
