@@ -263,17 +263,20 @@ def test_default_bag_rates_follow_the_recording_grid():
     assert r["wrench"] == pytest.approx(1000 / 3) and r["handle_pose"] == pytest.approx(250 / 3)
 
 
-def test_node_measured_velocity_needs_its_topic(domain):
+def test_node_measured_velocity_reads_the_handle_velocity_role(domain):
     base = ["node", "--domain", domain, "--loopback", "--duration", "0.05", "--json"]
-    assert_bad_input(
-        run(*base, "--node-set", "estimator.method=measured"), "--handle-velocity-topic"
-    )
+    measured = ["--node-set", "estimator.method=measured"]
     assert_bad_input(run(*base, "--handle-velocity-topic", "/v"), "estimator.method=measured")
-    res = run(
-        *base, "--node-set", "estimator.method=measured", "--handle-velocity-topic", "/vicon/v"
+    assert_bad_input(
+        run(*base, *measured, "--handle-velocity-topic", "/aeroguide/human/handle_pose"),
+        "distinct from the other topics",
     )
-    assert res.exit_code == 0, res.stderr
-    assert json.loads(res.stdout)["received"]["handle_velocity"] == 0
+    for extra in ([], ["--handle-velocity-topic", "/vicon/v"], ["--topics", "handle_velocity=/v"]):
+        res = run(*base, *measured, *extra)  # the role's default name, or the one given
+        assert res.exit_code == 0, res.stderr
+        assert json.loads(res.stdout)["received"]["handle_velocity"] == 0
+    res = run(*base)
+    assert "handle_velocity" not in json.loads(res.stdout)["received"]
 
 
 def test_plant_waiting_for_a_setpoint_that_never_comes(domain):

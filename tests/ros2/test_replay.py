@@ -22,11 +22,17 @@ from aeroguide.cli import app
 
 pytest.importorskip("rosbags")
 
-from aeroguide.ros2.bag import BagError, Stream, write_streams
+from aeroguide.ros2.bag import BagError, Stream, bag_info, write_streams
 from aeroguide.ros2.record import write_bag
 from aeroguide.ros2.replay import replay_bag, write_setpoints
 from aeroguide.ros2.series import TopicSeries
-from aeroguide.ros2.topics import ODOMETRY, POSE_STAMPED, WRENCH_STAMPED, TopicMap
+from aeroguide.ros2.topics import (
+    ODOMETRY,
+    POSE_STAMPED,
+    TWIST_STAMPED,
+    WRENCH_STAMPED,
+    TopicMap,
+)
 from aeroguide.runtime import GuidanceNode, NodeConfig
 
 START_NS = 1_700_000_000_123_456_789
@@ -205,7 +211,9 @@ def _odometry(topic, n=3):
         ("ambiguous", "could be the wrench"),
         ("no_scenario", "--scenario FILE"),
         ("bad_node_set", "did you mean limits.max_speed"),
-        ("measured_alone", "go together"),
+        ("measured_alone", "--topics handle_velocity=NAME"),
+        ("velocity_topic_alone", "only with estimator.method = 'measured'"),
+        ("measured_topic_missing", "no handle velocity topic '/vicon/v'"),
     ],
 )
 def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_bag):
@@ -226,11 +234,13 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
         _bag(bag, [_wrench("/w"), _pose("/p"), _odometry("/o")])
     else:
         bag = node_bag[0]
-        args = (
-            ["--node-set", "limits.max_sped=1"]
-            if case == "bad_node_set"
-            else ["--node-set", "estimator.method=measured"]
-        )
+        measured = ["--node-set", "estimator.method=measured"]
+        args = {
+            "bad_node_set": ["--node-set", "limits.max_sped=1"],
+            "measured_alone": measured,
+            "velocity_topic_alone": ["--handle-velocity-topic", "/vicon/v"],
+            "measured_topic_missing": [*measured, "--topics", "handle_velocity=/vicon/v"],
+        }[case]
     res = run("replay", bag, *args)
     assert res.exit_code == 2, (res.stdout, res.stderr)
     assert needle in res.stderr, res.stderr
@@ -264,3 +274,33 @@ def test_simulate_realistic_bag_replays_to_the_same_setpoints(law, tmp_path):
     d = json.loads(out.stdout)
     assert d["setpoints_compared"] >= 999
     assert max(d["setpoint_max_abs_diff"].values()) <= 1e-9
+    assert TopicMap().handle_velocity not in bag_info(bag).topics  # only for "measured"
+    assert "handle_velocity" not in d["topics"] and d["messages"]["handle_velocity"]["read"] == 0
+
+
+@pytest.mark.parametrize("law", ["gamma", "gamma_h"])
+def test_measured_velocity_bag_replays_to_the_same_setpoints(law, tmp_path):
+    """The realism's ideal v_H (estimator "measured") goes into the bag's handle_velocity
+    topic at every control tick, and replay feeds it back: the same set-points."""
+    bag = tmp_path / "run"
+    sets = ["--set", "realism.estimator.method=measured", "--set", f"controller.law={law}"]
+    res = run("simulate", "--realistic", "--set", "sim.duration=3", *sets, "--bag", bag)
+    assert res.exit_code == 0, res.stderr
+    info = bag_info(bag)
+    hv = TopicMap().handle_velocity
+    assert info.topics[hv] == TWIST_STAMPED and info.counts[hv] == 601  # 200 Hz over 3 s
+    out = run("replay", bag, "--json")
+    assert out.exit_code == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert d["node_config"]["estimator"]["method"] == "measured"
+    assert d["topics"]["handle_velocity"] == {"topic": hv, "chosen": "default name"}
+    assert d["messages"]["handle_velocity"]["accepted"] == 601
+    assert d["setpoints_compared"] >= 599
+    assert max(d["setpoint_max_abs_diff"].values()) <= 1e-9
+    # the same through the explicit option, and a node fed another v_H differs
+    again = run("replay", bag, "--json", "--handle-velocity-topic", hv)
+    assert json.loads(again.stdout)["setpoint_max_abs_diff"] == d["setpoint_max_abs_diff"]
+    r = replay_bag(bag, node_set={"estimator.method": "savgol"})  # v_H from the mocap
+    assert "handle_velocity" not in r.topics and r.setpoints_compared >= 599
+    if law == "gamma_h":  # Γ_H reads v_H: an estimate from noisy positions is another input
+        assert r.setpoint_max_abs_diff["velocity"] > 1e-9

@@ -52,8 +52,9 @@ def stamp(h):
 def test_topics_types_and_counts(indep, sim_result):
     tm = TopicMap()
     assert len(sim_result.t) == N
-    assert set(indep) == {getattr(tm, r) for r in ROLE_TYPES}
-    for role, msgtype in ROLE_TYPES.items():
+    roles = {r: t for r, t in ROLE_TYPES.items() if r != "handle_velocity"}  # not measured
+    assert set(indep) == {getattr(tm, r) for r in roles}
+    for role, msgtype in roles.items():
         schema, msgs = indep[getattr(tm, role)]
         assert schema == msgtype, role
         assert len(msgs) == (1 if role == "tf_static" else N), role

@@ -81,7 +81,8 @@ def replay(
         typer.Option(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
-            "--node-set estimator.method=measured.",
+            "estimator.method=measured (the bag's node settings or --node-set); same as "
+            "--topics handle_velocity=TOPIC (default /aeroguide/human/handle_velocity).",
             show_default=False,
         ),
     ] = None,

@@ -324,7 +324,8 @@ def node(
         typer.Option(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
-            "--node-set estimator.method=measured.",
+            "--node-set estimator.method=measured; same as --topics handle_velocity=TOPIC "
+            "(default /aeroguide/human/handle_velocity).",
             show_default=False,
         ),
     ] = None,
@@ -360,18 +361,16 @@ def node(
             ["aeroguide: error: invalid node settings (--node-set, --rate):"]
             + [f"  {f}" for f in exc.errors]
         )
-    if (config.estimator.method == "measured") != (handle_velocity_topic is not None):
-        fail(
-            [
-                "aeroguide: error: --handle-velocity-topic and --node-set "
-                "estimator.method=measured go together (the law's v_H is then that topic)"
-            ]
-        )
-    if handle_velocity_topic is not None:
-        from aeroguide.ros2.topics import TopicMap
-
+    if handle_velocity_topic is not None:  # an alias of --topics handle_velocity=TOPIC
+        if config.estimator.method != "measured":
+            fail(
+                [
+                    "aeroguide: error: --handle-velocity-topic is read only with --node-set "
+                    "estimator.method=measured (the law's v_H is then that topic)"
+                ]
+            )
         try:  # the same name rules as --topics
-            TopicMap(velocity_estimate=handle_velocity_topic)
+            tm = tm.model_validate({**tm.model_dump(), "handle_velocity": handle_velocity_topic})
         except ValueError:
             fail(
                 [
@@ -385,7 +384,7 @@ def node(
     with _bus(domain, loopback) as bus, _interruptible() as stop, closing_view(view):
         report = run_node(
             scenario, bus, tm, config, duration=duration, wrench_axes=wrench_axes,
-            handle_velocity_topic=handle_velocity_topic, stop=lambda: stop[0],
+            stop=lambda: stop[0],
             on_tick=node_publisher(view, scenario) if view else None,
         )  # fmt: skip
     payload = {"aeroguide_version": version(), **report.to_dict()}

@@ -112,8 +112,10 @@ def run_node(
     aux_topics : bool
         Also publish ``velocity_estimate``, ``guidance_force`` and ``admittance_input``.
     handle_velocity_topic : str, optional
-        A ``TwistStamped`` topic (world axes) fed to ``on_handle_velocity``: the law's v_H
-        with ``estimator.method="measured"``.
+        Same as ``topics.handle_velocity``. With ``estimator.method="measured"`` the node
+        subscribes to the ``handle_velocity`` role (``TwistStamped``, world axes, default
+        ``/aeroguide/human/handle_velocity``) and feeds it to ``on_handle_velocity``: the
+        law's v_H. Given without that estimator: :class:`ValueError`.
     on_tick : callable ``(setpoint, node, latest)``, optional
         Called after every node step with the set-point, the node and the newest inputs in
         world axes (``latest``: ``p_h``, ``p_r``, ``v_r``, ``force`` on the robot, once
@@ -122,10 +124,18 @@ def run_node(
     from aeroguide.runtime import GuidanceNode, NodeConfig
 
     tm = TopicMap() if topics is None else topics
+    cfg = NodeConfig() if config is None else config
+    measured = cfg.estimator.method == "measured"
+    if handle_velocity_topic is not None:
+        if not measured:
+            raise ValueError(
+                f"handle_velocity_topic = {handle_velocity_topic!r}: read only with "
+                "estimator.method = 'measured'"
+            )
+        tm = TopicMap.model_validate({**tm.model_dump(), "handle_velocity": handle_velocity_topic})
     frames = WrenchAxes(wrench_axes, tm.world_frames, tm.base_frame)  # checks the mode
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration}: must be a finite time > 0 s")
-    cfg = NodeConfig() if config is None else config
     warm = GuidanceNode(scenario, cfg)  # compile (or load) the node's kernels before t0
     warm.start(0.0)
     warm.on_odometry(0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
@@ -142,8 +152,8 @@ def run_node(
         r_tf = bus.role_reader(tm, "tf_static")
         readers.append(r_tf)
     r_v = None
-    if handle_velocity_topic is not None:
-        r_v = bus.reader(handle_velocity_topic, D.TwistStamped)
+    if measured:
+        r_v = bus.role_reader(tm, "handle_velocity")
         readers.append(r_v)
     w_sp = bus.role_writer(tm, "setpoint")
     aux = {}
