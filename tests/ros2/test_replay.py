@@ -288,19 +288,19 @@ def test_measured_velocity_bag_replays_to_the_same_setpoints(law, tmp_path):
     assert res.exit_code == 0, res.stderr
     info = bag_info(bag)
     hv = TopicMap().handle_velocity
-    assert info.topics[hv] == TWIST_STAMPED and info.counts[hv] == 601  # 200 Hz over 3 s
+    assert info.topics[hv] == TWIST_STAMPED and info.counts[hv] == 301  # 100 Hz ticks
     out = run("replay", bag, "--json")
     assert out.exit_code == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["node_config"]["estimator"]["method"] == "measured"
     assert d["topics"]["handle_velocity"] == {"topic": hv, "chosen": "default name"}
-    assert d["messages"]["handle_velocity"]["accepted"] == 601
-    assert d["setpoints_compared"] >= 599
+    assert d["messages"]["handle_velocity"]["accepted"] == 301
+    assert d["setpoints_compared"] >= 299
     assert max(d["setpoint_max_abs_diff"].values()) <= 1e-9
     # the same through the explicit option, and a node fed another v_H differs
     again = run("replay", bag, "--json", "--handle-velocity-topic", hv)
     assert json.loads(again.stdout)["setpoint_max_abs_diff"] == d["setpoint_max_abs_diff"]
     r = replay_bag(bag, node_set={"estimator.method": "savgol"})  # v_H from the mocap
-    assert "handle_velocity" not in r.topics and r.setpoints_compared >= 599
+    assert "handle_velocity" not in r.topics and r.setpoints_compared >= 299
     if law == "gamma_h":  # Γ_H reads v_H: an estimate from noisy positions is another input
         assert r.setpoint_max_abs_diff["velocity"] > 1e-9

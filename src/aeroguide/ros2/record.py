@@ -196,8 +196,6 @@ def realistic_streams(
         "gt_robot_velocity": result.v_v,
         "gt_cable_force": result.f_c,
     }
-    if sm.t_handle_velocity.shape[0]:  # estimator "measured": the v_H fed to the node
-        arrays["handle_velocity"] = sm.handle_velocity
     control = (sm.t_control, 0.0)
     clocks = {
         "wrench": (sm.t_force, sm.force_latency),
@@ -207,8 +205,10 @@ def realistic_streams(
             ("velocity_estimate", "setpoint", "guidance_force", "admittance_input", "goal"),
             control,
         ),
-        "handle_velocity": (sm.t_handle_velocity, 0.0),
     }
+    if sm.t_handle_velocity.shape[0]:  # estimator "measured": the v_H fed to the node
+        arrays["handle_velocity"] = sm.handle_velocity
+        clocks["handle_velocity"] = (sm.t_handle_velocity, 0.0)
     return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
                       ground_truth=ground_truth, clocks=clocks)  # fmt: skip
 
