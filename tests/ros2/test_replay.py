@@ -214,6 +214,7 @@ def _odometry(topic, n=3):
         ("measured_alone", "--topics handle_velocity=NAME"),
         ("velocity_topic_alone", "only with estimator.method = 'measured'"),
         ("measured_topic_missing", "no handle velocity topic '/vicon/v'"),
+        ("velocity_topic_name", "must be an absolute ROS 2 name"),
     ],
 )
 def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_bag):
@@ -240,6 +241,7 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
             "measured_alone": measured,
             "velocity_topic_alone": ["--handle-velocity-topic", "/vicon/v"],
             "measured_topic_missing": [*measured, "--topics", "handle_velocity=/vicon/v"],
+            "velocity_topic_name": [*measured, "--handle-velocity-topic", "vicon v"],
         }[case]
     res = run("replay", bag, *args)
     assert res.exit_code == 2, (res.stdout, res.stderr)

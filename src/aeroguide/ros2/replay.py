@@ -348,7 +348,15 @@ def replay_bag(
     node_set = dict(node_set or {})
     tm = TopicMap() if topics is None else topics
     if handle_velocity_topic is not None:
-        tm = TopicMap.model_validate({**tm.model_dump(), "handle_velocity": handle_velocity_topic})
+        try:  # the name rules of TopicMap
+            tm = TopicMap.model_validate(
+                {**tm.model_dump(), "handle_velocity": handle_velocity_topic}
+            )
+        except ValueError:
+            raise BagError(
+                f"handle velocity topic {handle_velocity_topic!r}: must be an absolute ROS 2 "
+                "name like '/a/b', distinct from the other topics"
+            ) from None
     with Bag(path) as bag:
         measured = _node_config(bag, None, node_set)[0].estimator.method == "measured"
         if handle_velocity_topic is not None and not measured:
