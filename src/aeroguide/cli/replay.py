@@ -82,7 +82,7 @@ def replay(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
             "estimator.method=measured (the bag's node settings or --node-set); same as "
-            "--topics handle_velocity=TOPIC (default /aeroguide/human/handle_velocity).",
+            "--topics handle_velocity=TOPIC.",
             show_default=False,
         ),
     ] = None,

@@ -324,8 +324,7 @@ def node(
         typer.Option(
             metavar="TOPIC",
             help="TwistStamped topic of a measured handle velocity (world axes), read with "
-            "--node-set estimator.method=measured; same as --topics handle_velocity=TOPIC "
-            "(default /aeroguide/human/handle_velocity).",
+            "--node-set estimator.method=measured; same as --topics handle_velocity=TOPIC.",
             show_default=False,
         ),
     ] = None,
