@@ -145,8 +145,11 @@ def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearRepor
     cont = spectrum_of([scenario], "continuous", point)
     tau = float(sp.time_constant()[0])
     settle = None
-    if point == "saturated" and math.isfinite(tau):
-        est = settling_estimate(scenario)
+    try:  # the felt force's start and end; closed forms exist for Γ and Γ_H only
+        est = settling_estimate(scenario) if point == "saturated" and math.isfinite(tau) else None
+    except ValueError:
+        est = None
+    if est is not None:
         gap, tol = abs(est.felt_force_initial - est.felt_force_steady), 0.05 * est.felt_force_steady
         settle = 0.0 if gap <= tol else tau * math.log(gap / tol)
     b_max, b_min = b_a_limits(scenario, ev)

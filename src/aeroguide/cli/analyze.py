@@ -88,7 +88,7 @@ def analyze(
                     "aeroguide_version": version(),
                     "scenario": scenario.model_dump(mode="json"),
                     "law": law,
-                    "stable": not reasons,
+                    "stable": (not reasons) if law in ("gamma", "gamma_h") else None,
                     "conditions": [dataclasses.asdict(c) for c in conditions],
                     "unstable_reasons": reasons,
                     "step_size": step,
@@ -139,6 +139,8 @@ def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theore
         con.print("NOT certified stable:")
         for r in reasons:
             con.print(f"  - {r}")
+    elif law not in ("gamma", "gamma_h"):
+        con.print(f"the paper's theorems do not cover law {law!r}: nothing is certified")
     else:
         con.print("all required conditions hold: the theorems certify asymptotic stability")
 
