@@ -139,8 +139,11 @@ def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theore
         con.print("NOT certified stable:")
         for r in reasons:
             con.print(f"  - {r}")
-    elif law not in ("gamma", "gamma_h"):
-        con.print(f"the paper's theorems do not cover law {law!r}: nothing is certified")
+    elif scenario.controller.law not in ("gamma", "gamma_h"):
+        con.print(
+            f"the paper's theorems do not cover law {scenario.controller.law!r}: nothing is "
+            "certified"
+        )
     else:
         con.print("all required conditions hold: the theorems certify asymptotic stability")
 
