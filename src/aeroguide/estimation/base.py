@@ -11,14 +11,16 @@ velocity estimate ``v`` [m/s] through the same calling convention::
     status = <name>_update(state, par, z, t, v_out)   # compiled; writes v_out[0:3]
 
 ``z`` is read at ``z[0:3]``; ``t`` is the sample's own time stamp [s]. The update functions
-are compiled with :data:`aeroguide._jit.inner`, so a compiled loop inlines them; they index
-element-wise and allocate nothing. The thin classes (:class:`VelocityEstimator` subclasses)
-run the same functions through one compiled batch loop, :func:`run_estimator`, specialised
-on the update function (``<name>_run``; one sample at a time in
-:meth:`~VelocityEstimator.update`), so sample-by-sample and batch use give bit-identical
-results. Inlined into another compiled loop, the same source may round differently in the
-last bits (LLVM may fuse a multiply and an add into one FMA instruction in one context and
-not in another): agreement is then to a few ulps, not bit for bit.
+are compiled once each as functions (:data:`aeroguide._jit.leaf`), which the compiled loops
+call (the node's :func:`~aeroguide.runtime.streams.ingest`; LLVM may inline them): inlined at
+numba's IR level into every caller they made the node's ``ingest`` the slowest function of
+the package to compile. They index element-wise and allocate nothing. The thin classes
+(:class:`VelocityEstimator` subclasses) run the same functions through one compiled batch
+loop, :func:`run_estimator`, specialised on the update function (``<name>_run``; one sample
+at a time in :meth:`~VelocityEstimator.update`), so sample-by-sample and batch use give
+bit-identical results. Compiled into another loop, the same source may round differently in
+the last bits (LLVM may fuse a multiply and an add into one FMA instruction in one context
+and not in another): agreement is then to a few ulps, not bit for bit.
 
 Status codes returned by every ``*_update``:
 

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
     BAD_TIME,
     NOT_READY,
@@ -84,7 +84,7 @@ def fd_reset(state):
         state[FS_V0 + a] = np.nan
 
 
-@inner
+@leaf
 def fd_update(state, par, z, t, v_out):
     """Take position ``z[0:3]`` [m] stamped ``t`` [s]; write the velocity into ``v_out[0:3]``.
 

@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
     BAD_TIME,
     NOT_READY,
@@ -153,7 +153,7 @@ def kalman_reset(state):
     state[KS_T] = np.nan
 
 
-@inner
+@leaf
 def kalman_update(state, par, z, t, v_out):
     """Predict to ``t`` [s] and update with position ``z[0:3]`` [m]; velocity into ``v_out``.
 

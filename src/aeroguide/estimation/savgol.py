@@ -45,7 +45,7 @@ import math
 import numpy as np
 import scipy.signal
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
     BAD_TIME,
     GAP_RESET,
@@ -170,7 +170,7 @@ def savgol_reset(state):
         state[ST_V0 + a] = np.nan
 
 
-@inner
+@leaf
 def savgol_update(state, par, z, t, v_out):
     """Take position ``z[0:3]`` [m] stamped ``t`` [s]; write the velocity into ``v_out[0:3]``.
 
