@@ -1,4 +1,4 @@
-"""The numba cache of the package is dropped when any of its sources changes."""
+"""The numba cache of the package is dropped when a source compiled code may read changes."""
 
 import os
 
@@ -41,3 +41,22 @@ def test_editing_any_source_drops_every_cache_file(tmp_path):
     assert not any(c.exists() for c in cached)
     (pkg / "__pycache__" / "other.pyc").write_bytes(b"")  # bytecode is not numba's
     assert not drop_stale_cache(pkg, stamp)
+
+
+def test_touching_a_source_or_editing_the_cli_keeps_the_cache(tmp_path):
+    pkg, cached = _tree(tmp_path)
+    stamp = pkg / "__pycache__" / "stamp"
+    (pkg / "cli").mkdir()
+    cli = pkg / "cli" / "main.py"
+    cli.write_text("print('hi')\n")
+    drop_stale_cache(pkg, stamp)
+    for c in cached:
+        c.write_bytes(b"recompiled")
+    a = pkg / "a.py"
+    st = a.stat()
+    os.utime(a, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # same contents
+    cli.write_text("print('hello')\n")  # no compiled code reads the CLI (layer rule)
+    assert not drop_stale_cache(pkg, stamp)
+    assert all(c.exists() for c in cached)
+    (pkg / "a.py").write_text("x = 2\n")
+    assert drop_stale_cache(pkg, stamp)

@@ -18,8 +18,12 @@ same operations in the same order and a test checks the bits on the machine it r
 
 Stale caches: numba keys a cached function on its own source file only, but our kernels
 inline equations from other files. So that editing ``model/cable.py`` cannot leave a kernel
-running the old cable, :func:`drop_stale_cache` (run on import) stamps the package's source
-files and deletes the package's numba cache when any of them changed since the last stamp.
+running the old cable, :func:`drop_stale_cache` (run on import) stamps the contents of the
+package's source files and deletes the package's numba cache when any of them changed since
+the last stamp. Only the tiers that hold compiled code or what it reads (``sim`` and below,
+see ``docs/conventions.md``) are stamped: by the layer rule they import nothing from
+:data:`UNCOMPILED`, so editing the CLI, the outputs or the ROS 2 package keeps the cache,
+and so does a checkout that changes modification times but not contents.
 """
 
 from __future__ import annotations
@@ -36,12 +40,20 @@ _PACKAGE = Path(__file__).resolve().parent
 _STAMP = _PACKAGE / "__pycache__" / "numba-sources.stamp"
 
 
+UNCOMPILED = ("cli", "experiments", "io", "plots", "ros2")
+"""Subpackages (tiers above ``sim``) that no compiled function reads: not stamped."""
+
+
 def _sources_digest(root: Path = _PACKAGE) -> str:
-    """Digest of the path, size and modification time of every source file of the package."""
+    """Digest of the path and contents of every source file of the package that compiled
+    code may read (not under :data:`UNCOMPILED`)."""
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
-        st = path.stat()
-        h.update(f"{path.relative_to(root)}:{st.st_size}:{st.st_mtime_ns}\n".encode())
+        rel = path.relative_to(root)
+        if rel.parts[0] in UNCOMPILED:
+            continue
+        h.update(f"{rel.as_posix()}\n".encode())
+        h.update(hashlib.sha256(path.read_bytes()).digest())
     return h.hexdigest()
 
 
