@@ -30,10 +30,8 @@ from __future__ import annotations
 
 import hashlib
 import os
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import numba
 from numba import njit
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -86,41 +84,11 @@ leaf = njit(**_OPTIONS)
 """For tiny helpers of scalars and tuples called many times from the inlined equations
 (``model.layout.mat3_vec``): compiled as functions, which LLVM then inlines into the loop
 (same machine code, vectorised alike), instead of an IR-level inline at every call site,
-which costs compilation time."""
+which costs compilation time. Also for larger functions called from one compiled loop at a
+low rate (the estimators' ``*_update``, 100 Hz in the node's ``ingest``): compiled once
+instead of being inlined, with every function they inline, at each level of the callers."""
 kernel = njit(**_OPTIONS)
 parallel_kernel = njit(parallel=True, **_OPTIONS)
-threaded_kernel = njit(nogil=True, **_OPTIONS)
-"""A ``kernel`` that releases the GIL, for :func:`thread_map`."""
-
-
-def thread_map(fn, n: int, *args) -> None:
-    """Call ``fn(j, *args)`` for ``j = 0..n-1`` on numba's number of threads
-    (:func:`numba.get_num_threads`), each call whole on one thread.
-
-    ``fn`` is a :data:`threaded_kernel` whose calls are independent (each writes its own rows
-    of the outputs), so the result does not depend on the threads. This replaces a ``prange``
-    over calls of a large compiled function: a ``parallel=True`` kernel compiles its own copy
-    of the callee into the parallel region (the callee's machine code is optimised again in
-    every library that links it), which doubled the first-run compilation.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from numba import njit
-    >>> @njit(nogil=True)
-    ... def square_row(j, a):
-    ...     a[j] = j * j
-    >>> a = np.zeros(5); thread_map(square_row, 5, a); a.tolist()
-    [0.0, 1.0, 4.0, 9.0, 16.0]
-    """
-    threads = min(n, numba.get_num_threads())
-    if threads <= 1:
-        for j in range(n):
-            fn(j, *args)
-        return
-    with ThreadPoolExecutor(threads) as pool:
-        for f in [pool.submit(fn, j, *args) for j in range(n)]:
-            f.result()
 
 
 def _generated(name: str, source: str):

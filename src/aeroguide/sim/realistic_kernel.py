@@ -4,7 +4,7 @@ Same patterns as :mod:`aeroguide.sim.kernel`: the continuous state is a tuple in
 equations are the inlined model functions (:func:`~aeroguide.model.cable.cable_force_of`,
 :func:`~aeroguide.model.human.human_accel`, :func:`~aeroguide.model.robot.robot_accel`), arrays
 are indexed element-wise, and nothing calls back into Python. Runs are independent and go to
-threads (:func:`aeroguide._jit.thread_map`), so a batch is deterministic.
+threads (``prange``), so a batch is deterministic.
 
 **The controller is the node.** The loop has no controller of its own: it runs the runtime's
 compiled functions, :func:`aeroguide.runtime.streams.ingest` for every sensor sample and
@@ -47,8 +47,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import prange
 
-from aeroguide._jit import inner, thread_map, threaded_kernel
+from aeroguide._jit import inner, kernel, parallel_kernel
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
@@ -189,7 +190,7 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
     return nq + 1
 
 
-@threaded_kernel
+@kernel
 def run_one(
     j, x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
@@ -432,13 +433,13 @@ def run_one(
         s_final[j, S_PV + a] = r6[a]
 
 
+@parallel_kernel
 def run_realistic(
     x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state, streams, ns, out,
     noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
     s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
 ):  # fmt: skip
-    """Simulate independent runs ``j`` in parallel threads (module docstring; ``run_one`` per
-    run, :func:`aeroguide._jit.thread_map`).
+    """Simulate independent runs ``j`` in parallel threads (module docstring).
 
     Parameters
     ----------
@@ -476,8 +477,10 @@ def run_realistic(
         latency) and the node's output at every control tick (``SC_*``); ``m_s = 0`` keeps
         none.
     """
-    thread_map(
-        run_one, x0.shape[0], x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par,
-        est_state, streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps,
-        rk_a, rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
-    )  # fmt: skip
+    for j in prange(x0.shape[0]):
+        # np.int64: the prange index may be unsigned; one specialisation of run_one
+        run_one(
+            np.int64(j), x0, theta, ctheta, ntheta, goals, delta, rparams, par, est_par, est_state,
+            streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a,
+            rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+        )  # fmt: skip
