@@ -5,6 +5,13 @@ Run from the repository root (not a pytest test)::
 
     python benchmarks/bench_reproduce.py            # best of 5 warm runs, 1 and all threads
     python benchmarks/bench_reproduce.py --json out.json
+    python benchmarks/bench_reproduce.py --cold 3    # also 3 cold compilations
+
+``--cold N``: N times, in a fresh process with an empty ``NUMBA_CACHE_DIR`` (the in-tree
+cache is left alone), the first call of ``run_reproduction`` (everything it needs compiled),
+wall and CPU seconds; min and median reported (target: no slower than 14 s, the first-run
+compilation before the one-controller change). ``benchmarks/compile_profile.py`` lists the
+compiled functions and their seconds.
 
 Reported: the first call in the process (numba cache load, or compilation when the cache is
 empty), the best of ``--repeat`` warm calls of :func:`aeroguide.experiments.reproduce.
@@ -19,19 +26,43 @@ import argparse
 import json
 import os
 import platform
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
 
 from machine import best
 
 TARGET_S = 10.0
+COLD_TARGET_S = 14.0
+
+_COLD = (
+    "import time; t0 = time.perf_counter(); c0 = time.process_time();"
+    "from aeroguide.experiments.reproduce import ReproduceConfig, run_reproduction;"
+    "run_reproduction(ReproduceConfig());"
+    "print(time.perf_counter() - t0, time.process_time() - c0)"
+)
+
+
+def cold_first_call() -> tuple[float, float]:
+    """(wall, CPU) seconds of import + first ``run_reproduction`` in a new process with an
+    empty numba cache."""
+    with tempfile.TemporaryDirectory() as d:
+        env = {**os.environ, "NUMBA_CACHE_DIR": d}
+        out = subprocess.run([sys.executable, "-c", _COLD], env=env, check=True,
+                             capture_output=True, text=True).stdout  # fmt: skip
+    wall, cpu = (float(x) for x in out.split()[-2:])
+    return wall, cpu
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--json", metavar="PATH", help="also write the numbers as JSON")
+    ap.add_argument("--cold", type=int, default=0, metavar="N", help="N cold compilations")
     args = ap.parse_args()
+    cold = [cold_first_call() for _ in range(args.cold)]
 
     import numba
 
@@ -68,6 +99,11 @@ def main() -> None:
         "write_outputs_s": t_write,
         "target_s": TARGET_S,
         "meets_target": warm < TARGET_S,
+        "warm_target_s": 1.0,
+        "cold_wall_s": [c[0] for c in cold],
+        "cold_cpu_s": [c[1] for c in cold],
+        "cold_target_s": COLD_TARGET_S,
+        "load_average_1min": os.getloadavg()[0],
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
         "numba": numba.__version__,
@@ -83,6 +119,15 @@ def main() -> None:
         f"sensitivity variants (6 × {n_runs} runs): {t_sens:.2f} s; "
         f"writing outputs: {t_write:.2f} s"
     )
+    if cold:
+        w = [c[0] for c in cold]
+        c = [c[1] for c in cold]
+        print(
+            f"cold first call (empty NUMBA_CACHE_DIR, {len(cold)}×): wall min "
+            f"{min(w):.1f} s median {statistics.median(w):.1f} s, CPU min {min(c):.1f} s "
+            f"median {statistics.median(c):.1f} s; target ≤ {COLD_TARGET_S:g} s: "
+            f"{'met' if min(w) <= COLD_TARGET_S else 'MISSED'} (load {os.getloadavg()[0]:.1f})"
+        )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(out, f, indent=2)
