@@ -99,6 +99,20 @@ OUTPUTS = {
     "simulate --realistic": lambda c: run("simulate", "--realistic", *SHORT),
     "plant": lambda c: run("plant", "--loopback", "--domain", c["domain"], "--duration", "0.05"),
     "node": lambda c: run("node", "--loopback", "--domain", c["domain"], "--duration", "0.05"),
+    "stability": lambda c: run(
+        "stability",
+        *SHORT,
+        "--axis",
+        "human.b_h=20,40",
+        "--axis",
+        "robot.b_a=60,150",
+        "--set",
+        "controller.law=gamma_h",
+        "--sim-points",
+        "2",
+        "--out",
+        c["tmp"] / "m",
+    ),
 }
 """One typical text output of each command (``scenario show`` prints a scenario file: its
 lines are the file's)."""

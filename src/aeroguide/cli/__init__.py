@@ -35,7 +35,17 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli import analyze, layout, replay, reproduce, ros2, scenario, simulate, sweep
+from aeroguide.cli import (
+    analyze,
+    layout,
+    replay,
+    reproduce,
+    ros2,
+    scenario,
+    simulate,
+    stability,
+    sweep,
+)
 from aeroguide.cli.common import METRIC_INFO, version
 
 __all__ = ["METRIC_INFO", "app", "main"]
@@ -69,7 +79,7 @@ def _root(
     """Force-based guidance of a walking human by a tethered aerial robot."""
 
 
-for _module in (simulate, analyze, sweep, scenario, ros2, reproduce, replay):
+for _module in (simulate, analyze, sweep, scenario, ros2, reproduce, replay, stability):
     _module.register(app)
 layout.finish(app)  # help rewrapped to the terminal, flags without a value placeholder
 

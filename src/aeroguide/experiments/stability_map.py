@@ -26,9 +26,11 @@ for one or both guidance laws:
   ``sim.window``: **diverged** (:data:`DIVERGED`) when a final state is not finite or the
   robot ends more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human;
   **oscillating** (:data:`OSCILLATING`) when the cable is slack more than
-  :data:`SLACK_SHARE` of the window or the felt force error's standard deviation exceeds
-  :data:`FORCE_STD_SHARE` ``·‖γ_xy‖`` (a growing or sustained oscillation of the taut loop ends
-  in one of the two: the unilateral cable clips it); else **ok**.
+  :data:`SLACK_SHARE` of the window (a growing oscillation of the taut loop ends in slack: the
+  unilateral cable clips it); else **ok**. The force error's spread is *not* a criterion: a
+  stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts in the window.
+  Simulated runs last ``sim.duration``; a point whose verdict disagrees with the exact one is
+  counted (``sim_disagrees``).
 
 Examples
 --------
@@ -66,7 +68,6 @@ __all__ = [
     "DIVERGED",
     "DIVERGE_FACTOR",
     "FILES",
-    "FORCE_STD_SHARE",
     "FORMAT",
     "OK",
     "OSCILLATING",
@@ -87,8 +88,6 @@ DIVERGE_FACTOR = 10.0
 """A run diverged when the robot ends more than this many ``l̄_c`` from the human."""
 SLACK_SHARE = 0.01
 """A run oscillates when the cable is slack more than this share of the window."""
-FORCE_STD_SHARE = 0.1
-"""... or when the felt force error's standard deviation exceeds this share of ‖γ_xy‖."""
 MAX_POINTS = 250_000
 """Largest map accepted (each point is a validated scenario held in memory)."""
 
@@ -196,8 +195,7 @@ class StabilityMap:
                 "criterion": {
                     "diverged": f"final state not finite or robot > {DIVERGE_FACTOR:g} l_c from "
                     "the human",
-                    "oscillating": f"slack share > {SLACK_SHARE:g} of the window or force error "
-                    f"std > {FORCE_STD_SHARE:g} gamma_max",
+                    "oscillating": f"cable slack > {SLACK_SHARE:g} of the window",
                 },
                 "sim_stride": list(self.stride),
                 "sim_runs": self.sim_runs,
@@ -224,13 +222,10 @@ def sim_status(final_state: np.ndarray, metrics: Mapping[str, np.ndarray], scena
     """The verdict (module notes) of each simulated run: final states (m, 12), window metrics."""
     x = np.asarray(final_state, dtype=float)
     l_c = np.array([s.cable.l_c for s in scenarios])
-    g = np.array([s.controller.gamma_max for s in scenarios])
     with np.errstate(invalid="ignore"):
         far = np.linalg.norm(x[:, 6:9] - x[:, 0:3], axis=1) > DIVERGE_FACTOR * l_c
         div = ~np.isfinite(x).all(axis=1) | far
-        osc = (np.nan_to_num(metrics["slack_fraction"], nan=1.0) > SLACK_SHARE) | (
-            np.nan_to_num(metrics["force_error_std"], nan=np.inf) > FORCE_STD_SHARE * g
-        )
+        osc = np.nan_to_num(metrics["slack_fraction"], nan=1.0) > SLACK_SHARE
     return np.where(div, DIVERGED, np.where(osc, OSCILLATING, OK))
 
 
@@ -297,7 +292,9 @@ def stability_map(
     if len(axes) != 2:
         raise ValueError(f"a stability map needs exactly two axes, got {len(axes)}")
     for k, vals in axes.items():
-        if not vals or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in vals):
+        if not vals or not all(
+            isinstance(v, int | float) and v is not True and v is not False for v in vals
+        ):
             raise ValueError(f"--axis {k}: the values must be numbers, got {vals!r}")
         if k.startswith("realism.") and settings is None:
             raise ValueError(f"--axis {k}: a realism key needs --realistic")
@@ -313,8 +310,11 @@ def stability_map(
     r_keys = [k for k in keys if k.startswith("realism.")]
     s_axes = {k: v for k, v in axes.items() if k not in r_keys}
     point = _point(base)
-    model = "node" if settings is not None else ("zoh" if base.sim.control_mode == "zoh" else
-                                                 "continuous")  # fmt: skip
+    model = (
+        "node"
+        if settings is not None
+        else ("zoh" if base.sim.control_mode == "zoh" else "continuous")
+    )
 
     # grid: realism groups (one delay structure each) × scenario points
     def realism_of(i: int, j: int):

@@ -41,8 +41,9 @@ def plot_stability_map(smap: Any) -> Figure:
         ex = smap.exact_stable[law]
         st = np.where(ex, smap.settling_time_s[law], np.nan)
         st = np.where(st > 0, st, np.nan)
-        ax.pcolormesh(X, Y, np.where(ex, np.nan, 1.0), cmap="Greys", vmin=0, vmax=2.5,
-                      shading="nearest")  # fmt: skip
+        ax.pcolormesh(
+            X, Y, np.where(ex, np.nan, 1.0), cmap="Greys", vmin=0, vmax=2.5, shading="nearest"
+        )
         if norm is not None:
             mesh = ax.pcolormesh(X, Y, st, cmap="viridis", norm=norm, shading="nearest")
             if np.isfinite(st).sum() > 3 and min(st.shape) > 1:
@@ -55,16 +56,33 @@ def plot_stability_map(smap: Any) -> Figure:
                 ax.contour(X, Y, ex.astype(float), levels=[0.5], colors="black", linewidths=1.8)
             ps = smap.paper_stable[law]
             if ps.any() and not ps.all():
-                ax.contour(X, Y, ps.astype(float), levels=[0.5], colors="tab:red",
-                           linewidths=1.6, linestyles="--")  # fmt: skip
+                ax.contour(
+                    X,
+                    Y,
+                    ps.astype(float),
+                    levels=[0.5],
+                    colors="tab:red",
+                    linewidths=1.6,
+                    linestyles="--",
+                )
         s = smap.sim_status[law]
-        for status, mk, col in (("ok", ".", "white"), ("oscillating", "^", "tab:orange"),
-                                ("diverged", "x", "tab:red")):  # fmt: skip
+        for status, mk, col in (
+            ("ok", ".", "white"),
+            ("oscillating", "^", "tab:orange"),
+            ("diverged", "x", "tab:red"),
+        ):
             i, j = np.nonzero(s == status)
             if i.size:
-                ax.scatter(x[i], y[j], marker=mk, c=col, s=8 if mk == "." else 22,
-                           linewidths=1.0, edgecolors="black" if mk == "^" else None,
-                           zorder=3)  # fmt: skip
+                ax.scatter(
+                    x[i],
+                    y[j],
+                    marker=mk,
+                    c=col,
+                    s=10 if mk == "." else 22,
+                    linewidths=0.6 if mk == "." else 1.0,
+                    edgecolors=None if mk == "x" else "black",
+                    zorder=3,
+                )
         if _log_axis(x):
             ax.set_xscale("log")
         if _log_axis(y):
