@@ -12,7 +12,9 @@ names from an earlier run are replaced only with ``overwrite=True`` (``--force``
 - ``table1.csv``, ``table1.md``: Table ``tab:damping_summary`` (:mod:`~.table`);
 - ``figures/damping.png``, ``figures/time_force_vel.png``, ``figures/all_force_vel.png``,
   ``figures/top_side_view.gif`` and, with ``imageio-ffmpeg``, ``.mp4`` (:mod:`~.figures`);
-- ``report.md``: everything side by side with the paper's claims and a verdict per claim.
+- ``report.md``: everything side by side with the paper's claims and a verdict per claim,
+  and the exact limits of b_A at Table I's speeds (:mod:`~.tuning`; also ``summary.json``'s
+  ``b_a_tuning``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from aeroguide.experiments.claims import aggregate, evaluate_claims
 from aeroguide.experiments.report_files import FIGURES, output_names
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
 from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
+from aeroguide.experiments.tuning import tuning_rows
 from aeroguide.io.outdir import Staging
 
 __all__ = [
@@ -263,6 +266,10 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
                 f"{len(case.get('unsettled_runs', []))} of {len(rep.runs)} |"
             )
         lines += _from_rest_lines(rep, summary["sensitivity"])
+    if "b_a_tuning" in summary:
+        from aeroguide.experiments.tuning import tuning_lines
+
+        lines += ["", *tuning_lines(summary["b_a_tuning"], rep.config)]
     lines += ["", *_convergence_lines(rep, summary)]
     lines += [
         "",
@@ -397,6 +404,7 @@ def write_outputs(
                 with open(st.file(rel[key]), "wb") as f:
                     write(f)
         summary = summarize(rep, sensitivity)
+        summary["b_a_tuning"] = tuning_rows(rep.config)
         rows = table1_rows(rep.config)
         st.file("table1.csv").write_text(table1_csv(rows), encoding="utf-8")
         st.file("table1.md").write_text(table1_markdown(rows), encoding="utf-8")

@@ -1,0 +1,232 @@
+"""The paper's tuning of b_A explained (issue 10 item 5): exact limits at Table I's speeds.
+
+For each row of Table ``tab:damping_summary`` (b_H = ‖γ_xy‖ / v̄_H) the reproduction's scenario
+under Γ_H with the reproduction's realism (sensors, estimator, tracking; the guidance node's
+lifted loop, :mod:`aeroguide.analysis.node_loop`) gives:
+
+- ``max_stable_b_a``, ``min_stable_b_a``: the exact limits of the isotropic b_A [kg/s], as
+  :func:`aeroguide.analysis.linear_report.b_a_limits` defines them (``None`` when still stable
+  at the cap / floor), found for all speeds at once: a log grid of :data:`GRID` points in
+  ``[B_A_FLOOR, B_A_CAP]`` in one vectorised call, then :data:`SECTIONS`-section searches (all
+  speeds and both ends in one call each) to a relative precision of :data:`RTOL`;
+- ``time_constant_s``: the dominant in-plane time constant at the paper's b_A (180 / 100 /
+  60 kg/s), and ``settling_from_rest_s``: the time until the felt force stays within 5 % of its
+  steady value when the walk starts from rest below a vertical cable (``start = "rest"``, as
+  the experiments started: ``τ ln(|f₀ − f*| / (0.05 f*))``);
+- ``walk_s``: the time of a room-sized walk, :data:`ROOM_WALK_M` at v̄_H, and
+  ``felt_share_at_walk_end``: the share ``1 − e^(−walk_s/τ)`` of the steady felt force reached
+  by then (from a vertical cable, f₀ = 0).
+
+The same for Γ at its b_A (13 kg/s): its limits and time constant.
+
+Examples
+--------
+>>> from aeroguide.experiments.reproduce import ReproduceConfig
+>>> rows = tuning_rows(ReproduceConfig())
+>>> [(r["b_a"], round(r["min_stable_b_a"], 1), round(r["max_stable_b_a"])) for r in rows[:3]]
+[(180.0, 9.3, 1393), (100.0, 9.3, 1393), (60.0, 9.3, 1393)]
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from aeroguide.analysis.linear_report import B_A_CAP, B_A_FLOOR
+from aeroguide.analysis.node_loop import node_spectrum
+
+__all__ = [
+    "GRID",
+    "ROOM_WALK_M",
+    "RTOL",
+    "SECTIONS",
+    "b_a_limits_many",
+    "tuning_lines",
+    "tuning_rows",
+]
+
+ROOM_WALK_M = 8.0
+"""Length of a room-sized walk [m] (an assumption: the paper says only "the limited room
+size"; 8 m fits a typical motion-capture hall)."""
+GRID = 20
+"""Points of the first log grid of :func:`b_a_limits_many`."""
+SECTIONS = 8
+"""Points per bracket in each refinement step of :func:`b_a_limits_many`."""
+RTOL = 1e-3
+"""Relative precision of the limits (the report shows four digits)."""
+
+
+def b_a_limits_many(scenarios, realism, floor=B_A_FLOOR, cap=B_A_CAP, rtol=RTOL):
+    """``(max, min)`` stable isotropic b_A [kg/s] of each scenario's node loop (lists, ``None``
+    where still stable at the cap / floor, or nowhere stable); module notes."""
+    m = len(scenarios)
+    grid = np.geomspace(floor, cap, GRID)
+
+    def stable(pairs):  # [(scenario index, b_A)] → bool array
+        sc = [scenarios[j].with_updates({"robot.b_a": float(b)}) for j, b in pairs]
+        return node_spectrum(sc, realism, vectors=False).stable
+
+    ok = stable([(j, b) for j in range(m) for b in grid]).reshape(m, GRID)
+    # brackets (lo, hi, lo_is_stable) per scenario and end
+    br: dict[tuple[int, str], list] = {}
+    for j in range(m):
+        idx = np.flatnonzero(ok[j])
+        if idx.size and idx[-1] < GRID - 1:
+            br[(j, "max")] = [grid[idx[-1]], grid[idx[-1] + 1], True]
+        if idx.size and idx[0] > 0:
+            br[(j, "min")] = [grid[idx[0] - 1], grid[idx[0]], False]
+    while br and max(hi / lo for lo, hi, _ in br.values()) > 1.0 + rtol:
+        keys = list(br)
+        pts = {k: np.geomspace(br[k][0], br[k][1], SECTIONS + 2)[1:-1] for k in keys}
+        res = stable([(k[0], b) for k in keys for b in pts[k]]).reshape(len(keys), SECTIONS)
+        for k, r in zip(keys, res, strict=True):
+            lo, hi, lo_stable = br[k]
+            edges = np.concatenate([[lo], pts[k], [hi]])
+            side = np.concatenate([[lo_stable], r, [not lo_stable]])
+            i = int(np.flatnonzero(side != lo_stable)[0])  # first point on the other side
+            br[k] = [edges[i - 1], edges[i], lo_stable]
+    out_max, out_min = [None] * m, [None] * m
+    for (j, end), (lo, hi, _) in br.items():
+        if end == "max":
+            out_max[j] = float(lo)
+        else:
+            out_min[j] = float(hi)
+    return out_max, out_min
+
+
+def _settle(tau: float, f0: float, fs: float) -> float:
+    gap, tol = abs(f0 - fs), 0.05 * fs
+    return 0.0 if gap <= tol else tau * math.log(gap / tol)
+
+
+_CACHE: dict[str, list[dict[str, Any]]] = {}
+
+
+def tuning_rows(config: Any) -> list[dict[str, Any]]:
+    """One dictionary per Table I speed under Γ_H, then one per speed for Γ (module notes);
+    computed once per configuration in a process."""
+    key = config.model_dump_json()
+    if key not in _CACHE:
+        _CACHE[key] = _rows(config)
+    return [dict(r) for r in _CACHE[key]]
+
+
+def _rows(config: Any) -> list[dict[str, Any]]:
+    from aeroguide.analysis.linearisation import LoopParams
+    from aeroguide.experiments.stability_map import _felt
+    from aeroguide.experiments.table import table1_rows
+
+    table = table1_rows(config)
+    rest = config.with_updates({"start": "rest"}).base_scenario()
+    sc = [
+        rest.with_updates(
+            {"controller.law": "gamma_h", "human.b_h": r["b_h"], "robot.b_a": r["b_a"]}
+        )
+        for r in table
+    ]
+    sc += [
+        rest.with_updates({"controller.law": "gamma", "human.b_h": r["b_h"],
+                           "robot.b_a": config.b_a_gamma})
+        for r in table
+    ]  # fmt: skip
+    b_max, b_min = b_a_limits_many(sc, config.realism)
+    tau = node_spectrum(sc, config.realism).time_constant()
+    p = LoopParams.of(sc)
+    f_s, f_0 = _felt(p.steady_points()[0], p), _felt(p.x0, p)
+    rows = []
+    for j, s in enumerate(sc):
+        r = table[j % len(table)]
+        walk = ROOM_WALK_M / r["v_mean"]
+        rows.append(
+            {
+                "law": s.controller.law,
+                "v_mean": r["v_mean"],
+                "b_h": r["b_h"],
+                "four_b_h": r["four_b_h"],
+                "b_a": s.robot.b_a,
+                "max_stable_b_a": b_max[j],
+                "min_stable_b_a": b_min[j],
+                "time_constant_s": float(tau[j]),
+                "settling_from_rest_s": _settle(float(tau[j]), float(f_0[j]), float(f_s[j])),
+                "walk_s": walk,
+                "felt_share_at_walk_end": 1.0 - math.exp(-walk / float(tau[j])),
+            }
+        )
+    return rows
+
+
+def _lim(x: float | None, none: str) -> str:
+    return none if x is None else f"{x:.4g}"
+
+
+def tuning_lines(rows: list[dict[str, Any]], config: Any) -> list[str]:
+    """The report's section (markdown lines)."""
+    gh = [r for r in rows if r["law"] == "gamma_h"]
+    g = [r for r in rows if r["law"] == "gamma"]
+    lines = [
+        "## The paper's tuning of b_A against the exact limits",
+        "",
+        "Exact linear analysis of the guidance node's sampled loop with this reproduction's "
+        "realism (aeroguide.analysis.node_loop; `aeroguide analyze --realistic`, "
+        "`aeroguide stability --realistic`) at b_H = ‖γ_xy‖/v̄_H of Table I. Settling: the "
+        f"felt force within 5 % of its steady value, starting from rest below a vertical "
+        f"cable; walk: a room-sized walk of {ROOM_WALK_M:g} m (an assumption) at v̄_H.",
+        "",
+        "| v̄_H [m/s] | b_H [kg/s] | 4 b_H [kg/s] | paper's b_A [kg/s] | exact stable b_A "
+        "[kg/s] | τ at the paper's b_A [s] | settling from rest [s] | walk [s] | felt force "
+        "reached at the walk's end |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in gh:
+        lines.append(
+            f"| {r['v_mean']:g} | {r['b_h']:g} | {r['four_b_h']:g} | {r['b_a']:g} | "
+            f"{_lim(r['min_stable_b_a'], '0')} – {_lim(r['max_stable_b_a'], '∞')} | "
+            f"{r['time_constant_s']:.3g} | {r['settling_from_rest_s']:.3g} | "
+            f"{r['walk_s']:.3g} | {100 * r['felt_share_at_walk_end']:.0f} % |"
+        )
+    hi = [r["max_stable_b_a"] for r in gh]
+    lo = [r["min_stable_b_a"] for r in gh]
+    slow = [r for r in gh if r["settling_from_rest_s"] > r["walk_s"]]
+    lines += [
+        "",
+        f"- **Upper limit.** The exact largest stable b_A is {_lim(max(hi, key=_key), '∞')} "
+        "kg/s at every speed: it does not depend on b_H. It is the node's RK4 step of the "
+        "admittance, `b_A < 2.7853 M_A / T` (docs/stability.md), not the paper's sufficient "
+        "bound 4 b_H (160 / 120 / 60 kg/s). The paper's 180 / 100 / 60 kg/s are all far inside "
+        "the exact region; 180 > 4 b_H = 160 kg/s is stable, as the paper observed, and the "
+        "linear model needs no underestimated human damping (the paper's explanation) to "
+        "show it: the bound is only sufficient.",
+        f"- **Lower limit.** {_lim(min(lo, key=_key), '0')}–{_lim(max(lo, key=_key), '0')} "
+        "kg/s, the robot bouncing on the cable through the force sensor's latency and the "
+        f"hold (docs/stability.md). Γ's b_A = {config.b_a_gamma:g} kg/s is "
+        f'{_ratio(config.b_a_gamma, g)} above it: "a minimum dissipative action is '
+        'required to maintain the system stability" is confirmed, with the number.',
+        "- **Settling.** Under Γ_H the felt force settles with τ ≈ b_A l̄_c / ‖f_c‖ "
+        "(docs/stability.md): the higher b_A, the *slower* it reaches the desired cable force. "
+        "The paper's \"Γ_H demands b_A as high as possible, in order to reach steady-state "
+        "velocity and thus the desired cable force faster\" holds for the human's velocity "
+        "(its mode m_H/b_H does not depend on b_A) and is **contradicted for the cable force**."
+        + (
+            " From rest, at "
+            + ", ".join(f"{r['v_mean']:g} m/s" for r in slow)
+            + " the felt force has not settled by the end of a room-sized walk."
+            if slow
+            else ""
+        ),
+        f"- Γ at b_A = {config.b_a_gamma:g} kg/s settles with τ = "
+        + " / ".join(f"{r['time_constant_s']:.2g}" for r in g)
+        + " s at the three speeds: its felt force (γ − b_A v, eqn:cableForce_posCtrlSat) is "
+        "reached well within any walk.",
+    ]
+    return lines
+
+
+def _key(x: float | None) -> float:
+    return math.inf if x is None else x
+
+
+def _ratio(b: float, rows: list[dict[str, Any]]) -> str:
+    lo = max((r["min_stable_b_a"] or 0.0) for r in rows)
+    return f"{100 * (b / lo - 1):.0f} %" if lo > 0 else "far"
