@@ -215,10 +215,13 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
         F[:, 7:10, 7:10] = -kv * i3
     F[:, 10:13, 13:16] = i3
     F[:, 13:16, 16:19] = i3
-    E = [np.broadcast_to(np.eye(NW), (m, NW, NW))]
-    E1 = scipy.linalg.expm(F * tm.dt)
+    # the plant does not depend on b_A or the gains: one expm per distinct F (a b_A map has one)
+    Fu, inv = np.unique(F.reshape(m, -1), axis=0, return_inverse=True)
+    E1 = scipy.linalg.expm(Fu.reshape(-1, NW, NW) * tm.dt)
+    Eu = [np.broadcast_to(np.eye(NW), E1.shape)]
     for _ in range(tm.n):
-        E.append(E[-1] @ E1)
+        Eu.append(Eu[-1] @ E1)
+    E = [e[inv.ravel()] for e in Eu]
 
     # output maps over w
     C_f = np.zeros((m, 3, NW))
