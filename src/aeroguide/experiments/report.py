@@ -29,7 +29,7 @@ from aeroguide.experiments.claims import aggregate, evaluate_claims
 from aeroguide.experiments.report_files import FIGURES, output_names
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
 from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
-from aeroguide.experiments.tuning import tuning_rows
+from aeroguide.experiments.tuning import tuning_lines, tuning_rows
 from aeroguide.io.outdir import Staging
 
 __all__ = [
@@ -267,8 +267,6 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
             )
         lines += _from_rest_lines(rep, summary["sensitivity"])
     if "b_a_tuning" in summary:
-        from aeroguide.experiments.tuning import tuning_lines
-
         lines += ["", *tuning_lines(summary["b_a_tuning"], rep.config)]
     lines += ["", *_convergence_lines(rep, summary)]
     lines += [

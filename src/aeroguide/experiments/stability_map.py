@@ -30,7 +30,9 @@ for one or both guidance laws:
   unilateral cable clips it); else **ok**. The force error's spread is *not* a criterion: a
   stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts in the window.
   Simulated runs last ``sim.duration``; a point whose verdict disagrees with the exact one is
-  counted (``sim_disagrees``).
+  counted (``sim_disagrees``). The linear model's human is the scenario's passive
+  mass–damper; a reactive ``[realism.subject]`` is simulated as configured (its m_H and b_H
+  replace the scenario's), so there the two answer different questions.
 
 Examples
 --------
@@ -73,6 +75,7 @@ __all__ = [
     "OSCILLATING",
     "SLACK_SHARE",
     "StabilityMap",
+    "felt_planar",
     "sim_status",
     "stability_map",
     "write_map",
@@ -229,7 +232,7 @@ def sim_status(final_state: np.ndarray, metrics: Mapping[str, np.ndarray], scena
     return np.where(div, DIVERGED, np.where(osc, OSCILLATING, OK))
 
 
-def _felt(x: np.ndarray, p: LoopParams) -> np.ndarray:
+def felt_planar(x: np.ndarray, p: LoopParams) -> np.ndarray:
     """Planar felt force [N] (m,) of states x (m, 12) with the unilateral cable."""
     c = x[:, 6:9] - x[:, 0:3]
     n = np.linalg.norm(c, axis=1)
@@ -251,7 +254,7 @@ def _linear(scenarios, realism, model: str, point: str):
     if point == "saturated":
         p = LoopParams.of(scenarios)
         xs, _ = p.steady_points()
-        f_s, f_0 = _felt(xs, p), _felt(p.x0, p)
+        f_s, f_0 = felt_planar(xs, p), felt_planar(p.x0, p)
         gap, tol = np.abs(f_0 - f_s), 0.05 * f_s
         with np.errstate(divide="ignore", invalid="ignore"):
             settle = np.where(gap <= tol, 0.0, tau * np.log(gap / tol))

@@ -115,7 +115,7 @@ def tuning_rows(config: Any) -> list[dict[str, Any]]:
 
 def _rows(config: Any) -> list[dict[str, Any]]:
     from aeroguide.analysis.linearisation import LoopParams
-    from aeroguide.experiments.stability_map import _felt
+    from aeroguide.experiments.stability_map import felt_planar
     from aeroguide.experiments.table import table1_rows
 
     table = table1_rows(config)
@@ -134,7 +134,7 @@ def _rows(config: Any) -> list[dict[str, Any]]:
     b_max, b_min = b_a_limits_many(sc, config.realism)
     tau = node_spectrum(sc, config.realism).time_constant()
     p = LoopParams.of(sc)
-    f_s, f_0 = _felt(p.steady_points()[0], p), _felt(p.x0, p)
+    f_s, f_0 = felt_planar(p.steady_points()[0], p), felt_planar(p.x0, p)
     rows = []
     for j, s in enumerate(sc):
         r = table[j % len(table)]
