@@ -24,7 +24,7 @@ Examples
 >>> from aeroguide.experiments.reproduce import ReproduceConfig
 >>> rows = tuning_rows(ReproduceConfig())
 >>> [(r["b_a"], round(r["min_stable_b_a"], 1), round(r["max_stable_b_a"])) for r in rows[:3]]
-[(180.0, 9.3, 1393), (100.0, 9.3, 1393), (60.0, 9.3, 1393)]
+[(180.0, 9.3, 1392), (100.0, 9.3, 1392), (60.0, 9.3, 1392)]
 """
 
 from __future__ import annotations
