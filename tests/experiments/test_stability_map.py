@@ -98,7 +98,8 @@ def test_sim_status_criterion():
     ("axes", "match"),
     [
         ({"robot.b_a": [1.0, 2.0]}, "two axes"),
-        ({"robot.b_a": [1.0], "controller.law": ["gamma"]}, "numbers"),
+        ({"robot.b_a": [1.0], "controller.law": ["gamma"]}, "--law both"),
+        ({"robot.b_a": [1.0], "reference.p_h": [[5, 0, 0]]}, "numbers"),
         ({"robot.b_a": [1.0], "realism.estimator.window": [5]}, "--realistic"),
     ],
 )

@@ -295,14 +295,14 @@ def stability_map(
     if len(axes) != 2:
         raise ValueError(f"a stability map needs exactly two axes, got {len(axes)}")
     for k, vals in axes.items():
+        if k == "controller.law":
+            raise ValueError("--axis controller.law: use --law both for both laws")
         if not vals or not all(
             isinstance(v, int | float) and v is not True and v is not False for v in vals
         ):
             raise ValueError(f"--axis {k}: the values must be numbers, got {vals!r}")
         if k.startswith("realism.") and settings is None:
             raise ValueError(f"--axis {k}: a realism key needs --realistic")
-        if k == "controller.law":
-            raise ValueError("--axis controller.law: use --law both for both laws")
     n0, n1 = (len(v) for v in axes.values())
     if n0 * n1 > MAX_POINTS:
         raise ValueError(f"the map has {n0 * n1} points; at most {MAX_POINTS} are allowed")
