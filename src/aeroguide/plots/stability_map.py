@@ -34,7 +34,9 @@ def plot_stability_map(smap: Any) -> Figure:
     axs = fig.subplots(1, n, squeeze=False)[0]
     st_all = np.concatenate([smap.settling_time_s[law].ravel() for law in smap.laws])
     good = st_all[np.isfinite(st_all) & (st_all > 0)]
-    norm = LogNorm(good.min(), max(good.max(), good.min() * 1.01)) if good.size else None
+    # colour range: up to the 98th percentile (next to the boundary τ → ∞ would squash it)
+    top = float(np.percentile(good, 98)) if good.size else 0.0
+    norm = LogNorm(good.min(), max(top, good.min() * 1.01)) if good.size else None
     X, Y = np.meshgrid(x, y, indexing="ij")
     mesh = None
     for ax, law in zip(axs, smap.laws, strict=True):
@@ -91,7 +93,7 @@ def plot_stability_map(smap: Any) -> Figure:
         ax.set_ylabel(setting_label(k1))
         ax.set_title(f"{LAW_LABELS.get(law, law)}: {smap.model} model, {smap.operating_point}")
     if mesh is not None:
-        fig.colorbar(mesh, ax=list(axs), label="settling time (5 %, linear) [s]")
+        fig.colorbar(mesh, ax=list(axs), label="settling time (5 %, linear) [s]", extend="max")
     handles = [
         Patch(color="0.6", label="exactly unstable"),
         Line2D([], [], color="black", lw=1.8, label="exact boundary"),
@@ -100,5 +102,5 @@ def plot_stability_map(smap: Any) -> Figure:
         Line2D([], [], marker="x", ls="", color="tab:red", label="sim diverges"),
         Line2D([], [], marker=".", ls="", color="white", mec="0.3", label="sim ok"),
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=6, fontsize=7, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncols=3 * n, fontsize=7, frameon=False)
     return fig
