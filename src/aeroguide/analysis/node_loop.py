@@ -215,7 +215,8 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
         F[:, 7:10, 7:10] = -kv * i3
     F[:, 10:13, 13:16] = i3
     F[:, 13:16, 16:19] = i3
-    # the plant does not depend on b_A or the gains: one expm per distinct F (a b_A map has one)
+    # one expm per distinct plant F (b_A and the gains enter it only through the operating
+    # point: a Γ_H b_A map, or scenarios differing only in sensing, share one)
     Fu, inv = np.unique(F.reshape(m, -1), axis=0, return_inverse=True)
     E1 = scipy.linalg.expm(Fu.reshape(-1, NW, NW) * tm.dt)
     Eu = [np.broadcast_to(np.eye(NW), E1.shape)]
