@@ -54,9 +54,23 @@ from aeroguide.control.guidance import apply_law
 from aeroguide.control.waypoints import advance_goal, goals_array
 from aeroguide.layout import Layout
 from aeroguide.model.cable import cable_force_of
+from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
-from aeroguide.model.system import pack_input, plant_rhs
+from aeroguide.model.system import pack_input
 from aeroguide.params import Scenario
+from aeroguide.realism.subject import Subject
+from aeroguide.realism.subject_model import (
+    PC_CUE,
+    PC_OSC,
+    PERCEPTION,
+    gait_rate,
+    load_perception,
+    pack_subject,
+    perceive,
+    store_perception,
+    subject_force,
+    subject_reaction_steps,
+)
 from aeroguide.sim.integrator import explicit_rk, tableau
 from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.result import METRIC_NAMES
@@ -103,54 +117,75 @@ def _robot_at(t, sp):
 
 
 @inner
-def _with_robot(h, r):
-    """The 12-state of the human part of ``h`` and the robot ``r = (p_R, v_R)``."""
-    return (h[0], h[1], h[2], h[3], h[4], h[5], r[0], r[1], r[2], r[3], r[4], r[5])
+def _handle_and_rate(hb, t, r, sj):
+    """The 12-state (handle, robot ``r``) and the offset rate ``ḋ`` for the human part
+    ``hb = (p_B, v_B, d, …)`` at ``t``: ``p_H = p_B + d``, ``v_H = v_B + ḋ``."""
+    dd = gait_rate(t, hb[3], hb[4], hb[5], hb[6], hb[7], hb[8], sj, 0)
+    x = (hb[0] + hb[6], hb[1] + hb[7], hb[2] + hb[8], hb[3] + dd[0], hb[4] + dd[1],
+         hb[5] + dd[2], r[0], r[1], r[2], r[3], r[4], r[5])  # fmt: skip
+    return x, dd
 
 
 @inner
-def _human_stage(x, tau, args):
-    """``(ṗ_H, v̇_H)`` from the full model with the robot prescribed at ``t + tau`` (the
-    robot part of the derivative is zero: the robot is not integrated, it is placed)."""
-    t, sp, u, theta = args
-    xd, _, _ = plant_rhs(_with_robot(x, _robot_at(t + tau, sp)), u, theta)
-    return (xd[0], xd[1], xd[2], xd[3], xd[4], xd[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+def _human_stage(hb, tau, args):
+    """``(ṗ_B, v̇_B, ḋ)`` of the human part ``hb`` with the robot prescribed at ``t + tau``
+    (the robot is not integrated, it is placed): ``eqn:humanModel`` on the body velocity with
+    the subject's force ``u_H`` (:mod:`aeroguide.realism.subject_model`), the cable on the
+    handle."""
+    t, sp, u, theta, cue, sj = args
+    x, dd = _handle_and_rate(hb, t + tau, _robot_at(t + tau, sp), sj)
+    fx, fy, fz, _ = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    uh = subject_force(hb[3], hb[4], hb[5], cue, sj, 0)
+    u9 = (u[0], u[1], u[2], uh[0], uh[1], uh[2], u[6], u[7], u[8])
+    xb = (hb[0], hb[1], hb[2], hb[3], hb[4], hb[5], x[6], x[7], x[8], x[9], x[10], x[11])
+    ab = human_accel(xb, (fx, fy, fz), u9, theta)
+    return (hb[3], hb[4], hb[5], ab[0], ab[1], ab[2], dd[0], dd[1], dd[2], 0.0, 0.0, 0.0)
 
 
 _human_step = explicit_rk(_human_stage)
 
 
 @kernel
-def advance(x, t0, n, dt, sp, u, law, theta, ctheta, goals, gi, radius, rows, r0):
-    """Integrate ``n`` RK4 steps of the human from ``t0``; robot from ``sp``; log rows.
+def advance(x, hb, t0, k0, n, dt, sp, u, law, theta, ctheta, goals, gi, radius, sj, rbuf, perc,
+            rows, r0):  # fmt: skip
+    """Integrate ``n`` RK4 steps of the human from ``t0`` (physics step ``k0``); robot from
+    ``sp``; subject ``sj`` (:data:`~aeroguide.realism.subject_model.SUBJECT`, reaction buffer
+    ``rbuf``, perception ``perc``); log rows.
 
-    ``x`` (12,) is updated in place (its robot part set to the prescribed robot at the end
-    time). Row ``r0 + i`` of ``rows`` gets the sample at the start of step ``i``: time,
+    ``hb`` (12,) holds the body ``p_B, v_B`` and the handle offset ``d`` (then zeros) and is
+    updated in place, as ``perc``; ``x`` (12,) gets the handle and the prescribed robot at the
+    end time. Row ``r0 + i`` of ``rows`` gets the sample at the start of step ``i``: time,
     ‖v_H,xy‖, ‖f_c,xy‖, ‖γ_xy − f_c,xy‖ and the tension. Returns the goal index.
     """
     last = goals.shape[0] - 1
-    h = _with_robot(x, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+    h = (hb[0], hb[1], hb[2], hb[3], hb[4], hb[5], hb[6], hb[7], hb[8], 0.0, 0.0, 0.0)
+    state, cue = load_perception(perc)
+    osc = perc[PC_OSC]
     for i in range(n):
         t = t0 + i * dt
-        r = _robot_at(t, sp)
-        xt = _with_robot(h, r)
+        xt, _ = _handle_and_rate(h, t, _robot_at(t, sp), sj)
         fx, fy, _, ten = cable_force_of(xt, theta[TH_K_C], theta[TH_L_C])
-        gi = advance_goal(h[0], h[1], goals[gi, 0], goals[gi, 1], gi, last, radius)
+        state, cue, osc = perceive(rbuf, k0 + i, fx, fy, h[3], h[4], state, sj, 0)
+        gi = advance_goal(xt[0], xt[1], goals[gi, 0], goals[gi, 1], gi, last, radius)
         g, _ = apply_law(
-            (r[0], r[1], r[2], h[3], h[4], h[5]), goals[gi, 0], goals[gi, 1], law, ctheta, theta
-        )
+            (xt[6], xt[7], xt[8], xt[3], xt[4], xt[5]), goals[gi, 0], goals[gi, 1], law, ctheta,
+            theta,
+        )  # fmt: skip
         j = r0 + i
         rows[j, ROW_T] = t
-        rows[j, ROW_SPEED] = math.sqrt(h[3] * h[3] + h[4] * h[4])
+        rows[j, ROW_SPEED] = math.sqrt(xt[3] * xt[3] + xt[4] * xt[4])
         rows[j, ROW_FORCE] = math.sqrt(fx * fx + fy * fy)
         rows[j, ROW_ERR] = math.sqrt((g[0] - fx) ** 2 + (g[1] - fy) ** 2)
         rows[j, ROW_TENSION] = ten
-        args = (t, sp, u, theta)
+        args = (t, sp, u, theta, cue, sj)
         h = _human_step(h, _human_stage(h, 0.0, args), dt, _RK4_A, _RK4_B, args)
-    r = _robot_at(t0 + n * dt, sp)
-    for i in range(6):
-        x[i] = h[i]
-        x[6 + i] = r[i]
+    t = t0 + n * dt
+    xt, _ = _handle_and_rate(h, t, _robot_at(t, sp), sj)
+    for i in range(12):
+        x[i] = xt[i]
+    for i in range(9):
+        hb[i] = h[i]
+    store_perception(perc, state, cue, osc)
     return gi
 
 
@@ -182,6 +217,12 @@ class SimulatedPlant:
     setpoint_timeout : float
         After this long [s] without a new set-point the robot stops.
     tracking : {"extrapolate", "hold"}
+    subject : Subject, optional
+        The walking human (:mod:`aeroguide.realism.subject`: gait, speed keeping, reactions),
+        stepped by the same compiled functions as in the realistic simulator
+        (:mod:`aeroguide.realism.subject_model`); its m_H and b_H replace the scenario's.
+        Default: the scenario's ``[human]`` as the paper's passive mass–damper (``u_H`` the
+        scenario's, any B_H).
     history : float, optional
         Keep the physics-step log (:meth:`log`, :meth:`metrics`) for this long [s] only, so
         that a long run has bounded memory; default: the whole run.
@@ -196,6 +237,7 @@ class SimulatedPlant:
         setpoint_timeout: float = 0.1,
         tracking: Literal["extrapolate", "hold"] = "extrapolate",
         history: float | None = None,
+        subject: Subject | None = None,
     ) -> None:
         for name, v in (("wrench_rate", wrench_rate), ("pose_rate", pose_rate)):
             if not (math.isfinite(v) and v > 0):
@@ -213,19 +255,35 @@ class SimulatedPlant:
         if tracking not in ("extrapolate", "hold"):
             raise ValueError(f"tracking = {tracking!r}: must be 'extrapolate' or 'hold'")
         self.scenario = scenario
+        self.subject = subject
         self.tracking = tracking
         self.period = 1.0 / wrench_rate
         self.substeps = max(1, math.ceil(self.period / scenario.sim.dt - 1e-9))
         self.dt = self.period / self.substeps
         self.pose_every = round(ratio)
         self._x = scenario.initial_state()
+        self._hb = np.zeros(12)  # body p_B, v_B (at the handle at t = 0) and the offset d
+        self._hb[:6] = self._x[:6]
         self._k = 0
         self._sp = np.zeros(N_SP)
         self._sp[SP_P : SP_P + 3] = self._x[P_R]
         self._sp[SP_TIMEOUT] = setpoint_timeout
         self._sp_t = -math.inf
         self._u = pack_input(np.zeros(3), scenario)
-        packed = scenario_arrays([scenario])
+        if subject is None:  # the scenario's human; its B_H stays in theta
+            h = scenario.human
+            sub = Subject.passive(float(h.B_H[0, 0]), h.m_h, tuple(h.u_h))
+            packed = scenario_arrays([scenario])
+        else:
+            sub = subject
+            eff = scenario.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
+            packed = scenario_arrays([eff])
+        self._sj = pack_subject(sub, self.dt)
+        self._rbuf = np.empty((subject_reaction_steps(sub, self.dt) + 1, 2))
+        self._perc = PERCEPTION.pack(
+            {"mean_f": 0.0, "var_f": 0.0, "walking": 0.0, "oral": 0.0, "osc": 0.0,
+             "cue": (0.0, 0.0, 0.0, 0.0, sub.v_target or 0.0)}
+        )  # fmt: skip
         self._theta, self._ctheta, self._law = packed.theta[0], packed.ctheta[0], packed.law[0]
         self._goals = goals_array(scenario.reference.goals)
         self._gi = 0
@@ -238,8 +296,9 @@ class SimulatedPlant:
         self.first_setpoint_t: float | None = None
         # Compile (or load from the cache) before any real-time use: zero steps.
         advance(
-            self._x.copy(), 0.0, 0, self.dt, self._sp, self._u, self._law, self._theta,
-            self._ctheta, self._goals, 0, scenario.reference.arrival_radius, self._rows, 0,
+            self._x.copy(), self._hb.copy(), 0.0, 0, 0, self.dt, self._sp, self._u, self._law,
+            self._theta, self._ctheta, self._goals, 0, scenario.reference.arrival_radius,
+            self._sj, self._rbuf.copy(), self._perc.copy(), self._rows, 0,
         )  # fmt: skip
 
     @property
@@ -256,6 +315,19 @@ class SimulatedPlant:
     def state(self) -> np.ndarray:
         """Current state x (12,), a copy; its robot part is the tracked set-point."""
         return self._x.copy()
+
+    @property
+    def perception(self) -> dict[str, float]:
+        """The subject's perception held over the last physics step: the cue direction
+        ``e_x, e_y``, walking ``g`` (1/0), extra damping ``db`` [kg/s], target speed ``v_t``
+        [m/s] and the felt-force RMS ``osc`` [N]
+        (:func:`~aeroguide.realism.subject_model.perceive`)."""
+        c = self._perc[PC_CUE : PC_CUE + 5]
+        keys = ("e_x", "e_y", "g", "db", "v_t")
+        return {
+            **{k: float(v) for k, v in zip(keys, c, strict=True)},
+            "osc": float(self._perc[PC_OSC]),
+        }
 
     def command(self, t: float, p, v, a) -> bool:
         """Take a set-point stamped ``t`` [s]: position [m], velocity [m/s], acceleration
@@ -288,8 +360,10 @@ class SimulatedPlant:
             if self.t - self._sp_t > self._sp[SP_TIMEOUT]:
                 sp[SP_V : SP_V + 3] = 0.0
         self._gi = advance(
-            self._x, self.t, n, self.dt, sp, self._u, self._law, self._theta, self._ctheta,
-            self._goals, self._gi, self.scenario.reference.arrival_radius, self._rows, r0,
+            self._x, self._hb, self.t, self._k * n, n, self.dt, sp, self._u, self._law,
+            self._theta, self._ctheta, self._goals, self._gi,
+            self.scenario.reference.arrival_radius, self._sj, self._rbuf, self._perc,
+            self._rows, r0,
         )  # fmt: skip
         self._k += 1
         self._nrow += n

@@ -53,6 +53,7 @@ from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
+from aeroguide.realism.subject_model import N_SUBJECT, pack_subject, subject_reaction_steps
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
@@ -123,7 +124,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     dt_m = per["handle"] * dt
     r_var = rz.kalman_r_default
     trk = rz.tracking
-    react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
+    react = subject_reaction_steps(sub, dt)
     rp = np.zeros(RL.N_RP)
     rp[RL.RP_F_PER], rp[RL.RP_F_LAT] = per["force"], lat["force"]
     rp[RL.RP_M_PER], rp[RL.RP_M_LAT] = per["handle"], lat["handle"]
@@ -132,23 +133,8 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     rp[RL.RP_TRK_IDEAL] = 1.0 if trk.is_ideal else 0.0
     rp[RL.RP_KP], rp[RL.RP_KV] = trk.k_p, trk.k_v
     rp[RL.RP_AMAX], rp[RL.RP_VMAX] = trk.a_max, trk.v_max
-    rp[RL.RP_REACTIVE] = 1.0 if sub.is_reactive else 0.0
-    rp[RL.RP_KKEEP] = sub.k_keep
-    rp[RL.RP_VT] = sub.v_target or 0.0
-    rp[RL.RP_REACT] = react
-    rp[RL.RP_FPER], rp[RL.RP_FFOL] = sub.f_perceive, sub.f_follow
-    rp[RL.RP_KSTOP] = sub.k_stop
-    rp[RL.RP_DBMAX] = sub.stiffening * sub.b_h if sub.is_reactive else 0.0
-    rp[RL.RP_SLOW] = sub.slowing if sub.is_reactive else 0.0
-    rp[RL.RP_OSCREF] = sub.osc_ref
-    rp[RL.RP_OSCBETA] = 1.0 - math.exp(-dt / sub.osc_tau)
-    rp[RL.RP_ALPHA] = sub.gait_ratio
-    rp[RL.RP_OMEGA] = 2.0 * math.pi * sub.step_frequency
-    rp[RL.RP_PHASE] = sub.gait_phase
-    rp[RL.RP_LEAK] = 1.0 / sub.gait_leak
-    rp[RL.RP_UI0 : RL.RP_UI0 + 3] = sub.u_intent
+    rp[RL.RP_SUBJECT : RL.RP_SUBJECT + N_SUBJECT] = pack_subject(sub, dt)
     rp[RL.RP_FNEAR] = f_near
-    rp[RL.RP_ORAL] = sub.oral_gain * dt
     effective = {
         "force_period_steps": per["force"],
         "force_latency_steps": lat["force"],

@@ -54,6 +54,13 @@ from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_K_C, TH_L_C
 from aeroguide.model.robot import robot_accel
+from aeroguide.realism.subject_model import (
+    gait_rate,
+    perceive,
+    perception_start,
+    reaction_steps,
+    subject_force,
+)
 from aeroguide.runtime import layout as NL
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
@@ -101,10 +108,8 @@ def _robot(s, tg, rp):
 @inner
 def _truth(s, t, sp, rp, theta):
     """Handle and robot state, offset rate, cable force, tension and target at ``t``."""
-    sn = rp[L.RP_ALPHA] * math.sin(rp[L.RP_OMEGA] * t + rp[L.RP_PHASE])
-    il = rp[L.RP_LEAK]
-    dd = (sn * s[S_VB] - il * s[S_D], sn * s[S_VB + 1] - il * s[S_D + 1],
-          sn * s[S_VB + 2] - il * s[S_D + 2])  # fmt: skip
+    dd = gait_rate(t, s[S_VB], s[S_VB + 1], s[S_VB + 2], s[S_D], s[S_D + 1], s[S_D + 2],
+                   rp, L.RP_SUBJECT)  # fmt: skip
     tg = _target(s, t, sp)
     r = _robot(s, tg, rp)
     x12 = (
@@ -117,26 +122,10 @@ def _truth(s, t, sp, rp, theta):
 
 
 @inner
-def _subject_force(s, sub, rp):
-    """``u_H`` [N] for body velocity ``s[S_VB:]`` and the held perception ``sub``."""
-    vx, vy, vz = s[S_VB], s[S_VB + 1], s[S_VB + 2]
-    ex, ey, g, db, vt = sub
-    speed = math.sqrt(vx * vx + vy * vy)
-    r = rp[L.RP_REACTIVE]
-    keep = g * rp[L.RP_KKEEP] * (vt - speed)
-    damp = (1.0 - g) * rp[L.RP_KSTOP] + db
-    return (
-        rp[L.RP_UI0] + r * (keep * ex - damp * vx),
-        rp[L.RP_UI0 + 1] + r * (keep * ey - damp * vy),
-        rp[L.RP_UI0 + 2] - r * damp * vz,
-    )
-
-
-@inner
 def _deriv(s, t, sp, de, sub, rp, theta):
     """Time derivative of the 21-state (module docstring)."""
     _, dd, f, _, tg = _truth(s, t, sp, rp, theta)
-    uh = _subject_force(s, sub, rp)
+    uh = subject_force(s[S_VB], s[S_VB + 1], s[S_VB + 2], sub, rp, L.RP_SUBJECT)
     u9 = (0.0, 0.0, 0.0, uh[0], uh[1], uh[2], de[0], de[1], de[2])
     xb = (0.0, 0.0, 0.0, s[S_VB], s[S_VB + 1], s[S_VB + 2], 0.0, 0.0, 0.0,
           s[S_VE], s[S_VE + 1], s[S_VE + 2])  # fmt: skip
@@ -208,12 +197,11 @@ def run_one(
     pf, lf = int(rp[L.RP_F_PER]), int(rp[L.RP_F_LAT])
     pm, lm = int(rp[L.RP_M_PER]), int(rp[L.RP_M_LAT])
     pp, lp = int(rp[L.RP_P_PER]), int(rp[L.RP_P_LAT])
-    lr = int(rp[L.RP_REACT])
     vh_true = rp[L.RP_VH_TRUE] != 0.0
     fbuf = np.empty((lf + 1, 3))
     mbuf = np.empty((lm + 1, 3))
     pbuf = np.empty((lp + 1, 6))
-    rbuf = np.empty((lr + 1, 2))
+    rbuf = np.empty((reaction_steps(rp, L.RP_SUBJECT) + 1, 2))  # the subject's reaction delay
     msg = np.empty((NL.N_STREAMS, 8))  # messages of one step: stream, stamp, value
     s = (
         x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
@@ -232,11 +220,7 @@ def run_one(
     gam = (0.0, 0.0, 0.0)
     ve = (math.nan, math.nan, math.nan)
     state = 0.0
-    sub = (0.0, 0.0, 0.0, 0.0, rp[L.RP_VT])
-    oral = 0.0  # the oral feedback's correction of the commanded speed [m/s]
-    mean_f = 0.0
-    walking = False  # the subject stands at t = 0 and walks once it feels a pull
-    var_f = 0.0
+    perception, sub = perception_start(rp, L.RP_SUBJECT)  # standing at t = 0
     gi = 0
     row = 0
     next_rec = 0
@@ -276,9 +260,6 @@ def run_one(
             for q in range(lp + 1):
                 for a in range(6):
                     pbuf[q, a] = hp[a]
-            for q in range(lr + 1):
-                rbuf[q, 0] = f[0]
-                rbuf[q, 1] = f[1]
         w = k % (lf + 1)
         r = (k + 1) % (lf + 1)  # slot of step k − latency
         for a in range(3):
@@ -338,38 +319,9 @@ def run_one(
                     smp_c[j, i, L.SC_VHT + a] = x12[3 + a]
                 smp_c[j, i, L.SC_GOAL] = gi
                 smp_c[j, i, L.SC_STATE] = state
-        # --- subject: delayed felt planar force, cue gate, oscillation detector
-        w = k % (lr + 1)
-        r = (k + 1) % (lr + 1)
-        rbuf[w, 0] = f[0]
-        rbuf[w, 1] = f[1]
-        px, py = rbuf[r, 0], rbuf[r, 1]
-        fn = math.sqrt(px * px + py * py)
-        if k == 0:  # before t = 0 the subject felt the initial force, steadily
-            mean_f = fn
-        beta = rp[L.RP_OSCBETA]
-        mean_f += beta * (fn - mean_f)
-        var_f += beta * ((fn - mean_f) * (fn - mean_f) - var_f)
-        osc = math.sqrt(max(var_f, 0.0))
-        o = min(1.0, osc / rp[L.RP_OSCREF])
-        # stop/go decision with hysteresis: stop below f_perceive, walk again above f_follow
-        if walking and fn < rp[L.RP_FPER]:
-            walking = False
-        elif not walking and fn > rp[L.RP_FFOL]:
-            walking = True
-        g = 1.0 if walking else 0.0
-        # oral feedback on the average speed: integral action on the commanded speed
-        v_bar = rp[L.RP_VT]
-        speed_b = math.sqrt(s[S_VB] * s[S_VB] + s[S_VB + 1] * s[S_VB + 1])
-        oral = min(max(oral + rp[L.RP_ORAL] * (v_bar - speed_b), -v_bar), v_bar)
-        inv = 1.0 / max(fn, _TINY)
-        sub = (
-            px * inv,
-            py * inv,
-            g,
-            rp[L.RP_DBMAX] * o,
-            (v_bar + oral) * (1.0 - rp[L.RP_SLOW] * o),
-        )
+        # --- subject: perceives the delayed felt planar force (aeroguide.realism.subject_model)
+        perception, sub, osc = perceive(rbuf, k, f[0], f[1], s[S_VB], s[S_VB + 1], perception,
+                                        rp, L.RP_SUBJECT)  # fmt: skip
         # --- record and metrics
         if record and (k == next_rec or k == n_steps):
             rec[j, row, L.RR_T] = t
@@ -388,7 +340,7 @@ def run_one(
                 rec[j, row, L.RR_MP + a] = pa[a]
                 rec[j, row, L.RR_MV + a] = pa[3 + a]
                 rec[j, row, L.RR_VE + a] = ve[a]
-            uh = _subject_force(s, sub, rp)
+            uh = subject_force(s[S_VB], s[S_VB + 1], s[S_VB + 2], sub, rp, L.RP_SUBJECT)
             for a in range(3):
                 rec[j, row, L.RR_UH + a] = uh[a]
             rec[j, row, L.RR_TEN] = ten

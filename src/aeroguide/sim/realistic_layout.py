@@ -6,6 +6,8 @@ columns of the control-tick samples (``SC_*``) and the running sums over the met
 controller) have their layout in :mod:`aeroguide.runtime.layout`.
 """
 
+from aeroguide.realism.subject_model import N_SUBJECT
+
 # Offsets of the continuous state: body, vehicle, the rendering error of the admittance
 # driven by the model error δ (p_e, v_e) and the handle offset d.
 S_PB, S_VB, S_PV, S_VV, S_PE, S_VE, S_D = 0, 3, 6, 9, 12, 15, 18
@@ -24,25 +26,9 @@ RP_KP = 8  # tracking outer gain [1/s]
 RP_KV = 9  # tracking inner gain [1/s]
 RP_AMAX = 10  # [m/s²]
 RP_VMAX = 11  # [m/s]
-RP_REACTIVE = 12  # 1: subject keeps speed and reacts
-RP_KKEEP = 13  # speed-keeping gain [kg/s]
-RP_VT = 14  # instructed speed [m/s]
-RP_REACT = 15  # reaction delay [steps]
-RP_FPER = 16  # perception threshold [N]
-RP_FFOL = 17  # full-cue force [N]
-RP_KSTOP = 18  # braking gain [kg/s]
-RP_DBMAX = 19  # extra damping at full oscillation [kg/s]
-RP_SLOW = 20  # slowing fraction
-RP_OSCREF = 21  # [N]
-RP_OSCBETA = 22  # 1 − exp(−dt/τ_osc)
-RP_ALPHA = 23  # gait ripple ratio
-RP_OMEGA = 24  # 2π f_step [rad/s]
-RP_PHASE = 25  # [rad]
-RP_LEAK = 26  # 1/τ_leak [1/s]
-RP_UI0 = 27  # intent force, 3 entries [N]
-RP_FNEAR = 30  # near-zero planar force threshold [N]
-RP_ORAL = 31  # dt · k_oral, the oral feedback's integral gain (0: none)
-N_RP = 32
+RP_SUBJECT = 12  # the subject, aeroguide.realism.subject_model.SUBJECT (pack_subject)
+RP_FNEAR = RP_SUBJECT + N_SUBJECT  # near-zero planar force threshold [N]
+N_RP = RP_FNEAR + 1
 
 # Recorded columns.
 RR_T = 0
