@@ -210,6 +210,24 @@ def test_plant_runs_briefly_and_reports_the_metrics(domain):
     assert text.exit_code == 0 and "human_speed_mean" in text.stdout
 
 
+def test_plant_walks_the_realistic_subject(domain, tmp_path):
+    """``--set realism.subject.*`` (or a file's [realism.subject]) is the plant's human, as
+    for ``simulate --realistic``; the rest of [realism] is noted as unused."""
+    base = ["plant", "--domain", domain, "--loopback", "--duration", "0.05", "--json"]
+    res = run(*base, "--set", "realism.subject.kind=reactive", "--set",
+              "realism.subject.speed=0.2")  # fmt: skip
+    assert res.exit_code == 0, res.stderr
+    sub = json.loads(res.stdout)["subject"]
+    assert sub["v_target"] == 0.2 and sub["gait_ratio"] > 0  # the reproduction's subject 1
+    assert "note" not in res.stderr
+    f = tmp_path / "s.toml"
+    f.write_text('[realism.sensing]\nmode = "ideal"\n')
+    res = run(*base, f)
+    assert res.exit_code == 0 and json.loads(res.stdout)["subject"] is None  # passive
+    assert "plant uses only [realism.subject]" in res.stderr
+    assert_bad_input(run(*base, "--set", "realism.subject.kind=brisk"), "realism.subject.kind")
+
+
 def test_node_runs_briefly_and_reports_latency_and_deadlines(domain):
     res = run("node", "--domain", domain, "--loopback", "--duration", "0.2", "--json")
     assert res.exit_code == 0, res.stderr

@@ -171,6 +171,24 @@ def _emit(payload: dict[str, Any]) -> None:
 # ------------------------------------------------------------------------------ plant
 
 
+def _plant_scenario(path, sets):
+    """The scenario and its walking subject: the ``[realism.subject]`` section (``--set
+    realism.subject.kind=reactive``), as ``simulate --realistic`` reads it; None: passive."""
+    from aeroguide.cli.realistic import load_realistic
+    from aeroguide.realism import Realism
+
+    loaded = load_realistic(path, sets, realistic=False)
+    if loaded.realism is None:
+        return loaded.scenario, None
+    if loaded.realism.realism() != Realism():
+        typer.echo(
+            "aeroguide: note: plant uses only [realism.subject]; its sensors are "
+            "--wrench-rate/--pose-rate and its robot --tracking",
+            err=True,
+        )
+    return loaded.scenario, loaded.realism.subject.build(loaded.scenario)
+
+
 def plant(
     scenario_file: ScenarioArg = None,
     set_: SetOpt = None,
@@ -221,12 +239,14 @@ def plant(
     Publishes the wrench (the cable's force on the robot, -f_c) at --wrench-rate, the handle
     pose, the robot odometry and the ground truth at --pose-rate, integrates the human and
     the cable with the model, and moves the robot along the set-points it receives.
-    Without set-points the robot holds. At the end it prints
+    Without set-points the robot holds. The human is the scenario's [realism.subject], as
+    in `simulate --realistic` (e.g. --set realism.subject.kind=reactive: speed keeping, gait,
+    reactions); default the scenario's [human]. At the end it prints
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
 
     _need("cyclonedds", "plant")
-    scenario = load(scenario_file, set_)
+    scenario, subject = _plant_scenario(scenario_file, set_)
     tm = _topics(topics)
     for name, v in (
         ("--duration", duration),
@@ -245,6 +265,7 @@ def plant(
             pose_rate=pose_rate,
             setpoint_timeout=setpoint_timeout,
             tracking=tracking,  # type: ignore[arg-type]
+            subject=subject,
         )
     except ValueError as exc:  # name the options, not the constructor's parameters
         names = r"\b(wrench_rate|pose_rate|setpoint_timeout|tracking)\b"
@@ -260,7 +281,7 @@ def plant(
                 pose_rate=pose_rate, setpoint_timeout=setpoint_timeout, tracking=tracking,
                 window=window, wait_for_setpoint=wait_for_setpoint,
                 sensor_rotation=sensor_rotation, stop=lambda: stop[0],
-                on_pose=plant_publisher(view, scenario) if view else None,
+                on_pose=plant_publisher(view, scenario) if view else None, subject=subject,
             )  # fmt: skip
         except TimeoutError as exc:
             fail([f"aeroguide: error: {exc}"], code=1)

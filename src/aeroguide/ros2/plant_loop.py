@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from aeroguide.params import Scenario
+from aeroguide.realism.subject import Subject
 from aeroguide.ros2 import dds_types as D
 from aeroguide.ros2.dds import DdsBus
 from aeroguide.ros2.frames import quat_rotate, unit_quaternion
@@ -49,6 +50,8 @@ class PlantReport:
     published: dict[str, int]
     final_state: list[float]
     rates: dict[str, float] = field(default_factory=dict)
+    subject: Subject | None = None
+    """The walking subject (None: the scenario's human, passive)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -69,6 +72,7 @@ class PlantReport:
                 "v_r": self.final_state[9:12],
             },
             "scenario": self.scenario.model_dump(mode="json"),
+            "subject": None if self.subject is None else self.subject.model_dump(mode="json"),
         }
 
 
@@ -88,6 +92,7 @@ def run_plant(
     sensor_rotation: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0),
     stop: Callable[[], bool] = never,
     on_pose: Callable[[Any], None] | None = None,
+    subject: Subject | None = None,
 ) -> PlantReport:
     """Run the simulated plant in real time for ``duration`` [s] (or until ``stop()``).
 
@@ -102,6 +107,9 @@ def run_plant(
 
     ``on_pose``: called with each plant step whose poses are published (the pose rate), e.g.
     by the Foxglove live view (:func:`aeroguide.cli.live.plant_publisher`).
+
+    ``subject``: the walking human (:class:`~aeroguide.sim.plant.SimulatedPlant`'s); default:
+    the scenario's, a passive mass–damper.
     The wrench is published in the sensor's axes, and ``tf_static`` (latched, once) carries
     this transform and ``world_frame`` → ``odom_frame`` (identity), so that a node can put
     the wrench back into world axes (:class:`aeroguide.ros2.frames.WrenchAxes`). ``tf``
@@ -128,6 +136,7 @@ def run_plant(
         setpoint_timeout=setpoint_timeout,
         tracking=tracking,  # type: ignore[arg-type]
         history=w_len + 1.0,
+        subject=subject,
     )
     sp_reader = bus.role_reader(tm, "setpoint")
     roles = ["wrench", "handle_pose", "robot_odometry"]
@@ -227,6 +236,7 @@ def run_plant(
         published=published,
         final_state=plant.state.tolist(),
         rates={"wrench": wrench_rate, "pose": pose_rate},
+        subject=subject,
     )
 
 
