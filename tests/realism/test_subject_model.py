@@ -17,6 +17,7 @@ import pytest
 from aeroguide import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.realism.subject_model import SUBJECT, pack_subject, subject_reaction_steps
+from aeroguide.sim import simulate
 from aeroguide.sim.plant import SimulatedPlant
 from aeroguide.sim.realistic import simulate_realistic
 
@@ -104,3 +105,22 @@ def test_pack_subject_names_every_parameter():
     assert p["db_max"] == pytest.approx(25.0)  # stiffening 1 × b_H
     passive = SUBJECT.unpack(pack_subject(Subject.passive(30.0), DT))
     assert passive["reactive"] == 0.0 and passive["react_steps"] == 0 and passive["db_max"] == 0
+
+
+def test_simulate_with_a_subject_is_the_ideal_model_with_that_subject():
+    """``aeroguide.simulate(s, subject=...)``: the realistic loop with ideal realism. A passive
+    subject gives the ideal simulator's metrics (the paper's model); a reactive one walks."""
+    s = Scenario().with_updates(
+        {"sim.duration": 20.0, "sim.dt": DT, "controller.law": "gamma_h", "robot.b_a": 60.0,
+         "human.b_h": 25.0, "human.m_h": 70.0, "sim.record_every": 100}
+    )  # fmt: skip
+    ideal = simulate(s).metrics
+    passive = simulate(s, subject=Subject.passive(25.0, m_h=70.0))
+    assert passive.realism == Realism.ideal() and passive.t[1] == pytest.approx(100 * DT)
+    for k in ideal:
+        assert passive.metrics[k] == pytest.approx(ideal[k], rel=2e-3, abs=1e-4), k
+    walker = simulate(s, subject=REACTIVE)
+    assert walker.metrics["human_speed_mean"] != pytest.approx(ideal["human_speed_mean"], rel=0.05)
+    assert walker.cue_gate.min() == 0.0 and walker.cue_gate.max() == 1.0
+    with pytest.raises(ValueError, match="x0 is not available with a subject"):
+        simulate(s, s.initial_state(), subject=REACTIVE)

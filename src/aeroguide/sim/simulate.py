@@ -5,12 +5,26 @@ is too coarse for its fastest modes (:mod:`aeroguide.sim.gating`: :class:`~aerog
 gating.UnstableScenarioError`, :class:`~aeroguide.sim.gating.CoarseStepError`), unless
 ``allow_unstable=True`` / ``allow_coarse_step=True``.
 
+A walking subject (:class:`~aeroguide.realism.Subject`: speed keeping, gait, reactions) is
+not a mass–damper, so it is not in the ideal loop (whose single run and SIMD lanes stay the
+paper's linear human): ``simulate(scenario, subject=...)`` runs the paper's ideal model with
+that subject, the realistic loop with :meth:`Realism.ideal() <aeroguide.realism.Realism.ideal>`
+(true-state sensing, measured v_H, the robot on the node's set-point), and returns its
+:class:`~aeroguide.sim.realistic_result.RealisticResult`. For a passive subject that loop
+gives the ideal simulator's metrics to ~1e-3 (the node holds u_A and the force over a control
+period: ``tests/sim/test_realistic.py``).
+
 Examples
 --------
 >>> from aeroguide import Scenario
 >>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}))
 >>> float(res.t[-1]), res.x.shape
 (1.0, (1001, 12))
+>>> from aeroguide.realism import Subject
+>>> walker = Subject(v_target=0.1, gait_ratio=0.2)
+>>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}), subject=walker)
+>>> float(res.t[-1]), res.realism.sensing.is_ideal, res.subject == walker
+(1.0, True, True)
 """
 
 from __future__ import annotations
@@ -18,10 +32,12 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aeroguide.params import Scenario, dotted_grid
+from aeroguide.realism.subject import Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
 from aeroguide.sim.gating import gate
@@ -29,6 +45,9 @@ from aeroguide.sim.halves import halves_from_sums
 from aeroguide.sim.integrator import tableau
 from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
+
+if TYPE_CHECKING:
+    from aeroguide.sim.realistic_result import RealisticResult
 
 
 @dataclass(frozen=True)
@@ -66,9 +85,10 @@ def simulate(
     scenario: Scenario,
     x0: np.ndarray | None = None,
     *,
+    subject: Subject | None = None,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
-) -> SimResult:
+) -> SimResult | RealisticResult:
     """Simulate one scenario with the compiled fixed-step loop.
 
     Parameters
@@ -76,6 +96,10 @@ def simulate(
     scenario : Scenario
     x0 : numpy.ndarray, shape (12,), optional
         Initial state; default ``scenario.initial_state()``.
+    subject : Subject, optional
+        A walking subject instead of the scenario's human: the run is the realistic loop with
+        ideal realism (module notes), ``x0`` is not available, the result a
+        :class:`~aeroguide.sim.realistic_result.RealisticResult`.
     allow_unstable : bool
         Simulate even if a required stability condition of the paper fails.
     allow_coarse_step : bool
@@ -84,7 +108,7 @@ def simulate(
 
     Returns
     -------
-    SimResult
+    SimResult or RealisticResult
         Samples every ``sim.record_every`` physics steps and the final one.
 
     Raises
@@ -96,8 +120,18 @@ def simulate(
         The step is too coarse (:func:`aeroguide.analysis.step_size.coarse_step_reasons`)
         and ``allow_coarse_step`` is false.
     ValueError
-        An invalid ``x0``.
+        An invalid ``x0``, or ``x0`` with a ``subject``.
     """
+    if subject is not None:
+        if x0 is not None:
+            raise ValueError("x0 is not available with a subject (it starts at the scenario's)")
+        from aeroguide.realism import Realism
+        from aeroguide.sim.realistic import simulate_realistic
+
+        return simulate_realistic(
+            scenario, subject, Realism.ideal(), record_every=scenario.sim.record_every,
+            allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step,
+        )  # fmt: skip
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
