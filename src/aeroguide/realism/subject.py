@@ -44,6 +44,9 @@ c)(1 − slowing · o)`` with ``o = min(1, σ_f / osc_ref)``. In total::
 A subject with ``v_target = None`` is *passive*: ``u_H = u_intent`` and no gait ripple unless
 ``gait_ratio > 0`` — the paper's model, for the checks of Theorems 2 and 5.
 
+The compiled implementation of these equations, shared by the realistic simulator, the SIL
+plant and ``simulate(scenario, subject=...)``, is :mod:`aeroguide.realism.subject_model`.
+
 Examples
 --------
 >>> import numpy as np
