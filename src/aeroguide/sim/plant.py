@@ -2,9 +2,13 @@
 
 :class:`SimulatedPlant` is the plant side of ``aeroguide plant`` without the transport: it
 integrates the human and the cable of a scenario with the model's equations
-(:func:`aeroguide.model.system.plant_rhs`, ``eqn:humanModel`` and ``eqn:cableForce``; no
-other equations) while the robot *follows the set-points it receives*. The admittance
-dynamics (``eqn:admittance``) are not integrated here: they run in the controller
+(``eqn:humanModel`` on the body, :func:`~aeroguide.model.human.human_accel`, and
+``eqn:cableForce`` on the handle) while the robot *follows the set-points it receives*. The
+human is a subject (:class:`~aeroguide.realism.Subject`; default the scenario's ``[human]``,
+the paper's passive mass–damper) stepped by the compiled subject model the realistic
+simulator runs (:mod:`aeroguide.realism.subject_model`: perception of the delayed felt force
+once per physics step, ``u_H`` and the gait offset ``d`` in every stage; ``p_H = p_B + d``).
+The admittance dynamics (``eqn:admittance``) are not integrated here: they run in the controller
 (:class:`aeroguide.runtime.GuidanceNode`), whose set-points are the admittance state.
 
 Robot tracking model (ideal tracking of the set-point trajectory). A set-point received
