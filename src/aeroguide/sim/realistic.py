@@ -54,6 +54,7 @@ from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
+from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
@@ -125,7 +126,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     dt_m = per["handle"] * dt
     r_var = rz.kalman_r_default
     trk = rz.tracking
-    react = round(sub.reaction_delay / dt) if sub.is_reactive else 0
+    react = subject_reaction_steps(sub, dt)
     rip = RL.RIPAR.pack(
         {
             "f_per": per["force"],
@@ -134,7 +135,6 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "m_lat": lat["handle"],
             "p_per": per["robot"],
             "p_lat": lat["robot"],
-            "react": react,
             "vh_true": node_config.estimator.method == "measured",
             "trk_ideal": trk.is_ideal,
         }
@@ -145,23 +145,8 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "kv": trk.k_v,
             "amax": trk.a_max,
             "vmax": trk.v_max,
-            "reactive": 1.0 if sub.is_reactive else 0.0,
-            "kkeep": sub.k_keep,
-            "vt": sub.v_target or 0.0,
-            "fper": sub.f_perceive,
-            "ffol": sub.f_follow,
-            "kstop": sub.k_stop,
-            "dbmax": sub.stiffening * sub.b_h if sub.is_reactive else 0.0,
-            "slow": sub.slowing if sub.is_reactive else 0.0,
-            "oscref": sub.osc_ref,
-            "oscbeta": 1.0 - math.exp(-dt / sub.osc_tau),
-            "alpha": sub.gait_ratio,
-            "omega": 2.0 * math.pi * sub.step_frequency,
-            "phase": sub.gait_phase,
-            "leak": 1.0 / sub.gait_leak,
-            "ui": sub.u_intent,
+            "subject": pack_subject(sub, dt),
             "fnear": f_near,
-            "oral": sub.oral_gain * dt,
         }
     )
     effective = {

@@ -12,6 +12,7 @@ layouts"). The node's own arrays (the controller) have their layout in
 import numpy as np
 
 from aeroguide.layout import Layout
+from aeroguide.realism.subject_model import N_SUBJECT
 
 # Continuous state: body, vehicle, the rendering error of the admittance driven by the model
 # error δ (p_e, v_e) and the handle offset d.
@@ -28,7 +29,8 @@ S_VE = STATE.offset("v_e")
 S_D = STATE.offset("d")
 N_S = STATE.size
 
-# Integer realism parameters of a run: sensor periods and latencies, the reaction delay, flags.
+# Integer realism parameters of a run: sensor periods and latencies, flags (the subject's
+# reaction delay is in its own block, aeroguide.realism.subject_model).
 RIPAR = Layout(
     "realistic_ipar",
     [
@@ -38,7 +40,6 @@ RIPAR = Layout(
         ("m_lat", 1),
         ("p_per", 1),  # robot pose estimate period [steps]
         ("p_lat", 1),
-        ("react", 1),  # subject reaction delay [steps]
         ("vh_true", 1),  # 1: the true handle velocity goes to the node at control ticks
         ("trk_ideal", 1),  # 1: vehicle = set-point (plus the δ rendering error)
     ],
@@ -50,12 +51,12 @@ RI_M_PER = RIPAR.offset("m_per")
 RI_M_LAT = RIPAR.offset("m_lat")
 RI_P_PER = RIPAR.offset("p_per")
 RI_P_LAT = RIPAR.offset("p_lat")
-RI_REACT = RIPAR.offset("react")
 RI_VH_TRUE = RIPAR.offset("vh_true")
 RI_TRK_IDEAL = RIPAR.offset("trk_ideal")
 N_RI = RIPAR.size
 
-# Real realism parameters of a run: tracking and the subject.
+# Real realism parameters of a run: tracking, the subject (one block packed by
+# aeroguide.realism.subject_model.pack_subject) and the near-zero force threshold.
 RPAR = Layout(
     "realistic_par",
     [
@@ -63,48 +64,16 @@ RPAR = Layout(
         ("kv", 1),  # tracking inner gain [1/s]
         ("amax", 1),  # [m/s²]
         ("vmax", 1),  # [m/s]
-        # 0/1 weight of the subject's reaction (keeps speed and reacts); a multiplier in
-        # the subject's force, owned by the subject block with the fields below
-        ("reactive", 1),
-        ("kkeep", 1),  # speed-keeping gain [kg/s]
-        ("vt", 1),  # instructed speed [m/s]
-        ("fper", 1),  # perception threshold [N]
-        ("ffol", 1),  # full-cue force [N]
-        ("kstop", 1),  # braking gain [kg/s]
-        ("dbmax", 1),  # extra damping at full oscillation [kg/s]
-        ("slow", 1),  # slowing fraction
-        ("oscref", 1),  # [N]
-        ("oscbeta", 1),  # 1 − exp(−dt/τ_osc)
-        ("alpha", 1),  # gait ripple ratio
-        ("omega", 1),  # 2π f_step [rad/s]
-        ("phase", 1),  # [rad]
-        ("leak", 1),  # 1/τ_leak [1/s]
-        ("ui", 3),  # intent force [N]
+        ("subject", N_SUBJECT),  # the subject (aeroguide.realism.subject_model.SUBJECT)
         ("fnear", 1),  # near-zero planar force threshold [N]
-        ("oral", 1),  # dt · k_oral, the oral feedback's integral gain (0: none)
     ],
 )
 RP_KP = RPAR.offset("kp")
 RP_KV = RPAR.offset("kv")
 RP_AMAX = RPAR.offset("amax")
 RP_VMAX = RPAR.offset("vmax")
-RP_REACTIVE = RPAR.offset("reactive")
-RP_KKEEP = RPAR.offset("kkeep")
-RP_VT = RPAR.offset("vt")
-RP_FPER = RPAR.offset("fper")
-RP_FFOL = RPAR.offset("ffol")
-RP_KSTOP = RPAR.offset("kstop")
-RP_DBMAX = RPAR.offset("dbmax")
-RP_SLOW = RPAR.offset("slow")
-RP_OSCREF = RPAR.offset("oscref")
-RP_OSCBETA = RPAR.offset("oscbeta")
-RP_ALPHA = RPAR.offset("alpha")
-RP_OMEGA = RPAR.offset("omega")
-RP_PHASE = RPAR.offset("phase")
-RP_LEAK = RPAR.offset("leak")
-RP_UI0 = RPAR.offset("ui")
+RP_SUBJECT = RPAR.offset("subject")
 RP_FNEAR = RPAR.offset("fnear")
-RP_ORAL = RPAR.offset("oral")
 N_RP = RPAR.size
 
 # Recorded columns.
