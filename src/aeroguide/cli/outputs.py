@@ -98,3 +98,17 @@ def bags_line(path: str | os.PathLike[str], size: int, count: int = 1) -> str:
     if count == 1:
         return f"bag written to {where} ({format_size(size)})"
     return f"{count} bags written to {where.rstrip('/')}/ ({format_size(size)})"
+
+
+def written_lines(outputs: dict) -> list[str]:
+    """The console lines for a run's ``outputs`` (name → path; ``"bag"`` and ``"bag_bytes"``
+    for a bag): where the files went, and where the bag went and its size."""
+    lines = []
+    files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
+    if files:
+        where = Path(next(iter(files.values()))).parent
+        names = ", ".join(Path(p).name for p in files.values())
+        lines.append(f"results written to {where}{'/' if str(where)[-1:] != '/' else ''}: {names}")
+    if "bag" in outputs:
+        lines.append(bags_line(outputs["bag"], outputs["bag_bytes"]))
+    return lines

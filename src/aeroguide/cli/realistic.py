@@ -21,7 +21,7 @@ from typing import Any
 import typer
 
 from aeroguide.cli.common import METRIC_INFO, console, emit_json, fail, fmt, json_safe, version
-from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
+from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse, tree_size, written_lines
 
 __all__ = [
     "REALISTIC_METRIC_INFO",
@@ -234,10 +234,5 @@ def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, out
         )
     elif why_not:
         con.print(f"no predicted steady state: {why_not}")
-    files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
-    if files:
-        where = Path(next(iter(files.values()))).parent
-        names = ", ".join(Path(p).name for p in files.values())
-        con.print(f"results written to {where}/: {names}")
-    if "bag" in outputs:
-        con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
+    for line in written_lines(outputs):
+        con.print(line)

@@ -48,7 +48,7 @@ from aeroguide.cli.options import (
     out_dir_opt,
     output_path,
 )
-from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
+from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse, tree_size, written_lines
 from aeroguide.cli.settled import MaxDurationOpt, UntilSettledOpt
 from aeroguide.metrics_table import help_text
 
@@ -284,13 +284,8 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
         )
     elif why_not:
         con.print(f"no predicted steady state: {why_not}")
-    files = {k: p for k, p in outputs.items() if not k.startswith("bag")}
-    if files:
-        where = Path(next(iter(files.values()))).parent
-        names = ", ".join(Path(p).name for p in files.values())
-        con.print(f"results written to {where}{'/' if str(where)[-1:] != '/' else ''}: {names}")
-    if "bag" in outputs:
-        con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
+    for line in written_lines(outputs):
+        con.print(line)
 
 
 def register(app: typer.Typer) -> None:
