@@ -122,6 +122,22 @@ def b_a_limits(
     return b_max, b_min
 
 
+def sampled_loop_verdict(scenario: Scenario, realism: Any) -> tuple[bool, float]:
+    """Whether the node's sampled loop with ``realism`` is stable about the scenario's operating
+    point (exact for the linearised loop, :func:`aeroguide.analysis.node_loop.node_spectrum`),
+    and its spectral radius per control period.
+
+    Raises
+    ------
+    ValueError
+        A realism timing that does not fit the scenario's grid.
+    """
+    from aeroguide.analysis.node_loop import node_spectrum
+
+    sp = node_spectrum([scenario], realism, _point(scenario))
+    return bool(sp.stable[0]), float(sp.radius[0])
+
+
 def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearReport:
     """The linear analysis of ``scenario`` (module notes); ``realism`` for the node's loop.
 

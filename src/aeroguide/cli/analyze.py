@@ -81,6 +81,8 @@ def analyze(
     law = scenario.controller.law
     reg_theorem = "thm:stability" if law == "gamma" else "thm:stability:velFeedback"
     linear = linear_block(scenario, realistic, realism)
+    if realistic and linear.get("stable") is False:  # simulate --realistic refuses it
+        status = EXIT_CHECK_FAILED
     if json_out:
         emit_json(
             json_safe(
@@ -145,7 +147,10 @@ def _print_analysis(scenario, conditions, reasons, ss, why_not, x_eq, reg_theore
             "certified"
         )
     else:
-        con.print("all required conditions hold: the theorems certify asymptotic stability")
+        con.print(
+            "all required conditions hold: the theorems certify asymptotic stability (of the "
+            "paper's ideal model; the loop as it runs: the linear block below)"
+        )
 
     if ss is not None:
         t = Table(title=f"saturated steady state ({ss.theorem})")

@@ -52,7 +52,29 @@ def realistic_refusals(scenario: Any, settings: Any) -> list[str]:
     from aeroguide.sim.realistic_result import RealisticRun
 
     run = RealisticRun(scenario, settings.subject.build(scenario), settings.realism())
-    return gate_runs([run], allow_unstable=True, allow_coarse_step=True)
+    return gate_runs([run], allow_unstable=True, allow_coarse_step=True) + linear_refusals(
+        scenario, settings.realism()
+    )
+
+
+def linear_refusals(scenario: Any, realism: Any) -> list[str]:
+    """``["unstable: ..."]`` when the loop as it flies (the node with these sensors, estimator
+    and tracking, linearised about the scenario's operating point with its human) is unstable
+    (:func:`aeroguide.analysis.linear_report.sampled_loop_verdict`); empty otherwise, or
+    when the timing does not fit the linear model (the simulator reports that itself)."""
+    from aeroguide.analysis.linear_report import sampled_loop_verdict
+
+    try:
+        stable, radius = sampled_loop_verdict(scenario, realism)
+    except ValueError:
+        return []
+    if stable:
+        return []
+    return [
+        f"unstable: the loop as it flies (node, sensors, estimator, tracking; exact linear "
+        f"analysis, `aeroguide analyze --realistic`) has spectral radius {radius:.6g} > 1 per "
+        "control period"
+    ]
 
 
 def _rates(items: list[str] | None) -> dict[str, float] | None:
@@ -108,6 +130,11 @@ def simulate_realistic_cli(
             allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
         )
+        linear = linear_refusals(scenario, realism)  # before the run, as the other checks
+        if linear and not allow_unstable:
+            fail([f"aeroguide: error: {linear[0].removeprefix('unstable: ')}",
+                  "Rerun with --allow-unstable to simulate anyway."])  # fmt: skip
+        warnings += linear
         result = simulate_realistic(
             scenario, subject, realism, record_every=scenario.sim.record_every,
             keep_samples=bag is not None, allow_unstable=True, allow_coarse_step=True,
@@ -209,9 +236,9 @@ def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, out
     s, sub, rz = result.scenario, result.subject, settings
     con = console()
     con.print(f"scenario {s.name!r} (realistic): law {law_name(s.controller.law)}")
-    kind = "passive" if not sub.is_reactive else f"reactive, v̄_H = {sub.v_target:g} m/s"
+    kind = "" if not sub.is_reactive else f" (v̄_H = {sub.v_target:g} m/s)"
     con.print(
-        f"subject {rz.subject.kind} ({kind}): m_H = {sub.m_h:.4g} kg, b_H = {sub.b_h:.4g} kg/s;"
+        f"subject {rz.subject.kind}{kind}: m_H = {sub.m_h:.4g} kg, b_H = {sub.b_h:.4g} kg/s;"
         f" sensing {rz.sensing.mode}, estimator {rz.estimator.method}, tracking "
         f"{rz.tracking.mode}; T = {s.sim.duration:g} s, dt = {s.sim.dt:g} s, control "
         f"{s.sim.control_period:g} s"
@@ -223,10 +250,16 @@ def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, out
     for name, kw in (("metric", {}), ("quantity", {}), ("simulated", {"justify": "right"}),
                      ("predicted", {"justify": "right"}), ("unit", {})):  # fmt: skip
         table.add_column(name, no_wrap=True, **kw)
+    from aeroguide.cli import settled
+
+    unsettled = settled.unsettled_names(result)
     for name, value in result.metrics.items():
         unit, meaning = REALISTIC_METRIC_INFO.get(name, ("", ""))
-        table.add_row(name, meaning, fmt(value), fmt(pred.get(name)), unit)
+        mark = settled.UNSETTLED_MARK if name in unsettled else ""
+        table.add_row(name, meaning, fmt(value) + mark, fmt(pred.get(name)), unit)
     con.print(table)
+    if unsettled:
+        con.print(f"{settled.UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")
     if ss is not None:
         con.print(
             f"predicted (ideal sensing): v* = {fmt(ss.human_speed, 'm/s')}, ‖f_c,xy‖ = "

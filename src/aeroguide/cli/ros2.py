@@ -240,9 +240,9 @@ def plant(
     Publishes the wrench (the cable's force on the robot, -f_c) at --wrench-rate, the handle
     pose, the robot odometry and the ground truth at --pose-rate, integrates the human and
     the cable with the model, and moves the robot along the set-points it receives.
-    Without set-points the robot holds. The human is the scenario's [realism.subject], as
+    Without set-points the robot holds. The human is the scenario's \\[realism.subject], as
     in `simulate --realistic` (e.g. --set realism.subject.kind=reactive: speed keeping, gait,
-    reactions); default the scenario's [human]. At the end it prints
+    reactions); default the scenario's \\[human]. At the end it prints
     the steady-state metrics over the final window (the names of `aeroguide simulate`).
     """
 

@@ -23,7 +23,7 @@ RealisticOpt = Annotated[
     bool,
     typer.Option(
         "--realistic",
-        help="As `simulate --realistic` reads it: with the [realism] section (its defaults "
+        help="As `simulate --realistic` reads it: with the \\[realism] section (its defaults "
         "if absent) and the realistic time grid.",
     ),
 ]
@@ -33,7 +33,7 @@ def scenario_show(
     scenario_file: ScenarioArg = None, set_: SetOpt = None, realistic: RealisticOpt = False
 ) -> None:
     """Print a scenario as TOML: the commented default, or a file with --set applied
-    (with its [realism] section, if any).
+    (with its \\[realism] section, if any).
 
     The output can be saved and run: `aeroguide scenario show > my.toml;
     aeroguide simulate my.toml`.
@@ -55,7 +55,7 @@ def scenario_check(
 ) -> None:
     """Validate a scenario: exit 0 if simulate accepts it, 1 if it is valid but fails a
     required stability condition or the step-size check, 2 with every fault if invalid
-    (the [realism] section included)."""
+    (the \\[realism] section included)."""
     from aeroguide.cli.gating import EXIT_CHECK_FAILED, refusals
 
     if realistic:

@@ -74,7 +74,7 @@ RealisticOpt = Annotated[
     typer.Option(
         "--realistic",
         help="Simulate with realistic sensors, velocity estimator, vehicle tracking and "
-        "subject (the [realism] section; see below).",
+        "subject (the \\[realism] section; see below).",
     ),
 ]
 AllowCoarseStepOpt = allow_coarse_step_opt(
@@ -132,11 +132,11 @@ def simulate(
     """Simulate a scenario and report the steady-state metrics over the final window.
 
     --realistic: one run with the realism of `aeroguide reproduce` (sensors, velocity
-    estimator, vehicle tracking) from the scenario's [realism] section (--set realism.KEY=V);
-    default subject: the scenario's [human] as the paper's passive mass–damper
+    estimator, vehicle tracking) from the scenario's \\[realism] section (--set realism.KEY=V);
+    default subject: the scenario's \\[human] as the paper's passive mass–damper
     (--set realism.subject.kind=reactive: the reproduction's subject 1 at 0.1 m/s); without
     sim.dt and sim.control_dt set, the reproduction's 1/800 s and 0.01 s. Without
-    --realistic a [realism] section is checked and ignored (a note says so).
+    --realistic a \\[realism] section is checked and ignored (a note says so).
     """
     if realistic:
         from aeroguide.cli.realistic import simulate_realistic_cli

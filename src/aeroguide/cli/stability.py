@@ -56,7 +56,7 @@ def stability(
         bool,
         typer.Option(
             "--realistic",
-            help="The guidance node's sampled loop with the scenario's [realism] (sensors, "
+            help="The guidance node's sampled loop with the scenario's \\[realism] (sensors, "
             "estimator, tracking) and realistic simulations (needs a sim.dt that fits the "
             "sensors, as simulate --realistic).",
         ),

@@ -43,7 +43,7 @@ Examples
 Traceback (most recent call last):
 ...
 pydantic_core._pydantic_core.ValidationError: 1 validation error for ...
-  Value error, method = 'fd' was renamed: use method = 'finite_difference' (aeroguide 0.2) ...
+  Value error, method = 'fd' was renamed: use method = 'finite_difference' (after 0.1.0) ...
 """
 
 from __future__ import annotations
@@ -293,13 +293,13 @@ def _check_spelling(data: Any) -> Any:
     if method in RENAMED_METHODS:
         raise ValueError(
             f"method = {method!r} was renamed: use method = {RENAMED_METHODS[method]!r} "
-            "(aeroguide 0.2)"
+            "(after 0.1.0)"
         )
     if method not in ESTIMATOR_CODES:
         raise ValueError(f"method = {method!r} must be one of {', '.join(ESTIMATOR_CODES)}")
     for old, new in RENAMED_KEYS.items():
         if old in data:
-            raise ValueError(f"{old} = {data[old]!r} was renamed: use {new} (aeroguide 0.2)")
+            raise ValueError(f"{old} = {data[old]!r} was renamed: use {new} (after 0.1.0)")
     return {**data, "method": method}
 
 

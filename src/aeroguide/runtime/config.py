@@ -155,7 +155,7 @@ class NodeConfig(_Section):
         if isinstance(data, dict) and "velocity_source" in data:
             raise ValueError(
                 f"velocity_source = {data['velocity_source']!r} was replaced: use "
-                f"estimator.method = {data['velocity_source']!r} (aeroguide 0.2)"
+                f"estimator.method = {data['velocity_source']!r} (after 0.1.0)"
             )
         return data
 
