@@ -42,6 +42,9 @@ _EXPORTS = {
     "simulate_batch": "aeroguide.sim.simulate",
     "scenario_grid": "aeroguide.sim.simulate",
     "simulate_reference": "aeroguide.sim.reference",
+    "simulate_realistic": "aeroguide.sim.realistic",
+    "Realism": "aeroguide.realism",
+    "Subject": "aeroguide.realism",
 }
 __all__ = [
     "BatchResult",
@@ -50,16 +53,19 @@ __all__ = [
     "ControllerParams",
     "HumanParams",
     "InitialParams",
+    "Realism",
     "ReferenceParams",
     "RobotParams",
     "Scenario",
     "Signals",
     "SimParams",
     "SimResult",
+    "Subject",
     "UnstableScenarioError",
     "scenario_grid",
     "simulate",
     "simulate_batch",
+    "simulate_realistic",
     "simulate_reference",
 ]
 
@@ -74,7 +80,9 @@ if TYPE_CHECKING:
         Scenario,
         SimParams,
     )
+    from aeroguide.realism import Realism, Subject
     from aeroguide.sim.gating import CoarseStepError, UnstableScenarioError
+    from aeroguide.sim.realistic import simulate_realistic
     from aeroguide.sim.reference import simulate_reference
     from aeroguide.sim.response import Signals, SimResult
     from aeroguide.sim.result import BatchResult

@@ -68,12 +68,13 @@ def linear_lines(block: dict[str, Any]) -> list[str]:
     lo, hi = b["b_a_search"]
     lines = [
         f"linear ({b['model']} model, about the {b['operating_point']} point): {verdict}, "
-        f"{where}; continuous spectral abscissa {b['spectral_abscissa']:.4g} 1/s",
-        f"  dominant time constant {b['dominant_time_constant_s']:.4g} s "
+        f"{where}; continuous spectral abscissa {b['spectral_abscissa']:.4g} 1/s (slowest "
+        "mode of all, the heading included)",
+        f"  dominant in-plane (felt-force) time constant {b['dominant_time_constant_s']:.4g} s "
         f"(ω = {b['dominant_frequency_rad_s']:.3g} rad/s); settling (5 %) "
         + _num(b["settling_time_s"], " s", "n/a"),
-        f"  largest stable b_A {_num(b['max_stable_b_a'], ' kg/s', f'none (stable up to {hi:g})')}"
-        f", smallest {_num(b['min_stable_b_a'], ' kg/s', f'none (stable down to {lo:g})')}"
+        f"  stable b_A: {_num(b['min_stable_b_a'], '', f'{lo:g} (search floor)')} to "
+        f"{_num(b['max_stable_b_a'], '', f'{hi:g} (search cap)')} kg/s, the rest fixed"
         f"; paper's sufficient bound for Γ_H 4·b_H = {b['paper_bound_b_a']:.4g} kg/s",
     ]
     return lines
