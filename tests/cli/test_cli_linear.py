@@ -67,4 +67,5 @@ def test_text_output_has_the_linear_lines():
     res = CliRunner().invoke(app, ["analyze", "--set", "controller.law=gamma_h"])
     assert res.exit_code == 0, res.stderr
     assert "linear (zoh model, about the saturated point): stable" in res.stdout
-    assert "dominant time constant" in res.stdout and "4·b_H = 120" in res.stdout
+    text = " ".join(res.stdout.split())  # lines fold at the terminal width
+    assert "dominant in-plane (felt-force) time constant" in text and "4·b_H = 120" in text
