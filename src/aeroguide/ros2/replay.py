@@ -128,6 +128,10 @@ class ReplayResult:
         Largest absolute component difference ``{"position": m, "velocity": m/s}``, and
         ``setpoint_max_abs_diff_at`` the node time [s] of each; ``None`` without set-points in
         the bag.
+    messages : dict
+        Per stream: ``read``, ``accepted``, ``rejected`` by the node, and where they occur
+        ``unresolved`` (wrench not in world axes), ``bad_attitude`` (odometry) and
+        ``after_last_step`` (logged after the last step: never fed).
     """
 
     path: Path
@@ -465,6 +469,9 @@ def _run(
                          ("gamma", sp.gamma), ("vh", sp.v_h_estimate)):  # fmt: skip
             out[key][k] = val
         state[k], valid[k] = int(sp.state), sp.valid
+    for jj in range(j, n_msg):  # logged after the last step: they never reach the node
+        name = _ORDER[int(sid[jj])]
+        counts[name]["after_last_step"] = counts[name].get("after_last_step", 0) + 1
     result = {
         "path": path, "scenario": scen, "node_config": config, "sources": sources,
         "topics": topics, "start_ns": int(start_ns), "t": t_steps, "stamp_ns": step_ns,
