@@ -182,6 +182,21 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
     return {r: below(FAST_RATE if r in FAST_ROLES else SLOW_RATE) for r in RATE_ROLES}
 
 
+def parse_bag_rates(items: list[str] | None) -> dict[str, float]:
+    """``--bag-rate ROLE=HZ`` options as ``{role: Hz}``; exit 2 on a malformed one."""
+    rates = {}
+    for item in items or []:
+        role, sep, value = item.partition("=")
+        try:
+            hz = float(value)
+        except ValueError:
+            hz = math.nan
+        if not sep or not math.isfinite(hz):
+            fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
+        rates[role.strip()] = hz
+    return rates
+
+
 def write_sim_bag(
     result: SimResult, path: Path, rate_items: list[str] | None = None, *, force: bool = False
 ) -> str:
@@ -191,16 +206,7 @@ def write_sim_bag(
     _need("rosbags", "simulate --bag")
     from aeroguide.ros2 import BagError, write_bag
 
-    rates = default_bag_rates(result)
-    for item in rate_items or []:
-        role, sep, value = item.partition("=")
-        try:
-            hz = float(value)
-        except ValueError:
-            hz = math.nan
-        if not sep or not math.isfinite(hz):
-            fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=500"])
-        rates[role.strip()] = hz
+    rates = default_bag_rates(result) | parse_bag_rates(rate_items)
     try:
         bag = write_bag(result, path, rates=rates, overwrite=force)
         add_foxglove_channels(result, bag)  # the live view's scene and signals, with viz

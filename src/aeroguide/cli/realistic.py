@@ -14,24 +14,19 @@ lowers a role by an integer factor), ``--json``.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
 import typer
 
-from aeroguide.cli.common import METRIC_INFO, console, emit_json, fail, fmt, json_safe, version
+from aeroguide.cli.common import console, emit_json, fail, fmt, json_safe, version
 from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse, tree_size, written_lines
 
 __all__ = [
-    "REALISTIC_METRIC_INFO",
     "load_realistic",
     "realistic_refusals",
     "simulate_realistic_cli",
 ]
-
-REALISTIC_METRIC_INFO = METRIC_INFO
-"""Unit and meaning of each realistic metric (the metrics table's, as every metric)."""
 
 
 def load_realistic(path: Path | None, sets: list[str] | None, realistic: bool = True):
@@ -51,10 +46,10 @@ def realistic_refusals(scenario: Any, settings: Any) -> list[str]:
     from aeroguide.sim.realistic import gate_runs
     from aeroguide.sim.realistic_result import RealisticRun
 
-    run = RealisticRun(scenario, settings.subject.build(scenario), settings.realism())
-    return gate_runs([run], allow_unstable=True, allow_coarse_step=True) + linear_refusals(
-        scenario, settings.realism()
-    )
+    realism = settings.realism()
+    run = RealisticRun(scenario, settings.subject.build(scenario), realism)
+    gated = gate_runs([run], allow_unstable=True, allow_coarse_step=True)
+    return gated + linear_refusals(scenario, realism)
 
 
 def linear_refusals(scenario: Any, realism: Any) -> list[str]:
@@ -77,20 +72,6 @@ def linear_refusals(scenario: Any, realism: Any) -> list[str]:
     ]
 
 
-def _rates(items: list[str] | None) -> dict[str, float] | None:
-    rates = {}
-    for item in items or []:
-        role, sep, value = item.partition("=")
-        try:
-            hz = float(value)
-        except ValueError:
-            hz = math.nan
-        if not sep or not math.isfinite(hz):
-            fail([f"aeroguide: error: --bag-rate {item!r}: expected ROLE=HZ, e.g. wrench=400"])
-        rates[role.strip()] = hz
-    return rates or None
-
-
 def simulate_realistic_cli(
     scenario_file: Path | None,
     set_: list[str] | None,
@@ -110,7 +91,9 @@ def simulate_realistic_cli(
         require_extra("simulate --bag", "ros2", "rosbags")
     loaded = load_realistic(scenario_file, set_)
     scenario, settings = loaded.scenario, loaded.realism
-    rates = _rates(bag_rate)
+    from aeroguide.cli.bag import parse_bag_rates
+
+    rates = parse_bag_rates(bag_rate) or None
     if out is not None:
         from aeroguide.io.output import FILES
 
@@ -229,8 +212,7 @@ def _write_bag(result: Any, path: Path, rates: dict[str, float] | None, force: b
 
 
 def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, outputs) -> None:
-    from rich.table import Table
-
+    from aeroguide.cli import settled
     from aeroguide.cli.common import law_name
 
     s, sub, rz = result.scenario, result.subject, settings
@@ -246,20 +228,7 @@ def _print_summary(result: Any, settings: Any, ss: Any, why_not: str | None, out
     from aeroguide.cli.analyze import predicted_metrics
 
     pred = predicted_metrics(ss) if ss is not None else {}
-    table = Table(title=f"steady-state metrics over the final {result.window:g} s window")
-    for name, kw in (("metric", {}), ("quantity", {}), ("simulated", {"justify": "right"}),
-                     ("predicted", {"justify": "right"}), ("unit", {})):  # fmt: skip
-        table.add_column(name, no_wrap=True, **kw)
-    from aeroguide.cli import settled
-
-    unsettled = settled.unsettled_names(result)
-    for name, value in result.metrics.items():
-        unit, meaning = REALISTIC_METRIC_INFO.get(name, ("", ""))
-        mark = settled.UNSETTLED_MARK if name in unsettled else ""
-        table.add_row(name, meaning, fmt(value) + mark, fmt(pred.get(name)), unit)
-    con.print(table)
-    if unsettled:
-        con.print(f"{settled.UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")
+    settled.print_metrics(con, result, pred)
     if ss is not None:
         con.print(
             f"predicted (ideal sensing): v* = {fmt(ss.human_speed, 'm/s')}, ‖f_c,xy‖ = "

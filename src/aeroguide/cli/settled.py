@@ -182,3 +182,24 @@ def unsettled_warning(sweep: Sweep) -> list[str]:
         f"window (the two halves of the window compared; marked {UNSETTLED_MARK}, "
         f"settled=false in the rows), e.g. member {j} ({sweep.label(j)}): {lines[0]}{more}"
     ]
+
+
+def print_metrics(con: Any, result: SimResult, predicted: dict[str, float]) -> None:
+    """The steady-state metrics table of a run (``predicted`` by name, when known), unsettled
+    metrics marked :data:`UNSETTLED_MARK` with a footnote."""
+    from rich.table import Table
+
+    from aeroguide.cli.common import METRIC_INFO, fmt
+
+    table = Table(title=f"steady-state metrics over the final {result.window:g} s window")
+    for name, kw in (("metric", {}), ("quantity", {}), ("simulated", {"justify": "right"}),
+                     ("predicted", {"justify": "right"}), ("unit", {})):  # fmt: skip
+        table.add_column(name, no_wrap=True, **kw)
+    unsettled = unsettled_names(result)
+    for name, value in result.metrics.items():
+        unit, meaning = METRIC_INFO.get(name, ("", ""))
+        mark = UNSETTLED_MARK if name in unsettled else ""
+        table.add_row(name, meaning, fmt(value) + mark, fmt(predicted.get(name)), unit)
+    con.print(table)
+    if unsettled:
+        con.print(f"{UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")

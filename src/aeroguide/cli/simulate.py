@@ -20,7 +20,6 @@ import typer
 from aeroguide.cli import settled
 from aeroguide.cli.analyze import predicted_metrics, prediction
 from aeroguide.cli.common import (
-    METRIC_INFO,
     console,
     emit_json,
     fail,
@@ -251,7 +250,6 @@ def simulate(
 
 
 def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dict) -> None:
-    from rich.table import Table
 
     s = result.scenario
     con = console()
@@ -261,21 +259,7 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
         f"‖γ_xy‖ ≤ {s.controller.gamma_max:g} N, T = {s.sim.duration:g} s, "
         f"dt = {s.sim.dt:g} s, {s.sim.method}/{s.sim.control_mode}"
     )
-    table = Table(title=f"steady-state metrics over the final {result.window:g} s window")
-    table.add_column("metric", no_wrap=True)
-    table.add_column("quantity", no_wrap=True)
-    table.add_column("simulated", justify="right", no_wrap=True)
-    table.add_column("predicted", justify="right", no_wrap=True)
-    table.add_column("unit", no_wrap=True)
-    pred = predicted_metrics(ss) if ss is not None else {}
-    unsettled = settled.unsettled_names(result)
-    for name, value in result.metrics.items():
-        unit, meaning = METRIC_INFO.get(name, ("", ""))
-        mark = settled.UNSETTLED_MARK if name in unsettled else ""
-        table.add_row(name, meaning, fmt(value) + mark, fmt(pred.get(name)), unit)
-    con.print(table)
-    if unsettled:
-        con.print(f"{settled.UNSETTLED_MARK} still drifting in the window (unsettled: on stderr)")
+    settled.print_metrics(con, result, predicted_metrics(ss) if ss is not None else {})
     if ss is not None:
         con.print(
             f"predicted: constant velocity v* = {fmt(ss.human_speed, 'm/s')} with felt force "
