@@ -276,6 +276,10 @@ def test_simulate_realistic_bag_replays_to_the_same_setpoints(law, tmp_path):
     d = json.loads(out.stdout)
     assert d["setpoints_compared"] >= 999
     assert max(d["setpoint_max_abs_diff"].values()) <= 1e-9
+    # Every recorded set-point is compared or accounted for; the start-up IDLE tick is no warning.
+    skipped = d["setpoints_skipped"]
+    assert d["setpoints_compared"] + sum(skipped.values()) == d["setpoints_recorded"]
+    assert skipped["replayed_idle"] == skipped["recorded_not_finite"] == 0 and not d["warnings"]
     assert TopicMap().handle_velocity not in bag_info(bag).topics  # only for "measured"
     assert "handle_velocity" not in d["topics"] and d["messages"]["handle_velocity"]["read"] == 0
 

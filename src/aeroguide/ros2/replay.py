@@ -124,6 +124,10 @@ class ReplayResult:
         Set-points the node would send (:attr:`Setpoint.valid`).
     setpoints_compared : int
         Steps where both the bag's set-point and the produced one are finite.
+    setpoints_skipped : dict or None
+        The bag's set-points not compared: ``before_first_setpoint`` (the node is IDLE until
+        its first odometry: expected, no warning), ``replayed_idle`` (the node sent none after
+        its first) and ``recorded_not_finite``; the last two are warned about.
     setpoint_max_abs_diff : dict or None
         Largest absolute component difference ``{"position": m, "velocity": m/s}``, and
         ``setpoint_max_abs_diff_at`` the node time [s] of each; ``None`` without set-points in
@@ -154,6 +158,7 @@ class ReplayResult:
     diagnostics: dict[str, Any] = field(repr=False)
     setpoints_recorded: int = 0
     setpoints_compared: int = 0
+    setpoints_skipped: dict[str, int] | None = None
     setpoint_max_abs_diff: dict[str, float] | None = None
     setpoint_max_abs_diff_at: dict[str, float] | None = None
     warnings: list[str] = field(default_factory=list)
@@ -179,6 +184,7 @@ class ReplayResult:
             "setpoints_produced": int(self.valid.sum()),
             "setpoints_recorded": self.setpoints_recorded,
             "setpoints_compared": self.setpoints_compared,
+            "setpoints_skipped": self.setpoints_skipped,
             "setpoint_max_abs_diff": self.setpoint_max_abs_diff,
             "setpoint_max_abs_diff_at": self.setpoint_max_abs_diff_at,
             "states": states,
@@ -492,15 +498,29 @@ def _compare(
     p_rec, v_rec = sp_in["position"][order], sp_in["linear"][order]
     both = valid & np.isfinite(p_rec).all(axis=1) & np.isfinite(v_rec).all(axis=1)
     n = int(both.sum())
+    finite = np.isfinite(p_rec).all(axis=1) & np.isfinite(v_rec).all(axis=1)
+    # The node is IDLE until its first odometry (a start-up tick or two): expected, counted,
+    # not warned about. A gap after the node first sent a set-point is worth a warning.
+    first = int(np.argmax(valid)) if valid.any() else len(valid)
+    skipped = {
+        "before_first_setpoint": int((~valid[:first]).sum()),
+        "replayed_idle": int((~valid[first:]).sum()),
+        "recorded_not_finite": int((valid & ~finite).sum()),
+    }
     warnings = []
-    if n < len(sp_in):
+    if skipped["replayed_idle"] or skipped["recorded_not_finite"]:
         warnings.append(
-            f"{len(sp_in) - n} of the bag's {len(sp_in)} set-points were not compared (the "
-            "replayed node sent none there, e.g. IDLE before the first odometry, or the "
-            "recorded one is not finite)"
+            f"{skipped['replayed_idle']} set-point(s) after the replayed node's first were not "
+            f"sent by it and {skipped['recorded_not_finite']} recorded one(s) are not finite: "
+            "those were not compared"
         )
     if n == 0:
-        return {"setpoints_recorded": len(sp_in), "setpoints_compared": 0, "warnings": warnings}
+        return {
+            "setpoints_recorded": len(sp_in),
+            "setpoints_compared": 0,
+            "setpoints_skipped": skipped,
+            "warnings": warnings,
+        }
     diff, at = {}, {}
     for name, a, b in (("position", p, p_rec), ("velocity", v, v_rec)):
         d = np.where(both[:, None], np.abs(a - b), -np.inf).max(axis=1)
@@ -509,6 +529,7 @@ def _compare(
     return {
         "setpoints_recorded": len(sp_in),
         "setpoints_compared": n,
+        "setpoints_skipped": skipped,
         "setpoint_max_abs_diff": diff,
         "setpoint_max_abs_diff_at": at,
         "warnings": warnings,
