@@ -401,16 +401,28 @@ def _toml_literal(value: Any) -> str:
     return tomli_w.dumps({"v": value})[len("v = ") : -1]
 
 
-def _toml_table(data: dict[str, Any], name: str = "") -> list[str]:
-    lines = [f"[{name}]"] if name else []
+def _describe(model: Any, key: str) -> str:
+    """The pydantic field description of ``model.key`` as an end-of-line comment, or ``""``."""
+    field = getattr(type(model), "model_fields", {}).get(key)
+    text = " ".join(field.description.split()) if field is not None and field.description else ""
+    return f"  # {text}" if text else ""
+
+
+def _toml_table(
+    data: dict[str, Any], name: str = "", model: Any = None, note: str = ""
+) -> list[str]:
+    """TOML lines of ``data``; with the pydantic ``model`` it was dumped from, each key (and
+    each table, ``note``) carries its field's description (unit included) as a comment."""
+    lines = [f"[{name}]{note}"] if name else []
     tables = []
     for key, value in data.items():
         if isinstance(value, dict):
             tables.append((key, value))
         else:
-            lines.append(f"{key} = {_toml_literal(value)}")
+            lines.append(f"{key} = {_toml_literal(value)}{_describe(model, key)}")
     for key, value in tables:
-        lines += ["", *_toml_table(value, f"{name}.{key}" if name else key)]
+        sub, note = getattr(model, key, None), _describe(model, key)
+        lines += ["", *_toml_table(value, f"{name}.{key}" if name else key, sub, note)]
     return lines
 
 
@@ -422,24 +434,27 @@ def dump_scenario(scenario: Scenario, realism: RealismSettings | None = None) ->
     Examples
     --------
     >>> text = dump_scenario(Scenario().with_updates({"human.b_h": [10.0, 20.0, 30.0]}))
-    >>> print(text[text.index("[human]"):text.index("[cable]")])
-    [human]
-    m_h = 70.0
-    b_h = [10.0, 20.0, 30.0]
-    u_h = [0.0, 0.0, 0.0]
+    >>> print(text[text.index("[cable]"):text.index("[robot]")])
+    [cable]
+    k_c = 500.0  # elastic coefficient k_c [N/m] (assumption)
+    l_c = 1.5  # rest length l̄_c [m] (paper: 1.5 m)
     <BLANKLINE>
+    >>> tomllib.loads(text)["human"]["b_h"]
+    [10.0, 20.0, 30.0]
     >>> tomllib.loads(text)["cable"]
     {'k_c': 500.0, 'l_c': 1.5}
     """
     data = scenario.model_dump(mode="json", exclude_none=True)
+    lines = _toml_table(data, model=scenario)
     if realism is not None:
-        data["realism"] = realism.model_dump(mode="json", exclude_none=True)
+        data = realism.model_dump(mode="json", exclude_none=True)
+        lines += ["", *_toml_table(data, "realism", realism)]
     head = [
         f"# aeroguide {__version__} scenario; run it with `aeroguide simulate FILE`.",
         "# SI units; the packaged scenarios/default.toml explains every key.",
         "",
     ]
-    return "\n".join([*head, *_toml_table(data)]) + "\n"
+    return "\n".join([*head, *lines]) + "\n"
 
 
 def default_scenario_text() -> str:

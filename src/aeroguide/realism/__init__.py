@@ -36,13 +36,17 @@ class Realism(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    sensing: Sensing = Field(default_factory=Sensing)
+    sensing: Sensing = Field(
+        default_factory=Sensing, description="sensors: rate, noise, bias, latency of each stream"
+    )
     estimator: EstimatorSpec = Field(
         default_factory=SavitzkyGolay,
         description="human-velocity estimator on the handle samples (aeroguide.estimation."
         "spec; sampled at the handle sensor's rate; Kalman r default: its noise_std²)",
     )
-    tracking: Tracking = Field(default_factory=Tracking)
+    tracking: Tracking = Field(
+        default_factory=Tracking, description="how the vehicle follows the node's set-point"
+    )
 
     @property
     def kalman_r_default(self) -> float:

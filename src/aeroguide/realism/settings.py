@@ -61,7 +61,10 @@ class SubjectChoice(BaseModel):
     gait_phase: Finite | None = Field(
         None, description="reactive: gait phase φ [rad]; default: the drawn one"
     )
-    population: SubjectPopulation = Field(default_factory=SubjectPopulation)
+    population: SubjectPopulation = Field(
+        default_factory=SubjectPopulation,
+        description="reactive: the population the subject is drawn from (nominal traits)",
+    )
 
     def build(self, scenario: Scenario) -> Subject | None:
         """The subject for ``scenario``; ``None`` for ``"passive"`` (the scenario's human,
@@ -79,7 +82,9 @@ class SubjectChoice(BaseModel):
 class RealismSettings(Realism):
     """Sensing, estimator, tracking (:class:`~aeroguide.realism.Realism`) and the subject."""
 
-    subject: SubjectChoice = Field(default_factory=SubjectChoice)
+    subject: SubjectChoice = Field(
+        default_factory=SubjectChoice, description="the walking human: passive or reactive"
+    )
 
     def realism(self) -> Realism:
         """The :class:`~aeroguide.realism.Realism` part (without the subject)."""
