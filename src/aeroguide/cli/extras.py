@@ -52,6 +52,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "ros2": ("rosbags", "cyclonedds", "mcap", "mcap_ros2"),
     "viz": ("foxglove",),
     "video": ("imageio_ffmpeg",),
+    "dask": ("dask", "distributed"),
 }
 """Top-level import names of the packages of each optional extra (``pyproject.toml``)."""
 
