@@ -9,14 +9,18 @@ import pytest
 
 from aeroguide import Scenario
 from aeroguide.analysis.linear_report import linear_report
+from aeroguide.analysis.stability import is_stable
 from aeroguide.experiments.stability_map import (
     DIVERGED,
+    GROWING,
     OK,
     OSCILLATING,
+    force_envelope,
+    paper_stable,
     sim_status,
     stability_map,
 )
-from aeroguide.params import with_dotted_updates
+from aeroguide.params import dotted_grid, with_dotted_updates
 from aeroguide.realism import Realism
 from aeroguide.realism.settings import RealismSettings
 
@@ -76,7 +80,8 @@ def test_realistic_map_separates_simulations():
     law = base.controller.law
     # b_A = 5 kg/s is below the force-delay limit (9.3 kg/s at 2.5 ms, docs/stability.md)
     assert m.exact_stable[law].tolist() == [[False, False], [True, True]]
-    assert m.sim_status[law].tolist() == [[OSCILLATING] * 2, [OK] * 2]
+    assert set(m.sim_status[law][0]) <= {OSCILLATING, GROWING}
+    assert m.sim_status[law][1].tolist() == [OK] * 2
     assert m.model == "node" and m.summary()[law]["sim_disagrees"] == 0
     # a realism axis changes the delay structure: the same as the node loop of that realism
     r = with_dotted_updates(Realism(), {"sensing.force.latency": 0.02})
@@ -92,6 +97,49 @@ def test_sim_status_criterion():
     assert sim_status(x, m, s).tolist() == [OSCILLATING, DIVERGED, OK]
     x[2, 0] = np.nan
     assert sim_status(x, m, s)[2] == DIVERGED
+
+
+REALISTIC = {"sim.dt": 0.00125, "sim.control_dt": 0.01, "sim.duration": 10.0}
+
+
+@pytest.mark.parametrize("law", ["gamma", "gamma_h"])
+def test_max_stable_b_a_separates_simulations(law):
+    # issue #10: max_stable_b_a with realism separates stable from unstable simulations,
+    # 0.9× stable and 1.1× diverging or oscillating (grown until the node's limits hold it)
+    rs = RealismSettings()
+    for b_h in (20.0, 45.0):
+        base = Scenario().with_updates({**REALISTIC, "controller.law": law, "human.b_h": b_h})
+        b = linear_report(base, rs.realism()).max_stable_b_a
+        assert b is not None and b > 4 * b_h  # the paper's bound is far inside
+        m = stability_map(base, {"human.b_h": [b_h], "robot.b_a": [0.9 * b, 1.1 * b]}, rs)
+        assert m.exact_stable[law].tolist() == [[True, False]]
+        lo, hi = m.sim_status[law][0]
+        assert lo == OK and hi in (GROWING, OSCILLATING, DIVERGED), (b_h, lo, hi)
+        assert m.summary()[law]["sim_disagrees"] == 0
+
+
+def test_force_envelope_detrends_and_measures_growth():
+    t = np.arange(0, 8.0, 0.01)
+    drift = 3.0 - 2.0 * np.exp(-t / 50.0)  # a slow settling: no oscillation
+    grow = 0.001 * np.exp(0.8 * t) * np.sin(2 * np.pi * 5 * t)
+    env = force_envelope(t, np.array([drift, drift + grow]))
+    assert env.shape == (2, 8) and env[0].max() < 1e-4
+    # last window: the oscillation's own peak-to-peak (the drift removed), ≈ e^{0.8} per window
+    assert env[1, -1] == pytest.approx(np.ptp(grow[-100:]), rel=0.02)
+    assert env[1, -1] / env[1, -2] == pytest.approx(np.exp(0.8), rel=0.1)
+    x = np.tile(Scenario().initial_state(), (2, 1))
+    m = {"slack_fraction": np.zeros(2)}
+    assert sim_status(x, m, [Scenario()] * 2, env).tolist() == [OK, GROWING]
+    big = np.full((2, 8), 0.5)  # 0.5 N steady amplitude > 0.1 · γ_max = 0.3 N
+    assert sim_status(x, m, [Scenario()] * 2, big).tolist() == [OSCILLATING] * 2
+
+
+def test_paper_stable_is_is_stable():
+    base = Scenario().with_updates({"controller.k_h": 2.0})
+    grid = {"human.b_h": [10.0, 25.0, 40.0], "robot.b_a": [30.0, 99.0, 101.0, 170.0]}
+    for law in ("gamma", "gamma_h"):
+        sc = dotted_grid(base.with_updates({"controller.law": law}), grid)
+        assert paper_stable(sc).tolist() == [is_stable(s) for s in sc]
 
 
 @pytest.mark.parametrize(

@@ -33,6 +33,14 @@ direction (the heading towards the goal, rate of order ``γ_max / (d (b_A + b_H)
 eigenvalue is labelled by the share of its eigenvector that is lateral (:attr:`Spectrum.lateral`);
 the felt force of a walk along the goal direction settles with the slowest *in-plane* mode.
 
+**Computation.** :func:`spectrum` rotates every planar pair of states to (along d̂, lateral)
+coordinates, ``R M Rᵀ``. When the coupling blocks between the lateral states and the others
+vanish (to :data:`SPLIT_TOL`: isotropic planar dampings and gains, the default), the loop is
+block diagonal: the eigenvalues are those of the in-plane block, with the translation deflated
+by a Householder reflection, and of the lateral block, with lateral shares exactly 0 and 1 and
+no eigenvectors: about a tenth of the cost of the eigenvectors of the whole quotient, which
+the other loops still take.
+
 Examples
 --------
 >>> from aeroguide import Scenario
@@ -49,9 +57,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
 
 from aeroguide.analysis.linearisation import NX, LoopParams, jacobians
+from aeroguide.analysis.matrix_exp import expm_stack
 from aeroguide.params import Scenario
 
 __all__ = [
@@ -118,7 +126,7 @@ def ideal_loop(p: LoopParams, x: np.ndarray, model: Model, period: np.ndarray | 
     big = np.zeros((m, NX + 3, NX + 3))
     big[:, :NX, :NX] = A
     big[:, :NX, NX:] = B
-    E = scipy.linalg.expm(big * T[:, None, None])
+    E = expm_stack(big * T[:, None, None])
     return E[:, :NX, :NX] + E[:, :NX, NX:] @ K
 
 
@@ -214,31 +222,100 @@ def spectrum(
     With the motion ``direction`` d̂ (m, 2) and its translation vector ``t`` (m, n)
     (:func:`translation`), the translation is removed (module notes) and the lateral share of
     every mode computed; ``direction=None``: nothing is removed, no mode is lateral.
-    ``vectors=False`` skips the eigenvectors (about 3× faster; every lateral share is then 0,
-    so :meth:`Spectrum.time_constant` is over all modes): enough for :attr:`Spectrum.stable`.
+    Where a loop splits into its in-plane and lateral parts (module notes, "Computation") the
+    two blocks' eigenvalues are computed apart and the shares are exactly 0 and 1; elsewhere
+    from the eigenvectors of the whole quotient. ``vectors=False`` reports every lateral share
+    as 0 (so :meth:`Spectrum.time_constant` is over all modes): enough for
+    :attr:`Spectrum.stable`, and it skips the eigenvectors where the loop does not split.
     """
     m = M.shape[0]
     T = np.broadcast_to(np.asarray(period, dtype=float), (m,)).copy()
     if direction is None or t is None:
         lam = np.linalg.eigvals(M)
         return Spectrum(lam, np.zeros(lam.shape), discrete, T)
+    xs = np.flatnonzero(axes == 0)
+    ys = np.flatnonzero(axes == 1)
+    if len(xs) != len(ys) or np.any(ys != xs + 1):
+        raise ValueError("every planar x-state must be followed by its y-state")
+    lam, share, split = _split(M, axes, t, direction)
+    rest = ~split
+    if rest.any():
+        lam[rest], share[rest] = _whole(M[rest], xs, ys, t[rest], direction[rest], vectors)
+    if not vectors:
+        share[:] = 0.0
+    return Spectrum(lam, share, discrete, T)
+
+
+SPLIT_TOL = 1e-12
+"""A loop splits when its in-plane–lateral coupling entries are at most this share of its
+largest entry (rounding of the rotation; anything larger goes through the whole quotient)."""
+
+
+def _split(M, axes, t, direction):
+    """Eigenvalues and lateral shares (m, n − 1) from the rotated loop's two blocks, and
+    whether each loop splits (module notes, "Computation")."""
+    xs, zs = np.flatnonzero(axes == 0), np.flatnonzero(axes == 2)
+    nx, nz = len(xs), len(zs)
+    perm = np.concatenate([xs, xs + 1, zs])  # [x, y, z] blocks, contiguous after one gather
+    g = np.take(np.take(M, perm, axis=1), perm, axis=2)
+    X, Y, Z = slice(0, nx), slice(nx, 2 * nx), slice(2 * nx, 2 * nx + nz)
+    c, s = direction[:, 0, None, None], direction[:, 1, None, None]
+    xx, xy, yx, yy = g[:, X, X], g[:, X, Y], g[:, Y, X], g[:, Y, Y]
+    # R M Rᵀ with (x, y) → (along d̂, lateral): in-plane block [x', z], lateral block y'
+    inp = np.empty((M.shape[0], nx + nz, nx + nz))
+    inp[:, :nx, :nx] = c * c * xx + c * s * (xy + yx) + s * s * yy
+    inp[:, :nx, nx:] = c * g[:, X, Z] + s * g[:, Y, Z]
+    inp[:, nx:, :nx] = c * g[:, Z, X] + s * g[:, Z, Y]
+    inp[:, nx:, nx:] = g[:, Z, Z]
+    lat = s * s * xx - c * s * (xy + yx) + c * c * yy
+    cpl = [
+        c * c * xy - s * s * yx + c * s * (yy - xx),
+        c * c * yx - s * s * xy + c * s * (yy - xx),
+        c * g[:, Y, Z] - s * g[:, X, Z],
+        c * g[:, Z, Y] - s * g[:, Z, X],
+    ]
+    big = np.abs(g).max(axis=(1, 2))
+    split = np.max([np.abs(b).max(axis=(1, 2)) for b in cpl], axis=0) <= SPLIT_TOL * big
+    lam = np.zeros((M.shape[0], M.shape[1] - 1), dtype=complex)
+    share = np.zeros(lam.shape)
+    share[:, nx + nz - 1 :] = 1.0
+    if not split.any():
+        return lam, share, split
+    inp, lat, t, direction = inp[split], lat[split], t[split], direction[split]
+    # in-plane block: deflate the translation with a Householder reflection H, H v = ∓e_k
+    v = np.zeros((inp.shape[0], nx + nz))
+    v[:, :nx] = direction[:, 0:1] * t[:, xs] + direction[:, 1:2] * t[:, xs + 1]
+    v[:, nx:] = t[:, zs]
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    k = int(np.argmax(np.abs(v).sum(axis=0)))
+    w = v.copy()
+    w[:, k] += np.where(v[:, k] >= 0, 1.0, -1.0)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    wa, aw = (w[:, None, :] @ inp)[:, 0], (inp @ w[:, :, None])[:, :, 0]
+    waw = np.einsum("mi,mi->m", w, aw)[:, None, None]
+    inp = inp - 2.0 * (w[:, :, None] * wa[:, None, :] + aw[:, :, None] * w[:, None, :])
+    inp += 4.0 * waw * w[:, :, None] * w[:, None, :]  # H A H, H = I − 2 w wᵀ
+    keep = np.delete(np.arange(nx + nz), k)
+    inp = np.take(np.take(inp, keep, axis=1), keep, axis=2)
+    lam[split] = np.concatenate([np.linalg.eigvals(inp), np.linalg.eigvals(lat)], axis=1)
+    return lam, share, split
+
+
+def _whole(M, xs, ys, t, direction, vectors):
+    """Eigenvalues and lateral shares of the whole quotient ``Qᵀ M Q`` (module notes)."""
     q, _ = np.linalg.qr(t[:, :, None], mode="complete")
     Q = q[:, :, 1:]
     Mq = np.swapaxes(Q, 1, 2) @ M @ Q
     if not vectors:
         lam = np.linalg.eigvals(Mq)
-        return Spectrum(lam, np.zeros(lam.shape), discrete, T)
+        return lam, np.zeros(lam.shape)
     lam, vec = np.linalg.eig(Mq)
     v = Q @ vec  # eigenvectors in the original coordinates (modulo t)
-    xs = np.flatnonzero(axes == 0)
-    ys = np.flatnonzero(axes == 1)
-    if len(xs) != len(ys) or np.any(ys != xs + 1):
-        raise ValueError("every planar x-state must be followed by its y-state")
     hx, hy = -direction[:, 1:2, None], direction[:, 0:1, None]
     lat = hx * v[:, xs, :] + hy * v[:, ys, :]
     tot = np.sum(np.abs(v) ** 2, axis=1)
     share = np.sum(np.abs(lat) ** 2, axis=1) / np.where(tot > 0, tot, 1.0)
-    return Spectrum(lam, share, discrete, T)
+    return lam, share
 
 
 def spectrum_of(

@@ -47,21 +47,24 @@ Examples
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
 import scipy.signal
 
 from aeroguide.analysis.linear_loop import Point, Spectrum, motion_direction, operating_points
 from aeroguide.analysis.linear_loop import spectrum as _spectrum
 from aeroguide.analysis.linearisation import LoopParams, jacobians
+from aeroguide.analysis.matrix_exp import expm_stack
 from aeroguide.params import Scenario
 
 __all__ = ["NodeLoop", "Timing", "estimator_filter", "node_loop", "node_spectrum", "timing"]
 
+CHUNK = 1024
+"""Scenarios per chunk of :func:`node_spectrum`."""
 NW = 19
 """Interval state ``[p_H,xy, v_H,xy, p_V, v_V, q_p, q_v, q_a]``."""
 
@@ -129,7 +132,14 @@ def timing(scenario: Scenario, realism: Any) -> Timing:
 def estimator_filter(scenario: Scenario, realism: Any, sample_dt: float):
     """State space ``(A, B, C, D)`` of the velocity estimator per axis, handle position
     samples → velocity [1/s], or ``None`` for ``"measured"`` (module notes, item 3)."""
-    obj = realism.estimator.estimator(sample_dt, r_default=realism.kalman_r_default)
+    return _filter(realism.estimator, realism.kalman_r_default, float(sample_dt))
+
+
+@functools.lru_cache(maxsize=16)
+def _filter(spec: Any, r_default: float, sample_dt: float):
+    """:func:`estimator_filter` of a (frozen, hashable) estimator spec, cached: building a
+    Savitzky–Golay estimator costs ~0.3 s, and a map builds its loops in chunks."""
+    obj = spec.estimator(sample_dt, r_default=r_default)
     if obj is None:
         return None
     if hasattr(obj, "coefficients"):  # Savitzky–Golay FIR, oldest sample first
@@ -215,14 +225,15 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
         F[:, 7:10, 7:10] = -kv * i3
     F[:, 10:13, 13:16] = i3
     F[:, 13:16, 16:19] = i3
-    # one expm per distinct plant F (b_A and the gains enter it only through the operating
-    # point: a Γ_H b_A map, or scenarios differing only in sensing, share one)
-    Fu, inv = np.unique(F.reshape(m, -1), axis=0, return_inverse=True)
-    E1 = scipy.linalg.expm(Fu.reshape(-1, NW, NW) * tm.dt)
-    Eu = [np.broadcast_to(np.eye(NW), E1.shape)]
-    for _ in range(tm.n):
-        Eu.append(Eu[-1] @ E1)
-    E = [e[inv.ravel()] for e in Eu]
+    # one stacked expm (aeroguide.analysis.matrix_exp); only the powers the taps use are kept
+    E1 = expm_stack(F * tm.dt)
+    used = {tm.n} | {tm.n - d % tm.n for d in (tm.d_force, tm.d_odometry, *tm.handle)}
+    E, e = {}, E1
+    for j in range(1, tm.n + 1):
+        if j > 1:
+            e = e @ E1
+        if j in used:
+            E[j] = e
 
     # output maps over w
     C_f = np.zeros((m, 3, NW))
@@ -335,5 +346,16 @@ def node_spectrum(
     point: Point = "saturated",
     vectors: bool = True,
 ) -> Spectrum:
-    """:meth:`NodeLoop.spectrum` of :func:`node_loop`."""
-    return node_loop(scenarios, realism, point).spectrum(vectors)
+    """:meth:`NodeLoop.spectrum` of :func:`node_loop`, built and analysed in chunks of
+    :data:`CHUNK` scenarios (bounded memory: a loop of the default realism is 55 × 55)."""
+    parts = [
+        node_loop(scenarios[i : i + CHUNK], realism, point).spectrum(vectors)
+        for i in range(0, len(scenarios), CHUNK)
+    ]
+    if len(parts) == 1:
+        return parts[0]
+    return Spectrum(
+        *(np.concatenate([getattr(q, f) for q in parts]) for f in ("eigenvalues", "lateral")),
+        parts[0].discrete,
+        np.concatenate([q.period for q in parts]),
+    )

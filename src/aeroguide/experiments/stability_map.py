@@ -13,26 +13,33 @@ for one or both guidance laws:
   structure (one realism) are one vectorised call.
 - **paper** (``paper_stable``): the paper's sufficient conditions
   (:func:`aeroguide.analysis.stability.is_stable`: for Γ_H ``B_H − B_A/4 ≻ 0``, for Γ the
-  theorem's conditions).
+  theorem's conditions), vectorised (:func:`paper_stable`).
 - **settling** (``settling_time_s``): the linear model's time until the felt planar force stays
   within 5 % of its steady value, ``τ ln(|f₀ − f*| / (0.05 f*))`` with the dominant in-plane
   time constant τ, the initial felt force f₀ and the steady one f* (saturated point only, else
   NaN; 0 when f₀ is already in the band; NaN where unstable).
 - **simulation** (``sim_status``, on a sub-grid): every ``stride``-th value of each axis
   (chosen so that at most ``sim_points`` values per axis are simulated; the stride is reported)
-  simulated in one batch — :func:`aeroguide.sim.simulate_batch`, or with a realism
-  :func:`aeroguide.sim.realistic.simulate_realistic_batch` — with the paper's gating off (the
-  point is to see what fails). The criterion, on the metrics over the scenario's final window
-  ``sim.window``: **diverged** (:data:`DIVERGED`) when a final state is not finite or the
-  robot ends more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human;
-  **oscillating** (:data:`OSCILLATING`) when the cable is slack more than
-  :data:`SLACK_SHARE` of the window (a growing oscillation of the taut loop ends in slack: the
-  unilateral cable clips it); else **ok**. The force error's spread is *not* a criterion: a
-  stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts in the window.
-  Simulated runs last ``sim.duration``; a point whose verdict disagrees with the exact one is
-  counted (``sim_disagrees``). The linear model's human is the scenario's passive
-  mass–damper; a reactive ``[realism.subject]`` is simulated as configured (its m_H and b_H
-  replace the scenario's), so there the two answer different questions.
+  simulated — the ideal simulator :func:`aeroguide.sim.simulate` run by run, or with a realism
+  one :func:`aeroguide.sim.realistic.simulate_realistic_batch` recorded at the control period
+  — with the paper's gating off (the point is to see what fails). The criterion, in this
+  order: **diverged** (:data:`DIVERGED`) when a final state is not finite or the robot ends
+  more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human; **growing**
+  (:data:`GROWING`) when the felt planar force's oscillation grows: its amplitude
+  (:func:`force_envelope`: peak-to-peak in windows of :data:`ENVELOPE_WINDOW` s, a straight
+  drift removed) in the last window exceeds :data:`GROWTH_FACTOR` times the smallest of the
+  second half of the run before it and :data:`GROWTH_FLOOR` ``γ_max`` (noise);
+  **oscillating** (:data:`OSCILLATING`) when the cable is slack more than :data:`SLACK_SHARE`
+  of the scenario's final window ``sim.window`` (the unilateral cable clips a growing
+  oscillation) or the last window's amplitude exceeds :data:`OSC_SHARE` ``γ_max`` (an
+  unstable loop whose growth the node's output limits have turned into a sustained
+  oscillation, e.g. Γ at 1.1× its exact b_A limit: tens of newtons, no slack, no
+  divergence); else **ok**. A slow drift is not a criterion: a stable loop that settles
+  slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts. Simulated runs last ``sim.duration``; a
+  point whose verdict disagrees with the exact one is counted (``sim_disagrees``). The linear
+  model's human is the scenario's passive mass–damper; a reactive ``[realism.subject]`` is
+  simulated as configured (its m_H and b_H replace the scenario's), so there the two answer
+  different questions (a stop-and-go subject makes the force oscillate by design).
 
 Examples
 --------
@@ -62,20 +69,26 @@ from aeroguide import __version__
 from aeroguide.analysis.linear_loop import spectrum_of
 from aeroguide.analysis.linear_report import _point
 from aeroguide.analysis.linearisation import LoopParams
-from aeroguide.analysis.stability import is_stable
 from aeroguide.io.output import to_json_safe, write_files
-from aeroguide.params import Scenario, dotted_grid, with_dotted_updates
+from aeroguide.params import G, Scenario, dotted_grid, with_dotted_updates
 
 __all__ = [
     "DIVERGED",
     "DIVERGE_FACTOR",
+    "ENVELOPE_WINDOW",
     "FILES",
     "FORMAT",
+    "GROWING",
+    "GROWTH_FACTOR",
+    "GROWTH_FLOOR",
     "OK",
     "OSCILLATING",
+    "OSC_SHARE",
     "SLACK_SHARE",
     "StabilityMap",
     "felt_planar",
+    "force_envelope",
+    "paper_stable",
     "sim_status",
     "stability_map",
     "write_map",
@@ -85,12 +98,25 @@ FORMAT = "aeroguide.stability_map/1"
 """Identifier and version of the ``map.json`` layout."""
 FILES = ("map.csv", "map.png", "map.json")
 """What :func:`write_map` writes (``map.json`` last: its presence means the others are whole)."""
-OK, OSCILLATING, DIVERGED = "ok", "oscillating", "diverged"
+OK, OSCILLATING, GROWING, DIVERGED = "ok", "oscillating", "growing", "diverged"
 """Simulation verdicts (module notes); ``""`` for a point not simulated."""
 DIVERGE_FACTOR = 10.0
 """A run diverged when the robot ends more than this many ``l̄_c`` from the human."""
 SLACK_SHARE = 0.01
 """A run oscillates when the cable is slack more than this share of the window."""
+ENVELOPE_WINDOW = 1.0
+"""Length [s] of the windows of :func:`force_envelope`."""
+OSC_SHARE = 0.1
+"""A run oscillates when the felt planar force's amplitude (peak-to-peak, drift removed) in
+the last window exceeds this share of ``γ_max`` (0.3 N of the default 3 N)."""
+GROWTH_FACTOR = 3.0
+"""A run grows when the last window's amplitude exceeds this many times the smallest one of
+the second half of the run before it ..."""
+GROWTH_FLOOR = 0.01
+"""... and this share of ``γ_max`` (below it, sensor noise)."""
+SIM_METRICS = ("slack_fraction", "force_error_std", "stop_and_go_cycles", "force_amplitude")
+"""Per simulated point (``sim_*`` columns of ``map.csv``): three of the run's window metrics
+and the felt planar force's amplitude in the last envelope window [N]."""
 MAX_POINTS = 250_000
 """Largest map accepted (each point is a validated scenario held in memory)."""
 
@@ -177,6 +203,7 @@ class StabilityMap:
                 ),
                 "simulated": int((st != "").sum()),
                 "sim_oscillating": int((st == OSCILLATING).sum()),
+                "sim_growing": int((st == GROWING).sum()),
                 "sim_diverged": int((st == DIVERGED).sum()),
                 "sim_disagrees": int(
                     ((st == OK) & ~self.exact_stable[law]).sum()
@@ -198,7 +225,11 @@ class StabilityMap:
                 "criterion": {
                     "diverged": f"final state not finite or robot > {DIVERGE_FACTOR:g} l_c from "
                     "the human",
-                    "oscillating": f"cable slack > {SLACK_SHARE:g} of the window",
+                    "growing": f"felt planar force amplitude in the last {ENVELOPE_WINDOW:g} s "
+                    f"> {GROWTH_FACTOR:g} × the smallest of the second half and > "
+                    f"{GROWTH_FLOOR:g} gamma_max",
+                    "oscillating": f"cable slack > {SLACK_SHARE:g} of the window, or that "
+                    f"amplitude > {OSC_SHARE:g} gamma_max",
                 },
                 "sim_stride": list(self.stride),
                 "sim_runs": self.sim_runs,
@@ -221,15 +252,62 @@ class StabilityMap:
         )
 
 
-def sim_status(final_state: np.ndarray, metrics: Mapping[str, np.ndarray], scenarios) -> np.ndarray:
-    """The verdict (module notes) of each simulated run: final states (m, 12), window metrics."""
+def force_envelope(t: np.ndarray, f: np.ndarray, window: float = ENVELOPE_WINDOW) -> np.ndarray:
+    """Oscillation amplitude (m, K) of signals ``f`` (m, n) sampled at the uniform times ``t``
+    (n,): in each of the K whole windows of ``window`` s that end at ``t[-1]``, the
+    peak-to-peak of the residual of a straight-line fit (a slow drift is not an oscillation).
+    """
+    f = np.asarray(f, dtype=float)
+    h = float(t[1] - t[0]) if len(t) > 1 else window
+    nw = max(2, round(window / h))
+    k = f.shape[1] // nw
+    if k == 0:
+        return np.zeros((f.shape[0], 0))
+    y = f[:, f.shape[1] - k * nw :].reshape(f.shape[0], k, nw)
+    x = np.arange(nw) - (nw - 1) / 2
+    y = y - y.mean(axis=2, keepdims=True)
+    y = y - (y @ x / (x @ x))[:, :, None] * x
+    return y.max(axis=2) - y.min(axis=2)
+
+
+def sim_status(
+    final_state: np.ndarray,
+    metrics: Mapping[str, np.ndarray],
+    scenarios,
+    envelope: np.ndarray | None = None,
+) -> np.ndarray:
+    """The verdict (module notes) of each simulated run: final states (m, 12), window metrics
+    and, optionally, the felt planar force's :func:`force_envelope` (m, K)."""
     x = np.asarray(final_state, dtype=float)
     l_c = np.array([s.cable.l_c for s in scenarios])
     with np.errstate(invalid="ignore"):
         far = np.linalg.norm(x[:, 6:9] - x[:, 0:3], axis=1) > DIVERGE_FACTOR * l_c
         div = ~np.isfinite(x).all(axis=1) | far
         osc = np.nan_to_num(metrics["slack_fraction"], nan=1.0) > SLACK_SHARE
-    return np.where(div, DIVERGED, np.where(osc, OSCILLATING, OK))
+        grow = np.zeros(len(x), dtype=bool)
+        if envelope is not None and envelope.shape[1] >= 1:
+            ref = np.array([s.controller.gamma_max for s in scenarios])
+            last = np.nan_to_num(envelope[:, -1], nan=np.inf)
+            osc |= last > OSC_SHARE * ref
+            if envelope.shape[1] >= 2:
+                k = envelope.shape[1]
+                before = envelope[:, min(k // 2, k - 2) : -1].min(axis=1)
+                grow = (last > GROWTH_FLOOR * ref) & (last > GROWTH_FACTOR * before)
+    return np.where(div, DIVERGED, np.where(grow, GROWING, np.where(osc, OSCILLATING, OK)))
+
+
+def paper_stable(scenarios: Sequence[Scenario]) -> np.ndarray:
+    """:func:`aeroguide.analysis.stability.is_stable` of m scenarios (m,) in one vectorised
+    pass: its required conditions ``0 < f_z < m_H g``, ``k_H > 0``, symmetric ``B_H, B_A, M_A
+    ≻ 0`` and, for Γ_H (w = 1), ``B_H,xy − B_A,xy/4 ≻ 0`` (checked against it in the tests)."""
+    p = LoopParams.of(scenarios)
+    ok = (p.f_z > 0) & (p.f_z < p.m_h * G) & (p.k_h > 0)
+    for mat in (p.B_H, p.B_A, np.array([s.robot.M_A for s in scenarios])):
+        sym = np.isclose(mat, np.swapaxes(mat, 1, 2)).all(axis=(1, 2))
+        ok &= sym & (np.linalg.eigvalsh(0.5 * (mat + np.swapaxes(mat, 1, 2)))[:, 0] > 0)
+    d = p.B_H[:, :2, :2] - 0.25 * p.B_A[:, :2, :2]
+    vel = np.linalg.eigvalsh(0.5 * (d + np.swapaxes(d, 1, 2)))[:, 0] > 0
+    return ok & np.where(p.w == 1.0, vel, True)
 
 
 def felt_planar(x: np.ndarray, p: LoopParams) -> np.ndarray:
@@ -361,13 +439,13 @@ def stability_map(
             ex[ii, jj], spec[ii, jj], tau[ii, jj], settle[ii, jj] = res
         out["exact"][law], out["spec"][law] = ex, spec
         out["tau"][law], out["settle"][law] = tau, settle
-        out["paper"][law] = np.vectorize(is_stable, otypes=[bool])(sc)
+        out["paper"][law] = paper_stable(list(sc.ravel())).reshape(n0, n1)
     wall_lin = time.perf_counter() - t0
 
     # simulations on the sub-grid
     stride = (0, 0)
     status = {law: np.full((n0, n1), "", dtype=object) for law in laws}
-    names = ("slack_fraction", "force_error_std", "stop_and_go_cycles")
+    names = SIM_METRICS
     mets = {law: {n: np.full((n0, n1), np.nan) for n in names} for law in laws}
     t1 = time.perf_counter()
     runs = 0
@@ -376,24 +454,9 @@ def stability_map(
         pts = [(i, j) for i in range(0, n0, stride[0]) for j in range(0, n1, stride[1])]
         for law in laws:
             scen = [grids[law][i, j] for i, j in pts]
-            if settings is None:
-                from aeroguide.sim import simulate_batch
-
-                br = simulate_batch(scen, allow_unstable=True, allow_coarse_step=True)
-                xf, m = br.final_state, dict(br.metrics)
-            else:
-                from aeroguide.sim.realistic import simulate_realistic_batch
-                from aeroguide.sim.realistic_result import RealisticRun
-
-                rs = [realism_of(i, j) for i, j in pts]
-                batch = [
-                    RealisticRun(s, r.subject.build(s), r.realism())
-                    for s, r in zip(scen, rs, strict=True)
-                ]
-                res = simulate_realistic_batch(batch, allow_unstable=True, allow_coarse_step=True)
-                xf = np.array([np.asarray(r.final_state, float) for r in res])
-                m = {n: np.array([r.metrics.get(n, np.nan) for r in res]) for n in names}
-            st = sim_status(xf, m, scen)
+            rs = [realism_of(i, j) for i, j in pts] if settings is not None else None
+            xf, m, env = _simulate(scen, rs)
+            st = sim_status(xf, m, scen, env)
             runs += len(pts)
             for k, (i, j) in enumerate(pts):
                 status[law][i, j] = st[k]
@@ -418,6 +481,33 @@ def stability_map(
         wall_sim_s=time.perf_counter() - t1,
         sim_runs=runs,
     )
+
+
+def _simulate(scen: list[Scenario], rs: list[Any] | None):
+    """Final states, window metrics and felt-force envelopes of the runs (module notes): the
+    ideal simulator one run at a time (the batch keeps no trajectory), or one realistic batch
+    recorded at the control period."""
+    if rs is None:
+        from aeroguide.sim import simulate
+
+        res = [simulate(s, allow_unstable=True, allow_coarse_step=True) for s in scen]
+    else:
+        from aeroguide.sim.realistic import simulate_realistic_batch
+        from aeroguide.sim.realistic_result import RealisticRun
+
+        batch = [
+            RealisticRun(s, r.subject.build(s), r.realism()) for s, r in zip(scen, rs, strict=True)
+        ]
+        res = simulate_realistic_batch(
+            batch, record_every=scen[0].sim.substeps, allow_unstable=True, allow_coarse_step=True
+        )
+    xf = np.array([np.asarray(r.final_state, float)[:12] for r in res])
+    m = {n: np.array([float(r.metrics.get(n, np.nan)) for r in res]) for n in SIM_METRICS[:3]}
+    n = min(len(r.t) for r in res)
+    felt = np.array([np.hypot(*np.asarray(r.outputs["f_c"])[:n, :2].T) for r in res])
+    env = force_envelope(res[0].t[:n], felt)
+    m["force_amplitude"] = env[:, -1] if env.shape[1] else np.full(len(res), np.nan)
+    return xf, m, env
 
 
 def _csv(smap: StabilityMap, f: IO[bytes]) -> None:
