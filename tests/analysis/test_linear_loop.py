@@ -187,3 +187,39 @@ def test_dominant_time_constant_predicts_the_felt_force_decay_from_rest(law, b_a
     f_star = saturated_steady_state(s).felt_force_planar
     e = np.hypot(res.f_c[:, 0], res.f_c[:, 1]) - f_star
     assert -1.0 / shift_rate(res.t, e, t1, t1 + 2 * P, P) == pytest.approx(tau, rel=0.10)
+
+
+@pytest.mark.parametrize("goal", [(10.0, 0.0, 0.0), (6.0, -8.0, 0.0)])
+def test_split_eigenvalues_equal_those_of_the_whole_quotient(goal):
+    # the in-plane/lateral split (module notes, "Computation") against the eigenvectors of
+    # the whole quotient, node loops of the default realism; a coupled B_A takes the whole path
+    from aeroguide.analysis.linear_loop import _whole
+    from aeroguide.analysis.node_loop import node_loop
+    from aeroguide.realism import Realism
+
+    base = Scenario().with_updates(
+        {"sim.dt": 0.00125, "sim.control_dt": 0.01, "reference.p_h": list(goal)}
+    )
+    sc = [
+        base.with_updates({"controller.law": law, "robot.b_a": b_a, "human.b_h": b_h})
+        for law in ("gamma", "gamma_h")
+        for b_a in (5.0, 60.0, 1500.0)
+        for b_h in (20.0, 45.0)
+    ]
+    coupled = [[60.0, 15.0, 0.0], [15.0, 60.0, 0.0], [0.0, 0.0, 60.0]]
+    sc.append(base.with_updates({"robot.b_a": coupled}))
+    loop = node_loop(sc, Realism())
+    sp = loop.spectrum()
+    xs = np.flatnonzero(loop.axes == 0)
+    lam, share = _whole(loop.M, xs, xs + 1, loop.translation, loop.direction, True)
+    whole = type(sp)(lam, share, True, sp.period)
+    # the modes that matter; near 0 the estimator's shift register is a Jordan block whose
+    # computed eigenvalues scatter by rounding (ε^(1/14) ≈ 0.08) in either computation
+    for k in range(len(sc)):
+        a, b = (np.sort_complex(v[np.abs(v) > 0.3]) for v in (sp.eigenvalues[k], lam[k]))
+        assert a.shape == b.shape and np.allclose(a, b, atol=1e-9)
+        big = np.abs(lam[k]) > 0.3
+        assert np.isclose(sp.lateral[k, np.abs(sp.eigenvalues[k]) > 0.3].sum(), share[k, big].sum())
+    assert np.allclose(sp.radius, whole.radius, rtol=1e-12)
+    assert np.allclose(sp.time_constant(), whole.time_constant(), rtol=1e-9)
+    assert (sp.stable == whole.stable).all() and (~sp.stable).any() and sp.stable.any()
