@@ -24,7 +24,10 @@ for one or both guidance laws:
   one :func:`aeroguide.sim.realistic.simulate_realistic_batch` recorded at the control period
   — with the paper's gating off (the point is to see what fails). The criterion, in this
   order: **diverged** (:data:`DIVERGED`) when a final state is not finite or the robot ends
-  more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human; **growing**
+  more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human, or (realistic runs)
+  the guidance node rejected a message as out of its input limits
+  (:class:`aeroguide.runtime.config.InputLimits`: a force above 200 N, a speed above 10 m/s):
+  from then on it does not feed the law, the loop is open; **growing**
   (:data:`GROWING`) when the felt planar force's oscillation grows: its amplitude
   (:func:`force_envelope`: peak-to-peak in windows of :data:`ENVELOPE_WINDOW` s, a straight
   drift removed) in the last window exceeds :data:`GROWTH_FACTOR` times the smallest of the
@@ -112,11 +115,20 @@ the last window exceeds this share of ``γ_max`` (0.3 N of the default 3 N)."""
 GROWTH_FACTOR = 3.0
 """A run grows when the last window's amplitude exceeds this many times the smallest one of
 the second half of the run before it ..."""
-GROWTH_FLOOR = 0.01
-"""... and this share of ``γ_max`` (below it, sensor noise)."""
-SIM_METRICS = ("slack_fraction", "force_error_std", "stop_and_go_cycles", "force_amplitude")
-"""Per simulated point (``sim_*`` columns of ``map.csv``): three of the run's window metrics
-and the felt planar force's amplitude in the last envelope window [N]."""
+GROWTH_FLOOR = 0.1
+"""... and this share of ``γ_max`` (0.3 N of the default 3 N: the default realism's sensor
+noise moves the felt force by up to 0.16 N peak-to-peak in a window of a stable run, and
+that amplitude varies threefold between windows by chance)."""
+SIM_METRICS = (
+    "slack_fraction",
+    "force_error_std",
+    "stop_and_go_cycles",
+    "force_amplitude",
+    "node_rejected",
+)
+"""Per simulated point (``sim_*`` columns of ``map.csv``): three of the run's window metrics,
+the felt planar force's amplitude in the last envelope window [N] and, realistic runs only,
+the messages the guidance node rejected (out of its input limits)."""
 MAX_POINTS = 250_000
 """Largest map accepted (each point is a validated scenario held in memory)."""
 
@@ -223,8 +235,8 @@ class StabilityMap:
                 "model": self.model,
                 "operating_point": self.operating_point,
                 "criterion": {
-                    "diverged": f"final state not finite or robot > {DIVERGE_FACTOR:g} l_c from "
-                    "the human",
+                    "diverged": f"final state not finite, robot > {DIVERGE_FACTOR:g} l_c from "
+                    "the human, or the node rejected a message (input limits)",
                     "growing": f"felt planar force amplitude in the last {ENVELOPE_WINDOW:g} s "
                     f"> {GROWTH_FACTOR:g} × the smallest of the second half and > "
                     f"{GROWTH_FLOOR:g} gamma_max",
@@ -283,6 +295,7 @@ def sim_status(
     with np.errstate(invalid="ignore"):
         far = np.linalg.norm(x[:, 6:9] - x[:, 0:3], axis=1) > DIVERGE_FACTOR * l_c
         div = ~np.isfinite(x).all(axis=1) | far
+        div |= np.nan_to_num(metrics.get("node_rejected", np.zeros(len(x)))) > 0
         osc = np.nan_to_num(metrics["slack_fraction"], nan=1.0) > SLACK_SHARE
         grow = np.zeros(len(x), dtype=bool)
         if envelope is not None and envelope.shape[1] >= 1:
@@ -507,6 +520,8 @@ def _simulate(scen: list[Scenario], rs: list[Any] | None):
     felt = np.array([np.hypot(*np.asarray(r.outputs["f_c"])[:n, :2].T) for r in res])
     env = force_envelope(res[0].t[:n], felt)
     m["force_amplitude"] = env[:, -1] if env.shape[1] else np.full(len(res), np.nan)
+    if rs is not None:
+        m["node_rejected"] = np.array([float(r.node["rejected"]) for r in res])
     return xf, m, env
 
 
