@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from aeroguide.cli import app
@@ -53,3 +54,63 @@ def test_bad_input_exits_2_without_traceback():
         r = run(*args, "--sim-points", "0") if "--sim-points" not in args else run(*args)
         assert r.exit_code == 2, (args, r.stdout)
         assert words in r.stderr and "Traceback" not in r.stderr
+
+
+REALISTIC = ["--realistic", "--set", "sim.dt=0.00125", "--set", "sim.control_dt=0.01"]
+
+
+def test_realistic_subject_and_realism_axes():
+    # issue #12 item 5: realism and subject keys as axes; a reactive subject's m_H and b_H
+    # are the linear model's human (here b_H = γ_max / v̄ · its trait: speed matters)
+    from aeroguide import Scenario
+    from aeroguide.analysis.linear_report import linear_report
+    from aeroguide.realism.settings import RealismSettings
+
+    r = run(
+        *REALISTIC,
+        "--set",
+        "sim.duration=4",
+        "--set",
+        "realism.subject.kind=reactive",
+        "--axis",
+        "realism.subject.speed=0.1,0.3",
+        "--axis",
+        "robot.b_a=20,60",
+        "--sim-points",
+        "2",
+        "--json",
+    )
+    assert r.exit_code == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["sim_runs"] == 4 and d["summary"]["gamma"]["simulated"] == 4
+    spec = d["maps"]["gamma"]["spectral"]
+    base = Scenario().with_updates({"sim.dt": 0.00125, "sim.control_dt": 0.01})
+    for i, speed in enumerate((0.1, 0.3)):
+        rs = RealismSettings(subject={"kind": "reactive", "speed": speed})
+        sub = rs.subject.build(base)
+        for j, b_a in enumerate((20.0, 60.0)):
+            s = base.with_updates({"robot.b_a": b_a, "human.m_h": sub.m_h, "human.b_h": sub.b_h})
+            assert spec[i][j] == pytest.approx(linear_report(s, rs.realism()).spectral_radius)
+    assert spec[0] != spec[1]
+    # a latency axis: one delay structure per value, the same as analyze's linear report
+    r = run(
+        *REALISTIC,
+        "--axis",
+        "realism.sensing.force.latency=0.0025,0.02",
+        "--axis",
+        "robot.b_a=5,25",
+        "--sim-points",
+        "0",
+        "--json",
+    )
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["maps"]["gamma"]["exact_stable"] == [[False, True], [False, True]]
+
+
+def test_realistic_bad_axis_names_the_key():
+    for ax, words in [
+        ("realism.tracking.k_v=5,20", "realism.tracking.k_v: value 5: not a setting"),
+        ("realism.subject.index=0,2", "realism.subject.index: value 0"),
+    ]:
+        r = run(*REALISTIC, "--axis", ax, "--axis", "robot.b_a=5,60", "--sim-points", "0")
+        assert r.exit_code == 2 and words in r.stderr and "Traceback" not in r.stderr

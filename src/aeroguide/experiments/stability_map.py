@@ -36,13 +36,18 @@ for one or both guidance laws:
   of the scenario's final window ``sim.window`` (the unilateral cable clips a growing
   oscillation) or the last window's amplitude exceeds :data:`OSC_SHARE` ``γ_max`` (an
   unstable loop whose growth the node's output limits have turned into a sustained
-  oscillation, e.g. Γ at 1.1× its exact b_A limit: tens of newtons, no slack, no
+  oscillation, e.g. Γ at 1.1× its exact b_A limit: newtons, no slack, no
   divergence); else **ok**. A slow drift is not a criterion: a stable loop that settles
   slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts. Simulated runs last ``sim.duration``; a
-  point whose verdict disagrees with the exact one is counted (``sim_disagrees``). The linear
-  model's human is the scenario's passive mass–damper; a reactive ``[realism.subject]`` is
-  simulated as configured (its m_H and b_H replace the scenario's), so there the two answer
-  different questions (a stop-and-go subject makes the force oscillate by design).
+  point whose verdict disagrees with the exact one is counted (``sim_disagrees``).
+- **realism and subject axes** (``realism.*``, ``realism.subject.*``, with a realism): the
+  points of one realism value share one delay structure and are one vectorised call; the
+  simulations of all points are one batch. The linear model's human is a passive
+  mass–damper: the scenario's, or a reactive ``[realism.subject]``'s m_H and b_H (which also
+  replace the scenario's in its simulation and in the paper's bound); the reactive cues
+  (speed keeping, stop/go) are simulated only, so there the two can answer different
+  questions (a stop-and-go subject makes the force oscillate by design). With the default
+  ``kind = "passive"`` the subject's other keys (speed, index, population) change nothing.
 
 Examples
 --------
@@ -411,11 +416,15 @@ def stability_map(
     )
 
     # grid: realism groups (one delay structure each) × scenario points
+    cache: dict[tuple, Any] = {}
+
     def realism_of(i: int, j: int):
         if settings is None:
             return None
-        up = {k[len("realism.") :]: axes[k][(i, j)[keys.index(k)]] for k in r_keys}
-        return with_dotted_updates(settings, up) if up else settings
+        vals = tuple((k, axes[k][(i, j)[keys.index(k)]]) for k in r_keys)
+        if vals not in cache:
+            cache[vals] = _realism(settings, vals)
+        return cache[vals]
 
     out: dict[str, dict[str, np.ndarray]] = {
         n: {} for n in ("exact", "paper", "spec", "tau", "settle")
@@ -437,22 +446,24 @@ def stability_map(
         grids[law] = sc
         ex = np.zeros((n0, n1), bool)
         spec, tau, settle = (np.full((n0, n1), np.nan) for _ in range(3))
+        paper = np.zeros((n0, n1), bool)
         groups: dict[int, list[tuple[int, int]]] = {}
         rz: dict[int, Any] = {}
         for i in range(n0):
             for j in range(n1):
                 r = realism_of(i, j)
-                key = id(r) if r is None or not r_keys else hash(r.model_dump_json())
-                rz.setdefault(key, r)
-                groups.setdefault(key, []).append((i, j))
+                rz.setdefault(id(r), r)
+                groups.setdefault(id(r), []).append((i, j))
         for key, idx in groups.items():
             r = rz[key]
             ii, jj = np.array(idx).T
-            res = _linear(list(sc[ii, jj]), None if r is None else r.realism(), model, point)
+            lin = [_subject_human(x, r) for x in sc[ii, jj]]
+            res = _linear(lin, None if r is None else r.realism(), model, point)
             ex[ii, jj], spec[ii, jj], tau[ii, jj], settle[ii, jj] = res
+            paper[ii, jj] = paper_stable(lin)
         out["exact"][law], out["spec"][law] = ex, spec
         out["tau"][law], out["settle"][law] = tau, settle
-        out["paper"][law] = paper_stable(list(sc.ravel())).reshape(n0, n1)
+        out["paper"][law] = paper
     wall_lin = time.perf_counter() - t0
 
     # simulations on the sub-grid
@@ -494,6 +505,31 @@ def stability_map(
         wall_sim_s=time.perf_counter() - t1,
         sim_runs=runs,
     )
+
+
+def _realism(settings: Any, vals: tuple[tuple[str, Any], ...]):
+    """``settings`` with the realism axes' values ``((key, value), ...)``; a bad value is a
+    ``ValueError`` naming the axis, the value and pydantic's rule."""
+    from pydantic import ValidationError
+
+    if not vals:
+        return settings
+    try:
+        return with_dotted_updates(settings, {k[len("realism.") :]: v for k, v in vals})
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        key = "realism." + ".".join(map(str, err["loc"]))
+        why = "not a setting" if err["type"] == "extra_forbidden" else err["msg"]
+        raise ValueError(f"--axis {key}: value {dict(vals).get(key)!r}: {why}") from None
+
+
+def _subject_human(scenario: Scenario, settings: Any) -> Scenario:
+    """The scenario whose human the linear model takes: a reactive ``[realism.subject]``'s m_H
+    and b_H replace the scenario's (as in its simulation); its cues are not in the model."""
+    sub = None if settings is None else settings.subject.build(scenario)
+    if sub is None:
+        return scenario
+    return scenario.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
 
 
 def _simulate(scen: list[Scenario], rs: list[Any] | None):
