@@ -2,12 +2,12 @@
 (:mod:`aeroguide.experiments.stability_map`).
 
 Two ``--axis KEY=VALUES`` (the syntax of ``aeroguide sweep``: ``robot.b_a=2:40:50``, a TOML
-array or ``v1,v2``); with ``--realistic`` also ``realism.*`` keys such as
-``realism.sensing.force.latency=0.0025:0.02:8``. For each point: the exact linear verdict,
-the paper's sufficient conditions, the settling time of the linear model and, on a sub-grid
-of at most ``--sim-points`` values per axis, a batch simulation's verdict (ok, oscillating,
-diverged). ``--out DIR`` writes ``map.csv``, ``map.png`` and ``map.json``. Registered on
-:data:`aeroguide.cli.app` by :func:`register`.
+array or ``v1,v2``); with ``--realistic`` also ``realism.*`` and ``realism.subject.*`` keys
+such as ``realism.sensing.force.latency=0.0025:0.02:8`` or ``realism.subject.speed=0.1,0.3``.
+For each point: the exact linear verdict, the paper's sufficient conditions, the settling time
+of the linear model and, on a sub-grid of at most ``--sim-points`` values per axis, a
+simulation's verdict (ok, oscillating, growing, diverged). ``--out DIR`` writes ``map.csv``,
+``map.png`` and ``map.json``. Registered on :data:`aeroguide.cli.app` by :func:`register`.
 
 Examples
 --------
@@ -46,7 +46,7 @@ def stability(
             "-a",
             metavar="KEY=VALUES",
             help="One of the two map axes: KEY=START:STOP:COUNT, a TOML array KEY=\\[v1, v2] "
-            "or KEY=v1,v2; realism.* keys with --realistic.",
+            "or KEY=v1,v2; realism.* and realism.subject.* keys with --realistic.",
             show_default=False,
         ),
     ],
@@ -154,7 +154,8 @@ def _print(smap: Any, outputs: dict[str, str]) -> None:
         if s["simulated"]:
             con.print(
                 f"  simulated {s['simulated']}: {s['sim_oscillating']} oscillate, "
-                f"{s['sim_diverged']} diverge, {s['sim_disagrees']} disagree"
+                f"{s['sim_growing']} grow, {s['sim_diverged']} diverge, "
+                f"{s['sim_disagrees']} disagree"
             )
         st = smap.settling_time_s[law]
         if (st == st).any():
