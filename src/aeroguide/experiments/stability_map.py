@@ -20,12 +20,13 @@ for one or both guidance laws:
   NaN; 0 when f₀ is already in the band; NaN where unstable).
 - **simulation** (``sim_status``, on a sub-grid): every ``stride``-th value of each axis
   (chosen so that at most ``sim_points`` values per axis are simulated; the stride is reported)
-  simulated — the ideal simulator :func:`aeroguide.sim.simulate` run by run, or with a realism
-  one :func:`aeroguide.sim.realistic.simulate_realistic_batch` recorded at the control period
-  — with the paper's gating off (the point is to see what fails). The criterion, in this
-  order: **diverged** (:data:`DIVERGED`) when a final state is not finite or the robot ends
-  more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human, or (realistic runs)
-  the guidance node rejected a message as out of its input limits
+  simulated in one batch — :func:`aeroguide.sim.simulate_batch` (final states and window
+  metrics), or with a realism :func:`aeroguide.sim.realistic.simulate_realistic_batch`
+  recorded at the control period — with the paper's gating off (the point is to see what
+  fails). The criterion, in this order: **diverged** (:data:`DIVERGED`) when a final state
+  is not finite or the robot ends more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c``
+  from the human, or (realistic runs) the guidance node rejected a message as out of its
+  input limits
   (:class:`aeroguide.runtime.config.InputLimits`: a force above 200 N, a speed above 10 m/s):
   from then on it does not feed the law, the loop is open; **growing**
   (:data:`GROWING`) when the felt planar force's oscillation grows: its amplitude
@@ -37,9 +38,12 @@ for one or both guidance laws:
   oscillation) or the last window's amplitude exceeds :data:`OSC_SHARE` ``γ_max`` (an
   unstable loop whose growth the node's output limits have turned into a sustained
   oscillation, e.g. Γ at 1.1× its exact b_A limit: newtons, no slack, no
-  divergence); else **ok**. A slow drift is not a criterion: a stable loop that settles
-  slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts. Simulated runs last ``sim.duration``; a
-  point whose verdict disagrees with the exact one is counted (``sim_disagrees``).
+  divergence); else **ok**. The two amplitude criteria need the realistic runs' record; the
+  ideal simulator has no output limits, so there an unstable loop grows until the cable goes
+  slack or the state diverges, which the final state and the window metrics catch. A slow
+  drift is not a criterion: a stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A)
+  still drifts. Simulated runs last ``sim.duration``; a point whose verdict disagrees with
+  the exact one is counted (``sim_disagrees``).
 - **realism and subject axes** (``realism.*``, ``realism.subject.*``, with a realism): the
   points of one realism value share one delay structure and are one vectorised call; the
   simulations of all points are one batch. The linear model's human is a passive
@@ -533,31 +537,31 @@ def _subject_human(scenario: Scenario, settings: Any) -> Scenario:
 
 
 def _simulate(scen: list[Scenario], rs: list[Any] | None):
-    """Final states, window metrics and felt-force envelopes of the runs (module notes): the
-    ideal simulator one run at a time (the batch keeps no trajectory), or one realistic batch
+    """Final states, window metrics and felt-force envelopes of the runs (module notes): one
+    ideal batch (final states and metrics only, envelope ``None``), or one realistic batch
     recorded at the control period."""
     if rs is None:
-        from aeroguide.sim import simulate
+        from aeroguide.sim import simulate_batch
 
-        res = [simulate(s, allow_unstable=True, allow_coarse_step=True) for s in scen]
-    else:
-        from aeroguide.sim.realistic import simulate_realistic_batch
-        from aeroguide.sim.realistic_result import RealisticRun
+        br = simulate_batch(scen, allow_unstable=True, allow_coarse_step=True)
+        m = {n: np.asarray(br.metrics[n], float) for n in SIM_METRICS[:3] if n in br.metrics}
+        return br.final_state, m, None
+    from aeroguide.sim.realistic import simulate_realistic_batch
+    from aeroguide.sim.realistic_result import RealisticRun
 
-        batch = [
-            RealisticRun(s, r.subject.build(s), r.realism()) for s, r in zip(scen, rs, strict=True)
-        ]
-        res = simulate_realistic_batch(
-            batch, record_every=scen[0].sim.substeps, allow_unstable=True, allow_coarse_step=True
-        )
+    batch = [
+        RealisticRun(s, r.subject.build(s), r.realism()) for s, r in zip(scen, rs, strict=True)
+    ]
+    res = simulate_realistic_batch(
+        batch, record_every=scen[0].sim.substeps, allow_unstable=True, allow_coarse_step=True
+    )
     xf = np.array([np.asarray(r.final_state, float)[:12] for r in res])
     m = {n: np.array([float(r.metrics.get(n, np.nan)) for r in res]) for n in SIM_METRICS[:3]}
     n = min(len(r.t) for r in res)
     felt = np.array([np.hypot(*np.asarray(r.outputs["f_c"])[:n, :2].T) for r in res])
     env = force_envelope(res[0].t[:n], felt)
     m["force_amplitude"] = env[:, -1] if env.shape[1] else np.full(len(res), np.nan)
-    if rs is not None:
-        m["node_rejected"] = np.array([float(r.node["rejected"]) for r in res])
+    m["node_rejected"] = np.array([float(r.node["rejected"]) for r in res])
     return xf, m, env
 
 
