@@ -9,7 +9,7 @@
 - :mod:`~aeroguide.analysis.linear_loop`, :mod:`~aeroguide.analysis.node_loop`,
   :mod:`~aeroguide.analysis.linear_report`, :mod:`~aeroguide.analysis.delay_bounds`: exact
   linear stability of the ideal and of the node's sampled loop, limits of b_A
-  (``docs/stability.md``).
+  (``docs/stability.md``); :mod:`~aeroguide.analysis.matrix_exp`: their stacked ``expm``.
 """
 
 from aeroguide.analysis.lyapunov import (

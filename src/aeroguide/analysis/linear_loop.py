@@ -38,7 +38,7 @@ coordinates, ``R M Rᵀ``. When the coupling blocks between the lateral states a
 vanish (to :data:`SPLIT_TOL`: isotropic planar dampings and gains, the default), the loop is
 block diagonal: the eigenvalues are those of the in-plane block, with the translation deflated
 by a Householder reflection, and of the lateral block, with lateral shares exactly 0 and 1 and
-no eigenvectors: about a tenth of the cost of the eigenvectors of the whole quotient, which
+no eigenvectors: a small fraction of the cost of the eigenvectors of the whole quotient, which
 the other loops still take.
 
 Examples
