@@ -521,10 +521,12 @@ def _realism(settings: Any, vals: tuple[tuple[str, Any], ...]):
     try:
         return with_dotted_updates(settings, {k[len("realism.") :]: v for k, v in vals})
     except ValidationError as exc:
-        err = exc.errors()[0]
+        err, given = exc.errors()[0], dict(vals)
         key = "realism." + ".".join(map(str, err["loc"]))
         why = "not a setting" if err["type"] == "extra_forbidden" else err["msg"]
-        raise ValueError(f"--axis {key}: value {dict(vals).get(key)!r}: {why}") from None
+        if key not in given:  # a rule across fields: name every realism axis
+            raise ValueError(f"--axis {', '.join(given)}: values {given}: {why}") from None
+        raise ValueError(f"--axis {key}: value {given[key]!r}: {why}") from None
 
 
 def _subject_human(scenario: Scenario, settings: Any) -> Scenario:
@@ -555,7 +557,7 @@ def _simulate(scen: list[Scenario], rs: list[Any] | None):
     res = simulate_realistic_batch(
         batch, record_every=scen[0].sim.substeps, allow_unstable=True, allow_coarse_step=True
     )
-    xf = np.array([np.asarray(r.final_state, float)[:12] for r in res])
+    xf = np.array([np.asarray(r.final_state, float) for r in res])
     m = {n: np.array([float(r.metrics.get(n, np.nan)) for r in res]) for n in SIM_METRICS[:3]}
     n = min(len(r.t) for r in res)
     felt = np.array([np.hypot(*np.asarray(r.outputs["f_c"])[:n, :2].T) for r in res])
