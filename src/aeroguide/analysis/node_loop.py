@@ -225,15 +225,11 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
         F[:, 7:10, 7:10] = -kv * i3
     F[:, 10:13, 13:16] = i3
     F[:, 13:16, 16:19] = i3
-    # one stacked expm (aeroguide.analysis.matrix_exp); only the powers the taps use are kept
+    # one stacked expm of every scenario's F (aeroguide.analysis.matrix_exp)
     E1 = expm_stack(F * tm.dt)
-    used = {tm.n} | {tm.n - d % tm.n for d in (tm.d_force, tm.d_odometry, *tm.handle)}
-    E, e = {}, E1
-    for j in range(1, tm.n + 1):
-        if j > 1:
-            e = e @ E1
-        if j in used:
-            E[j] = e
+    E = [np.broadcast_to(np.eye(NW), E1.shape)]
+    for _ in range(tm.n):
+        E.append(E[-1] @ E1)
 
     # output maps over w
     C_f = np.zeros((m, 3, NW))
