@@ -13,26 +13,45 @@ for one or both guidance laws:
   structure (one realism) are one vectorised call.
 - **paper** (``paper_stable``): the paper's sufficient conditions
   (:func:`aeroguide.analysis.stability.is_stable`: for Γ_H ``B_H − B_A/4 ≻ 0``, for Γ the
-  theorem's conditions).
+  theorem's conditions), vectorised (:func:`paper_stable`).
 - **settling** (``settling_time_s``): the linear model's time until the felt planar force stays
   within 5 % of its steady value, ``τ ln(|f₀ − f*| / (0.05 f*))`` with the dominant in-plane
   time constant τ, the initial felt force f₀ and the steady one f* (saturated point only, else
   NaN; 0 when f₀ is already in the band; NaN where unstable).
 - **simulation** (``sim_status``, on a sub-grid): every ``stride``-th value of each axis
   (chosen so that at most ``sim_points`` values per axis are simulated; the stride is reported)
-  simulated in one batch — :func:`aeroguide.sim.simulate_batch`, or with a realism
-  :func:`aeroguide.sim.realistic.simulate_realistic_batch` — with the paper's gating off (the
-  point is to see what fails). The criterion, on the metrics over the scenario's final window
-  ``sim.window``: **diverged** (:data:`DIVERGED`) when a final state is not finite or the
-  robot ends more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c`` from the human;
-  **oscillating** (:data:`OSCILLATING`) when the cable is slack more than
-  :data:`SLACK_SHARE` of the window (a growing oscillation of the taut loop ends in slack: the
-  unilateral cable clips it); else **ok**. The force error's spread is *not* a criterion: a
-  stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A) still drifts in the window.
-  Simulated runs last ``sim.duration``; a point whose verdict disagrees with the exact one is
-  counted (``sim_disagrees``). The linear model's human is the scenario's passive
-  mass–damper; a reactive ``[realism.subject]`` is simulated as configured (its m_H and b_H
-  replace the scenario's), so there the two answer different questions.
+  simulated in one batch — :func:`aeroguide.sim.simulate_batch` (final states and window
+  metrics), or with a realism :func:`aeroguide.sim.realistic.simulate_realistic_batch`
+  recorded at the control period — with the paper's gating off (the point is to see what
+  fails). The criterion, in this order: **diverged** (:data:`DIVERGED`) when a final state
+  is not finite or the robot ends more than :data:`DIVERGE_FACTOR` cable lengths ``l̄_c``
+  from the human, or (realistic runs) the guidance node rejected a message as out of its
+  input limits
+  (:class:`aeroguide.runtime.config.InputLimits`: a force above 200 N, a speed above 10 m/s):
+  from then on it does not feed the law, the loop is open; **growing**
+  (:data:`GROWING`) when the felt planar force's oscillation grows: its amplitude
+  (:func:`force_envelope`: peak-to-peak in windows of :data:`ENVELOPE_WINDOW` s, a straight
+  drift removed) in the last window exceeds :data:`GROWTH_FACTOR` times the smallest of the
+  second half of the run before it and :data:`GROWTH_FLOOR` ``γ_max`` (noise);
+  **oscillating** (:data:`OSCILLATING`) when the cable is slack more than :data:`SLACK_SHARE`
+  of the scenario's final window ``sim.window`` (the unilateral cable clips a growing
+  oscillation) or the last window's amplitude exceeds :data:`OSC_SHARE` ``γ_max`` (an
+  unstable loop whose growth the node's output limits have turned into a sustained
+  oscillation, e.g. Γ at 1.1× its exact b_A limit: newtons, no slack, no
+  divergence); else **ok**. The two amplitude criteria need the realistic runs' record; the
+  ideal simulator has no output limits, so there an unstable loop grows until the cable goes
+  slack or the state diverges, which the final state and the window metrics catch. A slow
+  drift is not a criterion: a stable loop that settles slowly (Γ_H at a high b_A, τ ∝ b_A)
+  still drifts. Simulated runs last ``sim.duration``; a point whose verdict disagrees with
+  the exact one is counted (``sim_disagrees``).
+- **realism and subject axes** (``realism.*``, ``realism.subject.*``, with a realism): the
+  points of one realism value share one delay structure and are one vectorised call; the
+  simulations of all points are one batch. The linear model's human is a passive
+  mass–damper: the scenario's, or a reactive ``[realism.subject]``'s m_H and b_H (which also
+  replace the scenario's in its simulation and in the paper's bound); the reactive cues
+  (speed keeping, stop/go) are simulated only, so there the two can answer different
+  questions (a stop-and-go subject makes the force oscillate by design). With the default
+  ``kind = "passive"`` the subject's other keys (speed, index, population) change nothing.
 
 Examples
 --------
@@ -62,20 +81,26 @@ from aeroguide import __version__
 from aeroguide.analysis.linear_loop import spectrum_of
 from aeroguide.analysis.linear_report import _point
 from aeroguide.analysis.linearisation import LoopParams
-from aeroguide.analysis.stability import is_stable
 from aeroguide.io.output import to_json_safe, write_files
-from aeroguide.params import Scenario, dotted_grid, with_dotted_updates
+from aeroguide.params import G, Scenario, dotted_grid, with_dotted_updates
 
 __all__ = [
     "DIVERGED",
     "DIVERGE_FACTOR",
+    "ENVELOPE_WINDOW",
     "FILES",
     "FORMAT",
+    "GROWING",
+    "GROWTH_FACTOR",
+    "GROWTH_FLOOR",
     "OK",
     "OSCILLATING",
+    "OSC_SHARE",
     "SLACK_SHARE",
     "StabilityMap",
     "felt_planar",
+    "force_envelope",
+    "paper_stable",
     "sim_status",
     "stability_map",
     "write_map",
@@ -85,12 +110,34 @@ FORMAT = "aeroguide.stability_map/1"
 """Identifier and version of the ``map.json`` layout."""
 FILES = ("map.csv", "map.png", "map.json")
 """What :func:`write_map` writes (``map.json`` last: its presence means the others are whole)."""
-OK, OSCILLATING, DIVERGED = "ok", "oscillating", "diverged"
+OK, OSCILLATING, GROWING, DIVERGED = "ok", "oscillating", "growing", "diverged"
 """Simulation verdicts (module notes); ``""`` for a point not simulated."""
 DIVERGE_FACTOR = 10.0
 """A run diverged when the robot ends more than this many ``l̄_c`` from the human."""
 SLACK_SHARE = 0.01
 """A run oscillates when the cable is slack more than this share of the window."""
+ENVELOPE_WINDOW = 1.0
+"""Length [s] of the windows of :func:`force_envelope`."""
+OSC_SHARE = 0.1
+"""A run oscillates when the felt planar force's amplitude (peak-to-peak, drift removed) in
+the last window exceeds this share of ``γ_max`` (0.3 N of the default 3 N)."""
+GROWTH_FACTOR = 3.0
+"""A run grows when the last window's amplitude exceeds this many times the smallest one of
+the second half of the run before it ..."""
+GROWTH_FLOOR = 0.1
+"""... and this share of ``γ_max`` (0.3 N of the default 3 N: the default realism's sensor
+noise moves the felt force by up to 0.16 N peak-to-peak in a window of a stable run, and
+that amplitude varies threefold between windows by chance)."""
+SIM_METRICS = (
+    "slack_fraction",
+    "force_error_std",
+    "stop_and_go_cycles",
+    "force_amplitude",
+    "node_rejected",
+)
+"""Per simulated point (``sim_*`` columns of ``map.csv``): three of the run's window metrics,
+the felt planar force's amplitude in the last envelope window [N] and, realistic runs only,
+the messages the guidance node rejected (out of its input limits)."""
 MAX_POINTS = 250_000
 """Largest map accepted (each point is a validated scenario held in memory)."""
 
@@ -177,6 +224,7 @@ class StabilityMap:
                 ),
                 "simulated": int((st != "").sum()),
                 "sim_oscillating": int((st == OSCILLATING).sum()),
+                "sim_growing": int((st == GROWING).sum()),
                 "sim_diverged": int((st == DIVERGED).sum()),
                 "sim_disagrees": int(
                     ((st == OK) & ~self.exact_stable[law]).sum()
@@ -196,9 +244,13 @@ class StabilityMap:
                 "model": self.model,
                 "operating_point": self.operating_point,
                 "criterion": {
-                    "diverged": f"final state not finite or robot > {DIVERGE_FACTOR:g} l_c from "
-                    "the human",
-                    "oscillating": f"cable slack > {SLACK_SHARE:g} of the window",
+                    "diverged": f"final state not finite, robot > {DIVERGE_FACTOR:g} l_c from "
+                    "the human, or the node rejected a message (input limits)",
+                    "growing": f"felt planar force amplitude in the last {ENVELOPE_WINDOW:g} s "
+                    f"> {GROWTH_FACTOR:g} × the smallest of the second half and > "
+                    f"{GROWTH_FLOOR:g} gamma_max",
+                    "oscillating": f"cable slack > {SLACK_SHARE:g} of the window, or that "
+                    f"amplitude > {OSC_SHARE:g} gamma_max",
                 },
                 "sim_stride": list(self.stride),
                 "sim_runs": self.sim_runs,
@@ -221,15 +273,63 @@ class StabilityMap:
         )
 
 
-def sim_status(final_state: np.ndarray, metrics: Mapping[str, np.ndarray], scenarios) -> np.ndarray:
-    """The verdict (module notes) of each simulated run: final states (m, 12), window metrics."""
+def force_envelope(t: np.ndarray, f: np.ndarray, window: float = ENVELOPE_WINDOW) -> np.ndarray:
+    """Oscillation amplitude (m, K) of signals ``f`` (m, n) sampled at the uniform times ``t``
+    (n,): in each of the K whole windows of ``window`` s that end at ``t[-1]``, the
+    peak-to-peak of the residual of a straight-line fit (a slow drift is not an oscillation).
+    """
+    f = np.asarray(f, dtype=float)
+    h = float(t[1] - t[0]) if len(t) > 1 else window
+    nw = max(2, round(window / h))
+    k = f.shape[1] // nw
+    if k == 0:
+        return np.zeros((f.shape[0], 0))
+    y = f[:, f.shape[1] - k * nw :].reshape(f.shape[0], k, nw)
+    x = np.arange(nw) - (nw - 1) / 2
+    y = y - y.mean(axis=2, keepdims=True)
+    y = y - (y @ x / (x @ x))[:, :, None] * x
+    return y.max(axis=2) - y.min(axis=2)
+
+
+def sim_status(
+    final_state: np.ndarray,
+    metrics: Mapping[str, np.ndarray],
+    scenarios,
+    envelope: np.ndarray | None = None,
+) -> np.ndarray:
+    """The verdict (module notes) of each simulated run: final states (m, 12), window metrics
+    and, optionally, the felt planar force's :func:`force_envelope` (m, K)."""
     x = np.asarray(final_state, dtype=float)
     l_c = np.array([s.cable.l_c for s in scenarios])
     with np.errstate(invalid="ignore"):
         far = np.linalg.norm(x[:, 6:9] - x[:, 0:3], axis=1) > DIVERGE_FACTOR * l_c
         div = ~np.isfinite(x).all(axis=1) | far
+        div |= np.nan_to_num(metrics.get("node_rejected", np.zeros(len(x)))) > 0
         osc = np.nan_to_num(metrics["slack_fraction"], nan=1.0) > SLACK_SHARE
-    return np.where(div, DIVERGED, np.where(osc, OSCILLATING, OK))
+        grow = np.zeros(len(x), dtype=bool)
+        if envelope is not None and envelope.shape[1] >= 1:
+            ref = np.array([s.controller.gamma_max for s in scenarios])
+            last = np.nan_to_num(envelope[:, -1], nan=np.inf)
+            osc |= last > OSC_SHARE * ref
+            if envelope.shape[1] >= 2:
+                k = envelope.shape[1]
+                before = envelope[:, min(k // 2, k - 2) : -1].min(axis=1)
+                grow = (last > GROWTH_FLOOR * ref) & (last > GROWTH_FACTOR * before)
+    return np.where(div, DIVERGED, np.where(grow, GROWING, np.where(osc, OSCILLATING, OK)))
+
+
+def paper_stable(scenarios: Sequence[Scenario]) -> np.ndarray:
+    """:func:`aeroguide.analysis.stability.is_stable` of m scenarios (m,) in one vectorised
+    pass: its required conditions ``0 < f_z < m_H g``, ``k_H > 0``, symmetric ``B_H, B_A, M_A
+    ≻ 0`` and, for Γ_H (w = 1), ``B_H,xy − B_A,xy/4 ≻ 0`` (checked against it in the tests)."""
+    p = LoopParams.of(scenarios)
+    ok = (p.f_z > 0) & (p.f_z < p.m_h * G) & (p.k_h > 0)
+    for mat in (p.B_H, p.B_A, np.array([s.robot.M_A for s in scenarios])):
+        sym = np.isclose(mat, np.swapaxes(mat, 1, 2)).all(axis=(1, 2))
+        ok &= sym & (np.linalg.eigvalsh(0.5 * (mat + np.swapaxes(mat, 1, 2)))[:, 0] > 0)
+    d = p.B_H[:, :2, :2] - 0.25 * p.B_A[:, :2, :2]
+    vel = np.linalg.eigvalsh(0.5 * (d + np.swapaxes(d, 1, 2)))[:, 0] > 0
+    return ok & np.where(p.w == 1.0, vel, True)
 
 
 def felt_planar(x: np.ndarray, p: LoopParams) -> np.ndarray:
@@ -320,11 +420,15 @@ def stability_map(
     )
 
     # grid: realism groups (one delay structure each) × scenario points
+    cache: dict[tuple, Any] = {}
+
     def realism_of(i: int, j: int):
         if settings is None:
             return None
-        up = {k[len("realism.") :]: axes[k][(i, j)[keys.index(k)]] for k in r_keys}
-        return with_dotted_updates(settings, up) if up else settings
+        vals = tuple((k, axes[k][(i, j)[keys.index(k)]]) for k in r_keys)
+        if vals not in cache:
+            cache[vals] = _realism(settings, vals)
+        return cache[vals]
 
     out: dict[str, dict[str, np.ndarray]] = {
         n: {} for n in ("exact", "paper", "spec", "tau", "settle")
@@ -346,28 +450,30 @@ def stability_map(
         grids[law] = sc
         ex = np.zeros((n0, n1), bool)
         spec, tau, settle = (np.full((n0, n1), np.nan) for _ in range(3))
+        paper = np.zeros((n0, n1), bool)
         groups: dict[int, list[tuple[int, int]]] = {}
         rz: dict[int, Any] = {}
         for i in range(n0):
             for j in range(n1):
                 r = realism_of(i, j)
-                key = id(r) if r is None or not r_keys else hash(r.model_dump_json())
-                rz.setdefault(key, r)
-                groups.setdefault(key, []).append((i, j))
+                rz.setdefault(id(r), r)
+                groups.setdefault(id(r), []).append((i, j))
         for key, idx in groups.items():
             r = rz[key]
             ii, jj = np.array(idx).T
-            res = _linear(list(sc[ii, jj]), None if r is None else r.realism(), model, point)
+            lin = [_subject_human(x, r) for x in sc[ii, jj]]
+            res = _linear(lin, None if r is None else r.realism(), model, point)
             ex[ii, jj], spec[ii, jj], tau[ii, jj], settle[ii, jj] = res
+            paper[ii, jj] = paper_stable(lin)
         out["exact"][law], out["spec"][law] = ex, spec
         out["tau"][law], out["settle"][law] = tau, settle
-        out["paper"][law] = np.vectorize(is_stable, otypes=[bool])(sc)
+        out["paper"][law] = paper
     wall_lin = time.perf_counter() - t0
 
     # simulations on the sub-grid
     stride = (0, 0)
     status = {law: np.full((n0, n1), "", dtype=object) for law in laws}
-    names = ("slack_fraction", "force_error_std", "stop_and_go_cycles")
+    names = SIM_METRICS
     mets = {law: {n: np.full((n0, n1), np.nan) for n in names} for law in laws}
     t1 = time.perf_counter()
     runs = 0
@@ -376,24 +482,9 @@ def stability_map(
         pts = [(i, j) for i in range(0, n0, stride[0]) for j in range(0, n1, stride[1])]
         for law in laws:
             scen = [grids[law][i, j] for i, j in pts]
-            if settings is None:
-                from aeroguide.sim import simulate_batch
-
-                br = simulate_batch(scen, allow_unstable=True, allow_coarse_step=True)
-                xf, m = br.final_state, dict(br.metrics)
-            else:
-                from aeroguide.sim.realistic import simulate_realistic_batch
-                from aeroguide.sim.realistic_result import RealisticRun
-
-                rs = [realism_of(i, j) for i, j in pts]
-                batch = [
-                    RealisticRun(s, r.subject.build(s), r.realism())
-                    for s, r in zip(scen, rs, strict=True)
-                ]
-                res = simulate_realistic_batch(batch, allow_unstable=True, allow_coarse_step=True)
-                xf = np.array([np.asarray(r.final_state, float) for r in res])
-                m = {n: np.array([r.metrics.get(n, np.nan) for r in res]) for n in names}
-            st = sim_status(xf, m, scen)
+            rs = [realism_of(i, j) for i, j in pts] if settings is not None else None
+            xf, m, env = _simulate(scen, rs)
+            st = sim_status(xf, m, scen, env)
             runs += len(pts)
             for k, (i, j) in enumerate(pts):
                 status[law][i, j] = st[k]
@@ -418,6 +509,62 @@ def stability_map(
         wall_sim_s=time.perf_counter() - t1,
         sim_runs=runs,
     )
+
+
+def _realism(settings: Any, vals: tuple[tuple[str, Any], ...]):
+    """``settings`` with the realism axes' values ``((key, value), ...)``; a bad value is a
+    ``ValueError`` naming the axis, the value and pydantic's rule."""
+    from pydantic import ValidationError
+
+    if not vals:
+        return settings
+    try:
+        return with_dotted_updates(settings, {k[len("realism.") :]: v for k, v in vals})
+    except ValidationError as exc:
+        err, given = exc.errors()[0], dict(vals)
+        key = "realism." + ".".join(map(str, err["loc"]))
+        why = "not a setting" if err["type"] == "extra_forbidden" else err["msg"]
+        if key not in given:  # a rule across fields: name every realism axis
+            raise ValueError(f"--axis {', '.join(given)}: values {given}: {why}") from None
+        raise ValueError(f"--axis {key}: value {given[key]!r}: {why}") from None
+
+
+def _subject_human(scenario: Scenario, settings: Any) -> Scenario:
+    """The scenario whose human the linear model takes: a reactive ``[realism.subject]``'s m_H
+    and b_H replace the scenario's (as in its simulation); its cues are not in the model."""
+    sub = None if settings is None else settings.subject.build(scenario)
+    if sub is None:
+        return scenario
+    return scenario.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
+
+
+def _simulate(scen: list[Scenario], rs: list[Any] | None):
+    """Final states, window metrics and felt-force envelopes of the runs (module notes): one
+    ideal batch (final states and metrics only, envelope ``None``), or one realistic batch
+    recorded at the control period."""
+    if rs is None:
+        from aeroguide.sim import simulate_batch
+
+        br = simulate_batch(scen, allow_unstable=True, allow_coarse_step=True)
+        m = {n: np.asarray(br.metrics[n], float) for n in SIM_METRICS[:3] if n in br.metrics}
+        return br.final_state, m, None
+    from aeroguide.sim.realistic import simulate_realistic_batch
+    from aeroguide.sim.realistic_result import RealisticRun
+
+    batch = [
+        RealisticRun(s, r.subject.build(s), r.realism()) for s, r in zip(scen, rs, strict=True)
+    ]
+    res = simulate_realistic_batch(
+        batch, record_every=scen[0].sim.substeps, allow_unstable=True, allow_coarse_step=True
+    )
+    xf = np.array([np.asarray(r.final_state, float) for r in res])
+    m = {n: np.array([float(r.metrics.get(n, np.nan)) for r in res]) for n in SIM_METRICS[:3]}
+    n = min(len(r.t) for r in res)
+    felt = np.array([np.hypot(*np.asarray(r.outputs["f_c"])[:n, :2].T) for r in res])
+    env = force_envelope(res[0].t[:n], felt)
+    m["force_amplitude"] = env[:, -1] if env.shape[1] else np.full(len(res), np.nan)
+    m["node_rejected"] = np.array([float(r.node["rejected"]) for r in res])
+    return xf, m, env
 
 
 def _csv(smap: StabilityMap, f: IO[bytes]) -> None:
