@@ -45,6 +45,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from aeroguide.analysis.theory import damping_from_speed
 from aeroguide.params import Positive, Scenario, with_dotted_updates
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
+from aeroguide.realism.population import PopulationModel
 from aeroguide.sim.realistic import gate_runs, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
 from aeroguide.sim.response import SimResult
@@ -54,6 +55,7 @@ __all__ = [
     "ReproduceConfig",
     "Reproduction",
     "WindowSeries",
+    "arm_run",
     "build_runs",
     "run_reproduction",
 ]
@@ -100,6 +102,11 @@ class ReproduceConfig(BaseModel):
     record_every: Annotated[int, Field(ge=1)] = Field(8, description="record every n steps")
     realism: Realism = Field(default_factory=Realism)
     population: SubjectPopulation = Field(default_factory=SubjectPopulation)
+    population_model: PopulationModel = Field(
+        default_factory=PopulationModel,
+        description="spread of each trait between subjects of a population study "
+        "(reproduce --subjects N; aeroguide.realism.population)",
+    )
     scenario: Scenario = Field(
         default_factory=Scenario, description="base scenario (cable k_c, m_h, k_h, f_z, ...)"
     )
@@ -193,31 +200,51 @@ def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]
                 sub = Subject.passive(b_h_nominal, m_h=base.human.m_h)
             else:
                 sub = make_subject(tr, config.population, v, config.gamma_xy)
-            for j, law in enumerate(LAWS):
-                b_a = config.b_a_gamma if law == "gamma" else config.b_a_gamma_h[i]
-                if sub.is_reactive:
-                    sub = sub.model_copy(update={"gait_phase": _trial_phase(config.seed, i, k, j)})
-                s = base.with_updates(
-                    {
-                        "name": f"{law}-v{v:g}-s{k + 1}",
-                        "controller.law": law,
-                        "robot.b_a": b_a,
-                        "sim.seed": _run_seed(config.seed, i, k),
-                    }
+            for j in range(len(LAWS)):
+                phase = _trial_phase(config.seed, i, k, j)
+                d, run = arm_run(
+                    config, base, j, i, k + 1, sub, _run_seed(config.seed, i, k), phase
                 )
-                runs.append(RealisticRun(s, sub, config.realism))
-                info.append(
-                    {
-                        "controller": law,
-                        "speed": float(v),
-                        "subject": k + 1,
-                        "b_a": float(b_a),
-                        "b_h_nominal": b_h_nominal,
-                        "b_h_subject": float(sub.b_h),
-                        "seed": s.sim.seed,
-                    }
-                )
+                info.append(d)
+                runs.append(run)
     return info, runs
+
+
+def arm_run(
+    config: ReproduceConfig,
+    base: Scenario,
+    i_law: int,
+    i_speed: int,
+    subject_no: int,
+    subject: Subject,
+    seed: int,
+    phase: float,
+) -> tuple[dict, RealisticRun]:
+    """One run of the experiment: law ``LAWS[i_law]`` at ``config.speeds[i_speed]`` for
+    subject number ``subject_no`` (1-based) with its sensor-noise ``seed`` and trial gait
+    ``phase`` [rad] (set on a reactive subject); its description and the run."""
+    law, v = LAWS[i_law], config.speeds[i_speed]
+    b_a = config.b_a_gamma if law == "gamma" else config.b_a_gamma_h[i_speed]
+    if subject.is_reactive:
+        subject = subject.model_copy(update={"gait_phase": phase})
+    s = base.with_updates(
+        {
+            "name": f"{law}-v{v:g}-s{subject_no}",
+            "controller.law": law,
+            "robot.b_a": b_a,
+            "sim.seed": seed,
+        }
+    )
+    info = {
+        "controller": law,
+        "speed": float(v),
+        "subject": subject_no,
+        "b_a": float(b_a),
+        "b_h_nominal": float(damping_from_speed(config.gamma_xy, v)),
+        "b_h_subject": float(subject.b_h),
+        "seed": s.sim.seed,
+    }
+    return info, RealisticRun(s, subject, config.realism)
 
 
 @dataclass(frozen=True, eq=False)
