@@ -35,6 +35,7 @@ from aeroguide.cli.common import console, fail
 from aeroguide.cli.extras import missing_extra, require_extra
 from aeroguide.cli.options import allow_coarse_step_opt, force_opt, output_path
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
+from aeroguide.cli.population import subject_count
 
 __all__ = ["register", "reproduce"]
 
@@ -137,6 +138,19 @@ def reproduce(
     ] = None,
     force: ForceOpt = False,
     allow_coarse_step: AllowCoarseStepOpt = False,
+    subjects: Annotated[
+        int | None,
+        typer.Option(
+            "--subjects",
+            metavar="N",
+            help="Population study: every arm for N subjects drawn from the population model "
+            "(aeroguide.realism.population; spreads: --set population_model.*); the report "
+            "gives per claim the share of subjects with a 95 % interval. No variants, "
+            "animation or bags. Default: the paper's three subjects.",
+            parser=subject_count,
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     from aeroguide.experiments.report_files import output_names
@@ -144,6 +158,12 @@ def reproduce(
     config = _config(set_, seed)
     if show_config:
         _show_config(config)
+        return
+    if subjects is not None:
+        from aeroguide.cli.population import reproduce_population
+
+        reproduce_population(config, subjects, out, json_out=json_out, force=force,
+                             allow_coarse_step=allow_coarse_step, bag=bag)  # fmt: skip
         return
     preflight("--out", out, files=output_names(animation).values(), force=force)
     if bag is not None:

@@ -1,5 +1,7 @@
 """Figures of the reproduction, equivalent to the paper's ``fig:damping``,
-``fig:time_force_vel`` and ``fig:all_force_vel``, and an animation of Γ and Γ_H side by side.
+``fig:time_force_vel`` and ``fig:all_force_vel``, and an animation of Γ and Γ_H side by side;
+for a population study (:mod:`~aeroguide.experiments.population`) the metrics as distributions
+across subjects and the share of subjects per claim.
 
 Every function returns a :class:`matplotlib.figure.Figure` built without pyplot (Agg), except
 :func:`animation_writers` (the animation: :mod:`aeroguide.plots.anim`).
@@ -17,7 +19,9 @@ __all__ = [
     "animation_runs",
     "animation_writers",
     "fig_all_force_vel",
+    "fig_claim_shares",
     "fig_damping",
+    "fig_population_metrics",
     "fig_time_force_vel",
 ]
 
@@ -149,3 +153,75 @@ def animation_writers(rep) -> dict:
                  f"($\\bar v_H$ = {r['speed']:g} m/s, subject {r['subject']})")  # fmt: skip
         tracks.append(Track.from_result(rep.results[i], label=label))
     return animation_writers(tracks)
+
+
+POPULATION_PANELS = (
+    ("force_error_mean", r"mean force error $\Vert\gamma_{xy}-f_{c,xy}\Vert$ [N]"),
+    ("cable_force_planar_mean", r"mean felt force $\Vert f_{c,xy}\Vert$ [N]"),
+    ("human_speed_mean", r"mean human speed $\Vert v_{H,xy}\Vert$ [m/s]"),
+    ("slack_fraction", "slack share of the window [-]"),
+)
+"""Metrics shown by :func:`fig_population_metrics`: key of a run row and axis label."""
+
+
+def fig_population_metrics(runs: list[dict], speeds) -> Figure:
+    """Per instructed speed and law, the distribution across subjects of each metric of
+    :data:`POPULATION_PANELS` (one value per subject and arm): boxes of the quartiles, the
+    median line, whiskers from the 5th to the 95th percentile, the subjects beyond them as
+    dots; above each box, the share of subjects with a value > 0 where that share is below 1
+    (slack, e.g.)."""
+    speeds = list(speeds)
+    fig = Figure(figsize=(10.0, 6.6), layout="constrained")
+    axes = fig.subplots(2, 2).ravel()
+    n = len({r["subject"] for r in runs})
+    fig.suptitle(f"{n} subjects: one value per subject and arm")
+    width, off = 0.34, {"gamma": -0.2, "gamma_h": 0.2}
+    for ax, (key, label) in zip(axes, POPULATION_PANELS, strict=True):
+        for law in ("gamma", "gamma_h"):
+            data = [np.array([r[key] for r in runs if r["controller"] == law and r["speed"] == v])
+                    for v in speeds]  # fmt: skip
+            pos = np.arange(len(speeds)) + off[law]
+            keep = [i for i, d in enumerate(data) if d.size]
+            if not keep:
+                continue
+            color = _COLORS[law]
+            ax.boxplot([data[i] for i in keep], positions=pos[keep], widths=width, whis=(5, 95),
+                       patch_artist=True, boxprops={"facecolor": color, "alpha": 0.35},
+                       medianprops={"color": color, "lw": 1.8},
+                       flierprops={"marker": ".", "ms": 2, "mec": color, "alpha": 0.5},
+                       label=LAW_LABELS[law])  # fmt: skip
+            for i in keep:
+                share = float(np.mean(data[i] > 0))
+                if 0 < share < 1:
+                    ax.annotate(f"{share:.0%} > 0", (pos[i], np.max(data[i])), ha="center",
+                                va="bottom", fontsize="x-small", color=color)  # fmt: skip
+        ax.set_xticks(np.arange(len(speeds)), [f"{v:g}" for v in speeds])
+        ax.set(xlabel=r"instructed speed $\bar v_H$ [m/s]", ylabel=label)
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.set_ylim(bottom=0.0)
+    axes[0].legend(loc="upper left", fontsize="small")
+    return fig
+
+
+def fig_claim_shares(claims: list[dict]) -> Figure:
+    """Per claim, the share of subjects for which it holds with its 95 % interval
+    (``claims`` from :func:`aeroguide.experiments.population.claim_shares`); a filled marker
+    where the claim holds on the means over all subjects."""
+    fig = Figure(figsize=(7.5, 0.45 * len(claims) + 1.4), layout="constrained")
+    ax = fig.subplots()
+    y = np.arange(len(claims))[::-1]
+    share = np.array([c["share"] for c in claims])
+    lo = share - np.array([c["share_ci95"][0] for c in claims])
+    hi = np.array([c["share_ci95"][1] for c in claims]) - share
+    ax.errorbar(share, y, xerr=[lo, hi], fmt="none", ecolor="0.3", capsize=3, lw=1)
+    held = np.array([c["verdict"] == "confirmed" for c in claims])
+    ax.plot(share[held], y[held], "o", color="0.1", label="holds on the means over subjects")
+    ax.plot(share[~held], y[~held], "o", mfc="white", mec="0.1",
+            label="does not hold on the means")  # fmt: skip
+    ax.set_yticks(y, [c["id"] for c in claims], fontsize="small")
+    n = claims[0]["subjects"] if claims else 0
+    ax.set(xlim=(-0.02, 1.02), xlabel=f"share of the {n} subjects for which the claim holds "
+           "(bars: 95 % Clopper–Pearson interval)")  # fmt: skip
+    ax.grid(True, axis="x", alpha=0.3)
+    fig.legend(loc="outside upper center", ncols=2, fontsize="small")
+    return fig

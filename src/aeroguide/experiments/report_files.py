@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 
-__all__ = ["FIGURES", "TEXTS", "output_names"]
+__all__ = ["FIGURES", "POPULATION_FILES", "TEXTS", "output_names"]
 
 FIGURES = {
     "damping": "figures/damping.png",
@@ -40,3 +40,18 @@ def output_names(animation: bool = True) -> dict[str, str]:
         if (animation or not k.startswith("animation")) and (mp4 or k != "animation_mp4")
     }
     return {**figures, **TEXTS}
+
+
+POPULATION_FILES = {
+    "damping": "figures/damping.png",
+    "population_metrics": "figures/population_metrics.png",
+    "claim_shares": "figures/claim_shares.png",
+    "table1_csv": "table1.csv",
+    "table1_md": "table1.md",
+    "results_csv": "results.csv",
+    "subjects_csv": "subjects.csv",
+    "summary": "summary.json",
+    "report": "report.md",
+}
+"""Key to relative file name of every file a population study writes
+(:func:`aeroguide.experiments.population_report.write_population_outputs`), in writing order."""
