@@ -144,9 +144,9 @@ def reproduce(
             "--subjects",
             metavar="N",
             help="Population study: every arm for N subjects drawn from the population model "
-            "(aeroguide.realism.population; spreads: --set population_model.*); the report "
-            "gives per claim the share of subjects with a 95 % interval. No variants, "
-            "animation or bags. Default: the paper's three subjects.",
+            "(--show-config: population_model); the report gives per claim the share "
+            "of subjects with a 95 % interval. No variants, animation or bags. Default: the "
+            "paper's three subjects.",
             parser=subject_count,
             show_default=False,
         ),
