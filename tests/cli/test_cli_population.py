@@ -5,11 +5,11 @@ import csv
 import json
 
 import pytest
+from cli_checks import assert_bad_input
 from typer.testing import CliRunner
 
 from aeroguide.cli import app
 from aeroguide.experiments.report_files import POPULATION_FILES
-from cli_checks import assert_bad_input
 
 SHORT = ["--set", "duration=3", "--set", "window=1.5"]
 

@@ -36,9 +36,10 @@ def test_subject_i_owns_the_i_th_spawned_sequence():
     for n in (1, 5, 40):
         children = np.random.SeedSequence(11).spawn(n)
         for i in range(n):
-            assert member_seed(11, i).generate_state(4).tolist() == children[i].generate_state(
-                4
-            ).tolist()
+            assert (
+                member_seed(11, i).generate_state(4).tolist()
+                == children[i].generate_state(4).tolist()
+            )
     # the traits stream is that sequence's first child
     first = np.random.SeedSequence(11).spawn(3)[2].spawn(1)[0]
     rng = np.random.default_rng(first)

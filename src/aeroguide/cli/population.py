@@ -133,7 +133,7 @@ def _print(summary: dict, out: Path) -> None:
         lo, hi = c["share_ci95"]
         t.add_row(
             c["claim"],
-            f"{c['subjects_confirmed']} of {c['subjects']}",
+            f"{c['subjects_confirmed']}/{c['subjects']}",
             f"{100 * lo:.0f}–{100 * hi:.0f} %",
             "holds" if c["verdict"] == "confirmed" else "does not hold",
         )

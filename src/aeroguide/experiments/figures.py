@@ -160,6 +160,8 @@ POPULATION_PANELS = (
     ("cable_force_planar_mean", r"mean felt force $\Vert f_{c,xy}\Vert$ [N]"),
     ("human_speed_mean", r"mean human speed $\Vert v_{H,xy}\Vert$ [m/s]"),
     ("slack_fraction", "slack share of the window [-]"),
+    ("near_zero_force_fraction", "near-zero felt force share of the window [-]"),
+    ("stop_and_go_cycles", "stop-and-go cycles per run [-]"),
 )
 """Metrics shown by :func:`fig_population_metrics`: key of a run row and axis label."""
 
@@ -169,10 +171,10 @@ def fig_population_metrics(runs: list[dict], speeds) -> Figure:
     :data:`POPULATION_PANELS` (one value per subject and arm): boxes of the quartiles, the
     median line, whiskers from the 5th to the 95th percentile, the subjects beyond them as
     dots; above each box, the share of subjects with a value > 0 where that share is below 1
-    (slack, e.g.)."""
+    (slack, e.g.), and a note where every subject has 0."""
     speeds = list(speeds)
-    fig = Figure(figsize=(10.0, 6.6), layout="constrained")
-    axes = fig.subplots(2, 2).ravel()
+    fig = Figure(figsize=(13.0, 6.8), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
     n = len({r["subject"] for r in runs})
     fig.suptitle(f"{n} subjects: one value per subject and arm")
     width, off = 0.34, {"gamma": -0.2, "gamma_h": 0.2}
@@ -198,7 +200,13 @@ def fig_population_metrics(runs: list[dict], speeds) -> Figure:
         ax.set_xticks(np.arange(len(speeds)), [f"{v:g}" for v in speeds])
         ax.set(xlabel=r"instructed speed $\bar v_H$ [m/s]", ylabel=label)
         ax.grid(True, axis="y", alpha=0.3)
-        ax.set_ylim(bottom=0.0)
+        if not any(r[key] for r in runs):
+            ax.set_ylim(0.0, 1.0)
+            ax.text(0.5, 0.5, "0 for every subject and arm", transform=ax.transAxes,
+                    ha="center", va="center", color="0.3")  # fmt: skip
+        else:
+            ax.margins(y=0.1)  # room for the share notes above the boxes
+            ax.set_ylim(bottom=0.0)
     axes[0].legend(loc="upper left", fontsize="small")
     return fig
 
@@ -221,7 +229,7 @@ def fig_claim_shares(claims: list[dict]) -> Figure:
     ax.set_yticks(y, [c["id"] for c in claims], fontsize="small")
     n = claims[0]["subjects"] if claims else 0
     ax.set(xlim=(-0.02, 1.02), xlabel=f"share of the {n} subjects for which the claim holds "
-           "(bars: 95 % Clopper–Pearson interval)")  # fmt: skip
+           "[-]\n(bars: 95 % Clopper–Pearson interval)")  # fmt: skip
     ax.grid(True, axis="x", alpha=0.3)
     fig.legend(loc="outside upper center", ncols=2, fontsize="small")
     return fig
