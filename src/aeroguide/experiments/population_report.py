@@ -190,15 +190,15 @@ def _dist_rows(dists: list[dict]) -> list[str]:
 
     rows = [
         "| law | v̄_H [m/s] | force error [N] | felt ‖f_c,xy‖ [N] | speed [m/s] | slack share "
-        "| subjects with slack | stop-and-go cycles |",
-        "|---|---|---|---|---|---|---|---|",
+        "| subjects with slack | near-zero felt force share | stop-and-go cycles |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for a in dists:
         rows.append(
             f"| {a['controller']} | {a['speed']:g} | {cell(a['force_error_mean'])} | "
             f"{cell(a['cable_force_planar_mean'])} | {cell(a['human_speed_mean'])} | "
             f"{cell(a['slack_fraction'])} | {_pct(a['slack_fraction']['share_positive'])} | "
-            f"{cell(a['stop_and_go_cycles'])} |"
+            f"{cell(a['near_zero_force_fraction'])} | {cell(a['stop_and_go_cycles'])} |"
         )
     return rows
 
