@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import time
 
 from machine import machine_line
@@ -80,6 +81,7 @@ def main() -> None:
         "wall_for_1000_extrapolated": not measured,
         "target_s": TARGET_S,
         "meets_target": at_target < TARGET_S,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "load_average_1min": [load0, os.getloadavg()[0]],
         "machine": machine_line(f"numba {numba.__version__}"),
     }
@@ -88,7 +90,8 @@ def main() -> None:
         f"{args.subjects} subjects × {n_runs // args.subjects} arms = {n_runs} runs of "
         f"{cfg.duration:g} s at dt = {cfg.dt:g} s, {out['threads']} threads: {wall:.1f} s "
         f"({1e3 * per_run:.1f} ms per subject-run; compiled loop {kernel:.1f} s, Python "
-        f"{wall - kernel:.1f} s); load {load0:.1f} → {os.getloadavg()[0]:.1f}"
+        f"{wall - kernel:.1f} s); peak RSS {out['peak_rss_mb']:.0f} MB; load {load0:.1f} → "
+        f"{os.getloadavg()[0]:.1f}"
     )
     how = "measured" if measured else "extrapolated linearly"
     verdict = "met" if at_target < TARGET_S else "MISSED"

@@ -12,7 +12,7 @@ field of :class:`~aeroguide.experiments.reproduce.ReproduceConfig` by dotted pat
 ``dt`` / ``control_dt`` too coarse for the loop's fastest modes (:mod:`aeroguide.analysis.
 step_size`) unless ``--allow-coarse-step``. The paper's Γ_H gain b_A = 180 kg/s at 0.075 m/s
 exceeds the sufficient bound b_A < 4 b_H and is run all the same, as in the paper (report.md
-says so).
+says so). ``--subjects N`` runs a population study instead (:mod:`aeroguide.cli.population`).
 
 Examples
 --------

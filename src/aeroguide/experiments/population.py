@@ -210,8 +210,8 @@ def run_population(
     n_subjects : int
         Whole number >= 1 (:func:`check_subject_count`).
     chunk : int, optional
-        Subjects per call of :func:`run_chunk` (default: 4 × the numba threads, a few hundred
-        MB of work arrays); the rows do not depend on it.
+        Subjects per call of :func:`run_chunk` (default: 2 × the numba threads; a subject's
+        six 160 s runs need about 80 MB of work arrays); the rows do not depend on it.
     progress : callable ``(done, total)``, optional
         Called with the runs done after each chunk.
     allow_coarse_step : bool
@@ -220,7 +220,7 @@ def run_population(
     import numba
 
     n = check_subject_count(n_subjects)
-    size = check_subject_count(chunk) if chunk is not None else 4 * numba.get_num_threads()
+    size = check_subject_count(chunk) if chunk is not None else 2 * numba.get_num_threads()
     total = n * len(config.speeds) * len(LAWS)
     rows: list[dict] = []
     t0 = time.perf_counter()
