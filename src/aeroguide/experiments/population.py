@@ -46,7 +46,7 @@ import numpy as np
 
 from aeroguide.experiments.claims import evaluate_claims
 from aeroguide.experiments.reproduce import LAWS, ReproduceConfig, arm_run
-from aeroguide.experiments.table import table1_rows
+from aeroguide.experiments.table import b_a_limits
 from aeroguide.realism import Subject
 from aeroguide.realism.population import (
     POPULATION_TRAITS,
@@ -233,16 +233,12 @@ def run_population(
     return Population(config, n, rows, members, float(elapsed), size)
 
 
-def _b_a_limits(config: ReproduceConfig) -> dict:
-    return {r["v_mean"]: (r["b_a"], r["four_b_h"]) for r in table1_rows(config)}
-
-
 def subject_verdicts(runs: list[dict], config: ReproduceConfig) -> dict[int, dict[str, bool]]:
     """Per subject number, whether each claim holds on that subject's runs alone."""
     by: dict[int, list[dict]] = {}
     for r in runs:
         by.setdefault(r["subject"], []).append(r)
-    limits = _b_a_limits(config)
+    limits = b_a_limits(config)
     return {
         k: {c["id"]: c["verdict"] == "confirmed" for c in
             evaluate_claims(rs, config.gamma_xy, limits)}
@@ -258,7 +254,7 @@ def claim_shares(runs: list[dict], config: ReproduceConfig) -> list[dict]:
 
     verdicts = subject_verdicts(runs, config)
     out = []
-    for c in evaluate_claims(runs, config.gamma_xy, _b_a_limits(config)):
+    for c in evaluate_claims(runs, config.gamma_xy, b_a_limits(config)):
         flags = [v[c["id"]] for v in verdicts.values() if c["id"] in v]
         k, n = sum(flags), len(flags)
         ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method=CI_METHOD)

@@ -28,7 +28,7 @@ from aeroguide.experiments import figures as F
 from aeroguide.experiments.claims import aggregate, evaluate_claims
 from aeroguide.experiments.report_files import FIGURES, output_names
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
-from aeroguide.experiments.table import table1_csv, table1_markdown, table1_rows
+from aeroguide.experiments.table import b_a_limits, table1_csv, table1_markdown, table1_rows
 from aeroguide.experiments.tuning import tuning_lines, tuning_rows
 from aeroguide.io.outdir import Staging
 
@@ -72,13 +72,9 @@ SENSITIVITY_CASES: tuple[tuple[str, str, dict[str, Any]], ...] = (
 """Variants run by default next to the reproduction: ``(name, description, updates)``."""
 
 
-def _b_a_limits(config: ReproduceConfig) -> dict:
-    return {r["v_mean"]: (r["b_a"], r["four_b_h"]) for r in table1_rows(config)}
-
-
 def _above_bound_note(config: ReproduceConfig) -> list[str]:
     """The report's disclosure of the Γ_H arms above the sufficient bound b_A < 4 b_H."""
-    over = [(v, b, lim) for v, (b, lim) in _b_a_limits(config).items() if b >= lim]
+    over = [(v, b, lim) for v, (b, lim) in b_a_limits(config).items() if b >= lim]
     if not over:
         return []
     arms = ", ".join(f"b_A = {b:g} ≥ 4 b_H = {lim:g} kg/s at {v:g} m/s" for v, b, lim in over)
@@ -91,7 +87,7 @@ def _above_bound_note(config: ReproduceConfig) -> list[str]:
 
 
 def _claims(rep: Reproduction) -> list[dict]:
-    return evaluate_claims(rep.runs, rep.config.gamma_xy, _b_a_limits(rep.config))
+    return evaluate_claims(rep.runs, rep.config.gamma_xy, b_a_limits(rep.config))
 
 
 def run_sensitivity(

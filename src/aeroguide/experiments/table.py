@@ -22,7 +22,7 @@ import io
 
 from aeroguide.analysis.theory import damping_from_speed
 
-__all__ = ["TABLE1_COLUMNS", "table1_csv", "table1_markdown", "table1_rows"]
+__all__ = ["TABLE1_COLUMNS", "b_a_limits", "table1_csv", "table1_markdown", "table1_rows"]
 
 TABLE1_COLUMNS = ("v_mean", "b_h", "four_b_h", "b_a", "b_a_below_limit")
 """Columns of ``table1.csv``."""
@@ -43,6 +43,12 @@ def table1_rows(config) -> list[dict]:
             }
         )
     return rows
+
+
+def b_a_limits(config) -> dict[float, tuple[float, float]]:
+    """``speed -> (b_A of Γ_H, 4 b_H)`` [kg/s] of Table I (the argument ``b_a_limit`` of
+    :func:`aeroguide.experiments.claims.evaluate_claims`)."""
+    return {r["v_mean"]: (r["b_a"], r["four_b_h"]) for r in table1_rows(config)}
 
 
 def table1_csv(rows: list[dict]) -> str:
