@@ -11,7 +11,9 @@ Run from the repository root (not a pytest test)::
 Reported: the warm wall time of :func:`aeroguide.experiments.population.run_population` (the
 compile cache is loaded by a 1-subject warm-up first), the time per subject-run (one law at
 one speed for one subject) and per subject, the part spent in the compiled loop (the rest is
-per-run Python: packing, noise, the convergence test), the load average, and whether the
+per-run Python: packing, noise, the convergence test), the cost of a run of the paper's
+18-run reproduction in the same sitting (the reference for scaling to other machines and
+loads: ``bench_reproduce.py``), the peak memory, the load average, and whether the
 target of 1,000 subjects in under a minute is met (extrapolated linearly from N when N <
 1000, and said so).
 """
@@ -39,7 +41,7 @@ def main() -> None:
     import numba
 
     from aeroguide.experiments.population import run_population
-    from aeroguide.experiments.reproduce import ReproduceConfig
+    from aeroguide.experiments.reproduce import ReproduceConfig, run_reproduction
     from aeroguide.sim import realistic_kernel as RK
 
     cfg = ReproduceConfig()
@@ -60,6 +62,9 @@ def main() -> None:
     wall = time.perf_counter() - t0
     RK.run_realistic = compiled
     kernel = spent[0]
+    t0 = time.perf_counter()
+    ref = run_reproduction(cfg)  # the paper's 18 runs, same sitting: the cost of a run
+    ref_per_run = (time.perf_counter() - t0) / len(ref.runs)
     n_runs = len(pop.runs)
     per_run = wall / n_runs
     at_target = wall * TARGET_SUBJECTS / args.subjects
@@ -72,6 +77,7 @@ def main() -> None:
         "wall_s": wall,
         "per_subject_run_ms": 1e3 * per_run,
         "per_subject_s": wall / args.subjects,
+        "reproduction_per_run_ms": 1e3 * ref_per_run,
         "compiled_loop_s": kernel,
         "python_s": wall - kernel,
         "threads": numba.get_num_threads(),
@@ -92,6 +98,10 @@ def main() -> None:
         f"({1e3 * per_run:.1f} ms per subject-run; compiled loop {kernel:.1f} s, Python "
         f"{wall - kernel:.1f} s); peak RSS {out['peak_rss_mb']:.0f} MB; load {load0:.1f} → "
         f"{os.getloadavg()[0]:.1f}"
+    )
+    print(
+        f"the paper's reproduction in the same sitting: {1e3 * ref_per_run:.1f} ms per run "
+        f"(population / reproduction: {per_run / ref_per_run:.2f})"
     )
     how = "measured" if measured else "extrapolated linearly"
     verdict = "met" if at_target < TARGET_S else "MISSED"
