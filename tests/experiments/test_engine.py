@@ -27,7 +27,7 @@ def test_local_results_do_not_depend_on_the_chunking():
     seen = []
     out = map_chunks(_pairs, items, Engine(chunk=4), progress=lambda d, n: seen.append((d, n)))
     assert out == map_chunks(_pairs, items) == _pairs(items)
-    assert seen == [(1, 3), (2, 3), (3, 3)]
+    assert seen == [(4, 11), (8, 11), (11, 11)]
 
 
 def test_a_chunk_that_drops_results_is_an_error():
@@ -47,6 +47,6 @@ def test_dask_local_cluster_gives_the_local_results():
     items = list(range(13))
     seen = []
     out = map_chunks(
-        _pairs, items, Engine(name="dask", workers=2, chunk=3), progress=lambda d, n: seen.append(n)
+        _pairs, items, Engine(name="dask", workers=2, chunk=3), progress=lambda d, n: seen.append(d)
     )
-    assert out == _pairs(items) and seen == [5] * 5
+    assert out == _pairs(items) and len(seen) == 5 and seen[-1] == 13

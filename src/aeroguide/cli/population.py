@@ -51,6 +51,7 @@ def reproduce_population(
     force: bool,
     allow_coarse_step: bool,
     bag: Path | None,
+    engine=None,
 ) -> None:
     """Run the population study and write its outputs (see the module notes)."""
     from aeroguide.experiments.report_files import POPULATION_FILES
@@ -96,6 +97,7 @@ def reproduce_population(
                 n_subjects,
                 progress=lambda done, _: bar.update(task, completed=done),
                 allow_coarse_step=allow_coarse_step,
+                engine=engine,
             )
             bar.update(task, description="writing")
             paths, summary = write_population_outputs(pop, out, overwrite=force)

@@ -32,10 +32,12 @@ from typing import Annotated
 import typer
 
 from aeroguide.cli.common import console, fail
+from aeroguide.cli.engine import ChunkOpt, EngineOpt, SchedulerOpt, WorkersOpt, engine_from
 from aeroguide.cli.extras import missing_extra, require_extra
 from aeroguide.cli.options import allow_coarse_step_opt, force_opt, output_path
 from aeroguide.cli.outputs import WRITE_ERRORS, bags_line, preflight, refuse, tree_size
 from aeroguide.cli.population import subject_count
+from aeroguide.experiments.engine import Engine
 
 __all__ = ["register", "reproduce"]
 
@@ -151,6 +153,10 @@ def reproduce(
             show_default=False,
         ),
     ] = None,
+    engine: EngineOpt = "local",
+    scheduler: SchedulerOpt = None,
+    workers: WorkersOpt = None,
+    chunk: ChunkOpt = None,
 ) -> None:
     """Reproduce the paper's experiment (3 subjects × 3 speeds × Γ, Γ_H) and write a report."""
     from aeroguide.experiments.report_files import output_names
@@ -159,12 +165,17 @@ def reproduce(
     if show_config:
         _show_config(config)
         return
+    where = engine_from("reproduce", engine, scheduler, workers, chunk)
     if subjects is not None:
         from aeroguide.cli.population import reproduce_population
 
         reproduce_population(config, subjects, out, json_out=json_out, force=force,
-                             allow_coarse_step=allow_coarse_step, bag=bag)  # fmt: skip
+                             allow_coarse_step=allow_coarse_step, bag=bag,
+                             engine=where)  # fmt: skip
         return
+    if where != Engine():
+        fail(["error: --engine/--scheduler/--workers/--chunk: only with --subjects N (the "
+              "paper's 18 runs are one batch in this process)"])  # fmt: skip
     preflight("--out", out, files=output_names(animation).values(), force=force)
     if bag is not None:
         require_extra("reproduce --bag", "ros2", "rosbags")

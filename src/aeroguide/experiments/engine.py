@@ -107,7 +107,7 @@ def map_chunks(
     warm : callable, optional
         Run once on every Dask worker before its first task (compile/load the numba cache).
     progress : callable, optional
-        ``progress(done, total)`` after each finished chunk (in completion order).
+        ``progress(done, total)`` in items, after each finished chunk (in completion order).
 
     Raises
     ------
@@ -122,10 +122,10 @@ def map_chunks(
         size = engine.chunk or len(items)
         ranges = chunk_ranges(len(items), size)
         out: list[Any] = []
-        for k, r in enumerate(ranges, 1):
+        for r in ranges:
             out += _checked(fn([items[i] for i in r]), r)
             if progress is not None:
-                progress(k, len(ranges))
+                progress(len(out), len(items))
         return out
     return _map_dask(fn, items, engine, warm, progress)
 
@@ -159,9 +159,12 @@ def _map_dask(fn, items, engine: Engine, warm, progress) -> list[Any]:
             ranges = chunk_ranges(len(items), size)
             client.register_plugin(_worker_setup(warm))
             futures = client.map(fn, [[items[i] for i in r] for r in ranges], pure=False)
-            for done, _ in enumerate(as_completed(futures), 1):
+            size_of = {f.key: len(r) for f, r in zip(futures, ranges, strict=True)}
+            done = 0
+            for f in as_completed(futures):
+                done += size_of[f.key]
                 if progress is not None:
-                    progress(done, len(futures))
+                    progress(done, len(items))
             results = client.gather(futures)
     finally:
         if cluster is not None:

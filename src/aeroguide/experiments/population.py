@@ -19,9 +19,9 @@ function of ``(config, seed, i)`` alone.
 
 **The unit of work** is :func:`run_chunk` ``(config, indices) → rows``: a pure function of its
 arguments, whose rows do not depend on which other subjects share the chunk, so that any
-engine (a loop here, a Dask cluster later) may cut the subjects into any chunks and get the
-same rows; :func:`run_population` is the local loop over chunks (the compiled loop already
-runs each chunk's runs on every numba thread).
+engine may cut the subjects into any chunks and get the same rows; :func:`run_population`
+runs the chunks on an :class:`~aeroguide.experiments.engine.Engine` (this process, where the
+compiled loop runs each chunk's runs on every numba thread, or a Dask cluster).
 
 Examples
 --------
@@ -41,10 +41,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from aeroguide.experiments.claims import evaluate_claims
+from aeroguide.experiments.engine import Engine, map_chunks
 from aeroguide.experiments.reproduce import LAWS, ReproduceConfig, arm_run
 from aeroguide.experiments.table import b_a_limits
 from aeroguide.realism import Subject
@@ -65,6 +67,7 @@ __all__ = [
     "check_subject_count",
     "claim_shares",
     "member_runs",
+    "rows_per_subject",
     "run_chunk",
     "run_population",
     "subject_rows",
@@ -181,8 +184,11 @@ class Population:
         The drawn subjects, in order.
     elapsed : float
         Wall time of the simulations [s].
-    chunk : int
-        Subjects per chunk used (the rows do not depend on it).
+    chunk : int or None
+        Subjects per chunk used (``None``: the Dask engine's default, 4 tasks per worker; the
+        rows do not depend on it).
+    engine : str
+        ``"local"`` or ``"dask"``.
     """
 
     config: ReproduceConfig
@@ -190,7 +196,28 @@ class Population:
     runs: list[dict]
     members: list[PopulationMember]
     elapsed: float
-    chunk: int
+    chunk: int | None
+    engine: str = "local"
+
+
+def rows_per_subject(
+    config: ReproduceConfig, indices: Sequence[int], *, allow_coarse_step: bool = False
+) -> list[list[dict]]:
+    """:func:`run_chunk`'s rows grouped per subject of ``indices``, in order (the per-item map
+    of :func:`~aeroguide.experiments.engine.map_chunks`)."""
+    rows = run_chunk(config, indices, allow_coarse_step=allow_coarse_step)
+    by: dict[int, list[dict]] = {i + 1: [] for i in indices}
+    for r in rows:
+        by[r["subject"]].append(r)
+    return [by[i + 1] for i in indices]
+
+
+def _warm() -> None:
+    """Compile (or load from the cache) the realistic loop on a worker: one short run."""
+    cfg = ReproduceConfig().with_updates(
+        {"duration": 1.0, "window": 0.5, "speeds": [0.2], "b_a_gamma_h": [60.0]}
+    )
+    run_chunk(cfg, [0])
 
 
 def run_population(
@@ -200,6 +227,7 @@ def run_population(
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     allow_coarse_step: bool = False,
+    engine: Engine | None = None,
 ) -> Population:
     """Run every arm for ``n_subjects`` subjects, ``chunk`` subjects at a time.
 
@@ -210,27 +238,33 @@ def run_population(
     n_subjects : int
         Whole number >= 1 (:func:`check_subject_count`).
     chunk : int, optional
-        Subjects per call of :func:`run_chunk` (default: 2 × the numba threads; a subject's
-        six 160 s runs need about 80 MB of work arrays); the rows do not depend on it.
+        Subjects per call of :func:`run_chunk` (default: the engine's ``chunk``, else locally
+        2 × the numba threads — a subject's six 160 s runs need about 80 MB of work arrays —
+        and on Dask 4 tasks per worker); the rows do not depend on it.
     progress : callable ``(done, total)``, optional
         Called with the runs done after each chunk.
     allow_coarse_step : bool
         As :func:`run_chunk`.
+    engine : Engine, optional
+        Where the chunks run (default: this process).
     """
     import numba
 
     n = check_subject_count(n_subjects)
-    size = check_subject_count(chunk) if chunk is not None else 2 * numba.get_num_threads()
-    total = n * len(config.speeds) * len(LAWS)
-    rows: list[dict] = []
+    engine = engine or Engine()
+    if chunk is None and engine.chunk is None and engine.name == "local":
+        chunk = 2 * numba.get_num_threads()
+    if chunk is not None:
+        engine = engine.model_copy(update={"chunk": check_subject_count(chunk)})
+    per_subject = len(config.speeds) * len(LAWS)
+    report = None if progress is None else (lambda d, _: progress(d * per_subject, n * per_subject))
+    fn = partial(rows_per_subject, config, allow_coarse_step=allow_coarse_step)
     t0 = time.perf_counter()
-    for a in range(0, n, size):
-        rows += run_chunk(config, range(a, min(a + size, n)), allow_coarse_step=allow_coarse_step)
-        if progress is not None:
-            progress(len(rows), total)
+    grouped = map_chunks(fn, range(n), engine, warm=_warm, progress=report)
     elapsed = time.perf_counter() - t0
+    rows = [r for g in grouped for r in g]
     members = draw_members(config.population_model, config.seed, range(n))
-    return Population(config, n, rows, members, float(elapsed), size)
+    return Population(config, n, rows, members, float(elapsed), engine.chunk, engine.name)
 
 
 def subject_verdicts(runs: list[dict], config: ReproduceConfig) -> dict[int, dict[str, bool]]:

@@ -108,6 +108,7 @@ def summarize_population(pop: Population) -> dict:
         "n_runs": len(pop.runs),
         "elapsed_s": pop.elapsed,
         "chunk_subjects": pop.chunk,
+        "engine": pop.engine,
         "ci_method": CI_METHOD,
         "claims": claim_shares(pop.runs, pop.config),
         "distributions": distributions(pop.runs),
