@@ -174,8 +174,17 @@ class _Z:
         self.shift += list(shift)
 
 
-def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "saturated") -> NodeLoop:
+def node_loop(
+    scenarios: Sequence[Scenario],
+    realism: Any,
+    point: Point = "saturated",
+    subjects: Sequence[Any] | None = None,
+) -> NodeLoop:
     """The lifted tick map of the node loop of each scenario (module notes).
+
+    ``subjects``: one reactive :class:`aeroguide.realism.Subject` per scenario, linearised
+    about its steady walk with its speed keeping, oral feedback and reaction delay as states
+    (:mod:`aeroguide.analysis.subject_loop`; saturated point only); ``None``: the passive human.
 
     ``realism`` is an :class:`aeroguide.realism.Realism` (the same tier as this package: taken,
     not imported). All scenarios share ``sim.dt``, ``sim.control_dt`` and ``realism``; the physical
@@ -190,10 +199,18 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
     tm = timing(scenarios[0], realism)
     if any((s.sim.dt, s.sim.substeps) != (tm.dt, tm.n) for s in scenarios):
         raise ValueError("node_loop: every scenario must have the same sim.dt and sim.control_dt")
+    sub = None
+    if subjects is not None:  # the reactive subject's states (aeroguide.analysis.subject_loop)
+        from aeroguide.analysis.subject_loop import reactive_subjects
+
+        if point != "saturated":
+            raise ValueError("node_loop: a reactive subject walks: point must be 'saturated'")
+        scenarios, sub = reactive_subjects(scenarios, subjects, tm.dt)
     p = LoopParams.of(scenarios)
-    x, ok = operating_points(p, point)
+    x, ok = operating_points(p, point) if sub is None else sub.points(p)[:2]
     if not ok.all():
-        raise ValueError(f"no {point} operating point for scenarios {np.flatnonzero(~ok)}")
+        why = "" if sub is None else ": " + "; ".join(w for w in sub.points(p)[4] if w)
+        raise ValueError(f"no {point} operating point for scenarios {np.flatnonzero(~ok)}{why}")
     m = x.shape[0]
     A, _, K = jacobians(p, x)
     kc = -np.linalg.solve(p.M_inv, A[:, 7:10, 4:7])  # ∂f_c/∂p_R, eqn:cableForce
@@ -223,14 +240,17 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
     for _ in range(tm.n):
         Eu.append(Eu[-1] @ E1)
     E = [e[inv.ravel()] for e in Eu]
+    if sub is not None:
+        E = sub.interval_maps(F, p, x, kc, rp, tm.dt, tm.n)
+    nw = E[0].shape[-1]
 
     # output maps over w
-    C_f = np.zeros((m, 3, NW))
+    C_f = np.zeros((m, 3, nw))
     C_f[:, :, rp] = kc
     C_f[:, :, 0:2] = -kc[:, :, 0:2]
-    C_h = np.zeros((m, 2, NW))
+    C_h = np.zeros((m, 2, nw))
     C_h[:, :, 0:2] = i2
-    C_o = np.zeros((m, 3, NW))
+    C_o = np.zeros((m, 3, nw))
     C_o[:, :, rp] = i3
 
     # 2. layout of z
@@ -243,6 +263,8 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
     z.add("u", [0, 1, 2], [0, 0, 0])
     ne = 0 if flt is None else flt[0].shape[0]
     z.add("est", [0, 1] * ne, [1, 1] * ne)  # scaled by the DC state below
+    if sub is not None:
+        z.add("subject", sub.axes, [0] * sub.size)
     taps = [("f", C_f, tm.d_force, 0), ("o", C_o, tm.d_odometry, 1)]
     if flt is not None:
         taps += [(f"h{r}", C_h, d, 1) for r, d in enumerate(tm.handle)]
@@ -259,11 +281,13 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
 
     # set-point q and w = W z
     Minv, B_A = p.M_inv, p.B_A
-    W = np.zeros((m, NW, nz))
+    W = np.zeros((m, nw, nz))
     W[:, 0:10] = sel("c")[:, :, :]
     W[:, 10:13] = sel("p")
     W[:, 13:16] = sel("v")
     W[:, 16:19] = Minv @ (-B_A @ sel("v") - sel("f") + sel("u"))
+    if sub is not None:
+        W[:, NW:] = sel("subject")
     M = np.zeros((m, nz, nz))
     rows = {}
 
@@ -281,6 +305,8 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
     if ideal_trk:
         c_next[:, 4:10] = 0.0
     rows["c"] = c_next
+    if sub is not None:
+        rows["subject"] = (E[tm.n] @ W)[:, NW:]
     # 4. reference: one RK4 step of ṗ = v, v̇ = M⁻¹(−B_A v + e), e = u − f, over T
     h = tm.period
     G = np.zeros((m, 6, 6))
@@ -300,7 +326,7 @@ def node_loop(scenarios: Sequence[Scenario], realism: Any, point: Point = "satur
     p_r = tap("o", C_o, tm.d_odometry)
     # 3. estimator
     if flt is None:
-        C_v = np.zeros((m, 2, NW))
+        C_v = np.zeros((m, 2, nw))
         C_v[:, :, 2:4] = i2
         vhat = tap("vh", C_v, 0)
     else:
@@ -334,6 +360,7 @@ def node_spectrum(
     realism: Any,
     point: Point = "saturated",
     vectors: bool = True,
+    subjects: Sequence[Any] | None = None,
 ) -> Spectrum:
-    """:meth:`NodeLoop.spectrum` of :func:`node_loop`."""
-    return node_loop(scenarios, realism, point).spectrum(vectors)
+    """:meth:`NodeLoop.spectrum` of :func:`node_loop` (``subjects``: as there)."""
+    return node_loop(scenarios, realism, point, subjects).spectrum(vectors)
