@@ -17,6 +17,14 @@ bisection on the exact criterion to a relative 1e-4. ``None`` when the loop is s
 the cap (the floor). The paper's sufficient bound ``4 λ_min(B_H,xy)`` of Γ_H
 (``B_H − B_A/4 ≻ 0``, ``thm:stability:velFeedback:diagonalDamping``) is given next to it.
 
+With a reactive subject (:class:`aeroguide.realism.Subject` with ``v_target``; realism
+only) the loop is linearised about the subject's steady walk with its speed keeping, oral
+feedback and reaction delay as states (:mod:`aeroguide.analysis.subject_loop`), and the
+report adds ``subject`` and the least damped lingering oscillatory mode (``least_damping_ratio``,
+``least_damped_frequency_rad_s``, :mod:`aeroguide.analysis.stop_go`; lightly damped below
+ζ = 0.1); the b_A limits are then those where the subject walks steadily (felt planar force
+above its stop threshold) *and* the loop is stable.
+
 ``settling_time_s``: the dominant in-plane mode's estimate ``τ ln(|f₀ − f*| / (0.05 f*))`` of
 the time until the felt force stays within 5 % of its steady value f*, from the scenario's
 initial felt force f₀ (:class:`aeroguide.analysis.settling.Settling` with the exact τ).
@@ -68,6 +76,9 @@ class LinearReport:
     min_stable_b_a: float | None
     b_a_search: tuple[float, float]
     paper_bound_b_a: float
+    subject: str | None = None
+    least_damping_ratio: float | None = None
+    least_damped_frequency_rad_s: float | None = None
 
     def as_dict(self) -> dict:
         """JSON-ready dictionary (``inf`` as given; the CLI maps it)."""
@@ -81,8 +92,14 @@ def _point(scenario: Scenario) -> str:
     return "saturated" if c.k_h * d > c.gamma_max else "regulation"
 
 
-def _evaluator(model: str, point: str, realism: Any | None) -> Callable:
+def _evaluator(
+    model: str, point: str, realism: Any | None, subject: Any = None, vectors: bool = True
+) -> Callable:
     def ev(scenarios) -> Spectrum:
+        if subject is not None:
+            from aeroguide.analysis.stop_go import walking_spectrum
+
+            return walking_spectrum(scenarios, realism, subject, vectors)
         if realism is not None:
             from aeroguide.analysis.node_loop import node_spectrum
 
@@ -122,10 +139,13 @@ def b_a_limits(
     return b_max, b_min
 
 
-def sampled_loop_verdict(scenario: Scenario, realism: Any) -> tuple[bool, float]:
+def sampled_loop_verdict(
+    scenario: Scenario, realism: Any, subject: Any = None
+) -> tuple[bool, float]:
     """Whether the node's sampled loop with ``realism`` is stable about the scenario's operating
     point (exact for the linearised loop, :func:`aeroguide.analysis.node_loop.node_spectrum`),
-    and its spectral radius per control period.
+    and its spectral radius per control period; a reactive ``subject`` is in the loop (module
+    notes).
 
     Raises
     ------
@@ -134,30 +154,48 @@ def sampled_loop_verdict(scenario: Scenario, realism: Any) -> tuple[bool, float]
     """
     from aeroguide.analysis.node_loop import node_spectrum
 
-    sp = node_spectrum([scenario], realism, _point(scenario))
+    subjects = [subject] if _reactive(subject) else None
+    sp = node_spectrum([scenario], realism, _point(scenario), subjects=subjects)
     return bool(sp.stable[0]), float(sp.radius[0])
 
 
-def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearReport:
-    """The linear analysis of ``scenario`` (module notes); ``realism`` for the node's loop.
+def _reactive(subject: Any) -> bool:
+    return subject is not None and subject.is_reactive
+
+
+def linear_report(
+    scenario: Scenario, realism: Any | None = None, subject: Any = None
+) -> LinearReport:
+    """The linear analysis of ``scenario`` (module notes); ``realism`` for the node's loop,
+    with a reactive ``subject`` in it (``None`` or passive: the scenario's human).
 
     Raises
     ------
     ValueError
-        No operating point (e.g. a slack steady cable), or a realism timing that does not fit
-        the scenario's grid (:func:`aeroguide.analysis.node_loop.timing`).
+        No operating point (e.g. a slack steady cable; a reactive subject that does not walk
+        steadily), a realism timing that does not fit the scenario's grid
+        (:func:`aeroguide.analysis.node_loop.timing`), or a reactive subject without realism.
     """
     from aeroguide.analysis.settling import settling_estimate
     from aeroguide.analysis.stability import gamma_h_damping_limit
 
     point = _point(scenario)
+    reactive = _reactive(subject)
+    if reactive:
+        if realism is None:
+            raise ValueError("a reactive subject needs the realism model (--realistic)")
+        scenario = scenario.with_updates({"human.m_h": subject.m_h, "human.b_h": subject.b_h})
     if realism is not None:
         model = "node"
     else:
         sampled = scenario.sim.control_mode == "zoh"
         model = "zoh" if sampled else "continuous"
-    ev = _evaluator(model, point, realism)
+    ev = _evaluator(model, point, realism, subject if reactive else None)
     sp = ev([scenario])
+    if not sp.stable[0] and not np.isfinite(sp.eigenvalues[0]).all():  # no steady walk
+        from aeroguide.analysis.stop_go import subject_modes
+
+        raise ValueError(subject_modes([scenario], realism, [subject])["why"][0])
     cont = spectrum_of([scenario], "continuous", point)
     tau = float(sp.time_constant()[0])
     settle = None
@@ -168,6 +206,8 @@ def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearRepor
     if est is not None:
         gap, tol = abs(est.felt_force_initial - est.felt_force_steady), 0.05 * est.felt_force_steady
         settle = 0.0 if gap <= tol else tau * math.log(gap / tol)
+    if reactive:  # the stable set only: no eigenvectors
+        ev = _evaluator(model, point, realism, subject, vectors=False)
     b_max, b_min = b_a_limits(scenario, ev)
     return LinearReport(
         model=model,
@@ -183,4 +223,20 @@ def linear_report(scenario: Scenario, realism: Any | None = None) -> LinearRepor
         min_stable_b_a=b_min,
         b_a_search=(B_A_FLOOR, B_A_CAP),
         paper_bound_b_a=gamma_h_damping_limit(scenario),
+        **(_subject_fields(scenario, realism, subject, sp) if reactive else {}),
     )
+
+
+def _subject_fields(scenario: Scenario, realism: Any, subject: Any, sp: Spectrum) -> dict:
+    from aeroguide.analysis.stop_go import least_damped
+    from aeroguide.realism.subject_model import subject_reaction_steps
+
+    _, zeta, omega, _ = least_damped(sp.eigenvalues, sp.period)
+    d = subject_reaction_steps(subject, scenario.sim.dt)
+    oral = "oral pace feedback, " if subject.oral_gain > 0 else ""
+    return {
+        "subject": f"reactive: speed keeping, {oral}reaction delay {d} physics steps "
+        f"({d * scenario.sim.dt:.4g} s) as states, about its walk at {subject.v_target:g} m/s",
+        "least_damping_ratio": None if np.isnan(zeta[0]) else float(zeta[0]),
+        "least_damped_frequency_rad_s": None if np.isnan(omega[0]) else float(omega[0]),
+    }

@@ -59,12 +59,13 @@ def analyze(
     Exit status 1 when a required condition fails (simulate would refuse the scenario), 2 for
     bad input.
     """
-    realism = None
+    realism = subject = None
     if realistic:  # the [realism] section and the realistic time grid, as simulate --realistic
         from aeroguide.cli.realistic import load_realistic
 
         loaded = load_realistic(scenario_file, set_)
         scenario, realism = loaded.scenario, loaded.realism.realism()
+        subject = loaded.realism.subject.build(scenario)
     else:
         scenario = load(scenario_file, set_)
     from aeroguide.cli.gating import EXIT_CHECK_FAILED, print_step_size, refusals, step_size_report
@@ -80,7 +81,7 @@ def analyze(
     x_eq = regulation_equilibrium(scenario)
     law = scenario.controller.law
     reg_theorem = "thm:stability" if law == "gamma" else "thm:stability:velFeedback"
-    linear = linear_block(scenario, realistic, realism)
+    linear = linear_block(scenario, realistic, realism, subject)
     if realistic and linear.get("stable") is False:  # simulate --realistic refuses it
         status = EXIT_CHECK_FAILED
     if json_out:

@@ -31,9 +31,10 @@ RealisticOpt = Annotated[
 
 
 def linear_block(
-    scenario: Scenario, realistic: bool, realism: Realism | None = None
+    scenario: Scenario, realistic: bool, realism: Realism | None = None, subject: Any = None
 ) -> dict[str, Any]:
-    """The ``"linear"`` dictionary, or ``{"unavailable": reason}``."""
+    """The ``"linear"`` dictionary, or ``{"unavailable": reason}``; a reactive ``subject``
+    (``--realistic`` with ``realism.subject.kind = "reactive"``) is analysed in the loop."""
     from aeroguide.analysis.linear_report import linear_report
 
     if realistic and realism is None:
@@ -41,7 +42,7 @@ def linear_block(
 
         realism = Realism()
     try:
-        return linear_report(scenario, realism if realistic else None).as_dict()
+        return linear_report(scenario, realism if realistic else None, subject).as_dict()
     except ValueError as exc:
         if realistic:
             from aeroguide.cli.common import fail
@@ -77,4 +78,11 @@ def linear_lines(block: dict[str, Any]) -> list[str]:
         f"{_num(b['max_stable_b_a'], '', f'{hi:g} (search cap)')} kg/s, the rest fixed"
         f"; paper's sufficient bound for Γ_H 4·b_H = {b['paper_bound_b_a']:.4g} kg/s",
     ]
+    if b.get("subject"):
+        z, w = b["least_damping_ratio"], b["least_damped_frequency_rad_s"]
+        mode = "none" if z is None else f"ζ = {z:.3g} at ω = {w:.3g} rad/s"
+        lines.append(
+            f"  subject {b['subject']}; least damped lingering mode {mode} (lightly damped: "
+            "ζ < 0.1; stop/go gate and oscillation detector are not linear)"
+        )
     return lines

@@ -49,18 +49,19 @@ def realistic_refusals(scenario: Any, settings: Any) -> list[str]:
     realism = settings.realism()
     run = RealisticRun(scenario, settings.subject.build(scenario), realism)
     gated = gate_runs([run], allow_unstable=True, allow_coarse_step=True)
-    return gated + linear_refusals(scenario, realism)
+    return gated + linear_refusals(scenario, realism, run.subject)
 
 
-def linear_refusals(scenario: Any, realism: Any) -> list[str]:
+def linear_refusals(scenario: Any, realism: Any, subject: Any = None) -> list[str]:
     """``["unstable: ..."]`` when the loop as it flies (the node with these sensors, estimator
-    and tracking, linearised about the scenario's operating point with its human) is unstable
+    and tracking, linearised about the scenario's operating point with its human; a reactive
+    ``subject`` in the loop, :mod:`aeroguide.analysis.subject_loop`) is unstable
     (:func:`aeroguide.analysis.linear_report.sampled_loop_verdict`); empty otherwise, or
     when the timing does not fit the linear model (the simulator reports that itself)."""
     from aeroguide.analysis.linear_report import sampled_loop_verdict
 
     try:
-        stable, radius = sampled_loop_verdict(scenario, realism)
+        stable, radius = sampled_loop_verdict(scenario, realism, subject)
     except ValueError:
         return []
     if stable:
@@ -113,7 +114,7 @@ def simulate_realistic_cli(
             allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
         )
-        linear = linear_refusals(scenario, realism)  # before the run, as the other checks
+        linear = linear_refusals(scenario, realism, subject)  # before the run, as the others
         if linear and not allow_unstable:
             fail([f"aeroguide: error: {linear[0].removeprefix('unstable: ')}",
                   "Rerun with --allow-unstable to simulate anyway."])  # fmt: skip
