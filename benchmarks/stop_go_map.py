@@ -7,7 +7,7 @@ the least damped oscillatory mode, the points with no steady walk (felt force be
 threshold), and the lightly damped contour ζ = 0.1. Writes ``docs/figures/stop_go_map.png`` and
 ``benchmarks/stop_go_map.json``.
 
-Run: ``PYTHONPATH=src python benchmarks/stop_go_map.py`` (``--plot``: redraw from the JSON).
+Run: ``PYTHONPATH=src python benchmarks/stop_go_map.py`` (``--plot``: redraw from the JSON; ``--sim``: redo only the simulations).
 """
 
 from __future__ import annotations
@@ -60,6 +60,54 @@ def grid_delay_keep(delays, keeps, v=0.2, b_a=None):
     return {k: np.asarray(m[k]).reshape(len(keeps), len(delays)) for k in m if k != "why"}
 
 
+def simulate_grid(speeds, b_as) -> dict:
+    """Γ over the same grid in the realistic simulator with the nominal subject: gate switches
+    (stop/go decisions) in the 80 s window, ``stop_and_go_cycles`` and ``slack_fraction``, for
+    the full subject (gait ripple 0.2, oscillation detector on) and the linear one (both off)."""
+    from aeroguide.sim.realistic import simulate_realistic_batch
+    from aeroguide.sim.realistic_result import RealisticRun
+
+    base = CFG.base_scenario().with_updates({"controller.law": "gamma"})
+    out = {}
+    for name, upd in (("full", {"gait_ratio": 0.2}),
+                      ("linear", {"stiffening": 0.0, "slowing": 0.0})):  # fmt: skip
+        runs = [
+            RealisticRun(base.with_updates({"robot.b_a": float(b)}),
+                         nominal(float(v)).model_copy(update=upd), CFG.realism)
+            for b in b_as for v in speeds
+        ]  # fmt: skip
+        res = simulate_realistic_batch(runs, record_every=8)
+        sw, cyc, slack = [], [], []
+        for r in res:
+            k = r.t >= r.t[-1] - CFG.window
+            sw.append(int(np.sum(np.abs(np.diff(r.signal("cue_gate")[k])) > 0)))
+            cyc.append(int(r.metrics["stop_and_go_cycles"]))
+            slack.append(float(r.metrics["slack_fraction"]))
+        shape = (len(b_as), len(speeds))
+        out[name] = {"switches": np.reshape(sw, shape).tolist(),
+                     "cycles": np.reshape(cyc, shape).tolist(),
+                     "slack": np.reshape(slack, shape).tolist()}  # fmt: skip
+    return out
+
+
+def overlay(ax, x, y, sim) -> None:
+    """Mark the grid points where the simulated subject stops and goes (gate switches)."""
+    yy, xx = np.meshgrid(y, x, indexing="ij")
+    full = np.array(sim["full"]["switches"]) > 0
+    lin = np.array(sim["linear"]["switches"]) > 0
+    ax.plot(
+        xx[full],
+        yy[full],
+        "o",
+        mfc="none",
+        mec="w",
+        ms=11,
+        label="Γ simulated: the subject stops and goes (gait ripple, oscillation detector)",
+    )
+    ax.plot(xx[lin], yy[lin], "k.", ms=6,
+            label="Γ simulated: stops and goes without them (the linear model's subject)")  # fmt: skip
+
+
 def panel(ax, x, y, g, title, xl, yl, key="zeta", marks=()):
     walk = g["walk"]
     z = np.where(walk, np.nan_to_num(g[key], nan=1.0), np.nan)  # NaN: no lingering mode
@@ -70,7 +118,7 @@ def panel(ax, x, y, g, title, xl, yl, key="zeta", marks=()):
         ax.contour(x, y, z, [ZETA_LIGHT], colors="r")
     yy, xx = np.meshgrid(y, x, indexing="ij")
     un = walk & (g["radius"] >= 1)
-    ax.plot(xx[un], yy[un], "rx", ms=8)
+    ax.plot(xx[un], yy[un], "rx", ms=8, zorder=5)
     for mx, my in marks:
         ax.plot(mx, my, "w*", ms=12, mec="k")
     ax.set(title=title, xlabel=xl, ylabel=yl)
@@ -87,6 +135,7 @@ def compute() -> dict:
     delays = np.array([0.0, 0.1, 0.2, 0.3, 0.5])
     keeps = np.array([0.5, 1.0, 1.5, 2.5, 4.0])
     d = grid_delay_keep(delays, keeps)
+    sim = simulate_grid(speeds, ba_g)
 
     def js(grid):
         return {k: np.where(np.isfinite(v), v, None).tolist() if v.dtype.kind == "f"
@@ -95,7 +144,7 @@ def compute() -> dict:
     return {
         "speeds": speeds.tolist(), "b_a_gamma": ba_g.tolist(), "b_a_gamma_h": ba_h.tolist(),
         "delays": delays.tolist(), "tau_keep": keeps.tolist(), "zeta_light": ZETA_LIGHT,
-        "gamma": js(g), "gamma_h": js(h), "delay_keep": js(d),
+        "gamma": js(g), "gamma_h": js(h), "delay_keep": js(d), "gamma_sim": sim,
         "seconds": time.perf_counter() - t0,
     }  # fmt: skip
 
@@ -114,6 +163,12 @@ def plot(data: dict, out: Path) -> None:
     panel(axs[0], speeds, ba_g, g, "Γ: least damped mode (all)", vs, sp, marks=table)
     panel(axs[1], speeds, ba_h, h, "Γ_H: least damped mode (all)", vs, sp, marks=marks_h)
     panel(axs[2], speeds, ba_g, g, "Γ: least damped lateral mode", vs, sp, "lat_zeta", table)
+    if "gamma_sim" in data:
+        for ax in axs[0], axs[2]:
+            overlay(ax, speeds, ba_g, data["gamma_sim"])
+        fig.legend(
+            *axs[0].get_legend_handles_labels(), loc="outside lower center", ncol=2, facecolor="0.6"
+        )
     pc = panel(axs[3], delays, keeps, d, f"Γ lateral, b_A = {CFG.b_a_gamma:g} kg/s, 0.2 m/s",
                "reaction delay [s]", "τ_keep [s]", "lat_zeta", [(0.2, 1.5)])  # fmt: skip
     for ax in axs[:3]:
@@ -130,6 +185,10 @@ def main() -> None:
     js = ROOT / "benchmarks" / "stop_go_map.json"
     if "--plot" in sys.argv:  # redraw from the stored numbers
         data = json.loads(js.read_text())
+    elif "--sim" in sys.argv:  # only the simulations again
+        data = json.loads(js.read_text())
+        data["gamma_sim"] = simulate_grid(np.array(data["speeds"]), np.array(data["b_a_gamma"]))
+        js.write_text(json.dumps(data, indent=1))
     else:
         data = compute()
         js.write_text(json.dumps(data, indent=1))

@@ -69,3 +69,16 @@ def test_text_output_has_the_linear_lines():
     assert "linear (zoh model, about the saturated point): stable" in res.stdout
     text = " ".join(res.stdout.split())  # lines fold at the terminal width
     assert "dominant in-plane (felt-force) time constant" in text and "4·b_H = 120" in text
+
+
+def test_realistic_with_a_reactive_subject_analyses_its_states():
+    # realism.subject.kind=reactive: the subject's speed keeping, oral feedback and reaction
+    # delay are states of the loop (aeroguide.analysis.subject_loop); a short delay keeps it fast
+    sub = ["--set", "realism.subject.kind=reactive", "--set", "robot.b_a=13",
+           "--set", "realism.subject.population.reaction_delay=0.02"]  # fmt: skip
+    lin = _json("--realistic", *REALISTIC_GRID, *sub)
+    assert lin["stable"] and lin["subject"].startswith("reactive: speed keeping, oral")
+    assert lin["least_damping_ratio"] < 0.1  # Γ's cable bounce at b_A = 13 kg/s
+    # Γ's b_A limit is where the subject stops walking: γ − b_A v̄ = f_perceive (v̄ = 0.1 m/s)
+    assert lin["max_stable_b_a"] == pytest.approx((3.0 - 0.3) / 0.1, rel=0.05)
+    assert _json("--realistic", *REALISTIC_GRID)["subject"] is None  # passive: as before

@@ -111,9 +111,7 @@ def subject_modes(
     subjects = list(subjects)
     for a in range(0, len(idx), chunk):
         j = idx[a : a + chunk]
-        sp = node_spectrum(
-            [scenarios[i] for i in j], realism, subjects=[subjects[i] for i in j]
-        )
+        sp = node_spectrum([scenarios[i] for i in j], realism, subjects=[subjects[i] for i in j])
         k, zeta, omega, rate = least_damped(sp.eigenvalues, sp.period)
         out["radius"][j] = sp.radius
         out["zeta"][j], out["omega"][j], out["rate"][j] = zeta, omega, rate
