@@ -7,7 +7,8 @@ the least damped oscillatory mode, the points with no steady walk (felt force be
 threshold), and the lightly damped contour ζ = 0.1. Writes ``docs/figures/stop_go_map.png`` and
 ``benchmarks/stop_go_map.json``.
 
-Run: ``PYTHONPATH=src python benchmarks/stop_go_map.py`` (``--plot``: redraw from the JSON; ``--sim``: redo only the simulations).
+Run: ``PYTHONPATH=src python benchmarks/stop_go_map.py`` (``--plot``: redraw from the JSON;
+``--sim``: redo only the simulations).
 """
 
 from __future__ import annotations
@@ -20,12 +21,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from aeroguide.analysis.stop_go import ZETA_LIGHT, subject_modes  # noqa: E402
-from aeroguide.experiments.reproduce import ReproduceConfig  # noqa: E402
-from aeroguide.realism import Subject  # noqa: E402
+from aeroguide.analysis.stop_go import ZETA_LIGHT, subject_modes
+from aeroguide.experiments.reproduce import ReproduceConfig
+from aeroguide.realism import Subject
 
 ROOT = Path(__file__).resolve().parents[1]
 CFG = ReproduceConfig()
@@ -105,7 +106,7 @@ def overlay(ax, x, y, sim) -> None:
         label="Γ simulated: the subject stops and goes (gait ripple, oscillation detector)",
     )
     ax.plot(xx[lin], yy[lin], "k.", ms=6,
-            label="Γ simulated: stops and goes without them (the linear model's subject)")  # fmt: skip
+            label="Γ simulated: stops and goes without them (the linear model's)")  # fmt: skip
 
 
 def panel(ax, x, y, g, title, xl, yl, key="zeta", marks=()):

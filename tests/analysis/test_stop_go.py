@@ -94,7 +94,7 @@ def test_subjects_delayed_lateral_mode_matches_simulation():
     # settles within seconds, so a lateral offset of the robot at t = 0 excites it at the walk
     s = BASE.with_updates(
         {"robot.b_a": 13.0, "sim.duration": 50.0,
-         "initial.p_r": tuple(BASE.initial_state()[6:9] + [0.0, 0.3, 0.0])}
+         "initial.p_r": tuple(BASE.initial_state()[6:9] + np.array([0.0, 0.3, 0.0]))}
     )  # fmt: skip
     sub = linear_subject(0.2, tau_oral=None)
     sp = node_spectrum([s], QUIET, subjects=[sub])

@@ -100,7 +100,7 @@ def subject_modes(
     from aeroguide.analysis.subject_loop import walk_points
 
     sc, rs = reactive_subjects(scenarios, subjects, scenarios[0].sim.dt)
-    x, ok, push, felt, why = walk_points(
+    _, ok, push, felt, why = walk_points(
         LoopParams.of(sc), rs.v_bar, rs.k_keep, rs.oral, rs.f_perceive
     )
     m = len(sc)
