@@ -70,3 +70,12 @@ def test_report_lines_say_what_is_confirmed_and_contradicted(rows, config):
     assert "## The paper's tuning of b_A" in text
     assert "**contradicted for the cable force**" in text and "confirmed" in text
     assert "| 0.075 | 40 | 160 | 180 |" in text
+
+
+def test_stop_and_go_line_gives_the_felt_force_against_the_stop_threshold(rows, config):
+    # eqn:cableForce_posCtrlSat: Γ's steady felt planar force γ − b_A v̄ (3 − 13 v̄ N)
+    line = tuning_lines(rows, config)[-1]
+    assert line.startswith("- **Stop-and-go under Γ.**")
+    assert "is 2.02 / 1.7 / 0.4 N at the three speeds" in line and "threshold 0.3 N." in line
+    fast = config.with_updates({"speeds": (0.1, 0.25), "b_a_gamma_h": (100.0, 60.0)})
+    assert "at 0.25 m/s there is no steady walk" in tuning_lines(tuning_rows(fast), fast)[-1]

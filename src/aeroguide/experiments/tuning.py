@@ -219,8 +219,27 @@ def tuning_lines(rows: list[dict[str, Any]], config: Any) -> list[str]:
         + " / ".join(f"{r['time_constant_s']:.2g}" for r in g)
         + " s at the three speeds: its felt force (γ − b_A v, eqn:cableForce_posCtrlSat) is "
         "reached well within any walk.",
+        _stop_go_line(g, config),
     ]
     return lines
+
+
+def _stop_go_line(rows: list[dict[str, Any]], config: Any) -> str:
+    """Issue 10 item 6 in one bullet: Γ's steady felt force against the stop threshold."""
+    f_stop = config.population.f_perceive
+    felt = [config.gamma_xy - config.b_a_gamma * r["v_mean"] for r in rows]
+    low = [f"{r['v_mean']:g}" for r, f in zip(rows, felt, strict=True) if f <= f_stop]
+    return (
+        "- **Stop-and-go under Γ.** The steady felt planar force γ − b_A v̄_H is "
+        + " / ".join(f"{f:.3g}" for f in felt)
+        + f" N at the three speeds against the nominal subject's stop threshold {f_stop:g} N"
+        + (f": at {', '.join(low)} m/s there is no steady walk" if low else "")
+        + ". Where it is not above the threshold the subject stops and goes (force level); "
+        "the exact loop with the reactive subject's speed keeping, oral feedback and reaction "
+        "delay as states finds no unstable or lightly damped mode of Γ's own, and a small "
+        "margin lets the subject's oscillation detector (not linear) stop it too "
+        '(docs/stability.md, "Stop-and-go under Γ").'
+    )
 
 
 def _key(x: float | None) -> float:
