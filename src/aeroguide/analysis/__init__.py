@@ -9,7 +9,10 @@
 - :mod:`~aeroguide.analysis.linear_loop`, :mod:`~aeroguide.analysis.node_loop`,
   :mod:`~aeroguide.analysis.linear_report`, :mod:`~aeroguide.analysis.delay_bounds`: exact
   linear stability of the ideal and of the node's sampled loop, limits of b_A
-  (``docs/stability.md``).
+  (``docs/stability.md``);
+- :mod:`~aeroguide.analysis.subject_loop`, :mod:`~aeroguide.analysis.stop_go`: the reactive
+  subject's states in the node loop, its least damped modes and steady walk (stop-and-go
+  under Γ, ``docs/stability.md``).
 """
 
 from aeroguide.analysis.lyapunov import (

@@ -33,7 +33,9 @@ The tick-to-tick map ``z_{k+1} = M z_k`` is exact for this linear system; the lo
 iff its spectral radius is < 1 (:func:`aeroguide.analysis.linear_loop.spectrum`). The human's
 reaction delay (:attr:`aeroguide.realism.Subject.reaction_delay`) acts only on a *reactive*
 subject's cue (speed keeping, stop/go): the passive mass–damper of the paper responds to the
-cable physically, without delay, and that is the human of this model.
+cable physically, without delay, and that is the human of this model, unless ``subjects`` are
+given: then the reactive subject's speed keeping, oral feedback and reaction delay are states
+of the loop (:mod:`aeroguide.analysis.subject_loop`).
 
 Examples
 --------
