@@ -189,10 +189,10 @@ def main() -> None:
     elif "--sim" in sys.argv:  # only the simulations again
         data = json.loads(js.read_text())
         data["gamma_sim"] = simulate_grid(np.array(data["speeds"]), np.array(data["b_a_gamma"]))
-        js.write_text(json.dumps(data, indent=1))
+        js.write_text(json.dumps(data))
     else:
         data = compute()
-        js.write_text(json.dumps(data, indent=1))
+        js.write_text(json.dumps(data))
     out = ROOT / "docs" / "figures" / "stop_go_map.png"
     plot(data, out)
     print(f"{out}; map computed in {data['seconds']:.0f} s")
