@@ -12,9 +12,10 @@ from decay import envelope_rate
 from aeroguide.analysis.linearisation import LoopParams
 from aeroguide.analysis.node_loop import node_spectrum
 from aeroguide.analysis.stop_go import classify, least_damped, subject_modes
-from aeroguide.analysis.subject_loop import reactive_subjects, walk_points
+from aeroguide.analysis.subject_loop import reaction_steps, reactive_subjects, walk_points
 from aeroguide.experiments.reproduce import ReproduceConfig
 from aeroguide.realism import PoseSensor, Realism, Sensing, Sensor, Subject
+from aeroguide.realism.subject_model import subject_reaction_steps
 from aeroguide.sim.realistic import simulate_realistic
 
 CFG = ReproduceConfig()
@@ -34,6 +35,12 @@ def linear_subject(v: float, **kw) -> Subject:
     kw = {"reaction_delay": 0.2, **kw}
     return Subject(m_h=75.0, b_h=CFG.gamma_xy / v, v_target=v, stiffening=0.0, slowing=0.0,
                    gait_ratio=0.0, **kw)  # fmt: skip
+
+
+def test_reaction_steps_round_as_the_simulator_does():
+    for d in (0.0, 0.2, 0.20063, 0.2038, 0.5):
+        sub = linear_subject(0.1, reaction_delay=d)
+        assert reaction_steps(sub, BASE.sim.dt) == subject_reaction_steps(sub, BASE.sim.dt)
 
 
 def test_walk_point_is_the_closed_form_of_the_saturated_walk():

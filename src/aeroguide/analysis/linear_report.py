@@ -229,10 +229,10 @@ def linear_report(
 
 def _subject_fields(scenario: Scenario, realism: Any, subject: Any, sp: Spectrum) -> dict:
     from aeroguide.analysis.stop_go import least_damped
-    from aeroguide.realism.subject_model import subject_reaction_steps
+    from aeroguide.analysis.subject_loop import reaction_steps
 
     _, zeta, omega, _ = least_damped(sp.eigenvalues, sp.period)
-    d = subject_reaction_steps(subject, scenario.sim.dt)
+    d = reaction_steps(subject, scenario.sim.dt)
     oral = "oral pace feedback, " if subject.oral_gain > 0 else ""
     return {
         "subject": f"reactive: speed keeping, {oral}reaction delay {d} physics steps "

@@ -141,27 +141,28 @@ def classify(modes: dict[str, Any], zeta_light: float = ZETA_LIGHT) -> list[str]
 
 
 def walking_spectrum(
-    scenarios: Sequence[Scenario], realism: Any, subject: Any, vectors: bool = True
+    scenarios: Sequence[Scenario], realism: Any, subject: Any, vectors: bool = True, chunk: int = 8
 ):
     """The node loop's :class:`~aeroguide.analysis.linear_loop.Spectrum` with the reactive
     ``subject`` for each scenario; a scenario where it does not walk steadily gets NaN
     eigenvalues (not stable: the linear model does not apply, the subject stops).
-    ``vectors``: as :func:`aeroguide.analysis.node_loop.node_spectrum`."""
+    ``vectors``: as :func:`aeroguide.analysis.node_loop.node_spectrum`; ``chunk`` scenarios
+    per lifted map."""
     from aeroguide.analysis.linear_loop import Spectrum
     from aeroguide.analysis.subject_loop import walk_points
 
     sc, rs = reactive_subjects(scenarios, [subject] * len(scenarios), scenarios[0].sim.dt)
     ok = walk_points(LoopParams.of(sc), rs.v_bar, rs.k_keep, rs.oral, rs.f_perceive)[1]
     j = np.flatnonzero(ok)
-    if len(j) == len(scenarios):
-        return node_spectrum(scenarios, realism, vectors=vectors, subjects=[subject] * len(j))
     period = np.full(len(scenarios), scenarios[0].sim.substeps * scenarios[0].sim.dt)
-    if len(j) == 0:
-        nan = np.full((len(scenarios), 1), np.nan + 0j)
-        return Spectrum(nan, np.zeros(nan.shape), True, period)
-    sub = [scenarios[i] for i in j]
-    sp = node_spectrum(sub, realism, vectors=vectors, subjects=[subject] * len(j))
-    lam = np.full((len(scenarios), sp.eigenvalues.shape[1]), np.nan + 0j)
+    lam = np.full((len(scenarios), 1), np.nan + 0j)
     lat = np.zeros(lam.shape)
-    lam[j], lat[j] = sp.eigenvalues, sp.lateral
+    for a in range(0, len(j), chunk):  # chunks: the lifted maps are large with a long delay
+        i = j[a : a + chunk]
+        sp = node_spectrum([scenarios[k] for k in i], realism, vectors=vectors,
+                           subjects=[subject] * len(i))  # fmt: skip
+        if lam.shape[1] != sp.eigenvalues.shape[1]:
+            lam = np.full((len(scenarios), sp.eigenvalues.shape[1]), np.nan + 0j)
+            lat = np.zeros(lam.shape)
+        lam[i], lat[i] = sp.eigenvalues, sp.lateral
     return Spectrum(lam, lat, True, period)

@@ -15,10 +15,10 @@ mass–damper human. A *reactive* subject (:class:`aeroguide.realism.Subject` wi
   velocity (continuous, no delay), ``k_keep ê* δc`` and ``K* δê`` with ``K* = k_keep (v_t* −
   v*)`` and ``δê = (I − ê*ê*ᵀ) δf̃ / ‖f*‖``: the rotation of the **delayed** felt force;
 - **oral feedback**: one state, ``c_k = c_{k−1} − dt k_oral d̂ᵀ δv_B,k`` per physics step;
-- **reaction delay** of ``D`` physics steps (:func:`~aeroguide.realism.subject_model.
-  subject_reaction_steps`): an exact delay line of ``D + 1`` planar force samples, one per
-  physics step, as the subject's buffer (``f̃_k = f_{k−D}``; the sample at a control tick is the
-  force before the set-point changes, as :mod:`aeroguide.sim.realistic_kernel` perceives it).
+- **reaction delay** of ``D`` physics steps (:func:`reaction_steps`): an exact delay line of
+  ``D + 1`` planar force samples, one per physics step, as the subject's buffer
+  (``f̃_k = f_{k−D}``; the sample at a control tick is the force before the set-point
+  changes, as :mod:`aeroguide.sim.realistic_kernel` perceives it).
 
 The cue ``(ê, v_t)`` is held over each physics step, so the interval map of the node loop is
 the product of ``N`` exact physics-step maps ``S`` (``expm`` of the plant with the held cue as
@@ -56,7 +56,7 @@ import scipy.linalg
 from aeroguide.analysis.linearisation import LoopParams
 from aeroguide.params import Scenario
 
-__all__ = ["ReactiveSubjects", "reactive_subjects", "walk_points"]
+__all__ = ["ReactiveSubjects", "reaction_steps", "reactive_subjects", "walk_points"]
 
 NW = 19
 """Size of node_loop's interval state (the subject's states follow it)."""
@@ -203,6 +203,13 @@ class ReactiveSubjects:
         return E
 
 
+def reaction_steps(subject: Any, dt: float) -> int:
+    """The reactive ``subject``'s reaction delay in physics steps of ``dt`` [s], rounded to the
+    nearest as the simulators do (:func:`aeroguide.realism.subject_model.
+    subject_reaction_steps`, a tier this package does not import)."""
+    return round(subject.reaction_delay / dt)
+
+
 def reactive_subjects(
     scenarios: Sequence[Scenario], subjects: Sequence[Any], dt: float
 ) -> tuple[list[Scenario], ReactiveSubjects]:
@@ -215,8 +222,6 @@ def reactive_subjects(
         A passive subject, a count that does not match, or subjects that differ in whether they
         take oral feedback.
     """
-    from aeroguide.realism.subject_model import subject_reaction_steps
-
     subjects = list(subjects)
     if len(subjects) != len(scenarios):
         raise ValueError(f"{len(subjects)} subjects for {len(scenarios)} scenarios")
@@ -233,7 +238,7 @@ def reactive_subjects(
         v_bar=np.array([s.v_target for s in subjects], float),
         k_keep=np.array([s.k_keep for s in subjects], float),
         k_oral=np.array([s.oral_gain for s in subjects], float),
-        delay=np.array([subject_reaction_steps(s, dt) for s in subjects], int),
+        delay=np.array([reaction_steps(s, dt) for s in subjects], int),
         f_perceive=np.array([s.f_perceive for s in subjects], float),
         oral=oral.pop(),
     )
