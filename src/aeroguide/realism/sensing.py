@@ -35,14 +35,25 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, create_model
 
 from aeroguide.estimation import ESTIMATOR_CODES, EstimatorSpecBase, parse_estimator
 from aeroguide.params import Finite, NonNegative, Positive
+from aeroguide.sensor_table import SENSORS, TRUTH, SensorSpec, truth_indices
 
 Vec3 = tuple[Finite, Finite, Finite]
 
-__all__ = ["ESTIMATOR_CODES", "PoseSensor", "Sensing", "Sensor", "VelocityEstimate"]
+__all__ = [
+    "ESTIMATOR_CODES",
+    "MODELLED",
+    "PoseSensor",
+    "Sensing",
+    "Sensor",
+    "VelocityEstimate",
+    "noise_model",
+    "sensor_model",
+]
 
 
 class _Frozen(BaseModel):
@@ -60,63 +71,98 @@ class Sensor(_Frozen):
     )
 
 
-class PoseSensor(_Frozen):
-    """Robot position/velocity estimate (the paper's EKF, modelled as noisy delayed samples)."""
+def _defaults_note(spec: SensorSpec) -> str:
+    notes = [spec.note, *(p.note for p in spec.parts)]
+    return "; ".join(n for n in notes if n)
 
-    rate: Positive = Field(100.0, description="output rate [Hz] (paper: 100 Hz)")
-    position_noise_std: NonNegative = Field(
-        0.002, description="position noise std per axis [m] (assumption: mm-level mocap+IMU EKF)"
+
+def sensor_model(spec: SensorSpec) -> type[BaseModel]:
+    """The realism model class of a sensor of the list: :class:`Sensor` for one part, else a
+    class with ``rate``, ``<key>_noise_std``, ``<key>_bias`` per part and ``latency``, its
+    defaults from the list (:data:`aeroguide.sensor_table.SENSORS`)."""
+    if len(spec.parts) == 1:
+        return Sensor
+    fields: dict = {"rate": (Positive, Field(spec.rate, description="output rate [Hz]"))}
+    for p in spec.parts:
+        fields[f"{p.key}_noise_std"] = (
+            NonNegative,
+            Field(p.noise_std, description=f"{p.key} noise std per axis [{p.unit}]"),
+        )
+        fields[f"{p.key}_bias"] = (
+            Vec3,
+            Field(p.bias, description=f"constant {p.key} bias [{p.unit}]"),
+        )
+    fields["latency"] = (
+        NonNegative,
+        Field(spec.latency, description="time from sampling to availability [s]"),
     )
-    velocity_noise_std: NonNegative = Field(
-        0.01, description="velocity noise std per axis [m/s] (assumption)"
-    )
-    position_bias: Vec3 = Field(
-        (0.002, -0.001, 0.0), description="constant position bias [m] (assumption: marker offset)"
-    )
-    velocity_bias: Vec3 = Field((0.0, 0.0, 0.0), description="constant velocity bias [m/s]")
-    latency: NonNegative = Field(
-        0.01, description="estimate latency [s] (assumption: mocap pipeline + EKF, ~10 ms)"
-    )
+    doc = f"The {spec.model} sensor, {spec.description} ({_defaults_note(spec)})."
+    name = spec.model.title() + "Sensor"
+    return create_model(name, __base__=_Frozen, __doc__=doc, __module__=__name__, **fields)
 
 
-def _force_default() -> Sensor:
-    return Sensor(
-        rate=800.0,  # paper: Rokubi force-torque sensor at 800 Hz
-        noise_std=0.05,  # assumption: order of a small 6-axis F/T sensor's resolution [N]
-        bias=(0.03, -0.02, 0.05),  # assumption: residual offset after taring [N]
-        latency=0.0025,  # assumption: 2 samples of filtering and bus delay [s]
-    )
+def noise_model(sensor: BaseModel, spec: SensorSpec) -> tuple[np.ndarray, np.ndarray]:
+    """``(bias, std)`` of each number of a sample of ``spec`` modelled by ``sensor``, shape
+    ``(spec.dim,)``; a one-axis part takes its axis of the bias."""
+    bias: list[float] = []
+    std: list[float] = []
+    for p in spec.parts:
+        base = TRUTH.offset(p.truth.partition(".")[0])
+        one = len(spec.parts) == 1
+        b = sensor.bias if one else getattr(sensor, f"{p.key}_bias")
+        sd = sensor.noise_std if one else getattr(sensor, f"{p.key}_noise_std")
+        bias += [b[i - base] for i in truth_indices(p)]
+        std += [sd] * len(truth_indices(p))
+    return np.array(bias), np.array(std)
 
 
-def _handle_default() -> Sensor:
-    return Sensor(
-        rate=100.0,  # paper: motion capture of the handle at 100 Hz
-        noise_std=0.0005,  # assumption: sub-millimetre marker noise [m]
-        bias=(0.001, 0.0, 0.0),  # assumption: marker-to-attachment offset [m]
-        latency=0.01,  # assumption: motion-capture pipeline delay [s]
-    )
+MODELLED = tuple(spec for spec in SENSORS if spec.model is not None)
+"""The sensors of the list that the realism models (``Sensing.<model>``)."""
+_MODELS = {spec.model: sensor_model(spec) for spec in MODELLED}
+globals().update({m.__name__: m for m in _MODELS.values()})  # importable by name (pickle)
+PoseSensor = _MODELS["robot"]
+"""Robot position/velocity estimate (the paper's EKF, modelled as noisy delayed samples);
+``RobotSensor``, generated from the ``odometry`` entry of the sensor list."""
 
 
-class Sensing(_Frozen):
-    """All sensors of the loop. ``mode="ideal"``: the law reads the true state (checks).
+def _default(spec: SensorSpec):
+    if len(spec.parts) == 1:
+        p = spec.parts[0]
+        return lambda: Sensor(rate=spec.rate, noise_std=p.noise_std, bias=p.bias,
+                              latency=spec.latency)  # fmt: skip
+    return _MODELS[spec.model]
 
-    The force sensor measures the force on the robot, ``-f_c`` (``eqn:admittance``); the
-    admittance filter integrates with it. The handle sensor measures p_H; its samples feed the
-    velocity estimator. The pose sensor gives p_R (read by Γ) and v_R (recorded only: the
-    admittance filter integrates its own reference velocity).
-    """
 
+class _SensingBase(_Frozen):
     mode: Literal["realistic", "ideal"] = Field(
         "realistic", description='"realistic": sensors below; "ideal": true state, no delay'
     )
-    force: Sensor = Field(default_factory=_force_default, description="cable force [N]")
-    handle: Sensor = Field(default_factory=_handle_default, description="handle position [m]")
-    robot: PoseSensor = Field(default_factory=PoseSensor, description="robot pose estimate")
 
     @property
     def is_ideal(self) -> bool:
         """Whether the law reads the true state."""
         return self.mode == "ideal"
+
+
+Sensing = create_model(
+    "Sensing",
+    __base__=_SensingBase,
+    __doc__="""All sensors of the loop. ``mode="ideal"``: the law reads the true state (checks).
+
+    One field per modelled sensor of :data:`aeroguide.sensor_table.SENSORS`: ``force`` (the
+    force on the robot, ``-f_c``, ``eqn:admittance``; the admittance filter integrates with
+    it), ``handle`` (p_H; its samples feed the velocity estimator), ``robot`` (p_R, read by
+    Γ, and v_R, recorded only).
+    """,
+    **{
+        spec.model: (
+            _MODELS[spec.model],
+            Field(default_factory=_default(spec),
+                  description=f"{spec.description}; defaults: {_defaults_note(spec)}"),
+        )  # fmt: skip
+        for spec in MODELLED
+    },
+)
 
 
 def VelocityEstimate(**settings) -> EstimatorSpecBase:

@@ -39,13 +39,14 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
 from aeroguide.control.guidance import law_code
 from aeroguide.control.waypoints import goals_array
 from aeroguide.estimation import EstimatorSpec, SavitzkyGolay
 from aeroguide.params import Finite, NonNegative, Positive, Scenario, with_dotted_updates
 from aeroguide.runtime import layout as L
+from aeroguide.sensor_table import SENSORS
 
 Vec3 = tuple[Finite, Finite, Finite]
 
@@ -59,16 +60,18 @@ class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class Timeouts(_Section):
-    """Per-stream timeout [s]: a stream whose newest accepted stamp is older than this at a
-    step is *stale* (``stale:<stream>``, node DEGRADED)."""
-
-    wrench: Positive = Field(0.05, description="force sensor (800 Hz nominal) [s]")
-    handle_pose: Positive = Field(0.1, description="handle pose (100 Hz motion capture) [s]")
-    odometry: Positive = Field(0.1, description="robot state estimate (100 Hz EKF) [s]")
-    handle_velocity: Positive = Field(
-        0.1, description='measured handle velocity, used with estimator.method="measured" [s]'
-    )
+Timeouts = create_model(
+    "Timeouts",
+    __base__=_Section,
+    __doc__="Per-stream timeout [s]: a stream whose newest accepted stamp is older than this at "
+    "a step is *stale* (``stale:<stream>``, node DEGRADED). One field per sensor of "
+    ":data:`aeroguide.sensor_table.SENSORS`, defaults :attr:`~aeroguide.sensor_table."
+    "SensorSpec.timeout`.",
+    **{
+        spec.name: (Positive, Field(spec.timeout, description=f"{spec.description} [s]"))
+        for spec in SENSORS
+    },
+)
 
 
 class OutputLimits(_Section):
@@ -185,10 +188,15 @@ class NodeConfig(_Section):
 
     @property
     def required_streams(self) -> tuple[str, ...]:
-        """Streams that gate guidance: wrench, handle pose, odometry (+ handle velocity when
-        ``estimator.method == "measured"``)."""
-        base = ("wrench", "handle_pose", "odometry")
-        return (*base, "handle_velocity") if self.estimator.method == "measured" else base
+        """Streams that gate guidance (:attr:`aeroguide.sensor_table.SensorSpec.required`):
+        wrench, handle pose, odometry (+ handle velocity when ``estimator.method ==
+        "measured"``)."""
+        measured = self.estimator.method == "measured"
+        return tuple(
+            spec.name
+            for spec in SENSORS
+            if spec.required == "always" or (spec.required == "measured" and measured)
+        )
 
     def with_updates(self, updates: dict[str, object]) -> NodeConfig:
         """A new validated config with dotted-path updates, e.g. ``{"timeouts.wrench": 0.1}``."""

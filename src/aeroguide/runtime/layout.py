@@ -16,9 +16,10 @@ set-point does all the work, see :mod:`aeroguide.runtime.node`):
 - ``out`` (:data:`OUT`): the set-point of the last step (``O_*``).
 
 Every offset is derived from a :class:`aeroguide.layout.Layout` field list
-(``docs/conventions.md``, "Named layouts"). Stream rows, in order: :data:`WRENCH`,
-:data:`HANDLE_POSE`, :data:`ODOMETRY`, :data:`HANDLE_VELOCITY` (names in
-:data:`STREAM_NAMES`).
+(``docs/conventions.md``, "Named layouts"). Stream rows follow the sensor list
+:data:`aeroguide.sensor_table.SENSORS` (names in :data:`STREAM_NAMES`); the rows the
+controller reads by role: :data:`WRENCH`, :data:`HANDLE_POSE`, :data:`ODOMETRY`,
+:data:`HANDLE_VELOCITY`.
 """
 
 from __future__ import annotations
@@ -33,11 +34,13 @@ from aeroguide.estimation.spec import (
     ESTIMATOR_CODES,
 )
 from aeroguide.layout import Layout
+from aeroguide.sensor_table import SENSORS, range_tables
 
 # ---------------------------------------------------------------------------------------------
 # Streams
-STREAM_NAMES = ("wrench", "handle_pose", "odometry", "handle_velocity")
-"""Stream names, in row order; also the ``on_<name>`` methods and the timeout fields."""
+STREAM_NAMES = tuple(spec.name for spec in SENSORS)
+"""Stream names, in row order (the sensor list :data:`aeroguide.sensor_table.SENSORS`); also
+the ``on_<name>`` methods and the timeout fields."""
 STREAMS = Layout("streams", [(name, 1) for name in STREAM_NAMES])
 """The rows of the stream table."""
 WRENCH = STREAMS.offset("wrench")
@@ -45,6 +48,10 @@ HANDLE_POSE = STREAMS.offset("handle_pose")
 ODOMETRY = STREAMS.offset("odometry")
 HANDLE_VELOCITY = STREAMS.offset("handle_velocity")
 N_STREAMS = STREAMS.size
+RANGE_BOX_AXIS, RANGE_NORM_BOUND = range_tables(SENSORS)
+"""Range rules of the streams as data (:func:`aeroguide.sensor_table.range_tables`): the
+workspace axis of each value entry (−1: none) and the norm bound of each 3-vector part
+(−1: none, 0: ``in_max_force``, 1: ``in_max_speed``)."""
 
 SC = Layout(
     "stream_row",

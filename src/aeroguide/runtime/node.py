@@ -89,10 +89,12 @@ from aeroguide.runtime.diagnostics import (
 )
 from aeroguide.runtime.step import NodeState, node_step
 from aeroguide.runtime.streams import ingest
+from aeroguide.sensor_table import SENSORS, truth_indices
 
 _perf = time.perf_counter
 _STATES = tuple(NodeState)
 _N_TRANSITIONS = 256
+_ROWS = {name: i for i, name in enumerate(L.STREAM_NAMES)}
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -145,6 +147,13 @@ def _vec3(value: ArrayLike, name: str) -> tuple[float, float, float]:
         return float(x), float(y), float(z)
     except (TypeError, ValueError, OverflowError):  # OverflowError: 10**400 (found by fuzzing)
         raise ValueError(f"{name} must have 3 real components, got {value!r}") from None
+
+
+def _number(value, name: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
 
 
 def _time(t: float) -> float:
@@ -242,6 +251,37 @@ class GuidanceNode:
             self._pending = True
         self.message_time.add(_perf() - c0)
         return code == L.ACCEPTED
+
+    def on_measurement(self, stream: str, t: float, *parts, now: float | None = None) -> bool:
+        """One message of the sensor ``stream`` (a name of :data:`~aeroguide.runtime.layout.
+        STREAM_NAMES`, the sensor list :data:`aeroguide.sensor_table.SENSORS`) stamped ``t``
+        [s]: its parts in the sensor's order, each a 3-vector (a number for a one-axis part),
+        world frame, in the part's unit. ``now`` as in :meth:`on_wrench`. Returns whether
+        the message was accepted. ``on_<stream>`` is the same call.
+
+        Examples
+        --------
+        >>> from aeroguide import Scenario
+        >>> GuidanceNode(Scenario()).on_measurement("odometry", 0.0, [0, 0, 1.5], [0, 0, 0])
+        True
+        """
+        row = _ROWS.get(stream)
+        if row is None:
+            raise ValueError(f"stream must be one of {L.STREAM_NAMES}, got {stream!r}")
+        spec = SENSORS[row]
+        if len(parts) != len(spec.parts):
+            raise ValueError(
+                f"{stream}: {len(spec.parts)} value part(s) expected "
+                f"({', '.join(p.truth for p in spec.parts)}), got {len(parts)}"
+            )
+        v: list[float] = []
+        for part, value in zip(spec.parts, parts, strict=True):
+            if len(truth_indices(part)) == 3:
+                v += _vec3(value, part.truth)
+            else:
+                v.append(_number(value, part.truth))
+        v += [0.0] * (6 - len(v))
+        return self._take(row, t, v[:3], v[3:], now=now)
 
     def on_wrench(self, t: float, force: ArrayLike, now: float | None = None) -> bool:
         """Force the cable applies to the robot, ``−f_c`` [N], world frame, stamped ``t`` [s].
@@ -370,3 +410,20 @@ class GuidanceNode:
             message_time=self.message_time.stats(),
             transitions=self.transitions,
         )
+
+
+def _named_entry(name: str, description: str):
+    def on_stream(self, t: float, *parts, now: float | None = None) -> bool:
+        return self.on_measurement(name, t, *parts, now=now)
+
+    on_stream.__name__ = on_stream.__qualname__ = f"on_{name}"
+    on_stream.__doc__ = (
+        f"One message of the ``{name}`` stream, {description}: "
+        f":meth:`GuidanceNode.on_measurement` ``({name!r}, t, *parts, now=now)``."
+    )
+    return on_stream
+
+
+for _spec in SENSORS:  # a sensor of the list without a hand-written entry point gets one
+    if not hasattr(GuidanceNode, f"on_{_spec.name}"):
+        setattr(GuidanceNode, f"on_{_spec.name}", _named_entry(_spec.name, _spec.description))

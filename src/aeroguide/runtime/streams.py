@@ -1,8 +1,8 @@
 """Input streams of the runtime: validation, ordering, freshness and the velocity estimate.
 
-Four streams, each with its own rate and timeout: ``wrench`` (force on the robot, 800 Hz),
-``handle_pose`` (p_H, ~100 Hz), ``odometry`` (p_R, v_R, ~100 Hz) and ``handle_velocity``
-(v_H, optional). Every message is time-stamped by the caller on the node's clock (the same
+The streams of the sensor list (:data:`aeroguide.sensor_table.SENSORS`), each with its own
+rate and timeout: ``wrench`` (force on the robot, 800 Hz), ``handle_pose`` (p_H, ~100 Hz),
+``odometry`` (p_R, v_R, ~100 Hz) and ``handle_velocity`` (v_H, optional). Every message is time-stamped by the caller on the node's clock (the same
 clock as ``step(t)``; a transport converts header stamps, or uses the arrival time).
 
 **Acceptance.** :func:`ingest` checks a message in this order and stops at the first failure;
@@ -16,8 +16,10 @@ INGEST_NAMES`):
 3. ``out_of_order``: stamp older than the stream's newest accepted stamp: dropped, not
    reordered (the newest value is what the law needs; the estimators need increasing stamps);
 4. ``duplicate``: stamp equal to the newest accepted one: dropped (the first one wins);
-5. ``rejected_range``: ``‖force‖ > input_limits.max_force``; a position (handle or robot)
-   outside the workspace box; ``‖v‖ > input_limits.max_speed`` (odometry, handle velocity);
+5. ``rejected_range``: a part of the value breaks its sensor's range rule
+   (``aeroguide.sensor_table.RANGE_RULES``): ``‖force‖ > input_limits.max_force``; a
+   position (handle or robot) outside the workspace box; ``‖v‖ > input_limits.max_speed``
+   (odometry, handle velocity);
 6. else ``accepted``: the value becomes the stream's newest. A handle pose is also fed to the
    configured velocity estimator (:mod:`aeroguide.estimation`, compiled ``*_update``); a
    handle velocity is taken as the estimate when ``estimator.method == "measured"``.
@@ -59,29 +61,36 @@ def new_streams() -> np.ndarray:
 
 
 @inner
-def _in_box(par, x, y, z):
-    return (
-        par[L.PAR_WS_MIN0] <= x <= par[L.PAR_WS_MAX0]
-        and par[L.PAR_WS_MIN0 + 1] <= y <= par[L.PAR_WS_MAX0 + 1]
-        and par[L.PAR_WS_MIN0 + 2] <= z <= par[L.PAR_WS_MAX0 + 2]
-    )
-
-
-@inner
 def _norm3(x, y, z):
     return math.sqrt(x * x + y * y + z * z)
 
 
 @inner
+def _part_in_range(par, stream, g, x, y, z):
+    """Whether 3-vector part ``g`` (entries ``3g .. 3g+2``) of a value of ``stream`` is
+    within its norm bound and workspace axes (:data:`~aeroguide.runtime.layout.
+    RANGE_NORM_BOUND`, ``RANGE_BOX_AXIS``)."""
+    bound = L.RANGE_NORM_BOUND[stream, g]
+    if bound >= 0:
+        limit = par[L.PAR_IN_MAX_FORCE] if bound == 0 else par[L.PAR_IN_MAX_SPEED]
+        if not _norm3(x, y, z) <= limit:
+            return False
+    for k in range(3):
+        axis = L.RANGE_BOX_AXIS[stream, 3 * g + k]
+        if axis >= 0:
+            v = x if k == 0 else (y if k == 1 else z)
+            if not par[L.PAR_WS_MIN0 + axis] <= v <= par[L.PAR_WS_MAX0 + axis]:
+                return False
+    return True
+
+
+@inner
 def in_range(par, stream, a0, a1, a2, a3, a4, a5):
-    """Whether a finite message value lies within the input limits (see the module)."""
-    if stream == L.WRENCH:
-        return _norm3(a0, a1, a2) <= par[L.PAR_IN_MAX_FORCE]
-    if stream == L.HANDLE_POSE:
-        return _in_box(par, a0, a1, a2)
-    if stream == L.ODOMETRY:
-        return _in_box(par, a0, a1, a2) and _norm3(a3, a4, a5) <= par[L.PAR_IN_MAX_SPEED]
-    return _norm3(a0, a1, a2) <= par[L.PAR_IN_MAX_SPEED]
+    """Whether a finite message value lies within the input limits: the range rules of the
+    stream's sensor (:data:`aeroguide.sensor_table.SENSORS`, see the module)."""
+    return _part_in_range(par, stream, 0, a0, a1, a2) and _part_in_range(
+        par, stream, 1, a3, a4, a5
+    )
 
 
 @inner

@@ -54,6 +54,7 @@ from aeroguide.analysis.metrics import stop_and_go_cycles
 from aeroguide.model.system import pack_plant
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
+from aeroguide.realism.sensing import MODELLED, noise_model
 from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
@@ -61,6 +62,7 @@ from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
+from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim.response import SimResult, signals
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
@@ -89,53 +91,47 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     s = s.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
     dt = s.sim.dt
     sen = rz.sensing
-    if sen.is_ideal:
-        per = {"force": 1, "handle": 1, "robot": 1}
-        lat = {"force": 0, "handle": 0, "robot": 0}
-    else:
-        per = {
-            "force": _steps("sensing.force 1/rate", 1.0 / sen.force.rate, dt, 1),
-            "handle": _steps("sensing.handle 1/rate", 1.0 / sen.handle.rate, dt, 1),
-            "robot": _steps("sensing.robot 1/rate", 1.0 / sen.robot.rate, dt, 1),
-        }
-        lat = {
-            "force": _steps("sensing.force.latency", sen.force.latency, dt, 0),
-            "handle": _steps("sensing.handle.latency", sen.handle.latency, dt, 0),
-            "robot": _steps("sensing.robot.latency", sen.robot.latency, dt, 0),
-        }
     n = s.sim.n_steps
-    ss = np.random.SeedSequence(s.sim.seed).spawn(3)
-    rng_f, rng_m, rng_p = (np.random.default_rng(q) for q in ss)
-    counts = {k: n // p + 1 for k, p in per.items()}
-    if sen.is_ideal:
-        nf = np.zeros((counts["force"], 3))
-        nm = np.zeros((counts["handle"], 3))
-        npose = np.zeros((counts["robot"], 6))
-    else:
-        nf = np.asarray(sen.force.bias) + sen.force.noise_std * rng_f.standard_normal(
-            (counts["force"], 3)
-        )
-        nm = np.asarray(sen.handle.bias) + sen.handle.noise_std * rng_m.standard_normal(
-            (counts["handle"], 3)
-        )
-        rb = sen.robot
-        scale = np.array([rb.position_noise_std] * 3 + [rb.velocity_noise_std] * 3)
-        bias = np.array([*rb.position_bias, *rb.velocity_bias])
-        npose = bias + scale * rng_p.standard_normal((counts["robot"], 6))
+    fed = set(node_config.required_streams)
+    per, lat, noise = [], [], []
+    ss = np.random.SeedSequence(s.sim.seed).spawn(len(MODELLED))  # one generator per sensor
+    for spec in SENSORS:
+        if spec.model is None:  # the exact truth at every control tick, no latency
+            per.append(s.sim.substeps)
+            lat.append(0)
+            continue
+        model = getattr(sen, spec.model)
+        if sen.is_ideal:
+            per.append(1)
+            lat.append(0)
+        else:
+            name = f"sensing.{spec.model}"
+            per.append(_steps(f"{name} 1/rate", 1.0 / model.rate, dt, 1))
+            lat.append(_steps(f"{name}.latency", model.latency, dt, 0))
+        count = n // per[-1] + 1
+        if sen.is_ideal:
+            noise.append(np.zeros((count, spec.dim)))
+        else:
+            bias, std = noise_model(model, spec)
+            rng = np.random.default_rng(ss[len(noise)])
+            noise.append(bias + std * rng.standard_normal((count, spec.dim)))
+        fed.add(spec.name)  # a modelled sensor always feeds the node
+    counts = [n // p + 1 for p in per]
+    dims = [spec.dim for spec in SENSORS]
+    noisy = [spec.model is not None for spec in SENSORS]
     est = rz.estimator
-    dt_m = per["handle"] * dt
+    steps = {spec.name: (p, q) for spec, p, q in zip(SENSORS, per, lat, strict=True)}
+    dt_m = steps["handle_pose"][0] * dt
     r_var = rz.kalman_r_default
     trk = rz.tracking
     react = subject_reaction_steps(sub, dt)
     rip = RL.RIPAR.pack(
         {
-            "f_per": per["force"],
-            "f_lat": lat["force"],
-            "m_per": per["handle"],
-            "m_lat": lat["handle"],
-            "p_per": per["robot"],
-            "p_lat": lat["robot"],
-            "vh_true": node_config.estimator.method == "measured",
+            "per": per,
+            "lat": lat,
+            "fed": [spec.name in fed for spec in SENSORS],
+            "noise0": _offsets([c * d if y else 0 for c, d, y in zip(counts, dims, noisy)]),
+            "smp0": _offsets([c * d for c, d in zip(counts, dims, strict=True)]),
             "trk_ideal": trk.is_ideal,
         }
     )
@@ -149,26 +145,34 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "fnear": f_near,
         }
     )
-    effective = {
-        "force_period_steps": per["force"],
-        "force_latency_steps": lat["force"],
-        "handle_period_steps": per["handle"],
-        "handle_latency_steps": lat["handle"],
-        "robot_period_steps": per["robot"],
-        "robot_latency_steps": lat["robot"],
-        "reaction_delay": react * dt,
-        "estimator_delay": est.delay(dt_m, r_var),
-        "handle_latency": lat["handle"] * dt,
-    }
+    effective: dict = {}
+    for spec in MODELLED:
+        effective[f"{spec.model}_period_steps"], effective[f"{spec.model}_latency_steps"] = steps[
+            spec.name
+        ]
+    effective.update(
+        {
+            "reaction_delay": react * dt,
+            "estimator_delay": est.delay(dt_m, r_var),
+            "handle_latency": steps["handle_pose"][1] * dt,
+        }
+    )
     return {
         "scenario": s,
         "subject": sub,
         "node_config": node_config,
         "rp": rp,
         "rip": rip,
-        "noise": (nf, nm, npose),
+        "noise": np.concatenate([z.ravel() for z in noise]),
+        "steps": steps,
+        "sample_size": sum(c * d for c, d in zip(counts, dims, strict=True)),
         "effective": effective,
     }
+
+
+def _offsets(sizes: list[int]) -> list[int]:
+    """Start of each block of a flat array of blocks of ``sizes``."""
+    return [int(v) for v in np.cumsum([0, *sizes[:-1]])]
 
 
 def _grid_key(s: Scenario) -> tuple:
@@ -262,13 +266,9 @@ def simulate_realistic_batch(
     n_steps, dt = s0.sim.n_steps, s0.sim.dt
     node = node_batch([r.scenario for r in runs], [p["node_config"] for p in packed])
 
-    def stack(arrs, width):
-        n = max(a.shape[0] for a in arrs)
-        out = np.zeros((m, n, width))
-        for j, a in enumerate(arrs):
-            out[j, : a.shape[0]] = a
-        return out
-
+    noise = np.zeros((m, max(p["noise"].size for p in packed)))
+    for j, p in enumerate(packed):
+        noise[j, : p["noise"].size] = p["noise"]
     n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
     rec = np.zeros((m, n_rec, RL.N_RR))
     acc = np.zeros((m, RL.N_RA))
@@ -292,9 +292,7 @@ def simulate_realistic_batch(
         node["streams"],
         node["ns"],
         node["out"],
-        stack([p["noise"][0] for p in packed], 3),
-        stack([p["noise"][1] for p in packed], 3),
-        stack([p["noise"][2] for p in packed], 6),
+        noise,
         win.astype(np.int64),
         dt,
         s0.sim.substeps,
@@ -316,45 +314,52 @@ def simulate_realistic_batch(
 
 
 def _sample_buffers(packed: list[dict], keep: bool) -> tuple[np.ndarray, ...]:
-    """Output arrays of the sensor samples and control ticks (zero runs: keep none)."""
+    """Output arrays of the sensor samples (flat per run) and control ticks (zero runs: keep
+    none)."""
     m = len(packed) if keep else 0
     n, sub = packed[0]["scenario"].sim.n_steps, packed[0]["scenario"].sim.substeps
-    eff = [p["effective"] for p in packed]
-
-    def count(key: str) -> int:
-        return max(n // e[key] + 1 for e in eff)
-
     return (
-        np.zeros((m, count("force_period_steps"), 3)),
-        np.zeros((m, count("handle_period_steps"), 3)),
-        np.zeros((m, count("robot_period_steps"), 6)),
+        np.zeros((m, max(p["sample_size"] for p in packed))),
         np.zeros((m, n // sub + 1, RL.N_SC)),
     )
 
 
+def _sensor_samples(p: dict, rip: np.ndarray, smp: np.ndarray) -> dict[str, tuple]:
+    """``{stream: (t, values, latency)}`` of every sensor of the list, from a run's flat
+    sample row ``smp`` (:func:`_sample_buffers`) and its ``riparams``."""
+    dt, n = p["scenario"].sim.dt, p["scenario"].sim.n_steps
+    out = {}
+    for q, spec in enumerate(SENSORS):
+        per, lat = p["steps"][spec.name]
+        count, start = n // per + 1, rip[RL.RI_SMP0 + q]
+        values = smp[start : start + count * spec.dim].reshape(count, spec.dim)
+        out[spec.name] = (np.arange(count) * per * dt, values, lat * dt)
+    return out
+
+
 def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
-    s, e = p["scenario"], p["effective"]
+    s = p["scenario"]
     dt, n = s.sim.dt, s.sim.n_steps
-    sf, sm, sp, sc = smp
-
-    def ticks(per: int) -> np.ndarray:
-        return np.arange(n // per + 1) * per * dt
-
-    t_f, t_m = ticks(e["force_period_steps"]), ticks(e["handle_period_steps"])
-    t_p, t_c = ticks(e["robot_period_steps"]), ticks(s.sim.substeps)
+    flat, sc = smp
+    by = _sensor_samples(p, p["rip"], flat[j])
+    t_f, force, lat_f = by["wrench"]
+    t_m, handle, lat_m = by["handle_pose"]
+    t_p, pose, lat_p = by["odometry"]
+    t_v, v_h, _ = by["handle_velocity"]
+    t_c = np.arange(n // s.sim.substeps + 1) * s.sim.substeps * dt
     c = sc[j, : t_c.size]
     measured = p["node_config"].estimator.method == "measured"
     out = SensorSamples(
         t_force=t_f,
-        force=sf[j, : t_f.size],
-        force_latency=e["force_latency_steps"] * dt,
+        force=force,
+        force_latency=lat_f,
         t_handle=t_m,
-        handle=sm[j, : t_m.size],
-        handle_latency=e["handle_latency_steps"] * dt,
+        handle=handle,
+        handle_latency=lat_m,
         t_pose=t_p,
-        pose_position=sp[j, : t_p.size, :3],
-        pose_velocity=sp[j, : t_p.size, 3:],
-        pose_latency=e["robot_latency_steps"] * dt,
+        pose_position=pose[:, :3],
+        pose_velocity=pose[:, 3:],
+        pose_latency=lat_p,
         t_control=t_c,
         gamma=c[:, RL.SC_G : RL.SC_G + 3],
         u_a=c[:, RL.SC_UA : RL.SC_UA + 3],
@@ -365,10 +370,11 @@ def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
         f_meas=c[:, RL.SC_FM : RL.SC_FM + 3],
         goal_index=c[:, RL.SC_GOAL].astype(np.int64),
         node_state=c[:, RL.SC_STATE].astype(np.int64),
-        t_handle_velocity=t_c if measured else t_c[:0],
-        handle_velocity=c[:, RL.SC_VHT : RL.SC_VHT + 3] if measured else c[:0, :3],
+        t_handle_velocity=t_v if measured else t_v[:0],
+        handle_velocity=v_h if measured else v_h[:0],
+        streams={k: v for k, v in by.items() if k != "handle_velocity" or measured},
     )
-    for v in vars(out).values():
+    for v in [*vars(out).values(), *(a for t, x, _ in by.values() for a in (t, x))]:
         if isinstance(v, np.ndarray):
             v.flags.writeable = False
     return out
@@ -411,6 +417,21 @@ REALISTIC_SUMS = {
 the metrics table: its ``SUMS`` first, in order, then the realistic ones."""
 
 
+def _measurements(rec: np.ndarray) -> dict[str, np.ndarray]:
+    """The recorded sensor values as available, by signal name (:attr:`aeroguide.
+    sensor_table.Part.signal`)."""
+    out = {}
+    for q, spec in enumerate(SENSORS):
+        c = RL.RR_MEAS0 + RL.MEAS_OFFSET[q]
+        if RL.MEAS_OFFSET[q] < 0:
+            continue
+        for part in spec.parts:
+            w = len(truth_indices(part))
+            out[part.signal] = rec[:, c : c + w] if w > 1 else rec[:, c]
+            c += w
+    return out
+
+
 def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -> SimResult:
     s = p["scenario"]  # with the subject's m_H, b_H: what the loop simulated
     rec.flags.writeable = False
@@ -451,13 +472,7 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
             goal_index=cols(RL.RR_GOAL, 1).astype(np.int64),
             node_state=cols(RL.RR_STATE, 1).astype(np.int64),
         ),
-        measurements=signals(
-            t,
-            f_meas=cols(RL.RR_FM),
-            p_h_meas=cols(RL.RR_MH),
-            p_r_meas=cols(RL.RR_MP),
-            v_r_meas=cols(RL.RR_MV),
-        ),
+        measurements=signals(t, **_measurements(rec)),
         estimates=signals(
             t, v_h_est=cols(RL.RR_VE), est_status=cols(RL.RR_EST, 1).astype(np.int64)
         ),

@@ -33,11 +33,14 @@ is recorded at ``t_k`` is the state the sensors sampled, before the new set-poin
 odometry yet: NaN position) the set-point is the vehicle's initial state with zero
 acceleration: the vehicle holds its state.
 
-Per physics step ``k`` (time ``t_k = k dt``), in order: the true state and cable force; every
-sensor whose tick it is samples (``true + bias + noise``) into its latency buffer; every sample
-that becomes available at this step (taken at ``k − latency``) is ingested by the node with its
-own stamp, in the order wrench, handle pose, odometry; at a control tick, with the estimator
-``"ideal"``, the true handle velocity (stamp ``t_k``), then ``node_step(t_k)``; the subject
+Per physics step ``k`` (time ``t_k = k dt``), in order: the true state and cable force (the
+quantities of :data:`aeroguide.sensor_table.TRUTH`); one loop over the sensor list
+(:data:`aeroguide.sensor_table.SENSORS`, periods and latencies in ``RI_PER0``/``RI_LAT0``):
+a sensor whose tick it is samples (``true + bias + noise``) into its latency buffer; every
+sample that becomes available at this step (taken at ``k − latency``) is ingested by the node
+with its own stamp, in stream order (wrench, handle pose, odometry, and with the estimator
+``"measured"`` the exact handle velocity at every control tick, stamp ``t_k``); at a control
+tick ``node_step(t_k)``; the subject
 perceives the delayed felt force; the sample is recorded and the metrics summed; then one
 Runge–Kutta step of the continuous state.
 """
@@ -68,6 +71,14 @@ from aeroguide.runtime.streams import ingest
 from aeroguide.sim import realistic_layout as L
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.realistic_layout import N_S, S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
+from aeroguide.sensor_table import MAX_VALUE, TRUTH
+
+# the true quantities the sensors sample (aeroguide.sensor_table.TRUTH), filled every step
+TRUTH_F_ROBOT = TRUTH.offset("f_robot")
+TRUTH_P_H = TRUTH.offset("p_h")
+TRUTH_V_H = TRUTH.offset("v_h")
+TRUTH_P_R = TRUTH.offset("p_r")
+TRUTH_V_R = TRUTH.offset("v_r")
 
 _TINY = 1e-12
 
@@ -172,27 +183,29 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
 @kernel
 def run_one(
     j, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
-    streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
-    record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+    streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
+    s_final, acc, rec, smp, smp_c,
 ):  # fmt: skip
     """Simulate run ``j`` (the arguments of :func:`run_realistic`)."""
     record = rec.shape[0] > 0
-    keep_smp = smp_f.shape[0] > 0
+    keep_smp = smp_c.shape[0] > 0
     rp, ri = rparams[j], riparams[j]
     th = theta[j]
     ct, nth = ctheta[j], ntheta[j]
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
     npar, nipar, nep, nes = par[j], ipar[j], est_par[j], est_state[j]
     nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
-    pf, lf = ri[L.RI_F_PER], ri[L.RI_F_LAT]
-    pm, lm = ri[L.RI_M_PER], ri[L.RI_M_LAT]
-    pp, lp = ri[L.RI_P_PER], ri[L.RI_P_LAT]
-    vh_true = ri[L.RI_VH_TRUE] != 0
-    fbuf = np.empty((lf + 1, 3))
-    mbuf = np.empty((lm + 1, 3))
-    pbuf = np.empty((lp + 1, 6))
+    # the sensors (aeroguide.sensor_table.SENSORS): held sample, latency ring, value available
+    roff = np.empty(L.N_SENSORS + 1, dtype=np.int64)
+    roff[0] = 0
+    for q in range(L.N_SENSORS):
+        roff[q + 1] = roff[q] + ri[L.RI_LAT0 + q] + 1
+    ring = np.empty((roff[L.N_SENSORS], MAX_VALUE))
+    hold = np.zeros((L.N_SENSORS, MAX_VALUE))
+    avail = np.zeros((L.N_SENSORS, MAX_VALUE))  # entries past a sensor's dim stay 0
+    truth = np.empty(L.N_TRUTH)
     rbuf = np.empty((reaction_steps(rp, L.RP_SUBJECT) + 1, 2))  # the subject's reaction delay
-    msg = np.empty((NL.N_STREAMS, 8))  # messages of one step: stream, stamp, value
+    msg = np.empty((L.N_SENSORS, 8))  # messages of one step: stream, stamp, value
     s = (
         x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
         x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
@@ -202,10 +215,7 @@ def run_one(
     de = (delta[j, 0], delta[j, 1], delta[j, 2])
     # the set-point (p, v, a, t_k) the vehicle tracks; before the first: the initial state
     sp = (x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11], 0.0, 0.0, 0.0, 0.0)
-    # Held values: sensor samples, the node's last output, subject perception.
-    hf = (0.0, 0.0, 0.0)
-    hm = (0.0, 0.0, 0.0)
-    hp = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    # Held values: the node's last output, subject perception.
     ua = (0.0, 0.0, 0.0)
     gam = (0.0, 0.0, 0.0)
     ve = (math.nan, math.nan, math.nan)
@@ -217,67 +227,43 @@ def run_one(
     for k in range(n_steps + 1):
         t = k * dt
         x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
-        # --- sensors: sample on their ticks, write the held value, read the delayed one
-        if k % pf == 0:
-            i = k // pf
-            hf = (-f[0] + noise_f[j, i, 0], -f[1] + noise_f[j, i, 1],
-                  -f[2] + noise_f[j, i, 2])  # fmt: skip
-            if keep_smp:
-                for a in range(3):
-                    smp_f[j, i, a] = hf[a]
-        if k % pm == 0:
-            i = k // pm
-            hm = (x12[0] + noise_m[j, i, 0], x12[1] + noise_m[j, i, 1],
-                  x12[2] + noise_m[j, i, 2])  # fmt: skip
-            if keep_smp:
-                for a in range(3):
-                    smp_m[j, i, a] = hm[a]
-        if k % pp == 0:
-            i = k // pp
-            hp = (x12[6] + noise_p[j, i, 0], x12[7] + noise_p[j, i, 1],
-                  x12[8] + noise_p[j, i, 2], x12[9] + noise_p[j, i, 3],
-                  x12[10] + noise_p[j, i, 4], x12[11] + noise_p[j, i, 5])  # fmt: skip
-            if keep_smp:
-                for a in range(6):
-                    smp_p[j, i, a] = hp[a]
-        if k == 0:  # before t = 0 the system rested in its initial state (recorded values)
-            for q in range(lf + 1):
-                for a in range(3):
-                    fbuf[q, a] = hf[a]
-            for q in range(lm + 1):
-                for a in range(3):
-                    mbuf[q, a] = hm[a]
-            for q in range(lp + 1):
-                for a in range(6):
-                    pbuf[q, a] = hp[a]
-        w = k % (lf + 1)
-        r = (k + 1) % (lf + 1)  # slot of step k − latency
+        # --- sensors, in stream order: sample on their ticks (true + bias + noise), write the
+        # held value, read the delayed one; the node takes the samples that become available
+        # now, stamped when taken (one call site of ingest: it is compiled into the loop once)
         for a in range(3):
-            fbuf[w, a] = hf[a]
-        fa = (fbuf[r, 0], fbuf[r, 1], fbuf[r, 2])
-        w = k % (lm + 1)
-        r = (k + 1) % (lm + 1)
-        for a in range(3):
-            mbuf[w, a] = hm[a]
-        ma = (mbuf[r, 0], mbuf[r, 1], mbuf[r, 2])
-        w = k % (lp + 1)
-        r = (k + 1) % (lp + 1)
-        for a in range(6):
-            pbuf[w, a] = hp[a]
-        pa = (pbuf[r, 0], pbuf[r, 1], pbuf[r, 2], pbuf[r, 3], pbuf[r, 4], pbuf[r, 5])
-        # --- the node takes the samples that become available now, stamped when taken, in
-        # stream order (one call site of ingest: it is compiled into the loop once)
+            truth[TRUTH_F_ROBOT + a] = -f[a]
+            truth[TRUTH_P_H + a] = x12[a]
+            truth[TRUTH_V_H + a] = x12[3 + a]
+            truth[TRUTH_P_R + a] = x12[6 + a]
+            truth[TRUTH_V_R + a] = x12[9 + a]
         nq = 0
-        if k >= lf and (k - lf) % pf == 0:
-            nq = _queue(msg, nq, NL.WRENCH, (k - lf) * dt, fa[0], fa[1], fa[2], 0.0, 0.0, 0.0)
-        if k >= lm and (k - lm) % pm == 0:
-            nq = _queue(msg, nq, NL.HANDLE_POSE, (k - lm) * dt, ma[0], ma[1], ma[2], 0.0, 0.0, 0.0)
-        if k >= lp and (k - lp) % pp == 0:
-            nq = _queue(msg, nq, NL.ODOMETRY, (k - lp) * dt,
-                        pa[0], pa[1], pa[2], pa[3], pa[4], pa[5])  # fmt: skip
+        for q in range(L.N_SENSORS):
+            per, lat, dim = ri[L.RI_PER0 + q], ri[L.RI_LAT0 + q], L.SENSOR_DIM[q]
+            if k % per == 0:
+                i = k // per
+                n0, s0 = ri[L.RI_NOISE0 + q] + i * dim, ri[L.RI_SMP0 + q] + i * dim
+                for a in range(dim):
+                    v = truth[L.SENSOR_TRUTH[q, a]]
+                    if L.SENSOR_NOISY[q] != 0:
+                        v = v + noise[j, n0 + a]
+                    hold[q, a] = v
+                    if keep_smp:
+                        smp[j, s0 + a] = v
+            r0 = roff[q]
+            if k == 0:  # before t = 0 the system rested in its initial state (recorded values)
+                for r in range(lat + 1):
+                    for a in range(dim):
+                        ring[r0 + r, a] = hold[q, a]
+            w = r0 + k % (lat + 1)
+            r = r0 + (k + 1) % (lat + 1)  # slot of step k − latency
+            for a in range(dim):
+                ring[w, a] = hold[q, a]
+            for a in range(dim):
+                avail[q, a] = ring[r, a]
+            if ri[L.RI_FED0 + q] != 0 and k >= lat and (k - lat) % per == 0:
+                nq = _queue(msg, nq, q, (k - lat) * dt, avail[q, 0], avail[q, 1], avail[q, 2],
+                            avail[q, 3], avail[q, 4], avail[q, 5])  # fmt: skip
         tick = k % substeps == 0
-        if tick and vh_true:
-            nq = _queue(msg, nq, NL.HANDLE_VELOCITY, t, x12[3], x12[4], x12[5], 0.0, 0.0, 0.0)
         for q in range(nq):
             ingest(nst, nns, npar, nipar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2],
                    msg[q, 3], msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
@@ -306,7 +292,6 @@ def run_one(
                     smp_c[j, i, L.SC_VREF + a] = nout[NL.O_V0 + a]
                     smp_c[j, i, L.SC_AREF + a] = nout[NL.O_A0 + a]
                     smp_c[j, i, L.SC_FM + a] = nst[NL.WRENCH, ws + a]
-                    smp_c[j, i, L.SC_VHT + a] = x12[3 + a]
                 smp_c[j, i, L.SC_GOAL] = gi
                 smp_c[j, i, L.SC_STATE] = state
         # --- subject: perceives the delayed felt planar force (aeroguide.realism.subject_model)
@@ -325,11 +310,12 @@ def run_one(
                 rec[j, row, L.RR_UA + a] = ua[a]
                 rec[j, row, L.RR_G + a] = gam[a]
                 rec[j, row, L.RR_F + a] = f[a]
-                rec[j, row, L.RR_FM + a] = fa[a]
-                rec[j, row, L.RR_MH + a] = ma[a]
-                rec[j, row, L.RR_MP + a] = pa[a]
-                rec[j, row, L.RR_MV + a] = pa[3 + a]
                 rec[j, row, L.RR_VE + a] = ve[a]
+            for q in range(L.N_SENSORS):
+                c0 = L.MEAS_OFFSET[q]
+                if c0 >= 0:
+                    for a in range(L.SENSOR_DIM[q]):
+                        rec[j, row, L.RR_MEAS0 + c0 + a] = avail[q, a]
             uh = subject_force(s[S_VB], s[S_VB + 1], s[S_VB + 2], sub, rp, L.RP_SUBJECT)
             for a in range(3):
                 rec[j, row, L.RR_UH + a] = uh[a]
@@ -369,8 +355,8 @@ def run_one(
 @parallel_kernel
 def run_realistic(
     x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
-    streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
-    record_every, s_final, acc, rec, smp_f, smp_m, smp_p, smp_c,
+    streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
+    s_final, acc, rec, smp, smp_c,
 ):  # fmt: skip
     """Simulate independent runs ``j`` in parallel threads (module docstring).
 
@@ -394,8 +380,9 @@ def run_realistic(
         (m, N_STREAMS, N_SC), (m, N_NS), (m, N_OUT)
         The node of each run (:mod:`aeroguide.runtime.arrays`, zero-padded rows), armed;
         changed in place (the node's final state and counters).
-    noise_f, noise_m, noise_p : arrays, shape (m, n, 3), (m, n, 3), (m, n, 6)
-        Bias plus white noise of every sample of the force, handle and pose sensors.
+    noise : array, shape (m, n)
+        Bias plus white noise of every sample of every modelled sensor, flat: sample ``i`` of
+        sensor ``q`` at ``riparams[j, RI_NOISE0 + q] + i · SENSOR_DIM[q]``.
     win_start : int array, shape (m,)
     dt : float; substeps, n_steps : int
         Physics step [s], steps per control period, number of steps.
@@ -404,17 +391,16 @@ def run_realistic(
     s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
         Outputs (``s_final``'s vehicle slots: the robot as simulated); ``m_rec = 0`` records
         nothing.
-    smp_f, smp_m, smp_p, smp_c : arrays, shape (m_s, n_f, 3), (m_s, n_m, 3), (m_s, n_p, 6),
-        (m_s, n_c, L.N_SC)
-        Outputs: every force, handle and pose sample as taken (``true + bias + noise``, before
-        latency) and the node's output at every control tick (``SC_*``); ``m_s = 0`` keeps
-        none.
+    smp, smp_c : arrays, shape (m_s, n), (m_s, n_c, L.N_SC)
+        Outputs: every sample of every sensor as taken (``true + bias + noise``, before
+        latency; flat, sample ``i`` of sensor ``q`` at ``riparams[j, RI_SMP0 + q] + i ·
+        SENSOR_DIM[q]``) and the node's output at every control tick (``SC_*``); ``m_s = 0``
+        keeps none.
     """
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
             np.int64(j), x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par,
-            est_par, est_state, streams, ns, out, noise_f, noise_m, noise_p, win_start, dt,
-            substeps, n_steps, rk_a, rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p,
-            smp_c,
+            est_par, est_state, streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a,
+            rk_b, record_every, s_final, acc, rec, smp, smp_c,
         )  # fmt: skip

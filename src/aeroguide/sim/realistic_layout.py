@@ -3,7 +3,9 @@ and nowhere else: the continuous state (:data:`STATE`, ``S_*``), the per-run rea
 (real ones :data:`RPAR`, ``RP_*``; integer ones :data:`RIPAR`, ``RI_*``, both packed by
 :mod:`aeroguide.sim.realistic`), the recorded columns (:data:`REC`, ``RR_*``), the columns of
 the control-tick samples (:data:`SAMPLE`, ``SC_*``) and the running sums over the metrics
-window (:data:`ACC`, ``RA_*``). Periods, latencies and delays are in physics steps. Every offset
+window (:data:`ACC`, ``RA_*``); the sensors' constants (:data:`SENSOR_DIM`,
+:data:`SENSOR_TRUTH`, :data:`SENSOR_NOISY`, :data:`MEAS_OFFSET`, from the sensor list
+:data:`aeroguide.sensor_table.SENSORS`). Periods, latencies and delays are in physics steps. Every offset
 is derived from a :class:`aeroguide.layout.Layout` field list (``docs/conventions.md``, "Named
 layouts"). The node's own arrays (the controller) have their layout in
 :mod:`aeroguide.runtime.layout`.
@@ -13,6 +15,7 @@ import numpy as np
 
 from aeroguide.layout import Layout
 from aeroguide.realism.subject_model import N_SUBJECT
+from aeroguide.sensor_table import MAX_VALUE, SENSORS, TRUTH, truth_indices
 
 # Continuous state: body, vehicle, the rendering error of the admittance driven by the model
 # error δ (p_e, v_e) and the handle offset d.
@@ -29,29 +32,39 @@ S_VE = STATE.offset("v_e")
 S_D = STATE.offset("d")
 N_S = STATE.size
 
-# Integer realism parameters of a run: sensor periods and latencies, flags (the subject's
-# reaction delay is in its own block, aeroguide.realism.subject_model).
+# The sensors (the one sensor list, aeroguide.sensor_table.SENSORS, in stream-row order):
+# constants of the compiled loop.
+N_SENSORS = len(SENSORS)
+SENSOR_DIM = np.array([spec.dim for spec in SENSORS], dtype=np.int64)
+"""Numbers in each sensor's value."""
+SENSOR_TRUTH = np.zeros((N_SENSORS, MAX_VALUE), dtype=np.int64)
+"""Offset in :data:`aeroguide.sensor_table.TRUTH` of each number a sensor samples."""
+for _q, _spec in enumerate(SENSORS):
+    SENSOR_TRUTH[_q, : _spec.dim] = truth_indices(_spec)
+SENSOR_NOISY = np.array([spec.model is not None for spec in SENSORS], dtype=np.int64)
+"""1: a modelled sensor (bias and noise added); 0: the exact truth."""
+N_TRUTH = TRUTH.size
+
+# Integer realism parameters of a run: per sensor its period and latency, whether the node is
+# fed its samples, and where its noise and its kept samples start in the run's flat arrays;
+# flags (the subject's reaction delay is in its own block, aeroguide.realism.subject_model).
 RIPAR = Layout(
     "realistic_ipar",
     [
-        ("f_per", 1),  # force sensor period [steps]
-        ("f_lat", 1),  # force sensor latency [steps]
-        ("m_per", 1),  # handle (motion capture) period [steps]
-        ("m_lat", 1),
-        ("p_per", 1),  # robot pose estimate period [steps]
-        ("p_lat", 1),
-        ("vh_true", 1),  # 1: the true handle velocity goes to the node at control ticks
+        ("per", N_SENSORS),  # sampling period [steps]
+        ("lat", N_SENSORS),  # latency [steps]
+        ("fed", N_SENSORS),  # 1: the samples go to the node
+        ("noise0", N_SENSORS),  # offset of the sensor's noise in the run's row of `noise`
+        ("smp0", N_SENSORS),  # offset of its samples in the run's row of `smp`
         ("trk_ideal", 1),  # 1: vehicle = set-point (plus the δ rendering error)
     ],
     dtype=np.int64,
 )
-RI_F_PER = RIPAR.offset("f_per")
-RI_F_LAT = RIPAR.offset("f_lat")
-RI_M_PER = RIPAR.offset("m_per")
-RI_M_LAT = RIPAR.offset("m_lat")
-RI_P_PER = RIPAR.offset("p_per")
-RI_P_LAT = RIPAR.offset("p_lat")
-RI_VH_TRUE = RIPAR.offset("vh_true")
+RI_PER0 = RIPAR.offset("per")
+RI_LAT0 = RIPAR.offset("lat")
+RI_FED0 = RIPAR.offset("fed")
+RI_NOISE0 = RIPAR.offset("noise0")
+RI_SMP0 = RIPAR.offset("smp0")
 RI_TRK_IDEAL = RIPAR.offset("trk_ideal")
 N_RI = RIPAR.size
 
@@ -76,7 +89,15 @@ RP_SUBJECT = RPAR.offset("subject")
 RP_FNEAR = RPAR.offset("fnear")
 N_RP = RPAR.size
 
-# Recorded columns.
+# Recorded columns. The sensors with recorded signals (Part.signal) write their value as
+# available at RR_MEAS0 + MEAS_OFFSET[q] (−1: not recorded).
+MEAS_OFFSET = np.full(N_SENSORS, -1, dtype=np.int64)
+_n = 0
+for _q, _spec in enumerate(SENSORS):
+    if all(p.signal for p in _spec.parts):
+        MEAS_OFFSET[_q] = _n
+        _n += _spec.dim
+N_MEAS = _n
 REC = Layout(
     "realistic_rec",
     [
@@ -91,10 +112,7 @@ REC = Layout(
         ("g", 3),  # γ of the node's last set-point
         ("f", 3),  # cable force on the human (true)
         ("ten", 1),
-        ("fm", 3),  # force on the robot as available to the controller
-        ("mh", 3),  # handle position as available
-        ("mp", 3),  # robot position estimate as available
-        ("mv", 3),  # robot velocity estimate as available
+        ("meas", N_MEAS),  # the recorded sensors' values as available (MEAS_OFFSET)
         ("ve", 3),  # human velocity read by the law (the node's; NaN: none yet)
         ("uh", 3),  # subject force u_H
         ("db", 1),  # subject extra damping [kg/s]
@@ -117,10 +135,7 @@ RR_UA = REC.offset("ua")
 RR_G = REC.offset("g")
 RR_F = REC.offset("f")
 RR_TEN = REC.offset("ten")
-RR_FM = REC.offset("fm")
-RR_MH = REC.offset("mh")
-RR_MP = REC.offset("mp")
-RR_MV = REC.offset("mv")
+RR_MEAS0 = REC.offset("meas")
 RR_VE = REC.offset("ve")
 RR_UH = REC.offset("uh")
 RR_DB = REC.offset("db")
@@ -133,7 +148,7 @@ RR_STATE = REC.offset("state")
 N_RR = REC.size
 
 # Columns of the control-tick samples (kept with ``keep_samples``): the node's output at the
-# tick (aeroguide.runtime.layout O_*), the wrench it holds and the true v_H.
+# tick (aeroguide.runtime.layout O_*) and the wrench it holds.
 SAMPLE = Layout(
     "realistic_sample",
     [
@@ -144,7 +159,6 @@ SAMPLE = Layout(
         ("vref", 3),  # set-point velocity v [m/s]
         ("aref", 3),  # set-point acceleration a [m/s²]
         ("fm", 3),  # force on the robot the node holds (newest accepted wrench) [N]
-        ("vht", 3),  # true handle velocity at the tick (fed to the node with "ideal") [m/s]
         ("goal", 1),
         ("state", 1),  # node state code
     ],
@@ -156,7 +170,6 @@ SC_PREF = SAMPLE.offset("pref")
 SC_VREF = SAMPLE.offset("vref")
 SC_AREF = SAMPLE.offset("aref")
 SC_FM = SAMPLE.offset("fm")
-SC_VHT = SAMPLE.offset("vht")
 SC_GOAL = SAMPLE.offset("goal")
 SC_STATE = SAMPLE.offset("state")
 N_SC = SAMPLE.size

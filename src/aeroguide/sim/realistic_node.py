@@ -13,8 +13,9 @@ the simulator's set-points bit for bit:
   velocity, which the simulator feeds at every control tick;
   ``handle_rate_hz`` = the handle sensor's rate (every physics step with ideal sensing);
 - timeouts: the node's defaults (50 ms wrench, 100 ms others), raised for slow or late sensors
-  to ``2 (period + latency)``: a sample is at most ``period + latency`` old at a tick in a
-  nominal run, so a stream goes stale only after it missed a sample;
+  to ``2 (period + latency)`` (every sensor of the list; one the realism does not model, the
+  handle velocity, comes every control period): a sample is at most ``period + latency`` old
+  at a tick in a nominal run, so a stream goes stale only after it missed a sample;
 - output limits: ``max_speed`` and ``max_accel`` are the vehicle's (``realism.tracking``
   ``v_max``, ``a_max``: the set-point never asks for more than the tracking model can do);
   ``max_force`` = max(100 N, |f_z| + γ_max + ‖B_A‖ v_max), above any u_A of a law that reads
@@ -43,33 +44,37 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism
 from aeroguide.runtime import arrays
 from aeroguide.runtime.config import NodeConfig, OutputLimits
+from aeroguide.sensor_table import SENSORS
 
 __all__ = ["NODE_COUNTERS", "node_batch", "node_config_for", "node_counters"]
 
 
-def _sensor_timing(dt: float, realism: Realism) -> dict[str, tuple[float, float]]:
-    """(period, latency) [s] of the handle, force and pose sensors as simulated."""
+def _sensor_timing(dt: float, control: float, realism: Realism) -> dict[str, tuple[float, float]]:
+    """(period, latency) [s] of every sensor of the list as simulated (a sensor the realism
+    does not model: the exact value at every control tick)."""
     sen = realism.sensing
-    if sen.is_ideal:
-        return dict.fromkeys(("wrench", "handle_pose", "odometry"), (dt, 0.0))
-    return {
-        "wrench": (1.0 / sen.force.rate, sen.force.latency),
-        "handle_pose": (1.0 / sen.handle.rate, sen.handle.latency),
-        "odometry": (1.0 / sen.robot.rate, sen.robot.latency),
-    }
+    out = {}
+    for spec in SENSORS:
+        if spec.model is None:
+            out[spec.name] = (control, 0.0)
+        elif sen.is_ideal:
+            out[spec.name] = (dt, 0.0)
+        else:
+            model = getattr(sen, spec.model)
+            out[spec.name] = (1.0 / model.rate, model.latency)
+    return out
 
 
 @functools.lru_cache(maxsize=64)
 def _timing_config(realism: Realism, dt: float, control: float) -> NodeConfig:
     """The part of the mapping that depends on the realism and the time grid only (validated
     once: the validation builds the estimator, e.g. a Savitzky–Golay table)."""
-    timing = _sensor_timing(dt, realism)
+    timing = _sensor_timing(dt, control, realism)
     base = NodeConfig()
     timeouts = {
         name: max(getattr(base.timeouts, name), 2.0 * (per + lat))
         for name, (per, lat) in timing.items()
     }
-    timeouts["handle_velocity"] = max(base.timeouts.handle_velocity, 2.0 * control)
     return NodeConfig.model_validate(
         {
             "rate_hz": 1.0 / control,

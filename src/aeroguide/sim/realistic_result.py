@@ -4,6 +4,7 @@ returns a :class:`~aeroguide.sim.response.SimResult`, the one result type."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +41,9 @@ class RealisticRun:
     realism: Realism = field(default_factory=Realism)
 
 
+_NAMED = ("wrench", "handle_pose", "odometry", "handle_velocity")
+
+
 @dataclass(frozen=True, eq=False)
 class SensorSamples:
     """Every sample each sensor took and the guidance law's outputs at every control tick, at
@@ -60,6 +64,10 @@ class SensorSamples:
         (n_v, 3): at every control tick (latency 0) with the estimator ``"measured"``, else
         none (n_v = 0)
     t_control : control tick times [s], shape (n_c,)
+    streams : every sensor of the list (:data:`aeroguide.sensor_table.SENSORS`) by stream
+        name, ``(t, values, latency)``: sample times [s] (n,), the samples (n, dim) and the
+        latency [s] (the fields above are the named views of the first four; the handle
+        velocity only with the estimator ``"measured"``)
 
     The node's set-point at each tick (:class:`aeroguide.runtime.Setpoint`, what the vehicle
     tracks):
@@ -94,11 +102,14 @@ class SensorSamples:
     node_state: np.ndarray
     t_handle_velocity: np.ndarray
     handle_velocity: np.ndarray
+    streams: Mapping[str, tuple[np.ndarray, np.ndarray, float]] = field(default_factory=dict)
 
     @property
     def nbytes(self) -> int:
         """Memory held by the arrays [bytes]."""
-        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+        named = sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+        extra = [v for k, v in self.streams.items() if k not in _NAMED]  # others: views
+        return named + sum(t.nbytes + x.nbytes for t, x, _ in extra)
 
     def sensors(self) -> dict[str, Signals]:
         """The samples as :class:`~aeroguide.sim.response.Signals`, each on its own time

@@ -52,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from aeroguide.params import Scenario
+from aeroguide.sensor_table import SENSORS
 from aeroguide.state import NX, P_H, P_R, V_H, V_R
 
 if TYPE_CHECKING:
@@ -95,6 +96,14 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "v_h_est": ("m/s", "human velocity read by the law (NaN: no estimate yet)"),
     "est_status": ("1", "last estimator status code"),
 }
+SIGNALS.update(  # a recorded sensor of the sensor list that is not named above
+    {
+        p.signal: (p.unit, f"{spec.name} ({p.truth}) as available to the controller")
+        for spec in SENSORS
+        for p in spec.parts
+        if p.signal and p.signal not in SIGNALS
+    }
+)
 """Every signal name of every group: ``name → (unit, meaning)``."""
 
 GROUPS = ("states", "inputs", "outputs", "measurements", "estimates")
