@@ -124,13 +124,20 @@ class SensorSpec(NamedTuple):
 
 SENSORS: tuple[SensorSpec, ...] = (
     SensorSpec(
-        "wrench",
-        "force the cable applies to the robot, −f_c [N] (6-axis force-torque sensor)",
-        (
-            Part("f_meas", "N", "f_robot", "force", 0.05, (0.03, -0.02, 0.05),
-                 note="assumption: a small 6-axis F/T sensor's resolution; residual offset "
-                 "after taring"),
-        ),  # fmt: skip
+        name="wrench",
+        description="force the cable applies to the robot, −f_c [N] (force-torque sensor)",
+        parts=(
+            Part(
+                signal="f_meas",
+                unit="N",
+                truth="f_robot",
+                rule="force",
+                noise_std=0.05,
+                bias=(0.03, -0.02, 0.05),
+                note="assumption: a small 6-axis F/T sensor's resolution; residual offset "
+                "after taring",
+            ),
+        ),
         timeout=0.05,
         model="force",
         rate=800.0,
@@ -139,12 +146,19 @@ SENSORS: tuple[SensorSpec, ...] = (
         "filtering and bus delay",
     ),
     SensorSpec(
-        "handle_pose",
-        "handle position p_H [m] (motion capture); feeds the velocity estimator",
-        (
-            Part("p_h_meas", "m", "p_h", "box", 0.0005, (0.001, 0.0, 0.0),
-                 note="assumption: sub-millimetre marker noise; marker-to-attachment offset"),
-        ),  # fmt: skip
+        name="handle_pose",
+        description="handle position p_H [m] (motion capture); feeds the velocity estimator",
+        parts=(
+            Part(
+                signal="p_h_meas",
+                unit="m",
+                truth="p_h",
+                rule="box",
+                noise_std=0.0005,
+                bias=(0.001, 0.0, 0.0),
+                note="assumption: sub-millimetre marker noise; marker-to-attachment offset",
+            ),
+        ),
         timeout=0.1,
         model="handle",
         rate=100.0,
@@ -153,14 +167,29 @@ SENSORS: tuple[SensorSpec, ...] = (
         "motion-capture pipeline delay",
     ),
     SensorSpec(
-        "odometry",
-        "robot position p_R [m] and velocity v_R [m/s] (EKF of motion capture and IMU)",
-        (
-            Part("p_r_meas", "m", "p_r", "box", 0.002, (0.002, -0.001, 0.0), "position",
-                 "assumption: mm-level mocap+IMU EKF; marker offset"),
-            Part("v_r_meas", "m/s", "v_r", "speed", 0.01, (0.0, 0.0, 0.0), "velocity",
-                 "assumption"),
-        ),  # fmt: skip
+        name="odometry",
+        description="robot position p_R [m] and velocity v_R [m/s] (EKF of mocap and IMU)",
+        parts=(
+            Part(
+                signal="p_r_meas",
+                unit="m",
+                truth="p_r",
+                rule="box",
+                noise_std=0.002,
+                bias=(0.002, -0.001, 0.0),
+                key="position",
+                note="assumption: mm-level mocap+IMU EKF; marker offset",
+            ),
+            Part(
+                signal="v_r_meas",
+                unit="m/s",
+                truth="v_r",
+                rule="speed",
+                noise_std=0.01,
+                key="velocity",
+                note="velocity noise: assumption",
+            ),
+        ),
         timeout=0.1,
         model="robot",
         rate=100.0,
@@ -168,9 +197,10 @@ SENSORS: tuple[SensorSpec, ...] = (
         note="paper: EKF output at 100 Hz; latency: assumption, mocap pipeline + EKF ~10 ms",
     ),
     SensorSpec(
-        "handle_velocity",
-        'measured handle velocity v_H [m/s]; the law\'s v_H with estimator.method="measured"',
-        (Part(None, "m/s", "v_h", "speed"),),
+        name="handle_velocity",
+        description="measured handle velocity v_H [m/s], the law's v_H with estimator.method = "
+        '"measured"',
+        parts=(Part(signal=None, unit="m/s", truth="v_h", rule="speed"),),
         timeout=0.1,
         required="measured",
     ),
@@ -202,7 +232,7 @@ def range_tables(sensors: tuple[SensorSpec, ...] = SENSORS) -> tuple[np.ndarray,
         if spec.dim > MAX_VALUE or len(spec.parts) > 2:
             raise ValueError(f"sensor {spec.name!r}: at most two parts and {MAX_VALUE} numbers")
         a = 0
-        for g, part in enumerate(spec.parts):
+        for part in spec.parts:
             if part.rule not in RANGE_RULES:
                 raise ValueError(f"sensor {spec.name!r}: range rule {part.rule!r} not in "
                                  f"{RANGE_RULES}")  # fmt: skip

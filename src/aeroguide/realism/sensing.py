@@ -157,9 +157,11 @@ Sensing = create_model(
     **{
         spec.model: (
             _MODELS[spec.model],
-            Field(default_factory=_default(spec),
-                  description=f"{spec.description}; defaults: {_defaults_note(spec)}"),
-        )  # fmt: skip
+            Field(
+                default_factory=_default(spec),
+                description=f"{spec.description}; defaults: {_defaults_note(spec)}",
+            ),
+        )
         for spec in MODELLED
     },
 )

@@ -2,8 +2,9 @@
 
 The streams of the sensor list (:data:`aeroguide.sensor_table.SENSORS`), each with its own
 rate and timeout: ``wrench`` (force on the robot, 800 Hz), ``handle_pose`` (p_H, ~100 Hz),
-``odometry`` (p_R, v_R, ~100 Hz) and ``handle_velocity`` (v_H, optional). Every message is time-stamped by the caller on the node's clock (the same
-clock as ``step(t)``; a transport converts header stamps, or uses the arrival time).
+``odometry`` (p_R, v_R, ~100 Hz) and ``handle_velocity`` (v_H, optional). Every message is
+time-stamped by the caller on the node's clock (the same clock as ``step(t)``; a transport
+converts header stamps, or uses the arrival time).
 
 **Acceptance.** :func:`ingest` checks a message in this order and stops at the first failure;
 every message is counted in exactly one of the counters (:data:`~aeroguide.runtime.layout.
@@ -88,9 +89,7 @@ def _part_in_range(par, stream, g, x, y, z):
 def in_range(par, stream, a0, a1, a2, a3, a4, a5):
     """Whether a finite message value lies within the input limits: the range rules of the
     stream's sensor (:data:`aeroguide.sensor_table.SENSORS`, see the module)."""
-    return _part_in_range(par, stream, 0, a0, a1, a2) and _part_in_range(
-        par, stream, 1, a3, a4, a5
-    )
+    return _part_in_range(par, stream, 0, a0, a1, a2) and _part_in_range(par, stream, 1, a3, a4, a5)
 
 
 @inner

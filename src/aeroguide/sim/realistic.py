@@ -56,13 +56,13 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.realism.sensing import MODELLED, noise_model
 from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
+from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
-from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim.response import SimResult, signals
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
@@ -130,7 +130,9 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "per": per,
             "lat": lat,
             "fed": [spec.name in fed for spec in SENSORS],
-            "noise0": _offsets([c * d if y else 0 for c, d, y in zip(counts, dims, noisy)]),
+            "noise0": _offsets(
+                [c * d if y else 0 for c, d, y in zip(counts, dims, noisy, strict=True)]
+            ),
             "smp0": _offsets([c * d for c, d in zip(counts, dims, strict=True)]),
             "trk_ideal": trk.is_ideal,
         }

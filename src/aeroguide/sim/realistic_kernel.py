@@ -68,10 +68,10 @@ from aeroguide.realism.subject_model import (
 from aeroguide.runtime import layout as NL
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
+from aeroguide.sensor_table import MAX_VALUE, TRUTH
 from aeroguide.sim import realistic_layout as L
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.realistic_layout import N_S, S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
-from aeroguide.sensor_table import MAX_VALUE, TRUTH
 
 # the true quantities the sensors sample (aeroguide.sensor_table.TRUTH), filled every step
 TRUTH_F_ROBOT = TRUTH.offset("f_robot")

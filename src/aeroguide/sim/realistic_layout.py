@@ -5,10 +5,10 @@ and nowhere else: the continuous state (:data:`STATE`, ``S_*``), the per-run rea
 the control-tick samples (:data:`SAMPLE`, ``SC_*``) and the running sums over the metrics
 window (:data:`ACC`, ``RA_*``); the sensors' constants (:data:`SENSOR_DIM`,
 :data:`SENSOR_TRUTH`, :data:`SENSOR_NOISY`, :data:`MEAS_OFFSET`, from the sensor list
-:data:`aeroguide.sensor_table.SENSORS`). Periods, latencies and delays are in physics steps. Every offset
-is derived from a :class:`aeroguide.layout.Layout` field list (``docs/conventions.md``, "Named
-layouts"). The node's own arrays (the controller) have their layout in
-:mod:`aeroguide.runtime.layout`.
+:data:`aeroguide.sensor_table.SENSORS`). Periods, latencies and delays are in physics
+steps. Every offset is derived from a :class:`aeroguide.layout.Layout` field list
+(``docs/conventions.md``, "Named layouts"). The node's own arrays (the controller) have
+their layout in :mod:`aeroguide.runtime.layout`.
 """
 
 import numpy as np
