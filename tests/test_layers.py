@@ -15,7 +15,7 @@ TIER = {
     "_jit": 0,
     "layout": 0,
     "metrics_table": 0,
-    "sensor_table": 0,
+    "sensor_table": 1,
     "model": 1,
     "control": 2,
     "estimation": 2,

@@ -220,11 +220,12 @@ def truth_indices(part_or_spec: Part | SensorSpec) -> tuple[int, ...]:
     return tuple(range(base, base + 3))
 
 
-def range_tables(sensors: tuple[SensorSpec, ...] = SENSORS) -> tuple[np.ndarray, np.ndarray]:
+def range_tables(sensors: tuple[SensorSpec, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The range rules as data for the compiled check: ``box_axis`` (n, MAX_VALUE) int64, the
     workspace axis that value entry ``a`` must lie in (−1: none), and ``norm_bound`` (n, 2)
     int64, for the entries ``3g .. 3g+2``, the bound of their norm (−1 none, 0 max_force,
-    1 max_speed)."""
+    1 max_speed); ``sensors``: default :data:`SENSORS`."""
+    sensors = SENSORS if sensors is None else sensors
     n = len(sensors)
     box = np.full((n, MAX_VALUE), -1, dtype=np.int64)
     norm = np.full((n, 2), -1, dtype=np.int64)
