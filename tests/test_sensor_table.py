@@ -164,6 +164,7 @@ CHILD = textwrap.dedent(
                                  and np.array_equal([sp.u_a for sp in sps], sm.u_a))
     out["guided"] = float(np.nanmax(np.abs(np.diff(sm.p_ref[:, 0]))))
     out["streams"] = list(sm.streams)
+    out["signals"] = list(sm.sensors()["barometer"].data)
     print(json.dumps(out))
     """
 )
@@ -194,3 +195,4 @@ def test_a_sensor_added_to_the_list_flows_through_node_and_realistic_loop(tmp_pa
     assert out["first_guiding_t"] == pytest.approx(0.02)
     assert out["same_setpoints"] and out["guided"] > 0
     assert out["streams"] == ["wrench", "handle_pose", "odometry", "barometer"]
+    assert out["signals"] == ["z_baro"]

@@ -17,7 +17,11 @@ state): the paper gives no filter details, and what the guidance law sees from a
 fed by motion capture is exactly that (assumption). Noise values are drawn up front from the
 scenario's seeded :class:`numpy.random.Generator` (:mod:`aeroguide.sim.realistic`).
 
-Numbers that the paper does not give are documented assumptions (each field says so).
+The sensors and their defaults are the modelled entries of the one sensor list,
+:data:`aeroguide.sensor_table.SENSORS` (:data:`MODELLED`); :class:`Sensing` has one field per
+entry (its ``model`` name) and is generated from the list, as is each two-part model
+(:class:`PoseSensor`, :func:`sensor_model`). Numbers that the paper does not give are
+documented assumptions (each field's description says so).
 
 Examples
 --------
@@ -61,7 +65,8 @@ class _Frozen(BaseModel):
 
 
 class Sensor(_Frozen):
-    """A sample-and-hold sensor of a 3-vector: rate, white noise, constant bias, latency."""
+    """A sample-and-hold sensor of a 3-vector: rate, white noise, constant bias, latency (a
+    sensor of one axis of a 3-vector quantity takes that axis of the bias)."""
 
     rate: Positive = Field(description="sampling rate [Hz]; 1/rate must be a multiple of sim.dt")
     noise_std: NonNegative = Field(description="white Gaussian noise std per axis [unit]")
@@ -92,7 +97,7 @@ def sensor_model(spec: SensorSpec) -> type[BaseModel]:
             Vec3,
             Field(p.bias, description=f"constant {p.key} bias [{p.unit}]"),
         )
-    fields["latency"] = (
+    fields["latency"] = (  # after the parts: the field order of the 0.1 PoseSensor
         NonNegative,
         Field(spec.latency, description="time from sampling to availability [s]"),
     )

@@ -11,6 +11,7 @@ import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
+from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim.response import Signals, SimResult
 from aeroguide.state import METRIC_NAMES
 
@@ -42,6 +43,17 @@ class RealisticRun:
 
 
 _NAMED = ("wrench", "handle_pose", "odometry", "handle_velocity")
+
+
+def _stream_signals(name: str, t: np.ndarray, values: np.ndarray) -> Signals:
+    """A sensor of the list without named fields as Signals: one per part, by its signal."""
+    spec = next(s for s in SENSORS if s.name == name)
+    data, c = {}, 0
+    for part in spec.parts:
+        w = len(truth_indices(part))
+        data[part.signal] = values[:, c : c + w] if w > 1 else values[:, c]
+        c += w
+    return Signals(t, data)
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,8 +126,9 @@ class SensorSamples:
     def sensors(self) -> dict[str, Signals]:
         """The samples as :class:`~aeroguide.sim.response.Signals`, each on its own time
         vector: ``force``, ``handle``, ``pose`` (``position``, ``velocity``),
-        ``handle_velocity`` (empty unless the estimator is ``"measured"``) and ``control`` (the
-        set-points at the control ticks)."""
+        ``handle_velocity`` (empty unless the estimator is ``"measured"``), ``control`` (the
+        set-points at the control ticks) and any other sensor of the list by its stream name
+        (its parts by their signal names)."""
         control = ("gamma", "u_a", "v_h_est", "p_ref", "v_ref", "a_ref", "f_meas")
         control += ("goal_index", "node_state")
         return {
@@ -128,6 +141,11 @@ class SensorSamples:
                 self.t_handle_velocity, {"handle_velocity": self.handle_velocity}
             ),
             "control": Signals(self.t_control, {k: getattr(self, k) for k in control}),
+            **{
+                name: _stream_signals(name, t, x)
+                for name, (t, x, _) in self.streams.items()
+                if name not in _NAMED
+            },
         }
 
 
