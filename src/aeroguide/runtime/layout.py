@@ -48,6 +48,8 @@ HANDLE_POSE = STREAMS.offset("handle_pose")
 ODOMETRY = STREAMS.offset("odometry")
 HANDLE_VELOCITY = STREAMS.offset("handle_velocity")
 N_STREAMS = STREAMS.size
+STREAM_PARTS = np.array([len(spec.parts) for spec in SENSORS], dtype=np.int64)
+"""Number of 3-vector parts of each stream's value (1 or 2)."""
 RANGE_BOX_AXIS, RANGE_NORM_BOUND = range_tables(SENSORS)
 """Range rules of the streams as data (:func:`aeroguide.sensor_table.range_tables`): the
 workspace axis of each value entry (−1: none) and the norm bound of each 3-vector part

@@ -67,29 +67,35 @@ def _norm3(x, y, z):
 
 
 @inner
+def _in_axis(par, axis, v):
+    """Whether ``v`` lies in the workspace box along ``axis`` (−1: no check)."""
+    return axis < 0 or par[L.PAR_WS_MIN0 + axis] <= v <= par[L.PAR_WS_MAX0 + axis]
+
+
+@inner
 def _part_in_range(par, stream, g, x, y, z):
-    """Whether 3-vector part ``g`` (entries ``3g .. 3g+2``) of a value of ``stream`` is
-    within its norm bound and workspace axes (:data:`~aeroguide.runtime.layout.
-    RANGE_NORM_BOUND`, ``RANGE_BOX_AXIS``)."""
+    """Whether 3-vector part ``g`` (entries ``3g .. 3g+2``) of a value of ``stream`` keeps its
+    range rule: a norm bound, or workspace axes (:data:`~aeroguide.runtime.layout.
+    RANGE_NORM_BOUND`, ``RANGE_BOX_AXIS``; a part has one rule)."""
     bound = L.RANGE_NORM_BOUND[stream, g]
     if bound >= 0:
         limit = par[L.PAR_IN_MAX_FORCE] if bound == 0 else par[L.PAR_IN_MAX_SPEED]
-        if not _norm3(x, y, z) <= limit:
-            return False
-    for k in range(3):
-        axis = L.RANGE_BOX_AXIS[stream, 3 * g + k]
-        if axis >= 0:
-            v = x if k == 0 else (y if k == 1 else z)
-            if not par[L.PAR_WS_MIN0 + axis] <= v <= par[L.PAR_WS_MAX0 + axis]:
-                return False
-    return True
+        return _norm3(x, y, z) <= limit
+    o = 3 * g
+    return (
+        _in_axis(par, L.RANGE_BOX_AXIS[stream, o], x)
+        and _in_axis(par, L.RANGE_BOX_AXIS[stream, o + 1], y)
+        and _in_axis(par, L.RANGE_BOX_AXIS[stream, o + 2], z)
+    )
 
 
 @inner
 def in_range(par, stream, a0, a1, a2, a3, a4, a5):
     """Whether a finite message value lies within the input limits: the range rules of the
     stream's sensor (:data:`aeroguide.sensor_table.SENSORS`, see the module)."""
-    return _part_in_range(par, stream, 0, a0, a1, a2) and _part_in_range(par, stream, 1, a3, a4, a5)
+    if not _part_in_range(par, stream, 0, a0, a1, a2):
+        return False
+    return L.STREAM_PARTS[stream] < 2 or _part_in_range(par, stream, 1, a3, a4, a5)
 
 
 @inner

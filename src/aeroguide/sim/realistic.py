@@ -165,7 +165,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         "node_config": node_config,
         "rp": rp,
         "rip": rip,
-        "noise": np.concatenate([z.ravel() for z in noise]),
+        "noise": noise,  # per modelled sensor, in list order: (samples, dim)
         "steps": steps,
         "sample_size": sum(c * d for c, d in zip(counts, dims, strict=True)),
         "effective": effective,
@@ -268,9 +268,13 @@ def simulate_realistic_batch(
     n_steps, dt = s0.sim.n_steps, s0.sim.dt
     node = node_batch([r.scenario for r in runs], [p["node_config"] for p in packed])
 
-    noise = np.zeros((m, max(p["noise"].size for p in packed)))
-    for j, p in enumerate(packed):
-        noise[j, : p["noise"].size] = p["noise"]
+    noise = np.empty((m, max(sum(z.size for z in p["noise"]) for p in packed)))
+    for j, p in enumerate(packed):  # flat, each sensor's block at its RI_NOISE0 offset
+        c = 0
+        for z in p["noise"]:
+            noise[j, c : c + z.size] = z.ravel()
+            c += z.size
+        noise[j, c:] = 0.0
     n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
     rec = np.zeros((m, n_rec, RL.N_RR))
     acc = np.zeros((m, RL.N_RA))

@@ -195,14 +195,21 @@ def run_one(
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
     npar, nipar, nep, nes = par[j], ipar[j], est_par[j], est_state[j]
     nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
-    # the sensors (aeroguide.sensor_table.SENSORS): held sample, latency ring, value available
+    # the sensors (aeroguide.sensor_table.SENSORS): a ring of their last samples (long enough
+    # for the latency), the value available to the node, the next sampling and arrival steps
     roff = np.empty(L.N_SENSORS + 1, dtype=np.int64)
+    ring_n = np.empty(L.N_SENSORS, dtype=np.int64)
     roff[0] = 0
     for q in range(L.N_SENSORS):
-        roff[q + 1] = roff[q] + ri[L.RI_LAT0 + q] + 1
+        ring_n[q] = ri[L.RI_LAT0 + q] // ri[L.RI_PER0 + q] + 1
+        roff[q + 1] = roff[q] + ring_n[q]
     ring = np.empty((roff[L.N_SENSORS], MAX_VALUE))
-    hold = np.zeros((L.N_SENSORS, MAX_VALUE))
     avail = np.zeros((L.N_SENSORS, MAX_VALUE))  # entries past a sensor's dim stay 0
+    # per sensor (no divisions in the loop): next sampling step, offset i·dim of sample i in
+    # the noise and sample rows, ring slot it goes to, next arrival step, ring slot it comes from
+    count = np.zeros((L.N_SENSORS, 5), dtype=np.int64)
+    for q in range(L.N_SENSORS):
+        count[q, 3] = ri[L.RI_LAT0 + q]
     truth = np.empty(L.N_TRUTH)
     rbuf = np.empty((reaction_steps(rp, L.RP_SUBJECT) + 1, 2))  # the subject's reaction delay
     msg = np.empty((L.N_SENSORS, 8))  # messages of one step: stream, stamp, value
@@ -227,9 +234,9 @@ def run_one(
     for k in range(n_steps + 1):
         t = k * dt
         x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
-        # --- sensors, in stream order: sample on their ticks (true + bias + noise), write the
-        # held value, read the delayed one; the node takes the samples that become available
-        # now, stamped when taken (one call site of ingest: it is compiled into the loop once)
+        # --- sensors, in stream order: sample on their ticks (true + bias + noise); the node
+        # takes the samples that become available now (taken ``latency`` earlier), stamped
+        # when taken (one call site of ingest: it is compiled into the loop once)
         for a in range(3):
             truth[TRUTH_F_ROBOT + a] = -f[a]
             truth[TRUTH_P_H + a] = x12[a]
@@ -238,31 +245,33 @@ def run_one(
             truth[TRUTH_V_R + a] = x12[9 + a]
         nq = 0
         for q in range(L.N_SENSORS):
-            per, lat, dim = ri[L.RI_PER0 + q], ri[L.RI_LAT0 + q], L.SENSOR_DIM[q]
-            if k % per == 0:
-                i = k // per
-                n0, s0 = ri[L.RI_NOISE0 + q] + i * dim, ri[L.RI_SMP0 + q] + i * dim
+            if k == count[q, 0]:  # a sample
+                dim, o = L.SENSOR_DIM[q], count[q, 1]
+                n0, s0, w = ri[L.RI_NOISE0 + q] + o, ri[L.RI_SMP0 + q] + o, roff[q] + count[q, 2]
                 for a in range(dim):
                     v = truth[L.SENSOR_TRUTH[q, a]]
                     if L.SENSOR_NOISY[q] != 0:
                         v = v + noise[j, n0 + a]
-                    hold[q, a] = v
-                    if keep_smp:
-                        smp[j, s0 + a] = v
-            r0 = roff[q]
-            if k == 0:  # before t = 0 the system rested in its initial state (recorded values)
-                for r in range(lat + 1):
+                    ring[w, a] = v
+                if keep_smp:
                     for a in range(dim):
-                        ring[r0 + r, a] = hold[q, a]
-            w = r0 + k % (lat + 1)
-            r = r0 + (k + 1) % (lat + 1)  # slot of step k − latency
-            for a in range(dim):
-                ring[w, a] = hold[q, a]
-            for a in range(dim):
-                avail[q, a] = ring[r, a]
-            if ri[L.RI_FED0 + q] != 0 and k >= lat and (k - lat) % per == 0:
-                nq = _queue(msg, nq, q, (k - lat) * dt, avail[q, 0], avail[q, 1], avail[q, 2],
-                            avail[q, 3], avail[q, 4], avail[q, 5])  # fmt: skip
+                        smp[j, s0 + a] = ring[w, a]
+                if k == 0:  # before t = 0 the system rested in its initial state
+                    for a in range(dim):
+                        avail[q, a] = ring[w, a]
+                count[q, 0] += ri[L.RI_PER0 + q]
+                count[q, 1] = o + dim
+                count[q, 2] = 0 if count[q, 2] + 1 == ring_n[q] else count[q, 2] + 1
+            if k == count[q, 3]:  # an arrival: the sample taken at k − latency
+                r = roff[q] + count[q, 4]
+                for a in range(L.SENSOR_DIM[q]):
+                    avail[q, a] = ring[r, a]
+                if ri[L.RI_FED0 + q] != 0:
+                    nq = _queue(msg, nq, q, (k - ri[L.RI_LAT0 + q]) * dt, avail[q, 0],
+                                avail[q, 1], avail[q, 2], avail[q, 3], avail[q, 4],
+                                avail[q, 5])  # fmt: skip
+                count[q, 3] += ri[L.RI_PER0 + q]
+                count[q, 4] = 0 if count[q, 4] + 1 == ring_n[q] else count[q, 4] + 1
         tick = k % substeps == 0
         for q in range(nq):
             ingest(nst, nns, npar, nipar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2],
