@@ -18,9 +18,11 @@ ask the vehicle for more than it can do (``docs/conventions.md``, "One controlle
 node is IDLE until every stream has delivered (the first samples arrive after their
 latency), then guides; ``SimResult.node`` counts the limits that acted.
 
-Randomness: the sensor noise of a run is drawn up front from three generators spawned from
-``numpy.random.SeedSequence(scenario.sim.seed)`` (force, handle, pose), so a run is a
-deterministic function of its inputs; threads do not change it.
+Randomness: the sensor noise of a run is drawn up front from one generator per modelled
+sensor of the sensor list (:data:`aeroguide.sensor_table.SENSORS`: force, handle, pose),
+spawned in list order from ``numpy.random.SeedSequence(scenario.sim.seed)``, so a run is a
+deterministic function of its inputs; threads do not change it, nor does a sensor added to
+the list (a new child of the seed).
 
 Gating: as :func:`aeroguide.sim.simulate`, a run is refused (:mod:`aeroguide.sim.gating`)
 when its scenario, with the subject's m_H and b_H, fails a required stability condition, or
