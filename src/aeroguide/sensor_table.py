@@ -5,10 +5,10 @@ list (``docs/conventions.md``, "How to extend: a sensor"):
 
 - the node's stream table (:data:`aeroguide.runtime.layout.STREAMS`, rows in list order; the
   reason bits ``waiting:<name>`` / ``stale:<name>``), its range checks
-  (:func:`aeroguide.runtime.streams.in_range` reads :data:`RANGE_BOX_AXIS` and
-  :data:`RANGE_NORM_BOUND`), the timeouts (``NodeConfig.timeouts.<name>``, default
-  :attr:`SensorSpec.timeout`), which streams gate guidance (:attr:`SensorSpec.required`) and
-  the ingestion entry point (``GuidanceNode.on_measurement(name, t, *parts)`` and its named
+  (:func:`aeroguide.runtime.streams.in_range` reads the tables of :func:`range_tables`,
+  ``runtime.layout.RANGE_BOX_AXIS`` and ``RANGE_NORM_BOUND``), the timeouts
+  (``NodeConfig.timeouts.<name>``, default :attr:`SensorSpec.timeout`), which streams gate
+  guidance (:attr:`SensorSpec.required`) and the ingestion entry point (``GuidanceNode.on_measurement(name, t, *parts)`` and its named
   wrapper ``on_<name>``);
 - the realism model (``Realism.sensing.<model>``: rate, noise, bias, latency, defaults here,
   :mod:`aeroguide.realism.sensing`) and the realistic loop's sample queue: periods and
@@ -20,7 +20,8 @@ A sensor value is one or two 3-vector :class:`Part`\\ s (at most :data:`MAX_VALU
 width of a stream row). Each part names the true quantity of the realistic loop it samples
 (a field of :data:`TRUTH`, optionally one axis, ``"p_r.z"``) and its range rule
 (:data:`RANGE_RULES`: ``"force"``, ``"speed"`` bound the norm by ``input_limits.max_force``
-/ ``max_speed``; ``"box"`` keeps each axis inside the workspace box).
+/ ``max_speed`` and need a whole 3-vector; ``"box"`` keeps each axis inside the workspace
+box).
 
 Examples
 --------
@@ -47,7 +48,6 @@ __all__ = [
     "RANGE_RULES",
     "SENSORS",
     "TRUTH",
-    "TRUTH_UNITS",
     "Part",
     "SensorSpec",
     "range_tables",
@@ -65,7 +65,6 @@ TRUTH = Layout(
 by :mod:`aeroguide.sim.realistic_kernel`): the cable force on the robot ``−f_c`` [N], the
 handle position and velocity, the robot position and velocity (``eqn:humanModel``,
 ``eqn:admittance``)."""
-TRUTH_UNITS = {"f_robot": "N", "p_h": "m", "v_h": "m/s", "p_r": "m", "v_r": "m/s"}
 
 RANGE_RULES = ("force", "speed", "box")
 """Range rules of a part (``aeroguide.runtime.streams``, rule 5): ``‖part‖ ≤
