@@ -8,8 +8,8 @@ list (``docs/conventions.md``, "How to extend: a sensor"):
   (:func:`aeroguide.runtime.streams.in_range` reads the tables of :func:`range_tables`,
   ``runtime.layout.RANGE_BOX_AXIS`` and ``RANGE_NORM_BOUND``), the timeouts
   (``NodeConfig.timeouts.<name>``, default :attr:`SensorSpec.timeout`), which streams gate
-  guidance (:attr:`SensorSpec.required`) and the ingestion entry point (``GuidanceNode.on_measurement(name, t, *parts)`` and its named
-  wrapper ``on_<name>``);
+  guidance (:attr:`SensorSpec.required`) and the ingestion entry point
+  (``GuidanceNode.on_measurement(name, t, *parts)`` and its named wrapper ``on_<name>``);
 - the realism model (``Realism.sensing.<model>``: rate, noise, bias, latency, defaults here,
   :mod:`aeroguide.realism.sensing`) and the realistic loop's sample queue: periods and
   latencies per sensor, the noise of every sample, one sampling loop over the sensors
