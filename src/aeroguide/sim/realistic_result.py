@@ -4,12 +4,14 @@ returns a :class:`~aeroguide.sim.response.SimResult`, the one result type."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
+from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim.response import Signals, SimResult
 from aeroguide.state import METRIC_NAMES
 
@@ -40,6 +42,20 @@ class RealisticRun:
     realism: Realism = field(default_factory=Realism)
 
 
+_NAMED = ("wrench", "handle_pose", "odometry", "handle_velocity")
+
+
+def _stream_signals(name: str, t: np.ndarray, values: np.ndarray) -> Signals:
+    """A sensor of the list without named fields as Signals: one per part, by its signal."""
+    spec = next(s for s in SENSORS if s.name == name)
+    data, c = {}, 0
+    for part in spec.parts:
+        w = len(truth_indices(part))
+        data[part.signal] = values[:, c : c + w] if w > 1 else values[:, c]
+        c += w
+    return Signals(t, data)
+
+
 @dataclass(frozen=True, eq=False)
 class SensorSamples:
     """Every sample each sensor took and the guidance law's outputs at every control tick, at
@@ -60,6 +76,10 @@ class SensorSamples:
         (n_v, 3): at every control tick (latency 0) with the estimator ``"measured"``, else
         none (n_v = 0)
     t_control : control tick times [s], shape (n_c,)
+    streams : every sensor of the list (:data:`aeroguide.sensor_table.SENSORS`) by stream
+        name, ``(t, values, latency)``: sample times [s] (n,), the samples (n, dim) and the
+        latency [s] (the fields above are the named views of the first four; the handle
+        velocity only with the estimator ``"measured"``)
 
     The node's set-point at each tick (:class:`aeroguide.runtime.Setpoint`, what the vehicle
     tracks):
@@ -94,17 +114,21 @@ class SensorSamples:
     node_state: np.ndarray
     t_handle_velocity: np.ndarray
     handle_velocity: np.ndarray
+    streams: Mapping[str, tuple[np.ndarray, np.ndarray, float]] = field(default_factory=dict)
 
     @property
     def nbytes(self) -> int:
         """Memory held by the arrays [bytes]."""
-        return sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+        named = sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray))
+        extra = [v for k, v in self.streams.items() if k not in _NAMED]  # others: views
+        return named + sum(t.nbytes + x.nbytes for t, x, _ in extra)
 
     def sensors(self) -> dict[str, Signals]:
         """The samples as :class:`~aeroguide.sim.response.Signals`, each on its own time
         vector: ``force``, ``handle``, ``pose`` (``position``, ``velocity``),
-        ``handle_velocity`` (empty unless the estimator is ``"measured"``) and ``control`` (the
-        set-points at the control ticks)."""
+        ``handle_velocity`` (empty unless the estimator is ``"measured"``), ``control`` (the
+        set-points at the control ticks) and any other sensor of the list by its stream name
+        (its parts by their signal names)."""
         control = ("gamma", "u_a", "v_h_est", "p_ref", "v_ref", "a_ref", "f_meas")
         control += ("goal_index", "node_state")
         return {
@@ -117,6 +141,11 @@ class SensorSamples:
                 self.t_handle_velocity, {"handle_velocity": self.handle_velocity}
             ),
             "control": Signals(self.t_control, {k: getattr(self, k) for k in control}),
+            **{
+                name: _stream_signals(name, t, x)
+                for name, (t, x, _) in self.streams.items()
+                if name not in _NAMED
+            },
         }
 
 
