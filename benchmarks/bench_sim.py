@@ -15,11 +15,13 @@ Everything runs in one process, in this order:
 (a') the same solver on aeroguide's own ``closed_loop_rhs`` (the compiled equations called
     from Python): the hardest baseline, whose cost is almost all solve_ivp's own overhead;
 (b) ``solve_ivp(closed_loop_rhs, method="RK45")`` at its default tolerances;
-(c) compiled ``simulate()`` (RK4, dt, full trajectory stored), warm: the first call (compile
-    or cache load) is timed and reported separately;
+(c) compiled ``simulate()`` (RK4, dt, trajectory at the default ``sim.record_dt``, 100 Hz),
+    warm: the first call (compile or cache load) is timed and reported separately; (c0) the
+    same with every physics step recorded;
 (d) ``simulate_batch`` over a grid of b_h × b_a × law (shorter duration), warm;
 CLI: ``aeroguide simulate --set sim.duration=1 --json`` with an empty numba cache (cold) and
-    again (warm), in fresh processes.
+    again (warm), in fresh processes; then ``aeroguide simulate --json`` for 600 s and 10 h
+    (``--quick``: 60 s and 1 h), wall time and peak memory (``os.wait4``) of each process.
 
 Throughput is physics steps of the ``dt`` grid per second (T/dt divided by the wall time), for
 the batch scenario-steps per second; ratios are against (a), and also given against (a').
@@ -52,11 +54,14 @@ if TYPE_CHECKING:
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {
-    "single_ratio": 1000.0,  # (c) vs (a), steps/s
+    "single_ratio": 1500.0,  # (c) vs (a), steps/s
     "single_error": 1e-6,  # (c) final-state error
     "batch_ratio": 3000.0,  # (d) scenario-steps/s vs (a) steps/s
     "cli_cold_s": 5.0,
     "cli_warm_s": 1.0,
+    "cli_600_ratio": 1000.0,  # aeroguide simulate --json, 600 s, vs (a)
+    "cli_long_mb": 300.0,  # peak RSS of the 10 h run
+    "cli_long_of_kernel": 0.5,  # its throughput / the kernel's warm throughput
 }
 
 
@@ -145,10 +150,19 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     first, _ = timed(lambda: simulate(s))
     wall, res = timed(lambda: simulate(s), repeat=5)
     rows["c"] = {
-        "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, full trajectory",
+        "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, trajectory at "
+        f"sim.record_dt = {s.sim.record_every * dt:g} s (the default)",
         "wall_s": wall,
         "first_call_s": first,
         "solver_steps": n,
+        "stored_samples": int(res.t.size),
+        "error": float(np.abs(res.final_state - x_ref).max()),
+    }
+    every_step = s.with_updates({"sim.record_dt": 0.0})
+    wall, res = timed(lambda: simulate(every_step), repeat=5)
+    rows["c0"] = {
+        "case": "(c0) the same, every physics step recorded (sim.record_dt = 0)",
+        "wall_s": wall,
         "stored_samples": int(res.t.size),
         "error": float(np.abs(res.final_state - x_ref).max()),
     }
@@ -266,6 +280,56 @@ def bench_cli(clear_cache: bool) -> dict:
     return out
 
 
+def _peak_run(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+    """Wall time [s] and peak resident memory [MB] of one command in a fresh process
+    (``os.wait4``'s resource usage of that child alone)."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=ROOT)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0), err.seek(0)
+        done = subprocess.CompletedProcess(cmd, proc.returncode, out.read(), err.read())
+    return wall, usage.ru_maxrss / 1024.0, done  # ru_maxrss is in KiB on Linux
+
+
+def bench_cli_long(quick: bool, baseline_steps_per_s: float) -> dict:
+    """``aeroguide simulate --json`` over long durations (no trajectory is kept without
+    --out/--bag): wall time, peak memory, throughput against the baseline (a) and against
+    the kernel's warm throughput on the same (default, zoh) scenario in this process."""
+    from aeroguide import Scenario, simulate
+
+    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or shutil.which(
+        "aeroguide"
+    )
+    if exe is None:
+        return {"error": "aeroguide executable not found"}
+    warm_s = Scenario().with_updates({"sim.duration": 60.0})
+    simulate(warm_s, trajectory=False)
+    wall, _ = timed(lambda: simulate(warm_s, trajectory=False), repeat=5)
+    kernel = warm_s.sim.n_steps / wall
+    out: dict = {"kernel_steps_per_s": kernel, "runs": []}
+    for duration in (60.0, 3600.0) if quick else (600.0, 36000.0):
+        cmd = [exe, "simulate", "--json", "--set", f"sim.duration={duration:g}"]
+        wall, peak_mb, p = _peak_run(cmd)
+        steps = Scenario().with_updates({"sim.duration": duration}).sim.n_steps
+        run = {
+            "command": " ".join(["aeroguide", *cmd[1:]]),
+            "duration_s": duration,
+            "steps": steps,
+            "wall_s": wall,
+            "peak_rss_mb": peak_mb,
+            "steps_per_s": steps / wall,
+            "x_baseline": steps / wall / baseline_steps_per_s,
+            "of_kernel": steps / wall / kernel,
+        }
+        if p.returncode != 0:
+            run["error"] = f"exit {p.returncode}: {p.stderr.decode().strip()[-300:]}"
+        out["runs"].append(run)
+    return out
+
+
 def _fmt(v, spec):
     return "–" if v is None else format(v, spec)
 
@@ -285,12 +349,15 @@ def table(report: dict) -> str:
         "a2": "–",
         "b": "(c) faster",
         "c": f"≥ {TARGETS['single_ratio']:.0f}×, error < {TARGETS['single_error']:g}",
+        "c0": "–",
         "e": "–",
     }
-    for key in ("a", "a2", "b", "c", "e"):
+    for key in ("a", "a2", "b", "c", "c0", "e"):
         r = rows[key]
         solver = (
-            f" ({r['solver_steps']} solver steps)" if "solver_steps" in r and key != "c" else ""
+            f" ({r['solver_steps']} solver steps)"
+            if "solver_steps" in r and key not in ("c", "c0")
+            else ""
         )
         lines.append(
             f"| {r['case']}{solver} | {r['wall_s']:.4g} | {r['steps']} | "
@@ -326,14 +393,40 @@ def table(report: dict) -> str:
         f"| CLI warm (second run) | {_fmt(cli.get('warm_s'), '.3g')} "
         f"{cli.get('warm_error', '')} | ≤ {TARGETS['cli_warm_s']:g} s |",
     ]
+    long = report["cli_long"]
+    lines += [
+        "",
+        "Long runs through the CLI (no trajectory without --out/--bag; fresh processes, "
+        f"warm cache); kernel: `simulate(..., trajectory=False)` on the default 60 s "
+        f"scenario in this process, {_fmt(long.get('kernel_steps_per_s'), '.4g')} steps/s.",
+        "",
+        "| command | wall [s] | steps | throughput [steps/s] | × baseline (a) | × kernel | "
+        "peak RSS [MB] | target |",
+        "|---|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in long.get("runs", []):
+        lines.append(
+            f"| `{r['command']}` {r.get('error', '')} | {r['wall_s']:.3g} | {r['steps']} | "
+            f"{r['steps_per_s']:.4g} | {r['x_baseline']:.4g} | {r['of_kernel']:.3g} | "
+            f"{r['peak_rss_mb']:.0f} | {_long_target(r)} |"
+        )
     return "\n".join(lines)
+
+
+def _long_target(r: dict) -> str:
+    if r["duration_s"] >= 3600.0:
+        return f"≤ {TARGETS['cli_long_mb']:g} MB, ≥ {TARGETS['cli_long_of_kernel']:g} × kernel"
+    return f"≥ {TARGETS['cli_600_ratio']:.0f}×"
 
 
 def verdicts(report: dict) -> list[str]:
     rows, batch, cli = report["single"]["rows"], report["batch"], report["cli"]
     base = rows["a"]["steps_per_s"]
     checks = [
-        ("single ≥ 1000× baseline", rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"]),
+        (
+            f"single ≥ {TARGETS['single_ratio']:.0f}× baseline",
+            rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"],
+        ),
         ("single error < 1e-6", rows["c"]["error"] < TARGETS["single_error"]),
         ("single faster than adaptive RK45 (b)", rows["c"]["wall_s"] < rows["b"]["wall_s"]),
         ("batch ≥ 3000× baseline", batch["steps_per_s"] / base >= TARGETS["batch_ratio"]),
@@ -346,6 +439,19 @@ def verdicts(report: dict) -> list[str]:
             cli.get("warm_s", np.inf) <= TARGETS["cli_warm_s"] and "warm_error" not in cli,
         ),
     ]
+    for r in report["cli_long"].get("runs", []):
+        ok = "error" not in r
+        if r["duration_s"] >= 3600.0:
+            name = (
+                f"CLI {r['duration_s']:g} s ≤ {TARGETS['cli_long_mb']:g} MB and ≥ "
+                f"{TARGETS['cli_long_of_kernel']:g} × kernel throughput"
+            )
+            ok = ok and r["peak_rss_mb"] <= TARGETS["cli_long_mb"]
+            ok = ok and r["of_kernel"] >= TARGETS["cli_long_of_kernel"]
+        else:
+            name = f"CLI {r['duration_s']:g} s ≥ {TARGETS['cli_600_ratio']:.0f}× baseline"
+            ok = ok and r["x_baseline"] >= TARGETS["cli_600_ratio"]
+        checks.append((name, ok))
     return [f"- {'met' if ok else 'NOT met'}: {name}" for name, ok in checks]
 
 
@@ -375,6 +481,7 @@ def main(argv: list[str] | None = None) -> int:
     report["single"] = single
     report["batch"] = bench_batch(args.quick, scenario)
     report["cli"] = bench_cli(args.clear_cache)
+    report["cli_long"] = bench_cli_long(args.quick, single["rows"]["a"]["steps_per_s"])
     report["targets"] = TARGETS
 
     m = report["machine"]

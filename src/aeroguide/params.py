@@ -211,6 +211,11 @@ class InitialParams(_Section):
         return v
 
 
+DEFAULT_RECORD_DT = 0.01
+"""Recording period [s] of a trajectory when ``sim.record_dt`` is unset (100 Hz: plots, bags
+of the slow topics; ``simulate --bag`` records faster, at its fastest topic's rate)."""
+
+
 class SimParams(_Section):
     """Time grid and integrator."""
 
@@ -228,13 +233,42 @@ class SimParams(_Section):
     metrics_window: Positive | None = Field(
         None, description="final window for steady-state metrics [s] (default: last half)"
     )
-    record_every: Annotated[int, Field(ge=1)] = Field(
-        1, description="store every n-th physics step in the trajectory"
+    record_dt: NonNegative | None = Field(
+        None,
+        description="recording period of the trajectory [s], an integer multiple of dt; "
+        "0: every physics step; default: 0.01 s (100 Hz), rounded down to a multiple of dt "
+        "(metrics use every physics step whatever is recorded; sim.record_every = n, "
+        "0.1's setting, is an alias of record_dt = n·dt)",
     )
     seed: Annotated[int, Field(ge=0)] = Field(0, description="seed of numpy.random.Generator")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _record_every_alias(cls, data):
+        """``record_every = n`` (0.1's setting, an alias): sets ``record_dt = n·dt``."""
+        if not (isinstance(data, Mapping) and "record_every" in data):
+            return data
+        data = dict(data)
+        n = data.pop("record_every")
+        if isinstance(n, bool) or not (isinstance(n, int | float) and n >= 1 and n == int(n)):
+            raise ValueError(
+                f"sim.record_every = {n!r} must be an integer ≥ 1 (physics steps per recorded "
+                "sample; sim.record_dt sets the period in seconds)"
+            )
+        dt = data.get("dt", cls.model_fields["dt"].default)
+        if isinstance(dt, int | float) and not isinstance(dt, bool):
+            data["record_dt"] = int(n) * float(dt)
+        return data  # a bad dt: its own error
+
     @model_validator(mode="after")
     def _grid(self):
+        if self.record_dt:
+            steps = self.record_dt / self.dt
+            if not math.isfinite(steps) or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+                raise ValueError(
+                    f"record_dt = {self.record_dt} must be 0 (every step) or an integer "
+                    f"multiple of dt = {self.dt}; the ratio is {steps:.9g}"
+                )
         ratio = self.control_period / self.dt
         if (
             not math.isfinite(ratio)  # control_dt = 1e306 overflows it (found by fuzzing)
@@ -257,6 +291,13 @@ class SimParams(_Section):
     def control_period(self) -> float:
         """Control period [s] (``control_dt`` or ``dt``)."""
         return self.dt if self.control_dt is None else self.control_dt
+
+    @property
+    def record_every(self) -> int:
+        """Physics steps per recorded sample (from ``record_dt``; see its description)."""
+        if self.record_dt is None:
+            return max(1, math.floor(DEFAULT_RECORD_DT / self.dt + 1e-9))
+        return max(1, round(self.record_dt / self.dt))
 
     @property
     def substeps(self) -> int:

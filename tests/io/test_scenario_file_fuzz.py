@@ -187,9 +187,13 @@ def test_regression_control_dt_overflowing_the_grid_ratio():
     assert "sim.control_dt: value=1e+306: must be an integer multiple" in res.stderr
 
 
-def test_regression_valid_but_huge_duration_is_a_clear_error():
+def test_regression_valid_but_huge_duration_is_a_clear_error(tmp_path):
     """Found by fuzzing: sim.duration = 1e300 is a valid number, but simulate ended with
-    numpy's "Maximum allowed dimension exceeded"; now the CLI's out-of-memory message."""
+    numpy's "Maximum allowed dimension exceeded"; now a clear error: more steps than a run
+    counts, or with a trajectory (--out) the CLI's out-of-memory message."""
     res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e300"])
     assert res.exit_code == 2, res.exception
-    assert "not enough memory to record" in res.stderr and "sim.record_every" in res.stderr
+    assert "physics steps, more than one run can count" in res.stderr
+    res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e14", "--out", str(tmp_path / "x")])
+    assert res.exit_code == 2, res.exception
+    assert "not enough memory to record" in res.stderr and "sim.record_dt" in res.stderr

@@ -10,6 +10,7 @@ def waypoint_tour(control_mode: str, control_dt: float) -> Scenario:
             "sim.duration": 16.0,
             "sim.control_mode": control_mode,
             "sim.control_dt": control_dt,
+            "sim.record_dt": 0.0,  # every physics step: goal switches are checked per step
             "controller.law": "gamma_h",
             "human.b_h": 15.0,
             "controller.gamma_max": 6.0,

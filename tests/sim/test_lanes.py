@@ -73,6 +73,7 @@ def test_every_running_sum_equals_the_single_loop_bitwise():
         len(group),
         *args,
         1,
+        0,
         np.empty((len(group), 12)),
         acc_loop,
         np.empty((0, 0, N_REC)),

@@ -149,7 +149,7 @@ def test_default_grid_fields_and_read_only_arrays():
 
 
 def test_t_eval_samples_the_same_solution():
-    s = BOUNCE.with_updates({"sim.duration": 2.0})
+    s = BOUNCE.with_updates({"sim.duration": 2.0, "sim.record_dt": 0.0})
     full = simulate_reference(s)
     ts = np.array([0.0, 0.25, 1.0, 1.5, 2.0])
     some = simulate_reference(s, t_eval=ts)

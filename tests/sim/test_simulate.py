@@ -62,6 +62,7 @@ SWITCHING = Scenario().with_updates(
     {
         "sim.duration": 4.0,
         "sim.dt": 5e-4,
+        "sim.record_dt": 0.0,  # every physics step (the held input is checked per step)
         "initial.p_r": (0.5, 0.0, 1.2),
         "reference.p_h": (3.0, 1.0, 0.0),
     }
@@ -172,8 +173,8 @@ def test_record_every_subsamples_and_keeps_the_metrics(every):
     s = DEFAULT_SHORT.with_updates(
         {"sim.control_mode": "continuous", "initial.p_r": (0.5, 0.0, 1.2)}
     )
-    full = simulate(s)
-    sub = simulate(s.with_updates({"sim.record_every": every}))
+    full = simulate(s.with_updates({"sim.record_dt": 0.0}))
+    sub = simulate(s.with_updates({"sim.record_every": every}))  # the alias of record_dt
     n = s.sim.n_steps
     ks = np.arange(0, n + 1, every)
     if ks[-1] != n:
@@ -186,7 +187,9 @@ def test_record_every_subsamples_and_keeps_the_metrics(every):
 
 
 def test_result_fields_and_shapes():
-    s = DEFAULT_SHORT.with_updates({"sim.control_dt": 0.01, "sim.duration": 1.005})
+    s = DEFAULT_SHORT.with_updates(
+        {"sim.control_dt": 0.01, "sim.duration": 1.005, "sim.record_dt": 0.0}
+    )
     res = simulate(s)
     n = s.sim.n_steps
     assert n == 1010  # whole control periods: ceil(1.005 / 0.01) · 10

@@ -6,7 +6,9 @@ set-point (``wrench``, ``guidance_force``, ``admittance_input``, ``setpoint``,
 which does not divide the simulator's default 1 kHz grid — and the motion-capture-like topics
 (poses, odometry, velocity estimate, goal, ground truth, ``/tf``) at up to 100 Hz; each the
 highest rate not above its target that divides the recorded rate ``1 / (sim.dt ·
-sim.record_every)``. ``--bag-rate ROLE=HZ`` overrides one role.
+sim.record_every)``. ``--bag-rate ROLE=HZ`` overrides one role. With ``sim.record_dt`` unset
+the run records at the fastest of these rates (:func:`bag_recording`), not at the default
+100 Hz of a trajectory.
 
 Every bad input (a missing bag or topic, a topic of another type, an empty window, an
 impossible rate) ends with exit status 2 and a message on stderr, never a traceback.
@@ -27,6 +29,7 @@ from aeroguide.cli.outputs import WRITE_ERRORS, refuse
 from aeroguide.cli.ros2 import TopicsOpt, _emit, _faults, _need, _topics
 
 if TYPE_CHECKING:
+    from aeroguide.params import Scenario
     from aeroguide.sim.result import SimResult
 
 __all__ = ["default_bag_rates", "evaluate", "write_sim_bag"]
@@ -180,6 +183,27 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
         return f_rec / max(1, math.ceil(f_rec / target - 1e-9))
 
     return {r: below(FAST_RATE if r in FAST_ROLES else SLOW_RATE) for r in RATE_ROLES}
+
+
+def bag_recording(scenario: Scenario, bag: Path | None, items: list[str] | None) -> Scenario:
+    """The scenario ``simulate --bag`` runs: with ``sim.record_dt`` unset, it records at
+    the fastest topic's rate (:data:`FAST_RATE`, or a faster ``--bag-rate``; every physics
+    step at most), not at the default 100 Hz; otherwise ``scenario`` itself.
+
+    Examples
+    --------
+    >>> from aeroguide import Scenario
+    >>> bag_recording(Scenario(), Path("run_bag"), None).sim.record_dt
+    0.001
+    >>> bag_recording(Scenario(), None, None).sim.record_dt is None
+    True
+    """
+    if bag is None or scenario.sim.record_dt is not None:
+        return scenario
+    fastest = max([FAST_RATE, *parse_bag_rates(items).values()])
+    dt = scenario.sim.dt
+    every = max(1, math.floor(1.0 / (fastest * dt) + 1e-9))
+    return scenario.with_updates({"sim.record_dt": every * dt})
 
 
 def parse_bag_rates(items: list[str] | None) -> dict[str, float]:

@@ -162,18 +162,21 @@ def simulate(
     warnings = gate_or_fail(
         [scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
     )
+    from aeroguide.cli.bag import bag_recording
     from aeroguide.sim import simulate as run
 
+    scenario = bag_recording(scenario, bag, bag_rate)
     try:
         result, durations = settled.run(
-            scenario, until_settled, max_duration, run, allow_unstable=True, allow_coarse_step=True
-        )  # gated above
+            scenario, until_settled, max_duration, run, allow_unstable=True,
+            allow_coarse_step=True, trajectory=bool(out or bag or play_live),
+        )  # gated above; a trajectory only for the outputs that need one  # fmt: skip
     except MemoryError:
         n = scenario.sim.n_steps // scenario.sim.record_every + 1
         fail(
             [
                 f"aeroguide: error: not enough memory to record {n} samples; raise "
-                "sim.record_every or sim.dt, or shorten sim.duration"
+                "sim.record_dt, or shorten sim.duration"
             ]
         )
     except ValueError as exc:  # the simulator rejecting an input the schema allowed

@@ -89,7 +89,7 @@ def _decimation(
         f_rec = 1.0 / float(np.median(np.diff(t))) if t.shape[0] > 1 else math.inf
         what = "its sample rate" if role in own else "the recorded rate"
         if rate > f_rec * (1 + 1e-9):
-            hint = "" if role in own else " (sim.dt · sim.record_every); lower record_every"
+            hint = "" if role in own else " (sim.dt · sim.record_every); lower sim.record_dt"
             raise BagError(f"rates[{role!r}] = {rate} Hz exceeds {what} {f_rec:.6g} Hz{hint}")
         k = f_rec / rate
         if abs(k - round(k)) > 1e-6 * k:

@@ -167,7 +167,7 @@ _row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)
 
 
 @kernel
-def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
+def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, rec_goal):
     """Simulate scenarios ``j0..j1-1`` of a group sharing one time grid, one after another.
 
     A single run is a block of one. Batches run in :func:`aeroguide.sim.lanes.run_batch`,
@@ -191,8 +191,9 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
         Integrator coefficients from :func:`tableau`.
     continuous : bool
         Evaluate the law in every stage instead of sample-and-hold.
-    record_every : int
-        Store every n-th sample (and the last) in ``rec``.
+    record_every, rec_first : int
+        Store the samples ``rec_first + i·record_every`` (and the last) in ``rec``
+        (:func:`aeroguide.sim.recording.record_plan`).
     x_final : array, shape (m, 12)
         Output: final states.
     acc : array, shape (m, N_ACC)
@@ -219,7 +220,8 @@ def run_block(j0, j1, scen, grid, record_every, x_final, acc, rec, rec_goal):
         last_goal = n_goals[j] - 1
         sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metric_sums.SUMS order
         s_gamma = 0.0
-        row = next_rec = 0  # next row of rec, and the sample index it is for
+        row = 0  # next row of rec
+        next_rec = rec_first  # the sample index it is for
         k = 0
         for _ in range(n_ctrl + 1):
             gi = advance_goal(

@@ -21,6 +21,7 @@ from aeroguide.control.guidance import pack_controllers
 from aeroguide.control.waypoints import goals_array
 from aeroguide.model.system import pack_plants
 from aeroguide.params import Scenario
+from aeroguide.sim.recording import window_start
 
 __all__ = ["ScenarioArrays", "scenario_arrays"]
 
@@ -75,7 +76,7 @@ def scenario_arrays(
     for j, s in enumerate(scenarios):
         gj = goals_array(s.reference.goals)
         goals[j, : gj.shape[0]] = gj
-    win = [max(s.sim.n_steps - round(s.sim.window / s.sim.dt), 0) for s in scenarios]
+    win = [window_start(s.sim) for s in scenarios]
     half = [w + (s.sim.n_steps - w + 1) // 2 for s, w in zip(scenarios, win, strict=True)]
     ctheta, law = pack_controllers(scenarios)
     return ScenarioArrays(

@@ -18,8 +18,8 @@ Examples
 --------
 >>> from aeroguide import Scenario
 >>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}))
->>> float(res.t[-1]), res.x.shape
-(1.0, (1001, 12))
+>>> float(res.t[-1]), res.x.shape  # a sample every sim.record_dt = 0.01 s
+(1.0, (101, 12))
 >>> from aeroguide.realism import Subject
 >>> walker = Subject(v_target=0.1, gait_ratio=0.2)
 >>> res = simulate(Scenario().with_updates({"sim.duration": 1.0}), subject=walker)
@@ -44,6 +44,7 @@ from aeroguide.sim.gating import gate
 from aeroguide.sim.halves import halves_from_sums
 from aeroguide.sim.integrator import tableau
 from aeroguide.sim.packing import scenario_arrays
+from aeroguide.sim.recording import record_plan
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 if TYPE_CHECKING:
@@ -88,6 +89,7 @@ def simulate(
     subject: Subject | None = None,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
+    trajectory: bool = True,
 ) -> SimResult | RealisticResult:
     """Simulate one scenario with the compiled fixed-step loop.
 
@@ -105,11 +107,16 @@ def simulate(
     allow_coarse_step : bool
         Simulate even if ``sim.dt`` / ``sim.control_dt`` is too coarse for the scenario's
         fastest modes (:mod:`aeroguide.analysis.step_size`).
+    trajectory : bool
+        Record the trajectory, a sample every ``sim.record_dt`` (default 0.01 s) and the
+        final one; false: only the samples of the metrics window that the convergence check
+        reads, at most :data:`aeroguide.sim.recording.CHECK_SAMPLES` of them (memory
+        independent of the duration). The metrics use every physics step either way.
 
     Returns
     -------
     SimResult or RealisticResult
-        Samples every ``sim.record_every`` physics steps and the final one.
+        Samples as ``trajectory`` says (:func:`aeroguide.sim.recording.record_plan`).
 
     Raises
     ------
@@ -138,8 +145,7 @@ def simulate(
             raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
     gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
     grid = Grid.of(scenario)
-    every = scenario.sim.record_every
-    n_rec = grid.n_steps // every + 1 + (1 if grid.n_steps % every else 0)
+    every, first, n_rec = record_plan(scenario.sim, trajectory=trajectory)
     try:
         rec = np.empty((1, n_rec, K.N_REC))
         rec_goal = np.empty((1, n_rec), dtype=np.int64)
@@ -148,7 +154,7 @@ def simulate(
     acc = np.zeros((1, K.N_ACC))
     x_final = np.empty((1, 12))
     packed = scenario_arrays([scenario], [x0])
-    K.run_block(0, 1, packed, grid.run_args(), every, x_final, acc, rec, rec_goal)
+    K.run_block(0, 1, packed, grid.run_args(), every, first, x_final, acc, rec, rec_goal)
     return SimResult.from_record(scenario, rec[0], rec_goal[0], x_final[0], acc[0])
 
 
