@@ -125,7 +125,7 @@ def simulate_realistic_cli(
     except RefusedScenarioError as exc:
         fail(refusal_lines(exc))
     except MemoryError:
-        fail(["aeroguide: error: not enough memory for the run; raise sim.record_every, or "
+        fail(["aeroguide: error: not enough memory for the run; raise sim.record_dt, or "
               "shorten sim.duration"])  # fmt: skip
     except ValueError as exc:  # the simulator rejecting an input the schema allowed
         fail([f"aeroguide: error: {exc}"])

@@ -190,7 +190,7 @@ class SimResult:
         21-state (:mod:`aeroguide.sim.realistic_layout` ``S_*``).
     metrics : dict of str to float
         Over the final window ``scenario.sim.window``, from every physics step (independently
-        of ``record_every``): :data:`aeroguide.sim.result.METRIC_NAMES` (ideal),
+        of ``sim.record_dt``): :data:`aeroguide.sim.result.METRIC_NAMES` (ideal),
         :data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES` (realistic).
     seed : int
     simulated_scenario : Scenario or None
@@ -378,7 +378,7 @@ class SimResult:
         Raises
         ------
         ValueError
-            If the window holds too few recorded samples (lower ``sim.record_every``).
+            If the window holds too few recorded samples (lower ``sim.record_dt``).
         """
         from aeroguide.analysis.convergence import check_convergence
 

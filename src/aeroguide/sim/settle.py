@@ -20,8 +20,8 @@ from aeroguide.sim.simulate import simulate
 __all__ = ["DEFAULT_MAX_DURATION", "simulate_until_settled"]
 
 DEFAULT_MAX_DURATION = 600.0
-"""Default cap of the extended duration [s] (10 min of simulated time; at ``dt = 1 ms`` the
-recorded trajectory then takes about 115 MB)."""
+"""Default cap of the extended duration [s] (10 min of simulated time; the trajectory at the
+default ``sim.record_dt`` then takes about 11 MB, and none is kept with ``trajectory=False``)."""
 
 
 def simulate_until_settled(

@@ -111,7 +111,8 @@ def simulate(
         Record the trajectory, a sample every ``sim.record_dt`` (default 0.01 s) and the
         final one; false: only the samples of the metrics window that the convergence check
         reads, at most :data:`aeroguide.sim.recording.CHECK_SAMPLES` of them (memory
-        independent of the duration). The metrics use every physics step either way.
+        independent of the duration). The metrics use every physics step either way. Ideal
+        loop only: a run with a ``subject`` records its trajectory at ``sim.record_dt``.
 
     Returns
     -------
