@@ -194,6 +194,7 @@ def test_regression_valid_but_huge_duration_is_a_clear_error(tmp_path):
     res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e300"])
     assert res.exit_code == 2, res.exception
     assert "physics steps, more than one run can count" in res.stderr
-    res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e14", "--out", str(tmp_path / "x")])
+    out = str(tmp_path / "x")
+    res = CliRunner().invoke(app, ["simulate", "--set", "sim.duration=1e14", "--out", out])
     assert res.exit_code == 2, res.exception
     assert "not enough memory to record" in res.stderr and "sim.record_dt" in res.stderr
