@@ -91,9 +91,10 @@ def simulate_realistic_cli(
         require_extra("simulate --bag", "ros2", "rosbags")
     loaded = load_realistic(scenario_file, set_)
     scenario, settings = loaded.scenario, loaded.realism
-    from aeroguide.cli.bag import parse_bag_rates
+    from aeroguide.cli.bag import bag_recording, parse_bag_rates
 
     rates = parse_bag_rates(bag_rate) or None
+    scenario = bag_recording(scenario, bag, bag_rate)  # the bag's ground truth at ≤ 1 kHz
     if out is not None:
         from aeroguide.io.output import FILES
 
