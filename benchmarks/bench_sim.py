@@ -150,7 +150,9 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     }
 
     first, _ = timed(lambda: simulate(s))
+    cpu = time.process_time()
     wall, res = timed(lambda: simulate(s), repeat=5)
+    cpu = (time.process_time() - cpu) / 5  # mean CPU time of a call
     rows["c"] = {
         "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, trajectory at "
         f"sim.record_dt = {s.sim.record_every * dt:g} s (the default)",
@@ -159,6 +161,7 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
         "solver_steps": n,
         "stored_samples": int(res.t.size),
         "error": float(np.abs(res.final_state - x_ref).max()),
+        "cpu_s": cpu,
     }
     every_step = s.with_updates({"sim.record_dt": 0.0})
     wall, res = timed(lambda: simulate(every_step), repeat=5)
@@ -332,17 +335,19 @@ def bench_cli_long(quick: bool, baseline: dict) -> dict:
     base_wall = baseline["steps"] / baseline["wall_s"]
     base_cpu = baseline["steps"] / baseline["cpu_s"]
 
-    def cli(duration: float) -> dict:
+    def cli(duration: float, repeat: int = 1) -> dict:
+        """The run of least CPU time of ``repeat`` (start-up varies by ±0.1 s CPU)."""
         cmd = [exe, "simulate", "--json", "--set", f"sim.duration={duration:g}"]
         steps = Scenario().with_updates({"sim.duration": duration}).sim.n_steps
+        best = min((_measured(cmd) for _ in range(repeat)), key=lambda m: m["cpu_s"])
         return {"command": " ".join(["aeroguide", *cmd[1:]]), "duration_s": duration,
-                "steps": steps, **_measured(cmd)}  # fmt: skip
+                "steps": steps, "repeat": repeat, **best}  # fmt: skip
 
-    start = cli(1.0)
+    start = cli(1.0, repeat=3)
     out: dict = {"kernel_steps_per_s": kernel, "kernel_steps_per_cpu_s": kernel_cpu,
                  "baseline_steps_per_cpu_s": base_cpu, "startup": start, "runs": []}  # fmt: skip
     for duration in (60.0, 3600.0) if quick else (600.0, 36000.0):
-        run = cli(duration)
+        run = cli(duration, repeat=3 if duration < 3600.0 else 1)
         extra = run["steps"] - start["steps"]
         run["steps_per_s"] = run["steps"] / run["wall_s"]
         run["x_baseline"] = run["steps_per_s"] / base_wall
@@ -417,12 +422,20 @@ def table(report: dict) -> str:
         f"| CLI warm (second run) | {_fmt(cli.get('warm_s'), '.3g')} "
         f"{cli.get('warm_error', '')} | ≤ {TARGETS['cli_warm_s']:g} s |",
     ]
+    c, a = rows["c"], rows["a"]
+    lines += [
+        "",
+        f"(c) in CPU time (the machines are shared): {c['steps'] / c['cpu_s']:.4g} steps per "
+        f"CPU s (mean of the 5 calls), {c['steps'] / c['cpu_s'] / (a['steps'] / a['cpu_s']):.4g}"
+        f"× (a)'s {a['steps'] / a['cpu_s']:.4g} steps per CPU s.",
+    ]
     long = report["cli_long"]
     st = long.get("startup", {})
     lines += [
         "",
         "Long runs through the CLI (no trajectory without --out/--bag; fresh processes, "
-        "warm cache). End to end: steps over the command's wall time, against (a)'s wall "
+        "warm cache; the 1 s and 600 s runs: the least CPU time of 3). End to end: steps over "
+        "the command's wall time, against (a)'s wall "
         "time. Net: the steps beyond a 1 s run over the CPU time beyond it, against (a)'s "
         f"CPU time ({_fmt(long.get('baseline_steps_per_cpu_s'), '.4g')} steps per CPU s); "
         f"start-up `{st.get('command', '?')}`: {_fmt(st.get('wall_s'), '.3g')} s wall, "
