@@ -192,6 +192,7 @@ def test_regulation_function_decreases_along_continuous_runs(law, b_a):
             "initial.v_r": [0.2, 0.0, 0.3],
             "controller.k_h": 5.0,
             "sim.duration": 60.0,
+            "sim.record_dt": 0.0,  # every step: the rate is integrated by the trapezoid rule
             **CONTINUOUS,
         }
     )
