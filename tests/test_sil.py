@@ -45,7 +45,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def offline(scenario):
-    return simulate(scenario)
+    return simulate(scenario.with_updates({"sim.record_dt": 0.0}))  # drive_with reads every step
 
 
 def drive_with(plant: SimulatedPlant, result, every: int = 8):
@@ -92,7 +92,8 @@ def test_plant_without_setpoints_rests_at_the_equilibrium(scenario):
 def test_plant_on_the_offline_robot_reproduces_the_offline_human(scenario, offline):
     plant = SimulatedPlant(scenario)
     assert plant.dt <= scenario.sim.dt
-    err = drive_with(plant, simulate(scenario.with_updates({"sim.dt": plant.dt})))
+    every_step = scenario.with_updates({"sim.dt": plant.dt, "sim.record_dt": 0.0})
+    err = drive_with(plant, simulate(every_step))
     assert err < 1e-7  # same equations, RK4, set-point extrapolation exact to O(τ³)
     m = plant.metrics()
     for k in METRIC_NAMES:
@@ -100,7 +101,9 @@ def test_plant_on_the_offline_robot_reproduces_the_offline_human(scenario, offli
 
 
 def test_hold_tracking_is_a_coarser_zero_order_hold(scenario):
-    res = simulate(scenario.with_updates({"sim.dt": 0.000625, "sim.duration": 4.0}))
+    res = simulate(
+        scenario.with_updates({"sim.dt": 0.000625, "sim.duration": 4.0, "sim.record_dt": 0.0})
+    )
     hold = drive_with(SimulatedPlant(scenario, tracking="hold"), res)
     extra = drive_with(SimulatedPlant(scenario), res)
     assert extra < 1e-7 < hold < 1e-2

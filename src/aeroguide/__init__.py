@@ -11,8 +11,8 @@ Examples
 --------
 >>> import aeroguide as ag
 >>> res = ag.simulate(ag.Scenario().with_updates({"sim.duration": 2.0}))
->>> res.x.shape
-(2001, 12)
+>>> res.x.shape  # 2 s integrated at sim.dt = 1 ms, recorded at sim.record_dt = 0.01 s
+(201, 12)
 """
 
 from __future__ import annotations

@@ -238,7 +238,7 @@ class SimParams(_Section):
         description="recording period of the trajectory [s], an integer multiple of dt; "
         "0: every physics step; default: 0.01 s (100 Hz), rounded down to a multiple of dt "
         "(metrics use every physics step whatever is recorded; sim.record_every = n, "
-        "0.1's setting, is an alias of record_dt = n·dt)",
+        "0.1's setting, is an alias of record_dt = n·dt, record_every = 1 of 0)",
     )
     seed: Annotated[int, Field(ge=0)] = Field(0, description="seed of numpy.random.Generator")
 
@@ -256,7 +256,9 @@ class SimParams(_Section):
                 "sample; sim.record_dt sets the period in seconds)"
             )
         dt = data.get("dt", cls.model_fields["dt"].default)
-        if isinstance(dt, int | float) and not isinstance(dt, bool):
+        if n == 1:  # every step, whatever dt (0.1's default, in saved scenario files)
+            data["record_dt"] = 0.0
+        elif isinstance(dt, int | float) and not isinstance(dt, bool):
             data["record_dt"] = int(n) * float(dt)
         return data  # a bad dt: its own error
 

@@ -11,8 +11,8 @@ from aeroguide.sim.result import METRIC_NAMES
 
 @pytest.mark.parametrize("law", ["gamma", "gamma_h"])
 def test_steady_metrics_equal_simresult_metrics(law):
-    """Same definitions as the compiled loop's running sums (record_every = 1). The run has
-    slack phases (robot started low) so slack_fraction is non-trivial."""
+    """Same definitions as the compiled loop's running sums (every step recorded: sim.record_dt
+    = 0). The run has slack phases (robot started low) so slack_fraction is non-trivial."""
     s = Scenario().with_updates(
         {
             "controller.law": law,
@@ -20,6 +20,7 @@ def test_steady_metrics_equal_simresult_metrics(law):
             "initial.p_r": [0.0, 0.0, 1.0],
             "sim.duration": 6.0,
             "sim.metrics_window": 4.5,
+            "sim.record_dt": 0.0,
         }
     )
     res = simulate(s)

@@ -62,6 +62,7 @@ def _route(law: str, mode: str) -> Scenario:
             "sim.duration": 30.0,
             "sim.control_mode": mode,
             "sim.control_dt": 0.01,
+            "sim.record_dt": 0.0,  # every physics step: the switches are located per step
             "controller.law": law,
             "human.b_h": 15.0,
             "controller.gamma_max": 6.0,

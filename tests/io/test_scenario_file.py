@@ -226,7 +226,11 @@ def test_error_format_is_path_value_rule():
         ("human.b_hh=70", "human.b_hh: value=70: unknown key; did you mean human.b_h?"),
         ("duration=70", "duration: value=70: unknown key; did you mean sim.duration?"),
         ("controller.law=foo", "controller.law: value='foo': must be one of 'gamma' or 'gamma_h'"),
-        ("sim.record_every=1.5", "sim.record_every: value=1.5: must be an integer"),
+        (
+            "sim.record_every=1.5",
+            "sim.record_every: value=1.5: must be an integer ≥ 1 (physics steps per recorded "
+            "sample; sim.record_dt sets the period in seconds)",
+        ),
         ("initial.p_r=[1, 2]", "initial.p_r: value=[1, 2]: must have 3 entries"),
         ("sim.method=rk45", "sim.method: value='rk45': must be one of 'rk4', 'rk2' or 'euler'"),
         ("human=3", "human: value=3: must be a table (a section of keys)"),

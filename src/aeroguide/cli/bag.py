@@ -170,7 +170,8 @@ def default_bag_rates(result: SimResult) -> dict[str, float]:
     Examples
     --------
     >>> from aeroguide import Scenario, simulate
-    >>> r = default_bag_rates(simulate(Scenario().with_updates({"sim.duration": 0.1})))
+    >>> every_step = Scenario().with_updates({"sim.duration": 0.1, "sim.record_dt": 0.0})
+    >>> r = default_bag_rates(simulate(every_step))
     >>> r["wrench"], r["handle_pose"], r["tf"]
     (1000.0, 100.0, 100.0)
     """

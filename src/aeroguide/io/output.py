@@ -26,7 +26,7 @@ Examples
 ...     paths = write_run(res, d, figure=False)
 ...     back = read_run(d)
 >>> sorted(paths), back.x.shape, back.metrics == res.metrics
-(['run', 'trajectory'], (1001, 12), True)
+(['run', 'trajectory'], (101, 12), True)
 """
 
 from __future__ import annotations

@@ -33,8 +33,8 @@ Examples
 >>> from aeroguide import Scenario
 >>> s = Scenario().with_updates({"sim.duration": 1.0, "sim.control_mode": "continuous"})
 >>> ref = simulate_reference(s)
->>> ref.x.shape, float(ref.t[-1])
-((1001, 12), 1.0)
+>>> ref.x.shape, float(ref.t[-1])  # a sample every sim.record_dt = 0.01 s
+((101, 12), 1.0)
 >>> from aeroguide.sim import simulate
 >>> bool(abs(simulate(s).final_state - ref.final_state).max() < 1e-9)
 True
