@@ -37,13 +37,13 @@ CHECK_SAMPLES = 1 << 15
 """Most samples a run without a trajectory keeps for the convergence check (32,768: 6 MB;
 the check's ten blocks then hold some 3,000 samples each)."""
 
-
 MAX_STEPS = 1 << 62
 """Most physics steps of one run (the loop counts them in 64-bit integers)."""
 
 
 def window_start(sim: SimParams) -> int:
-    """Index of the first sample of the metrics window (as :mod:`aeroguide.sim.packing`)."""
+    """Index of the first sample of the metrics window (``win_start`` of
+    :func:`aeroguide.sim.packing.scenario_arrays`, from which the loops sum the metrics)."""
     return max(sim.n_steps - round(sim.window / sim.dt), 0)
 
 
