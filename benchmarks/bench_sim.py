@@ -15,11 +15,13 @@ Everything runs in one process, in this order:
 (a') the same solver on aeroguide's own ``closed_loop_rhs`` (the compiled equations called
     from Python): the hardest baseline, whose cost is almost all solve_ivp's own overhead;
 (b) ``solve_ivp(closed_loop_rhs, method="RK45")`` at its default tolerances;
-(c) compiled ``simulate()`` (RK4, dt, full trajectory stored), warm: the first call (compile
-    or cache load) is timed and reported separately;
+(c) compiled ``simulate()`` (RK4, dt, trajectory at the default ``sim.record_dt``, 100 Hz),
+    warm: the first call (compile or cache load) is timed and reported separately; (c0) the
+    same with every physics step recorded;
 (d) ``simulate_batch`` over a grid of b_h × b_a × law (shorter duration), warm;
 CLI: ``aeroguide simulate --set sim.duration=1 --json`` with an empty numba cache (cold) and
-    again (warm), in fresh processes.
+    again (warm), in fresh processes; then ``aeroguide simulate --json`` for 600 s and 10 h
+    (``--quick``: 60 s and 1 h), wall time and peak memory (``os.wait4``) of each process.
 
 Throughput is physics steps of the ``dt`` grid per second (T/dt divided by the wall time), for
 the batch scenario-steps per second; ratios are against (a), and also given against (a').
@@ -52,11 +54,14 @@ if TYPE_CHECKING:
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {
-    "single_ratio": 1000.0,  # (c) vs (a), steps/s
+    "single_ratio": 1500.0,  # (c) vs (a), steps/s
     "single_error": 1e-6,  # (c) final-state error
     "batch_ratio": 3000.0,  # (d) scenario-steps/s vs (a) steps/s
     "cli_cold_s": 5.0,
     "cli_warm_s": 1.0,
+    "cli_600_ratio": 1000.0,  # aeroguide simulate --json, 600 s, vs (a)
+    "cli_long_mb": 300.0,  # peak RSS of the 10 h run
+    "cli_long_of_kernel": 0.5,  # its throughput / the kernel's warm throughput
 }
 
 
@@ -113,10 +118,12 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     }
 
     f_np = numpy_closed_loop_rhs(s)
+    cpu = time.process_time()
     wall, sol = timed(lambda: solve_ivp(f_np, (0.0, t_end), x0, method="RK45", max_step=dt))
     rows["a"] = {
         "case": f"(a) baseline: solve_ivp RK45 max_step=dt={dt:g}, NumPy right-hand side",
         "wall_s": wall,
+        "cpu_s": time.process_time() - cpu,
         "solver_steps": int(sol.t.size - 1),
         "nfev": int(sol.nfev),
         "error": float(np.abs(sol.y[:, -1] - x_ref).max()),
@@ -143,12 +150,24 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     }
 
     first, _ = timed(lambda: simulate(s))
+    cpu = time.process_time()
     wall, res = timed(lambda: simulate(s), repeat=5)
+    cpu = (time.process_time() - cpu) / 5  # mean CPU time of a call
     rows["c"] = {
-        "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, full trajectory",
+        "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, trajectory at "
+        f"sim.record_dt = {s.sim.record_every * dt:g} s (the default)",
         "wall_s": wall,
         "first_call_s": first,
         "solver_steps": n,
+        "stored_samples": int(res.t.size),
+        "error": float(np.abs(res.final_state - x_ref).max()),
+        "cpu_s": cpu,
+    }
+    every_step = s.with_updates({"sim.record_dt": 0.0})
+    wall, res = timed(lambda: simulate(every_step), repeat=5)
+    rows["c0"] = {
+        "case": "(c0) the same, every physics step recorded (sim.record_dt = 0)",
+        "wall_s": wall,
         "stored_samples": int(res.t.size),
         "error": float(np.abs(res.final_state - x_ref).max()),
     }
@@ -266,6 +285,80 @@ def bench_cli(clear_cache: bool) -> dict:
     return out
 
 
+_MEASURE = """
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+p = subprocess.run(sys.argv[2:], capture_output=True)
+wall = time.perf_counter() - t0
+u = resource.getrusage(resource.RUSAGE_CHILDREN)
+with open(sys.argv[1], "w") as f:
+    json.dump({"wall": wall, "cpu": u.ru_utime + u.ru_stime, "maxrss_kib": u.ru_maxrss,
+               "rc": p.returncode, "stderr": p.stderr.decode()[-300:]}, f)
+"""
+
+
+def _measured(cmd: list[str]) -> dict:
+    """Wall time [s], CPU time [s] and peak resident memory [MB] of ``cmd``, run by a small
+    fresh Python process that reports its child's resource usage (``getrusage``
+    ``RUSAGE_CHILDREN``: the command alone, not this large process it would be forked from)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        report = Path(tmp) / "usage.json"
+        subprocess.run([sys.executable, "-c", _MEASURE, str(report), *cmd], cwd=ROOT, check=True)
+        u = json.loads(report.read_text())
+    out = {"wall_s": u["wall"], "cpu_s": u["cpu"], "peak_rss_mb": u["maxrss_kib"] / 1024.0}
+    if u["rc"] != 0:
+        out["error"] = f"exit {u['rc']}: {u['stderr'].strip()}"
+    return out
+
+
+def bench_cli_long(quick: bool, baseline: dict) -> dict:
+    """``aeroguide simulate --json`` over long durations (no trajectory is kept without
+    --out/--bag): wall and CPU time, peak memory, throughput against the baseline (a) end to
+    end and net of a 1 s run's start-up (the simulation's share of the command), and against
+    the kernel's warm throughput on the same (default, zoh) scenario in this process.
+
+    On a shared machine wall times stretch with the load; the CPU-time ratios (each
+    throughput in steps per CPU second, the baseline's too) are the comparable ones."""
+    from aeroguide import Scenario, simulate
+
+    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or shutil.which(
+        "aeroguide"
+    )
+    if exe is None:
+        return {"error": "aeroguide executable not found"}
+    warm_s = Scenario().with_updates({"sim.duration": 60.0})
+    simulate(warm_s, trajectory=False)
+    cpu = time.process_time()
+    wall, _ = timed(lambda: simulate(warm_s, trajectory=False), repeat=5)
+    kernel = warm_s.sim.n_steps / wall
+    kernel_cpu = 5 * warm_s.sim.n_steps / (time.process_time() - cpu)  # mean of the 5
+    base_wall = baseline["steps"] / baseline["wall_s"]
+    base_cpu = baseline["steps"] / baseline["cpu_s"]
+
+    def cli(duration: float, repeat: int = 1) -> dict:
+        """The run of least CPU time of ``repeat`` (start-up varies by ±0.1 s CPU)."""
+        cmd = [exe, "simulate", "--json", "--set", f"sim.duration={duration:g}"]
+        steps = Scenario().with_updates({"sim.duration": duration}).sim.n_steps
+        best = min((_measured(cmd) for _ in range(repeat)), key=lambda m: m["cpu_s"])
+        return {"command": " ".join(["aeroguide", *cmd[1:]]), "duration_s": duration,
+                "steps": steps, "repeat": repeat, **best}  # fmt: skip
+
+    start = cli(1.0, repeat=3)
+    out: dict = {"kernel_steps_per_s": kernel, "kernel_steps_per_cpu_s": kernel_cpu,
+                 "baseline_steps_per_cpu_s": base_cpu, "startup": start, "runs": []}  # fmt: skip
+    for duration in (60.0, 3600.0) if quick else (600.0, 36000.0):
+        run = cli(duration, repeat=3 if duration < 3600.0 else 1)
+        extra = run["steps"] - start["steps"]
+        run["steps_per_s"] = run["steps"] / run["wall_s"]
+        run["x_baseline"] = run["steps_per_s"] / base_wall
+        run["steps_per_cpu_s"] = run["steps"] / run["cpu_s"]
+        run["net_steps_per_cpu_s"] = extra / max(run["cpu_s"] - start["cpu_s"], 1e-9)
+        run["net_x_baseline"] = run["net_steps_per_cpu_s"] / base_cpu
+        run["of_kernel"] = run["steps_per_cpu_s"] / kernel_cpu
+        out["runs"].append(run)
+    return out
+
+
 def _fmt(v, spec):
     return "–" if v is None else format(v, spec)
 
@@ -285,12 +378,15 @@ def table(report: dict) -> str:
         "a2": "–",
         "b": "(c) faster",
         "c": f"≥ {TARGETS['single_ratio']:.0f}×, error < {TARGETS['single_error']:g}",
+        "c0": "–",
         "e": "–",
     }
-    for key in ("a", "a2", "b", "c", "e"):
+    for key in ("a", "a2", "b", "c", "c0", "e"):
         r = rows[key]
         solver = (
-            f" ({r['solver_steps']} solver steps)" if "solver_steps" in r and key != "c" else ""
+            f" ({r['solver_steps']} solver steps)"
+            if "solver_steps" in r and key not in ("c", "c0")
+            else ""
         )
         lines.append(
             f"| {r['case']}{solver} | {r['wall_s']:.4g} | {r['steps']} | "
@@ -326,14 +422,57 @@ def table(report: dict) -> str:
         f"| CLI warm (second run) | {_fmt(cli.get('warm_s'), '.3g')} "
         f"{cli.get('warm_error', '')} | ≤ {TARGETS['cli_warm_s']:g} s |",
     ]
+    c, a = rows["c"], rows["a"]
+    lines += [
+        "",
+        f"(c) in CPU time (the machines are shared): {c['steps'] / c['cpu_s']:.4g} steps per "
+        f"CPU s (mean of the 5 calls), {c['steps'] / c['cpu_s'] / (a['steps'] / a['cpu_s']):.4g}"
+        f"× (a)'s {a['steps'] / a['cpu_s']:.4g} steps per CPU s.",
+    ]
+    long = report["cli_long"]
+    st = long.get("startup", {})
+    lines += [
+        "",
+        "Long runs through the CLI (no trajectory without --out/--bag; fresh processes, "
+        "warm cache; the 1 s and 600 s runs: the least CPU time of 3). End to end: steps over "
+        "the command's wall time, against (a)'s wall "
+        "time. Net: the steps beyond a 1 s run over the CPU time beyond it, against (a)'s "
+        f"CPU time ({_fmt(long.get('baseline_steps_per_cpu_s'), '.4g')} steps per CPU s); "
+        f"start-up `{st.get('command', '?')}`: {_fmt(st.get('wall_s'), '.3g')} s wall, "
+        f"{_fmt(st.get('cpu_s'), '.3g')} s CPU, {_fmt(st.get('peak_rss_mb'), '.0f')} MB. "
+        "× kernel: the command's steps per CPU second over those of `simulate(s, "
+        "trajectory=False)` on the default 60 s scenario in this process "
+        f"({_fmt(long.get('kernel_steps_per_cpu_s'), '.4g')} steps per CPU s, "
+        f"{_fmt(long.get('kernel_steps_per_s'), '.4g')} per wall s).",
+        "",
+        "| command | wall [s] | CPU [s] | steps | end to end [steps/s] | × (a) | "
+        "net [steps/CPU s] | net × (a) | × kernel | peak RSS [MB] | target |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for r in long.get("runs", []):
+        lines.append(
+            f"| `{r['command']}` {r.get('error', '')} | {r['wall_s']:.3g} | {r['cpu_s']:.3g} | "
+            f"{r['steps']} | {r['steps_per_s']:.4g} | {r['x_baseline']:.4g} | "
+            f"{r['net_steps_per_cpu_s']:.4g} | {r['net_x_baseline']:.4g} | "
+            f"{r['of_kernel']:.3g} | {r['peak_rss_mb']:.0f} | {_long_target(r)} |"
+        )
     return "\n".join(lines)
+
+
+def _long_target(r: dict) -> str:
+    if r["duration_s"] >= 3600.0:
+        return f"≤ {TARGETS['cli_long_mb']:g} MB, ≥ {TARGETS['cli_long_of_kernel']:g} × kernel"
+    return f"net ≥ {TARGETS['cli_600_ratio']:.0f}×"
 
 
 def verdicts(report: dict) -> list[str]:
     rows, batch, cli = report["single"]["rows"], report["batch"], report["cli"]
     base = rows["a"]["steps_per_s"]
     checks = [
-        ("single ≥ 1000× baseline", rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"]),
+        (
+            f"single ≥ {TARGETS['single_ratio']:.0f}× baseline",
+            rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"],
+        ),
         ("single error < 1e-6", rows["c"]["error"] < TARGETS["single_error"]),
         ("single faster than adaptive RK45 (b)", rows["c"]["wall_s"] < rows["b"]["wall_s"]),
         ("batch ≥ 3000× baseline", batch["steps_per_s"] / base >= TARGETS["batch_ratio"]),
@@ -346,6 +485,19 @@ def verdicts(report: dict) -> list[str]:
             cli.get("warm_s", np.inf) <= TARGETS["cli_warm_s"] and "warm_error" not in cli,
         ),
     ]
+    for r in report["cli_long"].get("runs", []):
+        ok = "error" not in r
+        if r["duration_s"] >= 3600.0:
+            name = (
+                f"CLI {r['duration_s']:g} s ≤ {TARGETS['cli_long_mb']:g} MB and ≥ "
+                f"{TARGETS['cli_long_of_kernel']:g} × kernel throughput"
+            )
+            ok = ok and r["peak_rss_mb"] <= TARGETS["cli_long_mb"]
+            ok = ok and r["of_kernel"] >= TARGETS["cli_long_of_kernel"]
+        else:
+            name = f"CLI {r['duration_s']:g} s net ≥ {TARGETS['cli_600_ratio']:.0f}× baseline"
+            ok = ok and r["net_x_baseline"] >= TARGETS["cli_600_ratio"]
+        checks.append((name, ok))
     return [f"- {'met' if ok else 'NOT met'}: {name}" for name, ok in checks]
 
 
@@ -375,6 +527,7 @@ def main(argv: list[str] | None = None) -> int:
     report["single"] = single
     report["batch"] = bench_batch(args.quick, scenario)
     report["cli"] = bench_cli(args.clear_cache)
+    report["cli_long"] = bench_cli_long(args.quick, single["rows"]["a"])
     report["targets"] = TARGETS
 
     m = report["machine"]

@@ -92,9 +92,10 @@ def simulate_realistic_cli(
         require_extra("simulate --bag", "ros2", "rosbags")
     loaded = load_realistic(scenario_file, set_)
     scenario, settings = loaded.scenario, loaded.realism
-    from aeroguide.cli.bag import parse_bag_rates
+    from aeroguide.cli.bag import bag_recording, parse_bag_rates
 
     rates = parse_bag_rates(bag_rate) or None
+    scenario = bag_recording(scenario, bag, bag_rate)  # the bag's ground truth at ≤ 1 kHz
     if out is not None:
         from aeroguide.io.output import FILES
 
@@ -126,7 +127,7 @@ def simulate_realistic_cli(
     except RefusedScenarioError as exc:
         fail(refusal_lines(exc))
     except MemoryError:
-        fail(["aeroguide: error: not enough memory for the run; raise sim.record_every, or "
+        fail(["aeroguide: error: not enough memory for the run; raise sim.record_dt, or "
               "shorten sim.duration"])  # fmt: skip
     except ValueError as exc:  # the simulator rejecting an input the schema allowed
         fail([f"aeroguide: error: {exc}"])
