@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 
-import scipy.optimize
+import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
 
 __all__ = ["RK4_REAL_LIMIT", "min_b_a_pure_delay", "rk4_max_b_a"]
 

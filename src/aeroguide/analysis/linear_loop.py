@@ -49,7 +49,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
+import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
 
 from aeroguide.analysis.linearisation import NX, LoopParams, jacobians
 from aeroguide.params import Scenario

@@ -52,8 +52,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
+import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
 
 from aeroguide.analysis.linear_loop import Point, Spectrum, motion_direction, operating_points
 from aeroguide.analysis.linear_loop import spectrum as _spectrum

@@ -46,7 +46,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
+import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
 
 from aeroguide._jit import inner, kernel
 

@@ -31,8 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
+import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
 
 from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (

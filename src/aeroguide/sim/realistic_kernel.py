@@ -47,6 +47,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from aeroguide._jit import inner, kernel, rows_in_threads
 from aeroguide.analysis.metric_sums import add_sums, sample_terms
 from aeroguide.model.cable import cable_force_of
