@@ -60,3 +60,24 @@ def test_touching_a_source_or_editing_the_cli_keeps_the_cache(tmp_path):
     assert all(c.exists() for c in cached)
     (pkg / "a.py").write_text("x = 2\n")
     assert drop_stale_cache(pkg, stamp)
+
+
+def test_every_cache_location_is_stamped_with_the_compiled_sources(monkeypatch, tmp_path):
+    """The stamp of a cached function holds the digest of every source compiled code may read
+    (a kernel inlines equations of other files), wherever numba caches; with NUMBA_CACHE_DIR
+    the folder is named by the digest and the path in the package, not the install folder."""
+    from pathlib import Path
+
+    from numba.core import caching, config
+
+    from aeroguide._jit import _sources_digest
+    from aeroguide.model import layout
+
+    digest = _sources_digest()
+    locator = layout.mat3_vec._cache._impl.locator
+    assert type(locator).__name__.startswith("Aeroguide")
+    assert locator.get_source_stamp()[1] == digest
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    locator = caching.FunctionCache(layout.mat3_vec.py_func)._impl.locator
+    assert locator.get_source_stamp()[1] == digest
+    assert Path(locator.get_cache_path()) == tmp_path / f"aeroguide-{digest[:16]}/aeroguide/model"

@@ -78,6 +78,65 @@ def drop_stale_cache(root: Path = _PACKAGE, stamp: Path = _STAMP) -> bool:
 
 drop_stale_cache()
 
+
+def _stamped_locators() -> list[type]:
+    """numba's cache locators for the package's own functions, with the digest of
+    :func:`_sources_digest` in every source stamp (see :func:`use_stamped_cache`)."""
+    from numba.core import caching
+
+    digest = _sources_digest()
+
+    def stamped(base: type) -> type:
+        class Locator(base):
+            @classmethod
+            def from_function(cls, py_func, py_file):
+                if not Path(py_file).resolve().is_relative_to(_PACKAGE):
+                    return None  # another package's function: numba's own locators
+                return super().from_function(py_func, py_file)
+
+            def get_source_stamp(self):
+                return (super().get_source_stamp(), digest)
+
+            @classmethod
+            def get_suitable_cache_subpath(cls, py_file):
+                # by the path in the package, not on the disk: another install of the same
+                # sources (a new virtual environment) finds the machine code
+                rel = Path(py_file).resolve().parent.relative_to(_PACKAGE.parent)
+                return f"aeroguide-{digest[:16]}/{rel.as_posix()}"
+
+        Locator.__name__ = Locator.__qualname__ = f"Aeroguide{base.__name__.lstrip('_')}"
+        return Locator
+
+    names = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+    return [stamped(getattr(caching, n, None) or getattr(caching, f"_{n}")) for n in names]
+
+
+def use_stamped_cache() -> None:
+    """Make numba's cache of the package's functions safe wherever it is, and shared by
+    installs of the same sources.
+
+    numba stamps a cached function with its own source file only (its contents in recent
+    versions, its modification time in older ones), but our kernels inline equations from
+    other files. :func:`drop_stale_cache` covers the cache in the package's folder; the
+    locators installed here cover every place numba may cache (``NUMBA_CACHE_DIR``, the
+    package folder, the user-wide ``~/.cache`` folder for a read-only install): the stamp of
+    each of the package's functions also holds the digest of the sources compiled code may
+    read, so a cache written by other sources is never loaded. With ``NUMBA_CACHE_DIR`` (and
+    in the user-wide folder) the package's files go under ``aeroguide-<digest>/<subpackage>``,
+    named by the digest and the path inside the package rather than the folder it is
+    installed in: a reinstall, an upgrade that changes no compiled source, or another
+    virtual environment with the same sources loads the machine code instead of compiling
+    it again (``docs/conventions.md``, compile cache).
+    """
+    from numba.core import caching
+
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    if not any(c.__name__.startswith("Aeroguide") for c in impl._locator_classes):
+        impl._locator_classes[:0] = _stamped_locators()
+
+
+use_stamped_cache()
+
 _OPTIONS = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 inner = njit(inline="always", **_OPTIONS)
 leaf = njit(**_OPTIONS)
