@@ -9,9 +9,9 @@ Run from the repository root (not a pytest test)::
 
 ``--cold N``: N times, in a fresh process with an empty ``NUMBA_CACHE_DIR`` (the in-tree
 cache is left alone), the first call of ``run_reproduction`` (everything it needs compiled),
-wall and CPU seconds; min and median reported (target: no slower than 14 s, the first-run
-compilation before the one-controller change). ``benchmarks/compile_profile.py`` lists the
-compiled functions and their seconds.
+wall and CPU seconds; min and median reported (targets: no slower than 14 s, the first-run
+compilation before the one-controller change (#9), and ≤ 10 s (#12)).
+``benchmarks/compile_profile.py`` lists the compiled functions and their seconds.
 
 Reported: the first call in the process (numba cache load, or compilation when the cache is
 empty), the best of ``--repeat`` warm calls of :func:`aeroguide.experiments.reproduce.
@@ -36,6 +36,7 @@ from machine import best
 
 TARGET_S = 10.0
 COLD_TARGET_S = 14.0
+COLD_GOAL_S = 10.0  # issue #12
 
 _COLD = (
     "import time; t0 = time.perf_counter(); c0 = time.process_time();"
@@ -103,6 +104,7 @@ def main() -> None:
         "cold_wall_s": [c[0] for c in cold],
         "cold_cpu_s": [c[1] for c in cold],
         "cold_target_s": COLD_TARGET_S,
+        "cold_goal_s": COLD_GOAL_S,
         "load_average_1min": os.getloadavg()[0],
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
@@ -126,7 +128,8 @@ def main() -> None:
             f"cold first call (empty NUMBA_CACHE_DIR, {len(cold)}×): wall min "
             f"{min(w):.1f} s median {statistics.median(w):.1f} s, CPU min {min(c):.1f} s "
             f"median {statistics.median(c):.1f} s; target ≤ {COLD_TARGET_S:g} s: "
-            f"{'met' if min(w) <= COLD_TARGET_S else 'MISSED'} (load {os.getloadavg()[0]:.1f})"
+            f"{'met' if min(w) <= COLD_TARGET_S else 'MISSED'}, ≤ {COLD_GOAL_S:g} s: "
+            f"{'met' if min(w) <= COLD_GOAL_S else 'MISSED'} (load {os.getloadavg()[0]:.1f})"
         )
     if args.json:
         with open(args.json, "w") as f:
