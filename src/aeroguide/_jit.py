@@ -23,7 +23,9 @@ package's source files and deletes the package's numba cache when any of them ch
 the last stamp. Only the tiers that hold compiled code or what it reads (``sim`` and below,
 see ``docs/conventions.md``) are stamped: by the layer rule they import nothing from
 :data:`UNCOMPILED`, so editing the CLI, the outputs or the ROS 2 package keeps the cache,
-and so does a checkout that changes modification times but not contents.
+and so does a checkout that changes modification times but not contents. Wherever else
+numba caches (``NUMBA_CACHE_DIR``, its user-wide folder), :func:`use_stamped_cache` puts the
+same digest in the stamp of each of the package's cached functions.
 """
 
 from __future__ import annotations
@@ -55,13 +57,16 @@ def _sources_digest(root: Path = _PACKAGE) -> str:
     return h.hexdigest()
 
 
-def drop_stale_cache(root: Path = _PACKAGE, stamp: Path = _STAMP) -> bool:
+def drop_stale_cache(
+    root: Path = _PACKAGE, stamp: Path = _STAMP, digest: str | None = None
+) -> bool:
     """Delete the package's numba cache files if its sources changed; return whether it did.
 
     Nothing happens (and ``False`` is returned) where the package folder is read-only.
+    ``digest``: :func:`_sources_digest` of ``root`` when already computed.
     """
     try:
-        digest = _sources_digest(root)
+        digest = digest or _sources_digest(root)
         if stamp.is_file() and stamp.read_text() == digest:
             return False
         for pattern in ("*.nbi", "*.nbc"):
@@ -76,15 +81,14 @@ def drop_stale_cache(root: Path = _PACKAGE, stamp: Path = _STAMP) -> bool:
         return False
 
 
-drop_stale_cache()
+_DIGEST = _sources_digest()
+drop_stale_cache(digest=_DIGEST)
 
 
-def _stamped_locators() -> list[type]:
+def _stamped_locators(digest: str = _DIGEST) -> list[type]:
     """numba's cache locators for the package's own functions, with the digest of
     :func:`_sources_digest` in every source stamp (see :func:`use_stamped_cache`)."""
     from numba.core import caching
-
-    digest = _sources_digest()
 
     def stamped(base: type) -> type:
         class Locator(base):

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 
-import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
+import scipy  # its submodules load on first use: a command that needs none skips ~1 s
 
 __all__ = ["RK4_REAL_LIMIT", "min_b_a_pure_delay", "rk4_max_b_a"]
 

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
+import scipy  # its submodules load on first use: a command that needs none skips ~1 s
 
 from aeroguide.analysis.linearisation import NX, LoopParams, jacobians
 from aeroguide.params import Scenario

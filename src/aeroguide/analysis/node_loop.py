@@ -52,7 +52,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
+import scipy  # its submodules load on first use: a command that needs none skips ~1 s
 
 from aeroguide.analysis.linear_loop import Point, Spectrum, motion_direction, operating_points
 from aeroguide.analysis.linear_loop import spectrum as _spectrum

@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy  # submodules load on first use (scipy.signal takes ~1 s to import)
+import scipy  # its submodules load on first use: a command that needs none skips ~1 s
 
 from aeroguide._jit import inner
 from aeroguide.estimation.base import check_positive
