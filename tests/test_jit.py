@@ -81,31 +81,3 @@ def test_every_cache_location_is_stamped_with_the_compiled_sources(monkeypatch, 
     locator = caching.FunctionCache(layout.mat3_vec.py_func)._impl.locator
     assert locator.get_source_stamp()[1] == digest
     assert Path(locator.get_cache_path()) == tmp_path / f"aeroguide-{digest[:16]}/aeroguide/model"
-
-
-def test_rows_in_threads_runs_every_row_once_and_reraises():
-    import numba
-    import numpy as np
-    import pytest
-
-    from aeroguide._jit import rows_in_threads
-
-    def square(j, out):
-        out[j] = j * j
-
-    out = np.full(7, -1)
-    rows_in_threads(square, 7, out)
-    assert out.tolist() == [j * j for j in range(7)]
-
-    def fail(j):
-        if j == 2:
-            raise ValueError("row 2")
-
-    threads = numba.get_num_threads()
-    for n in {1, threads}:
-        numba.set_num_threads(n)
-        try:
-            with pytest.raises(ValueError, match="row 2"):
-                rows_in_threads(fail, 4)
-        finally:
-            numba.set_num_threads(threads)

@@ -150,34 +150,8 @@ leaf = njit(**_OPTIONS)
 which costs compilation time. Also for larger functions called from one compiled loop at a
 low rate (the estimators' ``*_update``, 100 Hz in the node's ``ingest``): compiled once
 instead of being inlined, with every function they inline, at each level of the callers."""
-kernel = njit(nogil=True, **_OPTIONS)
-"""``nogil``: a kernel releases the GIL, so :func:`rows_in_threads` can run it on threads."""
+kernel = njit(**_OPTIONS)
 parallel_kernel = njit(parallel=True, **_OPTIONS)
-
-
-def rows_in_threads(run_row, m: int, *args) -> None:
-    """Call the kernel ``run_row(j, *args)`` for every row ``j = 0..m-1``, on
-    ``numba.get_num_threads()`` threads (``numba.set_num_threads`` sets them).
-
-    For kernels that work on one row of their arrays and write only that row (independent
-    runs): the results do not depend on the threads. Instead of a ``parallel_kernel`` with a
-    ``prange`` over ``run_row``: a parallel kernel links and optimises the machine code of
-    ``run_row`` (and of every kernel it calls) once more, in its own module and in the
-    gufunc of its loop; for the realistic loop that was 3.5 of the 20 CPU seconds of the
-    first ``aeroguide reproduce``.
-    """
-    import numba
-
-    n = min(numba.get_num_threads(), m)
-    if n <= 1:
-        for j in range(m):
-            run_row(j, *args)
-        return
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(n) as pool:
-        for done in [pool.submit(run_row, j, *args) for j in range(m)]:
-            done.result()  # re-raises an exception of the row
 
 
 def _generated(name: str, source: str):

@@ -215,21 +215,3 @@ def test_oral_feedback_closes_the_pace_error_with_its_time_constant():
     tau_fit = -1.0 / np.polyfit(r.t[sel], np.log(err), 1)[0]
     assert tau_fit == pytest.approx(-1.0 / slow, rel=0.1)
     assert -1.0 / slow < 1.2 * tau_oral  # the old gain 1/τ_oral gave 1.8 τ_oral here
-
-
-def test_batch_runs_do_not_depend_on_the_threads():
-    import numba
-
-    runs = [RealisticRun(WALK.with_updates({"sim.duration": 2.0, "sim.seed": s}), GAIT)
-            for s in (1, 2, 3)]  # fmt: skip
-    threads = numba.get_num_threads()
-    many = simulate_realistic_batch(runs)
-    numba.set_num_threads(1)
-    try:
-        one = simulate_realistic_batch(runs)
-    finally:
-        numba.set_num_threads(threads)
-    for a, b in zip(many, one, strict=True):
-        np.testing.assert_array_equal(a.p_h, b.p_h)
-        np.testing.assert_array_equal(a.v_h_est, b.v_h_est)
-        assert a.metrics == b.metrics

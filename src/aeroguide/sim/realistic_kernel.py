@@ -4,7 +4,7 @@ Same patterns as :mod:`aeroguide.sim.kernel`: the continuous state is a tuple in
 equations are the inlined model functions (:func:`~aeroguide.model.cable.cable_force_of`,
 :func:`~aeroguide.model.human.human_accel`, :func:`~aeroguide.model.robot.robot_accel`), arrays
 are indexed element-wise, and nothing calls back into Python. Runs are independent and go to
-threads (:func:`aeroguide._jit.rows_in_threads`), so a batch is deterministic.
+threads (``prange``), so a batch is deterministic.
 
 **The controller is the node.** The loop has no controller of its own: it runs the runtime's
 compiled functions, :func:`aeroguide.runtime.streams.ingest` for every sensor sample and
@@ -47,8 +47,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import prange
 
-from aeroguide._jit import inner, kernel, rows_in_threads
+from aeroguide._jit import inner, kernel, parallel_kernel
 from aeroguide.analysis.metric_sums import add_sums, sample_terms
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
@@ -365,6 +366,7 @@ def run_one(
         s_final[j, S_PV + a] = r6[a]
 
 
+@parallel_kernel
 def run_realistic(
     x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
     streams, ns, out, noise_f, noise_m, noise_p, win_start, dt, substeps, n_steps, rk_a, rk_b,
@@ -408,9 +410,11 @@ def run_realistic(
         latency) and the node's output at every control tick (``SC_*``); ``m_s = 0`` keeps
         none.
     """
-    rows_in_threads(
-        run_one, x0.shape[0], x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams,
-        par, est_par, est_state, streams, ns, out, noise_f, noise_m, noise_p, win_start, dt,
-        substeps, n_steps, rk_a, rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p,
-        smp_c,
-    )  # fmt: skip
+    for j in prange(x0.shape[0]):
+        # np.int64: the prange index may be unsigned; one specialisation of run_one
+        run_one(
+            np.int64(j), x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par,
+            est_par, est_state, streams, ns, out, noise_f, noise_m, noise_p, win_start, dt,
+            substeps, n_steps, rk_a, rk_b, record_every, s_final, acc, rec, smp_f, smp_m, smp_p,
+            smp_c,
+        )  # fmt: skip
