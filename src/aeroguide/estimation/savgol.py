@@ -43,7 +43,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
+import scipy  # its submodules load on first use: a command that needs none skips ~1 s
 
 from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
