@@ -1,6 +1,6 @@
 """Causal state estimators (human velocity from handle positions).
 
-Three estimators of v_H for Γ_H (``eqn:controllerVelFeedback``) from time-stamped handle
+Four estimators of v_H for Γ_H (``eqn:controllerVelFeedback``) from time-stamped handle
 positions, each as compiled step functions on flat arrays (``*_params``, ``*_init``,
 ``*_update``, ``*_run``; see :mod:`aeroguide.estimation.base` for the convention and the
 status codes) and as a thin class:
@@ -8,7 +8,9 @@ status codes) and as a thin class:
 - :class:`SavitzkyGolayVelocity`: the causal Savitzky–Golay differentiator of the paper's
   experiment (``sec:experimental_validation``);
 - :class:`FiniteDifferenceVelocity`: backward difference with optional low-pass;
-- :class:`KalmanVelocity`: constant-velocity or constant-acceleration Kalman filter.
+- :class:`KalmanVelocity`: constant-velocity or constant-acceleration Kalman filter;
+- :class:`GaitVelocity`: gait-aware EKF on a biased sinusoid (mean velocity plus a ripple at
+  the tracked step frequency, :mod:`aeroguide.estimation.gait`).
 
 Which one the node and the realistic simulation run, and its settings, is one spec
 (:mod:`aeroguide.estimation.spec`: :data:`EstimatorSpec`, :data:`ESTIMATOR_CODES`).
@@ -34,6 +36,15 @@ from aeroguide.estimation.finite_difference import (
     fd_reset,
     fd_run,
     fd_update,
+)
+from aeroguide.estimation.gait import (
+    GaitVelocity,
+    gait_init,
+    gait_params,
+    gait_run,
+    gait_steady_state,
+    gait_step_frequency,
+    gait_update,
 )
 from aeroguide.estimation.kalman import (
     KalmanVelocity,
@@ -62,6 +73,7 @@ from aeroguide.estimation.savgol import (
 from aeroguide.estimation.spec import (
     DEFAULT_KALMAN_R,
     EST_FINITE_DIFFERENCE,
+    EST_GAIT_EKF,
     EST_KALMAN,
     EST_MEASURED,
     EST_SAVGOL,
@@ -71,6 +83,7 @@ from aeroguide.estimation.spec import (
     EstimatorSpec,
     EstimatorSpecBase,
     FiniteDifference,
+    GaitEKF,
     Kalman,
     Measured,
     SavitzkyGolay,
@@ -84,6 +97,7 @@ __all__ = [
     "DEFAULT_KALMAN_R",
     "ESTIMATOR_CODES",
     "EST_FINITE_DIFFERENCE",
+    "EST_GAIT_EKF",
     "EST_KALMAN",
     "EST_MEASURED",
     "EST_SAVGOL",
@@ -100,6 +114,8 @@ __all__ = [
     "FiniteDifference",
     "FiniteDifferenceVelocity",
     "FrequencyResponse",
+    "GaitEKF",
+    "GaitVelocity",
     "Kalman",
     "KalmanVelocity",
     "Measured",
@@ -115,6 +131,12 @@ __all__ = [
     "fd_reset",
     "fd_run",
     "fd_update",
+    "gait_init",
+    "gait_params",
+    "gait_run",
+    "gait_steady_state",
+    "gait_step_frequency",
+    "gait_update",
     "initial_state",
     "kalman_init",
     "kalman_params",

@@ -12,7 +12,9 @@ realistic simulation (:class:`aeroguide.realism.Realism` ``estimator``).
   stream; in the realistic simulation the true handle velocity, without delay;
 - ``"savgol"`` (1), :class:`SavitzkyGolay`: causal Savitzky–Golay differentiator;
 - ``"finite_difference"`` (2), :class:`FiniteDifference`: backward difference, low-pass τ;
-- ``"kalman"`` (3), :class:`Kalman`: constant-velocity (or -acceleration) Kalman filter.
+- ``"kalman"`` (3), :class:`Kalman`: constant-velocity (or -acceleration) Kalman filter;
+- ``"gait_ekf"`` (4), :class:`GaitEKF`: gait-aware EKF on a biased sinusoid (mean velocity
+  plus a ripple at the tracked step frequency, ``vyas2021``; :mod:`aeroguide.estimation.gait`).
 
 :data:`ESTIMATOR_CODES` is the one code table of the compiled code (the runtime's
 ``ipar[IP_SOURCE]``, the realistic simulator's estimator code), :func:`estimator_update` the
@@ -61,6 +63,13 @@ from aeroguide.estimation.finite_difference import (
     fd_params,
     fd_update,
 )
+from aeroguide.estimation.gait import (
+    GAIT_DEFAULTS,
+    GaitVelocity,
+    gait_init,
+    gait_params,
+    gait_update,
+)
 from aeroguide.estimation.kalman import KalmanVelocity, kalman_init, kalman_params, kalman_update
 from aeroguide.estimation.savgol import (
     SavitzkyGolayVelocity,
@@ -74,6 +83,7 @@ __all__ = [
     "DEFAULT_KALMAN_R",
     "ESTIMATOR_CODES",
     "EST_FINITE_DIFFERENCE",
+    "EST_GAIT_EKF",
     "EST_KALMAN",
     "EST_MEASURED",
     "EST_SAVGOL",
@@ -82,6 +92,7 @@ __all__ = [
     "EstimatorSpec",
     "EstimatorSpecBase",
     "FiniteDifference",
+    "GaitEKF",
     "Kalman",
     "Measured",
     "SavitzkyGolay",
@@ -94,11 +105,13 @@ EST_MEASURED = 0
 EST_SAVGOL = 1
 EST_FINITE_DIFFERENCE = 2
 EST_KALMAN = 3
+EST_GAIT_EKF = 4
 ESTIMATOR_CODES = {
     "measured": EST_MEASURED,
     "savgol": EST_SAVGOL,
     "finite_difference": EST_FINITE_DIFFERENCE,
     "kalman": EST_KALMAN,
+    "gait_ekf": EST_GAIT_EKF,
 }
 """The one code table: ``method`` → integer code of the compiled loops."""
 
@@ -123,7 +136,9 @@ DEFAULT_KALMAN_R = 0.0005**2
 otherwise (the node): (0.5 mm)², the realism's default handle noise (assumption)."""
 
 
-_METHOD_DOC = "v_H: savgol, finite_difference, kalman (handle-pose estimators) or measured"
+_METHOD_DOC = (
+    "v_H: savgol, finite_difference, kalman, gait_ekf (handle-pose estimators) or measured"
+)
 
 
 class CompiledEstimator(NamedTuple):
@@ -278,6 +293,74 @@ class Kalman(EstimatorSpecBase):
         return f"kalman ({self.model}, q = {self.q:g}, r = {r})"
 
 
+class GaitEKF(EstimatorSpecBase):
+    """Gait-aware EKF on a biased sinusoid (:func:`~aeroguide.estimation.gait.gait_update`):
+    Γ_H reads the mean (walking) velocity, the step frequency is tracked in a band."""
+
+    method: Literal["gait_ekf"] = Field("gait_ekf", description=_METHOD_DOC)
+    q: Positive = Field(
+        GAIT_DEFAULTS["q"],
+        description="white-acceleration density of the mean velocity [m²/s³] (assumption)",
+    )
+    q_osc: Positive = Field(
+        GAIT_DEFAULTS["q_osc"],
+        description="diffusion of the ripple's in-phase and quadrature parts [m²/s]",
+    )
+    q_freq: Positive = Field(
+        GAIT_DEFAULTS["q_freq"], description="random-walk density of the step frequency [Hz²/s]"
+    )
+    r: Positive | None = Field(
+        None,
+        description="position noise variance [m²]; not set: the handle sensor's noise_std² "
+        f"in the realism, {DEFAULT_KALMAN_R:g} m² on the node",
+    )
+    f_min: Positive = Field(
+        GAIT_DEFAULTS["f_min"], description="step band, lower bound [Hz] (ω is projected on it)"
+    )
+    f_max: Positive = Field(
+        GAIT_DEFAULTS["f_max"],
+        description="step band, upper bound [Hz] (< a quarter of the handle rate)",
+    )
+    f_init: Positive = Field(
+        GAIT_DEFAULTS["f_init"],
+        description="initial step frequency, in the band [Hz]; the linearisation's frequency",
+    )
+    v0_std: Positive = Field(
+        GAIT_DEFAULTS["v0_std"], description="prior std of the mean velocity [m/s]"
+    )
+    osc0_std: Positive = Field(
+        GAIT_DEFAULTS["osc0_std"], description="prior std of each ripple component [m]"
+    )
+
+    @model_validator(mode="after")
+    def _band(self):
+        if not self.f_min < self.f_max:
+            raise ValueError(f"f_min = {self.f_min} Hz must be < f_max = {self.f_max} Hz")
+        if not self.f_min <= self.f_init <= self.f_max:
+            raise ValueError(
+                f"f_init = {self.f_init} Hz must lie in [f_min, f_max] = "
+                f"[{self.f_min}, {self.f_max}] Hz"
+            )
+        return self
+
+    def _settings(self, r_default: float) -> dict:
+        settings = self.model_dump(exclude={"method", "r"})
+        return {**settings, "r": self.r if self.r is not None else r_default}
+
+    def params(self, dt, r_default=DEFAULT_KALMAN_R):
+        return gait_params(dt=dt, **self._settings(r_default))
+
+    def estimator(self, dt, r_default=DEFAULT_KALMAN_R):
+        return GaitVelocity(dt=dt, **self._settings(r_default))
+
+    def resolved(self, r_default: float = DEFAULT_KALMAN_R):
+        return self if self.r is not None else self.model_copy(update={"r": r_default})
+
+    def summary(self) -> str:
+        r = "handle noise²" if self.r is None else f"{self.r:g} m²"
+        return f"gait_ekf (q = {self.q:g}, band {self.f_min:g}–{self.f_max:g} Hz, r = {r})"
+
+
 class Measured(EstimatorSpecBase):
     """No estimator: v_H is measured (the node's ``handle_velocity`` stream) or, in the
     realistic simulation, the true handle velocity (no delay; for checks)."""
@@ -304,7 +387,7 @@ def _check_spelling(data: Any) -> Any:
 
 
 EstimatorSpec = Annotated[
-    SavitzkyGolay | FiniteDifference | Kalman | Measured,
+    SavitzkyGolay | FiniteDifference | Kalman | GaitEKF | Measured,
     Field(discriminator="method"),
     BeforeValidator(_check_spelling),
 ]
@@ -313,7 +396,9 @@ EstimatorSpec = Annotated[
 _ADAPTER: TypeAdapter = TypeAdapter(EstimatorSpec)
 
 
-def parse_estimator(data: Any) -> SavitzkyGolay | FiniteDifference | Kalman | Measured:
+def parse_estimator(
+    data: Any,
+) -> SavitzkyGolay | FiniteDifference | Kalman | GaitEKF | Measured:
     """Validate a spec from a dict (a TOML table) or return a spec as is.
 
     Raises :class:`pydantic.ValidationError` naming the field, the value and the rule.
@@ -330,6 +415,8 @@ def initial_state(code: int, params: np.ndarray) -> np.ndarray:
         return fd_init(params)
     if code == EST_KALMAN:
         return kalman_init(params)
+    if code == EST_GAIT_EKF:
+        return gait_init(params)
     return np.zeros(1)
 
 
@@ -344,4 +431,6 @@ def estimator_update(code, state, params, z, t, v_out):
         return fd_update(state, params, z, t, v_out)
     if code == EST_KALMAN:
         return kalman_update(state, params, z, t, v_out)
+    if code == EST_GAIT_EKF:
+        return gait_update(state, params, z, t, v_out)
     return NOT_READY
