@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from aeroguide import Scenario
-from aeroguide.estimation import FiniteDifference, Kalman, Measured, SavitzkyGolay
+from aeroguide.estimation import FiniteDifference, GaitEKF, Kalman, Measured, SavitzkyGolay
 from aeroguide.realism import Realism, Subject
 from aeroguide.runtime import GuidanceNode, NodeState
 from aeroguide.sim.realistic import simulate_realistic
@@ -24,6 +24,7 @@ ESTIMATORS = {
     "savgol": SavitzkyGolay(window=9, order=2),
     "fd": FiniteDifference(tau=0.03),
     "kalman": Kalman(q=0.1),
+    "gait_ekf": GaitEKF(f_min=0.5, f_max=1.5, f_init=0.8),  # the walker's 0.7 Hz in the band
     "ideal": Measured(),
 }
 
