@@ -76,7 +76,7 @@ def test_mean_speed_is_smoother_than_the_kalman_filter_on_the_same_walk():
 def _reference(zs, ts, par):
     """The textbook EKF of the module docstring in NumPy (kf_predict / kf_update), per axis."""
     wmin, wmax, w0, qv, qo, qw, r, v0, o0, cap = par
-    vs, fs = [], []
+    vs = []
     x = [np.array([z, 0, 0, 0, w0]) for z in zs[0]]
     P = [np.diag([r, v0, o0, o0, cap]) for _ in range(3)]
     vs.append(np.full(3, np.nan))
@@ -124,9 +124,12 @@ def test_compiled_filter_matches_the_textbook_ekf_on_irregular_stamps():
 
 def test_frequency_is_projected_on_the_band():
     """A ripple above the band pins the estimate at its upper bound (projection), never past."""
-    t, z, d = synthetic_gait(0.2, 3.0, np.random.default_rng(1), duration=10.0, alpha=0.4)
+    t, z, _ = synthetic_gait(0.2, 3.0, np.random.default_rng(1), duration=10.0, alpha=0.4)
     g = GaitVelocity(r=NOISE**2, dt=DT, f_max=2.4)
-    freqs = [g.step_frequency for k in range(t.size) if g.update(z[k], t[k]) is not None]
+    freqs = []
+    for k in range(t.size):
+        g.update(z[k], t[k])
+        freqs.append(g.step_frequency)
     assert max(freqs) == pytest.approx(2.4, abs=1e-12) and np.mean(freqs[-500:]) > 2.3
     assert (np.array(g.P)[:, 4, 4] <= (2 * np.pi * 1.1) ** 2 / 12 * (1 + 1e-12)).all()
 

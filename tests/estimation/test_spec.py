@@ -13,6 +13,8 @@ from aeroguide.estimation import (
     ESTIMATOR_CODES,
     FiniteDifference,
     FiniteDifferenceVelocity,
+    GaitEKF,
+    GaitVelocity,
     Kalman,
     KalmanVelocity,
     Measured,
@@ -20,6 +22,7 @@ from aeroguide.estimation import (
     SavitzkyGolayVelocity,
     estimator_update,
     fd_params,
+    gait_params,
     kalman_params,
     parse_estimator,
     savgol_params,
@@ -43,6 +46,8 @@ SPECS = [
     FiniteDifference(tau=0.0),
     Kalman(),
     Kalman(q=0.5, r=1e-6, model="ca"),
+    GaitEKF(),
+    GaitEKF(q=1e-3, r=1e-6, f_min=0.5, f_max=1.5, f_init=0.7),
     Measured(),
 ]
 
@@ -54,6 +59,7 @@ SPECS = [
         ("window = 9", SavitzkyGolay(window=9)),  # no method: Savitzky–Golay
         ('method = "finite_difference"\ntau = 0.02', FiniteDifference(tau=0.02)),
         ('method = "kalman"\nq = 0.1\nr = 1e-6\nmodel = "ca"', Kalman(q=0.1, r=1e-6, model="ca")),
+        ('method = "gait_ekf"\nf_min = 1.0\nq = 1e-3', GaitEKF(f_min=1.0, q=1e-3)),
         ('method = "measured"', Measured()),
     ],
 )
@@ -125,6 +131,10 @@ def test_the_node_and_the_realism_compile_the_same_parameters(spec):
             model=spec.model,
             dt=DT,  # type: ignore[union-attr]
         ),
+        "gait_ekf": lambda: gait_params(
+            **{**spec.model_dump(exclude={"method"}), "r": spec.r or 2.5e-7},  # type: ignore[union-attr]
+            dt=DT,
+        ),
         "measured": lambda: np.zeros(1),
     }[spec.method]()
     np.testing.assert_array_equal(node, direct)
@@ -150,7 +160,9 @@ def test_compiled_dispatch_equals_the_thin_class(spec):
     compiled = spec.compile(DT)
     np.testing.assert_array_equal(compiled.state, estimator_state(spec.method, compiled.params))
     est = spec.estimator(DT)
-    assert isinstance(est, SavitzkyGolayVelocity | FiniteDifferenceVelocity | KalmanVelocity)
+    assert isinstance(
+        est, SavitzkyGolayVelocity | FiniteDifferenceVelocity | KalmanVelocity | GaitVelocity
+    )
     np.testing.assert_array_equal(est.params, compiled.params)
     t = np.arange(60) * DT
     zs = np.stack([0.2 * t, 0.1 * t**2, np.zeros_like(t)], axis=1)

@@ -128,7 +128,7 @@ class NodeConfig(_Section):
     estimator: EstimatorSpec = Field(
         default_factory=SavitzkyGolay,
         description="v_H for Γ_H: an estimator on the handle pose (method savgol, "
-        "finite_difference, kalman), or on_handle_velocity (measured)",
+        "finite_difference, kalman, gait_ekf), or on_handle_velocity (measured)",
     )
     handle_rate_hz: Positive = Field(
         100.0, description="nominal handle-pose rate [Hz]; the estimator's sample period"
