@@ -141,3 +141,20 @@ def test_scenario_check_and_show_include_the_section(tmp_path):
     fast = ["--set", "realism.subject.speed=0.2"]
     res = run("scenario", "check", "--realistic", toml, *gamma_h, *fast)
     assert res.exit_code == 1 and "b_A < 4 b_H" in res.stderr
+
+
+def test_gait_ekf_is_selectable_and_its_bad_settings_are_refused():
+    """``realism.estimator.method = "gait_ekf"`` runs (its linearised delay reported like the
+    other estimators'); a band setting it refuses names the field, exit status 2."""
+    from aeroguide.estimation import GaitEKF
+
+    gait = ["--set", "realism.estimator.method=gait_ekf"]
+    res = run("simulate", "--realistic", *SHORT, *gait, "--json")
+    assert res.exit_code == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["realism"]["estimator"]["method"] == "gait_ekf"
+    assert d["effective"]["estimator_delay"] == GaitEKF().delay(0.01, 0.0005**2) > 0.05
+    bad = run("simulate", "--realistic", *gait, "--set", "realism.estimator.f_init=3")
+    assert bad.exit_code == 2 and "Traceback" not in bad.stderr
+    rule = "must lie in the step band [f_min, f_max] = [1.3, 2.4] Hz"
+    assert f"realism.estimator.f_init: value=3.0: {rule}" in bad.stderr

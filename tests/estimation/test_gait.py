@@ -175,8 +175,8 @@ def test_spec_compiles_and_reports_delay_like_the_others():
 @pytest.mark.parametrize(
     ("settings", "message"),
     [
-        ({"f_min": 2.5}, "f_min = 2.5 Hz must be < f_max = 2.4 Hz"),
-        ({"f_init": 1.0}, "f_init = 1.0 Hz must lie in [f_min, f_max]"),
+        ({"f_min": 2.5}, "f_min = 2.5 must be < f_max = 2.4 [Hz]"),
+        ({"f_init": 1.0}, "f_init = 1.0 must lie in the step band [f_min, f_max]"),
         ({"q": -1.0}, "q\n  Input should be greater than 0"),
         ({"q_freq": 0.0}, "q_freq\n  Input should be greater than 0"),
         ({"osc0": 0.1}, "osc0\n  Extra inputs are not permitted"),
@@ -194,4 +194,4 @@ def test_node_refuses_a_band_the_handle_rate_cannot_resolve():
     with pytest.raises(pydantic.ValidationError) as err:
         NodeConfig(estimator={"method": "gait_ekf", "f_min": 1.0, "f_max": 6.0},
                    handle_rate_hz=20.0)  # fmt: skip
-    assert "f_max = 6.0 Hz must be < a quarter of the sampling rate, 5 Hz" in str(err.value)
+    assert "f_max = 6.0 must be < a quarter of the sampling rate, 5 Hz" in str(err.value)

@@ -151,12 +151,12 @@ def gait_params(
     f_max = check_positive("f_max", f_max)
     f_init = check_positive("f_init", f_init)
     if not f_min < f_max:
-        raise ValueError(f"f_min = {f_min} Hz must be < f_max = {f_max} Hz (the step band)")
+        raise ValueError(f"f_min = {f_min} must be < f_max = {f_max} [Hz] (the step band)")
     if not f_min <= f_init <= f_max:
-        raise ValueError(f"f_init = {f_init} Hz must lie in the band [{f_min}, {f_max}] Hz")
+        raise ValueError(f"f_init = {f_init} must lie in the step band [{f_min}, {f_max}] Hz")
     if dt is not None and not f_max < 0.25 / check_positive("dt", dt):
         raise ValueError(
-            f"f_max = {f_max} Hz must be < a quarter of the sampling rate, {0.25 / dt:g} Hz "
+            f"f_max = {f_max} must be < a quarter of the sampling rate, {0.25 / dt:g} Hz "
             f"(dt = {dt} s)"
         )
     par[GP_WMIN] = 2.0 * math.pi * f_min

@@ -335,10 +335,10 @@ class GaitEKF(EstimatorSpecBase):
     @model_validator(mode="after")
     def _band(self):
         if not self.f_min < self.f_max:
-            raise ValueError(f"f_min = {self.f_min} Hz must be < f_max = {self.f_max} Hz")
+            raise ValueError(f"f_min = {self.f_min} must be < f_max = {self.f_max} [Hz]")
         if not self.f_min <= self.f_init <= self.f_max:
             raise ValueError(
-                f"f_init = {self.f_init} Hz must lie in [f_min, f_max] = "
+                f"f_init = {self.f_init} must lie in the step band [f_min, f_max] = "
                 f"[{self.f_min}, {self.f_max}] Hz"
             )
         return self
