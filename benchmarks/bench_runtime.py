@@ -124,7 +124,7 @@ def main() -> None:
         "| call | calls | median [µs] | p99 [µs] | p99.9 [µs] | max [µs] | p99 target |",
         "|---|---:|---:|---:|---:|---:|---|",
     ]
-    for source in ("savgol", "kalman", "finite_difference"):
+    for source in ("savgol", "kalman", "finite_difference", "gait_ekf"):
         r = feed(args.ticks, source)
         lines += [f"## velocity_source = `{source}`", "", *header]
         names = {
