@@ -75,10 +75,10 @@ def test_mean_speed_is_smoother_than_the_kalman_filter_on_the_same_walk():
 
 def _reference(zs, ts, par):
     """The textbook EKF of the module docstring in NumPy (kf_predict / kf_update), per axis."""
-    wmin, wmax, w0, qv, qo, qw, r, v0, o0, cap = par
+    wmin, wmax, w0, qv, qo, qw, r, v0, o0, cap, w0var = par
     vs = []
     x = [np.array([z, 0, 0, 0, w0]) for z in zs[0]]
-    P = [np.diag([r, v0, o0, o0, cap]) for _ in range(3)]
+    P = [np.diag([r, v0, o0, o0, w0var]) for _ in range(3)]
     vs.append(np.full(3, np.nan))
     for k in range(1, len(ts)):
         h = ts[k] - ts[k - 1]

@@ -44,9 +44,15 @@ transfer_function`, :meth:`~GaitVelocity.frequency_response`, :meth:`~GaitVeloci
 **Defaults** (assumptions, tuned on the synthetic gait of the tests: mean speed 0.1–0.2 m/s,
 ripple α = 0.2 of it, 1.5–2.2 Hz, 0.5 mm noise at 100 Hz): ``q`` = 2·10⁻⁴ m²/s³,
 ``q_osc`` = 10⁻⁷ m²/s, ``q_freq`` = 10⁻³ Hz²/s; prior std ``v0_std`` = 0.5 m/s,
-``osc0_std`` = 5 mm. Status codes as every estimator (:mod:`aeroguide.estimation.base`):
-``NOT_READY`` at the first sample (NaN), then ``OK``; ``REJECTED``, ``BAD_TIME`` leave the
-state unchanged.
+``osc0_std`` = 5 mm, ``f_init_std`` = 0.3 Hz (at most the band's uniform std). The frequency
+locks from ``f_init`` within about 3 s when the true step frequency is within about
+±0.6 Hz of it (measured on the synthetic gait); farther off it may settle elsewhere in the
+band (often at a bound), so set ``f_init`` and the band for the walker: the reproduction's
+subjects (:class:`aeroguide.realism.SubjectPopulation`) step at only 0.4–0.7 Hz at the
+paper's speeds (their cadence law), below the default band, where the filter then removes no
+ripple (``f_min = 0.4, f_init = 0.6`` does). Status codes as every estimator
+(:mod:`aeroguide.estimation.base`): ``NOT_READY`` at the first sample (NaN), then ``OK``;
+``REJECTED``, ``BAD_TIME`` leave the state unchanged.
 """
 
 from __future__ import annotations
@@ -93,6 +99,7 @@ GAIT_DEFAULTS = {
     "f_init": 1.8,
     "v0_std": 0.5,
     "osc0_std": 0.005,
+    "f_init_std": 0.3,
 }
 """Default settings (units in the module docstring; assumptions)."""
 
@@ -106,8 +113,9 @@ GP_QW = 5  # ω random-walk density (2π)² q_freq [rad²/s³]
 GP_R = 6  # position noise variance r [m²]
 GP_V0 = 7  # prior variance of v̄ [m²/s²]
 GP_O0 = 8  # prior variance of c and s [m²]
-GP_WCAP = 9  # variance cap of ω, also its prior [rad²/s²]
-N_GP = 10
+GP_WCAP = 9  # variance cap of ω [rad²/s²]
+GP_W0VAR = 10  # prior variance of ω, (2π f_init_std)², at most the cap [rad²/s²]
+N_GP = 11
 
 # Layout of the state vector: per axis a block of x (5) then P (5x5, row-major).
 NX = 5
@@ -132,6 +140,7 @@ def gait_params(
     f_init: float = GAIT_DEFAULTS["f_init"],
     v0_std: float = GAIT_DEFAULTS["v0_std"],
     osc0_std: float = GAIT_DEFAULTS["osc0_std"],
+    f_init_std: float = GAIT_DEFAULTS["f_init_std"],
     dt: float | None = None,
 ) -> np.ndarray:
     """Validated parameter vector for :func:`gait_update` (settings in the module docstring).
@@ -169,6 +178,9 @@ def gait_params(
     par[GP_V0] = check_positive("v0_std", v0_std) ** 2
     par[GP_O0] = check_positive("osc0_std", osc0_std) ** 2
     par[GP_WCAP] = (par[GP_WMAX] - par[GP_WMIN]) ** 2 / 12.0
+    par[GP_W0VAR] = min(
+        (2.0 * math.pi * check_positive("f_init_std", f_init_std)) ** 2, par[GP_WCAP]
+    )
     return par
 
 
@@ -295,7 +307,7 @@ def gait_update(state, par, z, t, v_out):
             state[p0 + NX + 1] = par[GP_V0]
             state[p0 + 2 * NX + 2] = par[GP_O0]
             state[p0 + 3 * NX + 3] = par[GP_O0]
-            state[p0 + 4 * NX + 4] = par[GP_WCAP]
+            state[p0 + 4 * NX + 4] = par[GP_W0VAR]
         state[GS_COUNT] = 1.0
         state[GS_T] = t
         status = NOT_READY

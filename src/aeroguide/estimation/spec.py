@@ -331,6 +331,10 @@ class GaitEKF(EstimatorSpecBase):
     osc0_std: Positive = Field(
         GAIT_DEFAULTS["osc0_std"], description="prior std of each ripple component [m]"
     )
+    f_init_std: Positive = Field(
+        GAIT_DEFAULTS["f_init_std"],
+        description="prior std of the step frequency [Hz] (at most the band's uniform std)",
+    )
 
     @model_validator(mode="after")
     def _band(self):
