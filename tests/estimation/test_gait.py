@@ -195,3 +195,23 @@ def test_node_refuses_a_band_the_handle_rate_cannot_resolve():
         NodeConfig(estimator={"method": "gait_ekf", "f_min": 1.0, "f_max": 6.0},
                    handle_rate_hz=20.0)  # fmt: skip
     assert "f_max = 6.0 must be < a quarter of the sampling rate, 5 Hz" in str(err.value)
+
+
+def test_the_node_runs_it_and_reports_the_step_frequency():
+    """``NodeConfig.estimator.method = "gait_ekf"``: the node's compiled ingest runs the same
+    filter as the thin class (same estimate to the bit, same step-frequency diagnostic)."""
+    from aeroguide import Scenario
+    from aeroguide.runtime import GuidanceNode
+
+    t, z, _ = synthetic_gait(0.15, 2.0, np.random.default_rng(5), duration=6.0)
+    node = GuidanceNode(Scenario(), NodeConfig(estimator={"method": "gait_ekf"}))
+    assert math.isnan(node.step_frequency)
+    g = GaitVelocity(r=NOISE**2, dt=DT)
+    node.start(0.0)
+    for k in range(t.size):
+        assert node.on_handle_pose(t[k], z[k])
+        sp = node.step(t[k])
+        g.update(z[k], t[k])
+    np.testing.assert_array_equal(sp.v_h_estimate[:2], g.v[:2])  # the law reads the plane
+    assert node.step_frequency == g.step_frequency == pytest.approx(2.0, abs=0.05)
+    assert math.isnan(GuidanceNode(Scenario()).step_frequency)  # Savitzky–Golay: no gait

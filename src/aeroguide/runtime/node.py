@@ -76,7 +76,7 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aeroguide.estimation import STATUS_NAMES
+from aeroguide.estimation import EST_GAIT_EKF, STATUS_NAMES, gait_step_frequency
 from aeroguide.params import Scenario
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.arrays import arm, fresh_state, pack
@@ -324,6 +324,14 @@ class GuidanceNode:
     def transitions(self) -> tuple[Transition, ...]:
         """The most recent state changes, oldest first."""
         return tuple(self._transitions)
+
+    @property
+    def step_frequency(self) -> float:
+        """The gait EKF's step-frequency diagnostic [Hz] (:func:`aeroguide.estimation.
+        gait_step_frequency`); NaN with another estimator or before a handle pose."""
+        if self.config.estimator.code != EST_GAIT_EKF:
+            return math.nan
+        return gait_step_frequency(self._est_state)
 
     @property
     def diagnostics(self) -> Diagnostics:
