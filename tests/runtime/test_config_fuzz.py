@@ -42,6 +42,7 @@ values = numbers.map(repr) | st.sampled_from(
         '"kalman"',
         '"measured"',
         '"finite_difference"',
+        '"gait_ekf"',
         '"ca"',
         "[1, 2, 3]",
         "{}",

@@ -25,7 +25,8 @@ sample period into the compiled parameter vector and initial state
 
 **Defaults** (one set, used by the node and the realism): Savitzky–Golay of 15 samples,
 order 1 (0.15 s of 100 Hz data, a 70 ms delay; the calibration of the reproduction); τ = 50 ms;
-Kalman q = 0.05 m²/s³ and r = the handle sensor's noise variance. None of them is from the
+Kalman q = 0.05 m²/s³ and r = the handle sensor's noise variance; the gait EKF's in
+:data:`~aeroguide.estimation.gait.GAIT_DEFAULTS` (band 1.3–2.4 Hz). None of them is from the
 paper (assumptions). A spec without ``method`` is a Savitzky–Golay spec.
 
 **Renamed in 0.2** (rejected with a message naming the new spelling): ``method = "fd"`` is
