@@ -103,8 +103,24 @@ class HumanParams(_Section):
         "Default 30 kg/s ≈ 3 N / 0.1 m/s, Table tab:damping_summary",
     )
     u_h: Vec3 = Field((0.0, 0.0, 0.0), description="constant human intent force u_H [N]")
+    b_h_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
+        (),
+        description="a human who changes: [[t0, b_h0], [t1, b_h1], ...], planar b_H [kg/s] "
+        "from t_i [s] on (piecewise constant, times increasing; before t0: b_h). Realistic "
+        "simulator and simulate(subject=...) only",
+    )
 
     _spd = field_validator("b_h")(_check_spd)
+
+    @field_validator("b_h_steps")
+    @classmethod
+    def _increasing(cls, v):
+        times = [t for t, _ in v]
+        if any(b <= a for a, b in itertools.pairwise(times)):
+            raise ValueError(f"step times must increase strictly, got {times}")
+        if len(v) > MAX_B_H_STEPS:
+            raise ValueError(f"at most {MAX_B_H_STEPS} steps, got {len(v)}")
+        return v
 
     @cached_property
     def B_H(self) -> np.ndarray:
@@ -150,6 +166,83 @@ a law is in docs/conventions.md ("How to extend")."""
 LawName = Literal[tuple(LAWS)]  # type: ignore[valid-type]
 
 
+MAX_B_H_STEPS = 16
+"""Most entries of ``human.b_h_steps`` (a fixed-size block of the compiled loop's parameters)."""
+
+ADAPTATIONS: dict[str, str] = {
+    "none": "fixed B_A (robot.b_a)",
+    "rls": "b̂_H by recursive least squares with exponential forgetting, B_A scheduled from it",
+    "kalman": "b̂_H by a random-walk Kalman filter, B_A scheduled from it",
+}
+"""Online adaptation of b_A (issue #11; :mod:`aeroguide.runtime.adaptation`)."""
+
+
+class AdaptationParams(_Section):
+    """Settings of ``controller.adaptation`` (:mod:`aeroguide.runtime.adaptation`: the
+    estimator of b_H, the schedule b̂_H → b_A, its rate limit and the energy tank)."""
+
+    b_h_prior: Positive = Field(30.0, description="initial b̂_H [kg/s] (Table tab:damping_summary)")
+    sd_prior: Positive = Field(20.0, description="initial standard deviation of b̂_H [kg/s]")
+    b_h_range: tuple[Positive, Positive] = Field(
+        (5.0, 200.0), description="b̂_H is kept in this range [kg/s]"
+    )
+    filter_tau: Positive = Field(
+        0.3, description="time constant of the regressor's low-pass filter [s]"
+    )
+    memory: Positive = Field(
+        1.5, description='RLS forgetting time constant [s] (factor exp(−T/memory) per step)'
+    )
+    q: Positive = Field(
+        400.0, description='Kalman random-walk intensity of b_H [(kg/s)²/s]'
+    )
+    r: Positive = Field(0.05, description="variance of the filtered force equation error [N²]")
+    min_tension: NonNegative = Field(
+        1.0, description="gate: ‖f_c‖ at least this (taut cable) [N]"
+    )
+    min_speed: Positive = Field(
+        0.03, description="gate: filtered planar ‖v_H‖ at least this (excitation) [m/s]"
+    )
+    reset_after: Positive = Field(
+        1.0, description="gate closed this long: reset (re-engagement) when it opens [s]"
+    )
+    settle: NonNegative = Field(
+        1.0, description="the estimate is trusted only after this long of updates [s]"
+    )
+    trust_sd: Positive = Field(
+        0.15, description="the estimate is trusted only if its relative sd is at most this"
+    )
+    n_sigma: NonNegative = Field(
+        2.0, description="the schedule uses the lower bound b̂_H − n_sigma·sd"
+    )
+    ratio: Annotated[float, Field(gt=0, le=1)] = Field(
+        0.8, description="b_A = ratio · 4 b̂_H: margin to Theorem 5's B_H − B_A/4 ≻ 0"
+    )
+    limit_margin: Annotated[float, Field(ge=0, lt=1)] = Field(
+        0.2, description="relative margin to the exact limits of b_A (the node's table)"
+    )
+    rate_limit: Positive = Field(40.0, description="bound on |db_A/dt| [kg/s²]")
+    fallback_b_a: Positive | None = Field(
+        None, description="b_A when the estimate is not trusted [kg/s] (default: robot.b_a)"
+    )
+    tank_initial: NonNegative = Field(1.0, description="initial energy of the tank [J]")
+    tank_max: Positive = Field(2.0, description="the tank holds at most this [J]")
+    tank_floor: NonNegative = Field(0.2, description="the tank never goes below this [J]")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        lo, hi = self.b_h_range
+        if not lo < hi:
+            raise ValueError(f"b_h_range = {self.b_h_range} must be (low, high) with low < high")
+        if not lo <= self.b_h_prior <= hi:
+            raise ValueError(f"b_h_prior = {self.b_h_prior} must lie in b_h_range {self.b_h_range}")
+        if not self.tank_floor <= self.tank_initial <= self.tank_max:
+            raise ValueError(
+                f"tank_floor <= tank_initial <= tank_max is required, got {self.tank_floor}, "
+                f"{self.tank_initial}, {self.tank_max}"
+            )
+        return self
+
+
 class ControllerParams(_Section):
     """Guidance law Γ (``eqn:controller``) or Γ_H (``eqn:controllerVelFeedback``)."""
 
@@ -160,6 +253,11 @@ class ControllerParams(_Section):
     f_z: Finite = Field(5.0, description="vertical force reference f_z [N], 0 < f_z < m_H g")
     gamma_max: Positive = Field(
         3.0, description="bound on the planar guidance force ‖γ_xy‖ [N] (paper: 3 N)"
+    )
+    adaptation: Literal[tuple(ADAPTATIONS)] = Field(  # type: ignore[valid-type]
+        "none",
+        description='"none" (fixed b_A), "rls" or "kalman": b̂_H online and B_A scheduled from it '
+        "(settings: adaptation.*; Γ_H, guidance node only)",
     )
 
 
@@ -286,6 +384,16 @@ class Scenario(_Section):
     reference: ReferenceParams = ReferenceParams()
     initial: InitialParams = InitialParams()
     sim: SimParams = SimParams()
+    adaptation: AdaptationParams = AdaptationParams()
+
+    @model_validator(mode="after")
+    def _adaptive_law(self):
+        if self.controller.adaptation != "none" and self.controller.law != "gamma_h":
+            raise ValueError(
+                f"controller.adaptation = {self.controller.adaptation!r} adapts the B_A of Γ_H: "
+                f"it needs controller.law = 'gamma_h', got {self.controller.law!r}"
+            )
+        return self
 
     @model_validator(mode="after")
     def _theorem1_fz(self):

@@ -70,7 +70,8 @@ def fresh_state(
     """``(streams, ns, est_state, out)`` of a node that has seen nothing: IDLE, not started,
     no messages, counters zero, no estimate (NaN), no pauses remembered."""
     ns = np.zeros(L.N_NS)
-    for field in ("clock", "fresh_since", "start_t", "p", "v", "vh", "pauses"):  # pauses: none
+    # pauses: none; ad_b_a: the adaptation starts at the first step (runtime.adaptation.start)
+    for field in ("clock", "fresh_since", "start_t", "p", "v", "vh", "pauses", "ad_b_a"):
         ns[L.NS.slice(field)] = math.nan
     ns[L.NS_EST_STATUS] = -1.0
     est_state = estimator_state(velocity_source, est_par)

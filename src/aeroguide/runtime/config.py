@@ -46,6 +46,7 @@ from aeroguide.control.waypoints import goals_array
 from aeroguide.estimation import EstimatorSpec, SavitzkyGolay
 from aeroguide.params import Finite, NonNegative, Positive, Scenario, with_dotted_updates
 from aeroguide.runtime import layout as L
+from aeroguide.runtime.adaptation import ADAPT_CODES
 
 Vec3 = tuple[Finite, Finite, Finite]
 
@@ -148,6 +149,13 @@ class NodeConfig(_Section):
     limits: OutputLimits = OutputLimits()
     input_limits: InputLimits = InputLimits()
     self_pause: SelfPause = SelfPause()
+    b_a_limits: tuple[tuple[Positive, Positive | None, NonNegative | None], ...] = Field(
+        (),
+        description="exact limits of b_A for controller.adaptation: (b_H, max stable b_A or "
+        "None, min stable b_A or None) [kg/s], b_H increasing, at most "
+        f"{L.ADAPT_TABLE} rows (aeroguide.sim.realistic_node fills it for its realism; "
+        "empty: only the Theorem 5 schedule)",
+    )
 
     @model_validator(mode="before")
     @classmethod
@@ -158,6 +166,16 @@ class NodeConfig(_Section):
                 f"estimator.method = {data['velocity_source']!r} (after 0.1.0)"
             )
         return data
+
+    @model_validator(mode="after")
+    def _table(self):
+        rows = self.b_a_limits
+        if len(rows) > L.ADAPT_TABLE:
+            raise ValueError(f"b_a_limits has {len(rows)} rows, at most {L.ADAPT_TABLE}")
+        b = [r[0] for r in rows]
+        if any(y <= x for x, y in zip(b, b[1:], strict=False)):
+            raise ValueError(f"b_a_limits: b_H must increase strictly, got {b}")
+        return self
 
     @model_validator(mode="after")
     def _finite_period_and_estimator(self):
@@ -224,6 +242,7 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> tuple[np.ndarray, np.nd
             "radius": scenario.reference.arrival_radius,
             "sp_max": sp.max_pause,
             "sp_min_tension": sp.min_tension,
+            **_adaptation_par(config, scenario),
         }
     )
     ipar = L.IPAR.pack(
@@ -235,9 +254,67 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> tuple[np.ndarray, np.nd
             "planar": config.planar_velocity,
             "n_goals": len(scenario.reference.goals),
             "sp_enabled": sp.enabled,
+            "adapt": ADAPT_CODES[scenario.controller.adaptation],
+            "ad_table_n": len(config.b_a_limits),
         }
     )
     return par, ipar
+
+
+def fallback_b_a(scenario: Scenario) -> float:
+    """The fixed b_A of ``controller.adaptation`` [kg/s]: ``adaptation.fallback_b_a``, else
+    the planar ``robot.b_a`` (which must then be isotropic in the plane).
+
+    Raises
+    ------
+    ValueError
+        Adaptation with a ``robot.b_a`` that is not ``b I`` in the plane.
+    """
+    b_a = scenario.robot.B_A
+    planar = b_a[0, 0] == b_a[1, 1] and b_a[0, 1] == b_a[1, 0] == 0.0
+    planar = planar and b_a[0, 2] == b_a[1, 2] == 0.0
+    if scenario.controller.adaptation != "none" and not planar:
+        raise ValueError(
+            f"controller.adaptation = {scenario.controller.adaptation!r} adapts a planar "
+            f"B_A = b_A I: robot.b_a must be isotropic in the plane, got {scenario.robot.b_a}"
+        )
+    fb = scenario.adaptation.fallback_b_a
+    return float(b_a[0, 0]) if fb is None else fb
+
+
+def _adaptation_par(config: NodeConfig, scenario: Scenario) -> dict[str, object]:
+    """The ``ad_*`` fields of ``par`` (:mod:`aeroguide.runtime.adaptation`)."""
+    a = scenario.adaptation
+    n = len(config.b_a_limits)
+    pad = L.ADAPT_TABLE - n
+    rows = config.b_a_limits
+    return {
+        "ad_m_h": scenario.human.m_h,
+        "ad_b_prior": a.b_h_prior,
+        "ad_p0": a.sd_prior**2,
+        "ad_b_lo": a.b_h_range[0],
+        "ad_b_hi": a.b_h_range[1],
+        "ad_tau_f": a.filter_tau,
+        "ad_memory": a.memory,
+        "ad_q": a.q,
+        "ad_r": a.r,
+        "ad_min_tension": a.min_tension,
+        "ad_min_speed": a.min_speed,
+        "ad_reset_after": a.reset_after,
+        "ad_settle": a.settle,
+        "ad_trust_sd": a.trust_sd,
+        "ad_n_sigma": a.n_sigma,
+        "ad_ratio": a.ratio,
+        "ad_margin": a.limit_margin,
+        "ad_rate": a.rate_limit,
+        "ad_fallback": fallback_b_a(scenario),
+        "ad_tank0": a.tank_initial,
+        "ad_tank_max": a.tank_max,
+        "ad_tank_floor": a.tank_floor,
+        "ad_table_b_h": [r[0] for r in rows] + [0.0] * pad,
+        "ad_table_max": [np.inf if r[1] is None else r[1] for r in rows] + [0.0] * pad,
+        "ad_table_min": [0.0 if r[2] is None else r[2] for r in rows] + [0.0] * pad,
+    }
 
 
 def pack_goals(scenario: Scenario) -> np.ndarray:

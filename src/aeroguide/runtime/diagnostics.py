@@ -167,6 +167,28 @@ class Transition:
 
 
 @dataclass(frozen=True)
+class AdaptationState:
+    """The adaptation of b_A (:mod:`aeroguide.runtime.adaptation`) at the last step.
+
+    ``method``: ``controller.adaptation``; ``b_h_estimate``, ``b_h_sd``: b̂_H and its
+    standard deviation [kg/s]; ``b_a``: the planar b_A in use [kg/s]; ``tank``: energy of
+    the passivity tank [J]; ``trusted``: whether the schedule uses the estimate (else the
+    fallback b_A); ``updates``, ``resets``, ``guarded_steps``: gated estimator updates,
+    resets on (re-)engagement, steps at which the tank limited a change of b_A.
+    """
+
+    method: str
+    b_h_estimate: float
+    b_h_sd: float
+    b_a: float
+    tank: float
+    trusted: bool
+    updates: int
+    resets: int
+    guarded_steps: int
+
+
+@dataclass(frozen=True)
 class Diagnostics:
     """Snapshot of a node's counters, state and timing (see the module docstring).
 
@@ -194,6 +216,8 @@ class Diagnostics:
     latency, step_time, message_time : TimingStats
     transitions : tuple of Transition
         The most recent state changes, oldest first.
+    adaptation : AdaptationState or None
+        The adaptation of b_A; None with ``controller.adaptation = "none"``.
     """
 
     t: float
@@ -218,6 +242,7 @@ class Diagnostics:
     step_time: TimingStats
     message_time: TimingStats
     transitions: tuple[Transition, ...]
+    adaptation: AdaptationState | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-friendly dict (states as names, NaN kept as float NaN)."""
@@ -226,6 +251,7 @@ class Diagnostics:
         d["streams"] = {k: asdict(v) for k, v in self.streams.items()}
         for k in ("latency", "step_time", "message_time"):
             d[k] = asdict(d[k])
+        d["adaptation"] = None if self.adaptation is None else asdict(self.adaptation)
         d["transitions"] = [
             {"t": tr.t, "from": str(tr.previous), "to": str(tr.state), "reasons": list(tr.reasons)}
             for tr in self.transitions

@@ -100,6 +100,8 @@ SOURCE_CODES = ESTIMATOR_CODES
 
 # ---------------------------------------------------------------------------------------------
 # Node parameters
+ADAPT_TABLE = 12
+"""Most points of the node's table of exact b_A limits (``NodeConfig.b_a_limits``)."""
 PAR = Layout(
     "node_par",
     [
@@ -117,6 +119,32 @@ PAR = Layout(
         ("radius", 1),  # waypoint arrival radius [m]
         ("sp_max", 1),  # longest own pause the rule bridges, and bound on an excuse [s]
         ("sp_min_tension", 1),  # ‖wrench‖ below this before a pause: slack, not bridged [N]
+        # Adaptation of b_A (aeroguide.runtime.adaptation; AdaptationParams, same names)
+        ("ad_m_h", 1),  # m_H of the regressor [kg] (human.m_h)
+        ("ad_b_prior", 1),
+        ("ad_p0", 1),  # sd_prior² [(kg/s)²]
+        ("ad_b_lo", 1),
+        ("ad_b_hi", 1),
+        ("ad_tau_f", 1),
+        ("ad_memory", 1),
+        ("ad_q", 1),
+        ("ad_r", 1),
+        ("ad_min_tension", 1),
+        ("ad_min_speed", 1),
+        ("ad_reset_after", 1),
+        ("ad_settle", 1),
+        ("ad_trust_sd", 1),
+        ("ad_n_sigma", 1),
+        ("ad_ratio", 1),
+        ("ad_margin", 1),
+        ("ad_rate", 1),
+        ("ad_fallback", 1),
+        ("ad_tank0", 1),
+        ("ad_tank_max", 1),
+        ("ad_tank_floor", 1),
+        ("ad_table_b_h", ADAPT_TABLE),  # table of the exact limits: b_H [kg/s], increasing
+        ("ad_table_max", ADAPT_TABLE),  # largest stable b_A at that b_H [kg/s] (inf: none)
+        ("ad_table_min", ADAPT_TABLE),  # smallest stable b_A at that b_H [kg/s] (0: none)
     ],
 )
 """The node's real parameters (``par``)."""
@@ -134,6 +162,10 @@ PAR_WS_MAX0 = PAR.offset("ws_max")
 PAR_RADIUS = PAR.offset("radius")
 PAR_SP_MAX = PAR.offset("sp_max")
 PAR_SP_MIN_TENSION = PAR.offset("sp_min_tension")
+PAR_AD0 = PAR.offset("ad_m_h")
+PAR_AD_TABLE_B_H = PAR.offset("ad_table_b_h")
+PAR_AD_TABLE_MAX = PAR.offset("ad_table_max")
+PAR_AD_TABLE_MIN = PAR.offset("ad_table_min")
 N_PAR = PAR.size
 
 IPAR = Layout(
@@ -146,6 +178,9 @@ IPAR = Layout(
         ("planar", 1),  # 1: zero the vertical component of the v_H estimate
         ("n_goals", 1),  # number of goals
         ("sp_enabled", 1),  # 1: the self-pause rule is on (aeroguide.runtime.pause)
+        # Adaptation of b_A (aeroguide.runtime.adaptation)
+        ("adapt", 1),  # ADAPT_CODES: 0 none, 1 rls, 2 kalman
+        ("ad_table_n", 1),  # points of the table of exact b_A limits (0: none)
     ],
     dtype=np.int64,
 )
@@ -157,6 +192,8 @@ IP_LAW_POSITION = IPAR.offset("law_position")
 IP_PLANAR = IPAR.offset("planar")
 IP_N_GOALS = IPAR.offset("n_goals")
 IP_SP_ENABLED = IPAR.offset("sp_enabled")
+IP_ADAPT = IPAR.offset("adapt")
+IP_AD_TABLE_N = IPAR.offset("ad_table_n")
 N_IPAR = IPAR.size
 
 # ---------------------------------------------------------------------------------------------
@@ -197,6 +234,22 @@ NS = Layout(
         ("pause_next", 1),  # ring index of the next pause to record
         ("pause_active", 1),  # 1 if the rule kept a required stream fresh at the last step
         ("pauses", 2 * PAUSE_RING),  # bridged pauses as (start, wake-up) [s], NaN when empty
+        # Adaptation of b_A (aeroguide.runtime.adaptation)
+        ("ad_b", 1),  # estimate b̂_H [kg/s]
+        ("ad_p", 1),  # its variance [(kg/s)²]
+        ("ad_nis", 1),  # running mean of the normalised innovation squared (consistency)
+        ("ad_vf", 2),  # low-pass filtered planar v_H [m/s], NaN before the first update
+        ("ad_ff", 2),  # low-pass filtered planar f_c [N]
+        ("ad_open", 1),  # 1 if the gate was open at the last step
+        ("ad_closed_at", 1),  # time the gate closed [s], NaN if open or never opened
+        ("ad_since", 1),  # time of the last reset (first engagement, re-engagement) [s]
+        ("ad_upd_time", 1),  # time of gated updates since that reset [s]
+        ("ad_trusted", 1),  # 1 if the estimate was trusted at the last step
+        ("ad_b_a", 1),  # the b_A in use (planar) [kg/s], NaN before the first step: fallback
+        ("ad_tank", 1),  # energy of the tank [J]
+        ("ad_updates", 1),  # gated estimator updates
+        ("ad_resets", 1),  # resets on (re-)engagement
+        ("ad_guarded", 1),  # steps at which the tank limited the change of b_A
     ],
 )
 """The node's mutable state (``ns``): the one state array the compiled step changes."""
@@ -231,6 +284,21 @@ NS_LONG_PAUSES = NS.offset("long_pauses")
 NS_PAUSE_NEXT = NS.offset("pause_next")
 NS_PAUSE_ACTIVE = NS.offset("pause_active")
 NS_PAUSE0 = NS.offset("pauses")
+NS_AD_B = NS.offset("ad_b")
+NS_AD_P = NS.offset("ad_p")
+NS_AD_NIS = NS.offset("ad_nis")
+NS_AD_VF0 = NS.offset("ad_vf")
+NS_AD_FF0 = NS.offset("ad_ff")
+NS_AD_OPEN = NS.offset("ad_open")
+NS_AD_CLOSED_AT = NS.offset("ad_closed_at")
+NS_AD_SINCE = NS.offset("ad_since")
+NS_AD_UPD_TIME = NS.offset("ad_upd_time")
+NS_AD_TRUSTED = NS.offset("ad_trusted")
+NS_AD_B_A = NS.offset("ad_b_a")
+NS_AD_TANK = NS.offset("ad_tank")
+NS_AD_UPDATES = NS.offset("ad_updates")
+NS_AD_RESETS = NS.offset("ad_resets")
+NS_AD_GUARDED = NS.offset("ad_guarded")
 N_NS = NS.size
 
 MODE_NAMES = ("hold", "admittance", "brake")
@@ -253,6 +321,12 @@ OUT = Layout(
         ("goal", 3),  # goal tracked p_H^r [m]
         ("state", 1),  # NodeState code
         ("goal_index", 1),
+        # Adaptation of b_A (aeroguide.runtime.adaptation; NaN with adaptation "none")
+        ("b_h_est", 1),  # estimate b̂_H [kg/s]
+        ("b_h_sd", 1),  # its standard deviation [kg/s]
+        ("b_a", 1),  # planar b_A in use at this set-point [kg/s]
+        ("tank", 1),  # energy of the tank [J]
+        ("trusted", 1),  # 1 if the estimate is trusted (else b_A → the fallback)
     ],
 )
 """The set-point of the last step (``out``)."""
@@ -266,6 +340,11 @@ O_VH0 = OUT.offset("vh")
 O_GOAL0 = OUT.offset("goal")
 O_STATE = OUT.offset("state")
 O_GOAL_INDEX = OUT.offset("goal_index")
+O_B_H_EST = OUT.offset("b_h_est")
+O_B_H_SD = OUT.offset("b_h_sd")
+O_B_A = OUT.offset("b_a")
+O_TANK = OUT.offset("tank")
+O_TRUSTED = OUT.offset("trusted")
 N_OUT = OUT.size
 
 # ---------------------------------------------------------------------------------------------

@@ -82,6 +82,7 @@ from aeroguide.runtime import layout as L
 from aeroguide.runtime.arrays import arm, fresh_state, pack
 from aeroguide.runtime.config import NodeConfig
 from aeroguide.runtime.diagnostics import (
+    AdaptationState,
     Diagnostics,
     StreamStats,
     TimingBuffer,
@@ -369,4 +370,22 @@ class GuidanceNode:
             step_time=self.step_time.stats(),
             message_time=self.message_time.stats(),
             transitions=self.transitions,
+            adaptation=self._adaptation(),
+        )
+
+    def _adaptation(self) -> AdaptationState | None:
+        method = self.scenario.controller.adaptation
+        if method == "none":
+            return None
+        ns, o = self._ns, self._out
+        return AdaptationState(
+            method=method,
+            b_h_estimate=float(o[L.O_B_H_EST]),
+            b_h_sd=float(o[L.O_B_H_SD]),
+            b_a=float(o[L.O_B_A]),
+            tank=float(o[L.O_TANK]),
+            trusted=bool(o[L.O_TRUSTED] == 1.0),
+            updates=int(ns[L.NS_AD_UPDATES]),
+            resets=int(ns[L.NS_AD_RESETS]),
+            guarded_steps=int(ns[L.NS_AD_GUARDED]),
         )

@@ -63,9 +63,12 @@ from __future__ import annotations
 import enum
 import math
 
+import numpy as np
+
 from aeroguide._jit import kernel
 from aeroguide.control.guidance import CT_F_Z, LAW_READS_V_H, apply_law
 from aeroguide.control.waypoints import advance_goal
+from aeroguide.runtime import adaptation as AD
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.admittance import (
     LIMITED_ACCEL,
@@ -121,6 +124,15 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
             record_pause(ns, streams, par, ipar, clock, t, int(ns[L.NS_STATE]) == GUIDING)
     ns[L.NS_CLOCK] = t
     ns[L.NS_STEPS] += 1.0
+    # the B_A in use: theta's, or with adaptation the adapted planar one (a copy: theta is
+    # read-only; aeroguide.runtime.adaptation)
+    adapting = ipar[L.IP_ADAPT] != 0
+    th = theta
+    if adapting:
+        if not math.isfinite(ns[L.NS_AD_B_A]):
+            AD.start(ns, par)
+        th = np.empty(theta.shape[0])
+        AD.b_a_in_use(ns, theta, th)
 
     # 2. inputs
     waiting, stale, excused = freshness(streams, ns, par, ipar, t)
@@ -158,7 +170,7 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
         for seg in range(2 if h_held < h else 1):
             hs = h_held if seg == 0 else h - h_held
             br = braking or seg == 1
-            p, v, fl = integrate(p, v, f, u, theta, hs, period, max_accel, max_speed, br)
+            p, v, fl = integrate(p, v, f, u, th, hs, period, max_accel, max_speed, br)
             if seg == 0:
                 flags = fl
 
@@ -182,6 +194,8 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
             state = GUIDING
     else:
         state = DEGRADED
+    if adapting and state != GUIDING:
+        AD.gate_closed(ns, t)
     if not usable:
         ns[L.NS_FRESH_SINCE] = math.nan
     odo = L.SC_VAL0
@@ -213,14 +227,16 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
             pr = (streams[L.ODOMETRY, odo], streams[L.ODOMETRY, odo + 1],
                   streams[L.ODOMETRY, odo + 2])  # fmt: skip
         vl = vh if vh_ok else (0.0, 0.0, 0.0)
+        if adapting:  # b̂_H, the schedule and the tank: the new B_A into th
+            AD.adapt(ns, par, ipar, h, t, f, vl, v, th)
         y = (pr[0], pr[1], pr[2], vl[0], vl[1], vl[2])
-        gamma, u = apply_law(y, goals[gi, 0], goals[gi, 1], law, ctheta, theta)
+        gamma, u = apply_law(y, goals[gi, 0], goals[gi, 1], law, ctheta, th)
         n = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
         if n > par[L.PAR_MAX_U]:
             c = par[L.PAR_MAX_U] / n
             u = (c * u[0], c * u[1], c * u[2])
             mask |= 1 << L.R_LIMIT_U
-        a = reference_accel(v, f, u, theta)
+        a = reference_accel(v, f, u, th)
         new_mode = L.MODE_ADMITTANCE
     elif state == DEGRADED:
         s = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -273,4 +289,5 @@ def node_step(streams, ns, par, ipar, goals, ctheta, theta, t, out):
         out[L.O_GOAL0 + i] = goals[gi, i]
     out[L.O_STATE] = state
     out[L.O_GOAL_INDEX] = gi
+    AD.write_outputs(ns, ipar, out)
     return mask
