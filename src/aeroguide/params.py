@@ -187,7 +187,7 @@ class AdaptationParams(_Section):
         (5.0, 200.0), description="b̂_H is kept in this range [kg/s]"
     )
     filter_tau: Positive = Field(
-        0.3, description="time constant of the regressor's low-pass filter [s]"
+        0.5, description="time constant of the regressor's low-pass filter [s]"
     )
     memory: Positive = Field(
         1.5, description='RLS forgetting time constant [s] (factor exp(−T/memory) per step)'

@@ -35,7 +35,8 @@ two sequential scalar updates per step (``K = P φ/(r + φ² P)``, ``b̂ += K e`
 random-walk Kalman filter (``P ← P + q h``). P never exceeds ``sd_prior²``; b̂_H stays in
 ``b_h_range``.
 
-**Gating**: an update needs the cable taut (``‖f_c‖ ≥ min_tension``, not slack) and the
+**Gating**: an update needs the velocity estimator past its warm-up (status ``ok``), the
+cable taut (``‖f_c‖ ≥ min_tension``, not slack) and the
 filtered planar speed ``‖v_f‖ ≥ min_speed`` (enough excitation: the information of a step is
 ``‖v_f‖²/r``). **Reset on re-engagement**: when the gate opens after being closed for
 ``reset_after`` (the human stopped and waited, the cable went slack), P returns to
@@ -73,6 +74,7 @@ from __future__ import annotations
 import math
 
 from aeroguide._jit import inner
+from aeroguide.estimation import OK
 from aeroguide.model.layout import TH_B_A0
 from aeroguide.runtime import layout as L
 
@@ -172,7 +174,8 @@ def _table(par, ipar, b, field):
 def _estimate(ns, par, ipar, h, t, f, vh):
     """Gate, filter and update b̂_H (module docstring); returns whether the gate is open."""
     tension = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-    if tension < par[_MIN_TENSION]:
+    warm = ipar[L.IP_SOURCE] == L.SRC_MEASURED or ns[L.NS_EST_STATUS] == OK
+    if tension < par[_MIN_TENSION] or not warm:
         gate_closed(ns, t)
         return False
     fresh = not math.isfinite(ns[L.NS_AD_VF0])

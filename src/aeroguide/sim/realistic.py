@@ -58,6 +58,12 @@ from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
+from aeroguide.sim.adaptation_result import (
+    adaptation_metrics,
+    adaptation_signals,
+    b_h_signal,
+    b_h_step_fields,
+)
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
@@ -137,6 +143,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "p_lat": lat["robot"],
             "vh_true": node_config.estimator.method == "measured",
             "trk_ideal": trk.is_ideal,
+            "n_b_h_steps": len(s.human.b_h_steps),
         }
     )
     rp = RL.RPAR.pack(
@@ -147,6 +154,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "vmax": trk.v_max,
             "subject": pack_subject(sub, dt),
             "fnear": f_near,
+            **b_h_step_fields(s.human.b_h_steps),
         }
     )
     effective = {
@@ -426,6 +434,7 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
     metrics = {
         k: int(cycles) if k == "stop_and_go_cycles" else table[k] for k in REALISTIC_METRIC_NAMES
     }
+    metrics.update(adaptation_metrics(s, rec))
     s_final.flags.writeable = False
     return SimResult(
         scenario=run.scenario,
@@ -442,6 +451,7 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
             target_speed=cols(RL.RR_VT, 1),
             cue_gate=cols(RL.RR_GATE, 1),
             force_rms=cols(RL.RR_OSC, 1),
+            **b_h_signal(s, rec),
         ),
         inputs=signals(t, u_a=cols(RL.RR_UA), gamma=cols(RL.RR_G), u_h=cols(RL.RR_UH)),
         outputs=signals(
@@ -459,7 +469,10 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
             v_r_meas=cols(RL.RR_MV),
         ),
         estimates=signals(
-            t, v_h_est=cols(RL.RR_VE), est_status=cols(RL.RR_EST, 1).astype(np.int64)
+            t,
+            v_h_est=cols(RL.RR_VE),
+            est_status=cols(RL.RR_EST, 1).astype(np.int64),
+            **adaptation_signals(s, rec),
         ),
         final_state=s_final,
         metrics=metrics,

@@ -53,7 +53,7 @@ from aeroguide._jit import inner, kernel, parallel_kernel
 from aeroguide.analysis.metric_sums import add_sums, sample_terms
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
-from aeroguide.model.layout import TH_K_C, TH_L_C
+from aeroguide.model.layout import TH_B_A0, TH_B_H0, TH_K_C, TH_L_C
 from aeroguide.model.robot import robot_accel
 from aeroguide.realism.subject_model import (
     gait_rate,
@@ -180,6 +180,10 @@ def run_one(
     keep_smp = smp_f.shape[0] > 0
     rp, ri = rparams[j], riparams[j]
     th = theta[j]
+    n_bh = ri[L.RI_N_B_H_STEPS]
+    if n_bh > 0:  # a human who changes: the run's own copy of its plant parameters
+        th = theta[j].copy()
+    next_bh = 0
     ct, nth = ctheta[j], ntheta[j]
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
     npar, nipar, nep, nes = par[j], ipar[j], est_par[j], est_state[j]
@@ -216,6 +220,10 @@ def run_one(
     next_rec = 0
     for k in range(n_steps + 1):
         t = k * dt
+        while next_bh < n_bh and t >= rp[L.RP_B_H_T + next_bh]:  # b_H from this step on
+            th[TH_B_H0] = rp[L.RP_B_H_V + next_bh]
+            th[TH_B_H0 + 4] = rp[L.RP_B_H_V + next_bh]
+            next_bh += 1
         x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
         # --- sensors: sample on their ticks, write the held value, read the delayed one
         if k % pf == 0:
@@ -341,6 +349,11 @@ def run_one(
             rec[j, row, L.RR_EST] = nns[NL.NS_EST_STATUS]
             rec[j, row, L.RR_GOAL] = gi
             rec[j, row, L.RR_STATE] = state
+            rec[j, row, L.RR_B_H] = th[TH_B_H0]
+            rec[j, row, L.RR_B_H_EST] = nout[NL.O_B_H_EST]
+            rec[j, row, L.RR_B_H_SD] = nout[NL.O_B_H_SD]
+            rec[j, row, L.RR_B_A] = nout[NL.O_B_A] if nipar[NL.IP_ADAPT] != 0 else nth[TH_B_A0]
+            rec[j, row, L.RR_TANK] = nout[NL.O_TANK]
             row += 1
             next_rec += record_every
         if k >= win_start[j]:  # the metrics table's sums, then the realistic ones

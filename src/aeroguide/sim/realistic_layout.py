@@ -12,6 +12,7 @@ layouts"). The node's own arrays (the controller) have their layout in
 import numpy as np
 
 from aeroguide.layout import Layout
+from aeroguide.params import MAX_B_H_STEPS
 from aeroguide.realism.subject_model import N_SUBJECT
 
 # Continuous state: body, vehicle, the rendering error of the admittance driven by the model
@@ -42,6 +43,7 @@ RIPAR = Layout(
         ("p_lat", 1),
         ("vh_true", 1),  # 1: the true handle velocity goes to the node at control ticks
         ("trk_ideal", 1),  # 1: vehicle = set-point (plus the δ rendering error)
+        ("n_b_h_steps", 1),  # entries of human.b_h_steps (0: constant b_H)
     ],
     dtype=np.int64,
 )
@@ -53,6 +55,7 @@ RI_P_PER = RIPAR.offset("p_per")
 RI_P_LAT = RIPAR.offset("p_lat")
 RI_VH_TRUE = RIPAR.offset("vh_true")
 RI_TRK_IDEAL = RIPAR.offset("trk_ideal")
+RI_N_B_H_STEPS = RIPAR.offset("n_b_h_steps")
 N_RI = RIPAR.size
 
 # Real realism parameters of a run: tracking, the subject (one block packed by
@@ -66,6 +69,9 @@ RPAR = Layout(
         ("vmax", 1),  # [m/s]
         ("subject", N_SUBJECT),  # the subject (aeroguide.realism.subject_model.SUBJECT)
         ("fnear", 1),  # near-zero planar force threshold [N]
+        # a human who changes (human.b_h_steps): planar b_H [kg/s] from t [s] on
+        ("b_h_t", MAX_B_H_STEPS),
+        ("b_h_v", MAX_B_H_STEPS),
     ],
 )
 RP_KP = RPAR.offset("kp")
@@ -74,6 +80,8 @@ RP_AMAX = RPAR.offset("amax")
 RP_VMAX = RPAR.offset("vmax")
 RP_SUBJECT = RPAR.offset("subject")
 RP_FNEAR = RPAR.offset("fnear")
+RP_B_H_T = RPAR.offset("b_h_t")
+RP_B_H_V = RPAR.offset("b_h_v")
 N_RP = RPAR.size
 
 # Recorded columns.
@@ -104,6 +112,12 @@ REC = Layout(
         ("est", 1),  # last estimator status
         ("goal", 1),
         ("state", 1),  # node state (aeroguide.runtime.NodeState)
+        # b_H and the adaptation of b_A (the node's, aeroguide.runtime.adaptation)
+        ("b_h", 1),  # true planar b_H of the plant [kg/s]
+        ("b_h_est", 1),  # the node's b̂_H [kg/s] (NaN: no adaptation)
+        ("b_h_sd", 1),
+        ("b_a", 1),  # the node's planar b_A [kg/s]
+        ("tank", 1),  # [J]
     ],
 )
 RR_T = REC.offset("t")
@@ -130,6 +144,11 @@ RR_OSC = REC.offset("osc")
 RR_EST = REC.offset("est")
 RR_GOAL = REC.offset("goal")
 RR_STATE = REC.offset("state")
+RR_B_H = REC.offset("b_h")
+RR_B_H_EST = REC.offset("b_h_est")
+RR_B_H_SD = REC.offset("b_h_sd")
+RR_B_A = REC.offset("b_a")
+RR_TANK = REC.offset("tank")
 N_RR = REC.size
 
 # Columns of the control-tick samples (kept with ``keep_samples``): the node's output at the

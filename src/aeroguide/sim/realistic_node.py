@@ -21,7 +21,11 @@ the simulator's set-points bit for bit:
   a v_H the vehicle could follow. Limits that act are counted (``RealisticResult.node``);
 - input limits: the node's force and speed bounds, and the workspace box of the scenario's
   initial positions and goals widened on every axis by ``10 m + v_max · duration`` (the
-  farthest the robot can get), so a nominal run never leaves it.
+  farthest the robot can get), so a nominal run never leaves it;
+- with ``controller.adaptation``: ``b_a_limits``, the exact limits of b_A of the node's
+  sampled loop with this realism at :data:`B_A_TABLE_POINTS` values of b_H log-spaced over
+  ``adaptation.b_h_range`` (:func:`b_a_limit_table`), and ``max_force`` computed with the
+  largest b_A the schedule can reach.
 
 Examples
 --------
@@ -44,7 +48,38 @@ from aeroguide.realism import Realism
 from aeroguide.runtime import arrays
 from aeroguide.runtime.config import NodeConfig, OutputLimits
 
-__all__ = ["NODE_COUNTERS", "node_batch", "node_config_for", "node_counters"]
+__all__ = [
+    "B_A_TABLE_POINTS",
+    "NODE_COUNTERS",
+    "b_a_limit_table",
+    "node_batch",
+    "node_config_for",
+    "node_counters",
+]
+
+B_A_TABLE_POINTS = 6
+"""Values of b_H of the node's table of exact b_A limits (:func:`b_a_limit_table`)."""
+
+
+@functools.lru_cache(maxsize=32)
+def b_a_limit_table(scenario: Scenario, realism: Realism) -> tuple[tuple, ...]:
+    """``(b_H, max stable b_A, min stable b_A)`` [kg/s] of the node's sampled loop with
+    ``realism`` (:func:`aeroguide.analysis.linear_report.linear_report`, exact for the
+    linearised loop; ``None`` where still stable at the search bound) at
+    :data:`B_A_TABLE_POINTS` values of b_H log-spaced over ``adaptation.b_h_range``: the
+    ``NodeConfig.b_a_limits`` of :mod:`aeroguide.runtime.adaptation`. Takes ~1.5 s per point
+    (cached per scenario and realism).
+    """
+    from aeroguide.analysis.linear_report import linear_report
+
+    lo, hi = scenario.adaptation.b_h_range
+    rows = []
+    for b in np.geomspace(lo, hi, B_A_TABLE_POINTS):
+        rep = linear_report(
+            scenario.with_updates({"human.b_h": float(b), "human.b_h_steps": []}), realism
+        )
+        rows.append((float(b), rep.max_stable_b_a, rep.min_stable_b_a))
+    return tuple(rows)
 
 
 def _sensor_timing(dt: float, realism: Realism) -> dict[str, tuple[float, float]]:
@@ -86,6 +121,11 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
     config = _timing_config(realism, scenario.sim.dt, scenario.sim.control_period)
     trk, c = realism.tracking, scenario.controller
     b_a = float(np.linalg.norm(scenario.robot.B_A, 2))
+    table: tuple = ()
+    if c.adaptation != "none":  # the schedule's b_A is at most ratio · 4 · b_h_range[1]
+        a = scenario.adaptation
+        b_a = max(b_a, a.fallback_b_a or 0.0, a.ratio * 4.0 * a.b_h_range[1])
+        table = b_a_limit_table(scenario, realism)
     max_force = max(config.limits.max_force, abs(c.f_z) + c.gamma_max + b_a * trk.v_max)
     x0 = scenario.initial_state()
     points = np.array([x0[0:3], x0[6:9], *(list(g) for g in scenario.reference.goals)])
@@ -98,7 +138,10 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
         }
     )
     # the sections are validated models and the rest was validated once: copy, do not redo
-    return config.model_copy(update={"limits": limits, "input_limits": inputs})
+    update = {"limits": limits, "input_limits": inputs}
+    if table:
+        update["b_a_limits"] = table
+    return config.model_copy(update=update)
 
 
 def node_batch(scenarios: list[Scenario], configs: list[NodeConfig]) -> dict[str, np.ndarray]:

@@ -94,6 +94,11 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "handle_velocity": ("m/s", "true handle velocity fed to the node (estimator 'measured')"),
     "v_h_est": ("m/s", "human velocity read by the law (NaN: no estimate yet)"),
     "est_status": ("1", "last estimator status code"),
+    "b_h": ("kg/s", "true planar human damping b_H (human.b_h_steps)"),
+    "b_h_est": ("kg/s", "the node's estimate b̂_H (controller.adaptation)"),
+    "b_h_sd": ("kg/s", "standard deviation of b̂_H"),
+    "b_a": ("kg/s", "planar b_A the node uses (adapted)"),
+    "tank": ("J", "energy of the node's passivity tank"),
 }
 """Every signal name of every group: ``name → (unit, meaning)``."""
 

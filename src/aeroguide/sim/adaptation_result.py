@@ -1,0 +1,89 @@
+"""What a realistic run reports about a human who changes and the adaptation of b_A.
+
+A run with ``human.b_h_steps`` or ``controller.adaptation != "none"`` gains, in
+``SimResult.states``, the true planar ``b_h`` [kg/s] and, in ``SimResult.estimates``, the
+node's ``b_h_est``, ``b_h_sd``, ``b_a`` and ``tank`` (:mod:`aeroguide.runtime.adaptation`);
+with adaptation, ``SimResult.metrics`` gains:
+
+- ``b_h_estimate_final`` [kg/s], ``b_a_final`` [kg/s]: the node's values at the end;
+- ``b_h_estimate_error_final`` [1]: ``|b̂_H − b_H| / b_H`` at the end;
+- ``b_h_reconverge_time_<i>`` [s] for each entry ``i`` of ``human.b_h_steps``: the time from
+  ``t_i`` after which the estimate stays within :data:`RECONVERGE_TOL` of the true b_H until
+  the next step (or the end), on the recorded samples; NaN if it is outside at the segment's
+  last sample. With a speed-keeping subject the estimate is its incremental damping
+  (:mod:`aeroguide.runtime.adaptation`), not the plant's b_H that these errors compare with.
+
+A run with neither has none of these (its result is the former one). Runs without a subject
+and with an unchanged human have nothing to add.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from aeroguide.params import MAX_B_H_STEPS, Scenario
+from aeroguide.sim import realistic_layout as RL
+
+__all__ = ["RECONVERGE_TOL", "adaptation_metrics", "adaptation_signals", "b_h_step_fields"]
+
+RECONVERGE_TOL = 0.1
+"""Relative band of b̂_H around the true b_H within which the estimate counts as converged."""
+
+
+def b_h_step_fields(steps) -> dict[str, list[float]]:
+    """The ``b_h_t`` / ``b_h_v`` fields of the realistic loop's ``RPAR`` (zero-padded)."""
+    pad = [0.0] * (MAX_B_H_STEPS - len(steps))
+    return {"b_h_t": [t for t, _ in steps] + pad, "b_h_v": [b for _, b in steps] + pad}
+
+
+def reconverge_time(t: np.ndarray, est: np.ndarray, true: np.ndarray, t0: float, t1: float):
+    """Time [s] from ``t0`` after which ``|est − true| ≤ tol·true`` on every sample in
+    ``[t0, t1)`` (the last sample included when ``t1`` is the end); NaN if not at the last."""
+    sel = (t >= t0) & ((t < t1) | (t1 >= t[-1]))
+    ts = t[sel]
+    if ts.size == 0:
+        return math.nan
+    bad = ~(np.abs(est[sel] - true[sel]) <= RECONVERGE_TOL * true[sel])
+    if bad[-1]:
+        return math.nan
+    if not bad.any():
+        return float(ts[0] - t0)
+    return float(ts[int(np.flatnonzero(bad)[-1]) + 1] - t0)
+
+
+def adaptation_signals(scenario: Scenario, rec: np.ndarray) -> dict[str, np.ndarray]:
+    """The ``estimates`` signals of the adaptation (none with adaptation ``"none"``)."""
+    if scenario.controller.adaptation == "none":
+        return {}
+    return {
+        "b_h_est": rec[:, RL.RR_B_H_EST],
+        "b_h_sd": rec[:, RL.RR_B_H_SD],
+        "b_a": rec[:, RL.RR_B_A],
+        "tank": rec[:, RL.RR_TANK],
+    }
+
+
+def b_h_signal(scenario: Scenario, rec: np.ndarray) -> dict[str, np.ndarray]:
+    """The true ``b_h`` signal of ``states`` when b_H changes or is estimated."""
+    if scenario.controller.adaptation == "none" and not scenario.human.b_h_steps:
+        return {}
+    return {"b_h": rec[:, RL.RR_B_H]}
+
+
+def adaptation_metrics(scenario: Scenario, rec: np.ndarray) -> dict[str, float]:
+    """The adaptation metrics (module docstring); none with adaptation ``"none"``."""
+    if scenario.controller.adaptation == "none":
+        return {}
+    t, est, true = rec[:, RL.RR_T], rec[:, RL.RR_B_H_EST], rec[:, RL.RR_B_H]
+    out = {
+        "b_h_estimate_final": float(est[-1]),
+        "b_a_final": float(rec[-1, RL.RR_B_A]),
+        "b_h_estimate_error_final": float(abs(est[-1] - true[-1]) / true[-1]),
+    }
+    steps = scenario.human.b_h_steps
+    for i, (t0, _) in enumerate(steps):
+        t1 = steps[i + 1][0] if i + 1 < len(steps) else math.inf
+        out[f"b_h_reconverge_time_{i}"] = reconverge_time(t, est, true, t0, t1)
+    return out
