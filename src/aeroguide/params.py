@@ -184,16 +184,16 @@ class AdaptationParams(_Section):
     b_h_prior: Positive = Field(30.0, description="initial b̂_H [kg/s] (Table tab:damping_summary)")
     sd_prior: Positive = Field(20.0, description="initial standard deviation of b̂_H [kg/s]")
     b_h_range: tuple[Positive, Positive] = Field(
-        (5.0, 200.0), description="b̂_H is kept in this range [kg/s]"
+        (10.0, 200.0), description="b̂_H is kept in this range [kg/s] (the humans expected)"
     )
     filter_tau: Positive = Field(
         0.5, description="time constant of the regressor's low-pass filter [s]"
     )
     memory: Positive = Field(
-        1.5, description='RLS forgetting time constant [s] (factor exp(−T/memory) per step)'
+        1.0, description="RLS forgetting time constant [s] (factor exp(−T/memory) per step)"
     )
     q: Positive = Field(
-        400.0, description='Kalman random-walk intensity of b_H [(kg/s)²/s]'
+        400.0, description="Kalman random-walk intensity of b_H [(kg/s)²/s]"
     )
     r: Positive = Field(0.05, description="variance of the filtered force equation error [N²]")
     min_tension: NonNegative = Field(
@@ -222,7 +222,9 @@ class AdaptationParams(_Section):
     )
     rate_limit: Positive = Field(40.0, description="bound on |db_A/dt| [kg/s²]")
     fallback_b_a: Positive | None = Field(
-        None, description="b_A when the estimate is not trusted [kg/s] (default: robot.b_a)"
+        None,
+        description="b_A when the estimate is not trusted, and the tank's certified gain "
+        "[kg/s], below 4·b_h_range[0] (default: min(robot.b_a, ratio·4·b_h_range[0]))",
     )
     tank_initial: NonNegative = Field(1.0, description="initial energy of the tank [J]")
     tank_max: Positive = Field(2.0, description="the tank holds at most this [J]")
@@ -235,6 +237,12 @@ class AdaptationParams(_Section):
             raise ValueError(f"b_h_range = {self.b_h_range} must be (low, high) with low < high")
         if not lo <= self.b_h_prior <= hi:
             raise ValueError(f"b_h_prior = {self.b_h_prior} must lie in b_h_range {self.b_h_range}")
+        fb = self.fallback_b_a
+        if fb is not None and not fb < 4.0 * lo:
+            raise ValueError(
+                f"fallback_b_a = {fb} must be below 4·b_h_range[0] = {4.0 * lo:g} (Theorem 5 for "
+                "the least damped human expected: the certified gain of the tank)"
+            )
         if not self.tank_floor <= self.tank_initial <= self.tank_max:
             raise ValueError(
                 f"tank_floor <= tank_initial <= tank_max is required, got {self.tank_floor}, "

@@ -54,10 +54,13 @@ kept within ``[(1 + limit_margin) b_min(b̂), (1 − limit_margin) b_max(b̂)]``
 the node's sampled loop (``NodeConfig.b_a_limits``, a table interpolated linearly in log b_H,
 computed at configuration by :func:`aeroguide.analysis.linear_report.b_a_limits`; the
 realistic simulator fills it for its realism). Not trusted: ``b_A* = fallback_b_a``. Then
-``|Δb_A| ≤ rate_limit · h``.
+``|Δb_A| ≤ rate_limit · h``, except that a trusted b_A never stays above its bound
+``ratio · 4 b_lo`` (capped by the exact limit): when the estimate drops (the human sped up),
+b_A drops with it at once; stability before comfort.
 
 **Passivity guard** (energy tank, Ferraguti, Secchi et al.): the fixed fallback gain ``b_0``
-is the certified one (Γ_H with ``b_0 < 4 b_H`` is passive, ``thm:passivity:regulation``). With
+is the certified one (Γ_H with ``b_0 < 4 b_H`` is passive, ``thm:passivity:regulation``;
+``b_0 < 4 b_h_range[0]`` is checked, so it holds for every human expected). With
 ``b_A = b_0 + Δb`` the admittance ``M_A v̇ = −b_A v − f_c + γ + b_A v_H`` receives, beyond the
 certified controller, the power ``P_Δ = Δb v·(v_H − v)`` (v the reference velocity). The tank
 pays ``P_Δ h`` for the coming period and is refilled by ``−P_Δ h`` when it is negative (up to
@@ -248,19 +251,23 @@ def adapt(ns, par, ipar, h, t, f, vh, v, theta_out):
     ns[L.NS_AD_TRUSTED] = 1.0 if trusted else 0.0
     b0 = par[_FALLBACK]
     target = b0
+    bound = math.inf
     if trusted:
         b_lo = max(par[_B_LO], b - par[_N_SIGMA] * sd)
-        target = par[_RATIO] * 4.0 * b_lo
+        bound = par[_RATIO] * 4.0 * b_lo
         margin = par[_MARGIN]
         hi = _table(par, ipar, b, L.PAR_AD_TABLE_MAX)
         lo = _table(par, ipar, b, L.PAR_AD_TABLE_MIN)
         if math.isfinite(hi):
-            target = min(target, (1.0 - margin) * hi)
+            bound = min(bound, (1.0 - margin) * hi)
+        target = bound
         if math.isfinite(lo):
             target = max(target, (1.0 + margin) * lo)
     prev = ns[L.NS_AD_B_A]
     step = par[_RATE] * h
-    b_a = prev + min(max(target - prev, -step), step)
+    # rate-limited, but never above the bound at the estimate: a gain that must come down
+    # for stability comes down at once
+    b_a = min(prev + min(max(target - prev, -step), step), max(bound, target))
     # the tank pays for the power the change from the certified b_0 injects
     db = b_a - b0
     power = db * (

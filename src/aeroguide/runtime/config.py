@@ -263,7 +263,9 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> tuple[np.ndarray, np.nd
 
 def fallback_b_a(scenario: Scenario) -> float:
     """The fixed b_A of ``controller.adaptation`` [kg/s]: ``adaptation.fallback_b_a``, else
-    the planar ``robot.b_a`` (which must then be isotropic in the plane).
+    ``min(robot.b_a, ratio · 4 · b_h_range[0])`` (Theorem 5 with the margin for the least
+    damped human expected: the gain the tank certifies). ``robot.b_a`` must be isotropic in
+    the plane.
 
     Raises
     ------
@@ -278,8 +280,10 @@ def fallback_b_a(scenario: Scenario) -> float:
             f"controller.adaptation = {scenario.controller.adaptation!r} adapts a planar "
             f"B_A = b_A I: robot.b_a must be isotropic in the plane, got {scenario.robot.b_a}"
         )
-    fb = scenario.adaptation.fallback_b_a
-    return float(b_a[0, 0]) if fb is None else fb
+    a = scenario.adaptation
+    if a.fallback_b_a is not None:
+        return a.fallback_b_a
+    return min(float(b_a[0, 0]), a.ratio * 4.0 * a.b_h_range[0])
 
 
 def _adaptation_par(config: NodeConfig, scenario: Scenario) -> dict[str, object]:

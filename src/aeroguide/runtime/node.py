@@ -120,6 +120,9 @@ class Setpoint:
         Goal tracked, p_H^r [m].
     goal_index : int
         Its index in ``scenario.reference.goals``.
+    b_a : float
+        Planar b_A of this set-point [kg/s] with ``controller.adaptation`` (the admittance's
+        and Γ_H's, :mod:`aeroguide.runtime.adaptation`); NaN without adaptation.
     """
 
     t: float
@@ -133,6 +136,7 @@ class Setpoint:
     reasons: tuple[str, ...]
     goal: np.ndarray
     goal_index: int
+    b_a: float = math.nan
 
     @property
     def valid(self) -> bool:
@@ -302,7 +306,7 @@ class GuidanceNode:
             float(o[L.O_T]), o[L.O_P0 : L.O_P0 + 3], o[L.O_V0 : L.O_V0 + 3],
             o[L.O_A0 : L.O_A0 + 3], o[L.O_U0 : L.O_U0 + 3], o[L.O_G0 : L.O_G0 + 3],
             o[L.O_VH0 : L.O_VH0 + 3], state, reasons, o[L.O_GOAL0 : L.O_GOAL0 + 3],
-            int(o[L.O_GOAL_INDEX]),
+            int(o[L.O_GOAL_INDEX]), float(o[L.O_B_A]),
         )  # fmt: skip
         if state != previous:
             self._log(sp.t, _STATES[int(previous)], reasons)

@@ -26,7 +26,15 @@ import numpy as np
 from aeroguide.params import MAX_B_H_STEPS, Scenario
 from aeroguide.sim import realistic_layout as RL
 
-__all__ = ["RECONVERGE_TOL", "adaptation_metrics", "adaptation_signals", "b_h_step_fields"]
+__all__ = [
+    "RECONVERGE_TOL",
+    "adaptation_metrics",
+    "adaptation_signals",
+    "b_h_signal",
+    "b_h_step_fields",
+    "gated_scenarios",
+    "refuse_in_ideal",
+]
 
 RECONVERGE_TOL = 0.1
 """Relative band of b̂_H around the true b_H within which the estimate counts as converged."""
@@ -36,6 +44,49 @@ def b_h_step_fields(steps) -> dict[str, list[float]]:
     """The ``b_h_t`` / ``b_h_v`` fields of the realistic loop's ``RPAR`` (zero-padded)."""
     pad = [0.0] * (MAX_B_H_STEPS - len(steps))
     return {"b_h_t": [t for t, _ in steps] + pad, "b_h_v": [b for _, b in steps] + pad}
+
+
+def refuse_in_ideal(scenarios) -> None:
+    """Refuse ``human.b_h_steps`` and ``controller.adaptation`` in the ideal simulators: the
+    compiled ideal loops have a constant b_H and no guidance node.
+
+    Raises
+    ------
+    ValueError
+        Naming the member, the field and where it runs instead.
+    """
+    for j, s in enumerate(scenarios):
+        if s.human.b_h_steps:
+            raise ValueError(
+                f"scenario {j}: human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} runs "
+                "in the realistic simulator only (simulate --realistic, simulate_realistic, "
+                "or simulate(scenario, subject=...)); the ideal simulator has a constant b_H"
+            )
+        if s.controller.adaptation != "none":
+            raise ValueError(
+                f"scenario {j}: controller.adaptation = {s.controller.adaptation!r} runs in "
+                "the guidance node (simulate --realistic, simulate_realistic, "
+                "simulate(scenario, subject=...), GuidanceNode); the ideal simulator has a "
+                "fixed b_A"
+            )
+
+
+def gated_scenarios(scenario: Scenario) -> list[Scenario]:
+    """The scenarios the gating rule checks for a run of ``scenario``: one per b_H the human
+    has (``human.b_h`` and each of ``human.b_h_steps``), with adaptation at its fallback b_A
+    (the b_A in use whenever the estimate is not trusted; the schedule keeps the adapted one
+    below Theorem 5's bound at the estimate)."""
+    from aeroguide.runtime.config import fallback_b_a
+
+    if scenario.controller.adaptation == "none" and not scenario.human.b_h_steps:
+        return [scenario]
+    base = {"human.b_h_steps": []}
+    if scenario.controller.adaptation != "none":
+        base["robot.b_a"] = fallback_b_a(scenario)
+    values = [None] + [b for _, b in scenario.human.b_h_steps]
+    return [
+        scenario.with_updates(base if b is None else {**base, "human.b_h": b}) for b in values
+    ]
 
 
 def reconverge_time(t: np.ndarray, est: np.ndarray, true: np.ndarray, t0: float, t1: float):

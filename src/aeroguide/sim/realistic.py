@@ -23,7 +23,8 @@ Randomness: the sensor noise of a run is drawn up front from three generators sp
 deterministic function of its inputs; threads do not change it.
 
 Gating: as :func:`aeroguide.sim.simulate`, a run is refused (:mod:`aeroguide.sim.gating`)
-when its scenario, with the subject's m_H and b_H, fails a required stability condition, or
+when its scenario, with the subject's m_H and b_H (and every b_H of ``human.b_h_steps``; with
+``controller.adaptation`` at its fallback b_A), fails a required stability condition, or
 when ``sim.dt`` / ``sim.control_dt`` is too coarse for the ideal loop's fastest modes plus
 those of the tracking model (:mod:`aeroguide.analysis.step_size`), unless
 ``allow_unstable=True`` / ``allow_coarse_step=True``.
@@ -63,6 +64,7 @@ from aeroguide.sim.adaptation_result import (
     adaptation_signals,
     b_h_signal,
     b_h_step_fields,
+    gated_scenarios,
 )
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
@@ -201,7 +203,8 @@ def gate_runs(
     groups: dict[tuple | None, list[Scenario]] = {}
     for r in runs:
         trk = r.realism.tracking
-        groups.setdefault(None if trk.is_ideal else (trk.k_p, trk.k_v), []).append(_effective(r))
+        key = None if trk.is_ideal else (trk.k_p, trk.k_v)
+        groups.setdefault(key, []).extend(gated_scenarios(_effective(r)))
     warnings: list[str] = []
     for tracking, scenarios in groups.items():
         warnings += gate(

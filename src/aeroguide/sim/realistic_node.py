@@ -125,7 +125,9 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
     if c.adaptation != "none":  # the schedule's b_A is at most ratio · 4 · b_h_range[1]
         a = scenario.adaptation
         b_a = max(b_a, a.fallback_b_a or 0.0, a.ratio * 4.0 * a.b_h_range[1])
-        table = b_a_limit_table(scenario, realism)
+        # the table does not depend on b_H, its steps or the adaptation method: one per rest
+        key = {"controller.adaptation": "none", "human.b_h": 30.0, "human.b_h_steps": []}
+        table = b_a_limit_table(scenario.with_updates(key), realism)
     max_force = max(config.limits.max_force, abs(c.f_z) + c.gamma_max + b_a * trk.v_max)
     x0 = scenario.initial_state()
     points = np.array([x0[0:3], x0[6:9], *(list(g) for g in scenario.reference.goals)])

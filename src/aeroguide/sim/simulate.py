@@ -120,7 +120,8 @@ def simulate(
         The step is too coarse (:func:`aeroguide.analysis.step_size.coarse_step_reasons`)
         and ``allow_coarse_step`` is false.
     ValueError
-        An invalid ``x0``, or ``x0`` with a ``subject``.
+        An invalid ``x0``, or ``x0`` with a ``subject``; ``human.b_h_steps`` or
+        ``controller.adaptation`` without a ``subject`` (realistic loop only).
     """
     if subject is not None:
         if x0 is not None:
@@ -132,6 +133,9 @@ def simulate(
             scenario, subject, Realism.ideal(), record_every=scenario.sim.record_every,
             allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step,
         )  # fmt: skip
+    from aeroguide.sim.adaptation_result import refuse_in_ideal  # lazy: realistic layouts
+
+    refuse_in_ideal([scenario])
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
@@ -189,6 +193,9 @@ def simulate_batch(
     scenarios = tuple(scenarios)
     if not scenarios:
         raise ValueError("simulate_batch needs at least one scenario")
+    from aeroguide.sim.adaptation_result import refuse_in_ideal
+
+    refuse_in_ideal(scenarios)
     gate(scenarios, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
     m = len(scenarios)
     x_final = np.empty((m, 12))
