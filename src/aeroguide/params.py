@@ -193,7 +193,7 @@ class AdaptationParams(_Section):
         1.0, description="RLS forgetting time constant [s] (factor exp(−T/memory) per step)"
     )
     q: Positive = Field(
-        400.0, description="Kalman random-walk intensity of b_H [(kg/s)²/s]"
+        0.2, description="Kalman random-walk intensity of b_H [(kg/s)²/s]"
     )
     r: Positive = Field(0.05, description="variance of the filtered force equation error [N²]")
     min_tension: NonNegative = Field(

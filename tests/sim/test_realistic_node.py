@@ -100,3 +100,22 @@ def test_result_keeps_the_scenario_passed_in():
     assert res.simulated_scenario.human.B_H[0, 0] == res.subject.b_h == WALKER.b_h
     assert res.simulated_scenario.human.m_h == WALKER.m_h
     assert res.simulated_scenario.robot.b_a == res.scenario.robot.b_a
+
+
+@pytest.mark.parametrize("adaptation", ["rls", "kalman"])
+@pytest.mark.parametrize("method", ["savgol", "ideal"])
+def test_adaptation_gives_the_same_b_a_and_setpoints_in_node_and_simulator(adaptation, method):
+    """controller.adaptation runs inside the compiled node: the replayed node's b_A (the
+    admittance's and Γ_H's) and set-points are the simulator's bit for bit, while b_A moves."""
+    s = BASE.with_updates({"controller.law": "gamma_h", "controller.adaptation": adaptation,
+                           "initial.v_h": (0.15, 0.0, 0.0), "adaptation.settle": 0.5,
+                           "human.b_h_steps": [[1.5, 25.0]]})  # fmt: skip
+    res = simulate_realistic(s, WALKER, Realism(estimator=ESTIMATORS[method]), keep_samples=True)
+    sm = res.samples
+    sps = replay(res)
+    for name, want in (("p", sm.p_ref), ("v", sm.v_ref), ("u_a", sm.u_a), ("gamma", sm.gamma)):
+        np.testing.assert_array_equal([getattr(sp, name) for sp in sps], want, err_msg=name)
+    b_a = np.array([sp.b_a for sp in sps])
+    ticks = res.estimates["b_a"][:: s.sim.substeps]  # recorded after each tick's step
+    np.testing.assert_array_equal(b_a, ticks)
+    assert np.ptp(b_a) > 5.0  # the adaptation acted
