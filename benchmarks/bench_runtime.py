@@ -39,8 +39,9 @@ def machine() -> str:
     )
 
 
-def feed(ticks: int, source: str) -> dict[str, np.ndarray]:
-    """Time every call of a node fed a simulated run; durations in µs per call kind."""
+def feed(ticks: int, source: str, adaptation: str = "none") -> dict[str, np.ndarray]:
+    """Time every call of a node fed a simulated run; durations in µs per call kind
+    (``adaptation``: ``controller.adaptation`` of the node, issue #11)."""
     from aeroguide import Scenario, simulate
     from aeroguide.runtime import GuidanceNode, NodeConfig, NodeState
 
@@ -56,6 +57,7 @@ def feed(ticks: int, source: str) -> dict[str, np.ndarray]:
         }
     )
     res = simulate(s, allow_unstable=True)  # b_A = 60 = 4 b_H: the paper's gain, on the bound
+    s = s.with_updates({"controller.adaptation": adaptation})
     node = GuidanceNode(s, NodeConfig(estimator={"method": source}))
     node.start(0.0)
     t_all, x_all, w_all = res.t, res.x, -res.f_c
@@ -124,9 +126,14 @@ def main() -> None:
         "| call | calls | median [µs] | p99 [µs] | p99.9 [µs] | max [µs] | p99 target |",
         "|---|---:|---:|---:|---:|---:|---|",
     ]
-    for source in ("savgol", "kalman", "finite_difference"):
-        r = feed(args.ticks, source)
-        lines += [f"## velocity_source = `{source}`", "", *header]
+    cases = [(s, "none") for s in ("savgol", "kalman", "finite_difference")]
+    cases += [("savgol", "rls"), ("savgol", "kalman")]
+    for source, adaptation in cases:
+        r = feed(args.ticks, source, adaptation)
+        title = f"## velocity_source = `{source}`"
+        if adaptation != "none":
+            title += f", controller.adaptation = `{adaptation}`"
+        lines += [title, "", *header]
         names = {
             "wrench": "`on_wrench`",
             "step": "`step`",

@@ -56,15 +56,16 @@ def refuse_in_ideal(scenarios) -> None:
         Naming the member, the field and where it runs instead.
     """
     for j, s in enumerate(scenarios):
+        who = f"scenario {j}: " if len(scenarios) > 1 else ""
         if s.human.b_h_steps:
             raise ValueError(
-                f"scenario {j}: human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} runs "
+                f"{who}human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} runs "
                 "in the realistic simulator only (simulate --realistic, simulate_realistic, "
                 "or simulate(scenario, subject=...)); the ideal simulator has a constant b_H"
             )
         if s.controller.adaptation != "none":
             raise ValueError(
-                f"scenario {j}: controller.adaptation = {s.controller.adaptation!r} runs in "
+                f"{who}controller.adaptation = {s.controller.adaptation!r} runs in "
                 "the guidance node (simulate --realistic, simulate_realistic, "
                 "simulate(scenario, subject=...), GuidanceNode); the ideal simulator has a "
                 "fixed b_A"
