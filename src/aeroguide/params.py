@@ -192,13 +192,9 @@ class AdaptationParams(_Section):
     memory: Positive = Field(
         1.0, description="RLS forgetting time constant [s] (factor exp(−T/memory) per step)"
     )
-    q: Positive = Field(
-        0.2, description="Kalman random-walk intensity of b_H [(kg/s)²/s]"
-    )
+    q: Positive = Field(0.2, description="Kalman random-walk intensity of b_H [(kg/s)²/s]")
     r: Positive = Field(0.05, description="variance of the filtered force equation error [N²]")
-    min_tension: NonNegative = Field(
-        1.0, description="gate: ‖f_c‖ at least this (taut cable) [N]"
-    )
+    min_tension: NonNegative = Field(1.0, description="gate: ‖f_c‖ at least this (taut cable) [N]")
     min_speed: Positive = Field(
         0.03, description="gate: filtered planar ‖v_H‖ at least this (excitation) [m/s]"
     )

@@ -68,7 +68,7 @@ def reconverge(rows, t0, t1):
 @pytest.mark.parametrize("method", ["rls", "kalman"])
 def test_estimate_reconverges_after_each_step_and_b_a_keeps_theorem_5s_margin(method):
     node, rows = run(method)
-    t, b, est, sd, b_a, tank, trusted = rows.T
+    est, b_a, tank, trusted = rows[:, 2], rows[:, 4], rows[:, 5], rows[:, 6]
     times = [reconverge(rows, 0.0, 15.0), reconverge(rows, 15.0, 30.0), reconverge(rows, 30.0, 99)]
     assert max(times) <= 5.0, times
     final = rows[-1]
@@ -146,7 +146,7 @@ def test_re_engagement_after_slack_resets_the_covariance():
 
 
 def test_settings_are_validated():
-    with pytest.raises(ValidationError, match="needs controller.law = 'gamma_h'"):
+    with pytest.raises(ValidationError, match=r"needs controller\.law = 'gamma_h'"):
         Scenario().with_updates({"controller.adaptation": "rls"})
     with pytest.raises(ValidationError, match="tank_floor <= tank_initial"):
         BASE.with_updates({"adaptation.tank_floor": 3.0})
@@ -154,7 +154,7 @@ def test_settings_are_validated():
         BASE.with_updates({"human.b_h_steps": [[2.0, 10.0], [1.0, 20.0]]})
     with pytest.raises(ValidationError, match="b_H must increase"):
         NodeConfig.model_validate({"b_a_limits": [[20.0, 100.0, 5.0], [10.0, 100.0, 5.0]]})
-    with pytest.raises(ValidationError, match="fallback_b_a = 50.0 must be below"):
+    with pytest.raises(ValidationError, match=r"fallback_b_a = 50\.0 must be below"):
         BASE.with_updates({"adaptation.fallback_b_a": 50.0})
     bad = BASE.with_updates({"controller.adaptation": "rls", "robot.b_a": [60.0, 50.0, 60.0]})
     with pytest.raises(ValueError, match="isotropic in the plane"):

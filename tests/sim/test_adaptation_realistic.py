@@ -65,9 +65,9 @@ def test_b_h_steps_change_the_plant_and_none_keeps_the_fixed_gain():
 
 
 def test_ideal_simulator_refuses_b_h_steps_and_adaptation():
-    with pytest.raises(ValueError, match="human.b_h_steps .* realistic simulator only"):
+    with pytest.raises(ValueError, match=r"human\.b_h_steps .* realistic simulator only"):
         simulate(WALK)
-    with pytest.raises(ValueError, match="controller.adaptation = 'rls' runs in the guidance"):
+    with pytest.raises(ValueError, match=r"controller\.adaptation = 'rls' runs in the guidance"):
         simulate(WALK.with_updates({"controller.adaptation": "rls", "human.b_h_steps": []}))
 
 

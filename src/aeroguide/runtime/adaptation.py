@@ -245,9 +245,7 @@ def adapt(ns, par, ipar, h, t, f, vh, v, theta_out):
     b = ns[L.NS_AD_B]
     sd = math.sqrt(ns[L.NS_AD_P] * max(1.0, ns[L.NS_AD_NIS]))
     closed_long = ns[L.NS_AD_OPEN] == 0.0 and t - ns[L.NS_AD_CLOSED_AT] >= par[_RESET_AFTER]
-    trusted = (
-        ns[L.NS_AD_UPD_TIME] >= par[_SETTLE] and sd <= par[_TRUST_SD] * b and not closed_long
-    )
+    trusted = ns[L.NS_AD_UPD_TIME] >= par[_SETTLE] and sd <= par[_TRUST_SD] * b and not closed_long
     ns[L.NS_AD_TRUSTED] = 1.0 if trusted else 0.0
     b0 = par[_FALLBACK]
     target = b0

@@ -36,6 +36,7 @@ timeouts.wrench
 
 from __future__ import annotations
 
+import itertools
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -173,7 +174,7 @@ class NodeConfig(_Section):
         if len(rows) > L.ADAPT_TABLE:
             raise ValueError(f"b_a_limits has {len(rows)} rows, at most {L.ADAPT_TABLE}")
         b = [r[0] for r in rows]
-        if any(y <= x for x, y in zip(b, b[1:], strict=False)):
+        if any(y <= x for x, y in itertools.pairwise(b)):
             raise ValueError(f"b_a_limits: b_H must increase strictly, got {b}")
         return self
 

@@ -56,6 +56,8 @@ def refuse_in_ideal(scenarios) -> None:
         Naming the member, the field and where it runs instead.
     """
     for j, s in enumerate(scenarios):
+        if not isinstance(s, Scenario):
+            continue  # the gating rule's TypeError names it
         who = f"scenario {j}: " if len(scenarios) > 1 else ""
         if s.human.b_h_steps:
             raise ValueError(
@@ -85,9 +87,7 @@ def gated_scenarios(scenario: Scenario) -> list[Scenario]:
     if scenario.controller.adaptation != "none":
         base["robot.b_a"] = fallback_b_a(scenario)
     values = [None] + [b for _, b in scenario.human.b_h_steps]
-    return [
-        scenario.with_updates(base if b is None else {**base, "human.b_h": b}) for b in values
-    ]
+    return [scenario.with_updates(base if b is None else {**base, "human.b_h": b}) for b in values]
 
 
 def reconverge_time(t: np.ndarray, est: np.ndarray, true: np.ndarray, t0: float, t1: float):
