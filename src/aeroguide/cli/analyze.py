@@ -83,10 +83,14 @@ def analyze(
     linear = linear_block(scenario, realistic, realism)
     if realistic and linear.get("stable") is False:  # simulate --realistic refuses it
         status = EXIT_CHECK_FAILED
+    from aeroguide.sim.adaptation_result import adaptation_summary
+
+    adaptive = adaptation_summary(scenario)  # None (and no key) without adaptation
     if json_out:
         emit_json(
             json_safe(
                 {
+                    **({"adaptation": adaptive} if adaptive else {}),
                     "aeroguide_version": version(),
                     "scenario": scenario.model_dump(mode="json"),
                     "law": law,
@@ -114,6 +118,13 @@ def analyze(
         print_step_size(console(), step)
         for line in linear_lines(linear):
             console().print(line)
+        if adaptive:
+            console().print(
+                f"adaptation {adaptive['method']}: b_A from b̂_H, fallback "
+                f"{adaptive['fallback_b_a']:g} kg/s; at b_H = {adaptive['paper_bound_b_a'] / 4:g} "
+                f"kg/s the schedule gives {adaptive['scheduled_b_a']:g} kg/s "
+                f"(Theorem 5: < {adaptive['paper_bound_b_a']:g})"
+            )
     if status:
         raise typer.Exit(status)
 

@@ -30,6 +30,7 @@ __all__ = [
     "RECONVERGE_TOL",
     "adaptation_metrics",
     "adaptation_signals",
+    "adaptation_summary",
     "b_h_signal",
     "b_h_step_fields",
     "gated_scenarios",
@@ -44,6 +45,27 @@ def b_h_step_fields(steps) -> dict[str, list[float]]:
     """The ``b_h_t`` / ``b_h_v`` fields of the realistic loop's ``RPAR`` (zero-padded)."""
     pad = [0.0] * (MAX_B_H_STEPS - len(steps))
     return {"b_h_t": [t for t, _ in steps] + pad, "b_h_v": [b for _, b in steps] + pad}
+
+
+def adaptation_summary(scenario: Scenario) -> dict | None:
+    """What ``aeroguide analyze`` reports of ``controller.adaptation`` (None with "none"):
+    the method, the fallback b_A [kg/s], the range of b̂_H, and the b_A the schedule reaches
+    for an exact estimate of the scenario's b_H (``ratio · 4 b_H``, zero sd) next to
+    Theorem 5's bound ``4 b_H`` (the exact table of a realism is not computed here)."""
+    from aeroguide.runtime.config import fallback_b_a
+
+    c, a = scenario.controller, scenario.adaptation
+    if c.adaptation == "none":
+        return None
+    b_h = float(scenario.human.B_H[0, 0])
+    return {
+        "method": c.adaptation,
+        "fallback_b_a": fallback_b_a(scenario),
+        "b_h_range": list(a.b_h_range),
+        "scheduled_b_a": a.ratio * 4.0 * b_h,
+        "paper_bound_b_a": 4.0 * b_h,
+        "b_h_steps": [list(x) for x in scenario.human.b_h_steps],
+    }
 
 
 def refuse_in_ideal(scenarios) -> None:

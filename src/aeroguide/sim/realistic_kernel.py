@@ -33,6 +33,11 @@ is recorded at ``t_k`` is the state the sensors sampled, before the new set-poin
 odometry yet: NaN position) the set-point is the vehicle's initial state with zero
 acceleration: the vehicle holds its state.
 
+**A human who changes** (``human.b_h_steps``): the run's plant parameters are its own copy,
+whose planar b_H takes each step's value from the first physics step ``t_k ≥ t_i``. The node's
+adaptation outputs (b̂_H, its sd, b_A, the tank; :mod:`aeroguide.runtime.adaptation`) and the
+true b_H are recorded with the other columns.
+
 Per physics step ``k`` (time ``t_k = k dt``), in order: the true state and cable force; every
 sensor whose tick it is samples (``true + bias + noise``) into its latency buffer; every sample
 that becomes available at this step (taken at ``k − latency``) is ingested by the node with its

@@ -57,7 +57,7 @@ __all__ = [
     "node_counters",
 ]
 
-B_A_TABLE_POINTS = 6
+B_A_TABLE_POINTS = 4
 """Values of b_H of the node's table of exact b_A limits (:func:`b_a_limit_table`)."""
 
 
@@ -67,17 +67,20 @@ def b_a_limit_table(scenario: Scenario, realism: Realism) -> tuple[tuple, ...]:
     ``realism`` (:func:`aeroguide.analysis.linear_report.linear_report`, exact for the
     linearised loop; ``None`` where still stable at the search bound) at
     :data:`B_A_TABLE_POINTS` values of b_H log-spaced over ``adaptation.b_h_range``: the
-    ``NodeConfig.b_a_limits`` of :mod:`aeroguide.runtime.adaptation`. Takes ~1.5 s per point
-    (cached per scenario and realism).
+    ``NodeConfig.b_a_limits`` of :mod:`aeroguide.runtime.adaptation` (a b_H without an
+    operating point has no row). Takes ~1.5 s per point (cached per scenario and realism).
     """
     from aeroguide.analysis.linear_report import linear_report
 
     lo, hi = scenario.adaptation.b_h_range
     rows = []
     for b in np.geomspace(lo, hi, B_A_TABLE_POINTS):
-        rep = linear_report(
-            scenario.with_updates({"human.b_h": float(b), "human.b_h_steps": []}), realism
-        )
+        try:
+            rep = linear_report(
+                scenario.with_updates({"human.b_h": float(b), "human.b_h_steps": []}), realism
+            )
+        except ValueError:  # no operating point (e.g. a slack steady cable): no row
+            continue
         rows.append((float(b), rep.max_stable_b_a, rep.min_stable_b_a))
     return tuple(rows)
 
