@@ -123,7 +123,6 @@ def start(ns, par):
     ns[L.NS_AD_FF0 : L.NS_AD_FF0 + 2] = math.nan
     ns[L.NS_AD_OPEN] = 0.0
     ns[L.NS_AD_CLOSED_AT] = math.nan
-    ns[L.NS_AD_SINCE] = math.nan
     ns[L.NS_AD_UPD_TIME] = 0.0
     ns[L.NS_AD_TRUSTED] = 0.0
     ns[L.NS_AD_B_A] = par[_FALLBACK]
@@ -175,12 +174,12 @@ def _table(par, ipar, b, field):
 
 @inner
 def _estimate(ns, par, ipar, h, t, f, vh):
-    """Gate, filter and update b̂_H (module docstring); returns whether the gate is open."""
+    """Gate, filter and update b̂_H (module docstring)."""
     tension = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
     warm = ipar[L.IP_SOURCE] == L.SRC_MEASURED or ns[L.NS_EST_STATUS] == OK
     if tension < par[_MIN_TENSION] or not warm:
         gate_closed(ns, t)
-        return False
+        return
     fresh = not math.isfinite(ns[L.NS_AD_VF0])
     closed_at = ns[L.NS_AD_CLOSED_AT]
     if fresh or (ns[L.NS_AD_OPEN] == 0.0 and t - closed_at >= par[_RESET_AFTER]):
@@ -189,7 +188,6 @@ def _estimate(ns, par, ipar, h, t, f, vh):
             ns[L.NS_AD_FF0 + i] = f[i]
         ns[L.NS_AD_P] = par[_P0]
         ns[L.NS_AD_NIS] = 1.0
-        ns[L.NS_AD_SINCE] = t
         ns[L.NS_AD_UPD_TIME] = 0.0
         ns[L.NS_AD_RESETS] += 1.0
         h = 0.0
@@ -206,7 +204,7 @@ def _estimate(ns, par, ipar, h, t, f, vh):
     ns[L.NS_AD_FF0] = ff0
     ns[L.NS_AD_FF0 + 1] = ff1
     if h <= 0.0 or math.sqrt(vf0 * vf0 + vf1 * vf1) < par[_MIN_SPEED]:
-        return True
+        return
     m = par[_M_H]
     r = par[_R]
     p0 = par[_P0]
@@ -233,7 +231,6 @@ def _estimate(ns, par, ipar, h, t, f, vh):
     ns[L.NS_AD_NIS] = nis
     ns[L.NS_AD_UPD_TIME] += h
     ns[L.NS_AD_UPDATES] += 1.0
-    return True
 
 
 @inner

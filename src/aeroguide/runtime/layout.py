@@ -242,7 +242,6 @@ NS = Layout(
         ("ad_ff", 2),  # low-pass filtered planar f_c [N]
         ("ad_open", 1),  # 1 if the gate was open at the last step
         ("ad_closed_at", 1),  # time the gate closed [s], NaN if open or never opened
-        ("ad_since", 1),  # time of the last reset (first engagement, re-engagement) [s]
         ("ad_upd_time", 1),  # time of gated updates since that reset [s]
         ("ad_trusted", 1),  # 1 if the estimate was trusted at the last step
         ("ad_b_a", 1),  # the b_A in use (planar) [kg/s], NaN before the first step: fallback
@@ -291,7 +290,6 @@ NS_AD_VF0 = NS.offset("ad_vf")
 NS_AD_FF0 = NS.offset("ad_ff")
 NS_AD_OPEN = NS.offset("ad_open")
 NS_AD_CLOSED_AT = NS.offset("ad_closed_at")
-NS_AD_SINCE = NS.offset("ad_since")
 NS_AD_UPD_TIME = NS.offset("ad_upd_time")
 NS_AD_TRUSTED = NS.offset("ad_trusted")
 NS_AD_B_A = NS.offset("ad_b_a")
