@@ -178,8 +178,9 @@ ADAPTATIONS: dict[str, str] = {
 
 
 class AdaptationParams(_Section):
-    """Settings of ``controller.adaptation`` (:mod:`aeroguide.runtime.adaptation`: the
-    estimator of b_H, the schedule b̂_H → b_A, its rate limit and the energy tank)."""
+    """The section ``adaptive``: settings of ``controller.adaptation``
+    (:mod:`aeroguide.runtime.adaptation`: the estimator of b_H, the schedule b̂_H → b_A, its
+    rate limit and the energy tank)."""
 
     b_h_prior: Positive = Field(30.0, description="initial b̂_H [kg/s] (Table tab:damping_summary)")
     sd_prior: Positive = Field(20.0, description="initial standard deviation of b̂_H [kg/s]")
@@ -261,7 +262,7 @@ class ControllerParams(_Section):
     adaptation: Literal[tuple(ADAPTATIONS)] = Field(  # type: ignore[valid-type]
         "none",
         description='"none" (fixed b_A), "rls" or "kalman": b̂_H online and B_A scheduled from it '
-        "(settings: adaptation.*; Γ_H, guidance node only)",
+        "(settings: adaptive.*; Γ_H, guidance node only)",
     )
 
 
@@ -388,7 +389,7 @@ class Scenario(_Section):
     reference: ReferenceParams = ReferenceParams()
     initial: InitialParams = InitialParams()
     sim: SimParams = SimParams()
-    adaptation: AdaptationParams = AdaptationParams()
+    adaptive: AdaptationParams = AdaptationParams()
 
     @model_validator(mode="after")
     def _adaptive_law(self):

@@ -38,7 +38,7 @@ def walk(t):
 
 def run(method, duration=45.0, **adaptation):
     s = BASE.with_updates({"controller.adaptation": method,
-                           **{f"adaptation.{k}": v for k, v in adaptation.items()}})  # fmt: skip
+                           **{f"adaptive.{k}": v for k, v in adaptation.items()}})  # fmt: skip
     node = GuidanceNode(s, CONFIG)
     node.start(0.0)
     rows = []
@@ -97,9 +97,9 @@ def test_tank_floor_is_never_crossed_and_limits_the_change():
 def test_untrusted_estimate_keeps_the_fallback_b_a_and_the_fixed_gains_setpoints():
     """Never trusted (settle longer than the run): b_A stays the fallback, and every set-point
     is bit for bit the one of the fixed gain (adaptation "none")."""
-    s_ad = BASE.with_updates({"controller.adaptation": "kalman", "adaptation.settle": 1e6,
-                              "adaptation.b_h_range": (20.0, 200.0),
-                              "adaptation.fallback_b_a": 60.0})  # fmt: skip
+    s_ad = BASE.with_updates({"controller.adaptation": "kalman", "adaptive.settle": 1e6,
+                              "adaptive.b_h_range": (20.0, 200.0),
+                              "adaptive.fallback_b_a": 60.0})  # fmt: skip
     nodes = [GuidanceNode(s, CONFIG) for s in (BASE, s_ad)]
     for n in nodes:
         n.start(0.0)
@@ -149,13 +149,13 @@ def test_settings_are_validated():
     with pytest.raises(ValidationError, match=r"needs controller\.law = 'gamma_h'"):
         Scenario().with_updates({"controller.adaptation": "rls"})
     with pytest.raises(ValidationError, match="tank_floor <= tank_initial"):
-        BASE.with_updates({"adaptation.tank_floor": 3.0})
+        BASE.with_updates({"adaptive.tank_floor": 3.0})
     with pytest.raises(ValidationError, match="step times must increase"):
         BASE.with_updates({"human.b_h_steps": [[2.0, 10.0], [1.0, 20.0]]})
     with pytest.raises(ValidationError, match="b_H must increase"):
         NodeConfig.model_validate({"b_a_limits": [[20.0, 100.0, 5.0], [10.0, 100.0, 5.0]]})
     with pytest.raises(ValidationError, match=r"fallback_b_a = 50\.0 must be below"):
-        BASE.with_updates({"adaptation.fallback_b_a": 50.0})
+        BASE.with_updates({"adaptive.fallback_b_a": 50.0})
     bad = BASE.with_updates({"controller.adaptation": "rls", "robot.b_a": [60.0, 50.0, 60.0]})
     with pytest.raises(ValueError, match="isotropic in the plane"):
         GuidanceNode(bad, CONFIG)

@@ -42,7 +42,7 @@ def test_estimate_reconverges_within_10_percent_in_5_s_after_each_step(adapted, 
     b_lo = m["b_h_estimate_final"] - 2.0 * res.estimates["b_h_sd"][-1]
     assert m["b_a_final"] == pytest.approx(3.2 * b_lo, rel=0.05)
     tank = res.estimates["tank"]
-    assert tank.min() >= WALK.adaptation.tank_floor
+    assert tank.min() >= WALK.adaptive.tank_floor
     assert res.node == dict.fromkeys(res.node, 0)
 
 

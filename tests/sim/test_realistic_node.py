@@ -108,7 +108,7 @@ def test_adaptation_gives_the_same_b_a_and_setpoints_in_node_and_simulator(adapt
     """controller.adaptation runs inside the compiled node: the replayed node's b_A (the
     admittance's and Γ_H's) and set-points are the simulator's bit for bit, while b_A moves."""
     s = BASE.with_updates({"controller.law": "gamma_h", "controller.adaptation": adaptation,
-                           "initial.v_h": (0.15, 0.0, 0.0), "adaptation.settle": 0.5,
+                           "initial.v_h": (0.15, 0.0, 0.0), "adaptive.settle": 0.5,
                            "human.b_h_steps": [[1.5, 25.0]]})  # fmt: skip
     res = simulate_realistic(s, WALKER, Realism(estimator=ESTIMATORS[method]), keep_samples=True)
     sm = res.samples

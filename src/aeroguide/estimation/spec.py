@@ -290,6 +290,8 @@ def _check_spelling(data: Any) -> Any:
     if not isinstance(data, dict):
         return data
     method = data.get("method", "savgol")
+    if not isinstance(method, str):  # found by fuzzing: method = [1, 2, 3] is unhashable
+        raise ValueError(f"method = {method!r} must be one of {', '.join(ESTIMATOR_CODES)}")
     if method in RENAMED_METHODS:
         raise ValueError(
             f"method = {method!r} was renamed: use method = {RENAMED_METHODS[method]!r} "

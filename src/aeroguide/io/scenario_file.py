@@ -427,6 +427,7 @@ def dump_scenario(scenario: Scenario, realism: RealismSettings | None = None) ->
     m_h = 70.0
     b_h = [10.0, 20.0, 30.0]
     u_h = [0.0, 0.0, 0.0]
+    b_h_steps = []
     <BLANKLINE>
     >>> tomllib.loads(text)["cable"]
     {'k_c': 500.0, 'l_c': 1.5}

@@ -9,7 +9,7 @@ here runs and every result is the former one, bit for bit.
 
 **Regressor** (``eqn:humanModel``, planar, isotropic ``B_H = b_H I``):
 ``m_H v̇_H = −b_H v_H + f_c + u_H``. Both sides go through the same first-order low-pass
-``F = 1/(τ_f s + 1)`` (``adaptation.filter_tau``), which needs no differentiated velocity:
+``F = 1/(τ_f s + 1)`` (``adaptive.filter_tau``), which needs no differentiated velocity:
 with ``v_f = F v_H``, ``f_f = F f_c`` and ``a_f = (v_H − v_f)/τ_f = s F v_H``,
 
     y = f_f − m_H a_f = b_H v_f − F u_H          (x and y: two scalar equations per step)
@@ -28,7 +28,7 @@ is constant, so ``[v_f, a_f, 1]`` has rank one: a bias along the walk is colline
 ``b_H v_f`` and m_H is unexcited (only start, stop and gait transients excite them); estimating
 them would let the forgetting wind their variance up between transients.
 
-**Estimators** (``adaptation.q``, ``r``, ``memory``): one scalar state b̂_H with variance P and
+**Estimators** (``adaptive.q``, ``r``, ``memory``): one scalar state b̂_H with variance P and
 two sequential scalar updates per step (``K = P φ/(r + φ² P)``, ``b̂ += K e``,
 ``P −= K φ P``), the prediction being RLS with exponential forgetting (``P ← P/λ``,
 ``λ = exp(−h/memory)``, only while the gate is open and excited, so P cannot wind up) or a

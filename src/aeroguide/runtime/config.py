@@ -263,7 +263,7 @@ def pack_node(config: NodeConfig, scenario: Scenario) -> tuple[np.ndarray, np.nd
 
 
 def fallback_b_a(scenario: Scenario) -> float:
-    """The fixed b_A of ``controller.adaptation`` [kg/s]: ``adaptation.fallback_b_a``, else
+    """The fixed b_A of ``controller.adaptation`` [kg/s]: ``adaptive.fallback_b_a``, else
     ``min(robot.b_a, ratio · 4 · b_h_range[0])`` (Theorem 5 with the margin for the least
     damped human expected: the gain the tank certifies). ``robot.b_a`` must be isotropic in
     the plane.
@@ -281,7 +281,7 @@ def fallback_b_a(scenario: Scenario) -> float:
             f"controller.adaptation = {scenario.controller.adaptation!r} adapts a planar "
             f"B_A = b_A I: robot.b_a must be isotropic in the plane, got {scenario.robot.b_a}"
         )
-    a = scenario.adaptation
+    a = scenario.adaptive
     if a.fallback_b_a is not None:
         return a.fallback_b_a
     return min(float(b_a[0, 0]), a.ratio * 4.0 * a.b_h_range[0])
@@ -289,7 +289,7 @@ def fallback_b_a(scenario: Scenario) -> float:
 
 def _adaptation_par(config: NodeConfig, scenario: Scenario) -> dict[str, object]:
     """The ``ad_*`` fields of ``par`` (:mod:`aeroguide.runtime.adaptation`)."""
-    a = scenario.adaptation
+    a = scenario.adaptive
     n = len(config.b_a_limits)
     pad = L.ADAPT_TABLE - n
     rows = config.b_a_limits

@@ -54,7 +54,7 @@ def adaptation_summary(scenario: Scenario) -> dict | None:
     Theorem 5's bound ``4 b_H`` (the exact table of a realism is not computed here)."""
     from aeroguide.runtime.config import fallback_b_a
 
-    c, a = scenario.controller, scenario.adaptation
+    c, a = scenario.controller, scenario.adaptive
     if c.adaptation == "none":
         return None
     b_h = float(scenario.human.B_H[0, 0])

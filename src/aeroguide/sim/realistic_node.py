@@ -24,7 +24,7 @@ the simulator's set-points bit for bit:
   farthest the robot can get), so a nominal run never leaves it;
 - with ``controller.adaptation``: ``b_a_limits``, the exact limits of b_A of the node's
   sampled loop with this realism at :data:`B_A_TABLE_POINTS` values of b_H log-spaced over
-  ``adaptation.b_h_range`` (:func:`b_a_limit_table`), and ``max_force`` computed with the
+  ``adaptive.b_h_range`` (:func:`b_a_limit_table`), and ``max_force`` computed with the
   largest b_A the schedule can reach.
 
 Examples
@@ -66,13 +66,13 @@ def b_a_limit_table(scenario: Scenario, realism: Realism) -> tuple[tuple, ...]:
     """``(b_H, max stable b_A, min stable b_A)`` [kg/s] of the node's sampled loop with
     ``realism`` (:func:`aeroguide.analysis.linear_report.linear_report`, exact for the
     linearised loop; ``None`` where still stable at the search bound) at
-    :data:`B_A_TABLE_POINTS` values of b_H log-spaced over ``adaptation.b_h_range``: the
+    :data:`B_A_TABLE_POINTS` values of b_H log-spaced over ``adaptive.b_h_range``: the
     ``NodeConfig.b_a_limits`` of :mod:`aeroguide.runtime.adaptation` (a b_H without an
     operating point has no row). Takes ~1.5 s per point (cached per scenario and realism).
     """
     from aeroguide.analysis.linear_report import linear_report
 
-    lo, hi = scenario.adaptation.b_h_range
+    lo, hi = scenario.adaptive.b_h_range
     rows = []
     for b in np.geomspace(lo, hi, B_A_TABLE_POINTS):
         try:
@@ -126,7 +126,7 @@ def node_config_for(scenario: Scenario, realism: Realism) -> NodeConfig:
     b_a = float(np.linalg.norm(scenario.robot.B_A, 2))
     table: tuple = ()
     if c.adaptation != "none":  # the schedule's b_A is at most ratio · 4 · b_h_range[1]
-        a = scenario.adaptation
+        a = scenario.adaptive
         b_a = max(b_a, a.fallback_b_a or 0.0, a.ratio * 4.0 * a.b_h_range[1])
         # the table does not depend on b_H, its steps or the adaptation method: one per rest
         key = {"controller.adaptation": "none", "human.b_h": 30.0, "human.b_h_steps": []}
