@@ -82,6 +82,7 @@ from aeroguide.runtime import layout as L
 from aeroguide.runtime.arrays import arm, fresh_state, pack
 from aeroguide.runtime.config import NodeConfig
 from aeroguide.runtime.diagnostics import (
+    AdaptationState,
     Diagnostics,
     StreamStats,
     TimingBuffer,
@@ -121,6 +122,9 @@ class Setpoint:
         Goal tracked, p_H^r [m].
     goal_index : int
         Its index in ``scenario.reference.goals``.
+    b_a : float
+        Planar b_A of this set-point [kg/s] with ``controller.adaptation`` (the admittance's
+        and Γ_H's, :mod:`aeroguide.runtime.adaptation`); NaN without adaptation.
     """
 
     t: float
@@ -134,6 +138,7 @@ class Setpoint:
     reasons: tuple[str, ...]
     goal: np.ndarray
     goal_index: int
+    b_a: float = math.nan
 
     @property
     def valid(self) -> bool:
@@ -341,7 +346,7 @@ class GuidanceNode:
             float(o[L.O_T]), o[L.O_P0 : L.O_P0 + 3], o[L.O_V0 : L.O_V0 + 3],
             o[L.O_A0 : L.O_A0 + 3], o[L.O_U0 : L.O_U0 + 3], o[L.O_G0 : L.O_G0 + 3],
             o[L.O_VH0 : L.O_VH0 + 3], state, reasons, o[L.O_GOAL0 : L.O_GOAL0 + 3],
-            int(o[L.O_GOAL_INDEX]),
+            int(o[L.O_GOAL_INDEX]), float(o[L.O_B_A]),
         )  # fmt: skip
         if state != previous:
             self._log(sp.t, _STATES[int(previous)], reasons)
@@ -417,6 +422,24 @@ class GuidanceNode:
             step_time=self.step_time.stats(),
             message_time=self.message_time.stats(),
             transitions=self.transitions,
+            adaptation=self._adaptation(),
+        )
+
+    def _adaptation(self) -> AdaptationState | None:
+        method = self.scenario.controller.adaptation
+        if method == "none":
+            return None
+        ns, o = self._ns, self._out
+        return AdaptationState(
+            method=method,
+            b_h_estimate=float(o[L.O_B_H_EST]),
+            b_h_sd=float(o[L.O_B_H_SD]),
+            b_a=float(o[L.O_B_A]),
+            tank=float(o[L.O_TANK]),
+            trusted=bool(o[L.O_TRUSTED] == 1.0),
+            updates=int(ns[L.NS_AD_UPDATES]),
+            resets=int(ns[L.NS_AD_RESETS]),
+            guarded_steps=int(ns[L.NS_AD_GUARDED]),
         )
 
 

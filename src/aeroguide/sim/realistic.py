@@ -25,7 +25,8 @@ deterministic function of its inputs; threads do not change it, nor does a senso
 the list (a new child of the seed).
 
 Gating: as :func:`aeroguide.sim.simulate`, a run is refused (:mod:`aeroguide.sim.gating`)
-when its scenario, with the subject's m_H and b_H, fails a required stability condition, or
+when its scenario, with the subject's m_H and b_H (and every b_H of ``human.b_h_steps``; with
+``controller.adaptation`` at its fallback b_A), fails a required stability condition, or
 when ``sim.dt`` / ``sim.control_dt`` is too coarse for the ideal loop's fastest modes plus
 those of the tracking model (:mod:`aeroguide.analysis.step_size`), unless
 ``allow_unstable=True`` / ``allow_coarse_step=True``.
@@ -62,6 +63,13 @@ from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
+from aeroguide.sim.adaptation_result import (
+    adaptation_metrics,
+    adaptation_signals,
+    b_h_signal,
+    b_h_step_fields,
+    gated_scenarios,
+)
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
@@ -137,6 +145,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             ),
             "smp0": _offsets([c * d for c, d in zip(counts, dims, strict=True)]),
             "trk_ideal": trk.is_ideal,
+            "n_b_h_steps": len(s.human.b_h_steps),
         }
     )
     rp = RL.RPAR.pack(
@@ -147,6 +156,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "vmax": trk.v_max,
             "subject": pack_subject(sub, dt),
             "fnear": f_near,
+            **b_h_step_fields(s.human.b_h_steps),
         }
     )
     effective: dict = {}
@@ -201,7 +211,8 @@ def gate_runs(
     groups: dict[tuple | None, list[Scenario]] = {}
     for r in runs:
         trk = r.realism.tracking
-        groups.setdefault(None if trk.is_ideal else (trk.k_p, trk.k_v), []).append(_effective(r))
+        key = None if trk.is_ideal else (trk.k_p, trk.k_v)
+        groups.setdefault(key, []).extend(gated_scenarios(_effective(r)))
     warnings: list[str] = []
     for tracking, scenarios in groups.items():
         warnings += gate(
@@ -455,6 +466,7 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
     metrics = {
         k: int(cycles) if k == "stop_and_go_cycles" else table[k] for k in REALISTIC_METRIC_NAMES
     }
+    metrics.update(adaptation_metrics(s, rec))
     s_final.flags.writeable = False
     return SimResult(
         scenario=run.scenario,
@@ -471,6 +483,7 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
             target_speed=cols(RL.RR_VT, 1),
             cue_gate=cols(RL.RR_GATE, 1),
             force_rms=cols(RL.RR_OSC, 1),
+            **b_h_signal(s, rec),
         ),
         inputs=signals(t, u_a=cols(RL.RR_UA), gamma=cols(RL.RR_G), u_h=cols(RL.RR_UH)),
         outputs=signals(
@@ -482,7 +495,10 @@ def _result(run: RealisticRun, p: dict, rec: np.ndarray, s_final, acc, smp, j) -
         ),
         measurements=signals(t, **_measurements(rec)),
         estimates=signals(
-            t, v_h_est=cols(RL.RR_VE), est_status=cols(RL.RR_EST, 1).astype(np.int64)
+            t,
+            v_h_est=cols(RL.RR_VE),
+            est_status=cols(RL.RR_EST, 1).astype(np.int64),
+            **adaptation_signals(s, rec),
         ),
         final_state=s_final,
         metrics=metrics,
