@@ -25,7 +25,7 @@ from typing import Annotated, Any
 
 import typer
 
-from aeroguide.cli.common import console, emit_json, fail, fmt, load
+from aeroguide.cli.common import console, fail, fmt, load
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -146,7 +146,7 @@ def sweep(
     ]
     warnings += unsettled_warning(result)
     if json_out:
-        emit_json({**result.to_dict(), "outputs": outputs, "warnings": warnings})
+        typer.echo(result.to_json(outputs=outputs, warnings=warnings), nl=False)
         return
     for w in warnings:
         typer.echo(f"aeroguide: warning: {w}", err=True)

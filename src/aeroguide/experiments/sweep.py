@@ -140,35 +140,44 @@ class Sweep:
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per member: the axis values, ``stable``, the metrics, the predictions,
-        ``settled`` (every metric passed the batch convergence check)."""
-        keys = list(self.axes)
-        out = []
-        for j, s in enumerate(self.scenarios):
-            row: dict[str, Any] = {k: _value_at(s, k) for k in keys}
-            row["stable"] = not self.unstable[j]
-            row.update({m: float(self.metrics[m][j]) for m in METRIC_NAMES})
-            row.update({f"predicted_{m}": float(self.predicted[m][j]) for m in PREDICTED})
-            row["theorem"] = self.theorem[j]
-            row["saturated_at_end"] = bool(self.saturated_at_end[j])
-            if self.convergence is not None:
-                row["settled"] = bool(self.convergence.converged[j])
-            out.append(row)
-        return out
+        ``settled`` (every metric passed the batch convergence check).
+
+        Built column by column once per sweep (the CSV, the JSON and the CLI's table read the
+        same rows); each call returns fresh dicts.
+        """
+        if "_rows" not in self.__dict__:  # a frozen dataclass: cache beside the fields
+            self.__dict__["_rows"] = self._build_rows()
+        return [dict(row) for row in self.__dict__["_rows"]]
+
+    def _build_rows(self) -> list[dict[str, Any]]:
+        columns: dict[str, list[Any]] = {
+            k: [_value_at(s, k) for s in self.scenarios] for k in self.axes
+        }
+        columns["stable"] = [not u for u in self.unstable]
+        columns.update({m: np.asarray(self.metrics[m], float).tolist() for m in METRIC_NAMES})
+        columns.update(
+            {f"predicted_{m}": np.asarray(self.predicted[m], float).tolist() for m in PREDICTED}
+        )
+        columns["theorem"] = list(self.theorem)
+        columns["saturated_at_end"] = np.asarray(self.saturated_at_end, bool).tolist()
+        if self.convergence is not None:
+            columns["settled"] = np.asarray(self.convergence.converged, bool).tolist()
+        names = list(columns)
+        return [dict(zip(names, values, strict=True)) for values in zip(*columns.values())]
 
     def to_csv(self) -> str:
         """The rows as CSV (a list-valued axis as JSON in its cell, NaN as empty)."""
         rows = self.rows()
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _csv_cell(v) for k, v in row.items()})
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(list(rows[0]))
+        writer.writerows([_csv_cell(v) for v in row.values()] for row in rows)
         return buf.getvalue()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (non-finite numbers become ``null``)."""
         steps_per_s = self.scenario_steps / self.wall_s if self.wall_s > 0 else None
-        return to_json_safe(
+        head = to_json_safe(
             {
                 "format": FORMAT,
                 "aeroguide_version": __version__,
@@ -182,9 +191,19 @@ class Sweep:
                 "wall_s": self.wall_s,
                 "scenario_steps": self.scenario_steps,
                 "scenario_steps_per_s": steps_per_s,
-                "rows": self.rows(),
             }
         )
+        return {**head, "rows": [_json_row(row) for row in self.rows()]}
+
+    def to_json(self, **extra: Any) -> str:
+        """:meth:`to_dict` (and the ``extra`` entries) as JSON text: the header indented, one
+        row per line (a fraction of the time of indenting every row)."""
+        payload = {**self.to_dict(), **to_json_safe(extra)}
+        rows = payload.pop("rows")
+        head = json.dumps({**payload, "rows": []}, indent=2, allow_nan=False, ensure_ascii=False)
+        before, _, after = head.rpartition('"rows": []')
+        body = ",\n".join("    " + json.dumps(r, allow_nan=False, ensure_ascii=False) for r in rows)
+        return f'{before}"rows": [\n{body}\n  ]{after}\n'
 
 
 def _value_at(s: Scenario, key: str) -> Any:
@@ -196,6 +215,20 @@ def _value_at(s: Scenario, key: str) -> Any:
 
 def _label(s: Scenario, axes: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={_value_at(s, k)!r}" for k in axes)
+
+
+def _json_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A row with its non-finite floats as ``None`` (axis values of lists or dicts through
+    :func:`~aeroguide.io.output.to_json_safe`)."""
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, float):
+            out[k] = v if math.isfinite(v) else None
+        elif isinstance(v, list | tuple | dict | np.generic | np.ndarray):
+            out[k] = to_json_safe(v)
+        else:
+            out[k] = v
+    return out
 
 
 def _csv_cell(v: Any) -> Any:
@@ -351,7 +384,7 @@ def write_sweep(
         png = io.BytesIO()
         plot_sweep(sweep.rows(), sweep.axes, plot_metric).savefig(png, format="png", dpi=110)
         files["sweep.png"] = lambda f: f.write(png.getvalue())
-    json_text = json.dumps(sweep.to_dict(), indent=2, allow_nan=False) + "\n"
+    json_text = sweep.to_json()
     files["sweep.json"] = lambda f: f.write(json_text.encode())
     paths = write_files(out_dir, files, overwrite=overwrite)
     keys = {"sweep.csv": "csv", "sweep.png": "figure", "sweep.json": "json"}

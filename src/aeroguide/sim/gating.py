@@ -33,7 +33,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from aeroguide.analysis.stability import unstable_reasons
+from aeroguide.analysis.stability_many import unstable_reasons_many
 from aeroguide.analysis.step_size import coarse_step_reasons_many
 from aeroguide.params import Scenario
 
@@ -97,10 +97,9 @@ def _memo_many(scenarios: Sequence[Scenario], fn: Callable, sections: tuple[str,
 
 
 def unstable_reasons_of(scenarios: Sequence[Scenario]) -> list[tuple[str, ...]]:
-    """:func:`~aeroguide.analysis.stability.unstable_reasons` per scenario (memoised)."""
-    return _memo_many(
-        scenarios, lambda u: [tuple(unstable_reasons(s)) for s in u], STABILITY_SECTIONS
-    )
+    """:func:`~aeroguide.analysis.stability.unstable_reasons` per scenario (memoised,
+    vectorised: :func:`~aeroguide.analysis.stability_many.unstable_reasons_many`)."""
+    return _memo_many(scenarios, unstable_reasons_many, STABILITY_SECTIONS)
 
 
 def coarse_reasons_of(
