@@ -163,7 +163,8 @@ class Sweep:
         if self.convergence is not None:
             columns["settled"] = np.asarray(self.convergence.converged, bool).tolist()
         names = list(columns)
-        return [dict(zip(names, values, strict=True)) for values in zip(*columns.values())]
+        members = zip(*columns.values(), strict=True)
+        return [dict(zip(names, values, strict=True)) for values in members]
 
     def to_csv(self) -> str:
         """The rows as CSV (a list-valued axis as JSON in its cell, NaN as empty)."""
