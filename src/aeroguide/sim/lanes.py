@@ -64,6 +64,7 @@ WORK = Layout(
         ("f", 3),  # cable force on the human at the sample
         ("t", 1),  # cable tension at the sample
         ("goal", 2),  # planar goal being tracked
+        ("radius", 1),  # arrival radius [m]
         ("th", N_THETA),  # plant parameters theta
         ("ct", N_CTHETA),  # controller parameters
         ("acc", N_ACC),  # running metric sums
@@ -78,6 +79,7 @@ W_G = WORK.offset("g")
 W_F = WORK.offset("f")
 W_T = WORK.offset("t")
 W_GOAL = WORK.offset("goal")
+W_RADIUS = WORK.offset("radius")
 W_TH = WORK.offset("th")
 W_CT = WORK.offset("ct")
 W_ACC = WORK.offset("acc")
@@ -90,6 +92,7 @@ IWORK = Layout(
         ("law", 1),  # law code (aeroguide.control.guidance.LAW_CODES)
         ("win", 1),  # first sample of the metrics window
         ("half", 1),  # first sample of its second half
+        ("last", 1),  # index of the final goal
     ],
     dtype=np.int64,
 )
@@ -98,6 +101,7 @@ IW_GI = IWORK.offset("gi")
 IW_LAW = IWORK.offset("law")
 IW_WIN = IWORK.offset("win")
 IW_HALF = IWORK.offset("half")
+IW_LAST = IWORK.offset("last")
 N_IROWS = IWORK.size
 
 _add_lane = unrolled_stores(
@@ -197,6 +201,37 @@ def _accumulate(w, iw, k):
         _add_lane(w, a + ACC_H_N * LANES, terms, on_h)
 
 
+@inner
+def _advance_goals(w, iw):
+    """Goal switching at a control tick, every lane (:func:`~aeroguide.control.waypoints.
+    advance_goal` on the goal held in the work array); returns how many lanes switched."""
+    moved = 0
+    for ln in range(LANES):
+        gi = iw[IW_GI * LANES + ln]
+        new = advance_goal(
+            w[(W_X + I_PH) * LANES + ln],
+            w[(W_X + I_PH + 1) * LANES + ln],
+            w[W_GOAL * LANES + ln],
+            w[(W_GOAL + 1) * LANES + ln],
+            gi,
+            iw[IW_LAST * LANES + ln],
+            w[W_RADIUS * LANES + ln],
+        )
+        iw[IW_GI * LANES + ln] = new
+        moved += new - gi
+    return moved
+
+
+@inner
+def _load_goals(w, iw, goals, j0, n):
+    """Copy each lane's current goal (index in the integer work array) from ``goals``."""
+    for ln in range(LANES):
+        j = j0 + min(ln, n - 1)
+        gi = iw[IW_GI * LANES + ln]
+        w[W_GOAL * LANES + ln] = goals[j, gi, 0]
+        w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
+
+
 @kernel
 def run_lanes(j0, j1, scen, grid, x_final, acc):
     """Simulate scenarios ``j0..j1-1`` (at most ``LANES``) of a group side by side.
@@ -229,26 +264,16 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         iw[IW_LAW * LANES + ln] = law[j]
         iw[IW_WIN * LANES + ln] = win_start[j]
         iw[IW_HALF * LANES + ln] = half_start[j]
+        iw[IW_LAST * LANES + ln] = n_goals[j] - 1
+        w[W_RADIUS * LANES + ln] = radius[j]
         first_win = min(first_win, win_start[j])
+    _load_goals(w, iw, goals, j0, n)
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
     k = 0
     for _ in range(n_ctrl + 1):
-        for ln in range(LANES):  # goals advance on arrival at control ticks
-            j = j0 + min(ln, n - 1)
-            gi = iw[IW_GI * LANES + ln]
-            gi = advance_goal(
-                w[(W_X + I_PH) * LANES + ln],
-                w[(W_X + I_PH + 1) * LANES + ln],
-                goals[j, gi, 0],
-                goals[j, gi, 1],
-                gi,
-                n_goals[j] - 1,
-                radius[j],
-            )
-            iw[IW_GI * LANES + ln] = gi
-            w[W_GOAL * LANES + ln] = goals[j, gi, 0]
-            w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
+        if _advance_goals(w, iw) > 0:  # goals advance on arrival at control ticks
+            _load_goals(w, iw, goals, j0, n)
         for s in range(substeps):
             c_first = 1.0 if (s == 0 or continuous) else 0.0
             _first_stage(w, iw, rk_b[0] * dt, c_first)

@@ -37,7 +37,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from aeroguide.params import Scenario, dotted_grid
-from aeroguide.realism.subject import Subject
 from aeroguide.sim import kernel as K
 from aeroguide.sim import lanes
 from aeroguide.sim.gating import gate
@@ -47,6 +46,7 @@ from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.result import BatchResult, SimResult, metrics_from_sums
 
 if TYPE_CHECKING:
+    from aeroguide.realism.subject import Subject
     from aeroguide.sim.realistic_result import RealisticResult
 
 
