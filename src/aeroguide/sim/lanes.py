@@ -10,7 +10,13 @@ loop is straight-line code over one work array, so LLVM compiles it to vector in
 (four lanes per AVX2 instruction) and the independent lanes fill the pipelines.
 
 The arithmetic per lane is that of :func:`~aeroguide.sim.kernel.rk_step`, operation for
-operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``).
+operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``). One
+shortcut: in zero-order hold the later stages apply the held input without evaluating the law
+(:func:`_held_stage`); the single run evaluates it and blends it in with weight 0, which gives
+the held input whenever the law's output is finite (so the same numbers; in a diverged run
+whose law overflows, the single run turns NaN up to a control period earlier). Goals are
+switched by a vector pass over the lanes (:func:`_advance_goals`), and gathered from the goal
+lists only when one switched.
 
 Work array
 ----------
@@ -179,6 +185,17 @@ def _later_stage(w, iw, h_a, h_b, c):
 
 
 @inner
+def _held_stage(w, iw, h_a, h_b):
+    """A later stage in zero-order hold, every lane: as :func:`_later_stage` with ``c = 0``,
+    the held input applied without evaluating the law it would weight by zero."""
+    for ln in range(LANES):
+        xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
+        k, _, _ = plant_rhs(xt, _get9(w, W_U, ln), _theta(w, ln))
+        _put12(w, W_K, ln, k)
+        _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
+
+
+@inner
 def _accumulate(w, iw, k):
     """Add sample ``k`` to the metric sums of the lanes whose window has begun (the same
     definitions and order of operations as :func:`aeroguide.sim.kernel.run_block`)."""
@@ -278,7 +295,10 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
             c_first = 1.0 if (s == 0 or continuous) else 0.0
             _first_stage(w, iw, rk_b[0] * dt, c_first)
             for st in range(1, rk_b.shape[0]):
-                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
+                if continuous:
+                    _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
+                else:
+                    _held_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
             if k >= first_win:
                 _accumulate(w, iw, k)
             if k == n_steps:
