@@ -151,3 +151,27 @@ def test_shared_results_follow_every_section_they_depend_on():
         ss = saturated_steady_state(s)
         assert sw.predicted["cable_force_planar_mean"][j] == ss.felt_force_planar
         np.testing.assert_array_equal([sw.predicted["human_speed_mean"][j]], [ss.human_speed])
+
+
+def test_predictions_across_members_are_the_theorem_of_each_member():
+    # SW._predictions computes saturated_steady_state across members: full damping matrices,
+    # intent forces, a goal at the start (no default direction: no prediction) and Γ_H past
+    # its bound all give exactly the per-member values.
+    full = [[20.0, 3.0, 1.0], [3.0, 20.0, 0.0], [1.0, 0.0, 20.0]]
+    grid = dotted_grid(
+        Scenario(),
+        {
+            "controller.law": ["gamma", "gamma_h"],
+            "reference.p_h": [[0.0, 0.0, 0.0], [3.0, -4.0, 0.0]],
+            "human.u_h": [[0.0, 0.0, 0.0], [0.5, -1.0, 2.0]],
+            "robot.b_a": [13.0, full, 200.0],
+        },
+    )
+    predicted, theorem = SW._predictions(grid)
+    for j, s in enumerate(grid):
+        ss = SW._prediction(s)
+        assert theorem[j] == ("" if ss is None else ss.theorem)
+        for metric, attr in SW.PREDICTED.items():
+            expected = math.nan if ss is None else getattr(ss, attr)
+            np.testing.assert_array_equal(predicted[metric][j], expected)
+    assert any(t == "" for t in theorem) and any(theorem)

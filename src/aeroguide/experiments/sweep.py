@@ -38,7 +38,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from aeroguide import __version__
-from aeroguide.analysis.theory import saturated_steady_state
+from aeroguide.analysis.theory import _LABELS, saturated_steady_state, v_h_weight
 from aeroguide.io.output import to_json_safe, write_files
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import simulate_batch
@@ -240,25 +240,60 @@ def _csv_cell(v: Any) -> Any:
     return v
 
 
-def _memo(scenarios: Sequence[Scenario], fn, skip: tuple[str, ...]) -> list[Any]:
-    """``fn(s)`` per scenario, computed once per distinct combination of section objects
-    (members of a :func:`~aeroguide.params.dotted_grid` share them) other than ``skip``."""
-    names = [n for n in Scenario.model_fields if n not in skip]
-    cache: dict[tuple[int, ...], Any] = {}
-    out = []
-    for s in scenarios:
-        key = tuple(id(getattr(s, n)) for n in names)
-        if key not in cache:
-            cache[key] = fn(s)
-        out.append(cache[key])
-    return out
-
-
 def _prediction(s: Scenario):
     try:
         return saturated_steady_state(s)
     except ValueError:
         return None
+
+
+def _predictions(scenarios: Sequence[Scenario]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """:data:`PREDICTED` of :func:`~aeroguide.analysis.theory.saturated_steady_state` for
+    every member, and its theorem ("" where none), computed across members.
+
+    The same operations as the per-member function on stacked arrays (element by element, one
+    2×2 solve per member). Members off its regular path (no default direction, a goal off
+    the ground, a vanishing steady force, non-finite numbers, a law the paper does not
+    treat) go through the per-member function itself (:func:`_prediction`), so every value
+    is the one it gives.
+    """
+    m = len(scenarios)
+    w = np.array([v_h_weight(s) for s in scenarios])
+    c = 1.0 - w
+    goal = np.array([s.reference.p_h for s in scenarios], dtype=float)
+    start = np.array([s.initial.p_h[:2] for s in scenarios], dtype=float)
+    ctrl = np.array([(s.controller.gamma_max, s.controller.f_z) for s in scenarios])
+    b_h = np.array([s.human.B_H for s in scenarios])
+    b_a = np.array([s.robot.B_A for s in scenarios])
+    u_h = np.array([s.human.u_h for s in scenarios], dtype=float)
+    delta = np.array([s.robot.delta for s in scenarios], dtype=float)
+    d = goal[:, :2] - start
+    n = np.hypot(d[:, 0], d[:, 1])
+    known = np.array([s.controller.law in _LABELS for s in scenarios])
+    regular = (n > 0) & (goal[:, 2] == 0.0) & known
+    n = np.where(regular, n, 1.0)
+    gamma = np.column_stack([ctrl[:, :1] * d / n[:, None], ctrl[:, 1]])
+    a = b_h[:, :2, :2] + c[:, None, None] * b_a[:, :2, :2]
+    a[~regular] = np.eye(2)
+    v = np.zeros((m, 3))
+    rhs = gamma[:, :2] + delta[:, :2] + u_h[:, :2]
+    v[:, :2] = np.linalg.solve(a, rhs[:, :, None])[:, :, 0]
+    f_c = gamma + delta - c[:, None] * np.matmul(b_a, v[:, :, None])[:, :, 0]
+    values = {
+        "human_speed": np.hypot(v[:, 0], v[:, 1]),
+        "felt_force_planar": np.hypot(f_c[:, 0], f_c[:, 1]),
+        "force_error": np.hypot(gamma[:, 0] - f_c[:, 0], gamma[:, 1] - f_c[:, 1]),
+    }
+    finite = np.all(np.isfinite(f_c), axis=1) & np.all(np.isfinite(v), axis=1)
+    regular &= finite & (np.abs(f_c).max(axis=1) > 1e-100)  # else the per-member path
+    predicted = {metric: values[attr].copy() for metric, attr in PREDICTED.items()}
+    theorem = [_LABELS.get(s.controller.law, ("",))[0] for s in scenarios]
+    for j in np.flatnonzero(~regular):
+        ss = _prediction(scenarios[j])
+        theorem[j] = "" if ss is None else ss.theorem
+        for metric, attr in PREDICTED.items():
+            predicted[metric][j] = math.nan if ss is None else getattr(ss, attr)
+    return predicted, theorem
 
 
 def run_sweep(
@@ -321,11 +356,7 @@ def run_sweep(
     t0 = time.perf_counter()
     batch = simulate_batch(scenarios, allow_unstable=True, allow_coarse_step=True)  # checked
     wall = time.perf_counter() - t0
-    steady = _memo(scenarios, _prediction, ("name", "sim"))
-    predicted = {
-        m: np.array([math.nan if ss is None else getattr(ss, attr) for ss in steady])
-        for m, attr in PREDICTED.items()
-    }
+    predicted, theorem = _predictions(scenarios)
     goal = np.array([s.reference.p_h[:2] for s in scenarios])
     gain = np.array([[s.controller.k_h, s.controller.gamma_max] for s in scenarios])
     distance = np.hypot(*(goal - batch.final_state[:, P_R][:, :2]).T)
@@ -335,7 +366,7 @@ def run_sweep(
         scenarios=scenarios,
         metrics=batch.metrics,
         predicted=predicted,
-        theorem=tuple("" if ss is None else ss.theorem for ss in steady),
+        theorem=tuple(theorem),
         saturated_at_end=gain[:, 0] * distance > gain[:, 1],
         unstable=unstable,
         wall_s=wall,
