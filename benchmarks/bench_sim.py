@@ -54,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {
     "single_ratio": 1000.0,  # (c) vs (a), steps/s
     "single_error": 1e-6,  # (c) final-state error
-    "batch_ratio": 3000.0,  # (d) scenario-steps/s vs (a) steps/s
+    "batch_ratio": 10000.0,  # (d) scenario-steps/s vs (a) steps/s (issue #12)
     "cli_cold_s": 5.0,
     "cli_warm_s": 1.0,
 }
@@ -336,7 +336,10 @@ def verdicts(report: dict) -> list[str]:
         ("single ≥ 1000× baseline", rows["c"]["steps_per_s"] / base >= TARGETS["single_ratio"]),
         ("single error < 1e-6", rows["c"]["error"] < TARGETS["single_error"]),
         ("single faster than adaptive RK45 (b)", rows["c"]["wall_s"] < rows["b"]["wall_s"]),
-        ("batch ≥ 3000× baseline", batch["steps_per_s"] / base >= TARGETS["batch_ratio"]),
+        (
+            f"batch ≥ {TARGETS['batch_ratio']:.0f}× baseline",
+            batch["steps_per_s"] / base >= TARGETS["batch_ratio"],
+        ),
         (
             "CLI cold ≤ 5 s",
             cli.get("cold_s", np.inf) <= TARGETS["cli_cold_s"] and "cold_error" not in cli,
