@@ -4,9 +4,9 @@ Run from the repository root (not a pytest test)::
 
     python benchmarks/bench_gating.py
 
-Times, over grids of 100 b_H × 100 b_A (every member distinct), the per-member stability check
-(:func:`aeroguide.sim.gating.unstable_reasons_of`, which ``sweep`` did before the step-size
-check existed) and the vectorised step-size check (:func:`aeroguide.sim.gating.
+Times, over grids of 100 b_H × 100 b_A (every member distinct), the stability check
+(:func:`aeroguide.sim.gating.unstable_reasons_of`, across members since issue #12:
+:mod:`aeroguide.analysis.stability_many`) and the vectorised step-size check (:func:`aeroguide.sim.gating.
 coarse_reasons_of`) for Γ and Γ_H at the default step, and for Γ_H with a control period of
 10 steps (rule 2 of :mod:`aeroguide.analysis.step_size` applies). Target: the step-size check
 adds at most ~0.5 s to a 10,000-member sweep.
