@@ -46,7 +46,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 from aeroguide._jit import inner, kernel
 
@@ -148,6 +147,8 @@ def derivative_response(b, a, dt: float, freqs) -> FrequencyResponse:
         raise ValueError(f"freqs must be finite and within [0, {nyquist}] Hz, got {f}")
     if b.size < 2:
         raise ValueError(f"b must have at least 2 coefficients to differentiate, got {b}")
+    import scipy.signal  # here, not at import: scipy.signal costs ~1 s to import
+
     g, rem = scipy.signal.deconvolve(b, [1.0, -1.0])
     if np.max(np.abs(rem)) > 1e-9 * np.sum(np.abs(b)):
         raise ValueError(

@@ -31,8 +31,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
-import scipy.signal
 
 from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
@@ -381,6 +379,8 @@ class KalmanVelocity(VelocityEstimator):
         A = (np.eye(self.dim_x) - ss.K @ ss.H) @ ss.F
         c = np.zeros((1, self.dim_x))
         c[0, 1] = 1.0
+        import scipy.signal  # here, not at import: scipy.signal costs ~1 s to import
+
         b, a = scipy.signal.ss2tf(A, ss.K, c @ A, c @ ss.K)
         return b[0], a
 

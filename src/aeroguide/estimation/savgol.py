@@ -43,7 +43,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.signal
 
 from aeroguide._jit import inner, leaf
 from aeroguide.estimation.base import (
@@ -101,6 +100,8 @@ def savgol_coefficients(window: int, order: int, dt: float) -> np.ndarray:
     if p < 1:
         raise ValueError(f"order must be >= 1 for a derivative fit, got order={p}")
     dt = check_positive("dt", dt)
+    import scipy.signal  # here, not at import: scipy.signal costs ~1 s to import
+
     return scipy.signal.savgol_coeffs(w, p, deriv=1, delta=dt, pos=w - 1, use="dot")
 
 
@@ -143,6 +144,8 @@ def savgol_params(
     par[SG_W], par[SG_P], par[SG_DT], par[SG_TOL] = w, p, float(dt), tol
     par[SG_WARMUP] = WARMUP_CODES[warmup]
     par[SG_C0 : SG_C0 + w] = np.nan  # one sample: no slope
+    import scipy.signal  # here, not at import: scipy.signal costs ~1 s to import
+
     for k in range(2, w):
         ck = scipy.signal.savgol_coeffs(
             k, min(p, k - 1), deriv=1, delta=float(dt), pos=k - 1, use="dot"
