@@ -6,10 +6,10 @@ Run from the repository root (not a pytest test)::
 
 Times, over grids of 100 b_H × 100 b_A (every member distinct), the stability check
 (:func:`aeroguide.sim.gating.unstable_reasons_of`, across members since issue #12:
-:mod:`aeroguide.analysis.stability_many`) and the vectorised step-size check (:func:`aeroguide.sim.gating.
-coarse_reasons_of`) for Γ and Γ_H at the default step, and for Γ_H with a control period of
-10 steps (rule 2 of :mod:`aeroguide.analysis.step_size` applies). Target: the step-size check
-adds at most ~0.5 s to a 10,000-member sweep.
+:mod:`aeroguide.analysis.stability_many`) and the vectorised step-size check
+(:func:`aeroguide.sim.gating.coarse_reasons_of`) for Γ and Γ_H at the default step, and for
+Γ_H with a control period of 10 steps (rule 2 of :mod:`aeroguide.analysis.step_size`
+applies). Target: the step-size check adds at most ~0.5 s to a 10,000-member sweep.
 """
 
 from __future__ import annotations
