@@ -38,7 +38,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from aeroguide import __version__
-from aeroguide.analysis.theory import saturated_steady_state
+from aeroguide.analysis.theory import _LABELS, saturated_steady_state, v_h_weight
 from aeroguide.io.output import to_json_safe, write_files
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import simulate_batch
@@ -140,35 +140,45 @@ class Sweep:
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per member: the axis values, ``stable``, the metrics, the predictions,
-        ``settled`` (every metric passed the batch convergence check)."""
-        keys = list(self.axes)
-        out = []
-        for j, s in enumerate(self.scenarios):
-            row: dict[str, Any] = {k: _value_at(s, k) for k in keys}
-            row["stable"] = not self.unstable[j]
-            row.update({m: float(self.metrics[m][j]) for m in METRIC_NAMES})
-            row.update({f"predicted_{m}": float(self.predicted[m][j]) for m in PREDICTED})
-            row["theorem"] = self.theorem[j]
-            row["saturated_at_end"] = bool(self.saturated_at_end[j])
-            if self.convergence is not None:
-                row["settled"] = bool(self.convergence.converged[j])
-            out.append(row)
-        return out
+        ``settled`` (every metric passed the batch convergence check).
+
+        Built column by column once per sweep (the CSV, the JSON and the CLI's table read the
+        same rows); each call returns fresh dicts.
+        """
+        if "_rows" not in self.__dict__:  # a frozen dataclass: cache beside the fields
+            self.__dict__["_rows"] = self._build_rows()
+        return [dict(row) for row in self.__dict__["_rows"]]
+
+    def _build_rows(self) -> list[dict[str, Any]]:
+        columns: dict[str, list[Any]] = {
+            k: [_value_at(s, k) for s in self.scenarios] for k in self.axes
+        }
+        columns["stable"] = [not u for u in self.unstable]
+        columns.update({m: np.asarray(self.metrics[m], float).tolist() for m in METRIC_NAMES})
+        columns.update(
+            {f"predicted_{m}": np.asarray(self.predicted[m], float).tolist() for m in PREDICTED}
+        )
+        columns["theorem"] = list(self.theorem)
+        columns["saturated_at_end"] = np.asarray(self.saturated_at_end, bool).tolist()
+        if self.convergence is not None:
+            columns["settled"] = np.asarray(self.convergence.converged, bool).tolist()
+        names = list(columns)
+        members = zip(*columns.values(), strict=True)
+        return [dict(zip(names, values, strict=True)) for values in members]
 
     def to_csv(self) -> str:
         """The rows as CSV (a list-valued axis as JSON in its cell, NaN as empty)."""
         rows = self.rows()
         buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: _csv_cell(v) for k, v in row.items()})
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(list(rows[0]))
+        writer.writerows([_csv_cell(v) for v in row.values()] for row in rows)
         return buf.getvalue()
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (non-finite numbers become ``null``)."""
         steps_per_s = self.scenario_steps / self.wall_s if self.wall_s > 0 else None
-        return to_json_safe(
+        head = to_json_safe(
             {
                 "format": FORMAT,
                 "aeroguide_version": __version__,
@@ -182,9 +192,19 @@ class Sweep:
                 "wall_s": self.wall_s,
                 "scenario_steps": self.scenario_steps,
                 "scenario_steps_per_s": steps_per_s,
-                "rows": self.rows(),
             }
         )
+        return {**head, "rows": [_json_row(row) for row in self.rows()]}
+
+    def to_json(self, **extra: Any) -> str:
+        """:meth:`to_dict` (and the ``extra`` entries) as JSON text: the header indented, one
+        row per line (a fraction of the time of indenting every row)."""
+        payload = {**self.to_dict(), **to_json_safe(extra)}
+        rows = payload.pop("rows")
+        head = json.dumps({**payload, "rows": []}, indent=2, allow_nan=False, ensure_ascii=False)
+        before, _, after = head.rpartition('"rows": []')
+        body = ",\n".join("    " + json.dumps(r, allow_nan=False, ensure_ascii=False) for r in rows)
+        return f'{before}"rows": [\n{body}\n  ]{after}\n'
 
 
 def _value_at(s: Scenario, key: str) -> Any:
@@ -198,6 +218,20 @@ def _label(s: Scenario, axes: Mapping[str, Any]) -> str:
     return ", ".join(f"{k}={_value_at(s, k)!r}" for k in axes)
 
 
+def _json_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A row with its non-finite floats as ``None`` (axis values of lists or dicts through
+    :func:`~aeroguide.io.output.to_json_safe`)."""
+    out = {}
+    for k, v in row.items():
+        if isinstance(v, float):
+            out[k] = v if math.isfinite(v) else None
+        elif isinstance(v, list | tuple | dict | np.generic | np.ndarray):
+            out[k] = to_json_safe(v)
+        else:
+            out[k] = v
+    return out
+
+
 def _csv_cell(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return ""
@@ -206,25 +240,60 @@ def _csv_cell(v: Any) -> Any:
     return v
 
 
-def _memo(scenarios: Sequence[Scenario], fn, skip: tuple[str, ...]) -> list[Any]:
-    """``fn(s)`` per scenario, computed once per distinct combination of section objects
-    (members of a :func:`~aeroguide.params.dotted_grid` share them) other than ``skip``."""
-    names = [n for n in Scenario.model_fields if n not in skip]
-    cache: dict[tuple[int, ...], Any] = {}
-    out = []
-    for s in scenarios:
-        key = tuple(id(getattr(s, n)) for n in names)
-        if key not in cache:
-            cache[key] = fn(s)
-        out.append(cache[key])
-    return out
-
-
 def _prediction(s: Scenario):
     try:
         return saturated_steady_state(s)
     except ValueError:
         return None
+
+
+def _predictions(scenarios: Sequence[Scenario]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """:data:`PREDICTED` of :func:`~aeroguide.analysis.theory.saturated_steady_state` for
+    every member, and its theorem ("" where none), computed across members.
+
+    The same operations as the per-member function on stacked arrays (element by element, one
+    2×2 solve per member). Members off its regular path (no default direction, a goal off
+    the ground, a vanishing steady force, non-finite numbers, a law the paper does not
+    treat) go through the per-member function itself (:func:`_prediction`), so every value
+    is the one it gives.
+    """
+    m = len(scenarios)
+    w = np.array([v_h_weight(s) for s in scenarios])
+    c = 1.0 - w
+    goal = np.array([s.reference.p_h for s in scenarios], dtype=float)
+    start = np.array([s.initial.p_h[:2] for s in scenarios], dtype=float)
+    ctrl = np.array([(s.controller.gamma_max, s.controller.f_z) for s in scenarios])
+    b_h = np.array([s.human.B_H for s in scenarios])
+    b_a = np.array([s.robot.B_A for s in scenarios])
+    u_h = np.array([s.human.u_h for s in scenarios], dtype=float)
+    delta = np.array([s.robot.delta for s in scenarios], dtype=float)
+    d = goal[:, :2] - start
+    n = np.hypot(d[:, 0], d[:, 1])
+    known = np.array([s.controller.law in _LABELS for s in scenarios])
+    regular = (n > 0) & (goal[:, 2] == 0.0) & known
+    n = np.where(regular, n, 1.0)
+    gamma = np.column_stack([ctrl[:, :1] * d / n[:, None], ctrl[:, 1]])
+    a = b_h[:, :2, :2] + c[:, None, None] * b_a[:, :2, :2]
+    a[~regular] = np.eye(2)
+    v = np.zeros((m, 3))
+    rhs = gamma[:, :2] + delta[:, :2] + u_h[:, :2]
+    v[:, :2] = np.linalg.solve(a, rhs[:, :, None])[:, :, 0]
+    f_c = gamma + delta - c[:, None] * np.matmul(b_a, v[:, :, None])[:, :, 0]
+    values = {
+        "human_speed": np.hypot(v[:, 0], v[:, 1]),
+        "felt_force_planar": np.hypot(f_c[:, 0], f_c[:, 1]),
+        "force_error": np.hypot(gamma[:, 0] - f_c[:, 0], gamma[:, 1] - f_c[:, 1]),
+    }
+    finite = np.all(np.isfinite(f_c), axis=1) & np.all(np.isfinite(v), axis=1)
+    regular &= finite & (np.abs(f_c).max(axis=1) > 1e-100)  # else the per-member path
+    predicted = {metric: values[attr].copy() for metric, attr in PREDICTED.items()}
+    theorem = [_LABELS.get(s.controller.law, ("",))[0] for s in scenarios]
+    for j in np.flatnonzero(~regular):
+        ss = _prediction(scenarios[j])
+        theorem[j] = "" if ss is None else ss.theorem
+        for metric, attr in PREDICTED.items():
+            predicted[metric][j] = math.nan if ss is None else getattr(ss, attr)
+    return predicted, theorem
 
 
 def run_sweep(
@@ -287,11 +356,7 @@ def run_sweep(
     t0 = time.perf_counter()
     batch = simulate_batch(scenarios, allow_unstable=True, allow_coarse_step=True)  # checked
     wall = time.perf_counter() - t0
-    steady = _memo(scenarios, _prediction, ("name", "sim"))
-    predicted = {
-        m: np.array([math.nan if ss is None else getattr(ss, attr) for ss in steady])
-        for m, attr in PREDICTED.items()
-    }
+    predicted, theorem = _predictions(scenarios)
     goal = np.array([s.reference.p_h[:2] for s in scenarios])
     gain = np.array([[s.controller.k_h, s.controller.gamma_max] for s in scenarios])
     distance = np.hypot(*(goal - batch.final_state[:, P_R][:, :2]).T)
@@ -301,7 +366,7 @@ def run_sweep(
         scenarios=scenarios,
         metrics=batch.metrics,
         predicted=predicted,
-        theorem=tuple("" if ss is None else ss.theorem for ss in steady),
+        theorem=tuple(theorem),
         saturated_at_end=gain[:, 0] * distance > gain[:, 1],
         unstable=unstable,
         wall_s=wall,
@@ -351,7 +416,7 @@ def write_sweep(
         png = io.BytesIO()
         plot_sweep(sweep.rows(), sweep.axes, plot_metric).savefig(png, format="png", dpi=110)
         files["sweep.png"] = lambda f: f.write(png.getvalue())
-    json_text = json.dumps(sweep.to_dict(), indent=2, allow_nan=False) + "\n"
+    json_text = sweep.to_json()
     files["sweep.json"] = lambda f: f.write(json_text.encode())
     paths = write_files(out_dir, files, overwrite=overwrite)
     keys = {"sweep.csv": "csv", "sweep.png": "figure", "sweep.json": "json"}

@@ -10,7 +10,13 @@ loop is straight-line code over one work array, so LLVM compiles it to vector in
 (four lanes per AVX2 instruction) and the independent lanes fill the pipelines.
 
 The arithmetic per lane is that of :func:`~aeroguide.sim.kernel.rk_step`, operation for
-operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``).
+operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``). One
+shortcut: in zero-order hold the later stages apply the held input without evaluating the law
+(:func:`_held_stage`); the single run evaluates it and blends it in with weight 0, which gives
+the held input whenever the law's output is finite (so the same numbers; in a diverged run
+whose law overflows, the single run turns NaN up to a control period earlier). Goals are
+switched by a vector pass over the lanes (:func:`_advance_goals`), and gathered from the goal
+lists only when one switched.
 
 Work array
 ----------
@@ -64,6 +70,7 @@ WORK = Layout(
         ("f", 3),  # cable force on the human at the sample
         ("t", 1),  # cable tension at the sample
         ("goal", 2),  # planar goal being tracked
+        ("radius", 1),  # arrival radius [m]
         ("th", N_THETA),  # plant parameters theta
         ("ct", N_CTHETA),  # controller parameters
         ("acc", N_ACC),  # running metric sums
@@ -78,6 +85,7 @@ W_G = WORK.offset("g")
 W_F = WORK.offset("f")
 W_T = WORK.offset("t")
 W_GOAL = WORK.offset("goal")
+W_RADIUS = WORK.offset("radius")
 W_TH = WORK.offset("th")
 W_CT = WORK.offset("ct")
 W_ACC = WORK.offset("acc")
@@ -90,6 +98,7 @@ IWORK = Layout(
         ("law", 1),  # law code (aeroguide.control.guidance.LAW_CODES)
         ("win", 1),  # first sample of the metrics window
         ("half", 1),  # first sample of its second half
+        ("last", 1),  # index of the final goal
     ],
     dtype=np.int64,
 )
@@ -98,6 +107,7 @@ IW_GI = IWORK.offset("gi")
 IW_LAW = IWORK.offset("law")
 IW_WIN = IWORK.offset("win")
 IW_HALF = IWORK.offset("half")
+IW_LAST = IWORK.offset("last")
 N_IROWS = IWORK.size
 
 _add_lane = unrolled_stores(
@@ -175,6 +185,17 @@ def _later_stage(w, iw, h_a, h_b, c):
 
 
 @inner
+def _held_stage(w, iw, h_a, h_b):
+    """A later stage in zero-order hold, every lane: as :func:`_later_stage` with ``c = 0``,
+    the held input applied without evaluating the law it would weight by zero."""
+    for ln in range(LANES):
+        xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
+        k, _, _ = plant_rhs(xt, _get9(w, W_U, ln), _theta(w, ln))
+        _put12(w, W_K, ln, k)
+        _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
+
+
+@inner
 def _accumulate(w, iw, k):
     """Add sample ``k`` to the metric sums of the lanes whose window has begun (the same
     definitions and order of operations as :func:`aeroguide.sim.kernel.run_block`)."""
@@ -195,6 +216,37 @@ def _accumulate(w, iw, k):
         _add_lane(w, a + ACC_N * LANES, terms, on)
         w[a + ACC_GAMMA * LANES] += math.sqrt(gx * gx + gy * gy) if on else 0.0
         _add_lane(w, a + ACC_H_N * LANES, terms, on_h)
+
+
+@inner
+def _advance_goals(w, iw):
+    """Goal switching at a control tick, every lane (:func:`~aeroguide.control.waypoints.
+    advance_goal` on the goal held in the work array); returns how many lanes switched."""
+    moved = 0
+    for ln in range(LANES):
+        gi = iw[IW_GI * LANES + ln]
+        new = advance_goal(
+            w[(W_X + I_PH) * LANES + ln],
+            w[(W_X + I_PH + 1) * LANES + ln],
+            w[W_GOAL * LANES + ln],
+            w[(W_GOAL + 1) * LANES + ln],
+            gi,
+            iw[IW_LAST * LANES + ln],
+            w[W_RADIUS * LANES + ln],
+        )
+        iw[IW_GI * LANES + ln] = new
+        moved += new - gi
+    return moved
+
+
+@inner
+def _load_goals(w, iw, goals, j0, n):
+    """Copy each lane's current goal (index in the integer work array) from ``goals``."""
+    for ln in range(LANES):
+        j = j0 + min(ln, n - 1)
+        gi = iw[IW_GI * LANES + ln]
+        w[W_GOAL * LANES + ln] = goals[j, gi, 0]
+        w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
 
 
 @kernel
@@ -229,31 +281,24 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         iw[IW_LAW * LANES + ln] = law[j]
         iw[IW_WIN * LANES + ln] = win_start[j]
         iw[IW_HALF * LANES + ln] = half_start[j]
+        iw[IW_LAST * LANES + ln] = n_goals[j] - 1
+        w[W_RADIUS * LANES + ln] = radius[j]
         first_win = min(first_win, win_start[j])
+    _load_goals(w, iw, goals, j0, n)
     n_steps = n_ctrl * substeps
     c = 1.0 if continuous else 0.0
     k = 0
     for _ in range(n_ctrl + 1):
-        for ln in range(LANES):  # goals advance on arrival at control ticks
-            j = j0 + min(ln, n - 1)
-            gi = iw[IW_GI * LANES + ln]
-            gi = advance_goal(
-                w[(W_X + I_PH) * LANES + ln],
-                w[(W_X + I_PH + 1) * LANES + ln],
-                goals[j, gi, 0],
-                goals[j, gi, 1],
-                gi,
-                n_goals[j] - 1,
-                radius[j],
-            )
-            iw[IW_GI * LANES + ln] = gi
-            w[W_GOAL * LANES + ln] = goals[j, gi, 0]
-            w[(W_GOAL + 1) * LANES + ln] = goals[j, gi, 1]
+        if _advance_goals(w, iw) > 0:  # goals advance on arrival at control ticks
+            _load_goals(w, iw, goals, j0, n)
         for s in range(substeps):
             c_first = 1.0 if (s == 0 or continuous) else 0.0
             _first_stage(w, iw, rk_b[0] * dt, c_first)
             for st in range(1, rk_b.shape[0]):
-                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
+                if continuous:
+                    _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
+                else:
+                    _held_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
             if k >= first_win:
                 _accumulate(w, iw, k)
             if k == n_steps:
