@@ -36,3 +36,20 @@ def test_population_on_two_workers_gives_the_local_csv(scheduler):
     )  # fmt: skip
     assert results_csv(remote.runs) == results_csv(local.runs)  # byte for byte
     assert remote.engine == "dask" and seen[-1] == (20, 20)
+
+
+def test_sweep_on_two_workers_gives_the_local_csv(scheduler):
+    from aeroguide import Scenario
+    from aeroguide.experiments.sweep import run_sweep
+
+    base = Scenario().with_updates({"sim.duration": 8.0})
+    axes = {"human.b_h": [15.0, 30.0, 45.0], "robot.b_a": [5.0, 13.0], "controller.law":
+            ["gamma", "gamma_h"]}  # fmt: skip
+    local = run_sweep(base, axes)
+    seen = []
+    remote = run_sweep(
+        base, axes, engine=Engine(name="dask", scheduler=scheduler, chunk=5),
+        progress=lambda d, n: seen.append(n),
+    )  # fmt: skip
+    assert remote.to_csv() == local.to_csv()  # byte for byte
+    assert len(seen) == 3 and set(seen) == {12}

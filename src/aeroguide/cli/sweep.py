@@ -26,6 +26,14 @@ from typing import Annotated, Any
 import typer
 
 from aeroguide.cli.common import console, fail, fmt, load
+from aeroguide.cli.engine import (
+    ChunkOpt,
+    EngineOpt,
+    SchedulerOpt,
+    WorkersOpt,
+    engine_from,
+    progress_bar,
+)
 from aeroguide.cli.options import (
     JsonOpt,
     ScenarioArg,
@@ -86,6 +94,10 @@ def sweep(
         ),
     ] = None,
     force: ForceOpt = False,
+    engine: EngineOpt = "local",
+    scheduler: SchedulerOpt = None,
+    workers: WorkersOpt = None,
+    chunk: ChunkOpt = None,
 ) -> None:
     """Simulate every combination of the axes over a scenario, with the predicted values."""
     from pydantic import ValidationError
@@ -103,6 +115,7 @@ def sweep(
             check_plot_metric(plot)  # before the work
     except ValueError as exc:
         fail([f"aeroguide: error: --plot {plot}: {exc}"])
+    where = engine_from("sweep", engine, scheduler, workers, chunk)
     base = load(scenario_file, set_)
     if out is not None:
         names = ["sweep.csv", *(["sweep.png"] if plot is not None else []), "sweep.json"]
@@ -117,9 +130,11 @@ def sweep(
             fail([f"aeroguide: error: --axis {text!r}: {key} is already an axis"])
         axes[key] = values
     try:
-        result = run_sweep(
-            base, axes, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
-        )
+        with progress_bar("sweep", where.name == "dask" and not json_out) as progress:
+            result = run_sweep(
+                base, axes, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step,
+                engine=where, progress=progress,
+            )  # fmt: skip
     except ValidationError as exc:
         lines = format_validation_error(exc)
         fail(["aeroguide: error: invalid sweep member:", *(f"  {line}" for line in lines)])

@@ -33,7 +33,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PositiveInt
 
-__all__ = ["ENGINES", "Engine", "chunk_ranges", "map_chunks"]
+__all__ = ["ENGINES", "Engine", "chunk_ranges", "map_chunks", "run_chunks"]
 
 ENGINES = ("local", "dask")
 """Engine names accepted by ``--engine``."""
@@ -99,7 +99,8 @@ def map_chunks(
     ----------
     fn : callable
         ``fn(chunk) -> list`` with one result per item of the chunk; must be importable by
-        the workers (a module-level function of an installed package).
+        the workers (a module-level function of an installed package, or a
+        :func:`functools.partial` of one).
     items : sequence
         The items (picklable).
     engine : Engine, optional
@@ -114,29 +115,43 @@ def map_chunks(
     ValueError
         If ``fn`` does not return one result per item of a chunk.
     """
+    items = list(items)
+    ranges, results = run_chunks(fn, items, engine, warm=warm, progress=progress)
+    out: list[Any] = []
+    for r, res in zip(ranges, results, strict=True):
+        if len(res) != len(r):
+            raise ValueError(f"a chunk of {len(r)} items returned {len(res)} results")
+        out += list(res)
+    return out
+
+
+def run_chunks(
+    fn: Callable[[Sequence[Any]], Any],
+    items: Sequence[Any],
+    engine: Engine | None = None,
+    *,
+    warm: Callable[[], Any] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[list[range], list[Any]]:
+    """``fn(chunk)`` for each chunk of ``items`` on ``engine``: the chunks' index ranges and
+    their results, in chunk order (for results that are one object per chunk, e.g. a batch
+    result to concatenate). Arguments as :func:`map_chunks`."""
     engine = engine or Engine()
     items = list(items)
     if not items:
-        return []
+        return [], []
     if engine.name == "local":
-        size = engine.chunk or len(items)
-        ranges = chunk_ranges(len(items), size)
-        out: list[Any] = []
+        ranges = chunk_ranges(len(items), engine.chunk or len(items))
+        results = []
         for r in ranges:
-            out += _checked(fn([items[i] for i in r]), r)
+            results.append(fn([items[i] for i in r]))
             if progress is not None:
-                progress(len(out), len(items))
-        return out
-    return _map_dask(fn, items, engine, warm, progress)
+                progress(r.stop, len(items))
+        return ranges, results
+    return _run_dask(fn, items, engine, warm, progress)
 
 
-def _checked(result: list[Any], r: range) -> list[Any]:
-    if len(result) != len(r):
-        raise ValueError(f"a chunk of {len(r)} items returned {len(result)} results")
-    return list(result)
-
-
-def _map_dask(fn, items, engine: Engine, warm, progress) -> list[Any]:
+def _run_dask(fn, items, engine: Engine, warm, progress) -> tuple[list[range], list[Any]]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError as e:  # pragma: no cover - depends on the install
@@ -169,7 +184,4 @@ def _map_dask(fn, items, engine: Engine, warm, progress) -> list[Any]:
     finally:
         if cluster is not None:
             cluster.close()
-    out: list[Any] = []
-    for r, res in zip(ranges, results, strict=True):
-        out += _checked(res, r)
-    return out
+    return ranges, list(results)

@@ -39,6 +39,7 @@ import numpy as np
 
 from aeroguide import __version__
 from aeroguide.analysis.theory import _LABELS, saturated_steady_state, v_h_weight
+from aeroguide.experiments.engine import Engine, run_chunks
 from aeroguide.io.output import to_json_safe, write_files
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import simulate_batch
@@ -48,6 +49,7 @@ from aeroguide.sim.gating import (
     coarse_reasons_of,
     unstable_reasons_of,
 )
+from aeroguide.sim.result import BatchResult
 from aeroguide.state import METRIC_NAMES, P_R
 
 if TYPE_CHECKING:
@@ -302,6 +304,8 @@ def run_sweep(
     *,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
+    engine: Engine | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Sweep:
     """Simulate every combination of ``axes`` over ``base``; see the module notes.
 
@@ -316,6 +320,11 @@ def run_sweep(
     allow_coarse_step : bool
         Simulate members whose step is too coarse for their fastest modes (otherwise
         refused; :mod:`aeroguide.analysis.step_size`).
+    engine : Engine, optional
+        Where the batch runs (:mod:`aeroguide.experiments.engine`): default one batch in this
+        process; chunks on a Dask cluster give the same members bit for bit.
+    progress : callable ``(done, total)``, optional
+        Members simulated, after each chunk.
 
     Raises
     ------
@@ -354,7 +363,8 @@ def run_sweep(
                 lines.append(f"  ... and {len(bad) - 5} more")
             raise error("\n".join(lines), hint, bad, list(reasons))
     t0 = time.perf_counter()
-    batch = simulate_batch(scenarios, allow_unstable=True, allow_coarse_step=True)  # checked
+    _, parts = run_chunks(_simulate_chunk, scenarios, engine, warm=_warm, progress=progress)
+    batch = parts[0] if len(parts) == 1 else BatchResult.concat(parts)
     wall = time.perf_counter() - t0
     predicted, theorem = _predictions(scenarios)
     goal = np.array([s.reference.p_h[:2] for s in scenarios])
@@ -374,6 +384,16 @@ def run_sweep(
         coarse=tuple(coarse),
         convergence=batch.convergence,
     )
+
+
+def _simulate_chunk(scenarios: Sequence[Scenario]) -> BatchResult:
+    """One batch of already checked members (the unit of work of an engine)."""
+    return simulate_batch(scenarios, allow_unstable=True, allow_coarse_step=True)
+
+
+def _warm() -> None:
+    """Compile (or load from the cache) the batch kernel on a worker."""
+    simulate_batch([Scenario().with_updates({"sim.duration": 0.1})])
 
 
 def check_plot_metric(metric: str) -> None:

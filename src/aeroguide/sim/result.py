@@ -66,3 +66,34 @@ class BatchResult:
 
     def __len__(self) -> int:
         return len(self.scenarios)
+
+    @classmethod
+    def concat(cls, parts: list[BatchResult]) -> BatchResult:
+        """The batches ``parts`` (e.g. the chunks of a sweep run on several workers) as one,
+        members in order; every array is concatenated, so the result equals one batch of all
+        members exactly (each lane is independent of the others)."""
+        from dataclasses import fields
+
+        from aeroguide.sim.halves import HalvesCheck
+
+        def cat(dicts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+            return {k: np.concatenate([d[k] for d in dicts]) for k in dicts[0]}
+
+        conv = None
+        if all(p.convergence is not None for p in parts):
+            conv = HalvesCheck(
+                **{
+                    f.name: (
+                        cat([getattr(p.convergence, f.name) for p in parts])
+                        if f.name != "window"
+                        else np.concatenate([p.convergence.window for p in parts])
+                    )
+                    for f in fields(HalvesCheck)
+                }
+            )
+        return cls(
+            scenarios=tuple(s for p in parts for s in p.scenarios),
+            final_state=np.concatenate([p.final_state for p in parts]),
+            metrics=cat([p.metrics for p in parts]),
+            convergence=conv,
+        )
