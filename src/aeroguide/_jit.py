@@ -10,11 +10,15 @@ first run after an install pays the compilation.
 check). The check is a branch after every division; it would split the inlined code into
 blocks and defeat the pruning of reference counts. The equations guard their own divisors.
 
-``fastmath={"contract"}``: multiply-adds may be fused (FMA). Results stay deterministic for
-one machine and one compiled function; two functions that inline the same equation may
-differ in the last bit. Where two kernels promise the same bits (a batch lane of
-:mod:`aeroguide.sim.lanes` and the single run of :mod:`aeroguide.sim.kernel`), they apply the
-same operations in the same order and a test checks the bits on the machine it runs on.
+No ``fastmath`` (not even ``contract``): every multiply and add is rounded as written, so a
+compiled function gives the same bits whether numba compiled it in this process or loaded it
+from the cache, and whatever it was inlined into. With ``contract`` (fused multiply-adds),
+LLVM's fusion choices differed between a fresh compile and a cached one: the same population
+study gave different last bits on its first and second run, and a Dask worker (loading the
+cache) differed from the process that compiled. It cost ~10 % of speed; the bits are worth it.
+Where two kernels promise the same bits (a batch lane of :mod:`aeroguide.sim.lanes` and the
+single run of :mod:`aeroguide.sim.kernel`, the node and the realistic loop), they apply the
+same operations in the same order and a test checks the bits.
 
 Stale caches: numba keys a cached function on its own source file only, but our kernels
 inline equations from other files. So that editing ``model/cable.py`` cannot leave a kernel
@@ -141,7 +145,7 @@ def use_stamped_cache() -> None:
 
 use_stamped_cache()
 
-_OPTIONS = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+_OPTIONS = {"cache": True, "error_model": "numpy"}
 inner = njit(inline="always", **_OPTIONS)
 leaf = njit(**_OPTIONS)
 """For tiny helpers of scalars and tuples called many times from the inlined equations
