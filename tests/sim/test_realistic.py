@@ -215,3 +215,22 @@ def test_oral_feedback_closes_the_pace_error_with_its_time_constant():
     tau_fit = -1.0 / np.polyfit(r.t[sel], np.log(err), 1)[0]
     assert tau_fit == pytest.approx(-1.0 / slow, rel=0.1)
     assert -1.0 / slow < 1.2 * tau_oral  # the old gain 1/τ_oral gave 1.8 τ_oral here
+
+
+def test_without_a_trajectory_the_window_samples_and_metrics_are_the_trajectorys():
+    # two runs with different windows and seeds in one batch: the kept samples are those of
+    # the trajectory from the earliest window on (window start not a multiple of the period)
+    s = WALK.with_updates({"sim.duration": 6.0, "sim.record_dt": 0.01})
+    windows = [{"sim.metrics_window": 2.30375}, {"sim.metrics_window": 1.0, "sim.seed": 4}]
+    runs = [RealisticRun(s.with_updates(w), GAIT) for w in windows]
+    full = simulate_realistic_batch(runs, record_every=8)
+    lean = simulate_realistic_batch(runs, record_every=8, trajectory=False)
+    for a, b in zip(full, lean, strict=True):
+        assert a.metrics == b.metrics
+        assert a.convergence.flags == b.convergence.flags
+        assert b.t.size < a.t.size / 2
+        keep = a.t >= b.t[0]
+        np.testing.assert_array_equal(a.t[keep], b.t)
+        np.testing.assert_array_equal(a.v_h[keep], b.v_h)
+        np.testing.assert_array_equal(a.final_state, b.final_state)
+    assert lean[0].t[0] <= 6.0 - 2.30375 < lean[0].t[0] + 8 * DT  # 2957 steps

@@ -122,7 +122,8 @@ def simulate_realistic_cli(
         warnings += linear
         result = simulate_realistic(
             scenario, subject, realism, record_every=scenario.sim.record_every,
-            keep_samples=bag is not None, allow_unstable=True, allow_coarse_step=True,
+            keep_samples=bag is not None, trajectory=out is not None or bag is not None,
+            allow_unstable=True, allow_coarse_step=True,
         )  # fmt: skip
     except RefusedScenarioError as exc:
         fail(refusal_lines(exc))

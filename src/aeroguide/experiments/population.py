@@ -159,6 +159,7 @@ def run_chunk(
         runs,
         record_every=config.record_every,
         f_near=config.f_near,
+        trajectory=False,  # the rows need the metrics and the convergence check only
         allow_unstable=True,
         allow_coarse_step=allow_coarse_step,
     )

@@ -46,8 +46,10 @@ Examples
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -65,6 +67,7 @@ from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
+from aeroguide.sim.recording import CHECK_SAMPLES, window_start
 from aeroguide.sim.response import SimResult, signals
 
 __all__ = ["gate_runs", "simulate_realistic", "simulate_realistic_batch"]
@@ -111,12 +114,9 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             per.append(_steps(f"{name} 1/rate", 1.0 / model.rate, dt, 1))
             lat.append(_steps(f"{name}.latency", model.latency, dt, 0))
         count = n // per[-1] + 1
-        if sen.is_ideal:
-            noise.append(np.zeros((count, spec.dim)))
-        else:
-            bias, std = noise_model(model, spec)
-            rng = np.random.default_rng(ss[len(noise)])
-            noise.append(bias + std * rng.standard_normal((count, spec.dim)))
+        # drawn into the batch's flat noise row (_fill_noise): (seed, bias, std, shape)
+        seed = None if sen.is_ideal else ss[len(noise)]  # None: zeros
+        noise.append((seed, *noise_model(model, spec), (count, spec.dim)))
         fed.add(spec.name)  # a modelled sensor always feeds the node
     counts = [n // p + 1 for p in per]
     dims = [spec.dim for spec in SENSORS]
@@ -157,7 +157,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     effective.update(
         {
             "reaction_delay": react * dt,
-            "estimator_delay": est.delay(dt_m, r_var),
+            "estimator_delay": _estimator_delay(est, dt_m, r_var),
             "handle_latency": steps["handle_pose"][1] * dt,
         }
     )
@@ -167,11 +167,64 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         "node_config": node_config,
         "rp": rp,
         "rip": rip,
-        "noise": noise,  # per modelled sensor, in list order: (samples, dim)
+        "noise": noise,  # per modelled sensor, in list order
         "steps": steps,
         "sample_size": sum(c * d for c, d in zip(counts, dims, strict=True)),
         "effective": effective,
     }
+
+
+@functools.lru_cache(maxsize=64)
+def _estimator_delay(est, dt: float, r_var: float) -> float:
+    """``est.delay(dt, r_var)`` (a few ms of filter design; the same for every run of a
+    population)."""
+    return est.delay(dt, r_var)
+
+
+def _fill_noise(packed: list[dict]) -> np.ndarray:
+    """The runs' sensor noise, one flat row per run, each modelled sensor's block at its
+    ``RI_NOISE0`` offset: ``bias + std · z`` with ``z`` the sensor's own generator's standard
+    normals, drawn in place (zeros with ideal sensing and past a run's blocks). The rows are
+    filled in ``numba.get_num_threads()`` threads (numpy draws without the GIL); each row
+    depends on its run only."""
+    import numba
+
+    width = max(sum(math.prod(z[3]) for z in p["noise"]) for p in packed)
+    noise = np.empty((len(packed), width))
+
+    def fill(j: int) -> None:
+        c = 0
+        for seed, bias, std, shape in packed[j]["noise"]:
+            block = noise[j, c : c + math.prod(shape)].reshape(shape)
+            c += block.size
+            if seed is None:
+                block[:] = 0.0
+                continue
+            np.random.default_rng(seed).standard_normal(out=block)
+            block *= std
+            block += bias
+        noise[j, c:] = 0.0
+
+    workers = min(numba.get_num_threads(), len(packed))
+    if workers == 1:
+        for j in range(len(packed)):
+            fill(j)
+    else:
+        with ThreadPoolExecutor(workers) as pool:
+            list(pool.map(fill, range(len(packed))))
+    return noise
+
+
+def _window_plan(packed: list[dict], every: int) -> tuple[int, int]:
+    """``(every', first)`` of a batch without a trajectory: the samples the trajectory would
+    hold (every ``every`` steps) from the earliest metrics window on, thinned as
+    :func:`aeroguide.sim.recording.record_plan` thins (every ``n · every`` steps, the smallest
+    ``n`` that keeps at most :data:`~aeroguide.sim.recording.CHECK_SAMPLES`): the metrics and
+    the convergence check see the same samples as with the trajectory unless thinned."""
+    n = packed[0]["scenario"].sim.n_steps
+    first = min(window_start(p["scenario"].sim) for p in packed)
+    first -= first % every
+    return every * max(1, math.ceil(((n - first) // every + 1) / CHECK_SAMPLES)), first
 
 
 def _offsets(sizes: list[int]) -> list[int]:
@@ -220,6 +273,7 @@ def simulate_realistic_batch(
     record_every: int = 1,
     f_near: float = F_NEAR_DEFAULT,
     keep_samples: bool = False,
+    trajectory: bool = True,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
 ) -> list[SimResult]:
@@ -240,6 +294,13 @@ def simulate_realistic_batch(
         run (rates in Hz; ``+ 4 f_control`` with the estimator ``"ideal"``, the true v_H fed
         to the node), 4.3 MB for 80 s at the paper's 800 Hz force, 100 Hz handle and pose
         and 100 Hz control.
+    trajectory : bool
+        Record the whole run (default); ``False``: only the samples of the metrics window
+        the convergence check and ``stop_and_go_cycles`` read, thinned as
+        :func:`aeroguide.sim.recording.record_plan` thins (at most
+        :data:`~aeroguide.sim.recording.CHECK_SAMPLES` + 1), so the memory does not grow with
+        the duration; the metrics are those of the trajectory's samples unless thinned
+        (every metric but the cycle count is summed at every physics step anyway).
     allow_unstable, allow_coarse_step : bool
         As :func:`aeroguide.sim.simulate` (module notes, "Gating").
 
@@ -270,14 +331,10 @@ def simulate_realistic_batch(
     n_steps, dt = s0.sim.n_steps, s0.sim.dt
     node = node_batch([r.scenario for r in runs], [p["node_config"] for p in packed])
 
-    noise = np.empty((m, max(sum(z.size for z in p["noise"]) for p in packed)))
-    for j, p in enumerate(packed):  # flat, each sensor's block at its RI_NOISE0 offset
-        c = 0
-        for z in p["noise"]:
-            noise[j, c : c + z.size] = z.ravel()
-            c += z.size
-        noise[j, c:] = 0.0
-    n_rec = n_steps // record_every + 1 + (1 if n_steps % record_every else 0)
+    noise = _fill_noise(packed)
+    record_every, first = (record_every, 0) if trajectory else _window_plan(packed, record_every)
+    span = n_steps - first
+    n_rec = span // record_every + 1 + (1 if span % record_every else 0)
     rec = np.zeros((m, n_rec, RL.N_RR))
     acc = np.zeros((m, RL.N_RA))
     s_final = np.empty((m, RL.N_S))
@@ -308,6 +365,7 @@ def simulate_realistic_batch(
         rk_a,
         rk_b,
         record_every,
+        first,
         s_final,
         acc,
         rec,
@@ -396,6 +454,7 @@ def simulate_realistic(
     record_every: int = 1,
     f_near: float = F_NEAR_DEFAULT,
     keep_samples: bool = False,
+    trajectory: bool = True,
     allow_unstable: bool = False,
     allow_coarse_step: bool = False,
 ) -> SimResult:
@@ -403,7 +462,8 @@ def simulate_realistic(
 
     ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
     default :class:`~aeroguide.realism.Realism` (the paper's sensor rates, SG estimator,
-    tracking model); ``keep_samples`` as in :func:`simulate_realistic_batch`. Refuses what
+    tracking model); ``keep_samples``, ``trajectory`` as in :func:`simulate_realistic_batch`.
+    Refuses what
     :func:`simulate_realistic_batch` refuses.
     """
     run = RealisticRun(scenario, subject, realism if realism is not None else Realism())
@@ -412,6 +472,7 @@ def simulate_realistic(
         record_every=record_every,
         f_near=f_near,
         keep_samples=keep_samples,
+        trajectory=trajectory,
         allow_unstable=allow_unstable,
         allow_coarse_step=allow_coarse_step,
     )[0]

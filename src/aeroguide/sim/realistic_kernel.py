@@ -184,7 +184,7 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
 def run_one(
     j, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
     streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec, smp, smp_c,
+    rec_first, s_final, acc, rec, smp, smp_c,
 ):  # fmt: skip
     """Simulate run ``j`` (the arguments of :func:`run_realistic`)."""
     record = rec.shape[0] > 0
@@ -230,7 +230,7 @@ def run_one(
     perception, sub = perception_start(rp, L.RP_SUBJECT)  # standing at t = 0
     gi = 0
     row = 0
-    next_rec = 0
+    next_rec = rec_first
     for k in range(n_steps + 1):
         t = k * dt
         x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
@@ -365,7 +365,7 @@ def run_one(
 def run_realistic(
     x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
     streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    s_final, acc, rec, smp, smp_c,
+    rec_first, s_final, acc, rec, smp, smp_c,
 ):  # fmt: skip
     """Simulate independent runs ``j`` in parallel threads (module docstring).
 
@@ -396,7 +396,8 @@ def run_realistic(
     dt : float; substeps, n_steps : int
         Physics step [s], steps per control period, number of steps.
     rk_a, rk_b : integrator tableau (:func:`aeroguide.sim.kernel.tableau`).
-    record_every : int
+    record_every, rec_first : int
+        Record the steps ``rec_first + i · record_every`` and the last one.
     s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
         Outputs (``s_final``'s vehicle slots: the robot as simulated); ``m_rec = 0`` records
         nothing.
@@ -411,5 +412,5 @@ def run_realistic(
         run_one(
             np.int64(j), x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par,
             est_par, est_state, streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a,
-            rk_b, record_every, s_final, acc, rec, smp, smp_c,
+            rk_b, record_every, rec_first, s_final, acc, rec, smp, smp_c,
         )  # fmt: skip
