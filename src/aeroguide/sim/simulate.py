@@ -111,8 +111,8 @@ def simulate(
         Record the trajectory, a sample every ``sim.record_dt`` (default 0.01 s) and the
         final one; false: only the samples of the metrics window that the convergence check
         reads, at most :data:`aeroguide.sim.recording.CHECK_SAMPLES` of them (memory
-        independent of the duration). The metrics use every physics step either way. Ideal
-        loop only: a run with a ``subject`` records its trajectory at ``sim.record_dt``.
+        independent of the duration). The metrics use every physics step either way. A run
+        with a ``subject``: as :func:`aeroguide.sim.realistic.simulate_realistic_batch`.
 
     Returns
     -------
@@ -138,7 +138,8 @@ def simulate(
 
         return simulate_realistic(
             scenario, subject, Realism.ideal(), record_every=scenario.sim.record_every,
-            allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step,
+            trajectory=trajectory, allow_unstable=allow_unstable,
+            allow_coarse_step=allow_coarse_step,
         )  # fmt: skip
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
