@@ -463,8 +463,7 @@ def simulate_realistic(
     ``subject=None`` uses the scenario's human as a passive mass–damper; ``realism=None`` the
     default :class:`~aeroguide.realism.Realism` (the paper's sensor rates, SG estimator,
     tracking model); ``keep_samples``, ``trajectory`` as in :func:`simulate_realistic_batch`.
-    Refuses what
-    :func:`simulate_realistic_batch` refuses.
+    Refuses what :func:`simulate_realistic_batch` refuses.
     """
     run = RealisticRun(scenario, subject, realism if realism is not None else Realism())
     return simulate_realistic_batch(
