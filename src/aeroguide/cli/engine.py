@@ -18,17 +18,17 @@ EngineOpt = Annotated[
     str,
     typer.Option(
         "--engine",
-        metavar="local|dask",
-        help="Where the runs execute: this process, or a Dask cluster (the dask extra; a "
-        "local cluster without --scheduler). Results are identical.",
+        metavar="NAME",
+        help="Where the runs execute: local (this process) or dask (a Dask cluster: the "
+        "dask extra; a local cluster without --scheduler). Results are identical.",
     ),
 ]
 SchedulerOpt = Annotated[
     str | None,
     typer.Option(
         "--scheduler",
-        metavar="ADDRESS",
-        help="--engine dask: address of a running Dask scheduler, e.g. tcp://10.0.0.5:8786.",
+        metavar="ADDR",
+        help="--engine dask: address of a running Dask scheduler (tcp://host:8786).",
         show_default=False,
     ),
 ]
