@@ -82,3 +82,16 @@ def test_realistic_with_a_reactive_subject_analyses_its_states():
     # Γ's b_A limit is where the subject stops walking: γ − b_A v̄ = f_perceive (v̄ = 0.1 m/s)
     assert lin["max_stable_b_a"] == pytest.approx((3.0 - 0.3) / 0.1, rel=0.05)
     assert _json("--realistic", *REALISTIC_GRID)["subject"] is None  # passive: as before
+
+
+def test_reactive_subject_without_a_steady_walk_is_a_finding_not_bad_input():
+    # Γ at b_A = 40 kg/s, v̄ = 0.1 m/s: γ − b_A v̄ = 3 − 4 < f_perceive, the subject stops
+    # (force level, aeroguide.analysis.subject_loop.walk_points): exit 1 and the reason, not 2
+    sub = ["--set", "realism.subject.kind=reactive", "--set", "robot.b_a=40",
+           "--set", "realism.subject.population.reaction_delay=0.02"]  # fmt: skip
+    lin = _json("--realistic", *REALISTIC_GRID, *sub, code=1)
+    assert lin["walk"] is False and lin["stable"] is None
+    assert "not above the stop threshold" in lin["reason"]
+    res = CliRunner().invoke(app, ["analyze", "--realistic", *REALISTIC_GRID, *sub])
+    assert res.exit_code == 1 and "Traceback" not in res.output
+    assert "NO STEADY WALK" in " ".join(res.stdout.split())

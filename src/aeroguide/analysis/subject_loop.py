@@ -197,10 +197,15 @@ class ReactiveSubjects:
         Cf[:, :, 0:2] -= kc[:, 0:2, 0:2]
         S[:, b0 : b0 + 2] = Cf @ S[:, :NW]  # the newest sample, after the step
         S[:, b0 + 2 : nw, b0 : nw - 2] = np.eye(2 * nb - 2)  # the shift
-        E = [np.broadcast_to(np.eye(nw), (m, nw, nw))]
-        for _ in range(n):
-            E.append(S @ E[-1])
-        return E
+        # E_{j+1} = S E_j: only S's first b0 + 2 rows are full, the rest is the buffer shift
+        top = np.ascontiguousarray(S[:, : b0 + 2])
+        E = [np.broadcast_to(np.eye(nw), (m, nw, nw)), S]
+        for _ in range(n - 1):
+            nxt = np.empty_like(S)
+            nxt[:, : b0 + 2] = top @ E[-1]
+            nxt[:, b0 + 2 :] = E[-1][:, b0 : nw - 2]
+            E.append(nxt)
+        return E[: n + 1]
 
 
 def reaction_steps(subject: Any, dt: float) -> int:

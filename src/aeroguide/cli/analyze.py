@@ -56,7 +56,8 @@ def analyze(
 ) -> None:
     """Predicted steady state, the paper's stability conditions and the step-size check.
 
-    Exit status 1 when a required condition fails (simulate would refuse the scenario), 2 for
+    Exit status 1 when a required condition fails (simulate would refuse the scenario) or a
+    reactive subject has no steady walk (``"linear": {"walk": false, "reason": ...}``), 2 for
     bad input.
     """
     realism = subject = None
@@ -83,6 +84,8 @@ def analyze(
     reg_theorem = "thm:stability" if law == "gamma" else "thm:stability:velFeedback"
     linear = linear_block(scenario, realistic, realism, subject)
     if realistic and linear.get("stable") is False:  # simulate --realistic refuses it
+        status = EXIT_CHECK_FAILED
+    if linear.get("walk") is False:  # the reactive subject stops: a finding, exit 1
         status = EXIT_CHECK_FAILED
     if json_out:
         emit_json(

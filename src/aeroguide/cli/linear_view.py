@@ -41,8 +41,12 @@ def linear_block(
         from aeroguide.realism import Realism
 
         realism = Realism()
+    from aeroguide.analysis.linear_report import NoSteadyWalkError
+
     try:
         return linear_report(scenario, realism if realistic else None, subject).as_dict()
+    except NoSteadyWalkError as exc:  # a finding about a valid scenario (exit 1), not bad input
+        return {"model": "node", "walk": False, "stable": None, "reason": str(exc)}
     except ValueError as exc:
         if realistic:
             from aeroguide.cli.common import fail
@@ -59,6 +63,8 @@ def linear_lines(block: dict[str, Any]) -> list[str]:
     """Text lines of the block."""
     if "unavailable" in block:
         return [f"linear analysis unavailable: {block['unavailable']}"]
+    if block.get("walk") is False:
+        return [f"linear (node model, reactive subject): NO STEADY WALK: {block['reason']}"]
     b = block
     verdict = "stable" if b["stable"] else "UNSTABLE"
     where = (
