@@ -14,7 +14,7 @@ steps everywhere (:mod:`aeroguide.analysis.metric_sums`):
 
 The sums (``n`` samples; ``speed`` Σ‖v_H,xy‖, ``speed2`` Σ‖v_H,xy‖², ``force`` Σ‖f_c,xy‖,
 ``err`` Σ‖γ_xy − f_c,xy‖, ``err2`` its squares, ``slack`` samples with zero tension, then the
-realistic simulator's ``near``, ``track``, ``verr2``, ``nve``) are over the samples
+realistic simulator's ``near``, ``track``, ``verr2``, ``nve``, ``gstop``) are over the samples
 ``t_k ≥ T − window``. ``stop_and_go_cycles`` is an event count on the recorded speed, not a
 running sum (``aeroguide.analysis.metrics.stop_and_go_cycles``): ``kind = "events"``.
 
@@ -54,8 +54,8 @@ class Metric:
         The definition over the window's physics-step samples ``t_k ≥ T − window``.
     kind : {"mean", "std", "rms", "events"}
         Finalisation from ``sums``: ``mean`` = Σx / n; ``std`` (population) =
-        √max(Σx² / n − (Σx / n)², 0); ``rms`` = √(Σx² / n), NaN when n = 0; ``events``: not a
-        running sum.
+        √max(Σx² / n − (Σx / n)², 0); ``rms`` = √(Σx² / n), NaN when n = 0; ``count`` = Σx
+        (events counted in the loop); ``events``: not a running sum.
     sums : tuple of str
         The running sums, count first: ``(n, Σx)``, ``(n, Σx, Σx²)`` or ``(n, Σx²)``.
     """
@@ -64,7 +64,7 @@ class Metric:
     unit: str
     short: str
     definition: str
-    kind: Literal["mean", "std", "rms", "events"]
+    kind: Literal["mean", "std", "rms", "count", "events"]
     sums: tuple[str, ...]
 
 
@@ -105,6 +105,11 @@ METRICS: dict[str, Metric] = {
                "RMS of the planar error of the v_H the law reads, over the samples at which "
                "the node had an estimate (NaN without one)",
                "rms", ("nve", "verr2")),
+        Metric("gate_stops", "1", "subject's gate stops",
+               "walk → stop switches of the reactive subject's stop/go gate (it stops when the "
+               "delayed felt force drops below f_perceive; realistic simulator; NaN for a "
+               "passive human, which has no gate)",
+               "count", ("n", "gstop")),
     )
 }  # fmt: skip
 """Every metric, by name, in report order. The first six are every simulator's
@@ -125,7 +130,8 @@ def markdown_table() -> str:
     checks that the docs hold this exact text)."""
     rows = ["| metric | unit | definition | finalised from |", "|---|---|---|---|"]
     for m in METRICS.values():
-        how = {"mean": "Σx / n", "std": "√(Σx²/n − (Σx/n)²)", "rms": "√(Σx²/n)"}.get(m.kind)
+        forms = {"mean": "Σx / n", "std": "√(Σx²/n − (Σx/n)²)", "rms": "√(Σx²/n)", "count": "Σx"}
+        how = forms.get(m.kind)
         src = f"{how}, sums {', '.join(m.sums)}" if how else "event count on the speed"
         rows.append(f"| `{m.name}` | {m.unit} | {m.definition} | {src} |")
     return "\n".join(rows) + "\n"

@@ -67,9 +67,10 @@ def test_deterministic_and_independent_of_chunking(default_rep):
 
 def test_measured_claims_pinned(default_rep):
     """The honest outcome under the default realistic model (see report.md): the force-error
-    claims hold; the slack/stop-and-go claims under Γ do not. The subjects keep the instructed
-    0.2 m/s on average (oral feedback), so the felt force γ − b_A v falls to ≈ 0.4–0.6 N with
-    dips towards zero, but it stays above the force at which the modelled subjects stop."""
+    claims hold; the slack claim under Γ does not. The subjects keep the instructed 0.2 m/s on
+    average (oral feedback), so the felt force γ − b_A v falls to ≈ 0.4–0.6 N with dips below
+    the force at which the modelled subjects stop: their gate stops and goes (gate_stops), but
+    they brake only briefly, so the body never stops (no stop_and_go_cycles)."""
     claims = {c["id"]: c for c in evaluate_claims(
         default_rep.runs, 3.0, {0.075: (180.0, 160.0), 0.1: (100.0, 120.0), 0.2: (60.0, 60.0)}
     )}  # fmt: skip
@@ -82,11 +83,15 @@ def test_measured_claims_pinned(default_rep):
         "gamma_h_taut",
         "gamma_h_no_stop_and_go",
         "b_a_above_limit_stable",
+        "gamma_stop_and_go",
     }
-    assert set(claims) - confirmed == {"gamma_felt_near_zero", "gamma_stop_and_go"}
+    assert set(claims) - confirmed == {"gamma_felt_near_zero"}
     agg = aggregate(default_rep.runs)
     g = [agg[("gamma", v)] for v in (0.075, 0.1, 0.2)]
     h = [agg[("gamma_h", v)] for v in (0.075, 0.1, 0.2)]
+    # Γ's stop-and-go is at the gate, not in the body's speed; Γ_H's gate never stops
+    assert g[-1]["gate_stops"] >= 1.0 and g[-1]["stop_and_go_cycles"] < 1.0
+    assert all(a["gate_stops"] == 0.0 for a in h)
     # Γ: the error follows eqn:cableForce_posCtrlSat, error = b_A · v (13 kg/s)
     for a in g:
         # within 5%: the mean speed includes the gait ripple, the error follows the mean velocity

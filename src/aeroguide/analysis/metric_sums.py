@@ -109,6 +109,8 @@ def _finalise(m: Metric, a: Sums) -> np.ndarray:
             return np.sqrt(np.maximum(np.asarray(a[m.sums[2]], dtype=float) / n - mean * mean, 0))
         if m.kind == "rms":
             return np.where(n > 0, np.sqrt(x / n), np.nan)
+        if m.kind == "count":
+            return x
     raise ValueError(f"metric {m.name!r}: unknown kind {m.kind!r}")
 
 

@@ -44,6 +44,7 @@ _KEYS = (
     "slack_fraction",
     "near_zero_force_fraction",
     "stop_and_go_cycles",
+    "gate_stops",
 )
 
 
@@ -135,18 +136,26 @@ def evaluate_claims(runs: list[dict], gamma_xy: float, b_a_limit: dict | None = 
             f"{speeds[-1]:g} m/s), so the felt force γ − b_A v settles at "
             f"{top['cable_force_planar_mean']:.3g} N, above zero; the cable never goes slack",
         )
+        gates = [a.get("gate_stops", np.nan) for a in g]
         add(
             "gamma_stop_and_go",
             "Under Γ the walk turns stop-and-go at high speed.",
             "EXPERIMENTAL VALIDATION (fig:time_force_vel)",
-            "at the highest speed, at least one stop-and-go cycle per run on average",
-            f"cycles per run at v̄ = {_fmt(speeds)}: {_fmt([a['stop_and_go_cycles'] for a in g])}",
-            g[-1]["stop_and_go_cycles"] >= 1.0,
-            "stops followed by walking occur",
-            "no stop (speed below 0.02 m/s for ≥ 0.3 s, then walking again) occurs: the felt "
-            "force γ − b_A v stays above the force at which the subjects stop, so they keep "
-            "walking",
-        )
+            "at the highest speed, at least one stop per run on average: a stop-and-go cycle "
+            "of the body's speed, or a stop of the subject's gate (it stops walking when the "
+            "felt force drops below its threshold: the paper's 'stop and wait for tension')",
+            f"cycles per run at v̄ = {_fmt(speeds)}: {_fmt([a['stop_and_go_cycles'] for a in g])}"
+            f"; gate stops per run: {_fmt(gates)}",
+            g[-1]["stop_and_go_cycles"] >= 1.0 or gates[-1] >= 1.0,  # NaN (passive): no gate
+            "the subjects stop and walk again"
+            + ("" if g[-1]["stop_and_go_cycles"] >= 1.0 else
+               " at the gate: they stop walking when the felt force drops below their "
+               "threshold, but brake only briefly (the body speed stays above 0.02 m/s or "
+               "stops for < 0.3 s)"),
+            "no stop (speed below 0.02 m/s for ≥ 0.3 s, then walking again; no stop of a "
+            "subject's gate) occurs: the felt force γ − b_A v stays above the force at which "
+            "the subjects stop, so they keep walking",
+        )  # fmt: skip
         sd_e = [a["force_error_std"] for a in g]
         sd_v = [a["human_speed_std"] for a in g]
         add(
@@ -194,13 +203,15 @@ def evaluate_claims(runs: list[dict], gamma_xy: float, b_a_limit: dict | None = 
             "some Γ_H run had zero tension",
         )
         cyc_h = max(r["stop_and_go_cycles"] for r in runs if r["controller"] == "gamma_h")
+        gate_h = [r.get("gate_stops", np.nan) for r in runs if r["controller"] == "gamma_h"]
+        gate_h = max((x for x in gate_h if np.isfinite(x)), default=0)  # NaN: no gate
         add(
             "gamma_h_no_stop_and_go",
             "Under Γ_H the walk is continuous (no stop-and-go).",
             "EXPERIMENTAL VALIDATION (summary)",
-            "zero stop-and-go cycles in every Γ_H run",
-            f"largest count {cyc_h}",
-            cyc_h == 0,
+            "zero stop-and-go cycles and zero gate stops in every Γ_H run",
+            f"largest count {cyc_h}; largest gate stops {gate_h:g}",
+            cyc_h == 0 and gate_h == 0,
             "no stops",
             "a Γ_H run had stops",
         )

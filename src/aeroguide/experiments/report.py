@@ -169,7 +169,8 @@ def _row(a: dict) -> str:
         f"{a['force_error_mean']:.3f} ± {a['force_error_std']:.3f} | "
         f"{a['cable_force_planar_mean']:.3f} | {a['human_speed_mean']:.3f} ± "
         f"{a['human_speed_std']:.3f} | {a['slack_fraction']:.3f} | "
-        f"{a['near_zero_force_fraction']:.3f} | {a['stop_and_go_cycles']:.1f}"
+        f"{a['near_zero_force_fraction']:.3f} | {a['stop_and_go_cycles']:.1f} | "
+        f"{a.get('gate_stops', float('nan')):.1f}"
     )
 
 
@@ -232,8 +233,8 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         "## Steady-state metrics (mean over subjects)",
         "",
         "| law | v̄_H [m/s] | force error [N] | felt ‖f_c,xy‖ [N] | speed [m/s] | slack share "
-        "| near-zero share | stop-and-go cycles |",
-        "|---|---|---|---|---|---|---|---|",
+        "| near-zero share | stop-and-go cycles | gate stops |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for a in summary["aggregate"]:
         lines.append(f"| {a['controller']} | {a['speed']:g} | {_row(a)} |")

@@ -62,6 +62,7 @@ METRIC_LABELS = {
         "stop_and_go_cycles": "stop-and-go cycles",
         "tracking_error_mean": "mean tracking error",
         "velocity_estimate_rmse": "velocity estimate RMSE",
+        "gate_stops": "subject's gate stops",
     }.items()
 }
 """Readable name and unit (from :data:`aeroguide.metrics_table.METRICS`) of each metric;

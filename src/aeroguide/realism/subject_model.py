@@ -10,7 +10,8 @@ call, so a subject behaves the same in both:
   force, the oscillation detector, the stop/go hysteresis and the oral feedback; returns the
   new perception state and the held *cue* ``(ê_x, ê_y, g, Δb, v_t)``;
 - :func:`subject_force` — ``u_H`` [N] for a body velocity and the held cue (in every stage);
-- :func:`gait_rate` — ``ḋ`` of the handle offset (``p_H = p_B + d``, the gait ripple).
+- :func:`gait_rate` — ``ḋ`` of the handle offset (``p_H = p_B + d``, the gait ripple);
+- :func:`gate_stop` — a walk → stop switch of the gate (the ``gate_stops`` metric).
 
 The functions take the parameters as ``(p, o)``: an array and the offset of the
 :data:`SUBJECT` block in it (the realistic loop keeps the block inside its per-run vector,
@@ -50,6 +51,7 @@ __all__ = [
     "PERCEPTION",
     "SUBJECT",
     "gait_rate",
+    "gate_stop",
     "load_perception",
     "pack_subject",
     "perceive",
@@ -212,6 +214,16 @@ def perceive(buf, k, fx, fy, vbx, vby, state, p, o):
         (v_bar + oral) * (1.0 - p[o + SJ_SLOW] * ox),
     )
     return (mean_f, var_f, walking, oral), cue, osc
+
+
+@inner
+def gate_stop(g_prev, cue, p, o):
+    """1.0 when the reactive subject's stop/go gate switched from walking (``g_prev``, the
+    gate of the previous cue) to stopped in this step's ``cue``, else 0.0; NaN for a passive
+    subject (its perception runs but no gate acts on its body): the ``gate_stops`` metric."""
+    if p[o + SJ_REACTIVE] == 0.0:
+        return math.nan
+    return 1.0 if g_prev > 0.5 and cue[2] < 0.5 else 0.0
 
 
 @inner

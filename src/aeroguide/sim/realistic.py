@@ -419,7 +419,7 @@ def simulate_realistic(
 
 REALISTIC_SUMS = {
     f: getattr(RL, "RA_" + f.upper())
-    for f in (*(f for f, _ in SUMS.fields), "near", "track", "verr2", "nve")
+    for f in (*(f for f, _ in SUMS.fields), "near", "track", "verr2", "nve", "gstop")
 }
 """Offsets of the realistic kernel's running sums (``realistic_layout.RA_*``) by the names of
 the metrics table: its ``SUMS`` first, in order, then the realistic ones."""

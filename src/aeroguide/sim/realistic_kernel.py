@@ -60,6 +60,7 @@ from aeroguide.model.layout import TH_K_C, TH_L_C
 from aeroguide.model.robot import robot_accel
 from aeroguide.realism.subject_model import (
     gait_rate,
+    gate_stop,
     perceive,
     perception_start,
     reaction_steps,
@@ -304,6 +305,7 @@ def run_one(
                 smp_c[j, i, L.SC_GOAL] = gi
                 smp_c[j, i, L.SC_STATE] = state
         # --- subject: perceives the delayed felt planar force (aeroguide.realism.subject_model)
+        g_prev = sub[2]
         perception, sub, osc = perceive(rbuf, k, f[0], f[1], s[S_VB], s[S_VB + 1], perception,
                                         rp, L.RP_SUBJECT)  # fmt: skip
         # --- record and metrics
@@ -351,6 +353,7 @@ def run_one(
                 vy = ve[1] - x12[4]
                 acc[j, L.RA_VERR2] += vx * vx + vy * vy
                 acc[j, L.RA_NVE] += 1.0
+            acc[j, L.RA_GSTOP] += gate_stop(g_prev, sub, rp, L.RP_SUBJECT)
         if k < n_steps:
             k1 = _deriv(s, t, sp, de, sub, rp, ri, th)
             s = _rk_step(s, k1, dt, rk_a, rk_b, (t, sp, de, sub, rp, ri, th))

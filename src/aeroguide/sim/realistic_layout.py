@@ -189,6 +189,7 @@ ACC = Layout(
         ("track", 1),  # Σ ‖p_V − vehicle target‖ (set-point plus the δ rendering error)
         ("verr2", 1),  # Σ ‖v_H,xy read by the law − v_H,xy true‖² over steps with an estimate
         ("nve", 1),  # steps with an estimate
+        ("gstop", 1),  # walk → stop switches of the subject's gate (NaN: passive subject)
     ],
 )
 RA_N = ACC.offset("n")
@@ -202,4 +203,5 @@ RA_NEAR = ACC.offset("near")
 RA_TRACK = ACC.offset("track")
 RA_VERR2 = ACC.offset("verr2")
 RA_NVE = ACC.offset("nve")
+RA_GSTOP = ACC.offset("gstop")
 N_RA = ACC.size

@@ -23,6 +23,7 @@ REALISTIC_METRIC_NAMES = (
     "stop_and_go_cycles",
     "tracking_error_mean",
     "velocity_estimate_rmse",
+    "gate_stops",
 )
 """Metrics over the final window ``sim.window`` (the first six as in
 :data:`aeroguide.sim.result.METRIC_NAMES`, on the true handle velocity and true cable force):
@@ -30,7 +31,9 @@ REALISTIC_METRIC_NAMES = (
 ``stop_and_go_cycles`` (:func:`aeroguide.analysis.metrics.stop_and_go_cycles` on the recorded
 handle speed); ``tracking_error_mean`` mean ‖p_V − p_ref‖ [m] (``p_ref`` the vehicle's target);
 ``velocity_estimate_rmse`` RMS of the planar error of the v_H read by the law [m/s], over the
-steps at which the node had an estimate."""
+steps at which the node had an estimate; ``gate_stops`` walk → stop switches of the reactive
+subject's stop/go gate (NaN for a passive human: :func:`aeroguide.realism.subject_model.
+gate_stop`)."""
 
 
 @dataclass(frozen=True)
