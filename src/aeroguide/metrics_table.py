@@ -107,7 +107,7 @@ METRICS: dict[str, Metric] = {
                "rms", ("nve", "verr2")),
         Metric("gate_stops", "1", "subject's gate stops",
                "walk → stop switches of the reactive subject's stop/go gate (it stops when the "
-               "delayed felt force drops below f_perceive; realistic simulator; NaN for a "
+               "delayed felt force drops below f_perceive; realistic simulator; 0 for a "
                "passive human, which has no gate)",
                "count", ("n", "gstop")),
     )

@@ -3,8 +3,6 @@ realistic loop (aeroguide.realism.subject_model.gate_stop), against the recorded
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from aeroguide import Scenario
@@ -31,6 +29,8 @@ def test_gate_stops_count_the_recorded_gate_switches_in_the_window():
     assert r.metrics["gate_stops"] == expected
 
 
-def test_a_passive_human_has_no_gate():
-    r = simulate_realistic(SCENARIO, None, Realism.ideal(), record_every=1000)
-    assert math.isnan(r.metrics["gate_stops"])
+def test_a_passive_human_never_stops_at_a_gate():
+    # its perception runs (the recorded gate opens: it is pulled by more than f_follow), but
+    # no gate acts on its body: 0 gate stops
+    r = simulate_realistic(SCENARIO, None, Realism.ideal(), record_every=1)
+    assert r.cue_gate.max() == 1.0 and r.metrics["gate_stops"] == 0

@@ -146,7 +146,7 @@ def evaluate_claims(runs: list[dict], gamma_xy: float, b_a_limit: dict | None = 
             "felt force drops below its threshold: the paper's 'stop and wait for tension')",
             f"cycles per run at v̄ = {_fmt(speeds)}: {_fmt([a['stop_and_go_cycles'] for a in g])}"
             f"; gate stops per run: {_fmt(gates)}",
-            g[-1]["stop_and_go_cycles"] >= 1.0 or gates[-1] >= 1.0,  # NaN (passive): no gate
+            g[-1]["stop_and_go_cycles"] >= 1.0 or gates[-1] >= 1.0,  # NaN: not reported
             "the subjects stop and walk again"
             + ("" if g[-1]["stop_and_go_cycles"] >= 1.0 else
                " at the gate: they stop walking when the felt force drops below their "
@@ -204,7 +204,7 @@ def evaluate_claims(runs: list[dict], gamma_xy: float, b_a_limit: dict | None = 
         )
         cyc_h = max(r["stop_and_go_cycles"] for r in runs if r["controller"] == "gamma_h")
         gate_h = [r.get("gate_stops", np.nan) for r in runs if r["controller"] == "gamma_h"]
-        gate_h = max((x for x in gate_h if np.isfinite(x)), default=0)  # NaN: no gate
+        gate_h = max((x for x in gate_h if np.isfinite(x)), default=0)  # NaN: not reported
         add(
             "gamma_h_no_stop_and_go",
             "Under Γ_H the walk is continuous (no stop-and-go).",

@@ -219,10 +219,11 @@ def perceive(buf, k, fx, fy, vbx, vby, state, p, o):
 @inner
 def gate_stop(g_prev, cue, p, o):
     """1.0 when the reactive subject's stop/go gate switched from walking (``g_prev``, the
-    gate of the previous cue) to stopped in this step's ``cue``, else 0.0; NaN for a passive
-    subject (its perception runs but no gate acts on its body): the ``gate_stops`` metric."""
+    gate of the previous cue) to stopped in this step's ``cue``, else 0.0; always 0.0 for a
+    passive subject (its perception runs, for the record, but no gate acts on its body, so it
+    never stops at one): the ``gate_stops`` metric."""
     if p[o + SJ_REACTIVE] == 0.0:
-        return math.nan
+        return 0.0
     return 1.0 if g_prev > 0.5 and cue[2] < 0.5 else 0.0
 
 

@@ -189,7 +189,7 @@ ACC = Layout(
         ("track", 1),  # Σ ‖p_V − vehicle target‖ (set-point plus the δ rendering error)
         ("verr2", 1),  # Σ ‖v_H,xy read by the law − v_H,xy true‖² over steps with an estimate
         ("nve", 1),  # steps with an estimate
-        ("gstop", 1),  # walk → stop switches of the subject's gate (NaN: passive subject)
+        ("gstop", 1),  # walk → stop switches of the reactive subject's gate (passive: 0)
     ],
 )
 RA_N = ACC.offset("n")

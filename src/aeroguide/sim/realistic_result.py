@@ -32,8 +32,8 @@ REALISTIC_METRIC_NAMES = (
 handle speed); ``tracking_error_mean`` mean ‖p_V − p_ref‖ [m] (``p_ref`` the vehicle's target);
 ``velocity_estimate_rmse`` RMS of the planar error of the v_H read by the law [m/s], over the
 steps at which the node had an estimate; ``gate_stops`` walk → stop switches of the reactive
-subject's stop/go gate (NaN for a passive human: :func:`aeroguide.realism.subject_model.
-gate_stop`)."""
+subject's stop/go gate (0 for a passive human, which has no gate:
+:func:`aeroguide.realism.subject_model.gate_stop`)."""
 
 
 @dataclass(frozen=True)
