@@ -278,6 +278,21 @@ class VelocityEstimator:
         self.status = int(self._s1[0])
         return self.status
 
+    def transfer_function(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` in powers of ``z^-1`` from position to velocity at the nominal ``dt``
+        (the linear filter, or its steady-state linearisation)."""
+        raise NotImplementedError  # pragma: no cover - every estimator defines it
+
+    def frequency_response(self, freqs) -> FrequencyResponse:
+        """Gain, phase and group delay at ``freqs`` [Hz] of :meth:`transfer_function` for
+        uniform sampling at ``dt``."""
+        b, a = self.transfer_function()
+        return derivative_response(b, a, self.dt, freqs)
+
+    def delay(self, freq: float = 0.0) -> float:
+        """Group delay [s] of :meth:`transfer_function` at ``freq`` [Hz] (default 0)."""
+        return float(self.frequency_response([freq]).group_delay[0])
+
     def batch_filter(self, zs, ts) -> VelocityTrace:
         """Run :meth:`update` over samples ``zs`` (shape (n, 3)) stamped ``ts`` (shape (n,)).
 

@@ -33,10 +33,8 @@ from aeroguide.estimation.base import (
     NOT_READY,
     OK,
     REJECTED,
-    FrequencyResponse,
     VelocityEstimator,
     check_positive,
-    derivative_response,
     finite3,
     run_estimator,
 )
@@ -161,18 +159,10 @@ class FiniteDifferenceVelocity(VelocityEstimator):
     _run = staticmethod(fd_run)
 
     def transfer_function(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(b, a)`` in powers of ``z^-1`` from position to velocity at the nominal ``dt``."""
+        """``(b, a)`` in powers of ``z^-1`` from position to velocity at the nominal ``dt``
+        (group delay at 0 Hz: ``dt/2 + dt β/(1 − β)``)."""
         if self.dt is None:
             raise ValueError("dt is None: give the nominal sampling period to analyse delay")
         beta = math.exp(-self.dt / self.tau) if self.tau > 0 else 0.0
         b = (1.0 - beta) * np.array([1.0, -1.0]) / self.dt
         return b, np.array([1.0, -beta])
-
-    def frequency_response(self, freqs) -> FrequencyResponse:
-        """Gain, phase and group delay at ``freqs`` [Hz] for uniform sampling at ``dt``."""
-        b, a = self.transfer_function()
-        return derivative_response(b, a, self.dt, freqs)
-
-    def delay(self, freq: float = 0.0) -> float:
-        """Group delay [s] at ``freq`` [Hz]; at 0, ``dt/2 + dt β/(1 − β)``."""
-        return float(self.frequency_response([freq]).group_delay[0])

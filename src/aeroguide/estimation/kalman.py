@@ -38,10 +38,8 @@ from aeroguide.estimation.base import (
     NOT_READY,
     OK,
     REJECTED,
-    FrequencyResponse,
     VelocityEstimator,
     check_positive,
-    derivative_response,
     finite3,
     run_estimator,
 )
@@ -383,12 +381,3 @@ class KalmanVelocity(VelocityEstimator):
 
         b, a = scipy.signal.ss2tf(A, ss.K, c @ A, c @ ss.K)
         return b[0], a
-
-    def frequency_response(self, freqs) -> FrequencyResponse:
-        """Gain, phase and group delay at ``freqs`` [Hz] of the steady-state filter."""
-        b, a = self.transfer_function()
-        return derivative_response(b, a, self.dt, freqs)
-
-    def delay(self, freq: float = 0.0) -> float:
-        """Group delay [s] of the steady-state filter at ``freq`` [Hz] (default 0)."""
-        return float(self.frequency_response([freq]).group_delay[0])

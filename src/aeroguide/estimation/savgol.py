@@ -52,11 +52,9 @@ from aeroguide.estimation.base import (
     OK,
     REJECTED,
     WARMUP,
-    FrequencyResponse,
     VelocityEstimator,
     check_int,
     check_positive,
-    derivative_response,
     finite3,
     run_estimator,
 )
@@ -342,10 +340,6 @@ class SavitzkyGolayVelocity(VelocityEstimator):
         """``‖c‖₂`` [1/s]: std of the estimate per unit std of white position noise."""
         return float(np.linalg.norm(self.coefficients))
 
-    def frequency_response(self, freqs) -> FrequencyResponse:
-        """Gain, phase and group delay of the full-window differentiator at ``freqs`` [Hz]."""
-        return derivative_response(self.coefficients[::-1], [1.0], self.dt, freqs)
-
-    def delay(self, freq: float = 0.0) -> float:
-        """Group delay [s] of the full-window differentiator at ``freq`` [Hz] (default 0)."""
-        return float(self.frequency_response([freq]).group_delay[0])
+    def transfer_function(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` of the full-window differentiator: the FIR ``c`` reversed, ``a = 1``."""
+        return self.coefficients[::-1], np.array([1.0])
