@@ -17,12 +17,11 @@ Examples
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import typer
 
-from aeroguide.cli.common import console, fail
+from aeroguide.cli.common import console, emit_json, fail
 from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse
 
 __all__ = ["reproduce_population", "subject_count"]
@@ -111,7 +110,7 @@ def reproduce_population(
     if json_out:
         from aeroguide.io.output import to_json_safe
 
-        typer.echo(json.dumps(to_json_safe(summary), indent=2, allow_nan=False, ensure_ascii=False))
+        emit_json(to_json_safe(summary))
         return
     for w in summary["warnings"]:
         typer.echo(f"aeroguide: warning: {w}", err=True)

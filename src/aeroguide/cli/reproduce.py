@@ -25,13 +25,12 @@ Examples
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from aeroguide.cli.common import console, fail
+from aeroguide.cli.common import console, emit_json, fail
 from aeroguide.cli.engine import ChunkOpt, EngineOpt, SchedulerOpt, WorkersOpt, engine_from
 from aeroguide.cli.extras import missing_extra, require_extra
 from aeroguide.cli.options import allow_coarse_step_opt, force_opt, output_path
@@ -237,7 +236,7 @@ def reproduce(
     if json_out:
         from aeroguide.io.output import to_json_safe
 
-        typer.echo(json.dumps(to_json_safe(summary), indent=2, allow_nan=False, ensure_ascii=False))
+        emit_json(to_json_safe(summary))
         return
     for w in summary["warnings"]:
         typer.echo(f"aeroguide: warning: {w}", err=True)

@@ -135,6 +135,17 @@ def convergence_metadata(result: SimResult) -> dict[str, Any]:
     }
 
 
+def environment() -> dict[str, str]:
+    """Versions of Python, numpy and numba, for a run's metadata."""
+    import numba
+
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+    }
+
+
 def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict[str, Any]:
     """The content of ``run.json`` for a result (strict-JSON-safe).
 
@@ -145,7 +156,6 @@ def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict
     >>> meta["format"], meta["window"], meta["scenario"]["cable"]
     ('aeroguide.run/1', 0.5, {'k_c': 500.0, 'l_c': 1.5})
     """
-    import numba
 
     non_finite: list[str] = []
     meta = {
@@ -164,11 +174,7 @@ def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict
         "arrays": {name: list(getattr(result, name).shape) for name in ARRAYS},
         "files": dict(files or {}),
         "convergence": convergence_metadata(result),
-        "environment": {
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "numba": numba.__version__,
-        },
+        "environment": environment(),
     }
     meta["non_finite"] = non_finite
     return meta

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import json
 import os
-import platform
 from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
@@ -39,7 +38,7 @@ from typing import IO, Any
 import numpy as np
 
 from aeroguide import __version__
-from aeroguide.io.output import FILES, to_json_safe, write_files
+from aeroguide.io.output import FILES, environment, to_json_safe, write_files
 from aeroguide.sim.response import SimResult
 
 __all__ = ["ARRAYS", "FORMAT", "convergence_of", "realistic_metadata", "write_realistic_run"]
@@ -66,7 +65,6 @@ def convergence_of(result: SimResult) -> tuple[Any, str | None]:
 
 def realistic_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict:
     """The content of ``run.json`` (strict-JSON-safe)."""
-    import numba
 
     conv, why = convergence_of(result)
     non_finite: list[str] = []
@@ -89,11 +87,7 @@ def realistic_metadata(result: SimResult, files: dict[str, str] | None = None) -
             "converged": None if conv is None else conv.flags,
             "warnings": [why] if conv is None else conv.warnings(),
         },
-        "environment": {
-            "python": platform.python_version(),
-            "numpy": np.__version__,
-            "numba": numba.__version__,
-        },
+        "environment": environment(),
     }
     meta["non_finite"] = non_finite
     return meta

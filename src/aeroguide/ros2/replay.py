@@ -496,9 +496,9 @@ def _compare(
     """Compare the recorded set-points (in stamp order, one per step) with the produced."""
     order = np.argsort(sp_in.stamp_ns, kind="stable")
     p_rec, v_rec = sp_in["position"][order], sp_in["linear"][order]
-    both = valid & np.isfinite(p_rec).all(axis=1) & np.isfinite(v_rec).all(axis=1)
-    n = int(both.sum())
     finite = np.isfinite(p_rec).all(axis=1) & np.isfinite(v_rec).all(axis=1)
+    both = valid & finite
+    n = int(both.sum())
     # The node is IDLE until its first odometry (a start-up tick or two): expected, counted,
     # not warned about. A gap after the node first sent a set-point is worth a warning.
     first = int(np.argmax(valid)) if valid.any() else len(valid)
