@@ -57,15 +57,15 @@ def engine_from(
     """The :class:`Engine` of ``command``'s options; exit 2 naming the option and the rule on
     a bad value or combination."""
     if engine not in ENGINES:
-        fail([f"error: --engine={engine!r}: must be one of {', '.join(ENGINES)}"])
+        fail([f"aeroguide: error: --engine={engine!r}: must be one of {', '.join(ENGINES)}"])
     if engine != "dask" and (scheduler is not None or workers is not None):
         name = "--scheduler" if scheduler is not None else "--workers"
-        fail([f"error: {name}: only with --engine dask"])
+        fail([f"aeroguide: error: {name}: only with --engine dask"])
     if scheduler is not None and workers is not None:
-        fail([f"error: --workers={workers}: a running scheduler (--scheduler) has its own"])
+        fail([f"aeroguide: error: --workers={workers}: a running --scheduler has its own"])
     for name, value in (("--workers", workers), ("--chunk", chunk)):
         if value is not None and value < 1:
-            fail([f"error: {name}={value}: must be a positive integer"])
+            fail([f"aeroguide: error: {name}={value}: must be a positive integer"])
     if engine == "dask":
         from aeroguide.cli.extras import require_extra
 

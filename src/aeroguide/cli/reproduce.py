@@ -173,8 +173,8 @@ def reproduce(
                              engine=where)  # fmt: skip
         return
     if where != Engine():
-        fail(["error: --engine/--scheduler/--workers/--chunk: only with --subjects N (the "
-              "paper's 18 runs are one batch in this process)"])  # fmt: skip
+        fail(["aeroguide: error: --engine/--scheduler/--workers/--chunk: only with --subjects "
+              "N (the paper's 18 runs are one batch in this process)"])  # fmt: skip
     preflight("--out", out, files=output_names(animation).values(), force=force)
     if bag is not None:
         require_extra("reproduce --bag", "ros2", "rosbags")
