@@ -90,12 +90,19 @@ def setting_unit(key: str) -> str | None:
     --------
     >>> setting_unit("cable.k_c"), setting_unit("controller.law")
     ('N/m', None)
+    >>> setting_unit("realism.sensing.force.latency")
+    's'
     """
     from aeroguide.params import Scenario
 
     model: Any = Scenario
+    parts = key.split(".")
+    if parts[0] == "realism":  # the scenario file's [realism] section
+        from aeroguide.realism.settings import RealismSettings
+
+        model, parts = RealismSettings, parts[1:]
     field = None
-    for part in key.split("."):
+    for part in parts:
         fields = getattr(model, "model_fields", None)
         if not fields or part not in fields:
             return None
