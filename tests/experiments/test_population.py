@@ -94,7 +94,8 @@ def _synthetic(errors_at_top: list[float]) -> list[dict]:
             runs.append({"controller": law, "speed": v, "subject": k, "force_error_mean": e,
                          "force_error_std": 0.1, "human_speed_mean": v, "human_speed_std": 0.01,
                          "cable_force_planar_mean": 3.0 - e, "slack_fraction": 0.0,
-                         "near_zero_force_fraction": 0.0, "stop_and_go_cycles": 0})  # fmt: skip
+                         "near_zero_force_fraction": 0.0, "stop_and_go_cycles": 0,
+                         "gate_stops": 0})  # fmt: skip
     return runs
 
 

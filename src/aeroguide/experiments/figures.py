@@ -161,7 +161,7 @@ POPULATION_PANELS = (
     ("human_speed_mean", r"mean human speed $\Vert v_{H,xy}\Vert$ [m/s]"),
     ("slack_fraction", "slack share of the window [-]"),
     ("near_zero_force_fraction", "near-zero felt force share of the window [-]"),
-    ("stop_and_go_cycles", "stop-and-go cycles per run [-]"),
+    ("gate_stops", "stop-and-go: gate stops per run [-]"),
 )
 """Metrics shown by :func:`fig_population_metrics`: key of a run row and axis label."""
 

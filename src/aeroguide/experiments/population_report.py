@@ -59,6 +59,7 @@ DISTRIBUTION_KEYS = (
     "slack_fraction",
     "near_zero_force_fraction",
     "stop_and_go_cycles",
+    "gate_stops",
 )
 """Metrics whose distribution across subjects the summary gives per arm."""
 
@@ -191,15 +192,16 @@ def _dist_rows(dists: list[dict]) -> list[str]:
 
     rows = [
         "| law | v̄_H [m/s] | force error [N] | felt ‖f_c,xy‖ [N] | speed [m/s] | slack share "
-        "| subjects with slack | near-zero felt force share | stop-and-go cycles |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| subjects with slack | near-zero felt force share | stop-and-go cycles | gate stops |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for a in dists:
         rows.append(
             f"| {a['controller']} | {a['speed']:g} | {cell(a['force_error_mean'])} | "
             f"{cell(a['cable_force_planar_mean'])} | {cell(a['human_speed_mean'])} | "
             f"{cell(a['slack_fraction'])} | {_pct(a['slack_fraction']['share_positive'])} | "
-            f"{cell(a['near_zero_force_fraction'])} | {cell(a['stop_and_go_cycles'])} |"
+            f"{cell(a['near_zero_force_fraction'])} | {cell(a['stop_and_go_cycles'])} | "
+            f"{cell(a['gate_stops'])} |"
         )
     return rows
 
