@@ -125,10 +125,10 @@ def test_ideal_sensing_reads_the_truth():
 
 def test_sensor_grid_errors_name_the_field():
     bad = _realism(force=Sensor(rate=700.0, noise_std=0.0))
-    with pytest.raises(ValueError, match=r"sensing.force 1/rate"):
+    with pytest.raises(ValueError, match=r"realism.sensing.force.rate: value=.*: 1/rate = "):
         simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     bad = _realism(handle=Sensor(rate=100.0, noise_std=0.0, latency=0.001))
-    with pytest.raises(ValueError, match=r"sensing.handle.latency = 0.001"):
+    with pytest.raises(ValueError, match=r"realism.sensing.handle.latency: value=0.001: latency = 0.001 s"):
         simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     with pytest.raises(ValidationError, match="noise_std"):
         Sensor(rate=100.0, noise_std=-1.0)
