@@ -179,7 +179,8 @@ def unsettled_warning(sweep: Sweep) -> list[str]:
     more = f" (and {len(lines) - 1} more metrics)" if len(lines) > 1 else ""
     return [
         f"unsettled: {len(bad)} of {len(sweep)} members have metrics still drifting in their "
-        f"window (the two halves of the window compared; marked {UNSETTLED_MARK}, "
+        f"window ({getattr(conv, 'test', 'the two halves of the window compared')}; marked "
+        f"{UNSETTLED_MARK}, "
         f"settled=false in the rows), e.g. member {j} ({sweep.label(j)}): {lines[0]}{more}"
     ]
 

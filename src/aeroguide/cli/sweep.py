@@ -5,7 +5,10 @@ Each ``--axis KEY=VALUES`` adds one dimension: ``human.b_h=10:60:6`` (6 values f
 ``robot.b_a=[13, 60]`` (a TOML array) or ``controller.law=gamma,gamma_h``. Members that fail a
 stability condition of the paper are refused unless ``--allow-unstable``, members whose step is
 too coarse (:mod:`aeroguide.analysis.step_size`) unless ``--allow-coarse-step`` (then a
-warning). Registered on
+warning). ``--realistic`` runs the members with the scenario's ``[realism]`` (sensors,
+estimator, tracking, subject) and takes ``realism.*`` and ``realism.subject.*`` keys as axes
+too, ``--seeds N`` repeating each grid point with N spawned noise seeds
+(:mod:`aeroguide.experiments.sweep_realistic`). Registered on
 :data:`aeroguide.cli.app` by :func:`register`.
 
 Examples
@@ -73,12 +76,31 @@ def sweep(
             "-a",
             metavar="KEY=VALUES",
             help="A sweep dimension, repeatable: KEY=START:STOP:COUNT, a TOML array "
-            "KEY=\\[v1, v2] or KEY=v1,v2.",
+            "KEY=\\[v1, v2] or KEY=v1,v2; realism.* and realism.subject.* keys with "
+            "--realistic.",
             show_default=False,
         ),
     ],
     scenario_file: ScenarioArg = None,
     set_: SetOpt = None,
+    realistic: Annotated[
+        bool,
+        typer.Option(
+            "--realistic",
+            help="Simulate with the scenario's \\[realism] (sensors, estimator, tracking, "
+            "subject), as simulate --realistic, all members in batches.",
+        ),
+    ] = False,
+    seeds: Annotated[
+        int | None,
+        typer.Option(
+            "--seeds",
+            metavar="N",
+            help="--realistic: run each grid point with N noise seeds spawned from "
+            "sim.seed (a sim.seed column); default: all at sim.seed.",
+            show_default=False,
+        ),
+    ] = None,
     json_out: JsonOpt = False,
     out: OutOpt = None,
     allow_unstable: AllowUnstableOpt = False,
@@ -104,6 +126,7 @@ def sweep(
 
     from aeroguide.cli.gating import refusal_lines
     from aeroguide.experiments.sweep import check_plot_metric, run_sweep, write_sweep
+    from aeroguide.experiments.sweep_realistic import check_axes, run_realistic_sweep
     from aeroguide.io.scenario_file import parse_axis
     from aeroguide.io.validation_errors import format_validation_error
     from aeroguide.sim.gating import RefusedScenarioError
@@ -115,8 +138,20 @@ def sweep(
             check_plot_metric(plot)  # before the work
     except ValueError as exc:
         fail([f"aeroguide: error: --plot {plot}: {exc}"])
+    if seeds is not None and (not realistic or seeds < 1):
+        why = (
+            "must be >= 1" if realistic else "only with --realistic (the ideal runs draw no noise)"
+        )
+        fail([f"aeroguide: error: --seeds {seeds}: {why}"])
     where = engine_from("sweep", engine, scheduler, workers, chunk)
-    base = load(scenario_file, set_)
+    settings = None
+    if realistic:
+        from aeroguide.cli.realistic import load_realistic
+
+        loaded = load_realistic(scenario_file, set_)
+        base, settings = loaded.scenario, loaded.realism
+    else:
+        base = load(scenario_file, set_, realism_note="sweep --realistic")
     if out is not None:
         names = ["sweep.csv", *(["sweep.png"] if plot is not None else []), "sweep.json"]
         preflight("--out", out, files=names, force=force)
@@ -130,11 +165,15 @@ def sweep(
             fail([f"aeroguide: error: --axis {text!r}: {key} is already an axis"])
         axes[key] = values
     try:
+        check_axes(axes, realistic=realistic)
+        opts = dict(allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step)
         with progress_bar("sweep", where.name == "dask" and not json_out) as progress:
-            result = run_sweep(
-                base, axes, allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step,
-                engine=where, progress=progress,
-            )  # fmt: skip
+            if realistic:
+                result = run_realistic_sweep(
+                    base, settings, axes, seeds=seeds, engine=where, progress=progress, **opts
+                )
+            else:
+                result = run_sweep(base, axes, engine=where, progress=progress, **opts)
     except ValidationError as exc:
         lines = format_validation_error(exc)
         fail(["aeroguide: error: invalid sweep member:", *(f"  {line}" for line in lines)])
@@ -178,6 +217,11 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
         f"{len(result)} members ({n_unstable} not certified stable), simulated in "
         f"{result.wall_s:.3g} s ({rate:.3g} scenario-steps/s)"
     )
+    if getattr(result, "base_realism", None) is not None:
+        con.print(
+            "realistic runs ([realism]: sensors, estimator, tracking, subject); predicted: "
+            "ideal sensing, passive human only"
+        )
     rows = result.rows()
     table = Table(title="steady-state metrics (simulated / predicted by the theorem)")
     for key in result.axes:
