@@ -53,3 +53,21 @@ def test_sweep_on_two_workers_gives_the_local_csv(scheduler):
     )  # fmt: skip
     assert remote.to_csv() == local.to_csv()  # byte for byte
     assert len(seen) == 3 and set(seen) == {12}
+
+
+def test_realistic_sweep_on_two_workers_gives_the_local_csv(scheduler):
+    # issue #12 item 5: realism and subject axes, spawned seeds, on the cluster
+    from aeroguide import Scenario
+    from aeroguide.experiments.sweep_realistic import run_realistic_sweep
+    from aeroguide.realism.settings import RealismSettings
+
+    base = Scenario().with_updates({"sim.duration": 3.0, "sim.dt": 0.00125, "sim.control_dt": 0.01})
+    axes = {"realism.sensing.force.latency": [0.0, 0.02], "realism.subject.kind":
+            ["passive", "reactive"], "robot.b_a": [13.0, 20.0]}  # fmt: skip
+    local = run_realistic_sweep(base, RealismSettings(), axes, seeds=2)
+    remote = run_realistic_sweep(
+        base, RealismSettings(), axes, seeds=2,
+        engine=Engine(name="dask", scheduler=scheduler, chunk=3),
+    )  # fmt: skip
+    assert remote.to_csv() == local.to_csv()  # byte for byte
+    assert len(local) == 16
