@@ -127,6 +127,8 @@ def test_the_subjects_damping_gates_the_members():
          ["sensing.force.latency = 0.001 s must be a whole number", "sim.dt = 0.00125"]),
         (("--seeds", "2", "-a", "robot.b_a=13"), ["--seeds 2: only with --realistic"]),
         ((*REALISTIC, "--seeds", "0", "-a", "robot.b_a=13"), ["--seeds 0: must be >= 1"]),
+        ((*REALISTIC, "--seeds", "2", "-a", "robot.b_a=13", "--out", "x", "--plot",
+          "slack_fraction"), ["--plot slack_fraction: not with --seeds"]),
         ((*REALISTIC, "--seeds", "2", "-a", "sim.seed=1,2"),
          ["--seeds 2: sim.seed is already an axis"]),
     ],

@@ -143,6 +143,8 @@ def sweep(
             "must be >= 1" if realistic else "only with --realistic (the ideal runs draw no noise)"
         )
         fail([f"aeroguide: error: --seeds {seeds}: {why}"])
+    if seeds is not None and plot is not None:
+        fail([f"aeroguide: error: --plot {plot}: not with --seeds (replicates are no plot axis)"])
     where = engine_from("sweep", engine, scheduler, workers, chunk)
     settings = None
     if realistic:

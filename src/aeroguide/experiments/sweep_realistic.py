@@ -76,6 +76,7 @@ from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.adaptation_result import gated_scenarios
 from aeroguide.sim.gating import CoarseStepError, coarse_reasons_of, unstable_reasons_of
 from aeroguide.sim.realistic_result import RealisticRun
+from aeroguide.sim.recording import CHECK_SAMPLES
 from aeroguide.state import METRIC_NAMES
 
 __all__ = [
@@ -86,6 +87,9 @@ __all__ = [
     "run_realistic_sweep",
     "spawned_seeds",
 ]
+
+BATCH_BYTES = 64 * 2**20
+"""About the most memory a batch's sensor noise and window records take [bytes]."""
 
 PREFIX = "realism."
 """Axis keys with this prefix set the member's realism (``[realism]``), the others its
@@ -390,32 +394,52 @@ def _batch_key(s: Scenario) -> tuple:
 
 
 def _simulate_chunk(runs: Sequence[RealisticRun]) -> list[tuple]:
-    """Per run ``(metrics, final state, settled flags, unsettled lines)``: one
-    :func:`~aeroguide.sim.realistic.simulate_realistic_batch` per :func:`_batch_key` (the
-    unit of work of an engine; a per-run map, so any chunking gives the same results)."""
-    from aeroguide.io.realistic_output import convergence_of
-    from aeroguide.sim.realistic import simulate_realistic_batch
-
+    """Per run ``(metrics, final state, settled flags, unsettled lines)``: the runs of one
+    :func:`_batch_key` in :func:`~aeroguide.sim.realistic.simulate_realistic_batch` batches
+    of :func:`_batch_size` (the unit of work of an engine; a per-run map, so any chunking
+    gives the same results)."""
     groups: dict[tuple, list[int]] = {}
     for j, r in enumerate(runs):
         groups.setdefault(_batch_key(r.scenario), []).append(j)
     out: list[tuple] = [()] * len(runs)
-    for idx in groups.values():
-        batch = [runs[j] for j in idx]
-        results = simulate_realistic_batch(
-            batch, record_every=batch[0].scenario.sim.record_every, trajectory=False,
-            allow_unstable=True, allow_coarse_step=True,
-        )  # fmt: skip
-        for j, res in zip(idx, results, strict=True):
-            metrics = {**res.metrics, "node_rejected": res.node["rejected"]}
-            conv, why = convergence_of(res)
-            if conv is None:
-                flags, lines = (False,) * len(METRIC_NAMES), (why.removeprefix("unsettled: "),)
-            else:
-                flags = tuple(bool(conv.flags[m]) for m in METRIC_NAMES)
-                lines = tuple(w.removeprefix("unsettled: ") for w in conv.warnings())
-            out[j] = (metrics, np.asarray(res.final_state, float), flags, lines)
+    for members in groups.values():
+        size = _batch_size(runs[members[0]].scenario)
+        for idx in (members[i : i + size] for i in range(0, len(members), size)):
+            _simulate_batch(runs, idx, out)
     return out
+
+
+def _batch_size(s: Scenario) -> int:
+    """Runs per batch: at most about :data:`BATCH_BYTES` of sensor noise (drawn before the
+    loop: at most 12 numbers per physics step) and window records per batch, and at least one
+    run per numba thread (a batch's runs share the threads)."""
+    import numba
+
+    span = min(CHECK_SAMPLES + 1, round(s.sim.window / s.sim.dt) // s.sim.record_every + 2)
+    per_run = 8 * (12 * (s.sim.n_steps + 1) + RL.N_RR * span)
+    return max(numba.get_num_threads(), BATCH_BYTES // per_run)
+
+
+def _simulate_batch(runs: Sequence[RealisticRun], idx: list[int], out: list[tuple]) -> None:
+    """One :func:`~aeroguide.sim.realistic.simulate_realistic_batch` of ``runs[idx]``; each
+    run's outcome into ``out`` (its metrics, final state, settled flags, unsettled lines)."""
+    from aeroguide.io.realistic_output import convergence_of
+    from aeroguide.sim.realistic import simulate_realistic_batch
+
+    batch = [runs[j] for j in idx]
+    results = simulate_realistic_batch(
+        batch, record_every=batch[0].scenario.sim.record_every, trajectory=False,
+        allow_unstable=True, allow_coarse_step=True,
+    )  # fmt: skip
+    for j, res in zip(idx, results, strict=True):
+        metrics = {**res.metrics, "node_rejected": res.node["rejected"]}
+        conv, why = convergence_of(res)
+        if conv is None:
+            flags, lines = (False,) * len(METRIC_NAMES), (why.removeprefix("unsettled: "),)
+        else:
+            flags = tuple(bool(conv.flags[m]) for m in METRIC_NAMES)
+            lines = tuple(w.removeprefix("unsettled: ") for w in conv.warnings())
+        out[j] = (metrics, np.asarray(res.final_state, float), flags, lines)
 
 
 def _warm() -> None:
