@@ -7,7 +7,8 @@ Run from the repository root (not a pytest test)::
 
 The command (the worked example of ``docs/scaling.md``) is ``aeroguide sweep --realistic
 --set sim.duration=20 --axis realism.sensing.force.latency=0:0.02:5 --axis
-realism.subject.kind=passive,reactive --axis robot.b_a=5:25:5 --seeds 4 --out DIR --force``:
+realism.subject.kind=passive,reactive --axis robot.b_a=5:25:5 --seeds 4 --allow-unstable
+--out DIR --force``:
 200 realistic runs of 20 s at dt = 1/800 s (3.2·10⁶ physics steps with sensors, estimator,
 tracking and subjects), each time in a fresh process after a first run has filled the numba
 cache. Reported: wall time and the CPU time of the child (user + system, both cores; the
@@ -34,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 ARGS = ["sweep", "--realistic", "--set", "sim.duration=20",
         "--axis", "realism.sensing.force.latency=0:0.02:5",
         "--axis", "realism.subject.kind=passive,reactive",
-        "--axis", "robot.b_a=5:25:5", "--seeds", "4"]  # fmt: skip
+        "--axis", "robot.b_a=5:25:5", "--seeds", "4", "--allow-unstable"]  # fmt: skip
 
 
 def run_once(out: Path) -> tuple[float, float, dict]:

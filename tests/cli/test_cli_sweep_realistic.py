@@ -24,7 +24,7 @@ def run(*args: str):
 
 def test_rows_are_the_single_runs_of_simulate_realistic():
     axes = ["-a", "realism.sensing.force.latency=0.0025,0.02", "-a",
-            "realism.subject.kind=passive,reactive", "-a", "robot.b_a=13,20"]  # fmt: skip
+            "realism.subject.kind=passive,reactive", "-a", "robot.b_a=20,25"]  # fmt: skip
     res = run(*REALISTIC, *axes, "--seeds", "2", "--json")
     assert res.exit_code == 0, res.stderr
     doc = json.loads(res.stdout)
@@ -41,7 +41,7 @@ def test_rows_are_the_single_runs_of_simulate_realistic():
         (lat, kind, b_a, seed)
         for lat in (0.0025, 0.02)
         for kind in ("passive", "reactive")
-        for b_a in (13.0, 20.0)
+        for b_a in (20.0, 25.0)
         for seed in seeds
     ]
     # each member is bit for bit the run simulate --realistic makes of it alone
@@ -64,10 +64,10 @@ def test_rows_are_the_single_runs_of_simulate_realistic():
     assert rows[0]["force_error_std"] != rows[1]["force_error_std"]
     # the theorem's prediction for the passive human (as the ideal sweep gives it), none
     # for a reactive subject
-    ideal = json.loads(run("--set", "sim.duration=3", "-a", "robot.b_a=13,20", "--json").stdout)
+    ideal = json.loads(run("--set", "sim.duration=3", "-a", "robot.b_a=20,25", "--json").stdout)
     for r in rows:
         if r["realism.subject.kind"] == "passive":
-            want = ideal["rows"][0 if r["robot.b_a"] == 13.0 else 1]
+            want = ideal["rows"][0 if r["robot.b_a"] == 20.0 else 1]
             assert r["predicted_human_speed_mean"] == want["predicted_human_speed_mean"]
             assert r["theorem"] == want["theorem"] != ""
         else:
@@ -102,13 +102,27 @@ def test_the_subjects_damping_gates_the_members():
             "realism.subject.kind=reactive", "-a", "realism.subject.speed=0.1,0.3"]  # fmt: skip
     assert_bad_input(
         run(*gate),
-        "1 of 2 members fail the paper's stability conditions (with the subject's m_H and b_H)",
+        "1 of 2 members are not certified stable (the paper's conditions with the subject's",
         "member 1 (realism.subject.speed=0.3)",
         "--allow-unstable",
     )
     res = run(*gate, "--allow-unstable", "--json")
     assert res.exit_code == 0, res.stderr
     assert [r["stable"] for r in json.loads(res.stdout)["rows"]] == [True, False]
+
+
+def test_a_loop_unstable_as_it_flies_is_refused_as_simulate_realistic_refuses_it():
+    # at b_A = 5 kg/s the node's sampled loop (sensor latency, estimator, tracking) is
+    # exactly unstable though the paper's conditions hold: the single run is refused too
+    one = CliRunner().invoke(app, ["simulate", *REALISTIC, "--set", "robot.b_a=5", "--json"])
+    assert one.exit_code == 2
+    radius = one.stderr.split("spectral radius ")[1].split(" ")[0]
+    res = run(*REALISTIC, "-a", "robot.b_a=5,13", "--seeds", "2")
+    assert_bad_input(res, "2 of 4 members are not certified stable", "member 0 (robot.b_a=5,",
+                     "member 1 (robot.b_a=5,", f"spectral radius {radius} > 1")  # fmt: skip
+    allowed = run(*REALISTIC, "-a", "robot.b_a=5,13", "--allow-unstable", "--json")
+    assert allowed.exit_code == 0, allowed.stderr
+    assert [r["stable"] for r in json.loads(allowed.stdout)["rows"]] == [False, True]
 
 
 @pytest.mark.parametrize(

@@ -63,7 +63,7 @@ def test_realistic_sweep_on_two_workers_gives_the_local_csv(scheduler):
 
     base = Scenario().with_updates({"sim.duration": 3.0, "sim.dt": 0.00125, "sim.control_dt": 0.01})
     axes = {"realism.sensing.force.latency": [0.0, 0.02], "realism.subject.kind":
-            ["passive", "reactive"], "robot.b_a": [13.0, 20.0]}  # fmt: skip
+            ["passive", "reactive"], "robot.b_a": [20.0, 25.0]}  # fmt: skip
     local = run_realistic_sweep(base, RealismSettings(), axes, seeds=2)
     remote = run_realistic_sweep(
         base, RealismSettings(), axes, seeds=2,

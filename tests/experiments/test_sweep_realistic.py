@@ -10,7 +10,9 @@ from aeroguide.experiments.engine import Engine
 from aeroguide.experiments.sweep_realistic import run_realistic_sweep, spawned_seeds
 from aeroguide.realism.settings import RealismSettings
 
-BASE = Scenario().with_updates({"sim.duration": 3.0, "sim.dt": 0.00125, "sim.control_dt": 0.01})
+BASE = Scenario().with_updates(
+    {"sim.duration": 3.0, "sim.dt": 0.00125, "sim.control_dt": 0.01, "robot.b_a": 25.0}
+)
 AXES = {
     "realism.sensing.force.latency": [0.0, 0.02],
     "sim.metrics_window": [1.0, 2.0],  # two windows: two batches per chunk

@@ -22,10 +22,19 @@ repeats every grid point ``N`` times, as a last axis ``sim.seed`` whose values a
 ``sim.seed`` column, so ``simulate --realistic --set sim.seed=...`` reruns it. The seeds are
 drawn before the members are cut into chunks, so no engine or chunking changes them.
 
-**Columns** (:meth:`RealisticSweep.rows`): the axes; ``stable`` (the paper's required
-conditions on the scenario with the subject's m_H and b_H, as the realistic simulator gates
-them; the sensing delays are not in these conditions: ``aeroguide stability --realistic``
-maps the sampled loop as it flies); the realistic metrics
+**Gating** (the ``stable`` column; a member that fails is refused unless
+``allow_unstable``), as ``simulate --realistic`` gates one run: the paper's required
+conditions on the scenario with the subject's m_H and b_H (every b_H step, adaptation at its
+fallback b_A), and **the loop as it flies**: the guidance node's sampled loop with the
+member's sensors, estimator and tracking, linearised about its operating point, must be
+exactly stable (:func:`aeroguide.analysis.node_loop.node_spectrum`, one vectorised call per
+realism). There a reactive subject is its m_H and b_H as the mass–damper, as in ``aeroguide
+stability --realistic`` (``simulate --realistic`` puts the subject's cues in the loop too,
+:mod:`aeroguide.analysis.subject_loop`, at ≈ 0.2 s per run). The step-size rules include the
+tracking model's modes (``allow_coarse_step``).
+
+**Columns** (:meth:`RealisticSweep.rows`): the axes; ``stable`` (the gating above); the
+realistic metrics
 (:data:`aeroguide.sim.realistic_result.REALISTIC_METRIC_NAMES`, the adaptation metrics when
 a member adapts), ``node_rejected`` (messages the guidance node refused as out of its input
 limits); the theorem's ``predicted_*`` values for an ideal-sensing passive human
@@ -39,7 +48,7 @@ Examples
 >>> from aeroguide import Scenario
 >>> from aeroguide.realism.settings import RealismSettings
 >>> base = Scenario().with_updates(
-...     {"sim.duration": 4.0, "sim.dt": 0.00125, "sim.control_dt": 0.01})
+...     {"sim.duration": 4.0, "sim.dt": 0.00125, "sim.control_dt": 0.01, "robot.b_a": 25.0})
 >>> sw = run_realistic_sweep(base, RealismSettings(),
 ...     {"realism.sensing.force.latency": [0.0025, 0.02]}, seeds=2)
 >>> [(r["realism.sensing.force.latency"], r["sim.seed"]) for r in sw.rows()][:2]
@@ -262,8 +271,9 @@ def run_realistic_sweep(
     runs = _runs(scenarios, realisms)
     unstable, coarse = _reasons(runs)
     for reasons, allowed, error, what, hint in (
-        (unstable, allow_unstable, UnstableSweepError, "fail the paper's stability conditions "
-         "(with the subject's m_H and b_H)", "Pass allow_unstable=True to simulate them."),
+        (unstable, allow_unstable, UnstableSweepError, "are not certified stable (the paper's "
+         "conditions with the subject's m_H and b_H, the loop as it flies)",
+         "Pass allow_unstable=True to simulate them."),
         (coarse, allow_coarse_step, CoarseStepError, "have a step too coarse for their "
          "fastest modes", "Lower sim.dt / sim.control_dt, or pass allow_coarse_step=True."),
     ):  # fmt: skip
@@ -358,7 +368,7 @@ def _runs(scenarios: Sequence[Scenario], realisms: Sequence[Any]) -> list[Realis
 def _reasons(runs: Sequence[RealisticRun]):
     """The failed stability conditions and step-size rules per run, as
     :func:`aeroguide.sim.realistic.gate_runs` checks them (the subject's m_H and b_H, every
-    b_H step, the tracking model's modes)."""
+    b_H step, the tracking model's modes), and the loop as it flies (:func:`_loop_reasons`)."""
     flat: list[Scenario] = []
     owner: list[int] = []
     for j, r in enumerate(runs):
@@ -382,7 +392,53 @@ def _reasons(runs: Sequence[RealisticRun]):
     for i, j in enumerate(owner):
         unstable[j] = tuple(dict.fromkeys((*unstable[j], *unstable_flat[i])))
         coarse[j] = tuple(dict.fromkeys((*coarse[j], *coarse_flat[i])))
+    for j, why in enumerate(_loop_reasons(runs)):
+        unstable[j] += why
     return unstable, coarse
+
+
+def _loop_reasons(runs: Sequence[RealisticRun]) -> list[tuple[str, ...]]:
+    """Per run, ``("the loop as it flies ... has spectral radius r > 1 ...",)`` when the
+    guidance node's sampled loop with the run's sensors, estimator and tracking, linearised
+    about the operating point with the subject's m_H and b_H as the mass–damper, is unstable
+    (:func:`aeroguide.analysis.node_loop.node_spectrum`, the exact verdict of ``aeroguide
+    stability --realistic``); empty otherwise or when the timing does not fit the linear
+    model (the simulator reports that). One vectorised call per realism and operating
+    point, each distinct member once (replicates differ by ``sim.seed`` only)."""
+    from aeroguide.analysis.linear_report import _point
+    from aeroguide.analysis.node_loop import node_spectrum
+
+    groups: dict[tuple, dict[tuple, list[int]]] = {}
+    linear: dict[tuple, Scenario] = {}
+    for j, r in enumerate(runs):
+        s = r.scenario
+        if r.subject is not None:
+            s = s.with_updates({"human.m_h": r.subject.m_h, "human.b_h": r.subject.b_h})
+        sim = s.sim.model_dump(exclude={"seed"})
+        key = (*(id(getattr(s, f)) for f in type(s).model_fields if f != "sim"), repr(sim))
+        if r.subject is not None:
+            key += (r.subject.m_h, r.subject.b_h)
+        linear.setdefault(key, s)
+        groups.setdefault((id(r.realism), _point(s)), {}).setdefault(key, []).append(j)
+    out: list[tuple[str, ...]] = [()] * len(runs)
+    for (_, point), members in groups.items():
+        keys = list(members)
+        realism = runs[next(iter(members.values()))[0]].realism
+        try:
+            sp = node_spectrum([linear[k] for k in keys], realism, point)  # type: ignore[arg-type]
+        except ValueError:
+            continue
+        for k, stable, radius in zip(keys, sp.stable, sp.radius, strict=True):
+            if stable:
+                continue
+            why = (
+                f"the loop as it flies (node, sensors, estimator, tracking; exact linear "
+                f"analysis with the subject's m_H and b_H) has spectral radius {radius:.6g} > 1 "
+                "per control period",
+            )
+            for j in members[k]:
+                out[j] = why
+    return out
 
 
 def _batch_key(s: Scenario) -> tuple:
