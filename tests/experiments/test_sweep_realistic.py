@@ -44,3 +44,15 @@ def test_each_member_has_its_own_realism_and_seed():
         assert nan == [predicted] * 8
     speed = {r["realism.subject.kind"]: r["human_speed_mean"] for r in rows[:4]}
     assert speed["passive"] != speed["reactive"]
+
+
+def test_the_loop_unstable_as_it_flies_is_the_one_that_oscillates_in_simulation():
+    # a force sensor 15 ms late makes b_A = 10 kg/s exactly unstable in the node's sampled
+    # loop (the paper's conditions still hold); simulated, only that member's cable goes slack
+    # (the oscillation criterion of aeroguide stability: slack over 1 % of the window)
+    base = BASE.with_updates({"sim.duration": 8.0})
+    axes = {"realism.sensing.force.latency": [0.0, 0.015], "robot.b_a": [10.0, 20.0]}
+    rows = run_realistic_sweep(base, RealismSettings(), axes, allow_unstable=True).rows()
+    assert [r["stable"] for r in rows] == [True, True, False, True]
+    assert [r["slack_fraction"] > 0.01 for r in rows] == [False, False, True, False]
+    assert all(r["theorem"] for r in rows)  # the paper's theorem applies to all four
