@@ -111,6 +111,20 @@ def test_the_subjects_damping_gates_the_members():
     assert [r["stable"] for r in json.loads(res.stdout)["rows"]] == [True, False]
 
 
+def test_a_subject_axis_that_changes_nothing_is_warned_about():
+    res = run(*REALISTIC, "-a", "realism.subject.speed=0.1,0.2", "--json")
+    assert res.exit_code == 0, res.stderr
+    doc = json.loads(res.stdout)
+    assert "realism.subject.speed: changes nothing, every member's subject is passive" in (
+        " ".join(doc["warnings"])
+    )
+    a, b = doc["rows"]
+    assert a["human_speed_mean"] == b["human_speed_mean"]  # indeed the same run twice
+    reactive = run(*REALISTIC, "--set", "realism.subject.kind=reactive", "-a",
+                   "realism.subject.speed=0.1,0.2", "--json")  # fmt: skip
+    assert "changes nothing" not in reactive.stdout
+
+
 def test_a_loop_unstable_as_it_flies_is_refused_as_simulate_realistic_refuses_it():
     # at b_A = 5 kg/s the node's sampled loop (sensor latency, estimator, tracking) is
     # exactly unstable though the paper's conditions hold: the single run is refused too

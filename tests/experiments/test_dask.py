@@ -71,3 +71,22 @@ def test_realistic_sweep_on_two_workers_gives_the_local_csv(scheduler):
     )  # fmt: skip
     assert remote.to_csv() == local.to_csv()  # byte for byte
     assert len(local) == 16
+
+
+def test_sweep_realistic_cli_on_the_cluster_writes_the_local_csv(scheduler, tmp_path):
+    from typer.testing import CliRunner
+
+    from aeroguide.cli import app
+
+    args = ["sweep", "--realistic", "--set", "sim.duration=2", "-a", "realism.subject.kind="
+            "passive,reactive", "-a", "robot.b_a=20,25", "--seeds", "2"]  # fmt: skip
+    local = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "local")])
+    assert local.exit_code == 0, local.stderr
+    remote = CliRunner().invoke(
+        app, [*args, "--engine", "dask", "--scheduler", scheduler, "--chunk", "3",
+              "--out", str(tmp_path / "dask")],
+    )  # fmt: skip
+    assert remote.exit_code == 0, remote.stderr
+    csv_local = (tmp_path / "local" / "sweep.csv").read_bytes()
+    assert (tmp_path / "dask" / "sweep.csv").read_bytes() == csv_local  # byte for byte
+    assert csv_local.count(b"\n") == 9

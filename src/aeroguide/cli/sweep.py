@@ -201,6 +201,8 @@ def sweep(
         for c in coarse[:1]
     ]
     warnings += unsettled_warning(result)
+    if realistic:
+        warnings += result.idle_axes()
     if json_out:
         typer.echo(result.to_json(outputs=outputs, warnings=warnings), nl=False)
         return

@@ -209,6 +209,18 @@ class RealisticSweep(Sweep):
         names = list(columns)
         return [dict(zip(names, vals, strict=True)) for vals in zip(*columns.values(), strict=True)]
 
+    def idle_axes(self) -> list[str]:
+        """Warnings for the ``realism.subject.*`` axes that change no member: every member's
+        subject is passive (the scenario's human), which reads only ``kind``."""
+        if any(r.subject.kind != "passive" for r in self.realisms):
+            return []
+        return [
+            f"{k}: changes nothing, every member's subject is passive (realism.subject.kind "
+            "= 'passive': the scenario's human)"
+            for k in self.axes
+            if k.startswith(PREFIX + "subject.") and k != PREFIX + "subject.kind"
+        ]
+
     def to_dict(self) -> dict[str, Any]:
         """:meth:`Sweep.to_dict` with ``realistic``, the base ``realism`` and ``seeds``."""
         d = super().to_dict()
