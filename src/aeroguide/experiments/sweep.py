@@ -62,6 +62,7 @@ __all__ = [
     "Sweep",
     "UnstableSweepError",
     "check_plot_metric",
+    "refuse_members",
     "run_sweep",
     "write_sweep",
 ]
@@ -138,7 +139,15 @@ class Sweep:
 
     def label(self, j: int) -> str:
         """Member ``j`` by its axis values, ``"key=value, ..."``."""
-        return _label(self.scenarios[j], self.axes)
+        return ", ".join(f"{k}={self._value(j, k)!r}" for k in self.axes)
+
+    def _value(self, j: int, key: str) -> Any:
+        """Member ``j``'s value of the axis ``key``."""
+        return _value_at(self.scenarios[j], key)
+
+    def _metric_columns(self) -> dict[str, list[Any]]:
+        """The simulated metrics' columns of :meth:`rows`."""
+        return {m: np.asarray(self.metrics[m], float).tolist() for m in METRIC_NAMES}
 
     def rows(self) -> list[dict[str, Any]]:
         """One dict per member: the axis values, ``stable``, the metrics, the predictions,
@@ -153,10 +162,10 @@ class Sweep:
 
     def _build_rows(self) -> list[dict[str, Any]]:
         columns: dict[str, list[Any]] = {
-            k: [_value_at(s, k) for s in self.scenarios] for k in self.axes
+            k: [self._value(j, k) for j in range(len(self))] for k in self.axes
         }
         columns["stable"] = [not u for u in self.unstable]
-        columns.update({m: np.asarray(self.metrics[m], float).tolist() for m in METRIC_NAMES})
+        columns.update(self._metric_columns())
         columns.update(
             {f"predicted_{m}": np.asarray(self.predicted[m], float).tolist() for m in PREDICTED}
         )
@@ -346,22 +355,11 @@ def run_sweep(
     scenarios = tuple(dotted_grid(base, axes))
     unstable = tuple(unstable_reasons_of(scenarios))
     coarse = coarse_reasons_of(scenarios)
-    for reasons, allowed, error, what, hint in (
-        (unstable, allow_unstable, UnstableSweepError, "fail the paper's stability conditions",
-         "Pass allow_unstable=True to simulate them."),
-        (coarse, allow_coarse_step, CoarseStepError, "have a step too coarse for their "
-         "fastest modes", "Lower sim.dt / sim.control_dt, or pass allow_coarse_step=True."),
-    ):  # fmt: skip
-        bad = [j for j, u in enumerate(reasons) if u]
-        if bad and not allowed:
-            lines = [f"{len(bad)} of {n} members {what}:"]
-            for j in bad[:5]:
-                lines.append(
-                    f"  member {j} ({_label(scenarios[j], axes)}): {'; '.join(reasons[j])}"
-                )
-            if len(bad) > 5:
-                lines.append(f"  ... and {len(bad) - 5} more")
-            raise error("\n".join(lines), hint, bad, list(reasons))
+    refuse_members(
+        (unstable, allow_unstable, "fail the paper's stability conditions"),
+        (coarse, allow_coarse_step),
+        lambda j: _label(scenarios[j], axes),
+    )
     t0 = time.perf_counter()
     _, parts = run_chunks(_simulate_chunk, scenarios, engine, warm=_warm, progress=progress)
     batch = parts[0] if len(parts) == 1 else BatchResult.concat(parts)
@@ -384,6 +382,38 @@ def run_sweep(
         coarse=tuple(coarse),
         convergence=batch.convergence,
     )
+
+
+def refuse_members(
+    unstable: tuple[Sequence[tuple[str, ...]], bool, str],
+    coarse: tuple[Sequence[tuple[str, ...]], bool],
+    label: Callable[[int], str],
+) -> None:
+    """Raise :class:`UnstableSweepError` (first) or :class:`~aeroguide.sim.CoarseStepError`
+    listing the first five refused members by ``label(j)`` and their reasons, unless allowed.
+
+    Parameters
+    ----------
+    unstable : (reasons, allowed, what)
+        The failed stability conditions per member, ``allow_unstable``, what they fail.
+    coarse : (reasons, allowed)
+        The failed step-size rules per member, ``allow_coarse_step``.
+    label : callable
+        Member index → ``"key=value, ..."``.
+    """
+    checks = (
+        (*unstable, UnstableSweepError, "Pass allow_unstable=True to simulate them."),
+        (*coarse, "have a step too coarse for their fastest modes", CoarseStepError,
+         "Lower sim.dt / sim.control_dt, or pass allow_coarse_step=True."),
+    )  # fmt: skip
+    for reasons, allowed, what, error, hint in checks:
+        bad = [j for j, u in enumerate(reasons) if u]
+        if bad and not allowed:
+            lines = [f"{len(bad)} of {len(reasons)} members {what}:"]
+            lines += [f"  member {j} ({label(j)}): {'; '.join(reasons[j])}" for j in bad[:5]]
+            if len(bad) > 5:
+                lines.append(f"  ... and {len(bad) - 5} more")
+            raise error("\n".join(lines), hint, bad, list(reasons))
 
 
 def _simulate_chunk(scenarios: Sequence[Scenario]) -> BatchResult:

@@ -73,17 +73,16 @@ from aeroguide.experiments.engine import Engine, map_chunks
 from aeroguide.experiments.stability_map import _realism
 from aeroguide.experiments.sweep import (
     MAX_MEMBERS,
-    PREDICTED,
     Sweep,
-    UnstableSweepError,
     _predictions,
     _value_at,
+    refuse_members,
 )
 from aeroguide.io.output import to_json_safe
 from aeroguide.params import Scenario, dotted_grid
 from aeroguide.sim import realistic_layout as RL
 from aeroguide.sim.adaptation_result import gated_scenarios
-from aeroguide.sim.gating import CoarseStepError, coarse_reasons_of, unstable_reasons_of
+from aeroguide.sim.gating import coarse_reasons_of, unstable_reasons_of
 from aeroguide.sim.realistic_result import RealisticRun
 from aeroguide.sim.recording import CHECK_SAMPLES
 from aeroguide.state import METRIC_NAMES
@@ -181,33 +180,16 @@ class RealisticSweep(Sweep):
     extra: dict[str, np.ndarray] | None = None
     seeds: int | None = None
 
-    def label(self, j: int) -> str:
-        """Member ``j`` by its axis values, ``"key=value, ..."``."""
-        return ", ".join(f"{k}={self._value(j, k)!r}" for k in self.axes)
-
     def _value(self, j: int, key: str) -> Any:
         if key.startswith(PREFIX):
             return _value_at(self.realisms[j], key[len(PREFIX) :])
         return _value_at(self.scenarios[j], key)
 
-    def _build_rows(self) -> list[dict[str, Any]]:
-        m = len(self)
-        columns: dict[str, list[Any]] = {
-            k: [self._value(j, k) for j in range(m)] for k in self.axes
-        }
-        columns["stable"] = [not u for u in self.unstable]
-        for name in METRIC_NAMES:
-            columns[name] = np.asarray(self.metrics[name], float).tolist()
+    def _metric_columns(self) -> dict[str, list[Any]]:
+        columns = super()._metric_columns()
         for name, v in (self.extra or {}).items():
             columns[name] = [int(x) if name in _COUNTS else x for x in np.asarray(v).tolist()]
-        for name in PREDICTED:
-            columns[f"predicted_{name}"] = np.asarray(self.predicted[name], float).tolist()
-        columns["theorem"] = list(self.theorem)
-        columns["saturated_at_end"] = np.asarray(self.saturated_at_end, bool).tolist()
-        if self.convergence is not None:
-            columns["settled"] = np.asarray(self.convergence.converged, bool).tolist()
-        names = list(columns)
-        return [dict(zip(names, vals, strict=True)) for vals in zip(*columns.values(), strict=True)]
+        return columns
 
     def idle_axes(self) -> list[str]:
         """Warnings for the ``realism.subject.*`` axes that change no member: every member's
@@ -282,22 +264,12 @@ def run_realistic_sweep(
     scenarios, realisms = _members(base, settings, axes)
     runs = _runs(scenarios, realisms)
     unstable, coarse = _reasons(runs)
-    for reasons, allowed, error, what, hint in (
-        (unstable, allow_unstable, UnstableSweepError, "are not certified stable (the paper's "
-         "conditions with the subject's m_H and b_H, the loop as it flies)",
-         "Pass allow_unstable=True to simulate them."),
-        (coarse, allow_coarse_step, CoarseStepError, "have a step too coarse for their "
-         "fastest modes", "Lower sim.dt / sim.control_dt, or pass allow_coarse_step=True."),
-    ):  # fmt: skip
-        bad = [j for j, u in enumerate(reasons) if u]
-        if bad and not allowed:
-            lines = [f"{len(bad)} of {n} members {what}:"]
-            for j in bad[:5]:
-                label = ", ".join(f"{k}={v!r}" for k, v in _axis_values(axes, j).items())
-                lines.append(f"  member {j} ({label}): {'; '.join(reasons[j])}")
-            if len(bad) > 5:
-                lines.append(f"  ... and {len(bad) - 5} more")
-            raise error("\n".join(lines), hint, bad, list(reasons))
+    refuse_members(
+        (unstable, allow_unstable, "are not certified stable (the paper's conditions with the "
+         "subject's m_H and b_H, the loop as it flies)"),
+        (coarse, allow_coarse_step),
+        lambda j: ", ".join(f"{k}={v!r}" for k, v in _axis_values(axes, j).items()),
+    )  # fmt: skip
     t0 = time.perf_counter()
     out = map_chunks(_simulate_chunk, runs, engine, warm=_warm, progress=progress)
     wall = time.perf_counter() - t0
