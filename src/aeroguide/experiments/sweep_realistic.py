@@ -248,7 +248,8 @@ def run_realistic_sweep(
         path), a bad realism value (naming the axis), ``seeds`` with a ``sim.seed`` axis, or
         a member the realistic simulator rejects (e.g. a latency not a whole number of steps).
     UnstableSweepError, aeroguide.sim.CoarseStepError
-        As :func:`~aeroguide.experiments.sweep.run_sweep`, with the subjects' m_H and b_H.
+        As :func:`~aeroguide.experiments.sweep.run_sweep`, with the subjects' m_H and b_H and
+        the loop as it flies (module notes, "Gating").
     """
     axes = {k: list(v) for k, v in axes.items()}
     for key, values in axes.items():
