@@ -128,7 +128,8 @@ def test_sensor_grid_errors_name_the_field():
     with pytest.raises(ValueError, match=r"realism.sensing.force.rate: value=.*: 1/rate = "):
         simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     bad = _realism(handle=Sensor(rate=100.0, noise_std=0.0, latency=0.001))
-    with pytest.raises(ValueError, match=r"realism.sensing.handle.latency: value=0.001: latency = 0.001 s"):
+    rule = r"realism.sensing.handle.latency: value=0.001: latency = 0.001 s"
+    with pytest.raises(ValueError, match=rule):
         simulate_realistic(BASE, SUBJECT, bad, allow_unstable=True)
     with pytest.raises(ValidationError, match="noise_std"):
         Sensor(rate=100.0, noise_std=-1.0)
