@@ -159,6 +159,20 @@ def evaluate(
         con.print(f"  topic {role}: {c['topic'] or 'none'} ({c['chosen']})")
     for k, v in m.sources.items():
         con.print(f"  {k}: {v}")
+    con.print(adaptation_line(m.adaptation))
+
+
+def adaptation_line(a: dict[str, Any]) -> str:
+    """One line on the adaptation of b_A of an evaluated bag (``BagMetrics.adaptation``)."""
+    if not a.get("messages"):
+        return f"adaptation: {a.get('note', 'none')}"
+    f = a["final"]
+    return (
+        f"adaptation ({a['method']}, {a['topic']}): final b̂_H {fmt(f['b_h_estimate'], 'kg/s')}"
+        f" ± {fmt(f['b_h_sd'], 'kg/s')}, b_A {fmt(f['b_a'], 'kg/s')}; fallback "
+        f"{a['fallback_s']:.3g} s of {a['guiding_s']:.3g} s guiding; tank min "
+        f"{fmt(a['tank_min'], 'J')}"
+    )
 
 
 # ------------------------------------------------------------------------ simulate --bag

@@ -182,6 +182,16 @@ def _print(d: dict[str, Any], outputs: dict[str, Any]) -> None:
         con.print(f"no set-point compared (of {d['setpoints_recorded']} in the bag)")
     else:
         con.print("the bag holds no set-points: nothing to compare")
+    ad = d["adaptation"]
+    if ad.get("compared"):
+        diff = ad["max_abs_diff"]
+        con.print(
+            f"compared with the bag's adaptation reports ({ad['compared']} of "
+            f"{ad['recorded']}): max |Δb_A| = {fmt(diff['b_a'], 'kg/s')}, max |Δb̂_H| = "
+            f"{fmt(diff['b_h_estimate'], 'kg/s')}"
+        )
+    elif "note" in ad:
+        con.print(f"adaptation: {ad['note']}")
     if "bag" in outputs:
         con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
 

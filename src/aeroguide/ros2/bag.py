@@ -343,6 +343,23 @@ class Bag:
                 raise BagError(f"topic {t!r}: {err}") from err
         return out
 
+    def messages(self, topic: str) -> list[tuple[int, Any]]:
+        """``(log_ns, message)`` of every message of ``topic``, in the bag's order, of any
+        type (for types :meth:`read` cannot hold as arrays, e.g. key-value diagnostics)."""
+        if topic not in self.info.topics:
+            raise BagError(
+                f"bag {str(self.path)!r} has no topic {topic!r}; it has:\n{self.info.describe()}"
+            )
+        r = self._reader
+        try:
+            conns = [c for c in r.connections if c.topic == topic]
+            return [
+                (log_ns, r.deserialize(raw, conn.msgtype))
+                for conn, log_ns, raw in r.messages(connections=conns)
+            ]
+        except _DAMAGED as err:
+            raise _damaged(self.path, "reading", err) from err
+
     def require(self, topic: str, msgtype: str, what: str, hint: str = "") -> None:
         """Raise :class:`BagError` unless ``topic`` exists with type ``msgtype``."""
         have = self.info.topics

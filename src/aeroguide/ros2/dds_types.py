@@ -13,7 +13,8 @@ strings and sequences, except the one default of a ``.msg`` file that rosbags' d
 not carry: ``geometry_msgs/msg/Quaternion`` ``w = 1`` (identity).
 
 The builders (:func:`wrench_stamped`, :func:`pose_stamped`, :func:`twist_stamped`,
-:func:`odometry`, :func:`multi_dof_setpoint`, :func:`tf_message`) take the arguments of their
+:func:`odometry`, :func:`multi_dof_setpoint`, :func:`tf_message`,
+:func:`diagnostic_array`) take the arguments of their
 namesakes in :mod:`aeroguide.ros2.messages` (``tf_message``: one stamp and plain tuples)
 and make DDS samples directly, without the typestore's classes (the real-time loops call them
 at 800 Hz). :mod:`aeroguide.ros2.dds_convert` converts between the two representations field
@@ -194,6 +195,9 @@ TwistStamped = TYPES["geometry_msgs/msg/TwistStamped"]
 Odometry = TYPES["nav_msgs/msg/Odometry"]
 MultiDOFJointTrajectoryPoint = TYPES["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"]
 MultiDOFJointTrajectory = TYPES["trajectory_msgs/msg/MultiDOFJointTrajectory"]
+KeyValue = TYPES["diagnostic_msgs/msg/KeyValue"]
+DiagnosticStatus = TYPES["diagnostic_msgs/msg/DiagnosticStatus"]
+DiagnosticArray = TYPES["diagnostic_msgs/msg/DiagnosticArray"]
 
 
 # ------------------------------------------------------------------------------ builders
@@ -298,6 +302,27 @@ def multi_dof_setpoint(
     return MultiDOFJointTrajectory(_h(stamp_ns, frame_id), [joint_name], [point])
 
 
+def diagnostic_array(
+    stamp_ns: int,
+    frame_id: str,
+    level: int,
+    name: str,
+    message: str,
+    hardware_id: str,
+    values: Any,
+) -> DiagnosticArray:
+    """As :func:`aeroguide.ros2.messages.diagnostic_array`: one status, ``(key, value)``
+    string pairs."""
+    status = DiagnosticStatus(
+        level=int(level),
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=[KeyValue(key=k, value=v) for k, v in values],
+    )
+    return DiagnosticArray(header=_h(stamp_ns, frame_id), status=[status])
+
+
 def tf_message(stamp_ns: int, transforms: Any) -> TFMessage:
     """``tf2_msgs/msg/TFMessage`` of ``(parent, child, translation, rotation)`` tuples: the
     pose of each ``child`` frame in its ``parent`` (as
@@ -312,8 +337,11 @@ def tf_message(stamp_ns: int, transforms: Any) -> TFMessage:
 
 __all__ = [
     "TYPES",
+    "DiagnosticArray",
+    "DiagnosticStatus",
     "Duration",
     "Header",
+    "KeyValue",
     "MultiDOFJointTrajectory",
     "MultiDOFJointTrajectoryPoint",
     "Odometry",
@@ -333,6 +361,7 @@ __all__ = [
     "Wrench",
     "WrenchStamped",
     "dds_struct",
+    "diagnostic_array",
     "multi_dof_setpoint",
     "odometry",
     "pose_stamped",

@@ -28,6 +28,11 @@
   in the window; ``stop_and_go_cycles`` uses
   :func:`aeroguide.analysis.metrics.stop_and_go_cycles` on them.
 
+**Adaptation** (``BagMetrics.adaptation``): with an ``adaptation`` topic (given or default
+name; :mod:`aeroguide.ros2.adaptation_topic`), what the adaptation of b_A did over the whole
+bag: the final b̂_H, its sd and b_A, the time guiding on the fallback b_A, the tank's minimum;
+a bag without it says so.
+
 **Topics** are chosen by :func:`aeroguide.ros2.topic_choice.choose_topics`: a name given
 in ``topics``, else the default name, else — for the wrench, the handle pose and the robot
 odometry — the only topic of the role's type (``BagMetrics.topics`` says which and how); two
@@ -79,6 +84,7 @@ from aeroguide.analysis.metrics import (
     stop_and_go_cycles,
 )
 from aeroguide.params import NonNegative, Positive
+from aeroguide.ros2.adaptation_topic import find_adaptation, read_adaptation, summary
 from aeroguide.ros2.bag import Bag, BagError
 from aeroguide.ros2.bag_signals import planar_speed, require_finite, world_force
 from aeroguide.ros2.messages import NS_PER_S
@@ -152,6 +158,11 @@ class BagMetrics(Mapping[str, float]):
         (:func:`aeroguide.ros2.topic_choice.choose_topics`).
     unavailable : dict of str to str
         Metrics of :data:`METRICS` not computed, and why (the force error without γ).
+    adaptation : dict
+        The adaptation of b_A over the whole bag, from its ``adaptation`` topic (given or
+        default name, never chosen by type; :func:`aeroguide.ros2.adaptation_topic.summary`:
+        final b̂_H, b_A, tank, time in fallback, tank minimum, ...), or
+        ``{"available": False, "note": ...}`` for a bag without it.
     """
 
     metrics: dict[str, float]
@@ -161,6 +172,7 @@ class BagMetrics(Mapping[str, float]):
     sources: dict[str, str]
     topics: dict[str, dict[str, str | None]] = field(default_factory=dict)
     unavailable: dict[str, str] = field(default_factory=dict)
+    adaptation: dict[str, object] = field(default_factory=dict)
 
     def __getitem__(self, key: str) -> float:
         return self.metrics[key]
@@ -181,6 +193,7 @@ class BagMetrics(Mapping[str, float]):
             "sources": dict(self.sources),
             "topics": {k: dict(v) for k, v in self.topics.items()},
             "unavailable": dict(self.unavailable),
+            "adaptation": dict(self.adaptation),
         }
 
 
@@ -377,4 +390,17 @@ def _evaluate(
         },
         {role: c.to_dict() for role, c in chosen.items()},
         {} if err is not None else dict.fromkeys(FORCE_ERROR_METRICS, NO_DESIRED_FORCE),
+        _adaptation(bag, tm),
     )
+
+
+def _adaptation(bag: Bag, tm: TopicMap) -> dict[str, object]:
+    topic = find_adaptation(bag, tm)
+    if topic is None:
+        return {
+            "topic": None,
+            "available": False,
+            "note": f"the bag has no adaptation topic {tm.adaptation!r} (a bag from before the "
+            "topic, or a run without controller.adaptation)",
+        }
+    return summary(read_adaptation(bag, topic))

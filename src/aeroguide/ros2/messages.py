@@ -38,6 +38,7 @@ from rosbags.serde import SerdeError
 from rosbags.typesys import Stores, get_typestore
 
 from aeroguide.ros2.topics import (
+    DIAGNOSTIC_ARRAY,
     MULTI_DOF_TRAJECTORY,
     ODOMETRY,
     POSE_STAMPED,
@@ -65,6 +66,8 @@ _Vector3, _Point, _Quaternion = (
     _T["geometry_msgs/msg/Quaternion"],
 )
 _INT32 = (-(2**31), 2**31 - 1)
+DIAGNOSTIC_STATUS = "diagnostic_msgs/msg/DiagnosticStatus"
+KEY_VALUE = "diagnostic_msgs/msg/KeyValue"
 
 
 def seconds_to_ns(t: Any, offset_ns: int = 0) -> np.ndarray:
@@ -194,6 +197,28 @@ def multi_dof_setpoint(
     return _T[MULTI_DOF_TRAJECTORY](
         header=_header(stamp_ns, frame_id), joint_names=[joint_name], points=[point]
     )
+
+
+def diagnostic_array(
+    stamp_ns: int,
+    frame_id: str,
+    level: int,
+    name: str,
+    message: str,
+    hardware_id: str,
+    values: Iterable[tuple[str, str]],
+) -> Any:
+    """``diagnostic_msgs/msg/DiagnosticArray`` holding one ``DiagnosticStatus``: its
+    ``level`` (0 OK, 1 WARN, 2 ERROR, 3 STALE), ``name``, ``message``, ``hardware_id`` and
+    the ``(key, value)`` string pairs ``values``."""
+    status = _T[DIAGNOSTIC_STATUS](
+        level=int(level),
+        name=name,
+        message=message,
+        hardware_id=hardware_id,
+        values=[_T[KEY_VALUE](key=k, value=v) for k, v in values],
+    )
+    return _T[DIAGNOSTIC_ARRAY](header=_header(stamp_ns, frame_id), status=[status])
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,11 @@ and at each tick of ``config.rate_hz`` publishes ``node.step(t)``:
   forward velocity and acceleration);
 - ``velocity_estimate``: the law's v_H, ``TwistStamped`` in ``world_frame`` (when finite);
 - ``guidance_force`` (γ) and ``admittance_input`` (u_A): ``WrenchStamped`` in world axes, as
-  :func:`aeroguide.ros2.write_bag` records them (so a recorded run can be evaluated).
+  :func:`aeroguide.ros2.write_bag` records them (so a recorded run can be evaluated);
+- ``adaptation``, with ``controller.adaptation``: the adaptation's report at every tick
+  (b̂_H, its sd, b_A, the tank, the gate; ``DiagnosticArray``,
+  :mod:`aeroguide.ros2.adaptation_topic`), written after the set-point and outside the
+  latency measurements, so it adds nothing to a set-point's latency.
 
 The wrench is put into world axes by :class:`~aeroguide.ros2.frames.WrenchAxes`
 (``wrench_axes``; the ``sensor`` and ``auto`` modes read the latched ``/tf_static``); a wrench
@@ -42,13 +46,14 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from aeroguide.params import Scenario
 from aeroguide.ros2 import dds_types as D
+from aeroguide.ros2.adaptation_topic import adaptation_sample
 from aeroguide.ros2.dds import DdsBus
 from aeroguide.ros2.frames import WrenchAxes, quat_rotate, unit_quaternion
 from aeroguide.ros2.realtime import NS, Samples, never, quiet_gc
@@ -71,6 +76,7 @@ class NodeReport:
     wrench_frames: dict[str, str]
     rate_hz: float
     duration: float
+    published: dict[str, int] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -83,6 +89,7 @@ class NodeReport:
             "wrench_frames": self.wrench_frames,
             "rate_hz": self.rate_hz,
             "duration": self.duration,
+            "published": self.published,
             "diagnostics": self.diagnostics,
         }
 
@@ -163,6 +170,9 @@ def run_node(
             for r in ("velocity_estimate", "guidance_force", "admittance_input")
         }
     world, odom, base = tm.world_frame, tm.odom_frame, tm.base_frame
+    method = scenario.controller.adaptation
+    w_ad = None if method == "none" else bus.role_writer(tm, "adaptation")
+    published = {"adaptation": 0} if w_ad is not None else {}
     received = {"wrench": 0, "wrench_unresolved": 0, "handle_pose": 0, "robot_odometry": 0}
     received["robot_odometry_bad_attitude"] = 0
     if r_v is not None:
@@ -258,6 +268,9 @@ def run_node(
         if newest_wrench_stamp is not None:
             lat_sensor.add((out_ns - newest_wrench_stamp) / NS)
             newest_wrench_stamp = None
+        if w_ad is not None:  # after the set-point: not in its latency
+            w_ad.write(adaptation_sample(stamp, method, str(sp.state), node.adaptation_values()))
+            published["adaptation"] += 1
         behind = (out_ns - due) // period_ns  # whole periods past this tick's grid time
         if behind >= 1:
             missed += int(behind)
@@ -285,4 +298,5 @@ def run_node(
         wrench_frames=frames.describe(),
         rate_hz=cfg.rate_hz,
         duration=t_end,
+        published=published,
     )

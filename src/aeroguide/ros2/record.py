@@ -49,10 +49,12 @@ from typing import Any
 import numpy as np
 
 import aeroguide
+from aeroguide.ros2.adaptation_topic import adaptation_stream
 from aeroguide.ros2.bag import BagError, Stream, write_streams
 from aeroguide.ros2.messages import NS_PER_S, Transform, seconds_to_ns, tf_message
 from aeroguide.ros2.series import TopicSeries, message_at
 from aeroguide.ros2.topics import ROLE_TYPES, TF_MESSAGE, TopicMap
+from aeroguide.runtime import NodeState
 from aeroguide.sim.result import SimResult
 
 GROUND_TRUTH_ROLES = ("gt_human_pose", "gt_human_twist", "gt_robot_odometry", "gt_cable_wrench")
@@ -161,6 +163,10 @@ def realistic_streams(
     With the estimator ``"measured"`` (and only then), ``handle_velocity`` carries the true
     v_H the node was fed at each tick (world axes, stamped at the tick, logged at ``stamp + 0``),
     so that :func:`~aeroguide.ros2.replay.replay_bag` can feed it again.
+    With ``controller.adaptation`` (and only then), ``adaptation`` carries the adaptation's
+    report (b̂_H, its sd, b_A, the tank, the gate; ``DiagnosticArray``,
+    :mod:`aeroguide.ros2.adaptation_topic`) at every control tick, as ``aeroguide node``
+    publishes it.
     The ground truth (the handle, the *vehicle*, which tracks the set-point, and the true f_c)
     is the recorded trajectory, every ``record_every`` physics steps. ``rates`` lowers a
     role's rate by an integer factor of its own rate.
@@ -208,8 +214,13 @@ def realistic_streams(
     if sm.t_handle_velocity.shape[0]:  # estimator "measured": the v_H fed to the node
         arrays["handle_velocity"] = sm.handle_velocity
         clocks["handle_velocity"] = (sm.t_handle_velocity, 0.0)
+    adaptation = None
+    if sm.adaptation is not None:  # controller.adaptation: its report at every tick
+        clocks["adaptation"] = control
+        adaptation = (result.scenario.controller.adaptation, sm.node_state, sm.adaptation)
     return streams_of(result.t, arrays, topics, rates, start_ns=start_ns,
-                      ground_truth=ground_truth, clocks=clocks)  # fmt: skip
+                      ground_truth=ground_truth, clocks=clocks,
+                      adaptation=adaptation)  # fmt: skip
 
 
 def streams_of(
@@ -221,6 +232,7 @@ def streams_of(
     start_ns: int = 0,
     ground_truth: bool = True,
     clocks: Mapping[str, tuple[np.ndarray, float]] | None = None,
+    adaptation: tuple[str, np.ndarray, np.ndarray] | None = None,
 ) -> list[Stream]:
     """Streams of the module table from sample times ``t`` [s] and arrays ``a`` of shape
     (n, 3): ``wrench`` (force on the robot), ``handle_pose``, ``odom_position``,
@@ -230,7 +242,9 @@ def streams_of(
 
     ``clocks`` maps a role to its own sample times [s] and latency [s]: its arrays have one
     row per own sample, stamped at the sample time and logged at ``stamp + latency``; the
-    other roles are stamped and logged at ``t``. ``tf`` follows ``robot_odometry``."""
+    other roles are stamped and logged at ``t``. ``tf`` follows ``robot_odometry``.
+    ``adaptation``: ``(method, node_state codes, values)`` of the adaptation's reports, one
+    per sample of the role's clock (:mod:`aeroguide.ros2.adaptation_topic`)."""
     tm = TopicMap() if topics is None else topics
     clocks = dict(clocks or {})
     if "robot_odometry" in clocks:
@@ -287,6 +301,14 @@ def streams_of(
         Stream(getattr(tm, role), s.msgtype, s.stamp_ns + lags[role], partial(message_at, s))
         for role, s in built.items()
     ]
+
+    if adaptation is not None:
+        method, codes, values = adaptation
+        i = idx["adaptation"]
+        names = [str(NodeState(int(c))) for c in codes[i]]
+        streams.append(adaptation_stream(tm.adaptation, stamps["adaptation"][i],
+                                         stamps["adaptation"][i] + lags["adaptation"],
+                                         method, names, values[i]))  # fmt: skip
 
     i_tf, t_tf = idx["tf"], stamps["tf"]
 

@@ -52,8 +52,8 @@ Examples
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -61,6 +61,12 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aeroguide.params import Scenario
+from aeroguide.ros2.adaptation_topic import (
+    adaptation_stream,
+    compare_adaptation,
+    find_adaptation,
+    read_adaptation,
+)
 from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
 from aeroguide.ros2.frames import MODES, WrenchAxes
 from aeroguide.ros2.messages import NS_PER_S
@@ -74,7 +80,8 @@ from aeroguide.ros2.topics import (
     WRENCH_STAMPED,
     TopicMap,
 )
-from aeroguide.runtime import GuidanceNode, NodeConfig
+from aeroguide.runtime import GuidanceNode, NodeConfig, NodeState
+from aeroguide.runtime.adaptation_state import N_FIELDS as N_AD_FIELDS
 
 __all__ = [
     "HANDLE_VELOCITY_ROLE",
@@ -132,6 +139,17 @@ class ReplayResult:
         Largest absolute component difference ``{"position": m, "velocity": m/s}``, and
         ``setpoint_max_abs_diff_at`` the node time [s] of each; ``None`` without set-points in
         the bag.
+    b_a : numpy.ndarray, shape (n,)
+        The planar b_A of each step [kg/s] (NaN without ``controller.adaptation``).
+    adaptation_values : numpy.ndarray, shape (n, N_FIELDS), or None
+        The adaptation's report of each step (columns :data:`aeroguide.runtime.
+        adaptation_state.NAMES`); None when the node does not adapt.
+    adaptation : dict
+        The bag's adaptation topic against the replay (:mod:`aeroguide.ros2.adaptation_topic`):
+        ``topic`` (None: the bag has none), ``recorded``, ``compared``, ``not_replayed``,
+        ``max_abs_diff`` / ``max_abs_diff_at`` per numeric key, ``mismatched`` per key, or a
+        ``note`` saying why nothing was compared. Headlines in :meth:`to_dict`:
+        ``b_a_compared``, ``b_a_max_abs_diff`` [kg/s], ``b_h_estimate_max_abs_diff`` [kg/s].
     messages : dict
         Per stream: ``read``, ``accepted``, ``rejected`` by the node, and where they occur
         ``unresolved`` (wrench not in world axes), ``bad_attitude`` (odometry) and
@@ -162,6 +180,9 @@ class ReplayResult:
     setpoint_max_abs_diff: dict[str, float] | None = None
     setpoint_max_abs_diff_at: dict[str, float] | None = None
     warnings: list[str] = field(default_factory=list)
+    b_a: np.ndarray | None = None
+    adaptation_values: np.ndarray | None = None
+    adaptation: dict[str, Any] = field(default_factory=dict)
 
     @property
     def steps(self) -> int:
@@ -170,8 +191,6 @@ class ReplayResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no per-step arrays)."""
-        from aeroguide.runtime import NodeState
-
         states: dict[str, int] = {}
         for code, n in zip(*np.unique(self.state, return_counts=True), strict=True):
             states[str(NodeState(int(code)))] = int(n)
@@ -187,6 +206,12 @@ class ReplayResult:
             "setpoints_skipped": self.setpoints_skipped,
             "setpoint_max_abs_diff": self.setpoint_max_abs_diff,
             "setpoint_max_abs_diff_at": self.setpoint_max_abs_diff_at,
+            "b_a_compared": self.adaptation.get("compared", 0),
+            "b_a_max_abs_diff": self.adaptation.get("max_abs_diff", {}).get("b_a"),
+            "b_h_estimate_max_abs_diff": self.adaptation.get("max_abs_diff", {}).get(
+                "b_h_estimate"
+            ),
+            "adaptation": self.adaptation,
             "states": states,
             "messages": {k: dict(v) for k, v in self.messages.items()},
             "node_config": self.node_config.model_dump(mode="json"),
@@ -398,6 +423,8 @@ def replay_bag(
             )
         except ValueError as exc:  # a topic that mixes frames
             raise BagError(str(exc)) from None
+        ad_topic = find_adaptation(bag, tm)
+        ad_in = None if ad_topic is None else read_adaptation(bag, ad_topic)
         if "handle_velocity" in series:
             hv = series["handle_velocity"]
             if len(hv) and hv.frame_id not in tm.world_frames:
@@ -406,11 +433,35 @@ def replay_bag(
                     f" world axes ({sorted(tm.world_frames)}) are needed"
                 )
     node = GuidanceNode(scen, config)
-    return _run(
+    result = _run(
         node, series, f_world, v_odo, ok_odo, sp_in, start_ns, Path(path), scen, config,
         {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note},
         {role: c.to_dict() for role, c in chosen.items()},
     )  # fmt: skip
+    return _with_adaptation(result, ad_in, tm.adaptation)
+
+
+def _with_adaptation(result: ReplayResult, ad_in: Any, topic: str) -> ReplayResult:
+    """``result`` with the comparison of the bag's adaptation reports ``ad_in`` (or None)."""
+    info: dict[str, Any] = {"topic": None if ad_in is None else ad_in.topic}
+    info["method"] = result.scenario.controller.adaptation
+    if ad_in is None:
+        info["recorded"] = 0
+        info["note"] = (
+            f"the bag has no adaptation topic {topic!r} (a bag from before the topic, or a "
+            "run without controller.adaptation): b_A not compared"
+        )
+    elif result.adaptation_values is None:
+        info["recorded"] = len(ad_in)
+        info["note"] = "the replayed node does not adapt (controller.adaptation = none)"
+        result.warnings.append(
+            f"the bag's {len(ad_in)} adaptation reports were not compared: {info['note']}"
+        )
+    else:
+        info["recorded"] = len(ad_in)
+        info["recorded_method"] = list(ad_in.methods)
+        info |= compare_adaptation(ad_in, result.stamp_ns, result.t, result.adaptation_values)
+    return replace(result, adaptation=info)
 
 
 def _run(
@@ -433,6 +484,9 @@ def _run(
     t_steps = (step_ns - start_ns) / NS_PER_S
     n_steps = t_steps.shape[0]
     out = {k: np.full((n_steps, 3), np.nan) for k in ("p", "v", "a", "u_a", "gamma", "vh")}
+    b_a = np.full(n_steps, np.nan)
+    adapting = scen.controller.adaptation != "none"
+    ad_values = np.full((n_steps, N_AD_FIELDS), np.nan) if adapting else None
     state = np.zeros(n_steps, dtype=np.int64)
     valid = np.zeros(n_steps, dtype=bool)
     counts = {k: {"read": len(series[k]), "accepted": 0, "rejected": 0} for k in streams}
@@ -474,7 +528,9 @@ def _run(
         for key, val in (("p", sp.p), ("v", sp.v), ("a", sp.a), ("u_a", sp.u_a),
                          ("gamma", sp.gamma), ("vh", sp.v_h_estimate)):  # fmt: skip
             out[key][k] = val
-        state[k], valid[k] = int(sp.state), sp.valid
+        state[k], valid[k], b_a[k] = int(sp.state), sp.valid, sp.b_a
+        if ad_values is not None:
+            ad_values[k] = node.adaptation_values()
     for jj in range(j, n_msg):  # logged after the last step: they never reach the node
         name = _ORDER[int(sid[jj])]
         counts[name]["after_last_step"] = counts[name].get("after_last_step", 0) + 1
@@ -483,7 +539,7 @@ def _run(
         "topics": topics, "start_ns": int(start_ns), "t": t_steps, "stamp_ns": step_ns,
         "p": out["p"], "v": out["v"], "a": out["a"], "u_a": out["u_a"], "gamma": out["gamma"],
         "v_h_estimate": out["vh"], "state": state, "valid": valid, "messages": counts,
-        "diagnostics": node.diagnostics.to_dict(),
+        "diagnostics": node.diagnostics.to_dict(), "b_a": b_a, "adaptation_values": ad_values,
     }  # fmt: skip
     if sp_in is not None:
         result.update(_compare(sp_in, out["p"], out["v"], valid, t_steps))
@@ -547,7 +603,9 @@ def write_setpoints(
 
     ``setpoint`` (``MultiDOFJointTrajectory`` in ``odom_frame``, joint ``base_frame``: p, v,
     a) for every valid set-point; ``guidance_force`` (γ) and ``admittance_input`` (u_A) in
-    ``world_frame`` at every step; ``velocity_estimate`` where finite. Stamped and logged at
+    ``world_frame`` at every step; ``velocity_estimate`` where finite; with
+    ``controller.adaptation``, ``adaptation`` (the adaptation's report) at every step. Stamped
+    and logged at
     the step stamps. ``custom_data``: ``aeroguide.scenario``, ``aeroguide.node_config``,
     ``aeroguide.start_ns`` and ``aeroguide.replay_of`` (the source bag). Atomic and
     refusing as :func:`aeroguide.ros2.bag.write_streams`.
@@ -566,7 +624,7 @@ def write_setpoints(
         )  # fmt: skip
         return Stream.of_series(getattr(tm, role), s)
 
-    streams: Sequence[Stream] = [
+    streams: list[Stream] = [
         stream(
             "setpoint",
             ok,
@@ -580,6 +638,12 @@ def write_setpoints(
         stream("admittance_input", np.ones_like(ok), tm.world_frame, force=result.u_a),
         stream("velocity_estimate", fin, tm.world_frame, linear=result.v_h_estimate),
     ]
+    if result.adaptation_values is not None:
+        states = [str(NodeState(int(c))) for c in result.state]
+        streams.append(adaptation_stream(
+            tm.adaptation, result.stamp_ns, result.stamp_ns,
+            result.scenario.controller.adaptation, states, result.adaptation_values,
+        ))  # fmt: skip
     custom = {
         "aeroguide.version": aeroguide.__version__,
         "aeroguide.scenario": result.scenario.model_dump_json(),

@@ -16,6 +16,7 @@ setpoint            /aeroguide/robot/setpoint                 MultiDOFJointTraje
 guidance_force      /aeroguide/controller/guidance_force      WrenchStamped
 admittance_input    /aeroguide/controller/admittance_input    WrenchStamped
 goal                /aeroguide/controller/goal                PoseStamped
+adaptation          /aeroguide/controller/adaptation          DiagnosticArray
 gt_human_pose       /aeroguide/ground_truth/human_pose        PoseStamped
 gt_human_twist      /aeroguide/ground_truth/human_twist       TwistStamped
 gt_robot_odometry   /aeroguide/ground_truth/robot_odometry    Odometry
@@ -25,8 +26,9 @@ tf_static           /tf_static                                TFMessage
 =================== ========================================= =========================
 
 Types are ``geometry_msgs/msg/...`` except ``nav_msgs/msg/Odometry``,
-``trajectory_msgs/msg/MultiDOFJointTrajectory`` (the set-point form ETH's MAV MPC takes) and
-``tf2_msgs/msg/TFMessage``.
+``trajectory_msgs/msg/MultiDOFJointTrajectory`` (the set-point form ETH's MAV MPC takes),
+``diagnostic_msgs/msg/DiagnosticArray`` (the adaptation of b_A, key-value pairs:
+:mod:`aeroguide.ros2.adaptation_topic`) and ``tf2_msgs/msg/TFMessage``.
 
 Sign convention of the force sensor: it sits between the cable and the drone and measures the
 force the cable applies to the *robot*, ``-f_c`` (``eqn:cableForce``: ``f_c`` acts on the
@@ -62,6 +64,7 @@ TWIST_STAMPED = "geometry_msgs/msg/TwistStamped"
 ODOMETRY = "nav_msgs/msg/Odometry"
 MULTI_DOF_TRAJECTORY = "trajectory_msgs/msg/MultiDOFJointTrajectory"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+DIAGNOSTIC_ARRAY = "diagnostic_msgs/msg/DiagnosticArray"
 
 ROLE_TYPES: dict[str, str] = {
     "wrench": WRENCH_STAMPED,
@@ -73,6 +76,7 @@ ROLE_TYPES: dict[str, str] = {
     "guidance_force": WRENCH_STAMPED,
     "admittance_input": WRENCH_STAMPED,
     "goal": POSE_STAMPED,
+    "adaptation": DIAGNOSTIC_ARRAY,
     "gt_human_pose": POSE_STAMPED,
     "gt_human_twist": TWIST_STAMPED,
     "gt_robot_odometry": ODOMETRY,
@@ -121,6 +125,9 @@ class TopicMap(BaseModel):
         "/aeroguide/controller/admittance_input", "admittance input u_A (Γ or Γ_H)"
     )
     goal: str = _topic("/aeroguide/controller/goal", "goal tracked, p_H^r")
+    adaptation: str = _topic(
+        "/aeroguide/controller/adaptation", "adaptation of b_A: b̂_H, its sd, b_A, the tank"
+    )
     gt_human_pose: str = _topic("/aeroguide/ground_truth/human_pose", "true p_H")
     gt_human_twist: str = _topic("/aeroguide/ground_truth/human_twist", "true v_H")
     gt_robot_odometry: str = _topic("/aeroguide/ground_truth/robot_odometry", "true p_R, v_R")

@@ -173,8 +173,10 @@ class AdaptationState:
     ``method``: ``controller.adaptation``; ``b_h_estimate``, ``b_h_sd``: b̂_H and its
     standard deviation [kg/s]; ``b_a``: the planar b_A in use [kg/s]; ``tank``: energy of
     the passivity tank [J]; ``trusted``: whether the schedule uses the estimate (else the
-    fallback b_A); ``updates``, ``resets``, ``guarded_steps``: gated estimator updates,
-    resets on (re-)engagement, steps at which the tank limited a change of b_A.
+    fallback b_A); ``gate_open``: whether the estimator's gate was open at the last step
+    (taut cable, warm velocity estimate, enough speed); ``updates``, ``resets``,
+    ``guarded_steps``: gated estimator updates, resets on (re-)engagement, steps at which the
+    tank limited a change of b_A.
     """
 
     method: str
@@ -183,6 +185,7 @@ class AdaptationState:
     b_a: float
     tank: float
     trusted: bool
+    gate_open: bool
     updates: int
     resets: int
     guarded_steps: int

@@ -79,6 +79,9 @@ from numpy.typing import ArrayLike
 from aeroguide.estimation import EST_GAIT_EKF, STATUS_NAMES, gait_step_frequency
 from aeroguide.params import Scenario
 from aeroguide.runtime import layout as L
+from aeroguide.runtime.adaptation_state import N_FIELDS as N_AD_FIELDS
+from aeroguide.runtime.adaptation_state import NAMES as AD_NAMES
+from aeroguide.runtime.adaptation_state import adaptation_row
 from aeroguide.runtime.arrays import arm, fresh_state, pack
 from aeroguide.runtime.config import NodeConfig
 from aeroguide.runtime.diagnostics import (
@@ -93,6 +96,7 @@ from aeroguide.runtime.streams import ingest
 from aeroguide.sensor_table import SENSORS, truth_indices
 
 _perf = time.perf_counter
+_adaptation_row = adaptation_row.py_func  # the compiled loops' function, run as Python
 _STATES = tuple(NodeState)
 _N_TRANSITIONS = 256
 _ROWS = {name: i for i, name in enumerate(L.STREAM_NAMES)}
@@ -422,24 +426,37 @@ class GuidanceNode:
             step_time=self.step_time.stats(),
             message_time=self.message_time.stats(),
             transitions=self.transitions,
-            adaptation=self._adaptation(),
+            adaptation=self.adaptation,
         )
 
-    def _adaptation(self) -> AdaptationState | None:
+    def adaptation_values(self) -> np.ndarray:
+        """The adaptation's report of the last step, the values of
+        :data:`aeroguide.runtime.adaptation_state.FIELDS` in their order (shape
+        ``(N_FIELDS,)``, a new array; NaN estimates with ``controller.adaptation="none"``).
+        Cheap (no sorting): a transport can publish it at every step."""
+        row = np.empty(N_AD_FIELDS)
+        _adaptation_row(self._ns, self._out, row)
+        return row
+
+    @property
+    def adaptation(self) -> AdaptationState | None:
+        """The adaptation of b_A at the last step (also ``diagnostics.adaptation``, without
+        the timing statistics' cost); None with ``controller.adaptation = "none"``."""
         method = self.scenario.controller.adaptation
         if method == "none":
             return None
-        ns, o = self._ns, self._out
+        v = dict(zip(AD_NAMES, self.adaptation_values().tolist(), strict=True))
         return AdaptationState(
             method=method,
-            b_h_estimate=float(o[L.O_B_H_EST]),
-            b_h_sd=float(o[L.O_B_H_SD]),
-            b_a=float(o[L.O_B_A]),
-            tank=float(o[L.O_TANK]),
-            trusted=bool(o[L.O_TRUSTED] == 1.0),
-            updates=int(ns[L.NS_AD_UPDATES]),
-            resets=int(ns[L.NS_AD_RESETS]),
-            guarded_steps=int(ns[L.NS_AD_GUARDED]),
+            b_h_estimate=v["b_h_estimate"],
+            b_h_sd=v["b_h_sd"],
+            b_a=v["b_a"],
+            tank=v["tank"],
+            trusted=v["trusted"] == 1.0,
+            gate_open=v["gate_open"] == 1.0,
+            updates=int(v["updates"]),
+            resets=int(v["resets"]),
+            guarded_steps=int(v["guarded_steps"]),
         )
 
 

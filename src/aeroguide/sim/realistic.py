@@ -450,6 +450,7 @@ def _samples(p: dict, smp: tuple[np.ndarray, ...], j: int) -> SensorSamples:
         t_handle_velocity=t_v if measured else t_v[:0],
         handle_velocity=v_h if measured else v_h[:0],
         streams={k: v for k, v in by.items() if k != "handle_velocity" or measured},
+        adaptation=None if s.controller.adaptation == "none" else c[:, RL.SC_AD : RL.SC_AD_END],
     )
     for v in [*vars(out).values(), *(a for t, x, _ in by.values() for a in (t, x))]:
         if isinstance(v, np.ndarray):

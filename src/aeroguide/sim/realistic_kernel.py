@@ -72,6 +72,7 @@ from aeroguide.realism.subject_model import (
     subject_force,
 )
 from aeroguide.runtime import layout as NL
+from aeroguide.runtime.adaptation_state import adaptation_row
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
 from aeroguide.sensor_table import MAX_VALUE, TRUTH
@@ -317,6 +318,7 @@ def run_one(
                     smp_c[j, i, L.SC_FM + a] = nst[NL.WRENCH, ws + a]
                 smp_c[j, i, L.SC_GOAL] = gi
                 smp_c[j, i, L.SC_STATE] = state
+                adaptation_row(nns, nout, smp_c[j, i, L.SC_AD : L.SC_AD_END])
         # --- subject: perceives the delayed felt planar force (aeroguide.realism.subject_model)
         g_prev = sub[2]
         perception, sub, osc = perceive(rbuf, k, f[0], f[1], s[S_VB], s[S_VB + 1], perception,

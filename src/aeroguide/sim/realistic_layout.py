@@ -16,6 +16,7 @@ import numpy as np
 from aeroguide.layout import Layout
 from aeroguide.params import MAX_B_H_STEPS
 from aeroguide.realism.subject_model import N_SUBJECT
+from aeroguide.runtime.adaptation_state import N_FIELDS as AD_FIELDS
 from aeroguide.sensor_table import MAX_VALUE, SENSORS, TRUTH, truth_indices
 
 # Continuous state: body, vehicle, the rendering error of the admittance driven by the model
@@ -180,6 +181,7 @@ SAMPLE = Layout(
         ("fm", 3),  # force on the robot the node holds (newest accepted wrench) [N]
         ("goal", 1),
         ("state", 1),  # node state code
+        ("ad", AD_FIELDS),  # the adaptation's report (aeroguide.runtime.adaptation_state)
     ],
 )
 SC_G = SAMPLE.offset("g")
@@ -191,6 +193,8 @@ SC_AREF = SAMPLE.offset("aref")
 SC_FM = SAMPLE.offset("fm")
 SC_GOAL = SAMPLE.offset("goal")
 SC_STATE = SAMPLE.offset("state")
+SC_AD = SAMPLE.offset("ad")
+SC_AD_END = SC_AD + AD_FIELDS
 N_SC = SAMPLE.size
 
 # Running sums over the metrics window.

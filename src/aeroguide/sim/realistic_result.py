@@ -93,6 +93,9 @@ class SensorSamples:
     f_meas : force on the robot the node holds (its newest wrench) [N], (n_c, 3)
     goal_index : goal tracked, int (n_c,)
     node_state : :class:`aeroguide.runtime.NodeState` code, int (n_c,)
+    adaptation : the adaptation's report at each tick, (n_c, N_FIELDS), columns
+        :data:`aeroguide.runtime.adaptation_state.FIELDS`; None with
+        ``controller.adaptation = "none"``
     """
 
     t_force: np.ndarray
@@ -118,6 +121,7 @@ class SensorSamples:
     t_handle_velocity: np.ndarray
     handle_velocity: np.ndarray
     streams: Mapping[str, tuple[np.ndarray, np.ndarray, float]] = field(default_factory=dict)
+    adaptation: np.ndarray | None = None
 
     @property
     def nbytes(self) -> int:
