@@ -71,6 +71,12 @@ BUILDERS = {
         M.multi_dof_setpoint,
         D.multi_dof_setpoint,
     ),
+    "diagnostic_msgs/msg/DiagnosticArray": (  # one status of key-value text pairs
+        st.tuples(stamp, frame, st.integers(0, 3), frame, frame, frame,
+                  st.lists(st.tuples(frame, frame), max_size=4)),  # fmt: skip
+        M.diagnostic_array,
+        D.diagnostic_array,
+    ),
 }
 
 
@@ -219,6 +225,7 @@ def test_every_role_round_trips_through_dds(bus):
             5, "odom", "base_link", (1, 2, 3), (4, 5, 6), (7, 8, 9)
         ),
         D.TFMessage: D.tf_message(6, [("odom", "base_link", (1, 2, 3), (0, 0, 0, 1))]),
+        D.DiagnosticArray: D.diagnostic_array(7, "", 1, "a", "b", "c", [("k", "1.5")]),
     }
     sent = {r: by_type[D.TYPES[ROLE_TYPES[r]]] for r in roles}
     for r in roles:

@@ -52,7 +52,8 @@ def stamp(h):
 def test_topics_types_and_counts(indep, sim_result):
     tm = TopicMap()
     assert len(sim_result.t) == N
-    roles = {r: t for r, t in ROLE_TYPES.items() if r != "handle_velocity"}  # not measured
+    # not measured, no adaptation of b_A
+    roles = {r: t for r, t in ROLE_TYPES.items() if r not in ("handle_velocity", "adaptation")}
     assert set(indep) == {getattr(tm, r) for r in roles}
     for role, msgtype in roles.items():
         schema, msgs = indep[getattr(tm, role)]
