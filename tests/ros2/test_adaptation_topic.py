@@ -29,7 +29,7 @@ from aeroguide.ros2.adaptation_topic import (
 from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
 from aeroguide.ros2.topics import DIAGNOSTIC_ARRAY, TopicMap
 from aeroguide.runtime import GuidanceNode
-from aeroguide.runtime.adaptation_state import COUNTERS, FLAGS, NAMES, N_FIELDS
+from aeroguide.runtime.adaptation_state import COUNTERS, FLAGS, N_FIELDS, NAMES
 
 ADAPTIVE = ["controller.law=gamma_h", "sim.duration=10"]
 
@@ -81,9 +81,7 @@ def test_a_damaged_report_is_a_bag_error_naming_the_key(tmp_path):
     other = M.diagnostic_array(2, "", 0, "battery", "ok", "", [("volts", "12")])
     topic = TopicMap().adaptation
     msgs = [good, other, bad]
-    write_streams(
-        tmp_path / "b", [Stream.of_messages(topic, DIAGNOSTIC_ARRAY, [0, 1, 2], msgs)]
-    )
+    write_streams(tmp_path / "b", [Stream.of_messages(topic, DIAGNOSTIC_ARRAY, [0, 1, 2], msgs)])
     with Bag(tmp_path / "b") as bag, pytest.raises(BagError, match=r"message 2: b_a = 'forty'"):
         read_adaptation(bag, topic)
     write_streams(

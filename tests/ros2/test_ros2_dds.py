@@ -72,8 +72,15 @@ BUILDERS = {
         D.multi_dof_setpoint,
     ),
     "diagnostic_msgs/msg/DiagnosticArray": (  # one status of key-value text pairs
-        st.tuples(stamp, frame, st.integers(0, 3), frame, frame, frame,
-                  st.lists(st.tuples(frame, frame), max_size=4)),  # fmt: skip
+        st.tuples(
+            stamp,
+            frame,
+            st.integers(0, 3),
+            frame,
+            frame,
+            frame,
+            st.lists(st.tuples(frame, frame), max_size=4),
+        ),
         M.diagnostic_array,
         D.diagnostic_array,
     ),

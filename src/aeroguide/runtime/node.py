@@ -96,7 +96,8 @@ from aeroguide.runtime.streams import ingest
 from aeroguide.sensor_table import SENSORS, truth_indices
 
 _perf = time.perf_counter
-_adaptation_row = adaptation_row.py_func  # the compiled loops' function, run as Python
+# the compiled loops' function, run as Python (itself when numba is disabled)
+_adaptation_row = getattr(adaptation_row, "py_func", adaptation_row)
 _STATES = tuple(NodeState)
 _N_TRANSITIONS = 256
 _ROWS = {name: i for i, name in enumerate(L.STREAM_NAMES)}
