@@ -12,10 +12,12 @@ and at each tick of ``config.rate_hz`` publishes ``node.step(t)``:
 - ``velocity_estimate``: the law's v_H, ``TwistStamped`` in ``world_frame`` (when finite);
 - ``guidance_force`` (γ) and ``admittance_input`` (u_A): ``WrenchStamped`` in world axes, as
   :func:`aeroguide.ros2.write_bag` records them (so a recorded run can be evaluated);
-- ``adaptation``, with ``controller.adaptation``: the adaptation's report at every tick
-  (b̂_H, its sd, b_A, the tank, the gate; ``DiagnosticArray``,
-  :mod:`aeroguide.ros2.adaptation_topic`), written after the set-point and outside the
-  latency measurements, so it adds nothing to a set-point's latency.
+- ``adaptation``, with ``controller.adaptation``: the adaptation's report (b̂_H, its sd,
+  b_A, the tank, the gate; ``DiagnosticArray``, :mod:`aeroguide.ros2.adaptation_topic`) at
+  every tick up to :data:`ADAPTATION_RATE_HZ`, else at every k-th tick (k the smallest
+  integer with ``rate / k ≤ 100 Hz``: every 8th at 800 Hz). Written after the set-point and
+  its latency measurements, so it adds nothing to a set-point's latency (building and
+  writing one costs about 60 µs of Python).
 
 The wrench is put into world axes by :class:`~aeroguide.ros2.frames.WrenchAxes`
 (``wrench_axes``; the ``sensor`` and ``auto`` modes read the latched ``/tf_static``); a wrench
@@ -59,7 +61,10 @@ from aeroguide.ros2.frames import WrenchAxes, quat_rotate, unit_quaternion
 from aeroguide.ros2.realtime import NS, Samples, never, quiet_gc
 from aeroguide.ros2.topics import TopicMap
 
-__all__ = ["NodeReport", "run_node"]
+__all__ = ["ADAPTATION_RATE_HZ", "NodeReport", "run_node"]
+
+ADAPTATION_RATE_HZ = 100.0
+"""Highest rate [Hz] of the adaptation topic (the rate of the paper's motion capture)."""
 
 
 @dataclass
@@ -173,6 +178,7 @@ def run_node(
     method = scenario.controller.adaptation
     w_ad = None if method == "none" else bus.role_writer(tm, "adaptation")
     published = {"adaptation": 0} if w_ad is not None else {}
+    ad_every = max(1, math.ceil(cfg.rate_hz / ADAPTATION_RATE_HZ - 1e-9))
     received = {"wrench": 0, "wrench_unresolved": 0, "handle_pose": 0, "robot_odometry": 0}
     received["robot_odometry_bad_attitude"] = 0
     if r_v is not None:
@@ -268,7 +274,7 @@ def run_node(
         if newest_wrench_stamp is not None:
             lat_sensor.add((out_ns - newest_wrench_stamp) / NS)
             newest_wrench_stamp = None
-        if w_ad is not None:  # after the set-point: not in its latency
+        if w_ad is not None and ticks % ad_every == 0:  # after the set-point: not in its latency
             w_ad.write(adaptation_sample(stamp, method, str(sp.state), node.adaptation_values()))
             published["adaptation"] += 1
         behind = (out_ns - due) // period_ns  # whole periods past this tick's grid time
