@@ -359,8 +359,10 @@ def node(
     Subscribes to the wrench, the handle pose and the robot odometry; publishes at the node
     rate the set-point (trajectory_msgs/msg/MultiDOFJointTrajectory: one point with
     transform = p, velocity = v, acceleration = a), the velocity estimate (TwistStamped), γ
-    and u_A (WrenchStamped). Ctrl-C or --duration ends it with a report: latency (message in
-    → set-point out, p50/p99), missed deadlines, message counts and the node's diagnostics.
+    and u_A (WrenchStamped), and with controller.adaptation the adaptation's report
+    (DiagnosticArray: b̂_H, its sd, b_A, the tank, the gate) up to 100 Hz. Ctrl-C or
+    --duration ends it with a report: latency (message in → set-point out, p50/p99), missed
+    deadlines, message counts and the node's diagnostics.
     """
     _need("cyclonedds", "node")
     from aeroguide.io.settings import SettingsError, apply_overrides
@@ -426,6 +428,8 @@ def node(
         f"own pauses: {dg['self_pauses']} bridged ({dg['self_pause_steps']} steps), longest "
         f"{1e3 * dg['self_pause_max_s']:.1f} ms, {dg['long_pauses']} beyond self_pause.max_pause"
     )
+    if "adaptation" in report.published:
+        con.print(f"adaptation: {report.published['adaptation']} reports on {tm.adaptation}")
     for note in report.wrench_frames.values():
         con.print(f"wrench frame: {note}")
     for name, s in d["latency_ms"].items():
