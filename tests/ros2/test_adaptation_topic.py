@@ -137,6 +137,11 @@ def test_replay_gives_the_recorded_b_a_and_set_points(adaptive_bag, tmp_path):
     assert all(ad["mismatched"][k] == 0 for k in (*FLAGS, *COUNTERS))
     text = run("replay", bag)
     assert text.exit_code == 0 and "max |Δb_A|" in text.stdout
+    # on the simulator's clock k · dt (not rounded through nanoseconds): bit for bit
+    exact = json.loads(run("replay", bag, "--json", "--sim-clock").stdout)
+    assert exact["b_a_compared"] == n and exact["b_a_max_abs_diff"] == 0.0
+    assert exact["setpoint_max_abs_diff"] == {"position": 0.0, "velocity": 0.0}
+    assert not any(exact["adaptation"]["mismatched"].values())
     # --out: the replayed node's reports, at the recorded stamps
     assert run("replay", bag, "--out", tmp_path / "out").exit_code == 0
     with Bag(bag) as a, Bag(tmp_path / "out") as b:

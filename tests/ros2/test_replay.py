@@ -164,6 +164,7 @@ def test_cli_json_and_out(node_bag, tmp_path):
     assert d["setpoints_compared"] > 2000
     assert max(d["setpoint_max_abs_diff"].values()) <= 1e-9
     assert set(d["setpoint_max_abs_diff_at"]) == {"position", "velocity"}
+    assert d["b_a_compared"] == 0 and "no adaptation topic" in d["adaptation"]["note"]
     assert (tmp_path / "out" / "metadata.yaml").is_file()
     again = run("replay", bag, "--out", tmp_path / "out")
     assert again.exit_code == 2 and "--force" in again.stderr
@@ -215,6 +216,8 @@ def _odometry(topic, n=3):
         ("velocity_topic_alone", "only with estimator.method = 'measured'"),
         ("measured_topic_missing", "no handle velocity topic '/vicon/v'"),
         ("velocity_topic_name", "must be an absolute ROS 2 name"),
+        ("sim_clock_no_scenario", "--sim-clock needs a bag of aeroguide's simulator"),
+        ("sim_clock_off_grid", "2 wrench stamp(s) are not on the simulator's grid"),
     ],
 )
 def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_bag):
@@ -233,6 +236,14 @@ def test_cli_bad_input_exits_2_without_traceback(case, needle, tmp_path, node_ba
         _bag(bag, [_wrench("/w1"), _wrench("/w2"), _pose("/p")])
     elif case == "no_scenario":
         _bag(bag, [_wrench("/w"), _pose("/p"), _odometry("/o")])
+    elif case == "sim_clock_no_scenario":
+        _bag(bag, [_wrench("/w"), _pose("/p"), _odometry("/o")])
+        args = ["--scenario", tmp_path / "none.toml", "--sim-clock"]
+        args[1].write_text("")
+    elif case == "sim_clock_off_grid":  # 10 and 20 ms are no k · 3 ms (0 is)
+        dt3 = Scenario().with_updates({"sim.dt": 0.003}).model_dump_json()
+        _bag(bag, [_wrench("/w"), _pose("/p"), _odometry("/o")], {"aeroguide.scenario": dt3})
+        args = ["--sim-clock"]
     else:
         bag = node_bag[0]
         measured = ["--node-set", "estimator.method=measured"]

@@ -86,6 +86,15 @@ def replay(
             show_default=False,
         ),
     ] = None,
+    sim_clock: Annotated[
+        bool,
+        typer.Option(
+            "--sim-clock",
+            help="Node times on the simulator's clock k · sim.dt (a bag of aeroguide's "
+            "simulator, every stamp on that grid): the replay is then bit for bit the "
+            "simulated node, set-points and b_A alike.",
+        ),
+    ] = False,
     force: ForceOpt = False,
 ) -> None:
     """Feed a bag's wrench, handle pose and odometry through the guidance node.
@@ -126,7 +135,7 @@ def replay(
                 fail(["aeroguide: error: invalid scenario (--set):", *lines])
         result = replay_bag(
             bag, topics=tm, scenario=scenario, node_set=updates, wrench_axes=wrench_axes,
-            handle_velocity_topic=handle_velocity_topic,
+            handle_velocity_topic=handle_velocity_topic, sim_clock=sim_clock,
         )  # fmt: skip
     except AmbiguousTopicError as exc:
         fail([f"aeroguide: error: {exc.summary}", f"  choose one with --topics {exc.role}=NAME"])

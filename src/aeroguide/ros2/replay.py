@@ -12,6 +12,12 @@ When the bag holds set-points too (bags written by aeroguide do), they are compa
 - node time ``t = (stamp_ns − start_ns) / 1e9``; ``start_ns`` is the bag's
   ``aeroguide.start_ns`` (custom data) if it has one, else its first log time — which is the
   ``start_ns`` of :func:`aeroguide.ros2.write_bag` (the ``t = 0`` samples are logged there);
+- ``sim_clock=True`` (``--sim-clock``), for a bag of aeroguide's simulator: node time
+  ``t = k · sim.dt`` (the bag's scenario), the simulator's own clock, with ``k`` the stamp's
+  step — checked exact: every stamp must be ``k · sim.dt`` rounded to the nanosecond. The
+  default time is that float rounded through integer nanoseconds, which differs from
+  ``k · dt`` in the last bit at about one step in seven; so the replayed node then matches
+  the simulated one to about 1e-16 m and 1e-13 kg/s, and with ``sim_clock`` bit for bit;
 - ``node.start(0.0)``; a message is ingested with ``t`` = its header stamp at its bag *log
   time* (when it became available): before each step at ``t_k`` every message logged at
   ``≤ t_k`` is ingested, in log-time order, ties in stream order wrench, handle_pose,
@@ -69,7 +75,7 @@ from aeroguide.ros2.adaptation_topic import (
 )
 from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
 from aeroguide.ros2.frames import MODES, WrenchAxes
-from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.messages import NS_PER_S, seconds_to_ns
 from aeroguide.ros2.series import TopicSeries
 from aeroguide.ros2.topic_choice import AmbiguousTopicError, RoleSpec, choose_topics
 from aeroguide.ros2.topics import (
@@ -341,6 +347,7 @@ def replay_bag(
     node_set: Mapping[str, Any] | None = None,
     wrench_axes: str = "auto",
     handle_velocity_topic: str | None = None,
+    sim_clock: bool = False,
 ) -> ReplayResult:
     """Feed a bag's measurements through :class:`~aeroguide.runtime.GuidanceNode` (module notes).
 
@@ -363,6 +370,10 @@ def replay_bag(
         only allowed, with ``estimator.method="measured"``, which reads the ``handle_velocity``
         role (default name ``/aeroguide/human/handle_velocity``, written by
         :func:`~aeroguide.ros2.record.write_bag` for such runs).
+    sim_clock : bool
+        Node times on the simulator's clock (module notes): ``t = k · sim.dt`` of the bag's
+        ``aeroguide.scenario``, for a bag of aeroguide's simulator whose every stamp is on
+        that grid; the replay is then bit for bit the simulated node.
 
     Returns
     -------
@@ -373,7 +384,8 @@ def replay_bag(
     BagError
         No such bag, not a bag, a missing or empty topic, no scenario,
         ``handle_velocity_topic`` without ``estimator.method="measured"``, that estimator
-        without a handle-velocity topic, a topic mixing frames;
+        without a handle-velocity topic, a topic mixing frames, ``sim_clock`` on a bag
+        without a scenario or with a stamp off its grid;
         :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` for two candidates.
     pydantic.ValidationError
         Invalid ``node_set``.
@@ -432,13 +444,47 @@ def replay_bag(
                     f"handle velocity {tm.handle_velocity!r} is in frame {hv.frame_id!r};"
                     f" world axes ({sorted(tm.world_frames)}) are needed"
                 )
+        clock = _clock(bag, start_ns, sim_clock)
     node = GuidanceNode(scen, config)
     result = _run(
         node, series, f_world, v_odo, ok_odo, sp_in, start_ns, Path(path), scen, config,
-        {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note},
-        {role: c.to_dict() for role, c in chosen.items()},
+        {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note,
+         "clock": clock.__doc__ or ""},
+        {role: c.to_dict() for role, c in chosen.items()}, clock,
     )  # fmt: skip
     return _with_adaptation(result, ad_in, tm.adaptation)
+
+
+def _clock(bag: Bag, start_ns: int, sim_clock: bool) -> Any:
+    """The node time [s] of stamps [ns]: ``(stamp − start_ns) / 1e9``, or with ``sim_clock``
+    the simulator's ``k · sim.dt`` (checked: every stamp must be on that grid)."""
+    if not sim_clock:
+
+        def stamps(ns: np.ndarray, what: str) -> np.ndarray:
+            """(stamp − start_ns) / 1e9"""
+            return (ns - start_ns) / NS_PER_S
+
+        return stamps
+    if "aeroguide.scenario" not in bag.info.custom_data:
+        raise BagError(
+            "--sim-clock needs a bag of aeroguide's simulator: this one holds no "
+            "aeroguide.scenario (its sim.dt is the clock)"
+        )
+    dt = _scenario(bag, None)[0].sim.dt
+
+    def simulator(ns: np.ndarray, what: str) -> np.ndarray:
+        t = np.rint((ns - start_ns) / (dt * NS_PER_S)) * dt
+        off = seconds_to_ns(t, start_ns) != ns
+        if off.any():
+            raise BagError(
+                f"--sim-clock: {int(off.sum())} {what} stamp(s) are not on the simulator's "
+                f"grid k · sim.dt = k · {dt!r} s (the first: {int(ns[off][0])} ns); replay "
+                "without --sim-clock"
+            )
+        return t
+
+    simulator.__doc__ = f"k · sim.dt = k · {dt!r} s (the simulator's clock; --sim-clock)"
+    return simulator
 
 
 def _with_adaptation(result: ReplayResult, ad_in: Any, topic: str) -> ReplayResult:
@@ -467,7 +513,7 @@ def _with_adaptation(result: ReplayResult, ad_in: Any, topic: str) -> ReplayResu
 def _run(
     node: GuidanceNode, series: dict[str, TopicSeries], f_world: np.ndarray, v_odo: np.ndarray,
     ok_odo: np.ndarray, sp_in: TopicSeries | None, start_ns: int, path: Path, scen: Scenario,
-    config: NodeConfig, sources: dict[str, str], topics: dict[str, Any],
+    config: NodeConfig, sources: dict[str, str], topics: dict[str, Any], clock: Any,
 ) -> ReplayResult:  # fmt: skip
     streams = [k for k in _ORDER if k in series]
     log = np.concatenate([series[k].log_ns for k in streams])
@@ -475,13 +521,13 @@ def _run(
     idx = np.concatenate([np.arange(len(series[k])) for k in streams])
     order = np.lexsort((idx, sid, log))
     log, sid, idx = log[order], sid[order], idx[order]
-    stamps = {k: (series[k].stamp_ns - start_ns) / NS_PER_S for k in streams}
+    stamps = {k: clock(series[k].stamp_ns, k) for k in streams}
     if sp_in is not None:
         step_ns = np.sort(sp_in.stamp_ns)
     else:
         n = int((int(log[-1]) - start_ns) / NS_PER_S * config.rate_hz) + 1
         step_ns = start_ns + np.round(np.arange(n) * (NS_PER_S / config.rate_hz)).astype(np.int64)
-    t_steps = (step_ns - start_ns) / NS_PER_S
+    t_steps = clock(step_ns, "step")
     n_steps = t_steps.shape[0]
     out = {k: np.full((n_steps, 3), np.nan) for k in ("p", "v", "a", "u_a", "gamma", "vh")}
     b_a = np.full(n_steps, np.nan)
