@@ -64,7 +64,8 @@ def feed(ticks: int, source: str, adaptation: str = "none") -> dict[str, np.ndar
     n = min(ticks, t_all.size)
     ns = time.perf_counter_ns
     out = {k: np.empty(n) for k in ("wrench", "step", "wrench+step", "tick")}
-    pose, odom = [], []
+    pose, odom, report = [], [], []
+    build = report_builder(adaptation)
     guiding = 0
     for k in range(n):
         t, x, w = float(t_all[k]), x_all[k], w_all[k]
@@ -84,18 +85,44 @@ def feed(ticks: int, source: str, adaptation: str = "none") -> dict[str, np.ndar
         sp = node.step(t)
         c2 = ns()
         guiding += sp.state is NodeState.GUIDING
+        if build is not None and k % EVERY == 0:  # aeroguide node: ≤ 100 Hz, after the step
+            c0 = ns()
+            build(k, str(sp.state), node.adaptation_values())
+            report.append(ns() - c0)
         out["wrench"][k] = c1 - c0
         out["step"][k] = c2 - c1
         out["wrench+step"][k] = c2 - c0
         out["tick"][k] = c2 - c0 + extra
     out["handle_pose"] = np.array(pose, dtype=float)
     out["odometry"] = np.array(odom, dtype=float)
+    if report:
+        out["_report"] = np.array(report, dtype=float) / 1e3
     d = node.diagnostics
     # GUIDING from the first v_H estimate (second handle pose, t = 10 ms) to the end
     assert guiding == n - EVERY, f"unexpected states: {d.transitions}"
     out["_node_step_p99"] = np.array([d.step_time.p99 * 1e6])
     out["_latency"] = np.array([d.latency.median * 1e6, d.latency.p99 * 1e6])
     return {k: v / 1e3 if not k.startswith("_") else v for k, v in out.items()}
+
+
+def report_builder(adaptation: str):
+    """The work ``aeroguide node`` adds per adaptation report (issue #11): the values, the
+    ``DiagnosticArray`` and its CDR bytes (the DDS sample when cyclonedds is installed, else
+    the bag's typestore message); None without adaptation."""
+    if adaptation == "none":
+        return None
+    from aeroguide.ros2 import adaptation_topic as A
+
+    try:
+        import cyclonedds  # noqa: F401
+
+        return lambda k, state, row: A.adaptation_sample(k, adaptation, state, row).serialize(
+            use_version_2=False
+        )
+    except ImportError:
+        from aeroguide.ros2.messages import serialize
+
+        return lambda k, state, row: serialize(A.adaptation_message(k, adaptation, state, row))
 
 
 def row(name: str, x: np.ndarray) -> str:
@@ -151,6 +178,15 @@ def main() -> None:
             "(in-process, no transport).",
             "",
         ]
+        if "_report" in r:
+            q = np.percentile(r["_report"], [50, 99])
+            lines += [
+                f"Adaptation report (`adaptation_values` + `DiagnosticArray` + CDR bytes), "
+                f"which `aeroguide node` builds after the set-point at ≤ 100 Hz (every "
+                f"{EVERY}th tick here): median {q[0]:.2f} µs, p99 {q[1]:.2f} µs over "
+                f"{r['_report'].size} reports; not in the set-point's path or latency.",
+                "",
+            ]
     text = "\n".join(lines)
     print(text)
     (ROOT / "benchmarks" / "runtime_results.md").write_text(text)

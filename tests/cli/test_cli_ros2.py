@@ -304,3 +304,16 @@ def test_plant_waiting_for_a_setpoint_that_never_comes(domain):
     )  # fmt: skip
     assert res.exit_code == 1 and res.stdout == ""
     assert "no set-point on /aeroguide/robot/setpoint within 0.1 s" in res.stderr
+
+
+def test_node_publishes_the_adaptation_at_most_at_100_hz(domain):
+    """With controller.adaptation, ``aeroguide node`` (800 Hz) writes the adaptation's report
+    every 8th tick (docs/adaptation.md); without it, no such topic."""
+    base = ["node", "--domain", domain, "--loopback", "--duration", "0.1", "--json"]
+    adaptive = ["--set", "controller.law=gamma_h", "--set", "controller.adaptation=rls"]
+    res = run(*base, *adaptive)
+    assert res.exit_code == 0, res.stderr
+    out = json.loads(res.stdout)
+    assert out["published"]["adaptation"] == out["ticks"] // 8 > 0
+    assert out["diagnostics"]["adaptation"]["method"] == "rls"
+    assert json.loads(run(*base).stdout)["published"] == {}
