@@ -297,8 +297,8 @@ def compare_adaptation(
     which the two differ in any way (a NaN against a number included).
     """
     k = np.searchsorted(step_ns, series.stamp_ns)
-    k_ok = np.minimum(k, step_ns.shape[0] - 1)
-    hit = (k < step_ns.shape[0]) & (step_ns[k_ok] == series.stamp_ns)
+    k_ok = np.clip(k, 0, max(step_ns.shape[0] - 1, 0))
+    hit = (k < step_ns.shape[0]) & (step_ns[k_ok] == series.stamp_ns if step_ns.size else False)
     rec, rep, at = series.values[hit], values[k_ok[hit]], t[k_ok[hit]]
     out: dict[str, Any] = {
         "compared": int(hit.sum()),
