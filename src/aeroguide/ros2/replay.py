@@ -444,27 +444,23 @@ def replay_bag(
                     f"handle velocity {tm.handle_velocity!r} is in frame {hv.frame_id!r};"
                     f" world axes ({sorted(tm.world_frames)}) are needed"
                 )
-        clock = _clock(bag, start_ns, sim_clock)
+        clock, clock_src = _clock(bag, start_ns, sim_clock)
     node = GuidanceNode(scen, config)
     result = _run(
         node, series, f_world, v_odo, ok_odo, sp_in, start_ns, Path(path), scen, config,
         {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note,
-         "clock": clock.__doc__ or ""},
+         "clock": clock_src},
         {role: c.to_dict() for role, c in chosen.items()}, clock,
     )  # fmt: skip
     return _with_adaptation(result, ad_in, tm.adaptation)
 
 
-def _clock(bag: Bag, start_ns: int, sim_clock: bool) -> Any:
-    """The node time [s] of stamps [ns]: ``(stamp − start_ns) / 1e9``, or with ``sim_clock``
-    the simulator's ``k · sim.dt`` (checked: every stamp must be on that grid)."""
+def _clock(bag: Bag, start_ns: int, sim_clock: bool) -> tuple[Any, str]:
+    """The node time [s] of stamps [ns] ``clock(ns, what)``, and how: ``(stamp − start_ns) /
+    1e9``, or with ``sim_clock`` the simulator's ``k · sim.dt`` (checked: every stamp must
+    be on that grid)."""
     if not sim_clock:
-
-        def stamps(ns: np.ndarray, what: str) -> np.ndarray:
-            """(stamp − start_ns) / 1e9"""
-            return (ns - start_ns) / NS_PER_S
-
-        return stamps
+        return (lambda ns, what: (ns - start_ns) / NS_PER_S), "(stamp − start_ns) / 1e9"
     if "aeroguide.scenario" not in bag.info.custom_data:
         raise BagError(
             "--sim-clock needs a bag of aeroguide's simulator: this one holds no "
@@ -483,8 +479,7 @@ def _clock(bag: Bag, start_ns: int, sim_clock: bool) -> Any:
             )
         return t
 
-    simulator.__doc__ = f"k · sim.dt = k · {dt!r} s (the simulator's clock; --sim-clock)"
-    return simulator
+    return simulator, f"k · sim.dt = k · {dt!r} s (the simulator's clock; --sim-clock)"
 
 
 def _with_adaptation(result: ReplayResult, ad_in: Any, topic: str) -> ReplayResult:
