@@ -92,6 +92,24 @@ def test_a_damaged_report_is_a_bag_error_naming_the_key(tmp_path):
     assert len(s) == 1 and s["b_a"].tolist() == [1.0]
 
 
+def test_a_topic_of_another_type_under_the_name_is_refused_with_a_hint(tmp_path):
+    from aeroguide.ros2.series import TopicSeries
+    from aeroguide.ros2.topics import POSE_STAMPED, WRENCH_STAMPED
+
+    n, tm = 5, TopicMap()
+    stamps = np.arange(n) * 10**7
+    w = TopicSeries.build(WRENCH_STAMPED, stamps, "world", force=np.ones((n, 3)))
+    p = TopicSeries.build(POSE_STAMPED, stamps, "world", position=np.zeros((n, 3)))
+    streams = [Stream.of_series(tm.wrench, w), Stream.of_series(tm.handle_pose, p)]
+    write_streams(tmp_path / "b", [*streams, Stream.of_series(tm.adaptation, w)])
+    res = run("evaluate", tmp_path / "b", "--gamma-max", "3", "--json")
+    assert res.exit_code == 2 and "--topics adaptation=NAME" in res.stderr, res.stderr
+    res = run("evaluate", tmp_path / "b", "--gamma-max", "3", "--json",
+              "--topics", "adaptation=/elsewhere")  # fmt: skip
+    assert res.exit_code == 0, res.stderr
+    assert json.loads(res.stdout)["adaptation"]["available"] is False
+
+
 def test_summary_counts_time_in_fallback_while_guiding():
     from aeroguide.ros2.adaptation_topic import AdaptationSeries
 

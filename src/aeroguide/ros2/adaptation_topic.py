@@ -209,7 +209,8 @@ def find_adaptation(bag: Bag, tm: TopicMap) -> str | None:
         return None
     if msgtype != DIAGNOSTIC_ARRAY:
         raise BagError(
-            f"adaptation topic {tm.adaptation!r} has type {msgtype!r}, expected {DIAGNOSTIC_ARRAY}"
+            f"adaptation topic {tm.adaptation!r} has type {msgtype!r}, expected "
+            f"{DIAGNOSTIC_ARRAY}; name the adaptation's topic with --topics adaptation=NAME"
         )
     return tm.adaptation
 
