@@ -86,6 +86,15 @@ def replay(
             show_default=False,
         ),
     ] = None,
+    sim_clock: Annotated[
+        bool,
+        typer.Option(
+            "--sim-clock",
+            help="Node times on the simulator's clock k · sim.dt (a bag of aeroguide's "
+            "simulator, every stamp on that grid): the replay is then bit for bit the "
+            "simulated node, set-points and b_A alike.",
+        ),
+    ] = False,
     force: ForceOpt = False,
 ) -> None:
     """Feed a bag's wrench, handle pose and odometry through the guidance node.
@@ -126,7 +135,7 @@ def replay(
                 fail(["aeroguide: error: invalid scenario (--set):", *lines])
         result = replay_bag(
             bag, topics=tm, scenario=scenario, node_set=updates, wrench_axes=wrench_axes,
-            handle_velocity_topic=handle_velocity_topic,
+            handle_velocity_topic=handle_velocity_topic, sim_clock=sim_clock,
         )  # fmt: skip
     except AmbiguousTopicError as exc:
         fail([f"aeroguide: error: {exc.summary}", f"  choose one with --topics {exc.role}=NAME"])
@@ -182,6 +191,16 @@ def _print(d: dict[str, Any], outputs: dict[str, Any]) -> None:
         con.print(f"no set-point compared (of {d['setpoints_recorded']} in the bag)")
     else:
         con.print("the bag holds no set-points: nothing to compare")
+    ad = d["adaptation"]
+    if ad.get("compared"):
+        diff = ad["max_abs_diff"]
+        con.print(
+            f"compared with the bag's adaptation reports ({ad['compared']} of "
+            f"{ad['recorded']}): max |Δb_A| = {fmt(diff['b_a'], 'kg/s')}, max |Δb̂_H| = "
+            f"{fmt(diff['b_h_estimate'], 'kg/s')}"
+        )
+    elif "note" in ad:
+        con.print(f"adaptation: {ad['note']}")
     if "bag" in outputs:
         con.print(bags_line(outputs["bag"], outputs["bag_bytes"]))
 

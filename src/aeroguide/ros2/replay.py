@@ -12,6 +12,12 @@ When the bag holds set-points too (bags written by aeroguide do), they are compa
 - node time ``t = (stamp_ns − start_ns) / 1e9``; ``start_ns`` is the bag's
   ``aeroguide.start_ns`` (custom data) if it has one, else its first log time — which is the
   ``start_ns`` of :func:`aeroguide.ros2.write_bag` (the ``t = 0`` samples are logged there);
+- ``sim_clock=True`` (``--sim-clock``), for a bag of aeroguide's simulator: node time
+  ``t = k · sim.dt`` (the bag's scenario), the simulator's own clock, with ``k`` the stamp's
+  step — checked exact: every stamp must be ``k · sim.dt`` rounded to the nanosecond. The
+  default time is that float rounded through integer nanoseconds, which differs from
+  ``k · dt`` in the last bit at about one step in seven; so the replayed node then matches
+  the simulated one to about 1e-16 m and 1e-13 kg/s, and with ``sim_clock`` bit for bit;
 - ``node.start(0.0)``; a message is ingested with ``t`` = its header stamp at its bag *log
   time* (when it became available): before each step at ``t_k`` every message logged at
   ``≤ t_k`` is ingested, in log-time order, ties in stream order wrench, handle_pose,
@@ -52,8 +58,8 @@ Examples
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -61,9 +67,15 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from aeroguide.params import Scenario
+from aeroguide.ros2.adaptation_topic import (
+    adaptation_stream,
+    compare_adaptation,
+    find_adaptation,
+    read_adaptation,
+)
 from aeroguide.ros2.bag import Bag, BagError, Stream, write_streams
 from aeroguide.ros2.frames import MODES, WrenchAxes
-from aeroguide.ros2.messages import NS_PER_S
+from aeroguide.ros2.messages import NS_PER_S, seconds_to_ns
 from aeroguide.ros2.series import TopicSeries
 from aeroguide.ros2.topic_choice import AmbiguousTopicError, RoleSpec, choose_topics
 from aeroguide.ros2.topics import (
@@ -74,7 +86,8 @@ from aeroguide.ros2.topics import (
     WRENCH_STAMPED,
     TopicMap,
 )
-from aeroguide.runtime import GuidanceNode, NodeConfig
+from aeroguide.runtime import GuidanceNode, NodeConfig, NodeState
+from aeroguide.runtime.adaptation_state import N_FIELDS as N_AD_FIELDS
 
 __all__ = [
     "HANDLE_VELOCITY_ROLE",
@@ -132,6 +145,17 @@ class ReplayResult:
         Largest absolute component difference ``{"position": m, "velocity": m/s}``, and
         ``setpoint_max_abs_diff_at`` the node time [s] of each; ``None`` without set-points in
         the bag.
+    b_a : numpy.ndarray, shape (n,)
+        The planar b_A of each step [kg/s] (NaN without ``controller.adaptation``).
+    adaptation_values : numpy.ndarray, shape (n, N_FIELDS), or None
+        The adaptation's report of each step (columns :data:`aeroguide.runtime.
+        adaptation_state.NAMES`); None when the node does not adapt.
+    adaptation : dict
+        The bag's adaptation topic against the replay (:mod:`aeroguide.ros2.adaptation_topic`):
+        ``topic`` (None: the bag has none), ``recorded``, ``compared``, ``not_replayed``,
+        ``max_abs_diff`` / ``max_abs_diff_at`` per numeric key, ``mismatched`` per key, or a
+        ``note`` saying why nothing was compared. Headlines in :meth:`to_dict`:
+        ``b_a_compared``, ``b_a_max_abs_diff`` [kg/s], ``b_h_estimate_max_abs_diff`` [kg/s].
     messages : dict
         Per stream: ``read``, ``accepted``, ``rejected`` by the node, and where they occur
         ``unresolved`` (wrench not in world axes), ``bad_attitude`` (odometry) and
@@ -162,6 +186,9 @@ class ReplayResult:
     setpoint_max_abs_diff: dict[str, float] | None = None
     setpoint_max_abs_diff_at: dict[str, float] | None = None
     warnings: list[str] = field(default_factory=list)
+    b_a: np.ndarray | None = None
+    adaptation_values: np.ndarray | None = None
+    adaptation: dict[str, Any] = field(default_factory=dict)
 
     @property
     def steps(self) -> int:
@@ -170,8 +197,6 @@ class ReplayResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no per-step arrays)."""
-        from aeroguide.runtime import NodeState
-
         states: dict[str, int] = {}
         for code, n in zip(*np.unique(self.state, return_counts=True), strict=True):
             states[str(NodeState(int(code)))] = int(n)
@@ -187,6 +212,12 @@ class ReplayResult:
             "setpoints_skipped": self.setpoints_skipped,
             "setpoint_max_abs_diff": self.setpoint_max_abs_diff,
             "setpoint_max_abs_diff_at": self.setpoint_max_abs_diff_at,
+            "b_a_compared": self.adaptation.get("compared", 0),
+            "b_a_max_abs_diff": self.adaptation.get("max_abs_diff", {}).get("b_a"),
+            "b_h_estimate_max_abs_diff": self.adaptation.get("max_abs_diff", {}).get(
+                "b_h_estimate"
+            ),
+            "adaptation": self.adaptation,
             "states": states,
             "messages": {k: dict(v) for k, v in self.messages.items()},
             "node_config": self.node_config.model_dump(mode="json"),
@@ -316,6 +347,7 @@ def replay_bag(
     node_set: Mapping[str, Any] | None = None,
     wrench_axes: str = "auto",
     handle_velocity_topic: str | None = None,
+    sim_clock: bool = False,
 ) -> ReplayResult:
     """Feed a bag's measurements through :class:`~aeroguide.runtime.GuidanceNode` (module notes).
 
@@ -338,6 +370,10 @@ def replay_bag(
         only allowed, with ``estimator.method="measured"``, which reads the ``handle_velocity``
         role (default name ``/aeroguide/human/handle_velocity``, written by
         :func:`~aeroguide.ros2.record.write_bag` for such runs).
+    sim_clock : bool
+        Node times on the simulator's clock (module notes): ``t = k · sim.dt`` of the bag's
+        ``aeroguide.scenario``, for a bag of aeroguide's simulator whose every stamp is on
+        that grid; the replay is then bit for bit the simulated node.
 
     Returns
     -------
@@ -348,7 +384,8 @@ def replay_bag(
     BagError
         No such bag, not a bag, a missing or empty topic, no scenario,
         ``handle_velocity_topic`` without ``estimator.method="measured"``, that estimator
-        without a handle-velocity topic, a topic mixing frames;
+        without a handle-velocity topic, a topic mixing frames, ``sim_clock`` on a bag
+        without a scenario or with a stamp off its grid;
         :class:`~aeroguide.ros2.topic_choice.AmbiguousTopicError` for two candidates.
     pydantic.ValidationError
         Invalid ``node_set``.
@@ -398,6 +435,8 @@ def replay_bag(
             )
         except ValueError as exc:  # a topic that mixes frames
             raise BagError(str(exc)) from None
+        ad_topic = find_adaptation(bag, tm)
+        ad_in = None if ad_topic is None else read_adaptation(bag, ad_topic)
         if "handle_velocity" in series:
             hv = series["handle_velocity"]
             if len(hv) and hv.frame_id not in tm.world_frames:
@@ -405,18 +444,71 @@ def replay_bag(
                     f"handle velocity {tm.handle_velocity!r} is in frame {hv.frame_id!r};"
                     f" world axes ({sorted(tm.world_frames)}) are needed"
                 )
+        clock, clock_src = _clock(bag, start_ns, sim_clock)
     node = GuidanceNode(scen, config)
-    return _run(
+    result = _run(
         node, series, f_world, v_odo, ok_odo, sp_in, start_ns, Path(path), scen, config,
-        {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note},
-        {role: c.to_dict() for role, c in chosen.items()},
+        {"scenario": scen_src, "node_config": cfg_src, "start": start_src, "wrench": frame_note,
+         "clock": clock_src},
+        {role: c.to_dict() for role, c in chosen.items()}, clock,
     )  # fmt: skip
+    return _with_adaptation(result, ad_in, tm.adaptation)
+
+
+def _clock(bag: Bag, start_ns: int, sim_clock: bool) -> tuple[Any, str]:
+    """The node time [s] of stamps [ns] ``clock(ns, what)``, and how: ``(stamp − start_ns) /
+    1e9``, or with ``sim_clock`` the simulator's ``k · sim.dt`` (checked: every stamp must
+    be on that grid)."""
+    if not sim_clock:
+        return (lambda ns, what: (ns - start_ns) / NS_PER_S), "(stamp − start_ns) / 1e9"
+    if "aeroguide.scenario" not in bag.info.custom_data:
+        raise BagError(
+            "--sim-clock needs a bag of aeroguide's simulator: this one holds no "
+            "aeroguide.scenario (its sim.dt is the clock)"
+        )
+    dt = _scenario(bag, None)[0].sim.dt
+
+    def simulator(ns: np.ndarray, what: str) -> np.ndarray:
+        t = np.rint((ns - start_ns) / (dt * NS_PER_S)) * dt
+        off = seconds_to_ns(t, start_ns) != ns
+        if off.any():
+            raise BagError(
+                f"--sim-clock: {int(off.sum())} {what} stamp(s) are not on the simulator's "
+                f"grid k · sim.dt = k · {dt!r} s (the first: {int(ns[off][0])} ns); replay "
+                "without --sim-clock"
+            )
+        return t
+
+    return simulator, f"k · sim.dt = k · {dt!r} s (the simulator's clock; --sim-clock)"
+
+
+def _with_adaptation(result: ReplayResult, ad_in: Any, topic: str) -> ReplayResult:
+    """``result`` with the comparison of the bag's adaptation reports ``ad_in`` (or None)."""
+    info: dict[str, Any] = {"topic": None if ad_in is None else ad_in.topic}
+    info["method"] = result.scenario.controller.adaptation
+    if ad_in is None:
+        info["recorded"] = 0
+        info["note"] = (
+            f"the bag has no adaptation topic {topic!r} (a bag from before the topic, or a "
+            "run without controller.adaptation): b_A not compared"
+        )
+    elif result.adaptation_values is None:
+        info["recorded"] = len(ad_in)
+        info["note"] = "the replayed node does not adapt (controller.adaptation = none)"
+        result.warnings.append(
+            f"the bag's {len(ad_in)} adaptation reports were not compared: {info['note']}"
+        )
+    else:
+        info["recorded"] = len(ad_in)
+        info["recorded_method"] = list(ad_in.methods)
+        info |= compare_adaptation(ad_in, result.stamp_ns, result.t, result.adaptation_values)
+    return replace(result, adaptation=info)
 
 
 def _run(
     node: GuidanceNode, series: dict[str, TopicSeries], f_world: np.ndarray, v_odo: np.ndarray,
     ok_odo: np.ndarray, sp_in: TopicSeries | None, start_ns: int, path: Path, scen: Scenario,
-    config: NodeConfig, sources: dict[str, str], topics: dict[str, Any],
+    config: NodeConfig, sources: dict[str, str], topics: dict[str, Any], clock: Any,
 ) -> ReplayResult:  # fmt: skip
     streams = [k for k in _ORDER if k in series]
     log = np.concatenate([series[k].log_ns for k in streams])
@@ -424,15 +516,18 @@ def _run(
     idx = np.concatenate([np.arange(len(series[k])) for k in streams])
     order = np.lexsort((idx, sid, log))
     log, sid, idx = log[order], sid[order], idx[order]
-    stamps = {k: (series[k].stamp_ns - start_ns) / NS_PER_S for k in streams}
+    stamps = {k: clock(series[k].stamp_ns, k) for k in streams}
     if sp_in is not None:
         step_ns = np.sort(sp_in.stamp_ns)
     else:
         n = int((int(log[-1]) - start_ns) / NS_PER_S * config.rate_hz) + 1
         step_ns = start_ns + np.round(np.arange(n) * (NS_PER_S / config.rate_hz)).astype(np.int64)
-    t_steps = (step_ns - start_ns) / NS_PER_S
+    t_steps = clock(step_ns, "step")
     n_steps = t_steps.shape[0]
     out = {k: np.full((n_steps, 3), np.nan) for k in ("p", "v", "a", "u_a", "gamma", "vh")}
+    b_a = np.full(n_steps, np.nan)
+    adapting = scen.controller.adaptation != "none"
+    ad_values = np.full((n_steps, N_AD_FIELDS), np.nan) if adapting else None
     state = np.zeros(n_steps, dtype=np.int64)
     valid = np.zeros(n_steps, dtype=bool)
     counts = {k: {"read": len(series[k]), "accepted": 0, "rejected": 0} for k in streams}
@@ -474,7 +569,9 @@ def _run(
         for key, val in (("p", sp.p), ("v", sp.v), ("a", sp.a), ("u_a", sp.u_a),
                          ("gamma", sp.gamma), ("vh", sp.v_h_estimate)):  # fmt: skip
             out[key][k] = val
-        state[k], valid[k] = int(sp.state), sp.valid
+        state[k], valid[k], b_a[k] = int(sp.state), sp.valid, sp.b_a
+        if ad_values is not None:
+            ad_values[k] = node.adaptation_values()
     for jj in range(j, n_msg):  # logged after the last step: they never reach the node
         name = _ORDER[int(sid[jj])]
         counts[name]["after_last_step"] = counts[name].get("after_last_step", 0) + 1
@@ -483,7 +580,7 @@ def _run(
         "topics": topics, "start_ns": int(start_ns), "t": t_steps, "stamp_ns": step_ns,
         "p": out["p"], "v": out["v"], "a": out["a"], "u_a": out["u_a"], "gamma": out["gamma"],
         "v_h_estimate": out["vh"], "state": state, "valid": valid, "messages": counts,
-        "diagnostics": node.diagnostics.to_dict(),
+        "diagnostics": node.diagnostics.to_dict(), "b_a": b_a, "adaptation_values": ad_values,
     }  # fmt: skip
     if sp_in is not None:
         result.update(_compare(sp_in, out["p"], out["v"], valid, t_steps))
@@ -547,7 +644,9 @@ def write_setpoints(
 
     ``setpoint`` (``MultiDOFJointTrajectory`` in ``odom_frame``, joint ``base_frame``: p, v,
     a) for every valid set-point; ``guidance_force`` (γ) and ``admittance_input`` (u_A) in
-    ``world_frame`` at every step; ``velocity_estimate`` where finite. Stamped and logged at
+    ``world_frame`` at every step; ``velocity_estimate`` where finite; with
+    ``controller.adaptation``, ``adaptation`` (the adaptation's report) at every step. Stamped
+    and logged at
     the step stamps. ``custom_data``: ``aeroguide.scenario``, ``aeroguide.node_config``,
     ``aeroguide.start_ns`` and ``aeroguide.replay_of`` (the source bag). Atomic and
     refusing as :func:`aeroguide.ros2.bag.write_streams`.
@@ -566,7 +665,7 @@ def write_setpoints(
         )  # fmt: skip
         return Stream.of_series(getattr(tm, role), s)
 
-    streams: Sequence[Stream] = [
+    streams: list[Stream] = [
         stream(
             "setpoint",
             ok,
@@ -580,6 +679,12 @@ def write_setpoints(
         stream("admittance_input", np.ones_like(ok), tm.world_frame, force=result.u_a),
         stream("velocity_estimate", fin, tm.world_frame, linear=result.v_h_estimate),
     ]
+    if result.adaptation_values is not None:
+        states = [str(NodeState(int(c))) for c in result.state]
+        streams.append(adaptation_stream(
+            tm.adaptation, result.stamp_ns, result.stamp_ns,
+            result.scenario.controller.adaptation, states, result.adaptation_values,
+        ))  # fmt: skip
     custom = {
         "aeroguide.version": aeroguide.__version__,
         "aeroguide.scenario": result.scenario.model_dump_json(),
