@@ -142,15 +142,29 @@ def simulate(
             trajectory=trajectory, allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
         )  # fmt: skip
-    from aeroguide.sim.adaptation_result import refuse_in_ideal  # lazy: realistic layouts
+    if scenario.controller.adaptation != "none":
+        from aeroguide.sim.ideal_adaptive import simulate_adaptive  # lazy: realistic loop
 
-    refuse_in_ideal([scenario])
+        return simulate_adaptive(
+            scenario, x0, trajectory=trajectory, allow_unstable=allow_unstable,
+            allow_coarse_step=allow_coarse_step,
+        )  # fmt: skip
+    from aeroguide.sim.adaptation_result import gated_scenarios
+
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
-    gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
+    gate(
+        gated_scenarios(scenario), allow_unstable=allow_unstable,
+        allow_coarse_step=allow_coarse_step, warn=False,
+    )  # fmt: skip
     grid = Grid.of(scenario)
+    if scenario.human.b_h_steps:
+        from aeroguide.sim.piecewise import simulate_piecewise
+
+        packed = scenario_arrays([scenario], [x0])
+        return simulate_piecewise(scenario, packed, grid.run_args(), trajectory=trajectory)
     every, first, n_rec = record_plan(scenario.sim, trajectory=trajectory)
     try:
         rec = np.empty((1, n_rec, K.N_REC))
