@@ -444,6 +444,16 @@ class Scenario(_Section):
         return self
 
     @model_validator(mode="after")
+    def _b_h_steps_in_run(self):
+        for i, (t, _) in enumerate(self.human.b_h_steps):
+            if t >= self.sim.duration:
+                raise ValueError(
+                    f"human.b_h_steps[{i}][0] = {t!r} s must be < sim.duration = "
+                    f"{self.sim.duration!r} s (a step at or after the end changes nothing)"
+                )
+        return self
+
+    @model_validator(mode="after")
     def _theorem1_fz(self):
         # Theorem thm:stability: 0 < f_z < m_H g (cable taut, human not lifted off the ground).
         f_z, lim = self.controller.f_z, self.human.m_h * G

@@ -5,7 +5,7 @@ realistic sensing (the paper's sensor rates, noise and latencies, Savitzky–Gol
 import numpy as np
 import pytest
 
-from aeroguide import Scenario, simulate
+from aeroguide import Scenario, simulate, simulate_batch
 from aeroguide.realism import Realism, Subject
 from aeroguide.sim.realistic import simulate_realistic, simulate_realistic_batch
 from aeroguide.sim.realistic_result import RealisticRun
@@ -64,16 +64,16 @@ def test_b_h_steps_change_the_plant_and_none_keeps_the_fixed_gain():
     assert v[-1] > 1.5 * v0[-1]
 
 
-def test_ideal_simulator_refuses_b_h_steps_and_adaptation():
-    with pytest.raises(ValueError, match=r"human\.b_h_steps .* realistic simulator only"):
-        simulate(WALK)
-    with pytest.raises(ValueError, match=r"controller\.adaptation = 'rls' runs in the guidance"):
-        simulate(WALK.with_updates({"controller.adaptation": "rls", "human.b_h_steps": []}))
+def test_ideal_batch_refuses_b_h_steps_and_adaptation():
+    with pytest.raises(ValueError, match=r"human\.b_h_steps .* not available in the ideal batch"):
+        simulate_batch([WALK])
+    with pytest.raises(ValueError, match=r"controller\.adaptation = 'rls' is not available in"):
+        simulate_batch([WALK.with_updates({"controller.adaptation": "rls", "human.b_h_steps": []})])
 
 
 def test_gating_checks_every_b_h_of_the_steps():
     """A fixed b_A = 80 kg/s is within Theorem 5 at b_H = 40 but not at 15 kg/s: refused."""
-    s = WALK.with_updates({"robot.b_a": 80.0, "sim.duration": 1.0})
+    s = WALK.with_updates({"robot.b_a": 80.0, "sim.duration": 17.0})  # refused: not run
     with pytest.raises(ValueError, match="stability"):
         simulate_realistic(s, None, Realism.ideal())
     walker = Subject(b_h=40.0, v_target=0.1)

@@ -1,4 +1,4 @@
-"""What a realistic run reports about a human who changes and the adaptation of b_A.
+"""What a run of the guidance node reports about a human who changes and the adaptation of b_A.
 
 A run with ``human.b_h_steps`` or ``controller.adaptation != "none"`` gains, in
 ``SimResult.states``, the true planar ``b_h`` [kg/s] and, in ``SimResult.estimates``, the
@@ -13,8 +13,10 @@ with adaptation, ``SimResult.metrics`` gains:
   last sample. With a speed-keeping subject the estimate is its incremental damping
   (:mod:`aeroguide.runtime.adaptation`), not the plant's b_H that these errors compare with.
 
-A run with neither has none of these (its result is the former one). Runs without a subject
-and with an unchanged human have nothing to add.
+A run with neither has none of these (its result is the former one). The ideal simulator's
+runs with ``human.b_h_steps`` (:mod:`aeroguide.sim.piecewise`) gain the true ``b_h`` too; its
+runs with adaptation are the guidance node's with ideal sensing
+(:mod:`aeroguide.sim.ideal_adaptive`), so they gain all of the above.
 """
 
 from __future__ import annotations
@@ -69,8 +71,10 @@ def adaptation_summary(scenario: Scenario) -> dict | None:
 
 
 def refuse_in_ideal(scenarios) -> None:
-    """Refuse ``human.b_h_steps`` and ``controller.adaptation`` in the ideal simulators: the
-    compiled ideal loops have a constant b_H and no guidance node.
+    """Refuse ``human.b_h_steps`` and ``controller.adaptation`` in the ideal batch
+    (:func:`aeroguide.sim.simulate_batch`, ``sweep``): its SIMD lanes have a constant b_H and
+    no guidance node. One run (:func:`aeroguide.sim.simulate`) has both
+    (:mod:`aeroguide.sim.piecewise`, :mod:`aeroguide.sim.ideal_adaptive`).
 
     Raises
     ------
@@ -83,16 +87,16 @@ def refuse_in_ideal(scenarios) -> None:
         who = f"scenario {j}: " if len(scenarios) > 1 else ""
         if s.human.b_h_steps:
             raise ValueError(
-                f"{who}human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} runs "
-                "in the realistic simulator only (simulate --realistic, simulate_realistic, "
-                "or simulate(scenario, subject=...)); the ideal simulator has a constant b_H"
+                f"{who}human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} is not "
+                "available in the ideal batch (simulate_batch, sweep: a constant b_H per "
+                "lane); one run has it (aeroguide simulate, simulate, simulate_realistic)"
             )
         if s.controller.adaptation != "none":
             raise ValueError(
-                f"{who}controller.adaptation = {s.controller.adaptation!r} runs in "
-                "the guidance node (simulate --realistic, simulate_realistic, "
-                "simulate(scenario, subject=...), GuidanceNode); the ideal simulator has a "
-                "fixed b_A"
+                f"{who}controller.adaptation = {s.controller.adaptation!r} is not available "
+                "in the ideal batch (simulate_batch, sweep: a fixed b_A per lane); it runs in "
+                "the guidance node (aeroguide simulate, simulate, simulate_realistic, "
+                "GuidanceNode)"
             )
 
 
