@@ -143,8 +143,10 @@ def simulate_realistic_cli(
     ss, why_not = None, "a reactive subject (speed keeping, gait) is not the paper's mass–damper"
     if subject is None:
         from aeroguide.cli.analyze import prediction
+        from aeroguide.sim.adaptation_result import window_human
 
-        ss, why_not = prediction(result.scenario)
+        s_win, why_not = window_human(result.scenario)  # with human.b_h_steps: the last one's
+        ss, why_not = (None, why_not) if s_win is None else prediction(s_win)
     outputs: dict[str, Any] = {}
     if out is not None:
         from aeroguide.io.realistic_output import write_realistic_run

@@ -190,6 +190,7 @@ def print_metrics(con: Any, result: SimResult, predicted: dict[str, float]) -> N
     from rich.table import Table
 
     from aeroguide.cli.common import METRIC_INFO, fmt
+    from aeroguide.sim.adaptation_result import adaptation_metric_info
 
     table = Table(title=f"steady-state metrics over the final {result.window:g} s window")
     for name, kw in (("metric", {}), ("quantity", {}), ("simulated", {"justify": "right"}),
@@ -197,7 +198,7 @@ def print_metrics(con: Any, result: SimResult, predicted: dict[str, float]) -> N
         table.add_column(name, no_wrap=True, **kw)
     unsettled = unsettled_names(result)
     for name, value in result.metrics.items():
-        unit, meaning = METRIC_INFO.get(name, ("", ""))
+        unit, meaning = METRIC_INFO.get(name) or adaptation_metric_info(name)
         mark = UNSETTLED_MARK if name in unsettled else ""
         table.add_row(name, meaning, fmt(value) + mark, fmt(predicted.get(name)), unit)
     con.print(table)

@@ -151,6 +151,10 @@ def simulate(
     if bag is not None:
         require_extra("simulate --bag", "ros2", "rosbags")
     scenario = load(scenario_file, set_, realism_note="simulate --realistic")
+    if bag is not None and scenario.controller.adaptation != "none":
+        fail([f"aeroguide: error: --bag with controller.adaptation = "
+              f"{scenario.controller.adaptation!r}: the node's streams are written by "
+              "simulate --realistic --bag (-s realism.sensing.mode=ideal for exact sensing)"])  # fmt: skip
     if out is not None:
         from aeroguide.io.output import FILES
 
@@ -188,7 +192,10 @@ def simulate(
         warnings.append("the state became non-finite during the run (diverged)")
 
     warnings += settled.convergence_warnings(result, durations)
-    ss, why_not = prediction(scenario)
+    from aeroguide.sim.adaptation_result import window_human
+
+    s_win, why_not = window_human(scenario)  # with human.b_h_steps: the last step's human
+    ss, why_not = (None, why_not) if s_win is None else prediction(s_win)
     sat = _saturated_fraction(result)
     if ss is not None and sat < 1.0:
         warnings.append(
@@ -201,6 +208,8 @@ def simulate(
     if out is not None:
         from aeroguide.io.output import write_run
 
+        if result.is_realistic:  # controller.adaptation: the node's run (sim.ideal_adaptive)
+            from aeroguide.io.realistic_output import write_realistic_run as write_run
         try:
             paths = write_run(result, out, steady_state=ss, overwrite=force)
             outputs = {k: str(p) for k, p in paths.items()}

@@ -99,6 +99,7 @@ def _plottable(result: SimResult) -> Any:
         scenario=result.scenario, t=result.t, p_h=result.p_h, p_r=result.p_v, v_h=result.v_h,
         f_c=result.f_c, gamma=result.gamma, tension=result.tension,
         slack=result.tension <= 0.0, window=result.window,
+        states=result.states, estimates=result.estimates,  # b_H steps, adaptation
     )  # fmt: skip
 
 

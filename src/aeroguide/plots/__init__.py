@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from aeroguide.plots.adaptation import adaptation_series, damping_title, draw_adaptation
 from aeroguide.plots.style import LAW_STYLE, metric_label, setting_label
 
 if TYPE_CHECKING:
@@ -57,7 +58,10 @@ def plot_run(
     2. planar force felt by the human ``‖f_c,xy‖`` and the desired saturated guidance force
        ``‖γ_xy‖`` (their gap is the force error of ``eqn:cableForce_posCtrlSat``);
     3. human speed ``‖v_H,xy‖``;
-    4. cable tension (``eqn:cableForce``) with the slack intervals shaded.
+    4. cable tension (``eqn:cableForce``) with the slack intervals shaded;
+    5. and 6., with ``human.b_h_steps`` or ``controller.adaptation``: the true b_H with the
+       estimate b̂_H and its band, and b_A against Theorem 5's bound 4 b_H
+       (:mod:`aeroguide.plots.adaptation`).
 
     The final window of the steady-state metrics is shaded grey in the time plots.
 
@@ -78,14 +82,12 @@ def plot_run(
     s = result.scenario
     t = result.t
     sl = _decimate(t.size)
-    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
-    ax_top, ax_f, ax_v, ax_t = fig.subplots(2, 2).ravel()
+    series = adaptation_series(result)  # b_H steps or adaptation: two more panels
+    fig = Figure(figsize=(11.0, 11.0 if series else 7.5), layout="constrained")
+    panels = fig.subplots(3 if series else 2, 2).ravel()
+    ax_top, ax_f, ax_v, ax_t = panels[:4]
     law = LAW_LABELS.get(s.controller.law, s.controller.law)
-    fig.suptitle(
-        title
-        or f"{s.name}: law {law}, $b_A$ = {s.robot.B_A[0, 0]:g} kg/s, "
-        f"$b_H$ = {s.human.B_H[0, 0]:g} kg/s"
-    )
+    fig.suptitle(title or f"{s.name}: law {law}, {damping_title(s)}")
 
     # 1. top view
     p_h, p_r = result.p_h, result.p_r
@@ -149,6 +151,8 @@ def plot_run(
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     ax_top.grid(True, alpha=0.3)
+    if series:
+        draw_adaptation(panels[4], panels[5], result, series, sl)
     return fig
 
 

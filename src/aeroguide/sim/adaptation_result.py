@@ -31,16 +31,37 @@ from aeroguide.sim import realistic_layout as RL
 __all__ = [
     "RECONVERGE_TOL",
     "adaptation_metrics",
+    "adaptation_metric_info",
     "adaptation_signals",
     "adaptation_summary",
     "b_h_signal",
     "b_h_step_fields",
     "gated_scenarios",
     "refuse_in_ideal",
+    "window_human",
 ]
 
 RECONVERGE_TOL = 0.1
 """Relative band of b̂_H around the true b_H within which the estimate counts as converged."""
+
+
+def adaptation_metric_info(name: str) -> tuple[str, str]:
+    """``(unit, short meaning)`` of an adaptation metric (module notes), for the CLI's tables;
+    ``("", "")`` for another name.
+
+    Examples
+    --------
+    >>> adaptation_metric_info("b_h_reconverge_time_1")
+    ('s', 'time to b̂_H within 10 % after step 1')
+    """
+    if name.startswith("b_h_reconverge_time_"):
+        i = name.removeprefix("b_h_reconverge_time_")
+        return "s", f"time to b̂_H within {100 * RECONVERGE_TOL:g} % after step {i}"
+    return {
+        "b_h_estimate_final": ("kg/s", "b̂_H at the end"),
+        "b_a_final": ("kg/s", "adapted b_A at the end"),
+        "b_h_estimate_error_final": ("1", "|b̂_H − b_H| / b_H at the end"),
+    }.get(name, ("", ""))
 
 
 def b_h_step_fields(steps) -> dict[str, list[float]]:
@@ -98,6 +119,33 @@ def refuse_in_ideal(scenarios) -> None:
                 "the guidance node (aeroguide simulate, simulate, simulate_realistic, "
                 "GuidanceNode)"
             )
+
+
+def window_human(scenario: Scenario) -> tuple[Scenario | None, str | None]:
+    """The scenario whose steady state the metrics window shows, or None and why not: with
+    ``human.b_h_steps``, the human of the last step (planar b_H), unless that step lies
+    inside the window.
+
+    Examples
+    --------
+    >>> s = Scenario().with_updates({"human.b_h_steps": [[5.0, 15.0]]})
+    >>> float(window_human(s)[0].human.B_H[0, 0])
+    15.0
+    >>> window_human(s.with_updates({"human.b_h_steps": [[40.0, 15.0]]}))[1]
+    'b_H steps at 40 s, inside the metrics window (from 30 s): no steady state'
+    """
+    steps = scenario.human.b_h_steps
+    if not steps:
+        return scenario, None
+    t_win = scenario.sim.duration - scenario.sim.window
+    if steps[-1][0] > t_win:
+        return None, (
+            f"b_H steps at {steps[-1][0]:g} s, inside the metrics window (from {t_win:g} s): "
+            "no steady state"
+        )
+    b_h = scenario.human.B_H.copy()
+    b_h[0, 0] = b_h[1, 1] = steps[-1][1]
+    return scenario.with_updates({"human.b_h": b_h.tolist(), "human.b_h_steps": []}), None
 
 
 def gated_scenarios(scenario: Scenario) -> list[Scenario]:
