@@ -41,12 +41,22 @@ def _sweep_rows(axes):
     return rows
 
 
+ADAPTIVE = Scenario().with_updates(
+    {"controller.law": "gamma_h", "controller.adaptation": "rls", "robot.b_a": 60.0,
+     "human.b_h": 40.0, "human.b_h_steps": [[4.0, 15.0], [8.0, 30.0]], "sim.duration": 12.0,
+     "sim.control_dt": 0.01, "initial.v_h": [0.1, 0.0, 0.0], "reference.p_h": [50.0, 0.0, 0.0]}
+)  # fmt: skip
+
+
 def _figures(rep):
     run = simulate(Scenario().with_updates({"sim.duration": 2.0}))
+    steps = ADAPTIVE.with_updates({"controller.adaptation": "none", "robot.b_a": 40.0})
     one = {"human.b_h": [10.0, 20.0, 30.0], "controller.law": ["gamma", "gamma_h"]}
     two = {"human.b_h": [10.0, 20.0], "robot.b_a": [5.0, 10.0], "controller.law": ["gamma"]}
     return {
         "trajectory.png": plot_run(run),
+        "trajectory.png (adaptation)": plot_run(simulate(ADAPTIVE)),
+        "trajectory.png (b_H steps)": plot_run(simulate(steps)),
         "sweep.png (one axis)": plot_sweep(_sweep_rows(one), one),
         "sweep.png (two axes)": plot_sweep(_sweep_rows(two), two),
         "damping.png": F.fig_damping(rep.config),
@@ -141,6 +151,31 @@ def test_legends_do_not_cover_data(figures):
                     & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1)
                 )  # fmt: skip
                 assert not inside.any(), (name, ax.get_title(), int(inside.sum()))
+
+
+def test_adaptation_panels_show_estimate_band_and_bound_without_covering_them(figures):
+    """The two panels under a run with b_H steps / adaptation: the true b_H, b̂_H with its
+    band, b_A against Theorem 5's bound 4 b_H; their legends cover none of their data."""
+    for name, want_h, want_a in (
+        ("trajectory.png (adaptation)", {"true $b_H$", r"estimate $\hat b_H$",
+         r"$\hat b_H \pm 2\,\sigma$"}, {"adapted $b_A$", "fallback $b_A$"}),
+        ("trajectory.png (b_H steps)", {"true $b_H$"}, {"fixed $b_A$ (robot.b_a)"}),
+    ):  # fmt: skip
+        fig = figures[name]
+        ax_h, ax_a = fig.axes[4], fig.axes[5]
+        assert (ax_h.get_title(), ax_a.get_title()) == ("human damping", "robot damping")
+        labels = [set(ax.get_legend_handles_labels()[1]) for ax in (ax_h, ax_a)]
+        assert want_h <= labels[0] and want_a | {"Theorem 5 bound $4 b_H$"} <= labels[1], labels
+        assert "$b_H$ step" in labels[0] & labels[1]
+        renderer = fig.canvas.get_renderer()
+        for ax in (ax_h, ax_a):
+            box = ax.get_legend().get_window_extent(renderer)
+            pts = _data_points(ax)
+            pts = pts[pts[:, 0] < ax.transData.transform((ax.get_xlim()[1], 0))[0] - 1]
+            inside = (pts[:, 0] > box.x0) & (pts[:, 0] < box.x1) & (pts[:, 1] > box.y0) & (
+                pts[:, 1] < box.y1)  # fmt: skip
+            assert not inside.any(), (name, ax.get_title(), int(inside.sum()))
+    assert "$b_H$ = 40 → 15 → 30 kg/s" in fig.get_suptitle()
 
 
 def test_every_metric_and_gain_has_a_unit():

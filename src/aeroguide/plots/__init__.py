@@ -90,7 +90,8 @@ def plot_run(
     fig.suptitle(title or f"{s.name}: law {law}, {damping_title(s)}")
 
     # 1. top view
-    p_h, p_r = result.p_h, result.p_r
+    p_h = result.p_h
+    p_r = result.p_v if hasattr(result, "p_v") else result.p_r  # a node's run: the vehicle
     ax_top.plot(p_h[sl, 0], p_h[sl, 1], color="C0", label=r"human $\mathbf{p}_H$")
     ax_top.plot(p_r[sl, 0], p_r[sl, 1], color="C1", ls="--", label=r"robot $\mathbf{p}_R$")
     ax_top.plot(p_h[0, 0], p_h[0, 1], "o", color="C0", ms=5, label="start")
