@@ -54,5 +54,5 @@ def test_the_node_with_fixed_b_a_gives_the_ideal_kernel_s_metrics():
 
 
 def test_x0_is_refused_with_adaptation():
-    with pytest.raises(ValueError, match="x0 is not available with controller.adaptation"):
+    with pytest.raises(ValueError, match=r"x0 is not available with controller\.adaptation"):
         simulate(WALK.with_updates({"controller.adaptation": "rls"}), np.zeros(12))

@@ -152,9 +152,13 @@ def simulate(
         require_extra("simulate --bag", "ros2", "rosbags")
     scenario = load(scenario_file, set_, realism_note="simulate --realistic")
     if bag is not None and scenario.controller.adaptation != "none":
-        fail([f"aeroguide: error: --bag with controller.adaptation = "
-              f"{scenario.controller.adaptation!r}: the node's streams are written by "
-              "simulate --realistic --bag (-s realism.sensing.mode=ideal for exact sensing)"])  # fmt: skip
+        fail(
+            [
+                f"aeroguide: error: --bag with controller.adaptation = "
+                f"{scenario.controller.adaptation!r}: the node's streams are written by "
+                "simulate --realistic --bag (-s realism.sensing.mode=ideal: exact sensing)"
+            ]
+        )
     if out is not None:
         from aeroguide.io.output import FILES
 

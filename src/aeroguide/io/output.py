@@ -181,7 +181,10 @@ def run_metadata(result: SimResult, files: dict[str, str] | None = None) -> dict
 
 
 def _write_npz(result: SimResult, f: IO[bytes]) -> None:
+    from aeroguide.sim.adaptation_result import adaptation_arrays
+
     arrays = {name: np.asarray(getattr(result, name)) for name in ARRAYS}
+    arrays.update(adaptation_arrays(result))  # b_h with human.b_h_steps
     np.savez_compressed(
         f,
         **arrays,

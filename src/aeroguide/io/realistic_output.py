@@ -119,7 +119,10 @@ def write_realistic_run(
     writers: dict[str, Callable[[IO[bytes]], None]] = {}
 
     def npz(f: IO[bytes]) -> None:
+        from aeroguide.sim.adaptation_result import adaptation_arrays
+
         arrays = {name: np.asarray(getattr(result, name)) for name in ARRAYS}
+        arrays.update(adaptation_arrays(result))  # b_h steps, b̂_H, its sd, b_A, the tank
         goals = np.asarray(result.scenario.reference.goals, dtype=float)
         np.savez_compressed(f, **arrays, goals=goals)
 

@@ -30,8 +30,9 @@ from aeroguide.sim import realistic_layout as RL
 
 __all__ = [
     "RECONVERGE_TOL",
-    "adaptation_metrics",
+    "adaptation_arrays",
     "adaptation_metric_info",
+    "adaptation_metrics",
     "adaptation_signals",
     "adaptation_summary",
     "b_h_signal",
@@ -43,6 +44,19 @@ __all__ = [
 
 RECONVERGE_TOL = 0.1
 """Relative band of b̂_H around the true b_H within which the estimate counts as converged."""
+
+
+def adaptation_arrays(result) -> dict[str, np.ndarray]:
+    """The signals of a human who changes and of the adaptation a result holds, by name
+    (``b_h`` of ``states``; ``b_h_est``, ``b_h_sd``, ``b_a``, ``tank`` of ``estimates``), for
+    ``trajectory.npz``; empty for a run with neither."""
+    out = {}
+    for group, names in (("states", ("b_h",)), ("estimates", ("b_h_est", "b_h_sd", "b_a", "tank"))):
+        signals = getattr(result, group, None)
+        out.update(
+            {k: np.asarray(signals[k]) for k in names if signals is not None and k in signals}
+        )
+    return out
 
 
 def adaptation_metric_info(name: str) -> tuple[str, str]:

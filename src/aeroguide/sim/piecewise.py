@@ -33,9 +33,10 @@ true planar ``b_h`` [kg/s] in ``states``.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-from aeroguide.analysis.metric_sums import SUMS
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.model.layout import TH_B_H0
 from aeroguide.params import Scenario
@@ -92,7 +93,7 @@ def _pieces(scenario: Scenario, steps: list[int]) -> list[tuple[int, int, float,
     b0 = float(scenario.human.B_H[0, 0])
     bounds = sorted(cuts)
     out = []
-    for k0, k1 in zip(bounds[:-1], bounds[1:], strict=True):
+    for k0, k1 in itertools.pairwise(bounds):
         b = next((v for k, v in reversed(values) if k <= k0), b0)
         out.append((k0, k1, float(b), k0 >= w0))
     return out
@@ -204,9 +205,7 @@ def simulate_piecewise(
             gi += int(rec_goal[0, -1])
             x, k0 = x_next, end
     rec = np.concatenate(rows)
-    res = SimResult.from_record(
-        scenario, rec, np.concatenate(goal_rows), x[0], acc
-    )
+    res = SimResult.from_record(scenario, rec, np.concatenate(goal_rows), x[0], acc)
     t = res.t
     return _with_b_h(res, signals(t, **dict(res.states), b_h=np.concatenate(b_rows)))
 
