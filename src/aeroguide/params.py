@@ -106,8 +106,8 @@ class HumanParams(_Section):
     b_h_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
         (),
         description="a human who changes: [[t0, b_h0], [t1, b_h1], ...], planar b_H [kg/s] "
-        "from t_i [s] on (piecewise constant, times increasing; before t0: b_h). Realistic "
-        "simulator and simulate(subject=...) only",
+        "from t_i [s] on (piecewise constant, times increasing and before sim.duration; before "
+        "t0: b_h). In the ideal simulator the t_i are whole control periods",
     )
 
     _spd = field_validator("b_h")(_check_spd)

@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-
 from cli_checks import assert_bad_input
 from typer.testing import CliRunner
 
@@ -50,8 +49,8 @@ def test_ideal_simulate_reports_the_adaptation_after_each_step():
 
 
 def test_ideal_simulate_with_b_h_steps_writes_b_h_and_its_plot(tmp_path):
-    args = ["simulate", "--json", "-s", "controller.law=gamma_h", "-s", "robot.b_a=50",
-            "-s", "human.b_h_steps=[[20.0, 15.0], [40.0, 45.0]]", "--out", str(tmp_path)]  # fmt: skip
+    args = ["simulate", "--json", "-s", "controller.law=gamma_h", "-s", "robot.b_a=50", "-s",
+            "human.b_h_steps=[[20.0, 15.0], [40.0, 45.0]]", "--out", str(tmp_path)]  # fmt: skip
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.stderr
     out = json.loads(res.stdout)

@@ -12,7 +12,10 @@ that subject, the realistic loop with :meth:`Realism.ideal() <aeroguide.realism.
 (true-state sensing, measured v_H, the robot on the node's set-point), and returns its
 :class:`~aeroguide.sim.realistic_result.RealisticResult`. For a passive subject that loop
 gives the ideal simulator's metrics to ~1e-3 (the node holds u_A and the force over a control
-period: ``tests/sim/test_realistic.py``).
+period: ``tests/sim/test_realistic.py``). A scenario with ``controller.adaptation`` runs in the
+same loop (the estimator lives in the guidance node: :mod:`aeroguide.sim.ideal_adaptive`); one
+with ``human.b_h_steps`` alone in the ideal kernel, piecewise (:mod:`aeroguide.sim.piecewise`,
+exact joins). :func:`simulate_batch` refuses both.
 
 Examples
 --------
@@ -128,8 +131,8 @@ def simulate(
         The step is too coarse (:func:`aeroguide.analysis.step_size.coarse_step_reasons`)
         and ``allow_coarse_step`` is false.
     ValueError
-        An invalid ``x0``, or ``x0`` with a ``subject``; ``human.b_h_steps`` or
-        ``controller.adaptation`` without a ``subject`` (realistic loop only).
+        An invalid ``x0``, or ``x0`` with a ``subject`` or ``controller.adaptation``; a time of
+        ``human.b_h_steps`` off the control grid.
     """
     if subject is not None:
         if x0 is not None:
