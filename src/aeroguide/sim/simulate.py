@@ -145,6 +145,8 @@ def simulate(
             trajectory=trajectory, allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
         )  # fmt: skip
+    if not isinstance(scenario, Scenario):
+        gate([scenario])  # its TypeError names what was given
     if scenario.controller.adaptation != "none":
         from aeroguide.sim.ideal_adaptive import simulate_adaptive  # lazy: realistic loop
 
