@@ -80,6 +80,14 @@ def test_bad_b_h_steps_exit_2_naming_the_field_value_and_rule(value, needle):
     )
 
 
+def test_ideal_simulate_refuses_a_b_h_step_that_breaks_theorem_5():
+    """b_A = 100 kg/s is within 0 < b_A < 4 b_H at 30 kg/s but not after the step to 20."""
+    args = ["simulate", "-s", "controller.law=gamma_h", "-s", "robot.b_a=100"]
+    assert CliRunner().invoke(app, [*args, "-s", "human.b_h_steps=[[2.0, 40.0]]"]).exit_code == 0
+    res = CliRunner().invoke(app, [*args, "-s", "human.b_h_steps=[[2.0, 20.0]]"])
+    assert_bad_input(res, "0 < b_A < 4 b_H fails", "b_H = [20.0, 20.0]", "--allow-unstable")
+
+
 def test_ideal_simulate_refuses_what_it_cannot_do_with_adaptation(tmp_path):
     assert_bad_input(
         CliRunner().invoke(app, ["simulate", *ADAPT, "--bag", str(tmp_path / "bag")]),

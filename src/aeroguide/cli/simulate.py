@@ -166,10 +166,12 @@ def simulate(
     if bag is not None:
         preflight("--bag", bag, bags=["."], force=force, apart=[out])
     from aeroguide.cli.gating import gate_or_fail
+    from aeroguide.sim.adaptation_result import gated_scenarios
 
     warnings = gate_or_fail(
-        [scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step
-    )
+        gated_scenarios(scenario), allow_unstable=allow_unstable,
+        allow_coarse_step=allow_coarse_step,
+    )  # every b_H of human.b_h_steps; with adaptation at the fallback b_A  # fmt: skip
     from aeroguide.cli.bag import bag_recording
     from aeroguide.sim import simulate as run
 

@@ -166,7 +166,7 @@ def gated_scenarios(scenario: Scenario) -> list[Scenario]:
     """The scenarios the gating rule checks for a run of ``scenario``: one per b_H the human
     has (``human.b_h`` and each of ``human.b_h_steps``), with adaptation at its fallback b_A
     (the b_A in use whenever the estimate is not trusted; the schedule keeps the adapted one
-    below Theorem 5's bound at the estimate)."""
+    below Theorem 5's bound at the estimate). Each step's scenario is named after the step."""
     from aeroguide.runtime.config import fallback_b_a
 
     if scenario.controller.adaptation == "none" and not scenario.human.b_h_steps:
@@ -174,8 +174,11 @@ def gated_scenarios(scenario: Scenario) -> list[Scenario]:
     base = {"human.b_h_steps": []}
     if scenario.controller.adaptation != "none":
         base["robot.b_a"] = fallback_b_a(scenario)
-    values = [None] + [b for _, b in scenario.human.b_h_steps]
-    return [scenario.with_updates(base if b is None else {**base, "human.b_h": b}) for b in values]
+    steps = [
+        {**base, "human.b_h": b, "name": f"{scenario.name}, human.b_h_steps[{i}] from {t:g} s"}
+        for i, (t, b) in enumerate(scenario.human.b_h_steps)
+    ]  # named so that a refusal says which b_H it is
+    return [scenario.with_updates(u) for u in (base, *steps)]
 
 
 def reconverge_time(t: np.ndarray, est: np.ndarray, true: np.ndarray, t0: float, t1: float):
