@@ -34,6 +34,7 @@ true planar ``b_h`` [kg/s] in ``states``.
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 
 import numpy as np
 
@@ -103,7 +104,7 @@ def _local_plan(k0: int, k1: int, every: int, first: int) -> tuple[int, np.ndarr
     """``(first_l, ks)``: the kernel's local first sample for the global plan
     ``first + i·every`` and the local indices it records on ``[0, k1 − k0]``."""
     n = k1 - k0
-    first_l = first - k0 if k0 <= first else (-(k0 - first)) % every
+    first_l = first - k0 if k0 <= first else (first - k0) % every
     ks = np.arange(first_l, n + 1, every) if first_l <= n else np.empty(0, dtype=np.int64)
     if ks.size == 0 or ks[-1] != n:
         ks = np.append(ks, n)
@@ -183,12 +184,12 @@ def simulate_piecewise(
                 x0=x, theta=theta, goals=np.ascontiguousarray(g[None]),
                 n_goals=np.array([g.shape[0]], dtype=np.int64),
             )  # fmt: skip
-            first_l, ks = _local_plan(k0, end, 1, 0) if full else _local_plan(k0, end, every, first)
+            step, start = (1, 0) if full else (every, first)  # the window: every step
+            first_l, ks = _local_plan(k0, end, step, start)
             rec = np.empty((1, ks.size, K.N_REC))
             rec_goal = np.empty((1, ks.size), dtype=np.int64)
             x_next = np.empty((1, 12))
             grid = (dt, sub, (end - k0) // sub, rk_a, rk_b, continuous)
-            step = 1 if full else every
             K.run_block(0, 1, part, grid, step, first_l, x_next, np.zeros((1, K.N_ACC)), rec,
                         rec_goal)  # fmt: skip
             k = k0 + ks
@@ -206,11 +207,4 @@ def simulate_piecewise(
             x, k0 = x_next, end
     rec = np.concatenate(rows)
     res = SimResult.from_record(scenario, rec, np.concatenate(goal_rows), x[0], acc)
-    t = res.t
-    return _with_b_h(res, signals(t, **dict(res.states), b_h=np.concatenate(b_rows)))
-
-
-def _with_b_h(res: SimResult, states) -> SimResult:
-    from dataclasses import replace
-
-    return replace(res, states=states)
+    return replace(res, states=signals(res.t, **dict(res.states), b_h=np.concatenate(b_rows)))
