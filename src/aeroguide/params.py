@@ -106,8 +106,8 @@ class HumanParams(_Section):
     b_h_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
         (),
         description="a human who changes: [[t0, b_h0], [t1, b_h1], ...], planar b_H [kg/s] "
-        "from t_i [s] on (piecewise constant, times increasing; before t0: b_h). Realistic "
-        "simulator and simulate(subject=...) only",
+        "from t_i [s] on (piecewise constant, times increasing and before sim.duration; before "
+        "t0: b_h). In the ideal simulator the t_i are whole control periods",
     )
 
     _spd = field_validator("b_h")(_check_spd)
@@ -441,6 +441,16 @@ class Scenario(_Section):
                 f"controller.adaptation = {self.controller.adaptation!r} adapts the B_A of Γ_H: "
                 f"it needs controller.law = 'gamma_h', got {self.controller.law!r}"
             )
+        return self
+
+    @model_validator(mode="after")
+    def _b_h_steps_in_run(self):
+        for i, (t, _) in enumerate(self.human.b_h_steps):
+            if t >= self.sim.duration:
+                raise ValueError(
+                    f"human.b_h_steps[{i}][0] = {t!r} s must be < sim.duration = "
+                    f"{self.sim.duration!r} s (a step at or after the end changes nothing)"
+                )
         return self
 
     @model_validator(mode="after")

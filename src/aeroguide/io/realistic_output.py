@@ -99,6 +99,7 @@ def _plottable(result: SimResult) -> Any:
         scenario=result.scenario, t=result.t, p_h=result.p_h, p_r=result.p_v, v_h=result.v_h,
         f_c=result.f_c, gamma=result.gamma, tension=result.tension,
         slack=result.tension <= 0.0, window=result.window,
+        states=result.states, estimates=result.estimates,  # b_H steps, adaptation
     )  # fmt: skip
 
 
@@ -118,7 +119,10 @@ def write_realistic_run(
     writers: dict[str, Callable[[IO[bytes]], None]] = {}
 
     def npz(f: IO[bytes]) -> None:
+        from aeroguide.sim.adaptation_result import adaptation_arrays
+
         arrays = {name: np.asarray(getattr(result, name)) for name in ARRAYS}
+        arrays.update(adaptation_arrays(result))  # b_h steps, b̂_H, its sd, b_A, the tank
         goals = np.asarray(result.scenario.reference.goals, dtype=float)
         np.savez_compressed(f, **arrays, goals=goals)
 

@@ -1,4 +1,4 @@
-"""What a realistic run reports about a human who changes and the adaptation of b_A.
+"""What a run of the guidance node reports about a human who changes and the adaptation of b_A.
 
 A run with ``human.b_h_steps`` or ``controller.adaptation != "none"`` gains, in
 ``SimResult.states``, the true planar ``b_h`` [kg/s] and, in ``SimResult.estimates``, the
@@ -13,8 +13,10 @@ with adaptation, ``SimResult.metrics`` gains:
   last sample. With a speed-keeping subject the estimate is its incremental damping
   (:mod:`aeroguide.runtime.adaptation`), not the plant's b_H that these errors compare with.
 
-A run with neither has none of these (its result is the former one). Runs without a subject
-and with an unchanged human have nothing to add.
+A run with neither has none of these (its result is the former one). The ideal simulator's
+runs with ``human.b_h_steps`` (:mod:`aeroguide.sim.piecewise`) gain the true ``b_h`` too; its
+runs with adaptation are the guidance node's with ideal sensing
+(:mod:`aeroguide.sim.ideal_adaptive`), so they gain all of the above.
 """
 
 from __future__ import annotations
@@ -28,6 +30,8 @@ from aeroguide.sim import realistic_layout as RL
 
 __all__ = [
     "RECONVERGE_TOL",
+    "adaptation_arrays",
+    "adaptation_metric_info",
     "adaptation_metrics",
     "adaptation_signals",
     "adaptation_summary",
@@ -35,10 +39,43 @@ __all__ = [
     "b_h_step_fields",
     "gated_scenarios",
     "refuse_in_ideal",
+    "window_human",
 ]
 
 RECONVERGE_TOL = 0.1
 """Relative band of b̂_H around the true b_H within which the estimate counts as converged."""
+
+
+def adaptation_arrays(result) -> dict[str, np.ndarray]:
+    """The signals of a human who changes and of the adaptation a result holds, by name
+    (``b_h`` of ``states``; ``b_h_est``, ``b_h_sd``, ``b_a``, ``tank`` of ``estimates``), for
+    ``trajectory.npz``; empty for a run with neither."""
+    out = {}
+    for group, names in (("states", ("b_h",)), ("estimates", ("b_h_est", "b_h_sd", "b_a", "tank"))):
+        signals = getattr(result, group, None)
+        out.update(
+            {k: np.asarray(signals[k]) for k in names if signals is not None and k in signals}
+        )
+    return out
+
+
+def adaptation_metric_info(name: str) -> tuple[str, str]:
+    """``(unit, short meaning)`` of an adaptation metric (module notes), for the CLI's tables;
+    ``("", "")`` for another name.
+
+    Examples
+    --------
+    >>> adaptation_metric_info("b_h_reconverge_time_1")
+    ('s', 'time to b̂_H within 10 % after step 1')
+    """
+    if name.startswith("b_h_reconverge_time_"):
+        i = name.removeprefix("b_h_reconverge_time_")
+        return "s", f"time to b̂_H within {100 * RECONVERGE_TOL:g} % after step {i}"
+    return {
+        "b_h_estimate_final": ("kg/s", "b̂_H at the end"),
+        "b_a_final": ("kg/s", "adapted b_A at the end"),
+        "b_h_estimate_error_final": ("1", "|b̂_H − b_H| / b_H at the end"),
+    }.get(name, ("", ""))
 
 
 def b_h_step_fields(steps) -> dict[str, list[float]]:
@@ -69,8 +106,10 @@ def adaptation_summary(scenario: Scenario) -> dict | None:
 
 
 def refuse_in_ideal(scenarios) -> None:
-    """Refuse ``human.b_h_steps`` and ``controller.adaptation`` in the ideal simulators: the
-    compiled ideal loops have a constant b_H and no guidance node.
+    """Refuse ``human.b_h_steps`` and ``controller.adaptation`` in the ideal batch
+    (:func:`aeroguide.sim.simulate_batch`, ``sweep``): its SIMD lanes have a constant b_H and
+    no guidance node. One run (:func:`aeroguide.sim.simulate`) has both
+    (:mod:`aeroguide.sim.piecewise`, :mod:`aeroguide.sim.ideal_adaptive`).
 
     Raises
     ------
@@ -83,24 +122,51 @@ def refuse_in_ideal(scenarios) -> None:
         who = f"scenario {j}: " if len(scenarios) > 1 else ""
         if s.human.b_h_steps:
             raise ValueError(
-                f"{who}human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} runs "
-                "in the realistic simulator only (simulate --realistic, simulate_realistic, "
-                "or simulate(scenario, subject=...)); the ideal simulator has a constant b_H"
+                f"{who}human.b_h_steps = {[list(x) for x in s.human.b_h_steps]} is not "
+                "available in the ideal batch (simulate_batch, sweep: a constant b_H per "
+                "lane); one run has it (aeroguide simulate, simulate, simulate_realistic)"
             )
         if s.controller.adaptation != "none":
             raise ValueError(
-                f"{who}controller.adaptation = {s.controller.adaptation!r} runs in "
-                "the guidance node (simulate --realistic, simulate_realistic, "
-                "simulate(scenario, subject=...), GuidanceNode); the ideal simulator has a "
-                "fixed b_A"
+                f"{who}controller.adaptation = {s.controller.adaptation!r} is not available "
+                "in the ideal batch (simulate_batch, sweep: a fixed b_A per lane); it runs in "
+                "the guidance node (aeroguide simulate, simulate, simulate_realistic, "
+                "GuidanceNode)"
             )
+
+
+def window_human(scenario: Scenario) -> tuple[Scenario | None, str | None]:
+    """The scenario whose steady state the metrics window shows, or None and why not: with
+    ``human.b_h_steps``, the human of the last step (planar b_H), unless that step lies
+    inside the window.
+
+    Examples
+    --------
+    >>> s = Scenario().with_updates({"human.b_h_steps": [[5.0, 15.0]]})
+    >>> float(window_human(s)[0].human.B_H[0, 0])
+    15.0
+    >>> window_human(s.with_updates({"human.b_h_steps": [[40.0, 15.0]]}))[1]
+    'b_H steps at 40 s, inside the metrics window (from 30 s): no steady state'
+    """
+    steps = scenario.human.b_h_steps
+    if not steps:
+        return scenario, None
+    t_win = scenario.sim.duration - scenario.sim.window
+    if steps[-1][0] > t_win:
+        return None, (
+            f"b_H steps at {steps[-1][0]:g} s, inside the metrics window (from {t_win:g} s): "
+            "no steady state"
+        )
+    b_h = scenario.human.B_H.copy()
+    b_h[0, 0] = b_h[1, 1] = steps[-1][1]
+    return scenario.with_updates({"human.b_h": b_h.tolist(), "human.b_h_steps": []}), None
 
 
 def gated_scenarios(scenario: Scenario) -> list[Scenario]:
     """The scenarios the gating rule checks for a run of ``scenario``: one per b_H the human
     has (``human.b_h`` and each of ``human.b_h_steps``), with adaptation at its fallback b_A
     (the b_A in use whenever the estimate is not trusted; the schedule keeps the adapted one
-    below Theorem 5's bound at the estimate)."""
+    below Theorem 5's bound at the estimate). Each step's scenario is named after the step."""
     from aeroguide.runtime.config import fallback_b_a
 
     if scenario.controller.adaptation == "none" and not scenario.human.b_h_steps:
@@ -108,8 +174,11 @@ def gated_scenarios(scenario: Scenario) -> list[Scenario]:
     base = {"human.b_h_steps": []}
     if scenario.controller.adaptation != "none":
         base["robot.b_a"] = fallback_b_a(scenario)
-    values = [None] + [b for _, b in scenario.human.b_h_steps]
-    return [scenario.with_updates(base if b is None else {**base, "human.b_h": b}) for b in values]
+    steps = [
+        {**base, "human.b_h": b, "name": f"{scenario.name}, human.b_h_steps[{i}] from {t:g} s"}
+        for i, (t, b) in enumerate(scenario.human.b_h_steps)
+    ]  # named so that a refusal says which b_H it is
+    return [scenario.with_updates(u) for u in (base, *steps)]
 
 
 def reconverge_time(t: np.ndarray, est: np.ndarray, true: np.ndarray, t0: float, t1: float):

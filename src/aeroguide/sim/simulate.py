@@ -12,7 +12,10 @@ that subject, the realistic loop with :meth:`Realism.ideal() <aeroguide.realism.
 (true-state sensing, measured v_H, the robot on the node's set-point), and returns its
 :class:`~aeroguide.sim.realistic_result.RealisticResult`. For a passive subject that loop
 gives the ideal simulator's metrics to ~1e-3 (the node holds u_A and the force over a control
-period: ``tests/sim/test_realistic.py``).
+period: ``tests/sim/test_realistic.py``). A scenario with ``controller.adaptation`` runs in the
+same loop (the estimator lives in the guidance node: :mod:`aeroguide.sim.ideal_adaptive`); one
+with ``human.b_h_steps`` alone in the ideal kernel, piecewise (:mod:`aeroguide.sim.piecewise`,
+exact joins). :func:`simulate_batch` refuses both.
 
 Examples
 --------
@@ -128,8 +131,8 @@ def simulate(
         The step is too coarse (:func:`aeroguide.analysis.step_size.coarse_step_reasons`)
         and ``allow_coarse_step`` is false.
     ValueError
-        An invalid ``x0``, or ``x0`` with a ``subject``; ``human.b_h_steps`` or
-        ``controller.adaptation`` without a ``subject`` (realistic loop only).
+        An invalid ``x0``, or ``x0`` with a ``subject`` or ``controller.adaptation``; a time of
+        ``human.b_h_steps`` off the control grid.
     """
     if subject is not None:
         if x0 is not None:
@@ -142,15 +145,31 @@ def simulate(
             trajectory=trajectory, allow_unstable=allow_unstable,
             allow_coarse_step=allow_coarse_step,
         )  # fmt: skip
-    from aeroguide.sim.adaptation_result import refuse_in_ideal  # lazy: realistic layouts
+    if not isinstance(scenario, Scenario):
+        gate([scenario])  # its TypeError names what was given
+    if scenario.controller.adaptation != "none":
+        from aeroguide.sim.ideal_adaptive import simulate_adaptive  # lazy: realistic loop
 
-    refuse_in_ideal([scenario])
+        return simulate_adaptive(
+            scenario, x0, trajectory=trajectory, allow_unstable=allow_unstable,
+            allow_coarse_step=allow_coarse_step,
+        )  # fmt: skip
+    from aeroguide.sim.adaptation_result import gated_scenarios
+
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (12,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"x0 must be a finite state of shape (12,), got {x0!r}")
-    gate([scenario], allow_unstable=allow_unstable, allow_coarse_step=allow_coarse_step, warn=False)
+    gate(
+        gated_scenarios(scenario), allow_unstable=allow_unstable,
+        allow_coarse_step=allow_coarse_step, warn=False,
+    )  # fmt: skip
     grid = Grid.of(scenario)
+    if scenario.human.b_h_steps:
+        from aeroguide.sim.piecewise import simulate_piecewise
+
+        packed = scenario_arrays([scenario], [x0])
+        return simulate_piecewise(scenario, packed, grid.run_args(), trajectory=trajectory)
     every, first, n_rec = record_plan(scenario.sim, trajectory=trajectory)
     try:
         rec = np.empty((1, n_rec, K.N_REC))
