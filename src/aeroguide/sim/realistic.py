@@ -50,7 +50,6 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -61,7 +60,7 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.realism.sensing import MODELLED, noise_model
 from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
-from aeroguide.sensor_table import SENSORS, truth_indices
+from aeroguide.sensor_table import MAX_VALUE, SENSORS, truth_indices
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
 from aeroguide.sim import realistic_layout as RL
@@ -74,6 +73,7 @@ from aeroguide.sim.adaptation_result import (
 )
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
+from aeroguide.sim.realistic_noise import SEGMENT_STEPS, SegmentNoise, segments
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
 from aeroguide.sim.recording import CHECK_SAMPLES, window_start
 from aeroguide.sim.response import SimResult, signals
@@ -121,14 +121,13 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             name = f"sensing.{spec.model}"
             per.append(_steps(f"{name} 1/rate", 1.0 / model.rate, dt, 1))
             lat.append(_steps(f"{name}.latency", model.latency, dt, 0))
-        count = n // per[-1] + 1
-        # drawn into the batch's flat noise row (_fill_noise): (seed, bias, std, shape)
+        # drawn segment by segment (realistic_noise.SegmentNoise): (seed, bias, std, period,
+        # dim)
         seed = None if sen.is_ideal else ss[len(noise)]  # None: zeros
-        noise.append((seed, *noise_model(model, spec), (count, spec.dim)))
+        noise.append((seed, *noise_model(model, spec), per[-1], spec.dim))
         fed.add(spec.name)  # a modelled sensor always feeds the node
     counts = [n // p + 1 for p in per]
     dims = [spec.dim for spec in SENSORS]
-    noisy = [spec.model is not None for spec in SENSORS]
     est = rz.estimator
     steps = {spec.name: (p, q) for spec, p, q in zip(SENSORS, per, lat, strict=True)}
     dt_m = steps["handle_pose"][0] * dt
@@ -140,9 +139,6 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             "per": per,
             "lat": lat,
             "fed": [spec.name in fed for spec in SENSORS],
-            "noise0": _offsets(
-                [c * d if y else 0 for c, d, y in zip(counts, dims, noisy, strict=True)]
-            ),
             "smp0": _offsets([c * d for c, d in zip(counts, dims, strict=True)]),
             "trk_ideal": trk.is_ideal,
             "n_b_h_steps": len(s.human.b_h_steps),
@@ -178,6 +174,8 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         "rp": rp,
         "rip": rip,
         "noise": noise,  # per modelled sensor, in list order
+        "react": react,
+        "ring": sum(q // p + 1 for p, q in zip(per, lat, strict=True)),
         "steps": steps,
         "sample_size": sum(c * d for c, d in zip(counts, dims, strict=True)),
         "effective": effective,
@@ -189,40 +187,6 @@ def _estimator_delay(est, dt: float, r_var: float) -> float:
     """``est.delay(dt, r_var)`` (a few ms of filter design; the same for every run of a
     population)."""
     return est.delay(dt, r_var)
-
-
-def _fill_noise(packed: list[dict]) -> np.ndarray:
-    """The runs' sensor noise, one flat row per run, each modelled sensor's block at its
-    ``RI_NOISE0`` offset: ``bias + std · z`` with ``z`` the sensor's own generator's standard
-    normals, drawn in place (zeros with ideal sensing and past a run's blocks). The rows are
-    filled in ``numba.get_num_threads()`` threads (numpy draws without the GIL); each row
-    depends on its run only."""
-    import numba
-
-    width = max(sum(math.prod(z[3]) for z in p["noise"]) for p in packed)
-    noise = np.empty((len(packed), width))
-
-    def fill(j: int) -> None:
-        c = 0
-        for seed, bias, std, shape in packed[j]["noise"]:
-            block = noise[j, c : c + math.prod(shape)].reshape(shape)
-            c += block.size
-            if seed is None:
-                block[:] = 0.0
-                continue
-            np.random.default_rng(seed).standard_normal(out=block)
-            block *= std
-            block += bias
-        noise[j, c:] = 0.0
-
-    workers = min(numba.get_num_threads(), len(packed))
-    if workers == 1:
-        for j in range(len(packed)):
-            fill(j)
-    else:
-        with ThreadPoolExecutor(workers) as pool:
-            list(pool.map(fill, range(len(packed))))
-    return noise
 
 
 def _window_plan(packed: list[dict], every: int) -> tuple[int, int]:
@@ -342,7 +306,6 @@ def simulate_realistic_batch(
     n_steps, dt = s0.sim.n_steps, s0.sim.dt
     node = node_batch([r.scenario for r in runs], [p["node_config"] for p in packed])
 
-    noise = _fill_noise(packed)
     record_every, first = (record_every, 0) if trajectory else _window_plan(packed, record_every)
     span = n_steps - first
     n_rec = span // record_every + 1 + (1 if span % record_every else 0)
@@ -352,36 +315,29 @@ def simulate_realistic_batch(
     rk_a, rk_b = K.tableau(s0.sim.method)
     smp = _sample_buffers(packed, keep_samples)
     win = np.array([max(n_steps - round(p["scenario"].sim.window / dt), 0) for p in packed])
-    RK.run_realistic(
-        np.array([p["scenario"].initial_state() for p in packed]),
-        np.array([pack_plant(p["scenario"]) for p in packed]),
-        node["ctheta"],
-        node["theta"],
-        node["ipar"],
-        node["goals"],
-        np.array([p["scenario"].robot.delta for p in packed], dtype=float),
-        np.array([p["rp"] for p in packed]),
-        np.array([p["rip"] for p in packed]),
-        node["par"],
-        node["est_par"],
-        node["est_state"],
-        node["streams"],
-        node["ns"],
-        node["out"],
-        noise,
-        win.astype(np.int64),
-        dt,
-        s0.sim.substeps,
-        n_steps,
-        rk_a,
-        rk_b,
-        record_every,
-        first,
-        s_final,
-        acc,
-        rec,
-        *smp,
+    x0 = np.array([p["scenario"].initial_state() for p in packed])
+    theta = np.array([pack_plant(p["scenario"]) for p in packed])  # the loop changes b_H in it
+    delta = np.array([p["scenario"].robot.delta for p in packed], dtype=float)
+    rp, rip = np.array([p["rp"] for p in packed]), np.array([p["rip"] for p in packed])
+    # what a segment carries to the next (realistic_kernel.run_realistic)
+    work = (
+        np.zeros((m, RL.N_CR)),
+        np.zeros((m, RL.N_CI), dtype=np.int64),
+        np.zeros((m, RL.N_SENSORS, 5), dtype=np.int64),
+        np.zeros((m, max(p["ring"] for p in packed), MAX_VALUE)),
+        np.zeros((m, RL.N_SENSORS, MAX_VALUE)),
+        np.zeros((m, max(p["react"] for p in packed) + 1, 2)),
     )
+    with SegmentNoise([p["noise"] for p in packed], n_steps, SEGMENT_STEPS) as draws:
+        for k0, k1 in segments(n_steps, SEGMENT_STEPS):
+            noise, noff = draws.fill(k0, k1)
+            RK.run_realistic(
+                k0, k1, x0, theta, node["ctheta"], node["theta"], node["ipar"], node["goals"],
+                delta, rp, rip, node["par"], node["est_par"], node["est_state"],
+                node["streams"], node["ns"], node["out"], noise, noff, win.astype(np.int64),
+                dt, s0.sim.substeps, n_steps, rk_a, rk_b, record_every, first, *work,
+                s_final, acc, rec, *smp,
+            )  # fmt: skip
     for p, streams, ns in zip(packed, node["streams"], node["ns"], strict=True):
         p["node"] = node_counters(streams, ns)
     return [

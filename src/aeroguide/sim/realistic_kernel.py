@@ -57,7 +57,7 @@ import math
 import numpy as np
 from numba import prange
 
-from aeroguide._jit import inner, kernel, parallel_kernel
+from aeroguide._jit import inner, kernel, parallel_kernel, unrolled_tuple
 from aeroguide.analysis.metric_sums import add_sums, sample_terms
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
@@ -74,7 +74,7 @@ from aeroguide.realism.subject_model import (
 from aeroguide.runtime import layout as NL
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
-from aeroguide.sensor_table import MAX_VALUE, TRUTH
+from aeroguide.sensor_table import TRUTH
 from aeroguide.sim import realistic_layout as L
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.realistic_layout import N_S, S_D, S_PB, S_PE, S_PV, S_VB, S_VE, S_VV
@@ -132,7 +132,13 @@ def _truth(s, t, sp, rp, ri, theta):
 @inner
 def _deriv(s, t, sp, de, sub, rp, ri, theta):
     """Time derivative of the 21-state (module docstring)."""
-    _, dd, f, _, tg = _truth(s, t, sp, rp, ri, theta)
+    return _deriv_of(s, _truth(s, t, sp, rp, ri, theta), de, sub, rp, ri, theta)
+
+
+@inner
+def _deriv_of(s, truth, de, sub, rp, ri, theta):
+    """:func:`_deriv` given ``truth = _truth(s, t, sp, rp, ri, theta)``."""
+    _, dd, f, _, tg = truth
     uh = subject_force(s[S_VB], s[S_VB + 1], s[S_VB + 2], sub, rp, L.RP_SUBJECT)
     u9 = (0.0, 0.0, 0.0, uh[0], uh[1], uh[2], de[0], de[1], de[2])
     xb = (0.0, 0.0, 0.0, s[S_VB], s[S_VB + 1], s[S_VB + 2], 0.0, 0.0, 0.0,
@@ -186,68 +192,92 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
     return nq + 1
 
 
+_load_state = unrolled_tuple("_load_state", "a, o", "a[o + {i}]", N_S)
+_load_sp = unrolled_tuple("_load_sp", "a, o", "a[o + {i}]", 10)
+_load_cue = unrolled_tuple("_load_cue", "a, o", "a[o + {i}]", 5)
+
+
 @kernel
 def run_one(
-    j, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
-    streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    rec_first, s_final, acc, rec, smp, smp_c,
+    j, k0, k1, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par,
+    est_state, streams, ns, out, noise, noff, win_start, dt, substeps, n_steps, rk_a, rk_b,
+    record_every, rec_first, carry, icarry, counts, ring, avail, rbuf, s_final, acc, rec,
+    smp, smp_c,
 ):  # fmt: skip
-    """Simulate run ``j`` (the arguments of :func:`run_realistic`)."""
+    """Simulate the steps ``k0 ≤ k < k1`` of run ``j`` (the arguments of
+    :func:`run_realistic`)."""
     record = rec.shape[0] > 0
     keep_smp = smp_c.shape[0] > 0
     rp, ri = rparams[j], riparams[j]
-    th = theta[j]
+    th = theta[j]  # the run's own row: b_H changes in place (human.b_h_steps)
     n_bh = ri[L.RI_N_B_H_STEPS]
-    if n_bh > 0:  # a human who changes: the run's own copy of its plant parameters
-        th = theta[j].copy()
-    next_bh = 0
     ct, nth = ctheta[j], ntheta[j]
     # the node's arrays (aeroguide.runtime.arrays), run j's rows, changed in place
     npar, nipar, nep, nes = par[j], ipar[j], est_par[j], est_state[j]
     nst, nns, nout, ngoals = streams[j], ns[j], out[j], goals[j]
     # the sensors (aeroguide.sensor_table.SENSORS): a ring of their last samples (long enough
-    # for the latency), the value available to the node, the next sampling and arrival steps
+    # for the latency, rows roff[q] ..), the value available to the node, the next sampling
+    # and arrival steps
     roff = np.empty(L.N_SENSORS + 1, dtype=np.int64)
     ring_n = np.empty(L.N_SENSORS, dtype=np.int64)
     roff[0] = 0
     for q in range(L.N_SENSORS):
         ring_n[q] = ri[L.RI_LAT0 + q] // ri[L.RI_PER0 + q] + 1
         roff[q + 1] = roff[q] + ring_n[q]
-    ring = np.empty((roff[L.N_SENSORS], MAX_VALUE))
-    avail = np.zeros((L.N_SENSORS, MAX_VALUE))  # entries past a sensor's dim stay 0
-    # per sensor (no divisions in the loop): next sampling step, offset i·dim of sample i in
-    # the noise and sample rows, ring slot it goes to, next arrival step, ring slot it comes from
-    count = np.zeros((L.N_SENSORS, 5), dtype=np.int64)
-    for q in range(L.N_SENSORS):
-        count[q, 3] = ri[L.RI_LAT0 + q]
+    rng, av, cr, ic = ring[j], avail[j], carry[j], icarry[j]
+    # per sensor (no divisions in the loop), count[q]: next sampling step, offset i·dim of
+    # sample i in the noise and sample rows, ring slot it goes to, next arrival step, ring
+    # slot it comes from
+    count = counts[j]
+    rb = rbuf[j, : reaction_steps(rp, L.RP_SUBJECT) + 1]  # the subject's reaction delay
     truth = np.empty(L.N_TRUTH)
-    rbuf = np.empty((reaction_steps(rp, L.RP_SUBJECT) + 1, 2))  # the subject's reaction delay
     msg = np.empty((L.N_SENSORS, 8))  # messages of one step: stream, stamp, value
-    s = (
-        x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
-        x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
-        0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
-        0.0, 0.0, 0.0,
-    )  # fmt: skip
     de = (delta[j, 0], delta[j, 1], delta[j, 2])
-    # the set-point (p, v, a, t_k) the vehicle tracks; before the first: the initial state
-    sp = (x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11], 0.0, 0.0, 0.0, 0.0)
-    # Held values: the node's last output, subject perception.
-    ua = (0.0, 0.0, 0.0)
-    gam = (0.0, 0.0, 0.0)
-    ve = (math.nan, math.nan, math.nan)
-    state = 0.0
-    perception, sub = perception_start(rp, L.RP_SUBJECT)  # standing at t = 0
-    gi = 0
-    row = 0
-    next_rec = rec_first
-    for k in range(n_steps + 1):
+    if k0 == 0:
+        av[:] = 0.0  # entries past a sensor's dim stay 0
+        count[:] = 0
+        for q in range(L.N_SENSORS):
+            count[q, 3] = ri[L.RI_LAT0 + q]
+        s = (
+            x0[j, 0], x0[j, 1], x0[j, 2], x0[j, 3], x0[j, 4], x0[j, 5],
+            x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11],
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0,
+        )  # fmt: skip
+        # the set-point (p, v, a, t_k) the vehicle tracks; before the first: the initial state
+        sp = (x0[j, 6], x0[j, 7], x0[j, 8], x0[j, 9], x0[j, 10], x0[j, 11], 0.0, 0.0, 0.0, 0.0)
+        # Held values: the node's last output, subject perception.
+        ua = (0.0, 0.0, 0.0)
+        gam = (0.0, 0.0, 0.0)
+        ve = (math.nan, math.nan, math.nan)
+        state = 0.0
+        gi = 0
+        perception, sub = perception_start(rp, L.RP_SUBJECT)  # standing at t = 0
+        next_bh = 0
+        row = 0
+        next_rec = rec_first
+    else:  # where the last segment stopped
+        s = _load_state(cr, L.CR_S)
+        sp = _load_sp(cr, L.CR_SP)
+        ua = (cr[L.CR_UA], cr[L.CR_UA + 1], cr[L.CR_UA + 2])
+        gam = (cr[L.CR_G], cr[L.CR_G + 1], cr[L.CR_G + 2])
+        ve = (cr[L.CR_VE], cr[L.CR_VE + 1], cr[L.CR_VE + 2])
+        state = cr[L.CR_STATE]
+        gi = int(cr[L.CR_GOAL])
+        o = L.CR_PERC
+        perception = (cr[o], cr[o + 1], cr[o + 2] != 0.0, cr[o + 3])
+        sub = _load_cue(cr, L.CR_CUE)
+        next_bh = ic[L.CI_NEXT_BH]
+        row = ic[L.CI_ROW]
+        next_rec = ic[L.CI_NEXT_REC]
+    for k in range(k0, k1):
         t = k * dt
         while next_bh < n_bh and t >= rp[L.RP_B_H_T + next_bh]:  # b_H from this step on
             th[TH_B_H0] = rp[L.RP_B_H_V + next_bh]
             th[TH_B_H0 + 4] = rp[L.RP_B_H_V + next_bh]
             next_bh += 1
-        x12, _, f, ten, tg = _truth(s, t, sp, rp, ri, th)
+        tr = _truth(s, t, sp, rp, ri, th)
+        x12, _, f, ten, tg = tr
         # --- sensors, in stream order: sample on their ticks (true + bias + noise); the node
         # takes the samples that become available now (taken ``latency`` earlier), stamped
         # when taken (one call site of ingest: it is compiled into the loop once)
@@ -261,29 +291,28 @@ def run_one(
         for q in range(L.N_SENSORS):
             if k == count[q, 0]:  # a sample
                 dim, o = L.SENSOR_DIM[q], count[q, 1]
-                n0, s0, w = ri[L.RI_NOISE0 + q] + o, ri[L.RI_SMP0 + q] + o, roff[q] + count[q, 2]
+                n0, s0, w = noff[j, q] + o, ri[L.RI_SMP0 + q] + o, roff[q] + count[q, 2]
                 for a in range(dim):
                     v = truth[L.SENSOR_TRUTH[q, a]]
                     if L.SENSOR_NOISY[q] != 0:
                         v = v + noise[j, n0 + a]
-                    ring[w, a] = v
+                    rng[w, a] = v
                 if keep_smp:
                     for a in range(dim):
-                        smp[j, s0 + a] = ring[w, a]
+                        smp[j, s0 + a] = rng[w, a]
                 if k == 0:  # before t = 0 the system rested in its initial state
                     for a in range(dim):
-                        avail[q, a] = ring[w, a]
+                        av[q, a] = rng[w, a]
                 count[q, 0] += ri[L.RI_PER0 + q]
                 count[q, 1] = o + dim
                 count[q, 2] = 0 if count[q, 2] + 1 == ring_n[q] else count[q, 2] + 1
             if k == count[q, 3]:  # an arrival: the sample taken at k − latency
                 r = roff[q] + count[q, 4]
                 for a in range(L.SENSOR_DIM[q]):
-                    avail[q, a] = ring[r, a]
+                    av[q, a] = rng[r, a]
                 if ri[L.RI_FED0 + q] != 0:
-                    nq = _queue(msg, nq, q, (k - ri[L.RI_LAT0 + q]) * dt, avail[q, 0],
-                                avail[q, 1], avail[q, 2], avail[q, 3], avail[q, 4],
-                                avail[q, 5])  # fmt: skip
+                    nq = _queue(msg, nq, q, (k - ri[L.RI_LAT0 + q]) * dt, av[q, 0], av[q, 1],
+                                av[q, 2], av[q, 3], av[q, 4], av[q, 5])  # fmt: skip
                 count[q, 3] += ri[L.RI_PER0 + q]
                 count[q, 4] = 0 if count[q, 4] + 1 == ring_n[q] else count[q, 4] + 1
         tick = k % substeps == 0
@@ -291,6 +320,7 @@ def run_one(
             ingest(nst, nns, npar, nipar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2],
                    msg[q, 3], msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
         # --- control tick: the node's set-point
+        tr_k = tr  # the truth the first Runge–Kutta stage reads: this one, unless sp changes
         if tick:
             node_step(nst, nns, npar, nipar, ngoals, ct, nth, t, nout)
             if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
@@ -299,6 +329,7 @@ def run_one(
                     nout[NL.O_V0], nout[NL.O_V0 + 1], nout[NL.O_V0 + 2],
                     nout[NL.O_A0], nout[NL.O_A0 + 1], nout[NL.O_A0 + 2], t,
                 )  # fmt: skip
+                tr_k = _truth(s, t, sp, rp, ri, th)
             ua = (nout[NL.O_U0], nout[NL.O_U0 + 1], nout[NL.O_U0 + 2])
             gam = (nout[NL.O_G0], nout[NL.O_G0 + 1], nout[NL.O_G0 + 2])
             ve = (nout[NL.O_VH0], nout[NL.O_VH0 + 1], nout[NL.O_VH0 + 2])
@@ -319,7 +350,7 @@ def run_one(
                 smp_c[j, i, L.SC_STATE] = state
         # --- subject: perceives the delayed felt planar force (aeroguide.realism.subject_model)
         g_prev = sub[2]
-        perception, sub, osc = perceive(rbuf, k, f[0], f[1], s[S_VB], s[S_VB + 1], perception,
+        perception, sub, osc = perceive(rb, k, f[0], f[1], s[S_VB], s[S_VB + 1], perception,
                                         rp, L.RP_SUBJECT)  # fmt: skip
         # --- record and metrics
         if record and (k == next_rec or k == n_steps):
@@ -339,7 +370,7 @@ def run_one(
                 c0 = L.MEAS_OFFSET[q]
                 if c0 >= 0:
                     for a in range(L.SENSOR_DIM[q]):
-                        rec[j, row, L.RR_MEAS0 + c0 + a] = avail[q, a]
+                        rec[j, row, L.RR_MEAS0 + c0 + a] = av[q, a]
             uh = subject_force(s[S_VB], s[S_VB + 1], s[S_VB + 2], sub, rp, L.RP_SUBJECT)
             for a in range(3):
                 rec[j, row, L.RR_UH + a] = uh[a]
@@ -373,30 +404,57 @@ def run_one(
                 acc[j, L.RA_NVE] += 1.0
             acc[j, L.RA_GSTOP] += gate_stop(g_prev, sub, rp, L.RP_SUBJECT)
         if k < n_steps:
-            k1 = _deriv(s, t, sp, de, sub, rp, ri, th)
-            s = _rk_step(s, k1, dt, rk_a, rk_b, (t, sp, de, sub, rp, ri, th))
-    r6 = _robot(s, _target(s, n_steps * dt, sp), ri)
-    for i in range(L.N_S):
-        s_final[j, i] = s[i]
-    for a in range(6):  # the robot as simulated (with ideal tracking: the target)
-        s_final[j, S_PV + a] = r6[a]
+            k1s = _deriv_of(s, tr_k, de, sub, rp, ri, th)
+            s = _rk_step(s, k1s, dt, rk_a, rk_b, (t, sp, de, sub, rp, ri, th))
+    if k1 > n_steps:  # the run's end
+        r6 = _robot(s, _target(s, n_steps * dt, sp), ri)
+        for i in range(L.N_S):
+            s_final[j, i] = s[i]
+        for a in range(6):  # the robot as simulated (with ideal tracking: the target)
+            s_final[j, S_PV + a] = r6[a]
+        return
+    for i in range(L.N_S):  # carried to the next segment
+        cr[L.CR_S + i] = s[i]
+    for i in range(10):
+        cr[L.CR_SP + i] = sp[i]
+    for a in range(3):
+        cr[L.CR_UA + a] = ua[a]
+        cr[L.CR_G + a] = gam[a]
+        cr[L.CR_VE + a] = ve[a]
+    cr[L.CR_STATE] = state
+    cr[L.CR_GOAL] = gi
+    cr[L.CR_PERC] = perception[0]
+    cr[L.CR_PERC + 1] = perception[1]
+    cr[L.CR_PERC + 2] = 1.0 if perception[2] else 0.0
+    cr[L.CR_PERC + 3] = perception[3]
+    for i in range(5):
+        cr[L.CR_CUE + i] = sub[i]
+    ic[L.CI_NEXT_BH] = next_bh
+    ic[L.CI_ROW] = row
+    ic[L.CI_NEXT_REC] = next_rec
 
 
 @parallel_kernel
 def run_realistic(
-    x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par, est_state,
-    streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a, rk_b, record_every,
-    rec_first, s_final, acc, rec, smp, smp_c,
+    k0, k1, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par, est_par,
+    est_state, streams, ns, out, noise, noff, win_start, dt, substeps, n_steps, rk_a, rk_b,
+    record_every, rec_first, carry, icarry, counts, ring, avail, rbuf, s_final, acc, rec,
+    smp, smp_c,
 ):  # fmt: skip
-    """Simulate independent runs ``j`` in parallel threads (module docstring).
+    """Simulate the steps ``k0 ≤ k < k1`` of independent runs ``j`` in parallel threads
+    (module docstring); a run is its segments in order, ``k0 = 0`` first, ``k1 = n_steps +
+    1`` last, each segment going on from the state the previous one carried.
 
     Parameters
     ----------
+    k0, k1 : int
+        The segment of steps.
     x0 : array, shape (m, 12)
         Initial ``[p_H, v_H, p_R, v_R]``; the body starts at the handle (``d = 0``), the
         vehicle at the robot.
     theta : array, shape (m, N_THETA)
-        Plant parameters (with the subject's mass and damping).
+        Plant parameters (with the subject's mass and damping); a run's planar b_H changes
+        in place at its ``human.b_h_steps``.
     ctheta, ntheta, ipar : arrays, shape (m, N_CTHETA), (m, N_THETA), (m, N_IPAR) int64
         The node's law and admittance parameters and its codes and flags (the law code among
         them) (:func:`aeroguide.runtime.arrays.pack` of the scenario passed in).
@@ -410,15 +468,22 @@ def run_realistic(
         (m, N_STREAMS, N_SC), (m, N_NS), (m, N_OUT)
         The node of each run (:mod:`aeroguide.runtime.arrays`, zero-padded rows), armed;
         changed in place (the node's final state and counters).
-    noise : array, shape (m, n)
-        Bias plus white noise of every sample of every modelled sensor, flat: sample ``i`` of
-        sensor ``q`` at ``riparams[j, RI_NOISE0 + q] + i · SENSOR_DIM[q]``.
+    noise, noff : arrays, shapes (m, n), (m, N_SENSORS) int64
+        Bias plus white noise of the segment's samples of every modelled sensor, flat:
+        sample ``i`` of sensor ``q`` (taken at step ``i · period``) at ``noff[j, q] + i ·
+        SENSOR_DIM[q]``.
     win_start : int array, shape (m,)
     dt : float; substeps, n_steps : int
         Physics step [s], steps per control period, number of steps.
     rk_a, rk_b : integrator tableau (:func:`aeroguide.sim.kernel.tableau`).
     record_every, rec_first : int
         Record the steps ``rec_first + i · record_every`` and the last one.
+    carry, icarry, counts, ring, avail, rbuf : arrays, shapes (m, L.N_CR), (m, L.N_CI),
+        (m, N_SENSORS, 5), (m, r, MAX_VALUE), (m, N_SENSORS, MAX_VALUE), (m, b, 2)
+        Work arrays, what a segment carries to the next: the held values (``CR_*``), the
+        counters (``CI_*``), each sensor's counters, its ring of samples (``latency //
+        period + 1`` rows each, in sensor order), the value available to the node, and the
+        subject's reaction delay buffer (``reaction_steps + 1`` rows).
     s_final : array, shape (m, 21); acc : array, shape (m, L.N_RA); rec : (m_rec, n_rec, L.N_RR)
         Outputs (``s_final``'s vehicle slots: the robot as simulated); ``m_rec = 0`` records
         nothing.
@@ -431,7 +496,8 @@ def run_realistic(
     for j in prange(x0.shape[0]):
         # np.int64: the prange index may be unsigned; one specialisation of run_one
         run_one(
-            np.int64(j), x0, theta, ctheta, ntheta, ipar, goals, delta, rparams, riparams, par,
-            est_par, est_state, streams, ns, out, noise, win_start, dt, substeps, n_steps, rk_a,
-            rk_b, record_every, rec_first, s_final, acc, rec, smp, smp_c,
+            np.int64(j), k0, k1, x0, theta, ctheta, ntheta, ipar, goals, delta, rparams,
+            riparams, par, est_par, est_state, streams, ns, out, noise, noff, win_start, dt,
+            substeps, n_steps, rk_a, rk_b, record_every, rec_first, carry, icarry, counts,
+            ring, avail, rbuf, s_final, acc, rec, smp, smp_c,
         )  # fmt: skip

@@ -47,7 +47,7 @@ SENSOR_NOISY = np.array([spec.model is not None for spec in SENSORS], dtype=np.i
 N_TRUTH = TRUTH.size
 
 # Integer realism parameters of a run: per sensor its period and latency, whether the node is
-# fed its samples, and where its noise and its kept samples start in the run's flat arrays;
+# fed its samples, and where its kept samples start in the run's flat sample row;
 # flags (the subject's reaction delay is in its own block, aeroguide.realism.subject_model).
 RIPAR = Layout(
     "realistic_ipar",
@@ -55,7 +55,6 @@ RIPAR = Layout(
         ("per", N_SENSORS),  # sampling period [steps]
         ("lat", N_SENSORS),  # latency [steps]
         ("fed", N_SENSORS),  # 1: the samples go to the node
-        ("noise0", N_SENSORS),  # offset of the sensor's noise in the run's row of `noise`
         ("smp0", N_SENSORS),  # offset of its samples in the run's row of `smp`
         ("trk_ideal", 1),  # 1: vehicle = set-point (plus the δ rendering error)
         ("n_b_h_steps", 1),  # entries of human.b_h_steps (0: constant b_H)
@@ -65,7 +64,6 @@ RIPAR = Layout(
 RI_PER0 = RIPAR.offset("per")
 RI_LAT0 = RIPAR.offset("lat")
 RI_FED0 = RIPAR.offset("fed")
-RI_NOISE0 = RIPAR.offset("noise0")
 RI_SMP0 = RIPAR.offset("smp0")
 RI_TRK_IDEAL = RIPAR.offset("trk_ideal")
 RI_N_B_H_STEPS = RIPAR.offset("n_b_h_steps")
@@ -96,6 +94,46 @@ RP_FNEAR = RPAR.offset("fnear")
 RP_B_H_T = RPAR.offset("b_h_t")
 RP_B_H_V = RPAR.offset("b_h_v")
 N_RP = RPAR.size
+
+# What the loop carries from one segment of steps to the next (the run's state between calls
+# of aeroguide.sim.realistic_kernel.run_realistic): real values, then counters.
+CARRY = Layout(
+    "realistic_carry",
+    [
+        ("s", N_S),  # the continuous state
+        ("sp", 10),  # the set-point (p, v, a, t_k) the vehicle tracks
+        ("ua", 3),  # the node's last u_A, γ and v_H read by the law
+        ("g", 3),
+        ("ve", 3),
+        ("state", 1),  # node state code
+        ("goal", 1),  # goal index
+        ("perception", 4),  # the subject's (mean ‖f̃‖, variance, walking 0/1, oral)
+        ("cue", 5),  # the subject's held cue (ê_x, ê_y, g, Δb, v_t)
+    ],
+)
+CR_S = CARRY.offset("s")
+CR_SP = CARRY.offset("sp")
+CR_UA = CARRY.offset("ua")
+CR_G = CARRY.offset("g")
+CR_VE = CARRY.offset("ve")
+CR_STATE = CARRY.offset("state")
+CR_GOAL = CARRY.offset("goal")
+CR_PERC = CARRY.offset("perception")
+CR_CUE = CARRY.offset("cue")
+N_CR = CARRY.size
+ICARRY = Layout(
+    "realistic_icarry",
+    [
+        ("next_bh", 1),  # next entry of human.b_h_steps
+        ("row", 1),  # next recorded row
+        ("next_rec", 1),  # next recorded step
+    ],
+    dtype=np.int64,
+)
+CI_NEXT_BH = ICARRY.offset("next_bh")
+CI_ROW = ICARRY.offset("row")
+CI_NEXT_REC = ICARRY.offset("next_rec")
+N_CI = ICARRY.size
 
 # Recorded columns. The sensors with recorded signals (Part.signal) write their value as
 # available at RR_MEAS0 + MEAS_OFFSET[q] (−1: not recorded).

@@ -1,0 +1,123 @@
+"""The realistic loop's sensor noise, drawn segment by segment as the loop goes.
+
+The loop (:func:`aeroguide.sim.realistic_kernel.run_realistic`) runs in segments of
+:data:`SEGMENT_STEPS` physics steps; before each, :meth:`SegmentNoise.fill` draws the noise of
+the samples the segment takes, ``bias + std · z`` with ``z`` the next standard normals of the
+sensor's own generator. A generator draws the same numbers in one call or in many (NumPy's
+``standard_normal`` keeps nothing between calls), so the numbers of a run do not depend on
+the segments, and the memory of the noise is one segment's whatever the duration.
+
+Examples
+--------
+>>> import numpy as np
+>>> seed = np.random.SeedSequence(7)
+>>> runs = [[(seed, np.array([0.5]), np.array([2.0]), 3, 1)]]  # one sensor every 3 steps
+>>> noise = SegmentNoise(runs, n_steps=10, segment=4)
+>>> drawn = []
+>>> for k0, k1 in segments(10, 4):  # (0, 4), (4, 8), (8, 11); samples at steps 0, 3, 6, 9
+...     z, off = noise.fill(k0, k1)
+...     drawn += [z[0, off[0, 0] + k // 3] for k in range(k0, k1) if k % 3 == 0]
+>>> whole = 0.5 + 2.0 * np.random.default_rng(seed).standard_normal(4)  # drawn at once
+>>> bool(np.array_equal(drawn, whole))
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+__all__ = ["SEGMENT_STEPS", "SegmentNoise", "segments"]
+
+SEGMENT_STEPS = 4096
+"""Physics steps per segment of the loop (5.1 s at dt = 1.25 ms): the noise of a segment is
+about 130 kB per run at the paper's sensor rates."""
+
+Sensor = tuple[np.random.SeedSequence | None, np.ndarray, np.ndarray, int, int]
+"""A modelled sensor of a run: ``(seed, bias, std, period [steps], dim)``; seed ``None``:
+no noise (ideal sensing)."""
+
+
+class SegmentNoise:
+    """The noise of a batch of runs, one segment at a time.
+
+    Parameters
+    ----------
+    runs : sequence of sequences of :data:`Sensor`
+        Per run, its modelled sensors in the order of the sensor list: their column ``q`` in
+        the offsets is their index here (sensors not modelled, which take no noise, come after
+        them in the list).
+    n_steps : int
+        Steps of the runs (samples at steps ``0, per, 2 per, … ≤ n_steps``).
+    segment : int
+        The longest segment ``k1 − k0`` that :meth:`fill` is asked for.
+    """
+
+    def __init__(self, runs: Sequence[Sequence[Sensor]], n_steps: int, segment: int) -> None:
+        from aeroguide.sim.realistic_layout import N_SENSORS
+
+        self._runs = [
+            [(None if s is None else np.random.default_rng(s), b, d, p, n) for s, b, d, p, n in r]
+            for r in runs
+        ]
+        self._n = n_steps
+        width = max(sum((segment // p + 1) * n for _, _, _, p, n in r) for r in runs)
+        self.noise = np.zeros((len(runs), max(width, 1)))
+        self.offsets = np.zeros((len(runs), N_SENSORS), dtype=np.int64)
+        import numba
+
+        workers = min(numba.get_num_threads(), len(runs))
+        self._pool = ThreadPoolExecutor(workers) if workers > 1 else None
+
+    def _fill_run(self, j: int, k0: int, k1: int) -> None:
+        c = 0
+        for q, (rng, bias, std, per, dim) in enumerate(self._runs[j]):
+            i0 = -(-k0 // per)  # the first sample at or after k0
+            i1 = min(-(-k1 // per), self._n // per + 1)
+            block = self.noise[j, c : c + (i1 - i0) * dim].reshape(i1 - i0, dim)
+            self.offsets[j, q] = c - i0 * dim
+            c += block.size
+            if rng is None:
+                block[:] = 0.0
+                continue
+            rng.standard_normal(out=block)
+            block *= std
+            block += bias
+
+    def fill(self, k0: int, k1: int) -> tuple[np.ndarray, np.ndarray]:
+        """Draw the noise of the samples at steps ``k0 ≤ k < k1``; returns ``(noise,
+        offsets)`` as :func:`~aeroguide.sim.realistic_kernel.run_realistic` reads them
+        (sample ``i`` of sensor ``q`` of run ``j`` at ``noise[j, offsets[j, q] + i · dim]``;
+        the arrays are reused by the next call)."""
+        m = len(self._runs)
+        if self._pool is None:
+            for j in range(m):
+                self._fill_run(j, k0, k1)
+        else:
+            list(self._pool.map(lambda j: self._fill_run(j, k0, k1), range(m)))
+        return self.noise, self.offsets
+
+    def close(self) -> None:
+        """Stop the drawing threads."""
+        if self._pool is not None:
+            self._pool.shutdown()
+
+    def __enter__(self) -> SegmentNoise:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def segments(n_steps: int, segment: int = SEGMENT_STEPS) -> list[tuple[int, int]]:
+    """The segments ``(k0, k1)`` of a run of ``n_steps`` steps (steps ``0 .. n_steps``).
+
+    Examples
+    --------
+    >>> segments(10, 4)
+    [(0, 4), (4, 8), (8, 11)]
+    """
+    n = n_steps + 1
+    return [(k, min(k + segment, n)) for k in range(0, n, segment)] or [(0, n)]
