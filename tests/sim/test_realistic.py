@@ -234,3 +234,24 @@ def test_without_a_trajectory_the_window_samples_and_metrics_are_the_trajectorys
         np.testing.assert_array_equal(a.v_h[keep], b.v_h)
         np.testing.assert_array_equal(a.final_state, b.final_state)
     assert lean[0].t[0] <= 6.0 - 2.30375 < lean[0].t[0] + 8 * DT  # 2957 steps
+
+
+@pytest.mark.parametrize("segment", [1, 97, 10**9])
+def test_a_run_is_the_same_in_any_segments_of_steps(monkeypatch, segment):
+    # the loop runs in segments carrying its state and drawing the sensor noise per segment
+    # (aeroguide.sim.realistic_noise): one step, an odd length that cuts sensor periods,
+    # latencies and control ticks anywhere, or the whole run give the same bits; a human who
+    # changes (b_H steps inside segments) and every kept sample included
+    s = WALK.with_updates({"sim.duration": 1.5, "human.b_h_steps": [[0.31, 40.0], [1.0, 20.0]]})
+    runs = [RealisticRun(s, GAIT), RealisticRun(s.with_updates({"sim.seed": 3}), GAIT)]
+    ref = simulate_realistic_batch(runs, keep_samples=True)
+    monkeypatch.setattr("aeroguide.sim.realistic.SEGMENT_STEPS", segment)
+    got = simulate_realistic_batch(runs, keep_samples=True)
+    for a, b in zip(ref, got, strict=True):
+        for name in ("p_h", "v_h", "f_c", "f_meas", "v_h_est", "u_a", "gamma", "u_h"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        np.testing.assert_array_equal(a.final_state, b.final_state)
+        np.testing.assert_array_equal(a.samples.force, b.samples.force)
+        np.testing.assert_array_equal(a.samples.pose_velocity, b.samples.pose_velocity)
+        assert a.metrics == b.metrics and a.node == b.node
+    assert not np.array_equal(ref[0].f_meas, ref[1].f_meas)

@@ -18,11 +18,15 @@ ask the vehicle for more than it can do (``docs/conventions.md``, "One controlle
 node is IDLE until every stream has delivered (the first samples arrive after their
 latency), then guides; ``SimResult.node`` counts the limits that acted.
 
-Randomness: the sensor noise of a run is drawn up front from one generator per modelled
-sensor of the sensor list (:data:`aeroguide.sensor_table.SENSORS`: force, handle, pose),
-spawned in list order from ``numpy.random.SeedSequence(scenario.sim.seed)``, so a run is a
-deterministic function of its inputs; threads do not change it, nor does a sensor added to
-the list (a new child of the seed).
+Randomness: the sensor noise of a run comes from one generator per modelled sensor of the
+sensor list (:data:`aeroguide.sensor_table.SENSORS`: force, handle, pose), spawned in list
+order from ``numpy.random.SeedSequence(scenario.sim.seed)``, so a run is a deterministic
+function of its inputs; threads do not change it, nor does a sensor added to the list (a new
+child of the seed). It is drawn as the loop goes, one segment of
+:data:`~aeroguide.sim.realistic_noise.SEGMENT_STEPS` steps at a time
+(:mod:`aeroguide.sim.realistic_noise`: the same numbers as drawn at once), so without a
+trajectory (``trajectory=False``) and without ``keep_samples`` the memory of a run does not
+grow with its duration.
 
 Gating: as :func:`aeroguide.sim.simulate`, a run is refused (:mod:`aeroguide.sim.gating`)
 when its scenario, with the subject's m_H and b_H (and every b_H of ``human.b_h_steps``; with

@@ -47,7 +47,15 @@ with its own stamp, in stream order (wrench, handle pose, odometry, and with the
 ``"measured"`` the exact handle velocity at every control tick, stamp ``t_k``); at a control
 tick ``node_step(t_k)``; the subject
 perceives the delayed felt force; the sample is recorded and the metrics summed; then one
-Runge–Kutta step of the continuous state.
+Runge–Kutta step of the continuous state (its first stage reads the step's true state unless
+the tick moved the set-point).
+
+**Segments.** :func:`run_realistic` runs the steps ``k0 ≤ k < k1`` of its runs; what a run
+holds between steps (the continuous state, the held set-point and node outputs, the
+subject's perception, the sensors' rings and counters) is carried in work arrays
+(``realistic_layout.CARRY``, ``ICARRY``) from one segment to the next, so the caller can draw
+the sensor noise a segment at a time (:mod:`aeroguide.sim.realistic_noise`). A run gives the
+same bits in one segment or in many.
 """
 
 from __future__ import annotations
@@ -256,6 +264,7 @@ def run_one(
         next_bh = 0
         row = 0
         next_rec = rec_first
+        next_tick = 0
     else:  # where the last segment stopped
         s = _load_state(cr, L.CR_S)
         sp = _load_sp(cr, L.CR_SP)
@@ -270,6 +279,7 @@ def run_one(
         next_bh = ic[L.CI_NEXT_BH]
         row = ic[L.CI_ROW]
         next_rec = ic[L.CI_NEXT_REC]
+        next_tick = ic[L.CI_NEXT_TICK]
     for k in range(k0, k1):
         t = k * dt
         while next_bh < n_bh and t >= rp[L.RP_B_H_T + next_bh]:  # b_H from this step on
@@ -315,13 +325,13 @@ def run_one(
                                 av[q, 2], av[q, 3], av[q, 4], av[q, 5])  # fmt: skip
                 count[q, 3] += ri[L.RI_PER0 + q]
                 count[q, 4] = 0 if count[q, 4] + 1 == ring_n[q] else count[q, 4] + 1
-        tick = k % substeps == 0
         for q in range(nq):
             ingest(nst, nns, npar, nipar, nes, nep, int(msg[q, 0]), msg[q, 1], msg[q, 2],
                    msg[q, 3], msg[q, 4], msg[q, 5], msg[q, 6], msg[q, 7])  # fmt: skip
         # --- control tick: the node's set-point
         tr_k = tr  # the truth the first Runge–Kutta stage reads: this one, unless sp changes
-        if tick:
+        if k == next_tick:
+            next_tick += substeps
             node_step(nst, nns, npar, nipar, ngoals, ct, nth, t, nout)
             if math.isfinite(nout[NL.O_P0]):  # IDLE before any odometry: NaN, keep the last
                 sp = (
@@ -432,6 +442,7 @@ def run_one(
     ic[L.CI_NEXT_BH] = next_bh
     ic[L.CI_ROW] = row
     ic[L.CI_NEXT_REC] = next_rec
+    ic[L.CI_NEXT_TICK] = next_tick
 
 
 @parallel_kernel

@@ -127,12 +127,14 @@ ICARRY = Layout(
         ("next_bh", 1),  # next entry of human.b_h_steps
         ("row", 1),  # next recorded row
         ("next_rec", 1),  # next recorded step
+        ("next_tick", 1),  # next control tick [step]
     ],
     dtype=np.int64,
 )
 CI_NEXT_BH = ICARRY.offset("next_bh")
 CI_ROW = ICARRY.offset("row")
 CI_NEXT_REC = ICARRY.offset("next_rec")
+CI_NEXT_TICK = ICARRY.offset("next_tick")
 N_CI = ICARRY.size
 
 # Recorded columns. The sensors with recorded signals (Part.signal) write their value as

@@ -63,13 +63,19 @@ class SegmentNoise:
             for r in runs
         ]
         self._n = n_steps
-        width = max(sum((segment // p + 1) * n for _, _, _, p, n in r) for r in runs)
+        seg = min(segment, n_steps + 1)
+        width = max(sum((seg // p + 1) * n for _, _, _, p, n in r) for r in runs)
         self.noise = np.zeros((len(runs), max(width, 1)))
         self.offsets = np.zeros((len(runs), N_SENSORS), dtype=np.int64)
         import numba
 
         workers = min(numba.get_num_threads(), len(runs))
         self._pool = ThreadPoolExecutor(workers) if workers > 1 else None
+        self._parts = [range(len(runs))[i::workers] for i in range(workers)]
+
+    def _fill_runs(self, runs: range, k0: int, k1: int) -> None:
+        for j in runs:
+            self._fill_run(j, k0, k1)
 
     def _fill_run(self, j: int, k0: int, k1: int) -> None:
         c = 0
@@ -91,12 +97,10 @@ class SegmentNoise:
         offsets)`` as :func:`~aeroguide.sim.realistic_kernel.run_realistic` reads them
         (sample ``i`` of sensor ``q`` of run ``j`` at ``noise[j, offsets[j, q] + i · dim]``;
         the arrays are reused by the next call)."""
-        m = len(self._runs)
         if self._pool is None:
-            for j in range(m):
-                self._fill_run(j, k0, k1)
-        else:
-            list(self._pool.map(lambda j: self._fill_run(j, k0, k1), range(m)))
+            self._fill_runs(range(len(self._runs)), k0, k1)
+        else:  # one task per thread, of consecutive runs (numpy draws without the GIL)
+            list(self._pool.map(lambda r: self._fill_runs(r, k0, k1), self._parts))
         return self.noise, self.offsets
 
     def close(self) -> None:
