@@ -8,7 +8,8 @@ Run from the repository root (not a pytest test)::
     python benchmarks/bench_population.py --subjects 100   # a quicker measurement
     python benchmarks/bench_population.py --json out.json
 
-Reported: the warm wall time of :func:`aeroguide.experiments.population.run_population` (the
+Reported: the warm wall time and CPU time (all threads of the process: the measure that
+holds on a shared machine) of :func:`aeroguide.experiments.population.run_population` (the
 compile cache is loaded by a 1-subject warm-up first), the time per subject-run (one law at
 one speed for one subject) and per subject, the part spent in the compiled loop (the rest is
 per-run Python: packing, noise, the convergence test), the cost of a run of the paper's
@@ -48,18 +49,19 @@ def main() -> None:
     t0 = time.perf_counter()
     run_population(cfg.with_updates({"duration": 2.0, "window": 1.0}), 1)
     warmup = time.perf_counter() - t0
-    compiled, spent = RK.run_realistic, [0.0]
+    compiled, spent, spent_cpu = RK.run_realistic, [0.0], [0.0]
 
     def timed(*a):  # the compiled loop's share of the wall time (sim.realistic calls RK.…)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         compiled(*a)
         spent[0] += time.perf_counter() - t
+        spent_cpu[0] += time.process_time() - c
 
     RK.run_realistic = timed
     load0 = os.getloadavg()[0]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     pop = run_population(cfg, args.subjects)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     RK.run_realistic = compiled
     kernel = spent[0]
     t0 = time.perf_counter()
@@ -80,6 +82,9 @@ def main() -> None:
         "reproduction_per_run_ms": 1e3 * ref_per_run,
         "compiled_loop_s": kernel,
         "python_s": wall - kernel,
+        "cpu_s": cpu,
+        "cpu_per_subject_run_ms": 1e3 * cpu / n_runs,
+        "compiled_loop_cpu_s": spent_cpu[0],
         "threads": numba.get_num_threads(),
         "chunk_subjects": pop.chunk,
         "warmup_s": warmup,
@@ -96,8 +101,9 @@ def main() -> None:
         f"{args.subjects} subjects × {n_runs // args.subjects} arms = {n_runs} runs of "
         f"{cfg.duration:g} s at dt = {cfg.dt:g} s, {out['threads']} threads: {wall:.1f} s "
         f"({1e3 * per_run:.1f} ms per subject-run; compiled loop {kernel:.1f} s, Python "
-        f"{wall - kernel:.1f} s); peak RSS {out['peak_rss_mb']:.0f} MB; load {load0:.1f} → "
-        f"{os.getloadavg()[0]:.1f}"
+        f"{wall - kernel:.1f} s); CPU {cpu:.1f} s ({1e3 * cpu / n_runs:.1f} ms per subject-run, "
+        f"compiled loop {spent_cpu[0]:.1f} s); peak RSS {out['peak_rss_mb']:.0f} MB; "
+        f"load {load0:.1f} → {os.getloadavg()[0]:.1f}"
     )
     print(
         f"the paper's reproduction in the same sitting: {1e3 * ref_per_run:.1f} ms per run "

@@ -245,7 +245,7 @@ def test_a_run_is_the_same_in_any_segments_of_steps(monkeypatch, segment):
     s = WALK.with_updates({"sim.duration": 1.5, "human.b_h_steps": [[0.31, 40.0], [1.0, 20.0]]})
     runs = [RealisticRun(s, GAIT), RealisticRun(s.with_updates({"sim.seed": 3}), GAIT)]
     ref = simulate_realistic_batch(runs, keep_samples=True)
-    monkeypatch.setattr("aeroguide.sim.realistic.SEGMENT_STEPS", segment)
+    monkeypatch.setattr("aeroguide.sim.realistic.segment_steps", lambda _: segment)
     got = simulate_realistic_batch(runs, keep_samples=True)
     for a, b in zip(ref, got, strict=True):
         for name in ("p_h", "v_h", "f_c", "f_meas", "v_h_est", "u_a", "gamma", "u_h"):

@@ -23,7 +23,7 @@ sensor list (:data:`aeroguide.sensor_table.SENSORS`: force, handle, pose), spawn
 order from ``numpy.random.SeedSequence(scenario.sim.seed)``, so a run is a deterministic
 function of its inputs; threads do not change it, nor does a sensor added to the list (a new
 child of the seed). It is drawn as the loop goes, one segment of
-:data:`~aeroguide.sim.realistic_noise.SEGMENT_STEPS` steps at a time
+:func:`~aeroguide.sim.realistic_noise.segment_steps` steps at a time
 (:mod:`aeroguide.sim.realistic_noise`: the same numbers as drawn at once), so without a
 trajectory (``trajectory=False``) and without ``keep_samples`` the memory of a run does not
 grow with its duration.
@@ -77,7 +77,7 @@ from aeroguide.sim.adaptation_result import (
 )
 from aeroguide.sim.gating import gate
 from aeroguide.sim.realistic_node import node_batch, node_config_for, node_counters
-from aeroguide.sim.realistic_noise import SEGMENT_STEPS, SegmentNoise, segments
+from aeroguide.sim.realistic_noise import SegmentNoise, segment_steps, segments
 from aeroguide.sim.realistic_result import REALISTIC_METRIC_NAMES, RealisticRun, SensorSamples
 from aeroguide.sim.recording import CHECK_SAMPLES, window_start
 from aeroguide.sim.response import SimResult, signals
@@ -332,8 +332,10 @@ def simulate_realistic_batch(
         np.zeros((m, RL.N_SENSORS, MAX_VALUE)),
         np.zeros((m, max(p["react"] for p in packed) + 1, 2)),
     )
-    with SegmentNoise([p["noise"] for p in packed], n_steps, SEGMENT_STEPS) as draws:
-        for k0, k1 in segments(n_steps, SEGMENT_STEPS):
+    sensors = [p["noise"] for p in packed]
+    segment = segment_steps(sensors)
+    with SegmentNoise(sensors, n_steps, segment) as draws:
+        for k0, k1 in segments(n_steps, segment):
             noise, noff = draws.fill(k0, k1)
             RK.run_realistic(
                 k0, k1, x0, theta, node["ctheta"], node["theta"], node["ipar"], node["goals"],

@@ -1,7 +1,7 @@
 """The realistic loop's sensor noise, drawn segment by segment as the loop goes.
 
 The loop (:func:`aeroguide.sim.realistic_kernel.run_realistic`) runs in segments of
-:data:`SEGMENT_STEPS` physics steps; before each, :meth:`SegmentNoise.fill` draws the noise of
+:func:`segment_steps` physics steps; before each, :meth:`SegmentNoise.fill` draws the noise of
 the samples the segment takes, ``bias + std · z`` with ``z`` the next standard normals of the
 sensor's own generator. A generator draws the same numbers in one call or in many (NumPy's
 ``standard_normal`` keeps nothing between calls), so the numbers of a run do not depend on
@@ -29,11 +29,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-__all__ = ["SEGMENT_STEPS", "SegmentNoise", "segments"]
+__all__ = ["MIN_SEGMENT", "NOISE_BYTES", "SegmentNoise", "segment_steps", "segments"]
 
-SEGMENT_STEPS = 4096
-"""Physics steps per segment of the loop (5.1 s at dt = 1.25 ms): the noise of a segment is
-about 130 kB per run at the paper's sensor rates."""
+NOISE_BYTES = 8 * 2**20
+"""The memory of a segment's noise for the whole batch [bytes] (:func:`segment_steps`)."""
+MIN_SEGMENT = 4096
+"""The shortest segment [steps]: a call of the compiled loop is a parallel region whose end
+waits for every thread, which on a loaded machine may mean a time slice of the scheduler."""
 
 Sensor = tuple[np.random.SeedSequence | None, np.ndarray, np.ndarray, int, int]
 """A modelled sensor of a run: ``(seed, bias, std, period [steps], dim)``; seed ``None``:
@@ -115,7 +117,22 @@ class SegmentNoise:
         self.close()
 
 
-def segments(n_steps: int, segment: int = SEGMENT_STEPS) -> list[tuple[int, int]]:
+def segment_steps(runs: Sequence[Sequence[Sensor]]) -> int:
+    """Steps per segment for a batch: as many as keep its noise within :data:`NOISE_BYTES`,
+    at least :data:`MIN_SEGMENT` (at the paper's rates a run draws 4.1 numbers per step of
+    1.25 ms: 61,000 steps, 76 s, for one run; 4,096 steps for 16 runs and more).
+
+    Examples
+    --------
+    >>> force = (None, 0.0, 0.0, 1, 3)  # 3 numbers every step
+    >>> segment_steps([[force]]), segment_steps([[force]] * 100)
+    (349525, 4096)
+    """
+    per_step = sum(sum(n / p for _, _, _, p, n in r) for r in runs)
+    return max(MIN_SEGMENT, int(NOISE_BYTES / (8 * max(per_step, 1e-9))))
+
+
+def segments(n_steps: int, segment: int) -> list[tuple[int, int]]:
     """The segments ``(k0, k1)`` of a run of ``n_steps`` steps (steps ``0 .. n_steps``).
 
     Examples
