@@ -14,8 +14,8 @@ and a pure latency: the sample taken at ``t_i = i / rate`` is ``true(t_i) + bias
 becomes available to the controller at ``t_i + latency``; it is held until the next one. The
 EKF is modelled the same way (its output is a noisy, biased, delayed copy of the true vehicle
 state): the paper gives no filter details, and what the guidance law sees from an EKF that is
-fed by motion capture is exactly that (assumption). Noise values are drawn up front from the
-scenario's seeded :class:`numpy.random.Generator` (:mod:`aeroguide.sim.realistic`).
+fed by motion capture is exactly that (assumption). Noise values are drawn as the loop goes
+from the scenario's seeded :class:`numpy.random.Generator` (:mod:`aeroguide.sim.realistic`).
 
 The sensors and their defaults are the modelled entries of the one sensor list,
 :data:`aeroguide.sensor_table.SENSORS` (:data:`MODELLED`); :class:`Sensing` has one field per

@@ -66,7 +66,7 @@ import numpy as np
 from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel, unrolled_tuple
-from aeroguide.analysis.metric_sums import add_sums, sample_terms
+from aeroguide.analysis.metric_sums import N_SUMS, add_terms, sample_terms, store_sums
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.human import human_accel
 from aeroguide.model.layout import TH_B_A0, TH_B_H0, TH_K_C, TH_L_C
@@ -203,6 +203,7 @@ def _queue(msg, nq, stream, t, a0, a1, a2, a3, a4, a5):
 _load_state = unrolled_tuple("_load_state", "a, o", "a[o + {i}]", N_S)
 _load_sp = unrolled_tuple("_load_sp", "a, o", "a[o + {i}]", 10)
 _load_cue = unrolled_tuple("_load_cue", "a, o", "a[o + {i}]", 5)
+_load_sums = unrolled_tuple("_load_sums", "a, o", "a[o + {i}]", N_SUMS)
 
 
 @kernel
@@ -280,6 +281,10 @@ def run_one(
         row = ic[L.CI_ROW]
         next_rec = ic[L.CI_NEXT_REC]
         next_tick = ic[L.CI_NEXT_TICK]
+    # the running sums in registers (acc: zeros at the start, then the last segment's)
+    sums = _load_sums(acc[j], L.RA_N)
+    near, track, verr2 = acc[j, L.RA_NEAR], acc[j, L.RA_TRACK], acc[j, L.RA_VERR2]
+    nve, gstop = acc[j, L.RA_NVE], acc[j, L.RA_GSTOP]
     for k in range(k0, k1):
         t = k * dt
         while next_bh < n_bh and t >= rp[L.RP_B_H_T + next_bh]:  # b_H from this step on
@@ -401,21 +406,24 @@ def run_one(
             next_rec += record_every
         if k >= win_start[j]:  # the metrics table's sums, then the realistic ones
             terms = sample_terms(x12[3], x12[4], f[0], f[1], gam[0], gam[1], ten)
-            add_sums(acc, j, L.RA_N, terms)
-            acc[j, L.RA_NEAR] += terms[3] < rp[L.RP_FNEAR]
+            sums = add_terms(sums, terms)
+            near += 1.0 if terms[3] < rp[L.RP_FNEAR] else 0.0
             tx = x12[6] - tg[0]
             ty = x12[7] - tg[1]
             tz = x12[8] - tg[2]
-            acc[j, L.RA_TRACK] += math.sqrt(tx * tx + ty * ty + tz * tz)
+            track += math.sqrt(tx * tx + ty * ty + tz * tz)
             if math.isfinite(ve[0]) and math.isfinite(ve[1]):
                 vx = ve[0] - x12[3]
                 vy = ve[1] - x12[4]
-                acc[j, L.RA_VERR2] += vx * vx + vy * vy
-                acc[j, L.RA_NVE] += 1.0
-            acc[j, L.RA_GSTOP] += gate_stop(g_prev, sub, rp, L.RP_SUBJECT)
+                verr2 += vx * vx + vy * vy
+                nve += 1.0
+            gstop += gate_stop(g_prev, sub, rp, L.RP_SUBJECT)
         if k < n_steps:
             k1s = _deriv_of(s, tr_k, de, sub, rp, ri, th)
             s = _rk_step(s, k1s, dt, rk_a, rk_b, (t, sp, de, sub, rp, ri, th))
+    store_sums(acc, j, L.RA_N, sums)
+    acc[j, L.RA_NEAR], acc[j, L.RA_TRACK], acc[j, L.RA_VERR2] = near, track, verr2
+    acc[j, L.RA_NVE], acc[j, L.RA_GSTOP] = nve, gstop
     if k1 > n_steps:  # the run's end
         r6 = _robot(s, _target(s, n_steps * dt, sp), ri)
         for i in range(L.N_S):
