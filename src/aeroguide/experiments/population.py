@@ -240,7 +240,7 @@ def run_population(
         Whole number >= 1 (:func:`check_subject_count`).
     chunk : int, optional
         Subjects per call of :func:`run_chunk` (default: the engine's ``chunk``, else locally
-        2 × the numba threads — a subject's six 160 s runs need about 80 MB of work arrays —
+        2 × the numba threads — a subject's six 160 s runs keep about 23 MB of samples —
         and on Dask 4 tasks per worker); the rows do not depend on it.
     progress : callable ``(done, total)``, optional
         Called with the runs done after each chunk.
