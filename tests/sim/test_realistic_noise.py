@@ -10,10 +10,12 @@ BIAS = np.array([0.1, -0.2, 0.3])
 STD = np.array([0.5, 0.5, 2.0])
 
 
-def _sensors(seed: int) -> list[tuple]:
-    """Three sensors: 3 numbers every step, 3 every 8 steps, 6 every 7 steps (no noise)."""
+def _sensors(seed: int) -> list:
+    """Sensors of a list: 3 numbers every step; one that takes no noise (the exact truth); 3
+    every 8 steps; 6 every 7 steps with ideal sensing (zeros)."""
     a, b = np.random.SeedSequence(seed).spawn(2)
-    return [(a, BIAS, STD, 1, 3), (b, BIAS, STD, 8, 3), (None, np.zeros(6), np.ones(6), 7, 6)]
+    ideal = (None, np.zeros(6), np.ones(6), 7, 6)
+    return [(a, BIAS, STD, 1, 3), None, (b, BIAS, STD, 8, 3), ideal]
 
 
 def _at_once(sensor) -> np.ndarray:
@@ -35,7 +37,10 @@ def test_segments_draw_the_numbers_of_one_draw_in_order(segment):
     for k0, k1 in segments(N_STEPS, segment):
         z, off = noise.fill(k0, k1)
         for j, r in enumerate(runs):
-            for q, (_, _, _, per, dim) in enumerate(r):
+            for q, sensor in enumerate(r):
+                if sensor is None:
+                    continue
+                _, _, _, per, dim = sensor
                 for k in range(k0, k1):
                     if k % per == 0:  # sample k // per, as the loop reads it
                         i = off[j, q] + (k // per) * dim
@@ -43,7 +48,8 @@ def test_segments_draw_the_numbers_of_one_draw_in_order(segment):
     noise.close()
     for j, r in enumerate(runs):
         for q, sensor in enumerate(r):
-            np.testing.assert_array_equal(np.array(got[j][q]), _at_once(sensor))
+            if sensor is not None:
+                np.testing.assert_array_equal(np.array(got[j][q]), _at_once(sensor))
     assert not np.array_equal(_at_once(runs[0][0]), _at_once(runs[1][0]))
 
 
@@ -51,7 +57,7 @@ def test_the_noise_buffer_does_not_grow_with_the_duration():
     short = SegmentNoise([_sensors(1)], 10**4, 512)
     long = SegmentNoise([_sensors(1)], 10**8, 512)
     assert short.noise.shape == long.noise.shape
-    assert long.noise.nbytes < 32 * 1024  # one segment: (513 · 3 + 65 · 3 + 74 · 6) numbers
+    assert long.noise.nbytes < 32 * 1024  # one segment: 513 · 3 + 65 · 3 + 74 · 6 numbers
 
 
 def test_segment_length_keeps_a_batch_within_its_noise_budget():

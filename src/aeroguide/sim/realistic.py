@@ -116,6 +116,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         if spec.model is None:  # the exact truth at every control tick, no latency
             per.append(s.sim.substeps)
             lat.append(0)
+            noise.append(None)  # no noise
             continue
         model = getattr(sen, spec.model)
         if sen.is_ideal:
@@ -127,7 +128,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             lat.append(_steps(f"{name}.latency", model.latency, dt, 0))
         # drawn segment by segment (realistic_noise.SegmentNoise): (seed, bias, std, period,
         # dim)
-        seed = None if sen.is_ideal else ss[len(noise)]  # None: zeros
+        seed = None if sen.is_ideal else ss[sum(x is not None for x in noise)]  # None: zeros
         noise.append((seed, *noise_model(model, spec), per[-1], spec.dim))
         fed.add(spec.name)  # a modelled sensor always feeds the node
     counts = [n // p + 1 for p in per]
@@ -177,7 +178,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
         "node_config": node_config,
         "rp": rp,
         "rip": rip,
-        "noise": noise,  # per modelled sensor, in list order
+        "noise": noise,  # per sensor of the list (None: not modelled)
         "react": react,
         "ring": sum(q // p + 1 for p, q in zip(per, lat, strict=True)),
         "steps": steps,

@@ -233,7 +233,7 @@ def run_one(
     for q in range(L.N_SENSORS):
         ring_n[q] = ri[L.RI_LAT0 + q] // ri[L.RI_PER0 + q] + 1
         roff[q + 1] = roff[q] + ring_n[q]
-    rng, av, cr, ic = ring[j], avail[j], carry[j], icarry[j]
+    rg, av, cr, ic = ring[j], avail[j], carry[j], icarry[j]
     # per sensor (no divisions in the loop), count[q]: next sampling step, offset i·dim of
     # sample i in the noise and sample rows, ring slot it goes to, next arrival step, ring
     # slot it comes from
@@ -311,20 +311,20 @@ def run_one(
                     v = truth[L.SENSOR_TRUTH[q, a]]
                     if L.SENSOR_NOISY[q] != 0:
                         v = v + noise[j, n0 + a]
-                    rng[w, a] = v
+                    rg[w, a] = v
                 if keep_smp:
                     for a in range(dim):
-                        smp[j, s0 + a] = rng[w, a]
+                        smp[j, s0 + a] = rg[w, a]
                 if k == 0:  # before t = 0 the system rested in its initial state
                     for a in range(dim):
-                        av[q, a] = rng[w, a]
+                        av[q, a] = rg[w, a]
                 count[q, 0] += ri[L.RI_PER0 + q]
                 count[q, 1] = o + dim
                 count[q, 2] = 0 if count[q, 2] + 1 == ring_n[q] else count[q, 2] + 1
             if k == count[q, 3]:  # an arrival: the sample taken at k − latency
                 r = roff[q] + count[q, 4]
                 for a in range(L.SENSOR_DIM[q]):
-                    av[q, a] = rng[r, a]
+                    av[q, a] = rg[r, a]
                 if ri[L.RI_FED0 + q] != 0:
                     nq = _queue(msg, nq, q, (k - ri[L.RI_LAT0 + q]) * dt, av[q, 0], av[q, 1],
                                 av[q, 2], av[q, 3], av[q, 4], av[q, 5])  # fmt: skip

@@ -11,7 +11,7 @@ Examples
 --------
 >>> import numpy as np
 >>> seed = np.random.SeedSequence(7)
->>> runs = [[(seed, np.array([0.5]), np.array([2.0]), 3, 1)]]  # one sensor every 3 steps
+>>> runs = [[(seed, np.array([0.5]), np.array([2.0]), 3, 1)]]  # one sensor, every 3 steps
 >>> noise = SegmentNoise(runs, n_steps=10, segment=4)
 >>> drawn = []
 >>> for k0, k1 in segments(10, 4):  # (0, 4), (4, 8), (8, 11); samples at steps 0, 3, 6, 9
@@ -37,9 +37,17 @@ MIN_SEGMENT = 4096
 """The shortest segment [steps]: a call of the compiled loop is a parallel region whose end
 waits for every thread, which on a loaded machine may mean a time slice of the scheduler."""
 
-Sensor = tuple[np.random.SeedSequence | None, np.ndarray, np.ndarray, int, int]
-"""A modelled sensor of a run: ``(seed, bias, std, period [steps], dim)``; seed ``None``:
-no noise (ideal sensing)."""
+Sensor = tuple[np.random.SeedSequence | None, np.ndarray, np.ndarray, int, int] | None
+"""A sensor of a run: ``(seed, bias, std, period [steps], dim)`` for a modelled one (seed
+``None``: no noise, ideal sensing); ``None`` for one that takes no noise (the exact truth)."""
+
+
+def _generator(sensor: Sensor):
+    """The sensor with its seed replaced by its generator (``None`` stays ``None``)."""
+    if sensor is None:
+        return None
+    seed, *rest = sensor
+    return (None if seed is None else np.random.default_rng(seed), *rest)
 
 
 class SegmentNoise:
@@ -48,9 +56,8 @@ class SegmentNoise:
     Parameters
     ----------
     runs : sequence of sequences of :data:`Sensor`
-        Per run, its modelled sensors in the order of the sensor list: their column ``q`` in
-        the offsets is their index here (sensors not modelled, which take no noise, come after
-        them in the list).
+        Per run, its sensors in the order of the sensor list (a sensor's column ``q`` in the
+        offsets is its index in the list).
     n_steps : int
         Steps of the runs (samples at steps ``0, per, 2 per, … ≤ n_steps``).
     segment : int
@@ -60,13 +67,10 @@ class SegmentNoise:
     def __init__(self, runs: Sequence[Sequence[Sensor]], n_steps: int, segment: int) -> None:
         from aeroguide.sim.realistic_layout import N_SENSORS
 
-        self._runs = [
-            [(None if s is None else np.random.default_rng(s), b, d, p, n) for s, b, d, p, n in r]
-            for r in runs
-        ]
+        self._runs = [[_generator(x) for x in r] for r in runs]
         self._n = n_steps
         seg = min(segment, n_steps + 1)
-        width = max(sum((seg // p + 1) * n for _, _, _, p, n in r) for r in runs)
+        width = max(sum((seg // x[3] + 1) * x[4] for x in r if x is not None) for r in runs)
         self.noise = np.zeros((len(runs), max(width, 1)))
         self.offsets = np.zeros((len(runs), N_SENSORS), dtype=np.int64)
         import numba
@@ -81,7 +85,10 @@ class SegmentNoise:
 
     def _fill_run(self, j: int, k0: int, k1: int) -> None:
         c = 0
-        for q, (rng, bias, std, per, dim) in enumerate(self._runs[j]):
+        for q, sensor in enumerate(self._runs[j]):
+            if sensor is None:
+                continue
+            rng, bias, std, per, dim = sensor
             i0 = -(-k0 // per)  # the first sample at or after k0
             i1 = min(-(-k1 // per), self._n // per + 1)
             block = self.noise[j, c : c + (i1 - i0) * dim].reshape(i1 - i0, dim)
@@ -128,7 +135,7 @@ def segment_steps(runs: Sequence[Sequence[Sensor]]) -> int:
     >>> segment_steps([[force]]), segment_steps([[force]] * 100)
     (349525, 4096)
     """
-    per_step = sum(sum(n / p for _, _, _, p, n in r) for r in runs)
+    per_step = sum(sum(x[4] / x[3] for x in r if x is not None) for r in runs)
     return max(MIN_SEGMENT, int(NOISE_BYTES / (8 * max(per_step, 1e-9))))
 
 
