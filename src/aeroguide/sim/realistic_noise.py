@@ -31,7 +31,7 @@ import numpy as np
 
 __all__ = ["MIN_SEGMENT", "NOISE_BYTES", "SegmentNoise", "segment_steps", "segments"]
 
-NOISE_BYTES = 8 * 2**20
+NOISE_BYTES = 8 * 2**20  # 8 MiB
 """The memory of a segment's noise for the whole batch [bytes] (:func:`segment_steps`)."""
 MIN_SEGMENT = 4096
 """The shortest segment [steps]: a call of the compiled loop is a parallel region whose end
@@ -126,8 +126,8 @@ class SegmentNoise:
 
 def segment_steps(runs: Sequence[Sequence[Sensor]]) -> int:
     """Steps per segment for a batch: as many as keep its noise within :data:`NOISE_BYTES`,
-    at least :data:`MIN_SEGMENT` (at the paper's rates a run draws 4.1 numbers per step of
-    1.25 ms: 61,000 steps, 76 s, for one run; 4,096 steps for 16 runs and more).
+    at least :data:`MIN_SEGMENT` (at the paper's rates a run draws 4.125 numbers per step of
+    1.25 ms: 254,000 steps, 318 s, for one run; 10,600 for 24 runs; 4,096 from 62 runs on).
 
     Examples
     --------
