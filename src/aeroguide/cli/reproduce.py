@@ -286,7 +286,7 @@ def _print(summary: dict, out: Path) -> None:
     t.add_column("claim")
     t.add_column("measured")
     t.add_column("verdict", no_wrap=True)
-    for c in summary["claims"]:
+    for c in summary["claims"] + (summary.get("adaptation") or {}).get("claims", []):
         t.add_row(c["claim"], c["measured"], c["verdict"])
     con.print(t)
     con.print(f"report: {out / 'report.md'}")

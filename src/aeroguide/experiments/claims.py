@@ -25,7 +25,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["NEAR_ZERO_SHARE", "SPEED_INDEPENDENT_SHARE", "aggregate", "evaluate_claims"]
+__all__ = [
+    "ADAPT_FORCE_TOL",
+    "NEAR_ZERO_SHARE",
+    "SPEED_INDEPENDENT_SHARE",
+    "aggregate",
+    "evaluate_adaptation_claims",
+    "evaluate_claims",
+]
 
 NEAR_ZERO_SHARE = 0.1
 """The felt planar force "nears zero" if its window mean is below this share of ‖γ_xy‖, or if
@@ -236,4 +243,136 @@ def evaluate_claims(runs: list[dict], gamma_xy: float, b_a_limit: dict | None = 
             "stable); reactive subjects add damping (speed keeping, stiffening)",
             "the run with b_A above the limit did not stay stable" if n_over else "no such run",
         )
+    return claims
+
+
+ADAPT_FORCE_TOL = 0.05
+"""Relative tolerance of "no worse than the best fixed Γ_H gain": the adaptive arm's mean force
+error may exceed the fixed gain's by this share. The arms are compared on common random numbers
+(the same subjects, sensor noise and speeds), so the ratio of the two three-subject means is
+much steadier than either: over seeds 0–3 it moved by at most ±4 % (at 0.075 m/s; ±0.6 % at
+0.2 m/s), which the tolerance covers."""
+
+
+def _walk_aggregate(walk: list[dict]) -> dict[tuple[str, int], dict]:
+    """Per ``(arm, segment)``: the mean over subjects of the numeric columns, the worst
+    status and the largest stop counts."""
+    out: dict = {}
+    for r in walk:
+        out.setdefault((r["arm"], r["segment"]), []).append(r)
+    keys = ("speed", "b_h", "b_a_mean", "force_error_mean", "force_error_std",
+            "cable_force_planar_mean", "human_speed_mean", "force_error_peak",
+            "speed_settling_s", "b_h_reconverge_s")  # fmt: skip
+    agg = {}
+    for k, rs in out.items():
+        a = {m: float(np.mean([r[m] for r in rs])) for m in keys if m in rs[0]}
+        a["not_ok"] = sum(r["status"] != "ok" for r in rs)
+        a["statuses"] = sorted({r["status"] for r in rs})
+        a["slack_fraction"] = max(r["slack_fraction"] for r in rs)
+        a["gate_stops"] = max(r["gate_stops"] for r in rs)
+        a["stop_and_go_cycles"] = max(r["stop_and_go_cycles"] for r in rs)
+        a["n"] = len(rs)
+        agg[k] = a
+    return agg
+
+
+def evaluate_adaptation_claims(runs: list[dict], walk: list[dict]) -> list[dict]:
+    """The expectations of issue #11 item 5 on the arm ``gamma_h_adaptive`` and the changing
+    walk (:mod:`aeroguide.experiments.changing_walk`), as :func:`evaluate_claims` gives them.
+
+    Examples
+    --------
+    >>> runs = [{"controller": c, "speed": 0.1, "subject": 1, "force_error_mean": e,
+    ...          "force_error_std": 0.0, "slack_fraction": 0.0, "stop_and_go_cycles": 0,
+    ...          "gate_stops": 0} for c, e in [("gamma_h", 0.10), ("gamma_h_adaptive", 0.105)]]
+    >>> [c["verdict"] for c in evaluate_adaptation_claims(runs, [])]
+    ['confirmed', 'confirmed']
+    """
+    claims: list[dict] = []
+
+    def add(cid, claim, criterion, measured, ok, reason_ok, reason_fail):
+        claims.append({"id": cid, "claim": claim, "source": "issue #11 item 5",
+                       "criterion": criterion, "measured": measured,
+                       "verdict": "confirmed" if ok else "not confirmed",
+                       "reason": reason_ok if ok else reason_fail})  # fmt: skip
+
+    agg = aggregate(runs)
+    speeds = sorted(v for (c, v) in agg if c == "gamma_h_adaptive" and ("gamma_h", v) in agg)
+    tol = 1.0 + ADAPT_FORCE_TOL
+    if speeds:
+        ad = [agg[("gamma_h_adaptive", v)]["force_error_mean"] for v in speeds]
+        fx = [agg[("gamma_h", v)]["force_error_mean"] for v in speeds]
+        worse = [v for v, a, f in zip(speeds, ad, fx, strict=True) if a > tol * f]
+        add(
+            "adaptive_no_worse_than_tuned",
+            "Without hand tuning, adaptation's force error is no worse than the paper's "
+            "hand-tuned Γ_H gain at every speed.",
+            f"mean force error of gamma_h_adaptive ≤ {tol:g} × gamma_h's at each speed",
+            f"adaptive {_fmt(ad)} N vs hand-tuned {_fmt(fx)} N at v̄ = {_fmt(speeds)} m/s",
+            not worse,
+            "adaptation matches the hand tuning within the tolerance",
+            f"worse beyond the tolerance at v̄ = {_fmt(worse)} m/s",
+        )
+        bad = [r for r in runs if r["controller"] == "gamma_h_adaptive"
+               and (r["slack_fraction"] > 0 or r["stop_and_go_cycles"] > 0
+                    or r.get("gate_stops", 0) > 0 or not np.isfinite(r["force_error_mean"]))]  # fmt: skip
+        add(
+            "adaptive_taut_no_stops",
+            "With adaptation the cable stays taut and the walk continuous at every speed.",
+            "zero slack, stop-and-go cycles and gate stops in every gamma_h_adaptive run",
+            f"{len(bad)} of {sum(r['controller'] == 'gamma_h_adaptive' for r in runs)} runs "
+            "with slack or stops",
+            not bad,
+            "no slack, no stops",
+            "some adaptive run had slack or stops",
+        )
+    if not walk:
+        return claims
+    w = _walk_aggregate(walk)
+    segs = sorted({s for (_, s) in w})
+    v = [w[("adaptive", s)]["speed"] for s in segs]
+    e = {arm: [w[(arm, s)]["force_error_mean"] for s in segs] for arm in
+         ("slow_tuned", "fast_tuned", "adaptive")}  # fmt: skip
+    best = [min(a, b) for a, b in zip(e["slow_tuned"], e["fast_tuned"], strict=True)]
+    worse = [x for x, a, b in zip(v, e["adaptive"], best, strict=True) if a > tol * b]
+    add(
+        "walk_adaptive_no_worse_than_best_fixed",
+        "On a walk whose speed changes, adaptation's force error is no worse than the better "
+        "fixed Γ_H gain (tuned for the slow or the fast speed) in every segment.",
+        f"mean force error of the adaptive arm ≤ {tol:g} × min(slow-, fast-tuned) per segment",
+        f"adaptive {_fmt(e['adaptive'])}, slow-tuned {_fmt(e['slow_tuned'])}, fast-tuned "
+        f"{_fmt(e['fast_tuned'])} N at v̄ = {_fmt(v)} m/s",
+        not worse,
+        "within the tolerance of the better fixed gain in every segment",
+        f"worse beyond the tolerance at v̄ = {_fmt(worse)} m/s",
+    )
+    fast = max(segs, key=lambda s: w[("adaptive", s)]["speed"])
+    slow_bad = w[("slow_tuned", fast)]
+    ad_bad = sum(w[("adaptive", s)]["not_ok"] for s in segs)
+    ad_stops = max(w[("adaptive", s)]["gate_stops"] + w[("adaptive", s)]["stop_and_go_cycles"]
+                   for s in segs)  # fmt: skip
+    add(
+        "walk_adaptive_stable",
+        "With adaptation the changing walk never becomes unstable, oscillating or stop-and-go.",
+        "every adaptive segment of every subject has the status ok (stability map's check: "
+        "no divergence, growth, slack or felt-force oscillation above 0.1 ‖γ‖) and no stops",
+        f"{ad_bad} adaptive segments not ok; most stops in a segment {ad_stops}",
+        ad_bad == 0 and ad_stops == 0,
+        "all segments ok",
+        "some adaptive segment was not ok or had stops",
+    )
+    add(
+        "walk_slow_tuned_fails_fast",
+        "The fixed b_A tuned for the slow walk fails once the human speeds up.",
+        f"in the fastest segment ({w[('adaptive', fast)]['speed']:g} m/s) a slow-tuned run is "
+        "not ok (diverged, growing, oscillating) or has stops",
+        f"{slow_bad['not_ok']} of {slow_bad['n']} slow-tuned runs not ok "
+        f"({', '.join(slow_bad['statuses'])}); most stops "
+        f"{slow_bad['gate_stops'] + slow_bad['stop_and_go_cycles']}",
+        slow_bad["not_ok"] > 0 or slow_bad["gate_stops"] + slow_bad["stop_and_go_cycles"] > 0,
+        "a forced oscillation: the felt force's peak-to-peak in 1 s exceeds 0.1 ‖γ‖ (gait "
+        "ripple × b_A); the node's loop stays linearly stable (report: exact limits of b_A)",
+        "every slow-tuned run stays ok: the exact upper limit of b_A of the node's loop does "
+        "not fall with b_H (report: exact limits of b_A)",
+    )
     return claims

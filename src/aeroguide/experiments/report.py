@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from aeroguide.experiments import figures as F
+from aeroguide.experiments.adaptation_report import adaptation_lines, adaptation_summary
 from aeroguide.experiments.claims import aggregate, evaluate_claims
 from aeroguide.experiments.report_files import FIGURES, output_names
 from aeroguide.experiments.reproduce import ReproduceConfig, Reproduction, run_reproduction
@@ -93,10 +94,12 @@ def _claims(rep: Reproduction) -> list[dict]:
 def run_sensitivity(
     config: ReproduceConfig, cases=SENSITIVITY_CASES, *, allow_coarse_step: bool = False
 ) -> list[dict]:
-    """Run each variant of ``cases`` and return its aggregates and claim verdicts."""
+    """Run each variant of ``cases`` and return its aggregates and claim verdicts (the
+    paper's two laws: no adaptive arm, no changing walk)."""
     out = []
     for name, description, updates in cases:
-        rep = run_reproduction(config.with_updates(updates), allow_coarse_step=allow_coarse_step)
+        cfg = config.with_updates({**updates, "adaptation": "none"})
+        rep = run_reproduction(cfg, allow_coarse_step=allow_coarse_step)
         agg = aggregate(rep.runs)
         out.append(
             {
@@ -160,6 +163,7 @@ def summarize(rep: Reproduction, sensitivity: list[dict] | None = None) -> dict:
         "aggregate": [{"controller": k[0], "speed": k[1], **v} for k, v in agg.items()],
         "table1": table1_rows(rep.config),
         "sensitivity": sensitivity or [],
+        "adaptation": adaptation_summary(rep),
         "config": rep.config.model_dump(mode="json"),
     }
 
@@ -265,6 +269,7 @@ def render_report(rep: Reproduction, summary: dict, files: dict[str, str]) -> st
         lines += _from_rest_lines(rep, summary["sensitivity"])
     if "b_a_tuning" in summary:
         lines += ["", *tuning_lines(summary["b_a_tuning"], rep.config)]
+    lines += ["", *adaptation_lines(rep, summary)]
     lines += ["", *_convergence_lines(rep, summary)]
     lines += [
         "",

@@ -14,6 +14,12 @@ drift test of :mod:`aeroguide.analysis.convergence` (``converged``, ``unsettled`
 defaults every run passes (seeds 0–5). The robot starts at the steady-state cable angle
 (``start``, see :meth:`ReproduceConfig.base_scenario`).
 
+Issue #11 adds the arm ``gamma_h_adaptive``: Γ_H with ``controller.adaptation`` (RLS by
+default, ``adaptation``) and one ``robot.b_a`` (``adaptive_b_a``) at every speed, no hand
+tuning; and a walk whose instructed speed changes (0.075 → 0.2 → 0.1 m/s) under the fixed
+gains tuned for the slow and the fast speed and under adaptation
+(:mod:`aeroguide.experiments.changing_walk`).
+
 Randomness: the subjects' traits come from ``SeedSequence([seed, 0])``; the sensor noise of a
 run from ``SeedSequence([seed, 1, speed index, subject index])`` — the same noise for both laws,
 so the laws are compared on common random numbers; the gait phase of a trial (where in the
@@ -25,11 +31,14 @@ number of threads.
 Examples
 --------
 >>> cfg = ReproduceConfig().with_updates(
-...     {"duration": 4.0, "window": 2.0, "speeds": [0.2], "b_a_gamma_h": [60.0], "n_subjects": 1}
+...     {"duration": 4.0, "window": 2.0, "speeds": [0.2], "b_a_gamma_h": [60.0], "n_subjects": 1,
+...      "changing_segment": 2.0, "changing_window": 1.0}
 ... )
 >>> rep = run_reproduction(cfg)
 >>> [(r["controller"], r["speed"], r["subject"]) for r in rep.runs]
-[('gamma', 0.2, 1), ('gamma_h', 0.2, 1)]
+[('gamma', 0.2, 1), ('gamma_h', 0.2, 1), ('gamma_h_adaptive', 0.2, 1)]
+>>> [(w["arm"], w["segment"], w["speed"]) for w in rep.walk][:3]
+[('slow_tuned', 0, 0.075), ('slow_tuned', 1, 0.2), ('slow_tuned', 2, 0.1)]
 """
 
 from __future__ import annotations
@@ -51,6 +60,7 @@ from aeroguide.sim.realistic_result import RealisticRun
 from aeroguide.sim.response import SimResult
 
 __all__ = [
+    "ARMS",
     "LAWS",
     "ReproduceConfig",
     "Reproduction",
@@ -62,6 +72,9 @@ __all__ = [
 
 LAWS = ("gamma", "gamma_h")
 """Guidance laws compared: Γ (``eqn:controller``) and Γ_H (``eqn:controllerVelFeedback``)."""
+ARMS = (*LAWS, "gamma_h_adaptive")
+"""The arms of the reproduction: the laws, and Γ_H with ``controller.adaptation``
+(``ReproduceConfig.adaptation``, issue #11: no hand tuning of b_A)."""
 
 
 class ReproduceConfig(BaseModel):
@@ -110,6 +123,28 @@ class ReproduceConfig(BaseModel):
     scenario: Scenario = Field(
         default_factory=Scenario, description="base scenario (cable k_c, m_h, k_h, f_z, ...)"
     )
+    adaptation: Literal["rls", "kalman", "none"] = Field(
+        "rls",
+        description='estimator of the arm gamma_h_adaptive and of the changing walk\'s adaptive '
+        'arm (controller.adaptation, settings scenario.adaptive); "none": neither is run',
+    )
+    adaptive_b_a: Positive = Field(
+        32.0,
+        description="robot.b_a of the adaptive arms [kg/s], the same at every speed: the "
+        "vertical B_A (adaptation sets the planar one) and the cap of the fallback; default "
+        "the certified fallback ratio·4·b_h_range[0] = 0.8·4·10 kg/s of [adaptive]",
+    )
+    changing_speeds: tuple[Positive, ...] = Field(
+        (0.075, 0.2, 0.1),
+        description="instructed speeds of the changing walk [m/s], one segment each "
+        "(realism.Subject.speed_steps; issue #11); empty: no changing walk",
+    )
+    changing_segment: Positive = Field(
+        60.0, description="length of each segment of the changing walk [s]"
+    )
+    changing_window: Positive = Field(
+        30.0, description="steady-state window at the end of each segment of the walk [s]"
+    )
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -120,7 +155,18 @@ class ReproduceConfig(BaseModel):
             )
         if self.window > self.duration:
             raise ValueError(f"window = {self.window} must not exceed duration = {self.duration}")
+        if self.changing_window > self.changing_segment:
+            raise ValueError(
+                f"changing_window = {self.changing_window} must not exceed changing_segment = "
+                f"{self.changing_segment}"
+            )
         return self
+
+    @property
+    def arms(self) -> tuple[str, ...]:
+        """The arms run at every speed: :data:`LAWS`, and ``gamma_h_adaptive`` unless
+        ``adaptation = "none"``."""
+        return LAWS if self.adaptation == "none" else ARMS
 
     def with_updates(self, updates: dict[str, Any]) -> ReproduceConfig:
         """A new validated config with dotted-path updates.
@@ -200,7 +246,7 @@ def build_runs(config: ReproduceConfig) -> tuple[list[dict], list[RealisticRun]]
                 sub = Subject.passive(b_h_nominal, m_h=base.human.m_h)
             else:
                 sub = make_subject(tr, config.population, v, config.gamma_xy)
-            for j in range(len(LAWS)):
+            for j in range(len(config.arms)):
                 phase = _trial_phase(config.seed, i, k, j)
                 d, run = arm_run(
                     config, base, j, i, k + 1, sub, _run_seed(config.seed, i, k), phase
@@ -220,23 +266,24 @@ def arm_run(
     seed: int,
     phase: float,
 ) -> tuple[dict, RealisticRun]:
-    """One run of the experiment: law ``LAWS[i_law]`` at ``config.speeds[i_speed]`` for
+    """One run of the experiment: arm ``ARMS[i_law]`` at ``config.speeds[i_speed]`` for
     subject number ``subject_no`` (1-based) with its sensor-noise ``seed`` and trial gait
-    ``phase`` [rad] (set on a reactive subject); its description and the run."""
-    law, v = LAWS[i_law], config.speeds[i_speed]
-    b_a = config.b_a_gamma if law == "gamma" else config.b_a_gamma_h[i_speed]
+    ``phase`` [rad] (set on a reactive subject); its description and the run. The adaptive
+    arm is Γ_H with ``controller.adaptation = config.adaptation`` and ``robot.b_a =
+    config.adaptive_b_a`` at every speed."""
+    arm, v = ARMS[i_law], config.speeds[i_speed]
+    law = "gamma" if arm == "gamma" else "gamma_h"
+    b_a = {"gamma": config.b_a_gamma, "gamma_h": config.b_a_gamma_h[i_speed]}.get(
+        arm, config.adaptive_b_a
+    )
     if subject.is_reactive:
         subject = subject.model_copy(update={"gait_phase": phase})
-    s = base.with_updates(
-        {
-            "name": f"{law}-v{v:g}-s{subject_no}",
-            "controller.law": law,
-            "robot.b_a": b_a,
-            "sim.seed": seed,
-        }
-    )
+    updates = {"name": f"{arm}-v{v:g}-s{subject_no}", "controller.law": law, "robot.b_a": b_a}
+    if arm == "gamma_h_adaptive":
+        updates["controller.adaptation"] = config.adaptation
+    s = base.with_updates({**updates, "sim.seed": seed})
     info = {
-        "controller": law,
+        "controller": arm,
         "speed": float(v),
         "subject": subject_no,
         "b_a": float(b_a),
@@ -300,6 +347,11 @@ class Reproduction:
         Wall time of the simulations [s].
     results : list of aeroguide.sim.response.SimResult
         The recorded runs, in the order of ``runs`` (e.g. for ROS 2 bags).
+    walk : list of dict
+        The changing walk, one row per arm, subject and segment
+        (:func:`aeroguide.experiments.changing_walk.segment_rows`; empty without it).
+    walk_elapsed : float
+        Wall time of the changing walk's simulations [s].
     """
 
     config: ReproduceConfig
@@ -308,6 +360,8 @@ class Reproduction:
     estimator_delay: float
     elapsed: float
     results: list[SimResult] = field(default_factory=list, repr=False)
+    walk: list[dict] = field(default_factory=list)
+    walk_elapsed: float = 0.0
 
 
 def run_reproduction(
@@ -319,6 +373,9 @@ def run_reproduction(
     allow_coarse_step: bool = False,
 ) -> Reproduction:
     """Run the whole reproduction.
+
+    Then the changing walk (:mod:`aeroguide.experiments.changing_walk`) unless
+    ``changing_speeds`` is empty or ``adaptation = "none"``.
 
     The paper's Γ_H gain at the slowest speed, b_A = 180 kg/s against b_H ≈ 40 kg/s, exceeds
     the sufficient bound b_A < 4 b_H (Theorem ``thm:stability:velFeedback:diagonalDamping``);
@@ -367,4 +424,12 @@ def run_reproduction(
         out.append({**d, **res.metrics, "converged": not unsettled, "unsettled": unsettled})
         series.append(WindowSeries.of(res))
     delay = results[0].effective["estimator_delay"] + results[0].effective["handle_latency"]
-    return Reproduction(config, out, series, float(delay), float(elapsed), results)
+    walk, t1 = [], time.perf_counter()
+    if config.changing_speeds and config.adaptation != "none":
+        from aeroguide.experiments.changing_walk import run_changing_walk
+
+        walk = run_changing_walk(config, allow_coarse_step=allow_coarse_step)[0]
+    walk_elapsed = time.perf_counter() - t1
+    return Reproduction(
+        config, out, series, float(delay), float(elapsed), results, walk, float(walk_elapsed)
+    )

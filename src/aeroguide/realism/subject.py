@@ -41,6 +41,13 @@ c)(1 − slowing · o)`` with ``o = min(1, σ_f / osc_ref)``. In total::
 
     u_H = u_intent + g k_keep (v_t − ‖v_B‖) ê − (1 − g) k_stop v_B − Δb v_B
 
+A walk whose instructed speed changes (``speed_steps``, e.g. 0.075 → 0.2 → 0.1 m/s, issue
+#11): the oral feedback's target ``v̄_H`` is piecewise constant in time, from the first
+physics step ``t_k ≥ t_i`` on (the oral correction ``c`` carries over, inside the new clamp
+``|c| ≤ v̄_H``), and the subject's damping steps with it (``b_h_steps``, built by
+:func:`make_subject` as ``‖γ_xy‖ / v_i`` times the subject's factor; in the realistic
+simulator they replace the scenario's ``human.b_h_steps``).
+
 A subject with ``v_target = None`` is *passive*: ``u_H = u_intent`` and no gait ripple unless
 ``gait_ratio > 0`` — the paper's model, for the checks of Theorems 2 and 5.
 
@@ -60,15 +67,26 @@ False
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Annotated
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from aeroguide.params import Finite, NonNegative, Positive
+from aeroguide.params import MAX_B_H_STEPS, Finite, NonNegative, Positive
 
-__all__ = ["Subject", "SubjectPopulation", "SubjectTraits", "draw_traits", "make_subject"]
+__all__ = [
+    "MAX_SPEED_STEPS",
+    "Subject",
+    "SubjectPopulation",
+    "SubjectTraits",
+    "draw_traits",
+    "make_subject",
+]
+
+MAX_SPEED_STEPS = 8
+"""Most entries of ``Subject.speed_steps`` (a fixed-size block of the compiled subject)."""
 
 
 class _Frozen(BaseModel):
@@ -112,6 +130,65 @@ class Subject(_Frozen):
     step_frequency: Positive = Field(1.0, description="step frequency f_step [Hz]")
     gait_phase: Finite = Field(0.0, description="gait phase φ [rad]")
     gait_leak: Positive = Field(2.0, description="leak τ_leak of the handle offset [s]")
+    speed_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
+        (),
+        description="a walk whose instructed speed changes: [[t1, v1], ...], v̄_H [m/s] from "
+        "t_i [s] on (piecewise constant, times increasing; before t1: v_target); reactive only",
+    )
+    b_h_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
+        (),
+        description="the subject's damping steps [[t1, b1], ...], planar b_H [kg/s] from t_i "
+        "[s] on (as human.b_h_steps, which they replace in the realistic simulator)",
+    )
+
+    @field_validator("speed_steps", "b_h_steps")
+    @classmethod
+    def _increasing(cls, v, info):
+        times = [t for t, _ in v]
+        if any(b <= a for a, b in itertools.pairwise(times)):
+            raise ValueError(f"{info.field_name}: step times must increase strictly, got {times}")
+        most = MAX_SPEED_STEPS if info.field_name == "speed_steps" else MAX_B_H_STEPS
+        if len(v) > most:
+            raise ValueError(f"{info.field_name}: at most {most} steps, got {len(v)}")
+        return v
+
+    @model_validator(mode="after")
+    def _speed_steps_need_a_speed(self):
+        if self.speed_steps and self.v_target is None:
+            raise ValueError(
+                f"speed_steps = {[list(x) for x in self.speed_steps]} needs a reactive subject "
+                "(v_target given): a passive mass–damper keeps no speed"
+            )
+        return self
+
+    def speed_at(self, t: float) -> float | None:
+        """The instructed speed v̄_H [m/s] at ``t`` [s] (``speed_steps``; None if passive).
+
+        Examples
+        --------
+        >>> s = Subject(v_target=0.075, speed_steps=((60.0, 0.2), (120.0, 0.1)))
+        >>> s.speed_at(0.0), s.speed_at(60.0), s.speed_at(200.0)
+        (0.075, 0.2, 0.1)
+        """
+        v = self.v_target
+        for t_i, v_i in self.speed_steps:
+            if t >= t_i:
+                v = v_i
+        return v
+
+    def human_updates(self) -> dict:
+        """The scenario's ``human.*`` the subject replaces in the realistic simulator: its
+        ``m_h`` and ``b_h``, and its ``b_h_steps`` when it has any.
+
+        Examples
+        --------
+        >>> Subject(b_h=40.0, b_h_steps=((60.0, 15.0),)).human_updates()["human.b_h_steps"]
+        ((60.0, 15.0),)
+        """
+        out: dict = {"human.m_h": self.m_h, "human.b_h": self.b_h}
+        if self.b_h_steps:
+            out["human.b_h_steps"] = self.b_h_steps
+        return out
 
     @property
     def is_reactive(self) -> bool:
@@ -242,17 +319,35 @@ def draw_traits(
 
 
 def make_subject(
-    traits: SubjectTraits, population: SubjectPopulation, v_bar: float, gamma_xy_norm: float
+    traits: SubjectTraits,
+    population: SubjectPopulation,
+    v_bar: float,
+    gamma_xy_norm: float,
+    speed_steps: tuple[tuple[float, float], ...] = (),
 ) -> Subject:
     """The subject ``traits`` instructed to walk at ``v_bar`` [m/s] under ‖γ_xy‖ [N].
 
-    ``b_H = ‖γ_xy‖ / v̄_H`` times the subject's factor (Table ``tab:damping_summary``).
+    ``b_H = ‖γ_xy‖ / v̄_H`` times the subject's factor (Table ``tab:damping_summary``). With
+    ``speed_steps`` ``[[t1, v1], ...]`` the instructed speed changes during the walk and the
+    damping with it, ``b_i = ‖γ_xy‖ / v_i`` times the same factor (``Subject.b_h_steps``: the
+    paper's ``b_H ≈ ‖γ_xy‖ / v̄_H`` at every speed); the other traits (cadence, oral gain,
+    stiffening) stay those of the first speed.
+
+    Examples
+    --------
+    >>> tr = draw_traits(SubjectPopulation(spread=0.0), 1, np.random.default_rng(0))[0]
+    >>> s = make_subject(tr, SubjectPopulation(spread=0.0), 0.075, 3.0, ((60.0, 0.2),))
+    >>> round(s.b_h, 6), s.b_h_steps, s.speed_at(61.0)
+    (40.0, ((60.0, 15.0),), 0.2)
     """
     p = population
     f_perc = p.f_perceive * traits.f_perceive_factor
+    b_factor = gamma_xy_norm * traits.b_h_factor
     return Subject(
         m_h=p.m_h * traits.m_h_factor,
-        b_h=gamma_xy_norm / v_bar * traits.b_h_factor,
+        b_h=b_factor / v_bar,
+        speed_steps=tuple((float(t), float(v)) for t, v in speed_steps),
+        b_h_steps=tuple((float(t), b_factor / v) for t, v in speed_steps),
         v_target=v_bar,
         tau_keep=p.tau_keep * traits.tau_keep_factor,
         tau_oral=p.tau_oral,

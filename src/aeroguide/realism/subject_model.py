@@ -43,7 +43,7 @@ import numpy as np
 
 from aeroguide._jit import inner
 from aeroguide.layout import Layout
-from aeroguide.realism.subject import Subject
+from aeroguide.realism.subject import MAX_SPEED_STEPS, Subject
 
 __all__ = [
     "N_PERCEPTION",
@@ -84,6 +84,9 @@ SUBJECT = Layout(
         ("leak", 1),  # 1/τ_leak [1/s]
         ("u_intent", 3),  # constant intent force [N]
         ("oral", 1),  # dt · k_oral, the oral feedback's integral gain (0: none)
+        ("n_speed", 1),  # entries of Subject.speed_steps
+        ("speed_k", MAX_SPEED_STEPS),  # first physics step of each instructed speed
+        ("speed_v", MAX_SPEED_STEPS),  # instructed speed from then on [m/s]
     ],
 )
 """The subject's parameters as the compiled functions read them (per physics step ``dt``)."""
@@ -104,6 +107,9 @@ SJ_PHASE = SUBJECT.offset("phase")
 SJ_LEAK = SUBJECT.offset("leak")
 SJ_UI0 = SUBJECT.offset("u_intent")
 SJ_ORAL = SUBJECT.offset("oral")
+SJ_NSPEED = SUBJECT.offset("n_speed")
+SJ_SPEEDK = SUBJECT.offset("speed_k")
+SJ_SPEEDV = SUBJECT.offset("speed_v")
 N_SUBJECT = SUBJECT.size
 
 
@@ -115,6 +121,8 @@ def subject_reaction_steps(subject: Subject, dt: float) -> int:
 def pack_subject(subject: Subject, dt: float) -> np.ndarray:
     """The :data:`SUBJECT` vector of ``subject`` for the physics step ``dt`` [s]."""
     reactive = subject.is_reactive
+    steps = subject.speed_steps
+    pad = MAX_SPEED_STEPS - len(steps)
     return SUBJECT.pack(
         {
             "reactive": 1.0 if reactive else 0.0,
@@ -134,6 +142,9 @@ def pack_subject(subject: Subject, dt: float) -> np.ndarray:
             "leak": 1.0 / subject.gait_leak,
             "u_intent": subject.u_intent,
             "oral": subject.oral_gain * dt,
+            "n_speed": len(steps),  # from the first physics step t_k >= t_i (as b_h_steps)
+            "speed_k": [math.ceil(t / dt - 1e-9) for t, _ in steps] + [0] * pad,
+            "speed_v": [v for _, v in steps] + [0.0] * pad,
         }
     )
 
@@ -203,6 +214,9 @@ def perceive(buf, k, fx, fy, vbx, vby, state, p, o):
     g = 1.0 if walking else 0.0
     # oral feedback on the average speed: integral action on the commanded speed
     v_bar = p[o + SJ_VT]
+    for i in range(int(p[o + SJ_NSPEED])):  # the instructed speed changes (speed_steps)
+        if k >= p[o + SJ_SPEEDK + i]:
+            v_bar = p[o + SJ_SPEEDV + i]
     speed_b = math.sqrt(vbx * vbx + vby * vby)
     oral = min(max(oral + p[o + SJ_ORAL] * (v_bar - speed_b), -v_bar), v_bar)
     inv = 1.0 / max(fn, _TINY)

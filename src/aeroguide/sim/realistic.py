@@ -101,7 +101,7 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
     if run.subject is None and not np.allclose(s.human.B_H, s.human.B_H[0, 0] * np.eye(3)):
         raise ValueError("human.b_h must be a scalar for the realistic simulator (passive subject)")
     node_config = node_config_for(s, rz)
-    s = s.with_updates({"human.m_h": sub.m_h, "human.b_h": sub.b_h})
+    s = s.with_updates(sub.human_updates())
     dt = s.sim.dt
     sen = rz.sensing
     n = s.sim.n_steps
@@ -247,10 +247,11 @@ def _grid_key(s: Scenario) -> tuple:
 
 
 def _effective(run: RealisticRun) -> Scenario:
-    """The run's scenario with the subject's mass and damping (what the loop simulates)."""
+    """The run's scenario with the subject's mass and damping, and its damping steps (what the
+    loop simulates)."""
     if run.subject is None:
         return run.scenario
-    return run.scenario.with_updates({"human.m_h": run.subject.m_h, "human.b_h": run.subject.b_h})
+    return run.scenario.with_updates(run.subject.human_updates())
 
 
 def gate_runs(
