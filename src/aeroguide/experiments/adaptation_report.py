@@ -139,11 +139,11 @@ def _what_it_buys(rep, summary: dict) -> list[str]:
             f"- Stability: the node's sampled loop with this realism is {top} at Table I's "
             f"b_H (exact limits above), far above the slow-tuned {max(c.b_a_gamma_h):g} kg/s: "
             "a fixed gain tuned for the slow walk does not become linearly unstable when the "
-            "human speeds up. What the slow-tuned gain does show at the fast speed is a larger "
-            "force error and ripple (the velocity feed-forward B_A v̂_H passes the gait ripple "
-            "and the estimate's noise into the felt force)"
-            + (", which the stability map's check calls oscillating in some runs."
-               if verdict.get("walk_slow_tuned_fails_fast") else ".")
+            "human speeds up. What it does show at the fast speed is a larger force error and "
+            "ripple"
+            + (", which the stability map's check calls oscillating or growing in some runs"
+               if verdict.get("walk_slow_tuned_fails_fast") else "")
+            + "; the isotropic gain's vertical entry causes it (docs/adaptation.md)."
         )  # fmt: skip
     walk = summary["adaptation"]["walk"]
     if walk:
@@ -151,23 +151,25 @@ def _what_it_buys(rep, summary: dict) -> list[str]:
         segs = sorted({w["segment"] for w in walk})
         lower = all(e[("fast_tuned", s)] < e[("slow_tuned", s)] for s in segs)
         out.append(
-            "- Force error: the fast-tuned (lower) fixed gain has "
-            + ("the lower force error in every segment, the slow walk included: under Γ_H the "
-               "error grows with b_A at every speed here, so the best fixed gain is the lowest "
-               "well-damped one, not 4 b_H." if lower else
-               "not the lower force error in every segment.")
+            "- Force error: the fast-tuned (lower) isotropic fixed gain has "
+            + ("the lower force error in every segment, the slow walk included." if lower
+               else "not the lower force error in every segment.")
         )  # fmt: skip
     ok = verdict.get("adaptive_no_worse_than_tuned") and verdict.get(
         "walk_adaptive_no_worse_than_best_fixed", True
     )
+    calm = verdict.get("adaptive_taut_no_stops") and verdict.get("walk_adaptive_stable", True)
     out.append(
-        "- Adaptation: no hand tuning, no instability, oscillation, slack or stop in any run; "
-        + ("its force error is within the tolerance of the best fixed gain everywhere. "
-           if ok else "its force error is NOT within the tolerance of the best fixed gain "
-           "everywhere (claims above). ")
+        "- Adaptation: no hand tuning; "
+        + ("no instability, oscillation, slack or stop in any run; " if calm else
+           "NOT free of instability, oscillation, slack or stops (claims above); ")
+        + ("its force error is within the tolerance of the isotropic fixed gains everywhere. "
+           if ok else "its force error is NOT within the tolerance of the isotropic fixed "
+           "gains everywhere (claims above). ")
         + f"Its vertical B_A is robot.b_a = {c.adaptive_b_a:g} kg/s (adaptation sets the "
-        "planar one); the fixed arms damp the vertical with their planar b_A, and a higher "
-        "vertical B_A raises the planar force error (docs/adaptation.md, measured), so part of "
-        "the difference is the vertical entry."
+        "planar one), while the fixed arms damp the vertical with their planar b_A: a higher "
+        "vertical B_A raises the planar force error, a higher planar one lowers it, and a fixed "
+        "anisotropic gain (planar 180, vertical 32 kg/s) beats adaptation at every speed "
+        "(docs/adaptation.md, measured)."
     )  # fmt: skip
     return out
