@@ -167,9 +167,9 @@ def test_force_error_no_worse_than_the_best_fixed_gain_at_every_speed(fixed_spee
 
 @pytest.mark.xfail(
     strict=True,
-    reason="measured: the fixed planar 180 / vertical 32 kg/s has an 11-25 % lower force error "
-    "than adaptation at every speed in the 160 s reproduction, seed 0 (the schedule's Theorem 5 cap 0.8·4·b̂_H keeps the planar "
-    "b_A below it; the exact limit is 1392 kg/s)",
+    reason="measured: the fixed planar 180 / vertical 32 kg/s has an 11-25 % lower force "
+    "error than adaptation at every speed in the 160 s reproduction, seed 0 (the schedule's "
+    "Theorem 5 cap 0.8·4·b̂_H keeps the planar b_A below it; the exact limit is 1392 kg/s)",
 )
 @pytest.mark.parametrize("speed", [0.075, 0.1, 0.2])
 def test_force_error_no_worse_than_a_fixed_anisotropic_gain(fixed_speed_errors, speed):

@@ -68,7 +68,7 @@ def adaptation_lines(rep, summary: dict) -> list[str]:
     lines = [
         "## Online adaptation of b_A (issue #11)",
         "",
-        f"Arm `gamma_h_adaptive`: Γ_H with `controller.adaptation = \"{ad['method']}\"` "
+        f'Arm `gamma_h_adaptive`: Γ_H with `controller.adaptation = "{ad["method"]}"` '
         f"(aeroguide.runtime.adaptation, default `[adaptive]` settings), robot.b_a = "
         f"{c.adaptive_b_a:g} kg/s at every speed (vertical B_A, cap of the fallback): no hand "
         "tuning. Same subjects, speeds, sensor noise and realism as the other arms.",
@@ -110,7 +110,7 @@ def adaptation_lines(rep, summary: dict) -> list[str]:
             )
     lines += [
         "",
-        f"Claims (tolerance of \"no worse\": {100 * ad['tolerance']:g} % of the fixed gain's "
+        f'Claims (tolerance of "no worse": {100 * ad["tolerance"]:g} % of the fixed gain\'s '
         "force error):",
         "",
         "| claim | criterion | measured | verdict | why |",
@@ -133,8 +133,11 @@ def _what_it_buys(rep, summary: dict) -> list[str]:
            if r.get("law") == "gamma_h"]  # fmt: skip
     out = []
     if lim:
-        top = "stable up to the cap" if any(x is None for x in lim) else (
-            f"stable up to b_A = {min(lim):.0f}–{max(lim):.0f} kg/s")
+        top = (
+            "stable up to the cap"
+            if any(x is None for x in lim)
+            else (f"stable up to b_A = {min(lim):.0f}–{max(lim):.0f} kg/s")
+        )
         out.append(
             f"- Stability: the node's sampled loop with this realism is {top} at Table I's "
             f"b_H (exact limits above), far above the slow-tuned {max(c.b_a_gamma_h):g} kg/s: "

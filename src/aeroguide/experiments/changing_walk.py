@@ -109,7 +109,8 @@ def changing_runs(config) -> tuple[list[dict], list[RealisticRun]]:
             s_arm = sub.model_copy(update={"gait_phase": phase}) if sub.is_reactive else sub
             upd = {"name": f"walk-{arm}-s{k + 1}", "sim.seed": seed}
             if arm == "adaptive":
-                upd |= {"robot.b_a": config.adaptive_b_a, "controller.adaptation": config.adaptation}
+                upd["controller.adaptation"] = config.adaptation
+                upd["robot.b_a"] = config.adaptive_b_a
             else:
                 upd["robot.b_a"] = fixed[arm]
             info.append({"arm": arm, "subject": k + 1, "b_a": upd["robot.b_a"], "seed": seed})
@@ -185,9 +186,8 @@ def segment_rows(config, info: list[dict], results: list[SimResult]) -> list[dic
             if i > 0 and ts.size > n_mean:
                 vm = _running_mean(sp[whole], n_mean)
                 tm = ts[n_mean - 1 :]
-                row["speed_settling_s"] = _settled_after(
-                    tm, np.abs(vm - v) <= SPEED_BAND * v
-                ) + (tm[0] - ts[0])
+                settled = _settled_after(tm, np.abs(vm - v) <= SPEED_BAND * v)
+                row["speed_settling_s"] = settled + (tm[0] - ts[0])
                 row["b_h_reconverge_s"] = float(
                     res.metrics.get(f"b_h_reconverge_time_{i - 1}", math.nan)
                 )

@@ -313,9 +313,11 @@ def evaluate_adaptation_claims(runs: list[dict], walk: list[dict]) -> list[dict]
             "adaptation matches the hand tuning within the tolerance",
             f"worse beyond the tolerance at v̄ = {_fmt(worse)} m/s",
         )
-        bad = [r for r in runs if r["controller"] == "gamma_h_adaptive"
-               and (r["slack_fraction"] > 0 or r["stop_and_go_cycles"] > 0
-                    or r.get("gate_stops", 0) > 0 or not np.isfinite(r["force_error_mean"]))]  # fmt: skip
+        bad = [
+            r for r in runs if r["controller"] == "gamma_h_adaptive"
+            and (r["slack_fraction"] > 0 or r["stop_and_go_cycles"] > 0
+                 or r.get("gate_stops", 0) > 0 or not np.isfinite(r["force_error_mean"]))
+        ]  # fmt: skip
         add(
             "adaptive_taut_no_stops",
             "With adaptation the cable stays taut and the walk continuous at every speed.",

@@ -125,7 +125,7 @@ class ReproduceConfig(BaseModel):
     )
     adaptation: Literal["rls", "kalman", "none"] = Field(
         "rls",
-        description='estimator of the arm gamma_h_adaptive and of the changing walk\'s adaptive '
+        description="estimator of the arm gamma_h_adaptive and of the changing walk's adaptive "
         'arm (controller.adaptation, settings scenario.adaptive); "none": neither is run',
     )
     adaptive_b_a: Positive = Field(
