@@ -13,7 +13,7 @@ from aeroguide.experiments.reproduce import ReproduceConfig, run_reproduction
 from aeroguide.io.outdir import OutputPathError
 from aeroguide.plots.anim import default_frames
 
-SHORT = {"duration": 6.0, "window": 3.0, "n_subjects": 2}
+SHORT = {"duration": 6.0, "window": 3.0, "n_subjects": 2, "adaptation": "none"}
 RUN_KEYS = {"controller", "speed", "subject", "force_error_mean", "force_error_std",
             "human_speed_mean", "human_speed_std", "slack_fraction", "stop_and_go_cycles",
             "near_zero_force_fraction"}  # fmt: skip

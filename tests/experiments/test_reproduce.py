@@ -17,7 +17,7 @@ import pytest
 
 from aeroguide.analysis.theory import TAB_DAMPING_SUMMARY
 from aeroguide.experiments.claims import aggregate, evaluate_claims
-from aeroguide.experiments.reproduce import ReproduceConfig, build_runs, run_reproduction
+from aeroguide.experiments.reproduce import LAWS, ReproduceConfig, build_runs, run_reproduction
 from aeroguide.experiments.table import table1_csv, table1_rows
 
 GOLDEN = Path(__file__).with_name("golden_reproduce.json")
@@ -41,16 +41,26 @@ def test_table1_is_the_papers(default_rep):
 
 def test_design_of_the_experiment(default_rep):
     runs = default_rep.runs
-    assert len(runs) == 18
+    assert len(runs) == 27
+    arms = ("gamma", "gamma_h", "gamma_h_adaptive")
     assert {(r["controller"], r["speed"], r["subject"]) for r in runs} == {
-        (c, v, k) for c in ("gamma", "gamma_h") for v in (0.075, 0.1, 0.2) for k in (1, 2, 3)
+        (c, v, k) for c in arms for v in (0.075, 0.1, 0.2) for k in (1, 2, 3)
     }
     for r in runs:
-        assert r["b_a"] == (13.0 if r["controller"] == "gamma" else
-                            {0.075: 180.0, 0.1: 100.0, 0.2: 60.0}[r["speed"]])  # fmt: skip
-    # common random numbers: both laws of a subject and speed share the sensor noise seed
+        assert r["b_a"] == {"gamma": 13.0, "gamma_h_adaptive": 32.0}.get(
+            r["controller"], {0.075: 180.0, 0.1: 100.0, 0.2: 60.0}[r["speed"]]
+        )
+    # the adaptive arm adapts: at the slow walk its b_A ends far above its fallback 32 kg/s
+    assert all(r["b_a_final"] > 64.0 for r in runs
+               if r["controller"] == "gamma_h_adaptive" and r["speed"] == 0.075)  # fmt: skip
+    # common random numbers: every arm of a subject and speed shares the sensor noise seed
     seeds = {(r["speed"], r["subject"], r["controller"]): r["seed"] for r in runs}
-    assert all(seeds[(v, k, "gamma")] == seeds[(v, k, "gamma_h")] for v, k, _ in seeds)
+    assert all(seeds[(v, k, "gamma")] == seeds[(v, k, c)] for v, k, c in seeds)
+    # the changing walk: 3 arms × 3 subjects × 3 segments at the issue's speeds
+    walk = default_rep.walk
+    assert len(walk) == 27
+    assert [w["speed"] for w in walk[:3]] == [0.075, 0.2, 0.1]
+    assert {w["b_a"] for w in walk} == {180.0, 60.0, 32.0}
     # subjects differ, and keep their traits across speeds
     info, _ = build_runs(ReproduceConfig())
     b = {(d["speed"], d["subject"]): d["b_h_subject"] / d["b_h_nominal"] for d in info}
@@ -159,7 +169,7 @@ def test_start_with_the_desired_force():
 
 # ----------------------------------------------------------------- convergence of the window
 
-ONE = {"speeds": [0.075], "b_a_gamma_h": [180.0], "n_subjects": 1}
+ONE = {"speeds": [0.075], "b_a_gamma_h": [180.0], "n_subjects": 1, "adaptation": "none"}
 
 
 def test_noisy_realistic_runs_pass_the_convergence_check_once_settled():
@@ -187,7 +197,8 @@ def test_default_reproduction_is_settled(default_rep):
     """The README's main job: after the default 80 s warm-up every metric of every run passes
     the drift test (with the 20 s warm-up of release 0.1, 10 of 18 runs failed it)."""
     assert default_rep.config.duration - default_rep.config.window == 80.0
-    assert [r["unsettled"] for r in default_rep.runs if not r["converged"]] == []
+    paper = [r for r in default_rep.runs if r["controller"] in LAWS]
+    assert [r["unsettled"] for r in paper if not r["converged"]] == []
     # the subjects' oral feedback brings every average speed to the instructed one, except
     # under Γ at 0.2 m/s, where a felt force near the stop threshold slows some subjects down
     for r in default_rep.runs:
@@ -204,7 +215,13 @@ def test_report_discloses_start_and_flags_unsettled_runs(default_rep):
     assert "## Convergence of the steady-state metrics" in text
     bad = [r for r in default_rep.runs if not r["converged"]]
     assert len(summary["unsettled_runs"]) == len(bad)
-    assert not bad and "All 18 runs pass." in text and summary["warnings"] == []
+    # the paper's arms pass; what the adaptive arm leaves unsettled is flagged, not hidden
+    assert all(r["controller"] == "gamma_h_adaptive" for r in bad)
+    if bad:
+        assert f"**{len(bad)} of 27 runs do not pass**" in text
+        assert summary["warnings"][0].startswith(f"unsettled: {len(bad)} of 27 runs")
+    else:
+        assert "All 27 runs pass." in text and summary["warnings"] == []
     short = ReproduceConfig().with_updates({**ONE, "duration": 40.0, "window": 30.0})
     rep = run_reproduction(short)  # a 10 s warm-up: the subjects' pace is still settling
     summary = summarize(rep)

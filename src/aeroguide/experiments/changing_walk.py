@@ -187,7 +187,7 @@ def segment_rows(config, info: list[dict], results: list[SimResult]) -> list[dic
                 vm = _running_mean(sp[whole], n_mean)
                 tm = ts[n_mean - 1 :]
                 settled = _settled_after(tm, np.abs(vm - v) <= SPEED_BAND * v)
-                row["speed_settling_s"] = settled + (tm[0] - ts[0])
+                row["speed_settling_s"] = float(settled + (tm[0] - ts[0]))
                 row["b_h_reconverge_s"] = float(
                     res.metrics.get(f"b_h_reconverge_time_{i - 1}", math.nan)
                 )
