@@ -102,9 +102,9 @@ def test_reproduce_keeps_the_users_files_in_out_and_bag(tmp_path, monkeypatch):
     assert {"report.md", "summary.json", "figures/damping.png", "code/analysis.py"} <= set(first)
     if HAS_ROSBAGS:
         bags = [p for p in first if p.endswith("/metadata.yaml")]
-        assert len(bags) == 6  # 1 subject x 3 speeds x 2 laws
+        assert len(bags) == 9  # 1 subject x 3 speeds x 3 arms (Γ, Γ_H, Γ_H adaptive)
         size = sum(tree_size(tmp_path / "project" / Path(p).parent) for p in bags)
-        assert f"6 bags written to project/code/ ({format_size(size)})" in flat(res.stdout)
+        assert f"9 bags written to project/code/ ({format_size(size)})" in flat(res.stdout)
 
     again = run(*REPRODUCE, "--out", "project", *bag)
     assert_bad_input(again, "--out: project already has figures/damping.png", "--force")
