@@ -61,3 +61,14 @@ def test_the_plant_follows_the_subjects_damping_steps():
     b_h = res.states["b_h"].ravel()
     assert set(np.unique(b_h[res.t < 1.0 - 1e-9])) == {40.0}
     assert set(np.unique(b_h[res.t >= 1.0])) == {15.0}
+
+
+def test_the_realism_subject_settings_carry_the_schedule():
+    """``[realism.subject] speed_steps`` (``simulate --realistic -s realism.subject....``)."""
+    from aeroguide.realism.settings import RealismSettings
+
+    r = RealismSettings(subject={"kind": "reactive", "speed": 0.075,
+                                 "speed_steps": [[60.0, 0.2]]})  # fmt: skip
+    sub = r.subject.build(Scenario())
+    assert sub.speed_steps == ((60.0, 0.2),) and sub.speed_at(61.0) == 0.2
+    assert sub.b_h_steps[0][1] == pytest.approx(sub.b_h * 0.075 / 0.2)

@@ -13,7 +13,9 @@ walking subject, :class:`SubjectChoice`:
   instructed to walk at ``speed`` under ‖γ_xy‖ = ``controller.gamma_max``
   (:func:`~aeroguide.realism.make_subject`); its gait phase is the drawn one unless
   ``gait_phase`` is given (the reproduction draws one per trial). Its m_H and b_H replace the
-  scenario's human.
+  scenario's human. With ``speed_steps`` the instructed speed changes during the walk and the
+  subject's b_H with it (:attr:`~aeroguide.realism.Subject.speed_steps`; its damping steps
+  replace the scenario's ``human.b_h_steps``).
 
 Examples
 --------
@@ -33,7 +35,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from aeroguide.params import Finite, Positive, Scenario
+from aeroguide.params import Finite, NonNegative, Positive, Scenario
 from aeroguide.realism import Realism, Subject, SubjectPopulation, draw_traits, make_subject
 
 __all__ = ["RealismSettings", "SubjectChoice"]
@@ -55,6 +57,11 @@ class SubjectChoice(BaseModel):
     speed: Positive = Field(
         0.1, description="reactive: instructed average walking speed v̄_H [m/s] (paper: 0.1)"
     )
+    speed_steps: tuple[tuple[NonNegative, Positive], ...] = Field(
+        (),
+        description="reactive: the instructed speed changes, [[t1, v1], ...]: v̄_H [m/s] from "
+        "t_i [s] on, b_H = ‖γ‖/v̄ with it (Subject.speed_steps, b_h_steps)",
+    )
     seed: Annotated[int, Field(ge=0)] = Field(
         0, description="reactive: master seed of the draw (as aeroguide reproduce --seed)"
     )
@@ -73,7 +80,9 @@ class SubjectChoice(BaseModel):
             return None
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0]))
         traits = draw_traits(self.population, self.index, rng)[self.index - 1]
-        sub = make_subject(traits, self.population, self.speed, scenario.controller.gamma_max)
+        sub = make_subject(
+            traits, self.population, self.speed, scenario.controller.gamma_max, self.speed_steps
+        )
         if self.gait_phase is not None:
             sub = sub.model_copy(update={"gait_phase": self.gait_phase})
         return sub
