@@ -12,9 +12,9 @@ import math
 
 from aeroguide.experiments.claims import (
     ADAPT_FORCE_TOL,
-    _walk_aggregate,
     aggregate,
     evaluate_adaptation_claims,
+    walk_aggregate,
 )
 
 __all__ = ["adaptation_lines", "adaptation_summary"]
@@ -44,7 +44,7 @@ def adaptation_summary(rep) -> dict | None:
                 "gate_stops_adaptive": a.get("gate_stops", math.nan),
             }
         )
-    walk = [{"arm": k[0], "segment": k[1], **v} for k, v in _walk_aggregate(rep.walk).items()]
+    walk = [{"arm": k[0], "segment": k[1], **v} for k, v in walk_aggregate(rep.walk).items()]
     return {
         "method": rep.config.adaptation,
         "tolerance": ADAPT_FORCE_TOL,

@@ -32,6 +32,7 @@ __all__ = [
     "aggregate",
     "evaluate_adaptation_claims",
     "evaluate_claims",
+    "walk_aggregate",
 ]
 
 NEAR_ZERO_SHARE = 0.1
@@ -254,7 +255,7 @@ much steadier than either: over seeds 0–3 it moved by at most ±4 % (at 0.075 
 0.2 m/s), which the tolerance covers."""
 
 
-def _walk_aggregate(walk: list[dict]) -> dict[tuple[str, int], dict]:
+def walk_aggregate(walk: list[dict]) -> dict[tuple[str, int], dict]:
     """Per ``(arm, segment)``: the mean over subjects of the numeric columns, the worst
     status and the largest stop counts."""
     out: dict = {}
@@ -330,7 +331,7 @@ def evaluate_adaptation_claims(runs: list[dict], walk: list[dict]) -> list[dict]
         )
     if not walk:
         return claims
-    w = _walk_aggregate(walk)
+    w = walk_aggregate(walk)
     segs = sorted({s for (_, s) in w})
     v = [w[("adaptive", s)]["speed"] for s in segs]
     e = {arm: [w[(arm, s)]["force_error_mean"] for s in segs] for arm in
