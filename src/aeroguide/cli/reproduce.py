@@ -1,7 +1,8 @@
 """``aeroguide reproduce``: the paper's experimental validation in simulation, with a report.
 
 Registered on :data:`aeroguide.cli.app` by :func:`register`. Runs
-:func:`aeroguide.experiments.reproduce.run_reproduction` (3 subjects × 3 speeds × Γ, Γ_H) and,
+:func:`aeroguide.experiments.reproduce.run_reproduction` (3 subjects × 3 speeds × Γ, Γ_H and
+Γ_H with online adaptation of b_A, then a walk whose speed changes, issue #11) and,
 unless ``--no-sensitivity``, the variants of :data:`aeroguide.experiments.report.
 SENSITIVITY_CASES`, then writes its files into DIR all or nothing (:func:`aeroguide.experiments.
 report.write_outputs`), leaving every other file in DIR alone; both output folders are
