@@ -108,3 +108,27 @@ def test_analyze_reports_the_schedule():
     assert a["scheduled_b_a"] == 0.8 * 120.0 and a["fallback_b_a"] == 32.0  # 0.8 · 4 · 10
     plain = CliRunner().invoke(app, ["analyze", "--json"])
     assert "adaptation" not in json.loads(plain.stdout)
+
+
+def test_analyze_reports_the_exact_limit_table_the_node_flies_with():
+    """``analyze --realistic`` gives the node's table of exact b_A limits (the adaptation's
+    ``NodeConfig.b_a_limits``) with the band the schedule keeps to, ``limit_margin`` inside
+    each limit; each row's upper limit is :func:`linear_report`'s own search at that b_H."""
+    from aeroguide.analysis.linear_report import linear_report
+    from aeroguide.cli.realistic import load_realistic
+
+    res = CliRunner().invoke(app, ["analyze", "--realistic", "--json", *ADAPT])
+    assert res.exit_code == 0, res.stderr
+    a = json.loads(res.stdout)["adaptation"]
+    rows, m = a["exact_limits"], a["limit_margin"]
+    assert len(rows) >= 2 and [r["b_h"] for r in rows] == sorted(r["b_h"] for r in rows)
+    assert rows[0]["b_h"] == a["b_h_range"][0] and rows[-1]["b_h"] == a["b_h_range"][1]
+    for r in rows:
+        lo, hi = r["allowed_b_a"]
+        assert lo == pytest.approx((1 + m) * r["min_stable_b_a"]) and lo > r["min_stable_b_a"]
+        assert hi == pytest.approx((1 - m) * r["max_stable_b_a"]) and hi < r["max_stable_b_a"]
+    loaded = load_realistic(None, [])
+    scenario = loaded.scenario.with_updates({"controller.law": "gamma_h", "robot.b_a": 60.0})
+    first = linear_report(scenario.with_updates({"human.b_h": rows[0]["b_h"]}),
+                          loaded.realism.realism())  # fmt: skip
+    assert first.max_stable_b_a == pytest.approx(rows[0]["max_stable_b_a"], rel=1e-3)

@@ -89,7 +89,7 @@ def analyze(
         status = EXIT_CHECK_FAILED
     from aeroguide.sim.adaptation_result import adaptation_summary
 
-    adaptive = adaptation_summary(scenario)  # None (and no key) without adaptation
+    adaptive = adaptation_summary(scenario, realism)  # None (and no key) without adaptation
     if json_out:
         emit_json(
             json_safe(
@@ -129,6 +129,14 @@ def analyze(
                 f"kg/s the schedule gives {adaptive['scheduled_b_a']:g} kg/s "
                 f"(Theorem 5: < {adaptive['paper_bound_b_a']:g})"
             )
+            for row in adaptive["exact_limits"]:
+                lo, hi = row["allowed_b_a"]
+                parts = ([f"≥ {lo:.4g}"] if lo else []) + ([f"≤ {hi:.4g}"] if hi else [])
+                band = f"b_A {' and '.join(parts)} kg/s" if parts else "every b_A searched"
+                console().print(
+                    f"  exact limits (margin {adaptive['limit_margin']:g}) at "
+                    f"b_H = {row['b_h']:.4g} kg/s: {band}"
+                )
     if status:
         raise typer.Exit(status)
 

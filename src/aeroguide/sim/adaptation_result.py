@@ -84,17 +84,24 @@ def b_h_step_fields(steps) -> dict[str, list[float]]:
     return {"b_h_t": [t for t, _ in steps] + pad, "b_h_v": [b for _, b in steps] + pad}
 
 
-def adaptation_summary(scenario: Scenario) -> dict | None:
+def adaptation_summary(scenario: Scenario, realism=None) -> dict | None:
     """What ``aeroguide analyze`` reports of ``controller.adaptation`` (None with "none"):
-    the method, the fallback b_A [kg/s], the range of b̂_H, and the b_A the schedule reaches
-    for an exact estimate of the scenario's b_H (``ratio · 4 b_H``, zero sd) next to
-    Theorem 5's bound ``4 b_H`` (the exact table of a realism is not computed here)."""
+    the method, the fallback b_A [kg/s], the range of b̂_H, the b_A the schedule reaches for an
+    exact estimate of the scenario's b_H (``ratio · 4 b_H``, zero sd) next to Theorem 5's bound
+    ``4 b_H``, and ``exact_limits``: the table of exact b_A limits the node flies with
+    (``NodeConfig.b_a_limits`` of the node's sampled loop with ``realism``, the ideal one when
+    None; :func:`aeroguide.sim.realistic_node.b_a_limit_table`), each row with the band
+    ``[(1 + limit_margin) min, (1 − limit_margin) max]`` the schedule keeps to."""
+    from aeroguide.realism import Realism
     from aeroguide.runtime.config import fallback_b_a
+    from aeroguide.sim.realistic_node import node_config_for
 
     c, a = scenario.controller, scenario.adaptive
     if c.adaptation == "none":
         return None
     b_h = float(scenario.human.B_H[0, 0])
+    table = node_config_for(scenario, realism or Realism.ideal()).b_a_limits
+    m = a.limit_margin
     return {
         "method": c.adaptation,
         "fallback_b_a": fallback_b_a(scenario),
@@ -102,6 +109,16 @@ def adaptation_summary(scenario: Scenario) -> dict | None:
         "scheduled_b_a": a.ratio * 4.0 * b_h,
         "paper_bound_b_a": 4.0 * b_h,
         "b_h_steps": [list(x) for x in scenario.human.b_h_steps],
+        "limit_margin": m,
+        "exact_limits": [
+            {
+                "b_h": b,
+                "max_stable_b_a": hi,
+                "min_stable_b_a": lo,
+                "allowed_b_a": [(1.0 + m) * lo if lo else None, (1.0 - m) * hi if hi else None],
+            }
+            for b, hi, lo in table
+        ],
     }
 
 
