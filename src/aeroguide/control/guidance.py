@@ -89,6 +89,26 @@ def pack_controllers(scenarios: Sequence[Scenario]) -> tuple[np.ndarray, np.ndar
 
 
 @inner
+def law_v_h_weight(law):
+    """The weight w of v_H of the law with code ``law`` (:data:`LAW_V_H_WEIGHT`), as a
+    select of constants: a table lookup would let the SIMD lanes and the single run fuse the
+    products differently (``tests/sim/test_lanes.py`` checks their bits)."""
+    return LAW_V_H_WEIGHT[LAW_GAMMA_H] if law == LAW_GAMMA_H else LAW_V_H_WEIGHT[LAW_GAMMA]
+
+
+@inner
+def saturated_gamma(p_x, p_y, goal_x, goal_y, ctheta):
+    """Γ(x), the saturated robot-state law, from the planar robot position ``p_x, p_y`` [m]
+    and goal [m]: ``(γ_x, γ_y, γ_z)`` [N] (module notes; ``eqn:controller``)."""
+    k_h = ctheta[CT_K_H]
+    gx = k_h * (goal_x - p_x)
+    gy = k_h * (goal_y - p_y)
+    gmax = ctheta[CT_GAMMA_MAX]
+    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
+    return gx * scale, gy * scale, ctheta[CT_F_Z]
+
+
+@inner
 def apply_law(y, goal_x, goal_y, law, ctheta, theta):
     """The guidance law on scalars: ``(γ, u_A)``, two 3-tuples [N].
 
@@ -116,19 +136,10 @@ def apply_law(y, goal_x, goal_y, law, ctheta, theta):
     Notes
     -----
     Branch-free and array-free (see :func:`aeroguide.model.cable.cable_force_of`): the law
-    code selects the weight w of the velocity feedback term (:data:`LAW_V_H_WEIGHT`), as a
-    select of constants: a table lookup here would let the SIMD lanes and the single run
-    fuse the products differently (``tests/sim/test_lanes.py`` checks their bits).
+    code selects the weight w of the velocity feedback term (:func:`law_v_h_weight`).
     """
-    w = LAW_V_H_WEIGHT[LAW_GAMMA_H] if law == LAW_GAMMA_H else LAW_V_H_WEIGHT[LAW_GAMMA]
-    k_h = ctheta[CT_K_H]
-    gx = k_h * (goal_x - y[I_Y_PR])
-    gy = k_h * (goal_y - y[I_Y_PR + 1])
-    gmax = ctheta[CT_GAMMA_MAX]
-    scale = min(1.0, gmax / max(math.sqrt(gx * gx + gy * gy), _TINY))
-    gx *= scale
-    gy *= scale
-    gz = ctheta[CT_F_Z]
+    w = law_v_h_weight(law)
+    gx, gy, gz = saturated_gamma(y[I_Y_PR], y[I_Y_PR + 1], goal_x, goal_y, ctheta)
     v = I_Y_VH
     fb = mat3_vec(theta, TH_B_A0, y[v], y[v + 1], y[v + 2])
     u_a = (gx + w * fb[0], gy + w * fb[1], gz + w * fb[2])

@@ -20,13 +20,16 @@ import math
 
 from aeroguide._jit import inner, kernel, unrolled_tuple
 from aeroguide.analysis.metric_sums import SUMS, add_terms, sample_terms, store_sums
-from aeroguide.control.guidance import apply_law
+from aeroguide.control.guidance import apply_law, law_v_h_weight, saturated_gamma
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
+from aeroguide.model.cable import cable_force_of
+from aeroguide.model.human import human_accel
+from aeroguide.model.layout import TH_B_A0, TH_K_C, TH_L_C, TH_M_A_INV0, mat3_vec
 from aeroguide.model.system import plant_rhs
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
-from aeroguide.state import I_PH, I_PR, I_UA, I_VH, NX
+from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_VH, I_VR, NX
 
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
@@ -88,16 +91,17 @@ def _ideal_measurement(x):
 
 
 @inner
-def _blend(u_held, c, u_a):
-    """The input ``u_held + c·(u_A − u_held)`` on its u_A part (9-tuple).
+def _held(u_held, tick, u_a):
+    """The input applied from a sample on (9-tuple): the law's ``u_a`` at a control tick
+    (``tick``; every sample in continuous mode), else the held u_A; u_H and δ as held.
 
-    ``c = 0`` keeps the held (sampled) input, ``c = 1`` takes the law's ``u_a``: the blend
-    selects without a branch.
+    A select, not a branch (and not a blend ``u + c·(u_a − u)``, which rounds): the applied
+    input is exactly the law's output at a tick and exactly the held one between ticks.
     """
     return (
-        u_held[0] + c * (u_a[0] - u_held[0]),
-        u_held[1] + c * (u_a[1] - u_held[1]),
-        u_held[2] + c * (u_a[2] - u_held[2]),
+        u_a[0] if tick else u_held[0],
+        u_a[1] if tick else u_held[1],
+        u_a[2] if tick else u_held[2],
         u_held[3],
         u_held[4],
         u_held[5],
@@ -108,11 +112,42 @@ def _blend(u_held, c, u_a):
 
 
 @inner
+def closed_loop_rhs(x, goal_x, goal_y, w, u_held, ctheta, theta):
+    """``x_dot`` of the ideal closed loop with the law evaluated at ``x`` (continuous mode):
+    :func:`~aeroguide.model.system.plant_rhs` at ``u_A = Γ(x) + w B_A v_H`` in one pass.
+
+    ``w`` is the law's weight of v_H (:data:`aeroguide.control.guidance.LAW_V_H_WEIGHT`: 0
+    for Γ, 1 for Γ_H), ``u_held`` supplies u_H and δ. The two damping terms of the robot,
+    ``w B_A v_H`` from Γ_H and ``−B_A v_R`` from the admittance, are one product
+    ``B_A (w v_H − v_R)``; the sum ``u_A + δ − f_c − B_A v_R`` of
+    :func:`~aeroguide.model.robot.robot_accel` takes it in the same place. For Γ (``w = 0``)
+    that is the same floating-point operations as ``plant_rhs(x, apply_law(x))``; for Γ_H
+    it rounds differently in the last bits (one matrix product instead of two), and it
+    saves a third of the stage's multiplications. The law itself is
+    :func:`~aeroguide.control.guidance.saturated_gamma`, as in ``apply_law``.
+    """
+    fx, fy, fz, t = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    gx, gy, gz = saturated_gamma(x[I_PR], x[I_PR + 1], goal_x, goal_y, ctheta)
+    ah = human_accel(x, (fx, fy, fz), u_held, theta)
+    v = I_VH
+    r = I_VR
+    d = mat3_vec(theta, TH_B_A0, w * x[v] - x[r], w * x[v + 1] - x[r + 1], w * x[v + 2] - x[r + 2])
+    w0 = gx + u_held[I_DELTA] - fx + d[0]
+    w1 = gy + u_held[I_DELTA + 1] - fy + d[1]
+    w2 = gz + u_held[I_DELTA + 2] - fz + d[2]
+    ar = mat3_vec(theta, TH_M_A_INV0, w0, w1, w2)
+    return (x[v], x[v + 1], x[v + 2], ah[0], ah[1], ah[2],
+            x[r], x[r + 1], x[r + 2], ar[0], ar[1], ar[2])  # fmt: skip
+
+
+@inner
 def _later_stage(xt, tau, args):
-    """A later stage: the law at the stage point (continuous mode) or the held input."""
-    u_held, c, goal_x, goal_y, law, ctheta, theta = args
-    _, u_a = apply_law(_ideal_measurement(xt), goal_x, goal_y, law, ctheta, theta)
-    k, _, _ = plant_rhs(xt, _blend(u_held, c, u_a), theta)
+    """A later stage: the closed loop at the stage point (continuous mode) or the plant
+    under the held input (zero-order hold)."""
+    u_held, continuous, goal_x, goal_y, w, ctheta, theta = args
+    if continuous:
+        return closed_loop_rhs(xt, goal_x, goal_y, w, u_held, ctheta, theta)
+    k, _, _ = plant_rhs(xt, u_held, theta)
     return k
 
 
@@ -120,7 +155,7 @@ _step = explicit_rk(_later_stage)
 
 
 @inner
-def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, theta):
+def rk_step(x, dt, rk_a, rk_b, u_held, tick, continuous, goal_x, goal_y, law, ctheta, theta):
     """One explicit Runge–Kutta step (:func:`aeroguide.sim.integrator.explicit_rk`) of the
     closed loop from the sample ``x``.
 
@@ -130,10 +165,10 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, 
         The state at the sample.
     u_held : tuple of 9 floats
         The input held so far, ``[u_A, u_H, δ]``.
-    c_first : float
-        1 if the law is sampled at ``x`` (a control tick, or continuous mode), else 0.
-    c : float
-        1 in continuous mode (the law is evaluated inside every stage), 0 for zero-order hold.
+    tick : bool
+        Whether the law is sampled at ``x`` (a control tick, or continuous mode).
+    continuous : bool
+        Whether the law is evaluated inside every stage (else zero-order hold).
     goal_x, goal_y, law, ctheta, theta
         The goal [m] and the law's arguments (:func:`aeroguide.control.guidance.apply_law`).
 
@@ -153,12 +188,14 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, 
     -----
     The first stage is evaluated at the sample itself, so the law, the cable force and the
     tension it computes are the sample's: the loop records them instead of evaluating them
-    twice.
+    twice. The later stages of continuous mode are :func:`closed_loop_rhs`; those of
+    zero-order hold the plant alone (the law is not evaluated between ticks).
     """
     gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
-    u_held = _blend(u_held, c_first, u_a)
+    u_held = _held(u_held, tick, u_a)
     k, tension, f_c = plant_rhs(x, u_held, theta)
-    args = (u_held, c, goal_x, goal_y, law, ctheta, theta)
+    w = law_v_h_weight(law)
+    args = (u_held, continuous, goal_x, goal_y, w, ctheta, theta)
     return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, f_c, tension
 
 
@@ -208,7 +245,6 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
     u_h, delta, win_start, half_start = scen.u_h, scen.delta, scen.win_start, scen.half_start
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     n_steps = n_ctrl * substeps
-    c = 1.0 if continuous else 0.0
     record = rec.shape[0] > 0
     for j in range(j0, j1):
         # Everything a step carries over lives in local scalars and tuples (registers).
@@ -234,15 +270,15 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
                 # At k == n_steps it is taken only for those. (Row views of theta/ctheta are
                 # taken where they are used: a view that lives across branches would be
                 # reference-counted at every step.)
-                c_first = 1.0 if (s == 0 or continuous) else 0.0
+                tick = s == 0 or continuous
                 x_next, u_held, g, f, tension = rk_step(
                     x,
                     dt,
                     rk_a,
                     rk_b,
                     u_held,
-                    c_first,
-                    c,
+                    tick,
+                    continuous,
                     goal_x,
                     goal_y,
                     law[j],
@@ -250,9 +286,9 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
                     theta[j],
                 )
                 g_held = (
-                    g_held[0] + c_first * (g[0] - g_held[0]),
-                    g_held[1] + c_first * (g[1] - g_held[1]),
-                    g_held[2] + c_first * (g[2] - g_held[2]),
+                    g[0] if tick else g_held[0],
+                    g[1] if tick else g_held[1],
+                    g[2] if tick else g_held[2],
                 )
                 if record and (k == next_rec or k == n_steps):
                     r = row

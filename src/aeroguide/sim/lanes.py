@@ -10,12 +10,10 @@ loop is straight-line code over one work array, so LLVM compiles it to vector in
 (four lanes per AVX2 instruction) and the independent lanes fill the pipelines.
 
 The arithmetic per lane is that of :func:`~aeroguide.sim.kernel.rk_step`, operation for
-operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``). One
-shortcut: in zero-order hold the later stages apply the held input without evaluating the law
-(:func:`_held_stage`); the single run evaluates it and blends it in with weight 0, which gives
-the held input whenever the law's output is finite (so the same numbers; in a diverged run
-whose law overflows, the single run turns NaN up to a control period earlier). Goals are
-switched by a vector pass over the lanes (:func:`_advance_goals`), and gathered from the goal
+operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``): the
+first stage samples the law (:func:`_first_stage`), the later ones are the closed loop in
+continuous mode (:func:`_later_stage`) and the plant under the held input in zero-order hold
+(:func:`_held_stage`). Goals are switched by a vector pass over the lanes (:func:`_advance_goals`), and gathered from the goal
 lists only when one switched.
 
 Work array
@@ -40,7 +38,7 @@ from numba import prange
 
 from aeroguide._jit import inner, kernel, parallel_kernel, unrolled_stores, unrolled_tuple
 from aeroguide.analysis.metric_sums import N_SUMS, sample_terms
-from aeroguide.control.guidance import N_CTHETA, apply_law
+from aeroguide.control.guidance import N_CTHETA, apply_law, law_v_h_weight
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
 from aeroguide.model.layout import N_THETA
@@ -51,8 +49,9 @@ from aeroguide.sim.kernel import (
     ACC_H_N,
     ACC_N,
     N_ACC,
-    _blend,
+    _held,
     _ideal_measurement,
+    closed_loop_rhs,
 )
 from aeroguide.state import I_PH, I_VH, NU, NX
 
@@ -151,22 +150,22 @@ def _law(w, iw, ln, x):
 
 
 @inner
-def _first_stage(w, iw, h_b, c_first):
-    """Stage 1 at the sample, every lane: the law (sampled if ``c_first`` is 1), the cable,
+def _first_stage(w, iw, h_b, tick):
+    """Stage 1 at the sample, every lane: the law (sampled if ``tick``), the cable,
     ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input)."""
     for ln in range(LANES):
         x = _get12(w, W_X, ln)
         g, u_a = _law(w, iw, ln, x)
-        u = _blend(_get9(w, W_U, ln), c_first, u_a)
+        u = _held(_get9(w, W_U, ln), tick, u_a)
         k, tension, f = plant_rhs(x, u, _theta(w, ln))
         _put12(w, W_K, ln, k)
         _put12(w, W_XN, ln, axpy(x, h_b, k))
         w[W_U * LANES + ln] = u[0]  # the applied u_A becomes the held one
         w[(W_U + 1) * LANES + ln] = u[1]
         w[(W_U + 2) * LANES + ln] = u[2]
-        w[W_G * LANES + ln] += c_first * (g[0] - w[W_G * LANES + ln])
-        w[(W_G + 1) * LANES + ln] += c_first * (g[1] - w[(W_G + 1) * LANES + ln])
-        w[(W_G + 2) * LANES + ln] += c_first * (g[2] - w[(W_G + 2) * LANES + ln])
+        w[W_G * LANES + ln] = g[0] if tick else w[W_G * LANES + ln]
+        w[(W_G + 1) * LANES + ln] = g[1] if tick else w[(W_G + 1) * LANES + ln]
+        w[(W_G + 2) * LANES + ln] = g[2] if tick else w[(W_G + 2) * LANES + ln]
         w[W_F * LANES + ln] = f[0]
         w[(W_F + 1) * LANES + ln] = f[1]
         w[(W_F + 2) * LANES + ln] = f[2]
@@ -174,20 +173,22 @@ def _first_stage(w, iw, h_b, c_first):
 
 
 @inner
-def _later_stage(w, iw, h_a, h_b, c):
-    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k``."""
+def _later_stage(w, iw, h_a, h_b):
+    """A later stage in continuous mode, every lane: ``k = f(x + h_a·k_prev)`` with the law
+    at the stage point (:func:`~aeroguide.sim.kernel.closed_loop_rhs`), ``x⁺ += h_b·k``."""
     for ln in range(LANES):
         xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
-        _, u_a = _law(w, iw, ln, xt)
-        k, _, _ = plant_rhs(xt, _blend(_get9(w, W_U, ln), c, u_a), _theta(w, ln))
+        goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
+        v_h_weight = law_v_h_weight(iw[IW_LAW * LANES + ln])
+        u = _get9(w, W_U, ln)
+        k = closed_loop_rhs(xt, goal_x, goal_y, v_h_weight, u, _ctheta(w, ln), _theta(w, ln))
         _put12(w, W_K, ln, k)
         _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
 
 
 @inner
 def _held_stage(w, iw, h_a, h_b):
-    """A later stage in zero-order hold, every lane: as :func:`_later_stage` with ``c = 0``,
-    the held input applied without evaluating the law it would weight by zero."""
+    """A later stage in zero-order hold, every lane: the plant under the held input."""
     for ln in range(LANES):
         xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
         k, _, _ = plant_rhs(xt, _get9(w, W_U, ln), _theta(w, ln))
@@ -286,17 +287,15 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         first_win = min(first_win, win_start[j])
     _load_goals(w, iw, goals, j0, n)
     n_steps = n_ctrl * substeps
-    c = 1.0 if continuous else 0.0
     k = 0
     for _ in range(n_ctrl + 1):
         if _advance_goals(w, iw) > 0:  # goals advance on arrival at control ticks
             _load_goals(w, iw, goals, j0, n)
         for s in range(substeps):
-            c_first = 1.0 if (s == 0 or continuous) else 0.0
-            _first_stage(w, iw, rk_b[0] * dt, c_first)
+            _first_stage(w, iw, rk_b[0] * dt, s == 0 or continuous)
             for st in range(1, rk_b.shape[0]):
                 if continuous:
-                    _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, c)
+                    _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
                 else:
                     _held_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
             if k >= first_win:
