@@ -126,7 +126,7 @@ def closed_loop_rhs(x, goal_x, goal_y, w, u_held, ctheta, theta):
     saves a third of the stage's multiplications. The law itself is
     :func:`~aeroguide.control.guidance.saturated_gamma`, as in ``apply_law``.
     """
-    fx, fy, fz, t = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    fx, fy, fz, _ = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
     gx, gy, gz = saturated_gamma(x[I_PR], x[I_PR + 1], goal_x, goal_y, ctheta)
     ah = human_accel(x, (fx, fy, fz), u_held, theta)
     v = I_VH

@@ -13,8 +13,8 @@ The arithmetic per lane is that of :func:`~aeroguide.sim.kernel.rk_step`, operat
 operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``): the
 first stage samples the law (:func:`_first_stage`), the later ones are the closed loop in
 continuous mode (:func:`_later_stage`) and the plant under the held input in zero-order hold
-(:func:`_held_stage`). Goals are switched by a vector pass over the lanes (:func:`_advance_goals`), and gathered from the goal
-lists only when one switched.
+(:func:`_held_stage`). Goals are switched by a vector pass over the lanes
+(:func:`_advance_goals`), and gathered from the goal lists only when one switched.
 
 Work array
 ----------
