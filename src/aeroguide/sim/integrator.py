@@ -56,7 +56,7 @@ axpy = axpy_of(NX)
 """``x + h·k`` for state tuples (12 entries)."""
 
 
-def explicit_rk(stage, n: int = NX):
+def explicit_rk(stage, n: int = NX, axpy=None):
     """The step of an explicit Runge–Kutta method of :func:`tableau` for ``stage``.
 
     Parameters
@@ -66,6 +66,9 @@ def explicit_rk(stage, n: int = NX):
         after the step's start, with the caller's ``args``; returns the derivative.
     n : int, default 12
         Length of the state tuple (the closed loop's ``NX``; another size for another ODE).
+    axpy : inner function ``axpy(x, h, k)``, optional
+        How the stage points and the sum are formed (default :func:`axpy_of` ``(n)``; the
+        ideal loop passes :data:`aeroguide.model.fused.fma_axpy`).
 
     Returns
     -------
@@ -75,7 +78,7 @@ def explicit_rk(stage, n: int = NX):
         records (the law, the cable force).
     """
 
-    axpy = axpy_of(n)
+    axpy = axpy or axpy_of(n)
 
     @inner
     def step(x, k1, h, rk_a, rk_b, args):

@@ -24,12 +24,11 @@ from aeroguide.control.guidance import apply_law, law_v_h_weight, saturated_gamm
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
 from aeroguide.model.cable import cable_force_of
-from aeroguide.model.human import human_accel
-from aeroguide.model.layout import TH_B_A0, TH_K_C, TH_L_C, TH_M_A_INV0, mat3_vec
-from aeroguide.model.system import plant_rhs
+from aeroguide.model.fused import fma, fma_axpy, fma_mat3_vec
+from aeroguide.model.layout import TH_B_A0, TH_B_H0, TH_K_C, TH_L_C, TH_M_A_INV0, TH_M_H_INV
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
-from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_VH, I_VR, NX
+from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, I_VR, NX
 
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
@@ -112,46 +111,59 @@ def _held(u_held, tick, u_a):
 
 
 @inner
-def closed_loop_rhs(x, goal_x, goal_y, w, u_held, ctheta, theta):
-    """``x_dot`` of the ideal closed loop with the law evaluated at ``x`` (continuous mode):
-    :func:`~aeroguide.model.system.plant_rhs` at ``u_A = Γ(x) + w B_A v_H`` in one pass.
+def closed_loop_rhs(x, goal_x, goal_y, w, continuous, u_held, ctheta, theta):
+    """``x_dot`` of the ideal closed loop: :func:`~aeroguide.model.system.plant_rhs` at
+    ``u_A = Γ(x) + w B_A v_H`` (continuous mode: the law evaluated at ``x``) or at the held
+    ``u_A = u_held[0:3]`` (zero-order hold), in one pass.
 
-    ``w`` is the law's weight of v_H (:data:`aeroguide.control.guidance.LAW_V_H_WEIGHT`: 0
-    for Γ, 1 for Γ_H), ``u_held`` supplies u_H and δ. The two damping terms of the robot,
-    ``w B_A v_H`` from Γ_H and ``−B_A v_R`` from the admittance, are one product
-    ``B_A (w v_H − v_R)``; the sum ``u_A + δ − f_c − B_A v_R`` of
-    :func:`~aeroguide.model.robot.robot_accel` takes it in the same place. For Γ (``w = 0``)
-    that is the same floating-point operations as ``plant_rhs(x, apply_law(x))``; for Γ_H
-    it rounds differently in the last bits (one matrix product instead of two), and it
-    saves a third of the stage's multiplications. The law itself is
-    :func:`~aeroguide.control.guidance.saturated_gamma`, as in ``apply_law``.
+    ``w`` is the law's weight of v_H (:func:`aeroguide.control.guidance.law_v_h_weight`: 0
+    for Γ, 1 for Γ_H), ``u_held`` supplies u_H and δ. The equations are those of
+    :mod:`aeroguide.model` (``eqn:closedLoopSystemDyn``) with two changes of the arithmetic,
+    not of the model:
+
+    - the two damping terms of the robot, ``w B_A v_H`` from Γ_H and ``−B_A v_R`` from the
+      admittance, are one product ``B_A (w v_H − v_R)`` (``w = 0`` between ticks: the held
+      u_A already holds the law's B_A v_H);
+    - the matrix products are explicit fused multiply-adds
+      (:func:`~aeroguide.model.fused.fma_mat3_vec`), the same on every machine.
+
+    Both round differently from ``plant_rhs`` in the last bits (≈ 1e-16 relative) and save
+    about a third of a stage's instructions. The single run and the SIMD lanes both use this
+    function, so they keep giving the same bits.
     """
     fx, fy, fz, _ = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
     gx, gy, gz = saturated_gamma(x[I_PR], x[I_PR + 1], goal_x, goal_y, ctheta)
-    ah = human_accel(x, (fx, fy, fz), u_held, theta)
-    v = I_VH
-    r = I_VR
-    d = mat3_vec(theta, TH_B_A0, w * x[v] - x[r], w * x[v + 1] - x[r + 1], w * x[v + 2] - x[r + 2])
-    w0 = gx + u_held[I_DELTA] - fx + d[0]
-    w1 = gy + u_held[I_DELTA + 1] - fy + d[1]
-    w2 = gz + u_held[I_DELTA + 2] - fz + d[2]
-    ar = mat3_vec(theta, TH_M_A_INV0, w0, w1, w2)
-    return (x[v], x[v + 1], x[v + 2], ah[0], ah[1], ah[2],
+    ax = gx if continuous else u_held[I_UA]
+    ay = gy if continuous else u_held[I_UA + 1]
+    az = gz if continuous else u_held[I_UA + 2]
+    wv = w if continuous else 0.0
+    v, r, p = I_VH, I_VR, I_UH
+    dh = fma_mat3_vec(theta, TH_B_H0, x[v], x[v + 1], x[v + 2])
+    inv_m = theta[TH_M_H_INV]
+    d = fma_mat3_vec(
+        theta, TH_B_A0, fma(wv, x[v], -x[r]), fma(wv, x[v + 1], -x[r + 1]),
+        fma(wv, x[v + 2], -x[r + 2]),
+    )  # fmt: skip
+    ar = fma_mat3_vec(
+        theta,
+        TH_M_A_INV0,
+        ax + u_held[I_DELTA] - fx + d[0],
+        ay + u_held[I_DELTA + 1] - fy + d[1],
+        az + u_held[I_DELTA + 2] - fz + d[2],
+    )
+    return (x[v], x[v + 1], x[v + 2],
+            inv_m * (fx + u_held[p] - dh[0]), inv_m * (fy + u_held[p + 1] - dh[1]), 0.0,
             x[r], x[r + 1], x[r + 2], ar[0], ar[1], ar[2])  # fmt: skip
 
 
 @inner
-def _later_stage(xt, tau, args):
-    """A later stage: the closed loop at the stage point (continuous mode) or the plant
-    under the held input (zero-order hold)."""
+def _stage(xt, tau, args):
+    """A stage of the step: :func:`closed_loop_rhs` at the stage point."""
     u_held, continuous, goal_x, goal_y, w, ctheta, theta = args
-    if continuous:
-        return closed_loop_rhs(xt, goal_x, goal_y, w, u_held, ctheta, theta)
-    k, _, _ = plant_rhs(xt, u_held, theta)
-    return k
+    return closed_loop_rhs(xt, goal_x, goal_y, w, continuous, u_held, ctheta, theta)
 
 
-_step = explicit_rk(_later_stage)
+_step = explicit_rk(_stage, axpy=fma_axpy)
 
 
 @inner
@@ -188,15 +200,16 @@ def rk_step(x, dt, rk_a, rk_b, u_held, tick, continuous, goal_x, goal_y, law, ct
     -----
     The first stage is evaluated at the sample itself, so the law, the cable force and the
     tension it computes are the sample's: the loop records them instead of evaluating them
-    twice. The later stages of continuous mode are :func:`closed_loop_rhs`; those of
-    zero-order hold the plant alone (the law is not evaluated between ticks).
+    twice. Every stage is :func:`closed_loop_rhs` (in zero-order hold the law is not
+    evaluated between ticks), the stage points and the sum fused multiply-adds
+    (:data:`~aeroguide.model.fused.fma_axpy`).
     """
     gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
     u_held = _held(u_held, tick, u_a)
-    k, tension, f_c = plant_rhs(x, u_held, theta)
-    w = law_v_h_weight(law)
-    args = (u_held, continuous, goal_x, goal_y, w, ctheta, theta)
-    return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, f_c, tension
+    fx, fy, fz, tension = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    args = (u_held, continuous, goal_x, goal_y, law_v_h_weight(law), ctheta, theta)
+    k = _stage(x, 0.0, args)
+    return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, (fx, fy, fz), tension
 
 
 _row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)

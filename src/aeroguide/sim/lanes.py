@@ -4,17 +4,18 @@
 of dependent operations (square roots and divisions in the cable and the saturation), so a
 core spends most of its time waiting on latencies. Here ``LANES`` scenarios of a group (one
 time grid) are advanced together: for every integrator stage, an innermost loop over the
-lanes runs the same inlined equations (:func:`aeroguide.model.system.plant_rhs`,
+lanes runs the same inlined equations (:func:`aeroguide.sim.kernel.closed_loop_rhs`,
 :func:`aeroguide.control.guidance.apply_law`) as the single-run loop. The body of that
 loop is straight-line code over one work array, so LLVM compiles it to vector instructions
 (four lanes per AVX2 instruction) and the independent lanes fill the pipelines.
 
 The arithmetic per lane is that of :func:`~aeroguide.sim.kernel.rk_step`, operation for
 operation, so a batch member equals its single run bitwise (``tests/sim/test_lanes.py``): the
-first stage samples the law (:func:`_first_stage`), the later ones are the closed loop in
-continuous mode (:func:`_later_stage`) and the plant under the held input in zero-order hold
-(:func:`_held_stage`). Goals are switched by a vector pass over the lanes
-(:func:`_advance_goals`), and gathered from the goal lists only when one switched.
+first stage samples the law (:func:`_first_stage`), every stage is
+:func:`~aeroguide.sim.kernel.closed_loop_rhs` and the stage points and sums are the same
+fused multiply-adds (:data:`~aeroguide.model.fused.fma_axpy`). Goals are switched by a vector
+pass over the lanes (:func:`_advance_goals`), and gathered from the goal lists only when one
+switched.
 
 Work array
 ----------
@@ -41,9 +42,9 @@ from aeroguide.analysis.metric_sums import N_SUMS, sample_terms
 from aeroguide.control.guidance import N_CTHETA, apply_law, law_v_h_weight
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
-from aeroguide.model.layout import N_THETA
-from aeroguide.model.system import plant_rhs
-from aeroguide.sim.integrator import axpy
+from aeroguide.model.cable import cable_force_of
+from aeroguide.model.fused import fma_axpy
+from aeroguide.model.layout import N_THETA, TH_K_C, TH_L_C
 from aeroguide.sim.kernel import (
     ACC_GAMMA,
     ACC_H_N,
@@ -150,50 +151,48 @@ def _law(w, iw, ln, x):
 
 
 @inner
-def _first_stage(w, iw, h_b, tick):
+def _rhs(w, iw, ln, x, u, continuous):
+    """:func:`~aeroguide.sim.kernel.closed_loop_rhs` of lane ``ln`` at ``x`` under the
+    held input ``u`` (9-tuple)."""
+    goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
+    v_h_weight = law_v_h_weight(iw[IW_LAW * LANES + ln])
+    th, ct = _theta(w, ln), _ctheta(w, ln)
+    return closed_loop_rhs(x, goal_x, goal_y, v_h_weight, continuous, u, ct, th)
+
+
+@inner
+def _first_stage(w, iw, h_b, tick, continuous):
     """Stage 1 at the sample, every lane: the law (sampled if ``tick``), the cable,
     ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input)."""
     for ln in range(LANES):
         x = _get12(w, W_X, ln)
         g, u_a = _law(w, iw, ln, x)
         u = _held(_get9(w, W_U, ln), tick, u_a)
-        k, tension, f = plant_rhs(x, u, _theta(w, ln))
+        th = _theta(w, ln)
+        fx, fy, fz, tension = cable_force_of(x, th[TH_K_C], th[TH_L_C])
+        k = _rhs(w, iw, ln, x, u, continuous)
         _put12(w, W_K, ln, k)
-        _put12(w, W_XN, ln, axpy(x, h_b, k))
+        _put12(w, W_XN, ln, fma_axpy(x, h_b, k))
         w[W_U * LANES + ln] = u[0]  # the applied u_A becomes the held one
         w[(W_U + 1) * LANES + ln] = u[1]
         w[(W_U + 2) * LANES + ln] = u[2]
         w[W_G * LANES + ln] = g[0] if tick else w[W_G * LANES + ln]
         w[(W_G + 1) * LANES + ln] = g[1] if tick else w[(W_G + 1) * LANES + ln]
         w[(W_G + 2) * LANES + ln] = g[2] if tick else w[(W_G + 2) * LANES + ln]
-        w[W_F * LANES + ln] = f[0]
-        w[(W_F + 1) * LANES + ln] = f[1]
-        w[(W_F + 2) * LANES + ln] = f[2]
+        w[W_F * LANES + ln] = fx
+        w[(W_F + 1) * LANES + ln] = fy
+        w[(W_F + 2) * LANES + ln] = fz
         w[W_T * LANES + ln] = tension
 
 
 @inner
-def _later_stage(w, iw, h_a, h_b):
-    """A later stage in continuous mode, every lane: ``k = f(x + h_a·k_prev)`` with the law
-    at the stage point (:func:`~aeroguide.sim.kernel.closed_loop_rhs`), ``x⁺ += h_b·k``."""
+def _later_stage(w, iw, h_a, h_b, continuous):
+    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k``."""
     for ln in range(LANES):
-        xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
-        goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
-        v_h_weight = law_v_h_weight(iw[IW_LAW * LANES + ln])
-        u = _get9(w, W_U, ln)
-        k = closed_loop_rhs(xt, goal_x, goal_y, v_h_weight, u, _ctheta(w, ln), _theta(w, ln))
+        xt = fma_axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
+        k = _rhs(w, iw, ln, xt, _get9(w, W_U, ln), continuous)
         _put12(w, W_K, ln, k)
-        _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
-
-
-@inner
-def _held_stage(w, iw, h_a, h_b):
-    """A later stage in zero-order hold, every lane: the plant under the held input."""
-    for ln in range(LANES):
-        xt = axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
-        k, _, _ = plant_rhs(xt, _get9(w, W_U, ln), _theta(w, ln))
-        _put12(w, W_K, ln, k)
-        _put12(w, W_XN, ln, axpy(_get12(w, W_XN, ln), h_b, k))
+        _put12(w, W_XN, ln, fma_axpy(_get12(w, W_XN, ln), h_b, k))
 
 
 @inner
@@ -292,12 +291,9 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         if _advance_goals(w, iw) > 0:  # goals advance on arrival at control ticks
             _load_goals(w, iw, goals, j0, n)
         for s in range(substeps):
-            _first_stage(w, iw, rk_b[0] * dt, s == 0 or continuous)
+            _first_stage(w, iw, rk_b[0] * dt, s == 0 or continuous, continuous)
             for st in range(1, rk_b.shape[0]):
-                if continuous:
-                    _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
-                else:
-                    _held_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt)
+                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, continuous)
             if k >= first_win:
                 _accumulate(w, iw, k)
             if k == n_steps:

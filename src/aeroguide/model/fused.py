@@ -1,0 +1,71 @@
+"""Explicit fused multiply-adds for the ideal loop's hot arithmetic.
+
+``fma(a, b, c)`` is ``a·b + c`` rounded once (IEEE 754 ``fusedMultiplyAdd``), compiled to
+LLVM's ``llvm.fma`` intrinsic: one instruction on every CPU with FMA (x86-64 since 2013,
+every 64-bit ARM), a correctly rounded library call elsewhere. Unlike ``fastmath``'s
+``contract`` flag, which lets LLVM choose where to fuse (and it chose differently in a fresh
+compile and a cached one, see :mod:`aeroguide._jit`), an explicit ``fma`` is the same
+operation wherever and however it is compiled: the same bits compiled or loaded from the
+cache, scalar or in SIMD lanes, on any machine.
+
+The ideal loop's single run (:mod:`aeroguide.sim.kernel`) and its SIMD lanes
+(:mod:`aeroguide.sim.lanes`) use these in the same places (their bits are compared); the
+other loops (realistic, SIL plant, node) keep the plain products of :mod:`aeroguide.model`.
+
+Examples
+--------
+>>> fma(0.1, 10.0, -1.0) == 0.1 * 10.0 - 1.0  # rounded once: the error of 0.1 shows
+False
+>>> fma(2.0, 3.0, 1.0)
+7.0
+"""
+
+from __future__ import annotations
+
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
+
+from aeroguide._jit import leaf, unrolled_tuple
+from aeroguide.state import NX
+
+__all__ = ["fma", "fma_axpy", "fma_mat3_vec"]
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):
+        d = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+        a, b, c = (
+            context.cast(builder, v, t, types.float64)
+            for v, t in zip(args, signature.args, strict=True)
+        )
+        return builder.call(fn, [a, b, c])
+
+    return sig, codegen
+
+
+@leaf
+def fma(a, b, c):
+    """``a·b + c`` with one rounding (floats)."""
+    return _fma(float(a), float(b), float(c))
+
+
+@leaf
+def fma_mat3_vec(a, o, vx, vy, vz):
+    """``A v`` for the row-major 3×3 matrix ``a[o:o + 9]`` (as
+    :func:`aeroguide.model.layout.mat3_vec`), each row ``fma(a_2, v_z, fma(a_1, v_y,
+    a_0 v_x))``."""
+    return (
+        fma(a[o + 2], vz, fma(a[o + 1], vy, a[o] * vx)),
+        fma(a[o + 5], vz, fma(a[o + 4], vy, a[o + 3] * vx)),
+        fma(a[o + 8], vz, fma(a[o + 7], vy, a[o + 6] * vx)),
+    )
+
+
+fma_axpy = unrolled_tuple("fma_axpy", "x, h, k", "fma(h, k[{i}], x[{i}])", NX)
+"""``x + h·k`` for state tuples (12 entries), each entry one :func:`fma`."""
+fma_axpy.py_func.__globals__["fma"] = fma
