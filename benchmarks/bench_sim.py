@@ -25,6 +25,9 @@ CLI: ``aeroguide simulate --set sim.duration=1 --json`` with an empty numba cach
 
 Throughput is physics steps of the ``dt`` grid per second (T/dt divided by the wall time), for
 the batch scenario-steps per second; ratios are against (a), and also given against (a').
+Repeats: (a) and (d) run ``--repeats`` times (default 3), (c) and (c0) ``KERNEL_REPEATS``
+times; the ratios compare medians (wall time, and for the single run CPU time too), and each
+row shows its min–max; the load average before and after is reported.
 Errors are the max-abs difference of the final state from (e). Results go to
 ``benchmarks/results.md`` and ``results.json``.
 The script only reports; the targets are printed next to the numbers.
@@ -53,6 +56,8 @@ if TYPE_CHECKING:
     from aeroguide import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+KERNEL_REPEATS = 21
+"""Calls of (c) and (c0) per run (each ≈ 5 ms): their median is reported."""
 TARGETS = {
     "single_ratio": 1500.0,  # (c) vs (a), steps/s
     "single_error": 1e-6,  # (c) final-state error
@@ -84,6 +89,23 @@ def machine() -> dict:
     }
 
 
+def sampled(fn, repeat: int) -> tuple[dict, object]:
+    """Run ``fn`` ``repeat`` times: wall and CPU time per call [s], median, min and max (the
+    comparable figure is the median; the spread shows the machine's noise), and the last
+    result. CPU time is the process's (:func:`time.process_time`, all threads)."""
+    walls, cpus, out = [], [], None
+    for _ in range(repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    stats = {"repeats": repeat}
+    for key, xs in (("wall", walls), ("cpu", cpus)):
+        stats[f"{key}_s"] = float(np.median(xs))
+        stats[f"{key}_min_s"], stats[f"{key}_max_s"] = float(min(xs)), float(max(xs))
+    return stats, out
+
+
 def timed(fn, repeat: int = 1):
     """Best wall time of ``repeat`` calls [s] and the last result."""
     best, out = np.inf, None
@@ -94,7 +116,7 @@ def timed(fn, repeat: int = 1):
     return best, out
 
 
-def bench_solvers(quick: bool) -> tuple[dict, object]:
+def bench_solvers(quick: bool, repeats: int) -> tuple[dict, object]:
     from scipy.integrate import solve_ivp
 
     from aeroguide import Scenario, simulate
@@ -118,12 +140,12 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     }
 
     f_np = numpy_closed_loop_rhs(s)
-    cpu = time.process_time()
-    wall, sol = timed(lambda: solve_ivp(f_np, (0.0, t_end), x0, method="RK45", max_step=dt))
+    stats, sol = sampled(
+        lambda: solve_ivp(f_np, (0.0, t_end), x0, method="RK45", max_step=dt), repeats
+    )
     rows["a"] = {
         "case": f"(a) baseline: solve_ivp RK45 max_step=dt={dt:g}, NumPy right-hand side",
-        "wall_s": wall,
-        "cpu_s": time.process_time() - cpu,
+        **stats,
         "solver_steps": int(sol.t.size - 1),
         "nfev": int(sol.nfev),
         "error": float(np.abs(sol.y[:, -1] - x_ref).max()),
@@ -150,24 +172,21 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     }
 
     first, _ = timed(lambda: simulate(s))
-    cpu = time.process_time()
-    wall, res = timed(lambda: simulate(s), repeat=5)
-    cpu = (time.process_time() - cpu) / 5  # mean CPU time of a call
+    stats, res = sampled(lambda: simulate(s), KERNEL_REPEATS)
     rows["c"] = {
         "case": f"(c) compiled simulate(), RK4 dt={dt:g}, continuous, trajectory at "
         f"sim.record_dt = {s.sim.record_every * dt:g} s (the default)",
-        "wall_s": wall,
+        **stats,
         "first_call_s": first,
         "solver_steps": n,
         "stored_samples": int(res.t.size),
         "error": float(np.abs(res.final_state - x_ref).max()),
-        "cpu_s": cpu,
     }
     every_step = s.with_updates({"sim.record_dt": 0.0})
-    wall, res = timed(lambda: simulate(every_step), repeat=5)
+    stats, res = sampled(lambda: simulate(every_step), KERNEL_REPEATS)
     rows["c0"] = {
         "case": "(c0) the same, every physics step recorded (sim.record_dt = 0)",
-        "wall_s": wall,
+        **stats,
         "stored_samples": int(res.t.size),
         "error": float(np.abs(res.final_state - x_ref).max()),
     }
@@ -178,7 +197,7 @@ def bench_solvers(quick: bool) -> tuple[dict, object]:
     return {"scenario": info, "rows": rows}, s
 
 
-def bench_batch(quick: bool, single: Scenario) -> dict:
+def bench_batch(quick: bool, single: Scenario, repeats: int) -> dict:
     from aeroguide import simulate_batch
     from aeroguide.sim import scenario_grid
     from aeroguide.sim.reference import simulate_reference
@@ -196,7 +215,7 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
     # the grid spans b_A up to 4 b_H (unstable Γ_H members are simulated too); the gating
     # checks (aeroguide.sim.gating) are timed in bench_gating.py, not here
     run = partial(simulate_batch, allow_unstable=True, allow_coarse_step=True)
-    wall, out = timed(lambda: run(grid))
+    stats, out = sampled(lambda: run(grid), repeats)
     threads = numba.get_num_threads()
     numba.set_num_threads(1)  # the per-core cost, and how the threads scale
     try:
@@ -220,10 +239,10 @@ def bench_batch(quick: bool, single: Scenario) -> dict:
         "n_scenarios": len(grid),
         "duration_s": duration,
         "steps": steps,
-        "wall_s": wall,
+        **stats,
         "first_call_s": first,
         "grid_build_s": build,
-        "steps_per_s": steps / wall,
+        "steps_per_s": steps / stats["wall_s"],
         "threads": threads,
         "wall_1_thread_s": wall_1,
         "steps_per_s_1_thread": steps / wall_1,
@@ -359,6 +378,13 @@ def bench_cli_long(quick: bool, baseline: dict) -> dict:
     return out
 
 
+def _wall(r: dict) -> str:
+    """A row's wall time [s]: the median of its repeats with their range, or the one run."""
+    if r.get("repeats", 1) > 1:
+        return f"{r['wall_s']:.4g} ({r['wall_min_s']:.4g}–{r['wall_max_s']:.4g}, n={r['repeats']})"
+    return f"{r['wall_s']:.4g}"
+
+
 def _fmt(v, spec):
     return "–" if v is None else format(v, spec)
 
@@ -368,7 +394,8 @@ def table(report: dict) -> str:
     base = rows["a"]["steps_per_s"]
     batch = report["batch"]
     lines = [
-        "| case | wall [s] | steps | throughput [steps/s] | × baseline (a) | × (a') | "
+        "| case | wall [s]: median (min–max, repeats) | steps | throughput [steps/s] | "
+        "× baseline (a) | × (a') | "
         "final-state error vs (e) | target |",
         "|---|---:|---:|---:|---:|---:|---:|---|",
     ]
@@ -389,12 +416,12 @@ def table(report: dict) -> str:
             else ""
         )
         lines.append(
-            f"| {r['case']}{solver} | {r['wall_s']:.4g} | {r['steps']} | "
+            f"| {r['case']}{solver} | {_wall(r)} | {r['steps']} | "
             f"{r['steps_per_s']:.4g} | {r['steps_per_s'] / base:.4g} | "
             f"{r['steps_per_s'] / base2:.4g} | {r['error']:.2e} | {targets[key]} |"
         )
     lines.append(
-        f"| {batch['case']} | {batch['wall_s']:.4g} | {batch['steps']} | "
+        f"| {batch['case']} | {_wall(batch)} | {batch['steps']} | "
         f"{batch['steps_per_s']:.4g} (scenario-steps/s) | {batch['steps_per_s'] / base:.4g} | "
         f"{batch['steps_per_s'] / base2:.4g} | {batch['error']:.2e} ({batch['error_note']}) | "
         f"≥ {TARGETS['batch_ratio']:.0f}× |"
@@ -423,11 +450,18 @@ def table(report: dict) -> str:
         f"{cli.get('warm_error', '')} | ≤ {TARGETS['cli_warm_s']:g} s |",
     ]
     c, a = rows["c"], rows["a"]
+    base_cpu = a["steps"] / a["cpu_s"]
     lines += [
         "",
-        f"(c) in CPU time (the machines are shared): {c['steps'] / c['cpu_s']:.4g} steps per "
-        f"CPU s (mean of the 5 calls), {c['steps'] / c['cpu_s'] / (a['steps'] / a['cpu_s']):.4g}"
-        f"× (a)'s {a['steps'] / a['cpu_s']:.4g} steps per CPU s.",
+        f"(c) in CPU time (the machines are shared), medians: {c['steps'] / c['cpu_s']:.4g} "
+        f"steps per CPU s, {c['steps'] / c['cpu_s'] / base_cpu:.4g}× (a)'s {base_cpu:.4g} "
+        f"steps per CPU s. Range of the wall-time ratio over the repeats (slowest (c) against "
+        f"fastest (a), fastest (c) against slowest (a)): "
+        f"{a['wall_min_s'] / c['wall_max_s']:.4g}–{a['wall_max_s'] / c['wall_min_s']:.4g}×; "
+        f"batch (d): {a['wall_min_s'] / a['steps'] * batch['steps'] / batch['wall_max_s']:.4g}"
+        f"–{a['wall_max_s'] / a['steps'] * batch['steps'] / batch['wall_min_s']:.4g}×. "
+        f"Load average (1 min) before and after the run: {report['load'][0]:.2f}, "
+        f"{report['load'][1]:.2f}.",
     ]
     long = report["cli_long"]
     st = long.get("startup", {})
@@ -508,6 +542,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="10 s scenario, 1,000-scenario batch")
     ap.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="runs of the baseline (a) and of the batch (d); their medians are compared "
+        f"(the single run (c) is repeated {KERNEL_REPEATS} times)",
+    )
+    ap.add_argument(
         "--clear-cache",
         action="store_true",
         help="for the cold CLI run, delete the in-tree numba cache instead of "
@@ -526,9 +567,11 @@ def main(argv: list[str] | None = None) -> int:
         "quick": args.quick,
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
-    single, scenario = bench_solvers(args.quick)
+    load0 = os.getloadavg()[0]
+    single, scenario = bench_solvers(args.quick, args.repeats)
     report["single"] = single
-    report["batch"] = bench_batch(args.quick, scenario)
+    report["batch"] = bench_batch(args.quick, scenario, args.repeats)
+    report["load"] = (load0, os.getloadavg()[0])
     report["cli"] = bench_cli(args.clear_cache)
     report["cli_long"] = bench_cli_long(args.quick, single["rows"]["a"])
     report["targets"] = TARGETS
