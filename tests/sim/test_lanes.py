@@ -12,7 +12,7 @@ from aeroguide.control.guidance import N_CTHETA
 from aeroguide.model.layout import N_THETA
 from aeroguide.sim import METRIC_NAMES
 from aeroguide.sim import lanes as LN
-from aeroguide.sim.kernel import ACC_H_N, ACC_N, N_ACC, N_REC, run_block
+from aeroguide.sim.kernel import ACC_H_N, ACC_N, N_ACC, N_REC, diagonal_plant, run_block
 from aeroguide.sim.packing import scenario_arrays
 from aeroguide.sim.simulate import Grid
 
@@ -81,6 +81,26 @@ def test_every_running_sum_equals_the_single_loop_bitwise():
     )
     np.testing.assert_array_equal(acc_lanes, acc_loop)
     assert np.all(acc_loop[:, ACC_H_N] > 0) and np.all(acc_loop[:, ACC_H_N] < acc_loop[:, ACC_N])
+
+
+def test_diagonal_and_full_matrix_paths_agree_bitwise():
+    # The loops multiply by the diagonals alone where every matrix is diagonal (scalar
+    # gains) and by the full matrices otherwise (aeroguide.model.fused.mat3_vec_of). A
+    # member with full B_H and B_A makes its block of lanes take the full products, while
+    # the single runs of the block's other (diagonal) members take the diagonal ones: both
+    # must give the same bits, and the full member its own single run's.
+    full = {"human.b_h": [[30.0, 4.0, 0.0], [4.0, 30.0, 0.0], [0.0, 0.0, 30.0]],
+            "robot.b_a": [[20.0, 2.0, 1.0], [2.0, 20.0, 0.0], [1.0, 0.0, 20.0]]}  # fmt: skip
+    for mode in ("zoh", "continuous"):
+        group = [s.with_updates({"sim.control_mode": mode}) for s in _mixed_group(
+            np.random.default_rng(5))][: LN.LANES]  # fmt: skip
+        group[3] = group[3].with_updates(full)
+        batch = simulate_batch(group, allow_unstable=True)
+        for j, s in enumerate(group):
+            one = simulate(s, allow_unstable=True)
+            np.testing.assert_array_equal(batch.final_state[j], one.final_state, err_msg=str(j))
+        thetas = scenario_arrays(group).theta
+        assert [diagonal_plant(th) for th in thetas].count(False) == 1  # the full member
 
 
 def test_a_lane_does_not_depend_on_its_neighbours():

@@ -29,7 +29,7 @@ from numba.extending import intrinsic
 from aeroguide._jit import leaf, unrolled_tuple
 from aeroguide.state import NX
 
-__all__ = ["fma", "fma_axpy", "fma_mat3_vec"]
+__all__ = ["fma", "fma_axpy", "fma_mat3_vec", "is_diagonal", "mat3_vec_of"]
 
 
 @intrinsic
@@ -64,6 +64,31 @@ def fma_mat3_vec(a, o, vx, vy, vz):
         fma(a[o + 5], vz, fma(a[o + 4], vy, a[o + 3] * vx)),
         fma(a[o + 8], vz, fma(a[o + 7], vy, a[o + 6] * vx)),
     )
+
+
+@leaf
+def is_diagonal(a, o):
+    """Whether the row-major 3×3 matrix ``a[o:o + 9]`` is diagonal (its six other entries
+    are zero)."""
+    return (
+        a[o + 1] == 0.0 and a[o + 2] == 0.0 and a[o + 3] == 0.0
+        and a[o + 5] == 0.0 and a[o + 6] == 0.0 and a[o + 7] == 0.0
+    )  # fmt: skip
+
+
+@leaf
+def mat3_vec_of(diagonal, a, o, vx, vy, vz):
+    """:func:`fma_mat3_vec`, or, if ``diagonal`` (the caller has checked the matrix with
+    :func:`is_diagonal`), the three products of its diagonal alone.
+
+    The two give the same numbers for a diagonal matrix and finite ``v`` (a row's zero
+    products add nothing, up to the sign of a zero result); the diagonal form is three
+    multiplications instead of nine and six additions. Callers pass a ``diagonal`` that is
+    constant over their loop, so the branch is predicted (or hoisted out of the loop).
+    """
+    if diagonal:
+        return a[o] * vx, a[o + 4] * vy, a[o + 8] * vz
+    return fma_mat3_vec(a, o, vx, vy, vz)
 
 
 fma_axpy = unrolled_tuple("fma_axpy", "x, h, k", "fma(h, k[{i}], x[{i}])", NX)

@@ -24,7 +24,7 @@ from aeroguide.control.guidance import apply_law, law_v_h_weight, saturated_gamm
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
 from aeroguide.model.cable import cable_force_of
-from aeroguide.model.fused import fma, fma_axpy, fma_mat3_vec
+from aeroguide.model.fused import fma, fma_axpy, is_diagonal, mat3_vec_of
 from aeroguide.model.layout import TH_B_A0, TH_B_H0, TH_K_C, TH_L_C, TH_M_A_INV0, TH_M_H_INV
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
@@ -111,7 +111,7 @@ def _held(u_held, tick, u_a):
 
 
 @inner
-def closed_loop_rhs(x, goal_x, goal_y, w, continuous, u_held, ctheta, theta):
+def closed_loop_rhs(x, goal_x, goal_y, w, continuous, diagonal, u_held, ctheta, theta):
     """``x_dot`` of the ideal closed loop: :func:`~aeroguide.model.system.plant_rhs` at
     ``u_A = Γ(x) + w B_A v_H`` (continuous mode: the law evaluated at ``x``) or at the held
     ``u_A = u_held[0:3]`` (zero-order hold), in one pass.
@@ -125,7 +125,9 @@ def closed_loop_rhs(x, goal_x, goal_y, w, continuous, u_held, ctheta, theta):
       admittance, are one product ``B_A (w v_H − v_R)`` (``w = 0`` between ticks: the held
       u_A already holds the law's B_A v_H);
     - the matrix products are explicit fused multiply-adds
-      (:func:`~aeroguide.model.fused.fma_mat3_vec`), the same on every machine.
+      (:func:`~aeroguide.model.fused.fma_mat3_vec`), the same on every machine, or, where
+      ``diagonal`` (:func:`diagonal_plant`: B_H, B_A and M_A⁻¹ are diagonal, as scalar
+      parameters make them), the products of the diagonals alone.
 
     Both round differently from ``plant_rhs`` in the last bits (≈ 1e-16 relative) and save
     about a third of a stage's instructions. The single run and the SIMD lanes both use this
@@ -138,13 +140,14 @@ def closed_loop_rhs(x, goal_x, goal_y, w, continuous, u_held, ctheta, theta):
     az = gz if continuous else u_held[I_UA + 2]
     wv = w if continuous else 0.0
     v, r, p = I_VH, I_VR, I_UH
-    dh = fma_mat3_vec(theta, TH_B_H0, x[v], x[v + 1], x[v + 2])
+    dh = mat3_vec_of(diagonal, theta, TH_B_H0, x[v], x[v + 1], x[v + 2])
     inv_m = theta[TH_M_H_INV]
-    d = fma_mat3_vec(
-        theta, TH_B_A0, fma(wv, x[v], -x[r]), fma(wv, x[v + 1], -x[r + 1]),
+    d = mat3_vec_of(
+        diagonal, theta, TH_B_A0, fma(wv, x[v], -x[r]), fma(wv, x[v + 1], -x[r + 1]),
         fma(wv, x[v + 2], -x[r + 2]),
     )  # fmt: skip
-    ar = fma_mat3_vec(
+    ar = mat3_vec_of(
+        diagonal,
         theta,
         TH_M_A_INV0,
         ax + u_held[I_DELTA] - fx + d[0],
@@ -157,17 +160,29 @@ def closed_loop_rhs(x, goal_x, goal_y, w, continuous, u_held, ctheta, theta):
 
 
 @inner
+def diagonal_plant(theta):
+    """Whether the plant's matrices B_H, B_A and M_A⁻¹ in ``theta`` are all diagonal (the
+    ``diagonal`` of :func:`closed_loop_rhs`)."""
+    return (
+        is_diagonal(theta, TH_B_H0) and is_diagonal(theta, TH_B_A0)
+        and is_diagonal(theta, TH_M_A_INV0)
+    )  # fmt: skip
+
+
+@inner
 def _stage(xt, tau, args):
     """A stage of the step: :func:`closed_loop_rhs` at the stage point."""
-    u_held, continuous, goal_x, goal_y, w, ctheta, theta = args
-    return closed_loop_rhs(xt, goal_x, goal_y, w, continuous, u_held, ctheta, theta)
+    u_held, continuous, diagonal, goal_x, goal_y, w, ctheta, theta = args
+    return closed_loop_rhs(xt, goal_x, goal_y, w, continuous, diagonal, u_held, ctheta, theta)
 
 
 _step = explicit_rk(_stage, axpy=fma_axpy)
 
 
 @inner
-def rk_step(x, dt, rk_a, rk_b, u_held, tick, continuous, goal_x, goal_y, law, ctheta, theta):
+def rk_step(
+    x, dt, rk_a, rk_b, u_held, tick, continuous, diagonal, goal_x, goal_y, law, ctheta, theta
+):
     """One explicit Runge–Kutta step (:func:`aeroguide.sim.integrator.explicit_rk`) of the
     closed loop from the sample ``x``.
 
@@ -181,6 +196,8 @@ def rk_step(x, dt, rk_a, rk_b, u_held, tick, continuous, goal_x, goal_y, law, ct
         Whether the law is sampled at ``x`` (a control tick, or continuous mode).
     continuous : bool
         Whether the law is evaluated inside every stage (else zero-order hold).
+    diagonal : bool
+        :func:`diagonal_plant` of ``theta``.
     goal_x, goal_y, law, ctheta, theta
         The goal [m] and the law's arguments (:func:`aeroguide.control.guidance.apply_law`).
 
@@ -207,7 +224,7 @@ def rk_step(x, dt, rk_a, rk_b, u_held, tick, continuous, goal_x, goal_y, law, ct
     gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
     u_held = _held(u_held, tick, u_a)
     fx, fy, fz, tension = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
-    args = (u_held, continuous, goal_x, goal_y, law_v_h_weight(law), ctheta, theta)
+    args = (u_held, continuous, diagonal, goal_x, goal_y, law_v_h_weight(law), ctheta, theta)
     k = _stage(x, 0.0, args)
     return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, (fx, fy, fz), tension
 
@@ -269,6 +286,7 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
         last_goal = n_goals[j] - 1
         sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metric_sums.SUMS order
         s_gamma = 0.0
+        diagonal = diagonal_plant(theta[j])
         row = 0  # next row of rec
         next_rec = rec_first  # the sample index it is for
         k = 0
@@ -292,6 +310,7 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
                     u_held,
                     tick,
                     continuous,
+                    diagonal,
                     goal_x,
                     goal_y,
                     law[j],

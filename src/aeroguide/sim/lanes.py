@@ -53,6 +53,7 @@ from aeroguide.sim.kernel import (
     _held,
     _ideal_measurement,
     closed_loop_rhs,
+    diagonal_plant,
 )
 from aeroguide.state import I_PH, I_VH, NU, NX
 
@@ -151,26 +152,47 @@ def _law(w, iw, ln, x):
 
 
 @inner
-def _rhs(w, iw, ln, x, u, continuous):
+def _rhs(w, iw, ln, x, u, continuous, diagonal):
     """:func:`~aeroguide.sim.kernel.closed_loop_rhs` of lane ``ln`` at ``x`` under the
     held input ``u`` (9-tuple)."""
     goal_x, goal_y = w[W_GOAL * LANES + ln], w[(W_GOAL + 1) * LANES + ln]
     v_h_weight = law_v_h_weight(iw[IW_LAW * LANES + ln])
     th, ct = _theta(w, ln), _ctheta(w, ln)
-    return closed_loop_rhs(x, goal_x, goal_y, v_h_weight, continuous, u, ct, th)
+    return closed_loop_rhs(x, goal_x, goal_y, v_h_weight, continuous, diagonal, u, ct, th)
 
 
 @inner
-def _first_stage(w, iw, h_b, tick, continuous):
+def _first_stage(w, iw, h_b, tick, continuous, diagonal):
     """Stage 1 at the sample, every lane: the law (sampled if ``tick``), the cable,
-    ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input)."""
+    ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input).
+    ``diagonal``: every lane's plant is (:func:`~aeroguide.sim.kernel.diagonal_plant`); the
+    lane loop is then compiled for it (a constant), apart from the general one."""
+    if diagonal:
+        _first_lanes(w, iw, h_b, tick, continuous, True)
+    else:
+        _first_lanes(w, iw, h_b, tick, continuous, False)
+
+
+@inner
+def _later_stage(w, iw, h_a, h_b, continuous, diagonal):
+    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k`` (``diagonal``
+    as :func:`_first_stage`)."""
+    if diagonal:
+        _later_lanes(w, iw, h_a, h_b, continuous, True)
+    else:
+        _later_lanes(w, iw, h_a, h_b, continuous, False)
+
+
+@inner
+def _first_lanes(w, iw, h_b, tick, continuous, diagonal):
+    """:func:`_first_stage` with ``diagonal`` a constant."""
     for ln in range(LANES):
         x = _get12(w, W_X, ln)
         g, u_a = _law(w, iw, ln, x)
         u = _held(_get9(w, W_U, ln), tick, u_a)
         th = _theta(w, ln)
         fx, fy, fz, tension = cable_force_of(x, th[TH_K_C], th[TH_L_C])
-        k = _rhs(w, iw, ln, x, u, continuous)
+        k = _rhs(w, iw, ln, x, u, continuous, diagonal)
         _put12(w, W_K, ln, k)
         _put12(w, W_XN, ln, fma_axpy(x, h_b, k))
         w[W_U * LANES + ln] = u[0]  # the applied u_A becomes the held one
@@ -186,11 +208,11 @@ def _first_stage(w, iw, h_b, tick, continuous):
 
 
 @inner
-def _later_stage(w, iw, h_a, h_b, continuous):
-    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k``."""
+def _later_lanes(w, iw, h_a, h_b, continuous, diagonal):
+    """:func:`_later_stage` with ``diagonal`` a constant."""
     for ln in range(LANES):
         xt = fma_axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
-        k = _rhs(w, iw, ln, xt, _get9(w, W_U, ln), continuous)
+        k = _rhs(w, iw, ln, xt, _get9(w, W_U, ln), continuous, diagonal)
         _put12(w, W_K, ln, k)
         _put12(w, W_XN, ln, fma_axpy(_get12(w, W_XN, ln), h_b, k))
 
@@ -267,6 +289,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
     iw = buf[N_ROWS * LANES :].view(np.int64)
     n = j1 - j0
     first_win = win_start[j0]
+    diagonal = True
     for ln in range(LANES):
         j = j0 + min(ln, n - 1)
         for i in range(NX):
@@ -284,6 +307,7 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         iw[IW_LAST * LANES + ln] = n_goals[j] - 1
         w[W_RADIUS * LANES + ln] = radius[j]
         first_win = min(first_win, win_start[j])
+        diagonal = diagonal and diagonal_plant(theta[j])
     _load_goals(w, iw, goals, j0, n)
     n_steps = n_ctrl * substeps
     k = 0
@@ -291,9 +315,9 @@ def run_lanes(j0, j1, scen, grid, x_final, acc):
         if _advance_goals(w, iw) > 0:  # goals advance on arrival at control ticks
             _load_goals(w, iw, goals, j0, n)
         for s in range(substeps):
-            _first_stage(w, iw, rk_b[0] * dt, s == 0 or continuous, continuous)
+            _first_stage(w, iw, rk_b[0] * dt, s == 0 or continuous, continuous, diagonal)
             for st in range(1, rk_b.shape[0]):
-                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, continuous)
+                _later_stage(w, iw, rk_a[st] * dt, rk_b[st] * dt, continuous, diagonal)
             if k >= first_win:
                 _accumulate(w, iw, k)
             if k == n_steps:
