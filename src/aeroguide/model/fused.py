@@ -14,10 +14,9 @@ other loops (realistic, SIL plant, node) keep the plain products of :mod:`aerogu
 
 Examples
 --------
->>> fma(0.1, 10.0, -1.0) == 0.1 * 10.0 - 1.0  # rounded once: the error of 0.1 shows
-False
->>> fma(2.0, 3.0, 1.0)
-7.0
+>>> x = fma_axpy((1.0,) * 12, 0.1, (-10.0,) * 12)  # 1 + 0.1·(−10), rounded once
+>>> x[0] == 1.0 + 0.1 * -10.0, x[0]  # the two roundings give 0; one shows 0.1's error
+(False, -5.551115123125783e-17)
 """
 
 from __future__ import annotations
@@ -26,14 +25,15 @@ from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
 
-from aeroguide._jit import leaf, unrolled_tuple
+from aeroguide._jit import inner, unrolled_tuple
 from aeroguide.state import NX
 
 __all__ = ["fma", "fma_axpy", "fma_mat3_vec", "is_diagonal", "mat3_vec_of"]
 
 
 @intrinsic
-def _fma(typingctx, a, b, c):
+def fma(typingctx, a, b, c):
+    """``a·b + c`` with one rounding (float64; in compiled code only)."""
     sig = types.float64(types.float64, types.float64, types.float64)
 
     def codegen(context, builder, signature, args):
@@ -48,13 +48,7 @@ def _fma(typingctx, a, b, c):
     return sig, codegen
 
 
-@leaf
-def fma(a, b, c):
-    """``a·b + c`` with one rounding (floats)."""
-    return _fma(float(a), float(b), float(c))
-
-
-@leaf
+@inner
 def fma_mat3_vec(a, o, vx, vy, vz):
     """``A v`` for the row-major 3×3 matrix ``a[o:o + 9]`` (as
     :func:`aeroguide.model.layout.mat3_vec`), each row ``fma(a_2, v_z, fma(a_1, v_y,
@@ -66,7 +60,7 @@ def fma_mat3_vec(a, o, vx, vy, vz):
     )
 
 
-@leaf
+@inner
 def is_diagonal(a, o):
     """Whether the row-major 3×3 matrix ``a[o:o + 9]`` is diagonal (its six other entries
     are zero)."""
@@ -76,7 +70,7 @@ def is_diagonal(a, o):
     )  # fmt: skip
 
 
-@leaf
+@inner
 def mat3_vec_of(diagonal, a, o, vx, vy, vz):
     """:func:`fma_mat3_vec`, or, if ``diagonal`` (the caller has checked the matrix with
     :func:`is_diagonal`), the three products of its diagonal alone.

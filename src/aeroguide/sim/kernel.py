@@ -18,14 +18,22 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner, kernel, unrolled_tuple
+from aeroguide._jit import inner, kernel, leaf, unrolled_tuple
 from aeroguide.analysis.metric_sums import SUMS, add_terms, sample_terms, store_sums
-from aeroguide.control.guidance import apply_law, law_v_h_weight, saturated_gamma
+from aeroguide.control.guidance import N_CTHETA, apply_law, law_v_h_weight, saturated_gamma
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
 from aeroguide.model.cable import cable_force_of
 from aeroguide.model.fused import fma, fma_axpy, is_diagonal, mat3_vec_of
-from aeroguide.model.layout import TH_B_A0, TH_B_H0, TH_K_C, TH_L_C, TH_M_A_INV0, TH_M_H_INV
+from aeroguide.model.layout import (
+    N_THETA,
+    TH_B_A0,
+    TH_B_H0,
+    TH_K_C,
+    TH_L_C,
+    TH_M_A_INV0,
+    TH_M_H_INV,
+)
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
 from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, I_VR, NX
@@ -110,7 +118,7 @@ def _held(u_held, tick, u_a):
     )
 
 
-@inner
+@leaf
 def closed_loop_rhs(x, goal_x, goal_y, w, continuous, diagonal, u_held, ctheta, theta):
     """``x_dot`` of the ideal closed loop: :func:`~aeroguide.model.system.plant_rhs` at
     ``u_A = Γ(x) + w B_A v_H`` (continuous mode: the law evaluated at ``x``) or at the held
@@ -231,6 +239,10 @@ def rk_step(
 
 _row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)
 """Row ``j`` of an (m, 12) array as a 12-tuple."""
+_theta_row = unrolled_tuple("_theta_row", "a, j", "a[j, {i}]", N_THETA)
+"""Row ``j`` of the plant parameters as an ``N_THETA``-tuple."""
+_ctheta_row = unrolled_tuple("_ctheta_row", "a, j", "a[j, {i}]", N_CTHETA)
+"""Row ``j`` of the controller parameters as an ``N_CTHETA``-tuple."""
 
 
 @kernel
@@ -286,7 +298,11 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
         last_goal = n_goals[j] - 1
         sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metric_sums.SUMS order
         s_gamma = 0.0
-        diagonal = diagonal_plant(theta[j])
+        # The parameters as tuples, read once: the compiled closed loop
+        # (closed_loop_rhs, a separately compiled function that LLVM inlines) takes them
+        # without reference counting, and they stay in registers over the steps.
+        th, ct = _theta_row(theta, j), _ctheta_row(ctheta, j)
+        diagonal = diagonal_plant(th)
         row = 0  # next row of rec
         next_rec = rec_first  # the sample index it is for
         k = 0
@@ -298,9 +314,7 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
             for s in range(substeps):
                 # The step also returns what holds at the sample x: the law sampled at a
                 # control tick (held in zoh mode until the next one), f_c and the tension.
-                # At k == n_steps it is taken only for those. (Row views of theta/ctheta are
-                # taken where they are used: a view that lives across branches would be
-                # reference-counted at every step.)
+                # At k == n_steps it is taken only for those.
                 tick = s == 0 or continuous
                 x_next, u_held, g, f, tension = rk_step(
                     x,
@@ -314,8 +328,8 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
                     goal_x,
                     goal_y,
                     law[j],
-                    ctheta[j],
-                    theta[j],
+                    ct,
+                    th,
                 )
                 g_held = (
                     g[0] if tick else g_held[0],

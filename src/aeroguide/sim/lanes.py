@@ -167,20 +167,14 @@ def _first_stage(w, iw, h_b, tick, continuous, diagonal):
     ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input).
     ``diagonal``: every lane's plant is (:func:`~aeroguide.sim.kernel.diagonal_plant`); the
     lane loop is then compiled for it (a constant), apart from the general one."""
-    if diagonal:
-        _first_lanes(w, iw, h_b, tick, continuous, True)
-    else:
-        _first_lanes(w, iw, h_b, tick, continuous, False)
+    _first_lanes(w, iw, h_b, tick, continuous, diagonal)
 
 
 @inner
 def _later_stage(w, iw, h_a, h_b, continuous, diagonal):
     """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k`` (``diagonal``
     as :func:`_first_stage`)."""
-    if diagonal:
-        _later_lanes(w, iw, h_a, h_b, continuous, True)
-    else:
-        _later_lanes(w, iw, h_a, h_b, continuous, False)
+    _later_lanes(w, iw, h_a, h_b, continuous, diagonal)
 
 
 @inner
