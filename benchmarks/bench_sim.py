@@ -460,6 +460,9 @@ def table(report: dict) -> str:
         f"{a['wall_min_s'] / c['wall_max_s']:.4g}–{a['wall_max_s'] / c['wall_min_s']:.4g}×; "
         f"batch (d): {a['wall_min_s'] / a['steps'] * batch['steps'] / batch['wall_max_s']:.4g}"
         f"–{a['wall_max_s'] / a['steps'] * batch['steps'] / batch['wall_min_s']:.4g}×. "
+        f"(d) in CPU time (all threads): {batch['steps'] / batch['cpu_s']:.4g} scenario-steps "
+        f"per CPU s, {batch['steps'] / batch['cpu_s'] / base_cpu:.4g}× (a) per CPU s (per "
+        f"core: {batch['threads']} idle cores give up to {batch['threads']}× this by wall time). "
         f"Load average (1 min) before and after the run: {report['load'][0]:.2f}, "
         f"{report['load'][1]:.2f}.",
     ]

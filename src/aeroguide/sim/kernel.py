@@ -1,12 +1,18 @@
 """The compiled closed loop: plant, cable, guidance law and saturation in one numba loop.
 
-Nothing here calls back into Python per step, and nothing inside a step touches an array
-but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
-of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
-apply_law`), so the values stay in registers and the cost per step is that of the
-arithmetic. The batch kernel, :mod:`aeroguide.sim.lanes`, inlines the same equations and
-follows :func:`rk_step`'s order of operations stage by stage (keep the two in step: a test
-compares their results bitwise).
+Nothing here calls back into Python per step, and nothing inside a step touches an array:
+the state is a 12-tuple, the parameters are tuples read once per run, and every equation is
+a compiled function of scalars (:func:`closed_loop_rhs`, the plant of :mod:`aeroguide.model`
+under the law of :func:`aeroguide.control.guidance.apply_law`), so the values stay in
+registers and the cost per step is that of the arithmetic. The batch kernel,
+:mod:`aeroguide.sim.lanes`, calls the same functions and follows :func:`rk_step`'s order of
+operations stage by stage (keep the two in step: a test compares their results bitwise).
+
+Speed (``docs/benchmarks.md``): every stage is one pass of :func:`closed_loop_rhs` (the law
+and the plant fused, one damping product for both of the robot's terms), the products are
+explicit fused multiply-adds (:mod:`aeroguide.model.fused`: the same bits wherever and
+however compiled, unlike ``fastmath``), and scalar gains (diagonal B_H, B_A, M_A) multiply
+by their diagonals alone.
 
 Time grid: physics step ``dt``; the law is sampled every ``substeps`` steps and held
 (zero-order hold), or, in continuous mode, evaluated inside every integrator stage. Goals
