@@ -231,9 +231,9 @@ def rk_step(
     -----
     The first stage is evaluated at the sample itself, so the law, the cable force and the
     tension it computes are the sample's: the loop records them instead of evaluating them
-    twice. Every stage is :func:`closed_loop_rhs` (in zero-order hold the law is not
-    evaluated between ticks), the stage points and the sum fused multiply-adds
-    (:data:`~aeroguide.model.fused.fma_axpy`).
+    twice. Every stage is :func:`closed_loop_rhs` (in zero-order hold under the held u_A),
+    the stage points and the sum fused multiply-adds (:data:`~aeroguide.model.fused.
+    fma_axpy`).
     """
     gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
     u_held = _held(u_held, tick, u_a)

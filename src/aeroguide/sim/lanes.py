@@ -165,21 +165,7 @@ def _rhs(w, iw, ln, x, u, continuous, diagonal):
 def _first_stage(w, iw, h_b, tick, continuous, diagonal):
     """Stage 1 at the sample, every lane: the law (sampled if ``tick``), the cable,
     ``x⁺ = x + h_b·k_1``; keeps what holds at the sample (γ, f_c, t_c, the applied input).
-    ``diagonal``: every lane's plant is (:func:`~aeroguide.sim.kernel.diagonal_plant`); the
-    lane loop is then compiled for it (a constant), apart from the general one."""
-    _first_lanes(w, iw, h_b, tick, continuous, diagonal)
-
-
-@inner
-def _later_stage(w, iw, h_a, h_b, continuous, diagonal):
-    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k`` (``diagonal``
-    as :func:`_first_stage`)."""
-    _later_lanes(w, iw, h_a, h_b, continuous, diagonal)
-
-
-@inner
-def _first_lanes(w, iw, h_b, tick, continuous, diagonal):
-    """:func:`_first_stage` with ``diagonal`` a constant."""
+    ``diagonal``: every lane's plant is (:func:`~aeroguide.sim.kernel.diagonal_plant`)."""
     for ln in range(LANES):
         x = _get12(w, W_X, ln)
         g, u_a = _law(w, iw, ln, x)
@@ -202,8 +188,9 @@ def _first_lanes(w, iw, h_b, tick, continuous, diagonal):
 
 
 @inner
-def _later_lanes(w, iw, h_a, h_b, continuous, diagonal):
-    """:func:`_later_stage` with ``diagonal`` a constant."""
+def _later_stage(w, iw, h_a, h_b, continuous, diagonal):
+    """A later stage, every lane: ``k = f(x + h_a·k_prev)``, ``x⁺ += h_b·k`` (``diagonal``
+    as :func:`_first_stage`)."""
     for ln in range(LANES):
         xt = fma_axpy(_get12(w, W_X, ln), h_a, _get12(w, W_K, ln))
         k = _rhs(w, iw, ln, xt, _get9(w, W_U, ln), continuous, diagonal)
