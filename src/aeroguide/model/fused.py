@@ -17,13 +17,18 @@ Examples
 >>> x = fma_axpy((1.0,) * 12, 0.1, (-10.0,) * 12)  # 1 + 0.1·(−10), rounded once
 >>> x[0] == 1.0 + 0.1 * -10.0, x[0]  # the two roundings give 0; one shows 0.1's error
 (False, -5.551115123125783e-17)
+>>> fma(0.1, -10.0, 1.0) == x[0]  # the Python body (numba disabled) rounds the same way
+True
 """
 
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+
 from llvmlite import ir
 from numba.core import types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 from aeroguide._jit import inner, unrolled_tuple
 from aeroguide.state import NX
@@ -32,20 +37,36 @@ __all__ = ["fma", "fma_axpy", "fma_mat3_vec", "is_diagonal", "mat3_vec_of"]
 
 
 @intrinsic
-def fma(typingctx, a, b, c):
-    """``a·b + c`` with one rounding (float64; in compiled code only)."""
+def _llvm_fma(typingctx, a, b, c):
     sig = types.float64(types.float64, types.float64, types.float64)
 
     def codegen(context, builder, signature, args):
         d = ir.DoubleType()
         fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
-        a, b, c = (
-            context.cast(builder, v, t, types.float64)
-            for v, t in zip(args, signature.args, strict=True)
-        )
-        return builder.call(fn, [a, b, c])
+        return builder.call(fn, args)
 
     return sig, codegen
+
+
+def fma(a: float, b: float, c: float) -> float:
+    """``a·b + c`` with one rounding.
+
+    Compiled code calls LLVM's ``llvm.fma``; this Python body (run where numba is disabled,
+    ``NUMBA_DISABLE_JIT=1``) computes the same correctly rounded result exactly, with
+    fractions.
+    """
+    a, b, c = float(a), float(b), float(c)
+    if not all(math.isfinite(v) for v in (a, b, c)):
+        return a * b + c
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+@overload(fma, jit_options={"cache": True})
+def _fma_compiled(a, b, c):
+    def impl(a, b, c):
+        return _llvm_fma(float(a), float(b), float(c))
+
+    return impl
 
 
 @inner
@@ -87,4 +108,4 @@ def mat3_vec_of(diagonal, a, o, vx, vy, vz):
 
 fma_axpy = unrolled_tuple("fma_axpy", "x, h, k", "fma(h, k[{i}], x[{i}])", NX)
 """``x + h·k`` for state tuples (12 entries), each entry one :func:`fma`."""
-fma_axpy.py_func.__globals__["fma"] = fma
+getattr(fma_axpy, "py_func", fma_axpy).__globals__["fma"] = fma  # plain with NUMBA_DISABLE_JIT
