@@ -58,7 +58,13 @@ def fma(a: float, b: float, c: float) -> float:
     a, b, c = float(a), float(b), float(c)
     if not all(math.isfinite(v) for v in (a, b, c)):
         return a * b + c
-    return float(Fraction(a) * Fraction(b) + Fraction(c))
+    exact = Fraction(a) * Fraction(b) + Fraction(c)
+    if exact == 0:  # then a·b is a float and this sum is exact, with IEEE's sign of zero
+        return a * b + c
+    try:
+        return float(exact)  # int / int: correctly rounded
+    except OverflowError:
+        return math.inf if exact > 0 else -math.inf
 
 
 @overload(fma, jit_options={"cache": True})
