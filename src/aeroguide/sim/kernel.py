@@ -1,12 +1,18 @@
 """The compiled closed loop: plant, cable, guidance law and saturation in one numba loop.
 
-Nothing here calls back into Python per step, and nothing inside a step touches an array
-but the parameter vectors: the state is a 12-tuple and every equation is an inlined function
-of scalars (:func:`aeroguide.model.system.plant_rhs`, :func:`aeroguide.control.guidance.
-apply_law`), so the values stay in registers and the cost per step is that of the
-arithmetic. The batch kernel, :mod:`aeroguide.sim.lanes`, inlines the same equations and
-follows :func:`rk_step`'s order of operations stage by stage (keep the two in step: a test
-compares their results bitwise).
+Nothing here calls back into Python per step, and nothing inside a step touches an array:
+the state is a 12-tuple, the parameters are tuples read once per run, and every equation is
+a compiled function of scalars (:func:`closed_loop_rhs`, the plant of :mod:`aeroguide.model`
+under the law of :func:`aeroguide.control.guidance.apply_law`), so the values stay in
+registers and the cost per step is that of the arithmetic. The batch kernel,
+:mod:`aeroguide.sim.lanes`, calls the same functions and follows :func:`rk_step`'s order of
+operations stage by stage (keep the two in step: a test compares their results bitwise).
+
+Speed (``docs/benchmarks.md``): every stage is one pass of :func:`closed_loop_rhs` (the law
+and the plant fused, one damping product for both of the robot's terms), the products are
+explicit fused multiply-adds (:mod:`aeroguide.model.fused`: the same bits wherever and
+however compiled, unlike ``fastmath``), and scalar gains (diagonal B_H, B_A, M_A) multiply
+by their diagonals alone.
 
 Time grid: physics step ``dt``; the law is sampled every ``substeps`` steps and held
 (zero-order hold), or, in continuous mode, evaluated inside every integrator stage. Goals
@@ -18,15 +24,25 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner, kernel, unrolled_tuple
+from aeroguide._jit import inner, kernel, leaf, unrolled_tuple
 from aeroguide.analysis.metric_sums import SUMS, add_terms, sample_terms, store_sums
-from aeroguide.control.guidance import apply_law
+from aeroguide.control.guidance import N_CTHETA, apply_law, law_v_h_weight, saturated_gamma
 from aeroguide.control.waypoints import advance_goal
 from aeroguide.layout import Layout
-from aeroguide.model.system import plant_rhs
+from aeroguide.model.cable import cable_force_of
+from aeroguide.model.fused import fma, fma_axpy, is_diagonal, mat3_vec_of
+from aeroguide.model.layout import (
+    N_THETA,
+    TH_B_A0,
+    TH_B_H0,
+    TH_K_C,
+    TH_L_C,
+    TH_M_A_INV0,
+    TH_M_H_INV,
+)
 from aeroguide.sim.integrator import explicit_rk
 from aeroguide.sim.integrator import tableau as tableau  # re-exported (sim.realistic)
-from aeroguide.state import I_PH, I_PR, I_UA, I_VH, NX
+from aeroguide.state import I_DELTA, I_PH, I_PR, I_UA, I_UH, I_VH, I_VR, NX
 
 METHOD_ORDER = {"euler": 1, "rk2": 2, "rk4": 4}
 
@@ -88,16 +104,17 @@ def _ideal_measurement(x):
 
 
 @inner
-def _blend(u_held, c, u_a):
-    """The input ``u_held + c·(u_A − u_held)`` on its u_A part (9-tuple).
+def _held(u_held, tick, u_a):
+    """The input applied from a sample on (9-tuple): the law's ``u_a`` at a control tick
+    (``tick``; every sample in continuous mode), else the held u_A; u_H and δ as held.
 
-    ``c = 0`` keeps the held (sampled) input, ``c = 1`` takes the law's ``u_a``: the blend
-    selects without a branch.
+    A select, not a branch (and not a blend ``u + c·(u_a − u)``, which rounds): the applied
+    input is exactly the law's output at a tick and exactly the held one between ticks.
     """
     return (
-        u_held[0] + c * (u_a[0] - u_held[0]),
-        u_held[1] + c * (u_a[1] - u_held[1]),
-        u_held[2] + c * (u_a[2] - u_held[2]),
+        u_a[0] if tick else u_held[0],
+        u_a[1] if tick else u_held[1],
+        u_a[2] if tick else u_held[2],
         u_held[3],
         u_held[4],
         u_held[5],
@@ -107,20 +124,79 @@ def _blend(u_held, c, u_a):
     )
 
 
+@leaf
+def closed_loop_rhs(x, goal_x, goal_y, w, continuous, diagonal, u_held, ctheta, theta):
+    """``x_dot`` of the ideal closed loop: :func:`~aeroguide.model.system.plant_rhs` at
+    ``u_A = Γ(x) + w B_A v_H`` (continuous mode: the law evaluated at ``x``) or at the held
+    ``u_A = u_held[0:3]`` (zero-order hold), in one pass.
+
+    ``w`` is the law's weight of v_H (:func:`aeroguide.control.guidance.law_v_h_weight`: 0
+    for Γ, 1 for Γ_H), ``u_held`` supplies u_H and δ. The equations are those of
+    :mod:`aeroguide.model` (``eqn:closedLoopSystemDyn``) with two changes of the arithmetic,
+    not of the model:
+
+    - the two damping terms of the robot, ``w B_A v_H`` from Γ_H and ``−B_A v_R`` from the
+      admittance, are one product ``B_A (w v_H − v_R)`` (``w = 0`` between ticks: the held
+      u_A already holds the law's B_A v_H);
+    - the matrix products are explicit fused multiply-adds
+      (:func:`~aeroguide.model.fused.fma_mat3_vec`), the same on every machine, or, where
+      ``diagonal`` (:func:`diagonal_plant`: B_H, B_A and M_A⁻¹ are diagonal, as scalar
+      parameters make them), the products of the diagonals alone.
+
+    Both round differently from ``plant_rhs`` in the last bits (≈ 1e-16 relative) and save
+    about a third of a stage's instructions. The single run and the SIMD lanes both use this
+    function, so they keep giving the same bits.
+    """
+    fx, fy, fz, _ = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    gx, gy, gz = saturated_gamma(x[I_PR], x[I_PR + 1], goal_x, goal_y, ctheta)
+    ax = gx if continuous else u_held[I_UA]
+    ay = gy if continuous else u_held[I_UA + 1]
+    az = gz if continuous else u_held[I_UA + 2]
+    wv = w if continuous else 0.0
+    v, r, p = I_VH, I_VR, I_UH
+    dh = mat3_vec_of(diagonal, theta, TH_B_H0, x[v], x[v + 1], x[v + 2])
+    inv_m = theta[TH_M_H_INV]
+    d = mat3_vec_of(
+        diagonal, theta, TH_B_A0, fma(wv, x[v], -x[r]), fma(wv, x[v + 1], -x[r + 1]),
+        fma(wv, x[v + 2], -x[r + 2]),
+    )  # fmt: skip
+    ar = mat3_vec_of(
+        diagonal,
+        theta,
+        TH_M_A_INV0,
+        ax + u_held[I_DELTA] - fx + d[0],
+        ay + u_held[I_DELTA + 1] - fy + d[1],
+        az + u_held[I_DELTA + 2] - fz + d[2],
+    )
+    return (x[v], x[v + 1], x[v + 2],
+            inv_m * (fx + u_held[p] - dh[0]), inv_m * (fy + u_held[p + 1] - dh[1]), 0.0,
+            x[r], x[r + 1], x[r + 2], ar[0], ar[1], ar[2])  # fmt: skip
+
+
 @inner
-def _later_stage(xt, tau, args):
-    """A later stage: the law at the stage point (continuous mode) or the held input."""
-    u_held, c, goal_x, goal_y, law, ctheta, theta = args
-    _, u_a = apply_law(_ideal_measurement(xt), goal_x, goal_y, law, ctheta, theta)
-    k, _, _ = plant_rhs(xt, _blend(u_held, c, u_a), theta)
-    return k
-
-
-_step = explicit_rk(_later_stage)
+def diagonal_plant(theta):
+    """Whether the plant's matrices B_H, B_A and M_A⁻¹ in ``theta`` are all diagonal (the
+    ``diagonal`` of :func:`closed_loop_rhs`)."""
+    return (
+        is_diagonal(theta, TH_B_H0) and is_diagonal(theta, TH_B_A0)
+        and is_diagonal(theta, TH_M_A_INV0)
+    )  # fmt: skip
 
 
 @inner
-def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, theta):
+def _stage(xt, tau, args):
+    """A stage of the step: :func:`closed_loop_rhs` at the stage point."""
+    u_held, continuous, diagonal, goal_x, goal_y, w, ctheta, theta = args
+    return closed_loop_rhs(xt, goal_x, goal_y, w, continuous, diagonal, u_held, ctheta, theta)
+
+
+_step = explicit_rk(_stage, axpy=fma_axpy)
+
+
+@inner
+def rk_step(
+    x, dt, rk_a, rk_b, u_held, tick, continuous, diagonal, goal_x, goal_y, law, ctheta, theta
+):
     """One explicit Runge–Kutta step (:func:`aeroguide.sim.integrator.explicit_rk`) of the
     closed loop from the sample ``x``.
 
@@ -130,10 +206,12 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, 
         The state at the sample.
     u_held : tuple of 9 floats
         The input held so far, ``[u_A, u_H, δ]``.
-    c_first : float
-        1 if the law is sampled at ``x`` (a control tick, or continuous mode), else 0.
-    c : float
-        1 in continuous mode (the law is evaluated inside every stage), 0 for zero-order hold.
+    tick : bool
+        Whether the law is sampled at ``x`` (a control tick, or continuous mode).
+    continuous : bool
+        Whether the law is evaluated inside every stage (else zero-order hold).
+    diagonal : bool
+        :func:`diagonal_plant` of ``theta``.
     goal_x, goal_y, law, ctheta, theta
         The goal [m] and the law's arguments (:func:`aeroguide.control.guidance.apply_law`).
 
@@ -153,17 +231,24 @@ def rk_step(x, dt, rk_a, rk_b, u_held, c_first, c, goal_x, goal_y, law, ctheta, 
     -----
     The first stage is evaluated at the sample itself, so the law, the cable force and the
     tension it computes are the sample's: the loop records them instead of evaluating them
-    twice.
+    twice. Every stage is :func:`closed_loop_rhs` (in zero-order hold under the held u_A),
+    the stage points and the sum fused multiply-adds (:data:`~aeroguide.model.fused.
+    fma_axpy`).
     """
     gamma, u_a = apply_law(_ideal_measurement(x), goal_x, goal_y, law, ctheta, theta)
-    u_held = _blend(u_held, c_first, u_a)
-    k, tension, f_c = plant_rhs(x, u_held, theta)
-    args = (u_held, c, goal_x, goal_y, law, ctheta, theta)
-    return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, f_c, tension
+    u_held = _held(u_held, tick, u_a)
+    fx, fy, fz, tension = cable_force_of(x, theta[TH_K_C], theta[TH_L_C])
+    args = (u_held, continuous, diagonal, goal_x, goal_y, law_v_h_weight(law), ctheta, theta)
+    k = _stage(x, 0.0, args)
+    return _step(x, k, dt, rk_a, rk_b, args), u_held, gamma, (fx, fy, fz), tension
 
 
 _row12 = unrolled_tuple("_row12", "a, j", "a[j, {i}]", NX)
 """Row ``j`` of an (m, 12) array as a 12-tuple."""
+_theta_row = unrolled_tuple("_theta_row", "a, j", "a[j, {i}]", N_THETA)
+"""Row ``j`` of the plant parameters as an ``N_THETA``-tuple."""
+_ctheta_row = unrolled_tuple("_ctheta_row", "a, j", "a[j, {i}]", N_CTHETA)
+"""Row ``j`` of the controller parameters as an ``N_CTHETA``-tuple."""
 
 
 @kernel
@@ -208,7 +293,6 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
     u_h, delta, win_start, half_start = scen.u_h, scen.delta, scen.win_start, scen.half_start
     dt, substeps, n_ctrl, rk_a, rk_b, continuous = grid
     n_steps = n_ctrl * substeps
-    c = 1.0 if continuous else 0.0
     record = rec.shape[0] > 0
     for j in range(j0, j1):
         # Everything a step carries over lives in local scalars and tuples (registers).
@@ -220,6 +304,11 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
         last_goal = n_goals[j] - 1
         sums = h_sums = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # metric_sums.SUMS order
         s_gamma = 0.0
+        # The parameters as tuples, read once: the compiled closed loop
+        # (closed_loop_rhs, a separately compiled function that LLVM inlines) takes them
+        # without reference counting, and they stay in registers over the steps.
+        th, ct = _theta_row(theta, j), _ctheta_row(ctheta, j)
+        diagonal = diagonal_plant(th)
         row = 0  # next row of rec
         next_rec = rec_first  # the sample index it is for
         k = 0
@@ -231,28 +320,27 @@ def run_block(j0, j1, scen, grid, record_every, rec_first, x_final, acc, rec, re
             for s in range(substeps):
                 # The step also returns what holds at the sample x: the law sampled at a
                 # control tick (held in zoh mode until the next one), f_c and the tension.
-                # At k == n_steps it is taken only for those. (Row views of theta/ctheta are
-                # taken where they are used: a view that lives across branches would be
-                # reference-counted at every step.)
-                c_first = 1.0 if (s == 0 or continuous) else 0.0
+                # At k == n_steps it is taken only for those.
+                tick = s == 0 or continuous
                 x_next, u_held, g, f, tension = rk_step(
                     x,
                     dt,
                     rk_a,
                     rk_b,
                     u_held,
-                    c_first,
-                    c,
+                    tick,
+                    continuous,
+                    diagonal,
                     goal_x,
                     goal_y,
                     law[j],
-                    ctheta[j],
-                    theta[j],
+                    ct,
+                    th,
                 )
                 g_held = (
-                    g_held[0] + c_first * (g[0] - g_held[0]),
-                    g_held[1] + c_first * (g[1] - g_held[1]),
-                    g_held[2] + c_first * (g[2] - g_held[2]),
+                    g[0] if tick else g_held[0],
+                    g[1] if tick else g_held[1],
+                    g[2] if tick else g_held[2],
                 )
                 if record and (k == next_rec or k == n_steps):
                     r = row
