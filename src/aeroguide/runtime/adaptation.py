@@ -76,7 +76,7 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, leaf
 from aeroguide.estimation import OK
 from aeroguide.model.layout import TH_B_A0
 from aeroguide.runtime import layout as L
@@ -111,7 +111,7 @@ _TANK_MAX = L.PAR.offset("ad_tank_max")
 _TANK_FLOOR = L.PAR.offset("ad_tank_floor")
 
 
-@inner
+@leaf
 def start(ns, par):
     """Initial adaptation state in ``ns``, at the first step of a node that has seen nothing
     (``ns[NS_AD_B_A]`` NaN, :func:`aeroguide.runtime.arrays.fresh_state`): b̂_H the prior,
@@ -150,7 +150,7 @@ def b_a_in_use(ns, theta, out_theta):
     out_theta[TH_B_A0 + 4] = b
 
 
-@inner
+@leaf
 def _table(par, ipar, b, field):
     """The table column at ``field`` interpolated linearly in log b_H at ``b`` (clamped at
     the ends); NaN without a table."""
@@ -172,7 +172,7 @@ def _table(par, ipar, b, field):
     return lo + w * (hi - lo)
 
 
-@inner
+@leaf
 def _estimate(ns, par, ipar, h, t, f, vh):
     """Gate, filter and update b̂_H (module docstring)."""
     tension = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
@@ -233,7 +233,7 @@ def _estimate(ns, par, ipar, h, t, f, vh):
     ns[L.NS_AD_UPDATES] += 1.0
 
 
-@inner
+@leaf
 def adapt(ns, par, ipar, h, t, f, vh, v, theta_out):
     """One adaptation step at GUIDING set-point ``t`` [s] (``h`` [s] since the last step):
     estimate, trust, schedule, rate limit and tank (module docstring). Writes the new b_A into

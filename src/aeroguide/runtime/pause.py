@@ -71,7 +71,7 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner
+from aeroguide._jit import inner, leaf
 from aeroguide.runtime import layout as L
 
 
@@ -81,7 +81,7 @@ def _forget(ns):
         ns[L.NS_PAUSE0 + k] = math.nan
 
 
-@inner
+@leaf
 def record_pause(ns, streams, par, ipar, clock, t, was_guiding):
     """Classify the own pause between the previous step at ``clock`` and this one at ``t``
     [s], a gap of more than 1.5 periods: remember it if safe (module notes), count it if

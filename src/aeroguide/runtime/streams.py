@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from aeroguide._jit import inner, kernel
+from aeroguide._jit import inner, kernel, leaf
 from aeroguide.estimation import GAP_RESET, estimator_update, initial_state
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.pause import excuse
@@ -167,7 +167,7 @@ def ingest(streams, ns, par, ipar, est_state, est_par, stream, t, a0, a1, a2, a3
     return L.ACCEPTED
 
 
-@inner
+@leaf
 def freshness(streams, ns, par, ipar, t):
     """Bit masks ``(waiting, stale, excused)`` of the *required* streams at step time ``t`` [s].
 
@@ -199,7 +199,7 @@ def freshness(streams, ns, par, ipar, t):
     return waiting, stale, excused
 
 
-@inner
+@leaf
 def valid_until(streams, ns, par, stale):
     """The earliest time [s] a stream of mask ``stale`` went stale; ``inf`` for ``stale = 0``.
 
