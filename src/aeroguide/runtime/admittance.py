@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import math
 
-from aeroguide._jit import inner, kernel, leaf
+from aeroguide._jit import inner, kernel
 from aeroguide.model.robot import robot_accel
 
 LIMITED_ACCEL = 1
@@ -56,7 +56,7 @@ LIMITED_SPEED = 2
 """Flag: the speed limit acted in the step."""
 
 
-@leaf
+@inner
 def reference_accel(v, f, u, theta):
     """``a = M_A⁻¹(−B_A v − f_c + u_A)`` [m/s²] (``eqn:admittance``) through ``robot_accel``.
 
@@ -149,7 +149,7 @@ def substeps(h, period):
     return max(1, math.ceil(h / period - 1e-9))
 
 
-@leaf
+@inner
 def integrate(p, v, f, u, theta, h, period, max_accel, max_speed, braking):
     """Advance the reference by ``h`` [s]: admittance (RK4, limits) or braking.
 

@@ -167,7 +167,7 @@ def ingest(streams, ns, par, ipar, est_state, est_par, stream, t, a0, a1, a2, a3
     return L.ACCEPTED
 
 
-@leaf
+@inner
 def freshness(streams, ns, par, ipar, t):
     """Bit masks ``(waiting, stale, excused)`` of the *required* streams at step time ``t`` [s].
 

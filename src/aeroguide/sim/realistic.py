@@ -61,6 +61,7 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.realism.sensing import MODELLED, noise_model
 from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
+from aeroguide.runtime.compile_ahead import prepare_node
 from aeroguide.sensor_table import SENSORS, truth_indices
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
@@ -352,6 +353,7 @@ def simulate_realistic_batch(
     rk_a, rk_b = K.tableau(s0.sim.method)
     smp = _sample_buffers(packed, keep_samples)
     win = np.array([max(n_steps - round(p["scenario"].sim.window / dt), 0) for p in packed])
+    prepare_node()  # a first run compiles the node's two entry points on two cores
     RK.run_realistic(
         np.array([p["scenario"].initial_state() for p in packed]),
         np.array([pack_plant(p["scenario"]) for p in packed]),
