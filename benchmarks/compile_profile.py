@@ -3,12 +3,16 @@
 Run from the repository root (not a pytest test), best with an empty cache::
 
     NUMBA_CACHE_DIR=$(mktemp -d) python benchmarks/compile_profile.py reproduce --out /tmp/x
+    NUMBA_CACHE_DIR=$(mktemp -d) python benchmarks/compile_profile.py --json r.json reproduce
 
 Runs ``aeroguide ARGS...`` in this process with a listener on numba's ``numba:compile``
 events and prints one row per compiled specialisation: the dispatcher, its argument types,
 the inclusive seconds (with the functions it compiled on the way), the exclusive seconds
 (without them) and the share of the command's wall time. The same function compiled for two
-signatures shows as two rows: a duplicated specialisation. ``--json PATH`` writes the rows.
+signatures shows as two rows: a duplicated specialisation. ``--json PATH`` (before the
+command's own arguments, which may have a ``--json`` of their own) writes the rows. Everything
+compiles in this process (``AEROGUIDE_COMPILE_AHEAD=0``: no compile-ahead child,
+:mod:`aeroguide.runtime.compile_ahead`), so the CPU seconds add up to the whole compilation.
 """
 
 from __future__ import annotations
@@ -64,6 +68,7 @@ def profile(argv: list[str]) -> tuple[list[dict], float, float]:
             )
 
     listener = Listener()
+    os.environ["AEROGUIDE_COMPILE_AHEAD"] = "0"  # every function compiled here, to be listed
     t0 = time.perf_counter()
     c0 = time.process_time()
     with event.install_listener("numba:compile", listener):
@@ -80,7 +85,7 @@ def profile(argv: list[str]) -> tuple[list[dict], float, float]:
 def main() -> None:
     argv = sys.argv[1:]
     out = None
-    if "--json" in argv:
+    if argv[:1] == ["--json"]:
         i = argv.index("--json")
         out = argv[i + 1]
         del argv[i : i + 2]

@@ -11,6 +11,8 @@ is the same either way: the cache stores what the child compiled, and a cached f
 the same bits as a fresh one (no ``fastmath``, :mod:`aeroguide._jit`).
 
 Run as ``python -m aeroguide.runtime.compile_ahead``, it compiles ``node_step`` (the child).
+``AEROGUIDE_COMPILE_AHEAD=0`` compiles everything in this process (what
+``benchmarks/compile_profile.py`` needs to see every function).
 """
 
 from __future__ import annotations
@@ -48,12 +50,12 @@ def _in_cache(dispatcher, args: tuple) -> bool:
     """Whether ``dispatcher``'s machine code for the types of ``args`` is loaded or cached."""
     import numba
 
-    sig = tuple(numba.typeof(a) for a in args)
-    if sig in dispatcher.overloads:
-        return True
     try:
+        sig = tuple(numba.typeof(a) for a in args)
+        if sig in dispatcher.overloads:
+            return True
         return dispatcher._cache.load_overload(sig, dispatcher.targetctx) is not None
-    except Exception:  # a numba without this cache interface: compile here, as usual
+    except Exception:  # not compiled (NUMBA_DISABLE_JIT), or another cache interface
         return True
 
 
@@ -66,7 +68,8 @@ def prepare_node() -> None:
     _prepared = True
     ing, step = _arguments()
     child = None
-    if os.cpu_count() and os.cpu_count() > 1 and not _in_cache(node_step, step):
+    ahead = os.environ.get("AEROGUIDE_COMPILE_AHEAD", "1") != "0"
+    if ahead and (os.cpu_count() or 1) > 1 and not _in_cache(node_step, step):
         # this package first on the child's path, wherever this process imported it from
         root = str(Path(__file__).resolve().parents[2])
         path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
