@@ -86,9 +86,8 @@ def main() -> None:
     argv = sys.argv[1:]
     out = None
     if argv[:1] == ["--json"]:
-        i = argv.index("--json")
-        out = argv[i + 1]
-        del argv[i : i + 2]
+        out = argv[1]
+        del argv[:2]
     rows, wall, cpu = profile(argv)
     rows.sort(key=lambda r: -r["exclusive_s"])
     total = sum(r["exclusive_s"] for r in rows)

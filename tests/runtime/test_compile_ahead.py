@@ -26,7 +26,7 @@ def _run(args, cache):
 
 def test_the_child_fills_the_cache_the_parent_loads(tmp_path):
     assert _run(["-c", _CHECK], tmp_path) == "False"  # an empty cache
-    _run(["-m", "aeroguide.runtime.compile_ahead"], tmp_path)  # the child
+    _run(CA.child_command()[1:], tmp_path)  # the child
     assert _run(["-c", _CHECK], tmp_path) == "True"
 
 
@@ -66,7 +66,7 @@ def test_a_missing_node_step_starts_one_child_and_waits_for_it(fake_child, monke
     CA.prepare_node()
     CA.prepare_node()  # once a process
     assert len(fake_child) == 1
-    assert fake_child[0].cmd[1:] == ["-m", "aeroguide.runtime.compile_ahead"]
+    assert fake_child[0].cmd == CA.child_command()
     assert fake_child[0].waited
 
 

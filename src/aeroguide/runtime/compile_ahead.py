@@ -10,7 +10,6 @@ already cached (every later run) it only checks the cache and starts nothing. Th
 is the same either way: the cache stores what the child compiled, and a cached function gives
 the same bits as a fresh one (no ``fastmath``, :mod:`aeroguide._jit`).
 
-Run as ``python -m aeroguide.runtime.compile_ahead``, it compiles ``node_step`` (the child).
 ``AEROGUIDE_COMPILE_AHEAD=0`` compiles everything in this process (what
 ``benchmarks/compile_profile.py`` needs to see every function).
 """
@@ -29,7 +28,7 @@ from aeroguide.runtime.config import NodeConfig
 from aeroguide.runtime.step import node_step
 from aeroguide.runtime.streams import ingest
 
-__all__ = ["prepare_node"]
+__all__ = ["child_command", "compile_node_step", "prepare_node"]
 
 _prepared = False
 
@@ -70,20 +69,25 @@ def prepare_node() -> None:
     child = None
     ahead = os.environ.get("AEROGUIDE_COMPILE_AHEAD", "1") != "0"
     if ahead and (os.cpu_count() or 1) > 1 and not _in_cache(node_step, step):
-        # this package first on the child's path, wherever this process imported it from
-        root = str(Path(__file__).resolve().parents[2])
-        path = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
-        child = subprocess.Popen(
-            [sys.executable, "-m", __name__],
-            env={**os.environ, "PYTHONPATH": path},
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
+        out = subprocess.DEVNULL
+        child = subprocess.Popen(child_command(), stdin=out, stdout=out, stderr=out)
     ingest(*ing)
     if child is not None:
         child.wait()  # then node_step loads from the cache (or compiles, had the child failed)
     node_step(*step)
 
 
-if __name__ == "__main__":
+def child_command() -> list[str]:
+    """The child's command: this interpreter compiles ``node_step`` of this very package (put
+    first on its path, wherever this process imported it from)."""
+    root = str(Path(__file__).resolve().parents[2])
+    code = (
+        f"import sys; sys.path.insert(0, {root!r}); "
+        f"from {__name__} import compile_node_step; compile_node_step()"
+    )
+    return [sys.executable, "-c", code]
+
+
+def compile_node_step() -> None:
+    """Load or compile ``node_step`` for the argument types of the loop (the child's work)."""
     node_step(*_arguments()[1])
