@@ -15,9 +15,8 @@ compilation before the one-controller change (#9), and ≤ 10 s (#12)).
 compilation, the 18 runs, the sensitivity variants, the figures and the animation; add
 ``--no-sensitivity --no-animation`` with ``--cli-args``) in a fresh process with an empty
 ``NUMBA_CACHE_DIR``, then once more with the cache it filled (warm); wall seconds and the CPU
-seconds of the process and its children (the compile-ahead child of
-:mod:`aeroguide.runtime.compile_ahead` included), with the load average.
-CPU seconds are those of the process and every child it waited for (``getrusage``).
+seconds of the process and every child it waited for (``getrusage``: the compile-ahead
+child of :mod:`aeroguide.runtime.compile_ahead` included), with the load average.
 ``benchmarks/compile_profile.py`` lists the compiled functions and their seconds.
 
 Reported: the first call in the process (numba cache load, or compilation when the cache is
