@@ -39,7 +39,7 @@ import math
 
 import numpy as np
 
-from aeroguide._jit import inner, kernel
+from aeroguide._jit import inner, kernel, leaf
 from aeroguide.estimation import GAP_RESET, estimator_update, initial_state
 from aeroguide.runtime import layout as L
 from aeroguide.runtime.pause import excuse
@@ -199,7 +199,7 @@ def freshness(streams, ns, par, ipar, t):
     return waiting, stale, excused
 
 
-@inner
+@leaf
 def valid_until(streams, ns, par, stale):
     """The earliest time [s] a stream of mask ``stale`` went stale; ``inf`` for ``stale = 0``.
 

@@ -64,6 +64,7 @@ from aeroguide.params import Scenario
 from aeroguide.realism import Realism, Subject
 from aeroguide.realism.sensing import MODELLED, noise_model
 from aeroguide.realism.subject_model import pack_subject, subject_reaction_steps
+from aeroguide.runtime.compile_ahead import prepare_node
 from aeroguide.sensor_table import MAX_VALUE, SENSORS, truth_indices
 from aeroguide.sim import kernel as K
 from aeroguide.sim import realistic_kernel as RK
@@ -338,6 +339,7 @@ def simulate_realistic_batch(
     )
     sensors = [p["noise"] for p in packed]
     segment = segment_steps(sensors)
+    prepare_node()  # a first run compiles the node's two entry points on two cores
     with SegmentNoise(sensors, n_steps, segment) as draws:
         for k0, k1 in segments(n_steps, segment):
             noise, noff = draws.fill(k0, k1)
