@@ -232,6 +232,10 @@ def test_error_format_is_path_value_rule():
             "sample; sim.record_dt sets the period in seconds)",
         ),
         ("initial.p_r=[1, 2]", "initial.p_r: value=[1, 2]: must have 3 entries"),
+        (
+            "adaptive.b_h_range=[50, 10]",
+            "adaptive.b_h_range: value=(50.0, 10.0): must be (low, high) with low < high",
+        ),
         ("sim.method=rk45", "sim.method: value='rk45': must be one of 'rk4', 'rk2' or 'euler'"),
         ("human=3", "human: value=3: must be a table (a section of keys)"),
         (

@@ -127,7 +127,7 @@ def analyze(
                 f"adaptation {adaptive['method']}: b_A from b̂_H, fallback "
                 f"{adaptive['fallback_b_a']:g} kg/s; at b_H = {adaptive['paper_bound_b_a'] / 4:g} "
                 f"kg/s the schedule gives {adaptive['scheduled_b_a']:g} kg/s "
-                f"(Theorem 5: < {adaptive['paper_bound_b_a']:g})"
+                f"(Theorem 5: < {adaptive['paper_bound_b_a']:g}); note: {adaptive['note']}"
             )
             for row in adaptive["exact_limits"]:
                 lo, hi = row["allowed_b_a"]

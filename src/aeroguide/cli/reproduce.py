@@ -145,7 +145,8 @@ def reproduce(
         typer.Option(
             "--subjects",
             metavar="N",
-            help="Population study: every arm for N subjects drawn from the population model "
+            help="Population study: the paper's two laws at every speed (not the adaptive arm "
+            "or the changing walk) for N subjects drawn from the population model "
             "(--show-config: population_model); the report gives per claim the share "
             "of subjects with a 95 % interval. No variants, animation or bags. Default: the "
             "paper's three subjects.",

@@ -272,8 +272,12 @@ def _print_summary(result: SimResult, ss: Any, why_not: str | None, outputs: dic
     s = result.scenario
     con = console()
     con.print(f"scenario {s.name!r}: law {law_name(s.controller.law)}")
+    b_h = " → ".join(f"{b:g}" for b in [s.human.B_H[0, 0], *(b for _, b in s.human.b_h_steps)])
+    b_a = f"b_A = {s.robot.B_A[0, 0]:g} kg/s"
+    if s.controller.adaptation != "none":
+        b_a = f"planar b_A adapted ({s.controller.adaptation}), vertical {s.robot.B_A[2, 2]:g} kg/s"
     con.print(
-        f"b_H = {s.human.B_H[0, 0]:g} kg/s, b_A = {s.robot.B_A[0, 0]:g} kg/s, "
+        f"b_H = {b_h} kg/s, {b_a}, "
         f"‖γ_xy‖ ≤ {s.controller.gamma_max:g} N, T = {s.sim.duration:g} s, "
         f"dt = {s.sim.dt:g} s, {s.sim.method}/{s.sim.control_mode}"
     )

@@ -98,6 +98,10 @@ def adaptation_lines(rep, summary: dict) -> list[str]:
             "b̂_H within 10 % [s] | status | slack | stops |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
+        note = (
+            '(— in "b̂_H within 10 %": the estimate did not come within 10 % of the '
+            "subject's b_H in the segment, or the arm has no estimate.)"
+        )
         for w in ad["walk"]:
             lines.append(
                 f"| {w['arm']} | {w['segment']} | {w['speed']:g} | {_f(w['b_h'], 1)} | "
@@ -108,6 +112,7 @@ def adaptation_lines(rep, summary: dict) -> list[str]:
                 f"({w['not_ok']} not ok) | {_f(w['slack_fraction'])} | "
                 f"{w['gate_stops'] + w['stop_and_go_cycles']} |"
             )
+        lines += ["", note]
     lines += [
         "",
         f'Claims (tolerance of "no worse": {100 * ad["tolerance"]:g} % of the fixed gain\'s '
@@ -136,7 +141,11 @@ def _what_it_buys(rep, summary: dict) -> list[str]:
         top = (
             "stable up to the cap"
             if any(x is None for x in lim)
-            else (f"stable up to b_A = {min(lim):.0f}–{max(lim):.0f} kg/s")
+            else (
+                f"stable up to b_A = {min(lim):.0f} kg/s"
+                if round(min(lim)) == round(max(lim))
+                else f"stable up to b_A = {min(lim):.0f}–{max(lim):.0f} kg/s"
+            )
         )
         out.append(
             f"- Stability: the node's sampled loop with this realism is {top} at Table I's "

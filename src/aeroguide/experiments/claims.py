@@ -366,7 +366,8 @@ def evaluate_adaptation_claims(runs: list[dict], walk: list[dict]) -> list[dict]
     )
     add(
         "walk_slow_tuned_fails_fast",
-        "The fixed b_A tuned for the slow walk fails once the human speeds up.",
+        "The fixed b_A tuned for the slow walk oscillates or stops once the human speeds up "
+        "(a forced oscillation or stop-and-go, not a linear instability).",
         f"in the fastest segment ({w[('adaptive', fast)]['speed']:g} m/s) a slow-tuned run is "
         "not ok (diverged, growing, oscillating) or has stops",
         f"{slow_bad['not_ok']} of {slow_bad['n']} slow-tuned runs not ok "

@@ -213,12 +213,13 @@ def render_population_report(pop: Population, summary: dict, files: dict[str, st
     lines = [
         "# Population study of the experimental validation (Allenspach et al., RA-L 2022)",
         "",
-        f"Every arm of the reproduction (Γ and Γ_H at v̄_H = "
+        f"The paper's arms of the reproduction (Γ and Γ_H at v̄_H = "
         f"{', '.join(f'{v:g}' for v in c.speeds)} m/s, the gains of Table I, realistic sensing, "
         f"estimation and tracking, {c.duration:g} s runs, metrics over the last {c.window:g} s) "
         f"for each of {pop.n_subjects} subjects: {summary['n_runs']} runs in "
         f"{pop.elapsed:.1f} s. The paper had three subjects (`aeroguide reproduce` without "
-        "`--subjects`).",
+        "`--subjects`). The adaptive arm and the changing walk of `aeroguide reproduce` are "
+        "not run per subject.",
         "",
         *_population_lines(pop),
         "",

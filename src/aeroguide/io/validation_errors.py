@@ -31,7 +31,9 @@ from aeroguide.params import Scenario
 
 __all__ = ["closest_key", "dotted_keys", "fmt_value", "format_validation_error"]
 
-_MODEL_MSG = re.compile(r"^(?P<name>[A-Za-z_][\w.]*) = (?P<value>\S+) (?P<rule>.*)$", re.S)
+_MODEL_MSG = re.compile(
+    r"^(?P<name>[A-Za-z_][\w.]*) = (?P<value>\([^)]*\)|\[[^\]]*\]|\S+) (?P<rule>.*)$", re.S
+)
 
 
 def fmt_value(v: Any, limit: int = 80) -> str:

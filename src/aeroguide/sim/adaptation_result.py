@@ -109,6 +109,11 @@ def adaptation_summary(scenario: Scenario, realism=None) -> dict | None:
         "scheduled_b_a": a.ratio * 4.0 * b_h,
         "paper_bound_b_a": 4.0 * b_h,
         "b_h_steps": [list(x) for x in scenario.human.b_h_steps],
+        "note": (
+            "the stability conditions, settling and linear analysis are for the fixed "
+            "robot.b_a; with adaptation the planar b_A moves between the fallback and the "
+            "schedule, within exact_limits"
+        ),
         "limit_margin": m,
         "exact_limits": [
             {
