@@ -21,15 +21,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import resource
 import shutil
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from machine import machine_line
+from machine import machine_line, timed_aeroguide
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = 3.0
@@ -42,17 +39,7 @@ def run_once(src: Path, out: Path, cache_dir: Path | None = None) -> tuple[float
     env = {**os.environ, "PYTHONPATH": str(src)}
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = str(cache_dir)
-    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or "aeroguide"
-    cmd = [exe, *ARGS, "--out", str(out), "--force"]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if p.returncode != 0:
-        raise RuntimeError(f"exit {p.returncode}: {p.stderr.strip()[-400:]}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return wall, cpu
+    return timed_aeroguide([*ARGS, "--out", str(out), "--force"], env)
 
 
 def main(argv: list[str] | None = None) -> int:

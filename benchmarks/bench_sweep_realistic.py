@@ -21,15 +21,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import shutil
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
 
-from machine import machine_line
+from machine import machine_line, timed_aeroguide
 
 ROOT = Path(__file__).resolve().parents[1]
 ARGS = ["sweep", "--realistic", "--set", "sim.duration=20",
@@ -41,16 +37,7 @@ ARGS = ["sweep", "--realistic", "--set", "sim.duration=20",
 def run_once(out: Path) -> tuple[float, float, dict]:
     """Wall and CPU seconds of one command, and its ``sweep.json``."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or "aeroguide"
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.perf_counter()
-    cmd = [exe, *ARGS, "--out", str(out), "--force"]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
-    wall = time.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if p.returncode != 0:
-        raise RuntimeError(f"exit {p.returncode}: {p.stderr.strip()[-400:]}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    wall, cpu = timed_aeroguide([*ARGS, "--out", str(out), "--force"], env)
     return wall, cpu, json.loads((out / "sweep.json").read_text())
 
 

@@ -41,3 +41,22 @@ def best(fn, repeat: int = 3) -> float:
         fn()
         times.append(time.perf_counter() - t0)
     return min(times)
+
+
+def timed_aeroguide(args: list[str], env: dict) -> tuple[float, float]:
+    """Wall and CPU seconds (its own and its children's) of ``aeroguide ARGS`` in a fresh
+    process with ``env``; a failure raises with the end of its stderr."""
+    import resource
+    import shutil
+    import subprocess
+    import sys
+
+    exe = shutil.which("aeroguide", path=str(Path(sys.executable).parent)) or "aeroguide"
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run([exe, *args], capture_output=True, text=True, env=env, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"exit {p.returncode}: {p.stderr.strip()[-400:]}")
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
