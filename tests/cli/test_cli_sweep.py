@@ -123,6 +123,12 @@ def test_unstable_members_run_when_allowed():
     )  # fmt: skip
     assert res.exit_code == 0, res.stderr
     assert [r["stable"] for r in json.loads(res.stdout)["rows"]] == [True, False]
+    table = run(*SHORT, "-a", "controller.law=gamma_h", "-a", "robot.b_a=[13, 150]",
+                "--allow-unstable")  # fmt: skip
+    rows = [line for line in table.stdout.splitlines() if line.startswith("│")]
+    cells = [r.split("│")[-2].strip() for r in rows]
+    assert [c for c in cells if c] == ["yes", "no"], table.stdout
+    assert "stable: no = not certified stable" in table.stdout
 
 
 def test_an_unwritable_output_is_an_error_and_leaves_no_file(tmp_path):

@@ -234,6 +234,8 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
         table.add_column(f"{name.replace('_', ' ')} [{unit}]", justify="right", no_wrap=True)
     table.add_column("force error mean [N]", justify="right", no_wrap=True)
     table.add_column("slack", justify="right", no_wrap=True)
+    if n_unstable:  # --allow-unstable let them through: say which rows are not certified
+        table.add_column("stable", no_wrap=True)
     flags = result.convergence.flags
 
     def drift(j: int, m: str) -> str:
@@ -245,8 +247,12 @@ def _print(result: Any, outputs: dict[str, str]) -> None:
         for m in ("human_speed_mean", "cable_force_planar_mean", "force_error_mean"):
             cells.append(f"{fmt(row[m])}{drift(j, m)} / {fmt(row[f'predicted_{m}'])}{mark}")
         cells.append(fmt(row["slack_fraction"]) + drift(j, "slack_fraction"))
+        if n_unstable:
+            cells.append("no" if result.unstable[j] else "yes")
         table.add_row(*cells)
     con.print(table)
+    if n_unstable:
+        con.print("stable: no = not certified stable, run because of --allow-unstable")
     if not all(row["saturated_at_end"] for row in rows):
         con.print(
             "† the law is no longer saturated at the end (the human reached the goal): the "
