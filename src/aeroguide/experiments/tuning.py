@@ -4,11 +4,9 @@ For each row of Table ``tab:damping_summary`` (b_H = ‖γ_xy‖ / v̄_H) the re
 under Γ_H with the reproduction's realism (sensors, estimator, tracking; the guidance node's
 lifted loop, :mod:`aeroguide.analysis.node_loop`) gives:
 
-- ``max_stable_b_a``, ``min_stable_b_a``: the exact limits of the isotropic b_A [kg/s], as
-  :func:`aeroguide.analysis.linear_report.b_a_limits` defines them (``None`` when still stable
-  at the cap / floor), found for all speeds at once: a log grid of :data:`GRID` points in
-  ``[B_A_FLOOR, B_A_CAP]`` in one vectorised call, then :data:`SECTIONS`-section searches (all
-  speeds and both ends in one call each) to a relative precision of :data:`RTOL`;
+- ``max_stable_b_a``, ``min_stable_b_a``: the exact limits of the isotropic b_A [kg/s], found
+  by :func:`aeroguide.analysis.linear_report.b_a_limits` (``None`` when still stable at the
+  cap / floor) to its relative precision :data:`RTOL`;
 - ``time_constant_s``: the dominant in-plane time constant at the paper's b_A (180 / 100 /
   60 kg/s), and ``settling_from_rest_s``: the time until the felt force stays within 5 % of its
   steady value when the walk starts from rest below a vertical cable (``start = "rest"``, as
@@ -23,8 +21,8 @@ Examples
 --------
 >>> from aeroguide.experiments.reproduce import ReproduceConfig
 >>> rows = tuning_rows(ReproduceConfig())
->>> [(r["b_a"], round(r["min_stable_b_a"], 1), round(r["max_stable_b_a"])) for r in rows[:3]]
-[(180.0, 9.3, 1392), (100.0, 9.3, 1392), (60.0, 9.3, 1392)]
+>>> [(r["b_a"], round(r["min_stable_b_a"], 1), round(r["max_stable_b_a"], 1)) for r in rows[:3]]
+[(180.0, 9.3, 1392.6), (100.0, 9.3, 1392.6), (60.0, 9.3, 1392.6)]
 """
 
 from __future__ import annotations
@@ -32,16 +30,13 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numpy as np
-
-from aeroguide.analysis.linear_report import B_A_CAP, B_A_FLOOR
+from aeroguide.analysis.linear_report import B_A_CAP, B_A_FLOOR, b_a_limits
+from aeroguide.analysis.linear_report import RTOL as LINEAR_RTOL
 from aeroguide.analysis.node_loop import node_spectrum
 
 __all__ = [
-    "GRID",
     "ROOM_WALK_M",
     "RTOL",
-    "SECTIONS",
     "b_a_limits_many",
     "tuning_lines",
     "tuning_rows",
@@ -50,50 +45,20 @@ __all__ = [
 ROOM_WALK_M = 8.0
 """Length of a room-sized walk [m] (an assumption: the paper says only "the limited room
 size"; 8 m fits a typical motion-capture hall)."""
-GRID = 20
-"""Points of the first log grid of :func:`b_a_limits_many`."""
-SECTIONS = 8
-"""Points per bracket in each refinement step of :func:`b_a_limits_many`."""
-RTOL = 1e-3
-"""Relative precision of the limits (the report shows four digits)."""
+RTOL = LINEAR_RTOL
+"""Relative precision of the limits (:func:`aeroguide.analysis.linear_report.b_a_limits`)."""
 
 
-def b_a_limits_many(scenarios, realism, floor=B_A_FLOOR, cap=B_A_CAP, rtol=RTOL):
-    """``(max, min)`` stable isotropic b_A [kg/s] of each scenario's node loop (lists, ``None``
-    where still stable at the cap / floor, or nowhere stable); module notes."""
-    m = len(scenarios)
-    grid = np.geomspace(floor, cap, GRID)
+def b_a_limits_many(scenarios, realism, floor=B_A_FLOOR, cap=B_A_CAP):
+    """``(max, min)`` stable isotropic b_A [kg/s] of each scenario's node loop with ``realism``
+    (lists, ``None`` where still stable at the cap / floor, or nowhere stable): the one search,
+    :func:`aeroguide.analysis.linear_report.b_a_limits`, per scenario."""
 
-    def stable(pairs):  # [(scenario index, b_A)] → bool array
-        sc = [scenarios[j].with_updates({"robot.b_a": float(b)}) for j, b in pairs]
-        return node_spectrum(sc, realism, vectors=False).stable
+    def evaluate(sc):
+        return node_spectrum(sc, realism, vectors=False)
 
-    ok = stable([(j, b) for j in range(m) for b in grid]).reshape(m, GRID)
-    # brackets (lo, hi, lo_is_stable) per scenario and end
-    br: dict[tuple[int, str], list] = {}
-    for j in range(m):
-        idx = np.flatnonzero(ok[j])
-        if idx.size and idx[-1] < GRID - 1:
-            br[(j, "max")] = [grid[idx[-1]], grid[idx[-1] + 1], True]
-        if idx.size and idx[0] > 0:
-            br[(j, "min")] = [grid[idx[0] - 1], grid[idx[0]], False]
-    while br and max(hi / lo for lo, hi, _ in br.values()) > 1.0 + rtol:
-        keys = list(br)
-        pts = {k: np.geomspace(br[k][0], br[k][1], SECTIONS + 2)[1:-1] for k in keys}
-        res = stable([(k[0], b) for k in keys for b in pts[k]]).reshape(len(keys), SECTIONS)
-        for k, r in zip(keys, res, strict=True):
-            lo, hi, lo_stable = br[k]
-            edges = np.concatenate([[lo], pts[k], [hi]])
-            side = np.concatenate([[lo_stable], r, [not lo_stable]])
-            i = int(np.flatnonzero(side != lo_stable)[0])  # first point on the other side
-            br[k] = [edges[i - 1], edges[i], lo_stable]
-    out_max, out_min = [None] * m, [None] * m
-    for (j, end), (lo, hi, _) in br.items():
-        if end == "max":
-            out_max[j] = float(lo)
-        else:
-            out_min[j] = float(hi)
-    return out_max, out_min
+    limits = [b_a_limits(s, evaluate, floor, cap) for s in scenarios]
+    return [hi for hi, _ in limits], [lo for _, lo in limits]
 
 
 def _settle(tau: float, f0: float, fs: float) -> float:
