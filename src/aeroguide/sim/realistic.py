@@ -89,15 +89,15 @@ F_NEAR_DEFAULT = 0.3
 """Default threshold of "near-zero" felt planar force [N]: one tenth of ‖γ_xy‖ = 3 N."""
 
 
-def _steps(path: str, value: float, seconds: float, dt: float, minimum: int) -> int:
-    """``seconds`` (set by the setting ``path`` = ``value``) as a whole number of physics steps."""
+def _steps(path: str, value: float, what: str, seconds: float, dt: float, minimum: int) -> int:
+    """``seconds`` (``what``, set by the setting ``path`` = ``value``) as a whole number of
+    physics steps."""
     n = seconds / dt
     if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < minimum:
         raise ValueError(
-            f"{path}: value={value!r}: {path.rsplit('.', 1)[1].replace('rate', '1/rate')} = "
-            f"{seconds:.6g} s must be a whole number (>= {minimum}) of "
-            f"physics steps sim.dt = {dt!r} s, not {n:.6g} steps (the paper's 800 Hz and 100 Hz "
-            "sensors need e.g. sim.dt = 0.00125)"
+            f"{path}: value={value!r}: {what} = {seconds:.6g} s must be a whole number "
+            f"(>= {minimum}) of physics steps sim.dt = {dt!r} s, not {n:.6g} steps (the paper's "
+            "800 Hz and 100 Hz sensors need e.g. sim.dt = 0.00125)"
         )
     return round(n)
 
@@ -127,8 +127,8 @@ def _pack_run(run: RealisticRun, f_near: float) -> dict:
             lat.append(0)
         else:
             name = f"realism.sensing.{spec.model}"
-            per.append(_steps(f"{name}.rate", model.rate, 1.0 / model.rate, dt, 1))
-            lat.append(_steps(f"{name}.latency", model.latency, model.latency, dt, 0))
+            per.append(_steps(f"{name}.rate", model.rate, "1/rate", 1.0 / model.rate, dt, 1))
+            lat.append(_steps(f"{name}.latency", model.latency, "latency", model.latency, dt, 0))
         # drawn segment by segment (realistic_noise.SegmentNoise): (seed, bias, std, period,
         # dim)
         seed = None if sen.is_ideal else ss[sum(x is not None for x in noise)]  # None: zeros
