@@ -99,6 +99,17 @@ def emit_json(payload: dict[str, Any]) -> None:
     typer.echo(json.dumps(payload, indent=2, allow_nan=False, ensure_ascii=False))
 
 
+def emit_summary(summary: dict[str, Any], json_out: bool, show: Any) -> None:
+    """A study's ``summary`` as JSON with ``--json``, else its ``warnings`` on stderr and
+    ``show()`` (the human-readable view)."""
+    if json_out:
+        emit_json(json_safe(summary))
+        return
+    for w in summary["warnings"]:
+        typer.echo(f"aeroguide: warning: {w}", err=True)
+    show()
+
+
 def console():
     """The stdout console; its tables fit the terminal (:func:`aeroguide.cli.layout.fit_tables`)."""
     from rich.console import Console

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import typer
 
-from aeroguide.cli.common import console, emit_json, fail
+from aeroguide.cli.common import console, emit_summary, fail
 from aeroguide.cli.outputs import WRITE_ERRORS, preflight, refuse
 
 __all__ = ["reproduce_population", "subject_count"]
@@ -107,14 +107,7 @@ def reproduce_population(
             refuse("--out", out, exc)
     summary["outputs"] = {k: str(p) for k, p in paths.items()}
     summary["warnings"].extend(warnings)
-    if json_out:
-        from aeroguide.io.output import to_json_safe
-
-        emit_json(to_json_safe(summary))
-        return
-    for w in summary["warnings"]:
-        typer.echo(f"aeroguide: warning: {w}", err=True)
-    _print(summary, out)
+    emit_summary(summary, json_out, lambda: _print(summary, out))
 
 
 def _print(summary: dict, out: Path) -> None:

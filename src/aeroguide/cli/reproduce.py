@@ -31,7 +31,7 @@ from typing import Annotated
 
 import typer
 
-from aeroguide.cli.common import console, emit_json, fail
+from aeroguide.cli.common import console, emit_summary, fail
 from aeroguide.cli.engine import ChunkOpt, EngineOpt, SchedulerOpt, WorkersOpt, engine_from
 from aeroguide.cli.extras import missing_extra, require_extra
 from aeroguide.cli.options import allow_coarse_step_opt, force_opt, output_path
@@ -235,14 +235,7 @@ def reproduce(
     if bag is not None:
         summary["outputs"]["bags_bytes"] = sum(tree_size(bag / n) for n in bag_names(config))
     summary.setdefault("warnings", []).extend(warnings)
-    if json_out:
-        from aeroguide.io.output import to_json_safe
-
-        emit_json(to_json_safe(summary))
-        return
-    for w in summary["warnings"]:
-        typer.echo(f"aeroguide: warning: {w}", err=True)
-    _print(summary, out)
+    emit_summary(summary, json_out, lambda: _print(summary, out))
 
 
 def bag_names(config) -> list[str]:
